@@ -1,0 +1,1 @@
+"""Discrete-time controllers as CasADi Functions (BSTDNDO, pressure regulator, ADS, SMC)."""

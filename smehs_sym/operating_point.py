@@ -1,0 +1,274 @@
+"""Steady operating points of the SMEHS plant, solved on the symbolic model.
+
+An operating point is given by rod position, rod velocity (zero, or a constant slope),
+load force and meter-out pressure p2. The unknowns are the cap-side pressure p1 and the
+two valve commands (spools at rest, x_v = K_s·u): they are found by a CasADi Newton
+rootfinder on the plant's own ODE right-hand side (zero acceleration and zero pressure
+rates), so the operating point is exactly an equilibrium of the model that is
+linearised and simulated.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from smehs_sym.model import INPUTS, STATES, SymbolicParameters, chamber_volumes, plant
+from smehs_sym.params import PAPER_RIG, RigParameters
+
+
+class OperatingPointError(ValueError):
+    """The requested operating point cannot exist on this rig."""
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """A solved steady state of the plant (SI units, pressures gauge).
+
+    Attributes
+    ----------
+    position, velocity, load_force : float
+        Rod position x_L (m), rod velocity (m/s), load force f_L (N) as requested.
+    p1, p2 : float
+        Chamber pressures, Pa (p2 as requested, p1 solved).
+    u1, u2 : float
+        Steady valve commands (normalised); spools at x_v = K_s·u.
+    q1, q2 : float
+        Valve flows into chambers 1 and 2, m³/s.
+    state, inputs : np.ndarray
+        Full plant state (8) and input vector (6: u1, u2, f_L, Δ1, Δ2, Δ3 = 0).
+    residual : float
+        Largest scaled residual of the steady-state equations after the solve.
+    params : RigParameters
+        The parameters it was solved for.
+    """
+
+    position: float
+    velocity: float
+    load_force: float
+    p1: float
+    p2: float
+    u1: float
+    u2: float
+    q1: float
+    q2: float
+    state: np.ndarray
+    inputs: np.ndarray
+    residual: float
+    params: RigParameters
+
+    @property
+    def x_v1(self) -> float:
+        """Meter-in spool position (normalised)."""
+        return float(self.state[STATES.index("x_v1")])
+
+    @property
+    def x_v2(self) -> float:
+        """Meter-out spool position (normalised)."""
+        return float(self.state[STATES.index("x_v2")])
+
+
+def _check_finite(name: str, value: float, unit: str) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(
+        value
+    ):
+        raise OperatingPointError(f"{name} = {value!r} {unit} is not a finite number")
+    return float(value)
+
+
+def _residual_function() -> ca.Function:
+    """Scaled steady-state residual r(w; position, velocity, load, p2, p) = 0.
+
+    w = (p1 / p_s, u1, u2). Rows: acceleration·m/(A1·p_s) and the two pressure rates
+    scaled by the rate that the rated valve flow would give.
+    """
+    f = plant()
+    w = ca.SX.sym("w", 3)
+    cond = ca.SX.sym("cond", 4)  # position, velocity, load, p2
+    p = ca.SX.sym("p", len(RigParameters.field_names()))
+    P = SymbolicParameters(p)
+    ps = P.supply_pressure
+    x = ca.vertcat(cond[0], cond[1], w[0] * ps, cond[3], P.meter_in_valve_gain * w[1], 0,
+                   P.meter_out_valve_gain * w[2], 0)
+    u = ca.vertcat(w[1], w[2], cond[2], 0, 0, 0)
+    xdot = f.ode(x, u, p)
+    # Scales: force A1·p_s; pressure rate of the rated meter-out flow into the largest
+    # chamber volume.
+    v_ref = chamber_volumes(P.stroke, P)[0]
+    rate_ref = P.bulk_modulus * P.meter_out_rated_flow / v_ref
+    r = ca.vertcat(xdot[1] * P.moving_mass / (P.piston_area * ps), xdot[2] / rate_ref,
+                   xdot[3] / rate_ref)
+    return ca.Function("op_residual", [w, cond, p], [r], ["w", "cond", "p"], ["r"])
+
+
+_SOLVER: dict[str, ca.Function] = {}
+
+
+def _solver() -> tuple[ca.Function, ca.Function]:
+    if not _SOLVER:
+        res = _residual_function()
+        _SOLVER["res"] = res
+        _SOLVER["solve"] = ca.rootfinder(
+            "op_newton", "newton", res,
+            {"abstol": 1e-13, "max_iter": 100, "error_on_fail": False},
+        )
+    return _SOLVER["solve"], _SOLVER["res"]
+
+
+def solve_operating_point(
+    position: float,
+    velocity: float = 0.0,
+    load_force: float = 50e3,
+    p2: float = 2.5e6,
+    params: RigParameters = PAPER_RIG,
+) -> OperatingPoint:
+    """Solve the steady state of the plant at the given conditions.
+
+    Parameters
+    ----------
+    position : float
+        Rod position x_L, m; strictly inside the stroke (0, L).
+    velocity : float
+        Rod velocity, m/s (0 for a standstill, a constant slope otherwise).
+    load_force : float
+        Load force f_L opposing extension, N.
+    p2 : float
+        Meter-out (rod-side) pressure held by valve 2, Pa (gauge).
+    params : RigParameters
+        Rig parameters.
+
+    Returns
+    -------
+    OperatingPoint
+
+    Raises
+    ------
+    OperatingPointError
+        If the point cannot exist: position outside the stroke, p2 outside the pressure
+        range, a load the supply cannot hold, or a velocity beyond valve capacity.
+    """
+    position = _check_finite("position", position, "m")
+    velocity = _check_finite("velocity", velocity, "m/s")
+    load_force = _check_finite("load_force", load_force, "N")
+    p2 = _check_finite("p2", p2, "Pa")
+    P = params
+    if not 0.0 < position < P.stroke:
+        raise OperatingPointError(
+            f"position = {position!r} m is outside the stroke (0, {P.stroke!r}) m"
+        )
+    if not P.tank_pressure <= p2 < P.supply_pressure:
+        raise OperatingPointError(
+            f"p2 = {p2!r} Pa is outside [tank_pressure, supply_pressure) = "
+            f"[{P.tank_pressure!r}, {P.supply_pressure!r}) Pa"
+        )
+    # Static force balance, eq. (21) at zero acceleration, from the model itself: the
+    # acceleration is affine in p1 (first guess and feasibility check).
+    p1_static = _static_cap_pressure(position, velocity, load_force, p2, P)
+    if p1_static >= P.supply_pressure:
+        raise OperatingPointError(
+            f"load_force = {load_force!r} N is beyond what the supply can hold: it needs "
+            f"p1 = {p1_static / 1e6:.3f} MPa at p2 = {p2 / 1e6:.3f} MPa, but "
+            f"supply_pressure = {P.supply_pressure / 1e6:.3f} MPa"
+        )
+    if p1_static <= P.tank_pressure:
+        raise OperatingPointError(
+            f"load_force = {load_force!r} N pulls the rod out: it needs p1 = "
+            f"{p1_static / 1e6:.3f} MPa, below tank_pressure = "
+            f"{P.tank_pressure / 1e6:.3f} MPa (raise p2 or reduce the pulling load)"
+        )
+    _check_capacity(position, velocity, p1_static, p2, P)
+
+    solve, res = _solver()
+    pv = P.to_vector()
+    cond = np.array([position, velocity, load_force, p2])
+    guess = _first_guess(position, velocity, p1_static, p2, P)
+    w = np.array(solve(guess, cond, pv)).ravel()
+    r = np.array(res(w, cond, pv)).ravel()
+    residual = float(np.max(np.abs(r)))
+    if not np.all(np.isfinite(w)) or residual > 1e-9:
+        raise OperatingPointError(
+            f"no steady state found at position={position} m, velocity={velocity} m/s, "
+            f"load_force={load_force} N, p2={p2} Pa (scaled residual {residual:.3g})"
+        )
+    p1 = float(w[0] * P.supply_pressure)
+    u1, u2 = float(w[1]), float(w[2])
+    for name, spool in (("meter-in valve 1", u1 * P.meter_in_valve_gain),
+                        ("meter-out valve 2", u2 * P.meter_out_valve_gain)):
+        if abs(spool) > 1.0:
+            raise OperatingPointError(
+                f"velocity = {velocity!r} m/s is beyond the capacity of the {name}: "
+                f"it would need a spool opening of {spool:.3f} (rated travel is 1)"
+            )
+    state = np.array([position, velocity, p1, p2, u1 * P.meter_in_valve_gain, 0.0,
+                      u2 * P.meter_out_valve_gain, 0.0])
+    inputs = np.array([u1, u2, load_force, 0.0, 0.0, 0.0])
+    q1, q2 = (float(q) for q in plant().valve_flows(state, inputs, pv))
+    return OperatingPoint(
+        position=position, velocity=velocity, load_force=load_force, p1=p1, p2=p2,
+        u1=u1, u2=u2, q1=q1, q2=q2, state=state, inputs=inputs, residual=residual,
+        params=P,
+    )
+
+
+def _full_open_flow(spool: float, position: float, p1: float, p2: float,
+                    P: RigParameters) -> tuple[float, float]:
+    """Valve flows (q1, q2) with both spools at ``spool`` (±1), from the model."""
+    x = np.array([position, 0.0, p1, p2, spool, 0.0, -spool, 0.0])
+    u = np.zeros(len(INPUTS))
+    q1, q2 = plant().valve_flows(x, u, P.to_vector())
+    return float(q1), float(q2)
+
+
+def _check_capacity(position: float, velocity: float, p1: float, p2: float,
+                    P: RigParameters) -> None:
+    """Raise if the valves cannot pass the flows that ``velocity`` needs."""
+    if velocity == 0.0:
+        return
+    direction = 1.0 if velocity > 0 else -1.0
+    q1_max, q2_max = _full_open_flow(direction, position, p1, p2, P)
+    need1 = P.piston_area * velocity
+    need2 = -P.annulus_area * velocity
+    if abs(need1) >= abs(q1_max):
+        raise OperatingPointError(
+            f"velocity = {velocity!r} m/s is beyond the capacity of meter-in valve 1: "
+            f"it needs {abs(need1) * 6e4:.1f} L/min, fully open it passes "
+            f"{abs(q1_max) * 6e4:.1f} L/min at p1 = {p1 / 1e6:.2f} MPa"
+        )
+    if abs(need2) >= abs(q2_max):
+        raise OperatingPointError(
+            f"velocity = {velocity!r} m/s is beyond the capacity of meter-out valve 2: "
+            f"it needs {abs(need2) * 6e4:.1f} L/min, fully open it passes "
+            f"{abs(q2_max) * 6e4:.1f} L/min at p2 = {p2 / 1e6:.2f} MPa"
+        )
+
+
+def _static_cap_pressure(position: float, velocity: float, load_force: float, p2: float,
+                         P: RigParameters) -> float:
+    """p1 at which the model's acceleration vanishes (it is affine in p1)."""
+    f, pv = plant(), P.to_vector()
+    u = np.array([0.0, 0.0, load_force, 0.0, 0.0, 0.0])
+    acc = []
+    for p1 in (0.0, P.supply_pressure):
+        x = np.array([position, velocity, p1, p2, 0.0, 0.0, 0.0, 0.0])
+        acc.append(float(f.ode(x, u, pv)[STATES.index("v_L")]))
+    return -acc[0] / (acc[1] - acc[0]) * P.supply_pressure
+
+
+def _first_guess(position: float, velocity: float, p1: float, p2: float,
+                 P: RigParameters) -> np.ndarray:
+    """Spool guesses: needed flow over the model's fully open flow (turbulent branch)."""
+    if velocity == 0.0:
+        # A small opening of the right sign for the null leakage at standstill.
+        mid = (P.supply_pressure + P.tank_pressure) / 2
+        x1 = 0.01 if p1 > mid else -0.01
+        x2 = 0.01 if p2 > mid else -0.01
+    else:
+        direction = 1.0 if velocity > 0 else -1.0
+        q1_max, q2_max = _full_open_flow(direction, position, p1, p2, P)
+        x1 = direction * P.piston_area * velocity / q1_max
+        x2 = -direction * P.annulus_area * velocity / q2_max
+    return np.array([p1 / P.supply_pressure, x1 / P.meter_in_valve_gain,
+                     x2 / P.meter_out_valve_gain])

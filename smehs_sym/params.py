@@ -1,0 +1,349 @@
+"""Physical parameters of a separating-metering electro-hydraulic system (SMEHS).
+
+One frozen dataclass, :class:`RigParameters`, holds every physical parameter of the
+plant in SI units. Its defaults describe the test rig of Lin, An, Huang and Guo (2020),
+Table 1, completed by documented defaults for what the paper does not give (see
+``shared/notes/rig-parameters.md`` and the README).
+
+Pressures are gauge pressures in Pa. Valve spool positions are normalised: ``x_v = ±1``
+is the rated (fully open) spool travel, so valve coefficients have the unit
+m³/(s·√Pa) per unit opening.
+
+The field order defines the symbolic parameter vector ``p`` of the CasADi model
+(:func:`RigParameters.to_vector`, :func:`RigParameters.field_names`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+LITRE_PER_MINUTE = 1e-3 / 60.0  # m³/s
+
+
+def _f(default: float, unit: str, source: str) -> float:
+    """Declare a parameter field with its unit and source as metadata."""
+    return field(default=default, metadata={"unit": unit, "source": source})
+
+
+@dataclass(frozen=True)
+class RigParameters:
+    """Physical parameters of the SMEHS plant, SI units (pressures gauge, Pa).
+
+    Every field carries its unit and source as dataclass metadata
+    (``RigParameters.unit(name)``, ``RigParameters.source(name)``).
+    Construction validates all values and raises :class:`ValueError` naming the field,
+    the value and the unit of the first offending entry.
+    """
+
+    # --- Cylinder and load (paper Table 1) ---------------------------------------
+    piston_diameter: float = _f(0.063, "m", "paper Table 1 (63 mm)")
+    """Piston diameter D, m. Paper Table 1."""
+    rod_diameter: float = _f(0.036, "m", "paper Table 1 (36 mm)")
+    """Rod diameter d, m. Paper Table 1."""
+    stroke: float = _f(0.280, "m", "paper Table 1 (280 mm)")
+    """Cylinder stroke L, m; x_L runs from 0 (retracted) to L. Paper Table 1."""
+    moving_mass: float = _f(100.0, "kg", "paper Table 1 (weight of moving part)")
+    """Total moving mass m (piston, rod, mass block), kg. Paper Table 1."""
+
+    # --- Friction (not in the paper; eq. 21 has viscous friction only) -----------
+    viscous_friction: float = _f(
+        2000.0, "N*s/m", "default: published values for 63 mm cylinders (1000-6500)"
+    )
+    """Viscous friction coefficient b, N·s/m. Default, range 1000–6500 in literature."""
+    coulomb_friction: float = _f(
+        0.0, "N", "optional term, off by default as in the paper's eq. (21); typ. 300 N"
+    )
+    """Coulomb friction F_c, N (0 = off, as in eq. 21; typical value 300 N)."""
+    stribeck_excess: float = _f(
+        0.0, "N", "optional: static minus Coulomb friction F_s - F_c; typ. 0.3*F_c"
+    )
+    """Stribeck excess F_s − F_c, N (0 = off)."""
+    stribeck_velocity: float = _f(0.007, "m/s", "typical value, 7 mm/s")
+    """Stribeck velocity v_s, m/s."""
+    friction_smoothing_velocity: float = _f(
+        1e-3, "m/s", "regularisation of sign(v) by tanh(v/v_t); numerical choice"
+    )
+    """Velocity scale v_t of the tanh that replaces sign(v) in Coulomb friction, m/s."""
+
+    # --- Oil and volumes ---------------------------------------------------------
+    bulk_modulus: float = _f(
+        700e6, "Pa", "default: mineral oil with entrained air (0.7-1.4 GPa)"
+    )
+    """Effective bulk modulus β_e, Pa. Default 700 MPa (range 0.7–1.4 GPa)."""
+    dead_volume_cap: float = _f(
+        2e-4, "m^3", "estimate: lines and manifold on the cap side (0.05-0.5 L)"
+    )
+    """Dead volume V01 of chamber 1 at x_L = 0 (lines, manifold), m³. Estimate."""
+    dead_volume_rod: float = _f(
+        2e-4, "m^3", "estimate: lines and manifold on the rod side (0.05-0.5 L)"
+    )
+    """Dead volume V02 of chamber 2 at x_L = L (lines, manifold), m³. Estimate."""
+
+    # --- Supply and tank ---------------------------------------------------------
+    supply_pressure: float = _f(
+        21e6, "Pa", "default: 50 kN at p2 = 2.5 MPa needs p1 = 17.7 MPa, +3.3 MPa margin"
+    )
+    """Supply pressure p_s, Pa (gauge). Default 21 MPa."""
+    tank_pressure: float = _f(0.0, "Pa", "assumption: tank at atmosphere (gauge 0)")
+    """Tank pressure p_0, Pa (gauge)."""
+
+    # --- Servo valves (rated flows: paper Table 1) -------------------------------
+    meter_in_rated_flow: float = _f(
+        63 * LITRE_PER_MINUTE, "m^3/s", "paper Table 1 (63 L/min)"
+    )
+    """Rated flow of servo valve 1 (meter-in) at the rated land pressure drop, m³/s."""
+    meter_out_rated_flow: float = _f(
+        38 * LITRE_PER_MINUTE, "m^3/s", "paper Table 1 (38 L/min)"
+    )
+    """Rated flow of servo valve 2 (meter-out) at the rated land pressure drop, m³/s."""
+    rated_land_pressure_drop: float = _f(
+        3.5e6, "Pa", "vendor convention: rated at 70 bar total, i.e. 35 bar per land"
+    )
+    """Pressure drop per metering land at which the rated flow is given, Pa."""
+    meter_in_valve_gain: float = _f(1.0, "1", "convention: normalised command")
+    """Servo valve 1 gain K_s1 (spool opening per unit command), eq. (17)."""
+    meter_out_valve_gain: float = _f(1.0, "1", "convention: normalised command")
+    """Servo valve 2 gain K_s2, eq. (18)."""
+    meter_in_valve_natural_frequency: float = _f(
+        2 * math.pi * 80, "rad/s", "default: 4-10 ms step response of a 63 L/min valve"
+    )
+    """Servo valve 1 natural frequency ω_v1, rad/s, eq. (17)."""
+    meter_out_valve_natural_frequency: float = _f(
+        2 * math.pi * 110, "rad/s", "default: step response of a 38 L/min valve"
+    )
+    """Servo valve 2 natural frequency ω_v2, rad/s, eq. (18)."""
+    meter_in_valve_damping: float = _f(0.7, "1", "default, typical servo valve")
+    """Servo valve 1 damping ratio ξ_v1, eq. (17)."""
+    meter_out_valve_damping: float = _f(0.7, "1", "default, typical servo valve")
+    """Servo valve 2 damping ratio ξ_v2, eq. (18)."""
+    valve_null_pressure_coefficient: float = _f(
+        3e-12, "m^3/(s*Pa)", "typical servo valve null flow-pressure coefficient K_c0"
+    )
+    """Laminar null leakage of each valve, K_c0 = −∂q/∂p_port at null, m³/(s·Pa).
+
+    Modelled as q_leak = K_c0·((p_s − p) − (p − p_0))/2 into the port."""
+    cross_port_leakage: float = _f(
+        0.0, "m^3/(s*Pa)", "assumption: piston seal leakage neglected (0-1e-13)"
+    )
+    """Internal cylinder leakage C_i from chamber 1 to chamber 2, m³/(s·Pa)."""
+
+    # --- Regularisations and limits (numerical / physical modelling choices) -----
+    orifice_transition_pressure: float = _f(
+        1e5, "Pa", "numerical: laminar/turbulent blend of sqrt(dp) below ~1 bar"
+    )
+    """Pressure drop Δp_t below which the orifice law blends to laminar, Pa."""
+    cavitation_pressure: float = _f(
+        -0.09e6, "Pa", "air release near 0.01 MPa absolute (gauge -0.09 MPa)"
+    )
+    """Pressure floor: anti-cavitation inflow starts below this gauge pressure, Pa."""
+    relief_pressure: float = _f(
+        23e6, "Pa", "assumption: port relief about 10 % above supply"
+    )
+    """Port relief pressure: chambers vent to tank above this pressure, Pa."""
+    pressure_limit_conductance: float = _f(
+        5e-9, "m^3/(s*Pa)", "numerical: stiff enough to hold the limits within ~0.1 MPa"
+    )
+    """Conductance of the anti-cavitation and relief paths beyond their pressure, m³/(s·Pa)."""
+    pressure_limit_width: float = _f(1e4, "Pa", "numerical: smoothing of the limits")
+    """Width of the smooth (softplus) onset of the pressure limits, Pa."""
+    end_stop_stiffness: float = _f(
+        1e8, "N/m", "assumption: steel end stop with seal compliance"
+    )
+    """Contact stiffness of the stroke end stops at 0 and L, N/m."""
+    end_stop_damping: float = _f(
+        2e5, "N*s/m", "assumption: about 0.3 of critical damping for 100 kg on 1e8 N/m"
+    )
+    """Contact damping of the stroke end stops, N·s/m."""
+    end_stop_width: float = _f(1e-4, "m", "numerical: smooth (softplus) contact onset")
+    """Length scale of the smooth contact onset at the end stops, m."""
+    spool_stop_frequency_ratio: float = _f(
+        10.0, "1", "numerical: spool end stop 10x stiffer than the valve spring"
+    )
+    """Spool travel limit at |x_v| = 1: stop stiffness as a multiple of ω_v², 1."""
+
+    # ------------------------------------------------------------------------------
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(
+                    f"parameter {f.name!r} must be a real number in {f.metadata['unit']},"
+                    f" got {value!r}"
+                )
+            if not math.isfinite(value):
+                raise ValueError(
+                    f"parameter {f.name!r} = {value!r} {f.metadata['unit']} is not finite"
+                )
+            object.__setattr__(self, f.name, float(value))
+        self._validate()
+
+    def _bad(self, name: str, why: str) -> ValueError:
+        return ValueError(
+            f"parameter {name!r} = {getattr(self, name)!r} {self.unit(name)} {why}"
+        )
+
+    def _validate(self) -> None:
+        positive = (
+            "piston_diameter", "rod_diameter", "stroke", "moving_mass", "bulk_modulus",
+            "dead_volume_cap", "dead_volume_rod", "supply_pressure",
+            "meter_in_rated_flow", "meter_out_rated_flow", "rated_land_pressure_drop",
+            "meter_in_valve_gain", "meter_out_valve_gain",
+            "meter_in_valve_natural_frequency", "meter_out_valve_natural_frequency",
+            "meter_in_valve_damping", "meter_out_valve_damping",
+            "stribeck_velocity", "friction_smoothing_velocity",
+            "orifice_transition_pressure", "pressure_limit_conductance",
+            "pressure_limit_width", "end_stop_stiffness", "end_stop_width",
+            "spool_stop_frequency_ratio",
+        )
+        for name in positive:
+            if getattr(self, name) <= 0.0:
+                raise self._bad(name, "must be positive")
+        non_negative = (
+            "viscous_friction", "coulomb_friction", "stribeck_excess",
+            "valve_null_pressure_coefficient", "cross_port_leakage", "end_stop_damping",
+        )
+        for name in non_negative:
+            if getattr(self, name) < 0.0:
+                raise self._bad(name, "must not be negative")
+        if self.rod_diameter >= self.piston_diameter:
+            raise self._bad(
+                "rod_diameter",
+                f"must be smaller than piston_diameter = {self.piston_diameter!r} m",
+            )
+        if self.tank_pressure >= self.supply_pressure:
+            raise self._bad(
+                "tank_pressure",
+                f"must be below supply_pressure = {self.supply_pressure!r} Pa",
+            )
+        if self.cavitation_pressure >= self.tank_pressure:
+            raise self._bad(
+                "cavitation_pressure",
+                f"must be below tank_pressure = {self.tank_pressure!r} Pa",
+            )
+        if self.relief_pressure <= self.supply_pressure:
+            raise self._bad(
+                "relief_pressure",
+                f"must be above supply_pressure = {self.supply_pressure!r} Pa",
+            )
+        if self.stroke > 100.0:
+            raise self._bad("stroke", "is implausibly long (more than 100 m)")
+
+    # --- Derived geometry (numeric; the symbolic model derives the same) ---------
+    @property
+    def piston_area(self) -> float:
+        """Piston (cap-side) area A1 = π/4·D², m²."""
+        return math.pi / 4.0 * self.piston_diameter**2
+
+    @property
+    def annulus_area(self) -> float:
+        """Rod-side annulus area A2 = π/4·(D² − d²), m²."""
+        return math.pi / 4.0 * (self.piston_diameter**2 - self.rod_diameter**2)
+
+    # --- Metadata ------------------------------------------------------------------
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of the parameters, in the order of the symbolic vector ``p``."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def unit(cls, name: str) -> str:
+        """SI unit of parameter ``name``."""
+        return cls._field(name).metadata["unit"]
+
+    @classmethod
+    def source(cls, name: str) -> str:
+        """Where the default value of ``name`` comes from."""
+        return cls._field(name).metadata["source"]
+
+    @classmethod
+    def _field(cls, name: str) -> dataclasses.Field:
+        for f in dataclasses.fields(cls):
+            if f.name == name:
+                return f
+        raise ValueError(f"unknown parameter {name!r}")
+
+    # --- Vector form -----------------------------------------------------------------
+    def to_vector(self) -> np.ndarray:
+        """Numeric parameter vector for the symbolic input ``p`` of the model."""
+        return np.array([getattr(self, n) for n in self.field_names()], dtype=float)
+
+    @classmethod
+    def from_vector(cls, values: np.ndarray | list[float]) -> RigParameters:
+        """Inverse of :meth:`to_vector` (validates)."""
+        values = np.asarray(values, dtype=float).ravel()
+        names = cls.field_names()
+        if values.size != len(names):
+            raise ValueError(
+                f"parameter vector has {values.size} entries, expected {len(names)}"
+            )
+        return cls(**{n: float(v) for n, v in zip(names, values)})
+
+    def replace(self, **changes: float) -> RigParameters:
+        """Copy with some fields changed (validates; unknown names are an error)."""
+        for name in changes:
+            self._field(name)
+        return dataclasses.replace(self, **changes)
+
+    # --- TOML --------------------------------------------------------------------
+    def to_toml(self) -> str:
+        """TOML text of all parameters, one ``name = value`` per line with its unit."""
+        lines = ["# smehs-sym rig parameters, SI units, pressures gauge", "[rig]"]
+        for n in self.field_names():
+            lines.append(f"# {self.unit(n)}: {self.source(n)}")
+            lines.append(f"{n} = {getattr(self, n)!r}")
+        return "\n".join(lines) + "\n"
+
+    def save_toml(self, path: str | Path) -> None:
+        """Write the parameters to ``path`` as TOML (atomic: temp file, then rename)."""
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(self.to_toml(), encoding="utf-8")
+        tmp.replace(path)
+
+    @classmethod
+    def from_toml(cls, text: str, *, base: RigParameters | None = None) -> RigParameters:
+        """Parameters from TOML text.
+
+        The values may stand at the top level or in a ``[rig]`` table. Fields not given
+        keep the value of ``base`` (default: the paper rig). An unknown key is an error.
+        """
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"parameter file is not valid TOML: {exc}") from exc
+        if "rig" in data:
+            extra = sorted(k for k in data if k != "rig")
+            if extra:
+                raise ValueError(f"unknown parameter(s) outside [rig]: {extra}")
+            data = data["rig"]
+        known = set(cls.field_names())
+        unknown = sorted(k for k in data if k not in known)
+        if unknown:
+            raise ValueError(
+                f"unknown parameter(s) {unknown}; known parameters: {sorted(known)}"
+            )
+        base = base or cls()
+        return dataclasses.replace(base, **dict(data.items()))
+
+    @classmethod
+    def load_toml(cls, path: str | Path) -> RigParameters:
+        """Read parameters from a TOML file (see :meth:`from_toml`)."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ValueError(f"cannot read parameter file {str(path)!r}: {exc}") from exc
+        try:
+            return cls.from_toml(text)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from exc
+
+
+PAPER_RIG = RigParameters()
+"""The paper's test rig (Table 1) with the documented defaults."""

@@ -1,0 +1,66 @@
+"""Operating points: static balance by hand, flow balance, and impossible points."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from smehs_sym.model import plant
+from smehs_sym.operating_point import OperatingPointError, solve_operating_point
+
+
+def test_static_balance_at_50kN_25bar(op_point_50kN, paper_rig):
+    P = paper_rig
+    # Hand calculation from eq. (21) at rest: p1 = (f_L + A2 p2) / A1.
+    a1 = np.pi / 4 * 0.063**2
+    a2 = np.pi / 4 * (0.063**2 - 0.036**2)
+    assert op_point_50kN.p1 == pytest.approx((50e3 + a2 * 2.5e6) / a1, rel=1e-9)
+    assert op_point_50kN.p1 == pytest.approx(17.72e6, rel=1e-3)
+    # Flows balance: no net flow into either chamber at standstill.
+    assert abs(op_point_50kN.q1) < 1e-9 * P.meter_in_rated_flow
+    assert abs(op_point_50kN.q2) < 1e-9 * P.meter_out_rated_flow
+    # A true equilibrium of the model: all derivatives vanish.
+    xdot = np.array(plant().ode(op_point_50kN.state, op_point_50kN.inputs, P.to_vector()))
+    assert np.max(np.abs(xdot.ravel()[[1, 2, 3]] / [100.0, 1e9, 1e9])) < 1e-9
+
+
+def test_constant_velocity_flows(op_point_extending, paper_rig):
+    P, op = paper_rig, op_point_extending
+    v = 0.05
+    assert op.q1 == pytest.approx(P.piston_area * v, rel=1e-9)
+    assert op.q2 == pytest.approx(-P.annulus_area * v, rel=1e-9)
+    assert op.p1 == pytest.approx(
+        (50e3 + P.annulus_area * 2.5e6 + P.viscous_friction * v) / P.piston_area, rel=1e-9
+    )
+    assert op.x_v1 > 0 and op.x_v2 < 0  # extending: meter-in to supply, meter-out to tank
+
+
+def test_retracting_point(paper_rig):
+    op = solve_operating_point(0.1, -0.1, 20e3, 3e6, paper_rig)
+    assert op.q1 == pytest.approx(-paper_rig.piston_area * 0.1, rel=1e-9)
+    assert op.x_v1 < 0 and op.x_v2 > 0
+
+
+def test_load_beyond_supply_is_rejected():
+    with pytest.raises(OperatingPointError, match="supply"):
+        solve_operating_point(0.14, 0.0, 80e3, 2.5e6)
+
+
+def test_velocity_beyond_valve_capacity_is_rejected():
+    with pytest.raises(OperatingPointError, match="capacity of meter-out valve 2"):
+        solve_operating_point(0.14, 0.3, 50e3, 2.5e6)
+    # High back-pressure: p1 = 18.5 MPa leaves 2.5 MPa across valve 1, which then passes
+    # 53 L/min fully open; 0.3 m/s needs 56 L/min.
+    with pytest.raises(OperatingPointError, match="capacity of meter-in valve 1"):
+        solve_operating_point(0.14, 0.3, 20e3, 18e6)
+
+
+@pytest.mark.parametrize("position", [0.0, -0.1, 0.28, 0.5, float("nan")])
+def test_position_outside_stroke_is_rejected(position):
+    with pytest.raises(OperatingPointError, match="position"):
+        solve_operating_point(position)
+
+
+def test_p2_outside_pressure_range_is_rejected():
+    with pytest.raises(OperatingPointError, match="p2"):
+        solve_operating_point(0.14, 0.0, 50e3, 25e6)
