@@ -22,7 +22,7 @@ report: $(STAMP)
 	$(PY) analysis/report.py --out report
 
 test: $(STAMP) system-deps
-	$(PY) -m ruff check smehs_sym analysis codegen tests
+	$(PY) -m ruff check .
 	$(PY) -m pytest -q
 
 test-fast: $(STAMP)
@@ -32,7 +32,7 @@ bench: $(STAMP) system-deps
 	$(PY) analysis/benchmark.py
 
 lint: $(STAMP)
-	$(PY) -m ruff check smehs_sym analysis codegen tests
+	$(PY) -m ruff check .
 
 clean:
 	rm -rf report build .pytest_cache
