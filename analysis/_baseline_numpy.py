@@ -1,0 +1,197 @@
+"""Plain numpy/scipy baselines for the benchmark (not part of the library).
+
+What an engineer without smehs-sym would write: the SMEHS plant of ``smehs_sym/model.py``
+transcribed by hand into plain Python/numpy, with its analytic Jacobian, for
+``scipy.integrate.solve_ivp``. It transcribes the *whole* library model (regularised
+orifice law, null leakage, anti-cavitation/relief paths, stroke end stops, spool travel
+limits, optional friction), so that both sides of the benchmark integrate the same
+equations; ``analysis/benchmark.py`` checks the transcription against the CasADi model
+before it times anything.
+
+Scalar ``math`` is used inside (the fastest plain-Python form for an 8-state model);
+the results are numpy arrays, as ``solve_ivp`` expects.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from smehs_sym.params import RigParameters
+
+
+def _softplus(z: float) -> float:
+    """log(1 + e^z) without overflow."""
+    return max(z, 0.0) + math.log1p(math.exp(-abs(z)))
+
+
+def _logistic(z: float) -> float:
+    """d softplus / dz = 1 / (1 + e^-z), without overflow."""
+    return 0.5 * (1.0 + math.tanh(0.5 * z))
+
+
+def _sign(z: float) -> float:
+    return (z > 0.0) - (z < 0.0)
+
+
+class NumpyPlant:
+    """Hand transcription of the SMEHS plant, eqs. (1)-(3), (17)-(21) with the limits.
+
+    Parameters
+    ----------
+    params : RigParameters
+        Rig parameters (the same object the CasADi model is evaluated with).
+    """
+
+    def __init__(self, params: RigParameters) -> None:
+        P = params
+        self.params = P
+        self.a1 = math.pi / 4 * P.piston_diameter**2
+        self.a2 = math.pi / 4 * (P.piston_diameter**2 - P.rod_diameter**2)
+        self.kv1 = P.meter_in_rated_flow / math.sqrt(P.rated_land_pressure_drop)
+        self.kv2 = P.meter_out_rated_flow / math.sqrt(P.rated_land_pressure_drop)
+
+    # --- pieces, each returning (value, derivatives) ------------------------------
+    def _rsqrt(self, dp: float) -> tuple[float, float]:
+        """Regularised signed square root and its slope."""
+        t = self.params.orifice_transition_pressure
+        if abs(dp) >= t:
+            s = math.sqrt(abs(dp))
+            return _sign(dp) * s, 0.5 / s
+        r = dp / t
+        st = math.sqrt(t)
+        return st * (1.25 * r - 0.25 * r**3), st * (1.25 - 0.75 * r * r) / t
+
+    def _orifice(self, spool: float, p: float, kv: float) -> tuple[float, float, float]:
+        """Valve flow into a chamber, eqs. (1)-(3): (q, dq/dspool, dq/dp)."""
+        P = self.params
+        o = min(max(spool, -1.0), 1.0)
+        inside = 1.0 if -1.0 < spool < 1.0 else 0.0
+        sup = (o + abs(o)) / 2
+        tank = (o - abs(o)) / 2
+        s_sup, ds_sup = self._rsqrt(P.supply_pressure - p)
+        s_tank, ds_tank = self._rsqrt(p - P.tank_pressure)
+        sg = _sign(o)
+        q = kv * (sup * s_sup + tank * s_tank)
+        q += P.valve_null_pressure_coefficient * (
+            (P.supply_pressure - p) - (p - P.tank_pressure)) / 2
+        dq_ds = inside * kv * ((1 + sg) / 2 * s_sup + (1 - sg) / 2 * s_tank)
+        dq_dp = kv * (-sup * ds_sup + tank * ds_tank) - P.valve_null_pressure_coefficient
+        return q, dq_ds, dq_dp
+
+    def _limit_flow(self, p: float) -> tuple[float, float]:
+        """Anti-cavitation and relief inflow and its slope."""
+        P = self.params
+        w, g = P.pressure_limit_width, P.pressure_limit_conductance
+        lo = (P.cavitation_pressure - p) / w
+        hi = (p - P.relief_pressure) / w
+        return g * w * (_softplus(lo) - _softplus(hi)), -g * (_logistic(lo) + _logistic(hi))
+
+    def _friction(self, v: float) -> tuple[float, float]:
+        P = self.params
+        th = math.tanh(v / P.friction_smoothing_velocity)
+        e = math.exp(-((v / P.stribeck_velocity) ** 2))
+        c = P.coulomb_friction + P.stribeck_excess * e
+        f = P.viscous_friction * v + c * th
+        df = (P.viscous_friction
+              + P.stribeck_excess * e * (-2 * v / P.stribeck_velocity**2) * th
+              + c * (1 - th * th) / P.friction_smoothing_velocity)
+        return f, df
+
+    def _end_stop(self, x: float, v: float) -> tuple[float, float, float]:
+        P = self.params
+        w = P.end_stop_width
+        below = -x / w
+        beyond = (x - P.stroke) / w
+        tb, ty = math.tanh(below / 2), math.tanh(beyond / 2)
+        engaged = (1 + tb) / 2 + (1 + ty) / 2
+        f = P.end_stop_stiffness * w * (_softplus(below) - _softplus(beyond))
+        f -= P.end_stop_damping * v * engaged
+        dengaged = (1 - tb * tb) / 4 * (-1 / w) + (1 - ty * ty) / 4 * (1 / w)
+        dfdx = (-P.end_stop_stiffness * (_logistic(below) + _logistic(beyond))
+                - P.end_stop_damping * v * dengaged)
+        return f, dfdx, -P.end_stop_damping * engaged
+
+    def _spool(self, xv: float, vv: float, u: float, gain: float, wn: float,
+               zeta: float) -> tuple[float, float, float]:
+        """Servo valve spool acceleration, eqs. (17)-(18): (a, da/dxv, da/dvv)."""
+        w2 = wn * wn
+        k = self.params.spool_stop_frequency_ratio * w2
+        width = 2e-4
+        hi, lo = (xv - 1) / width, (-1 - xv) / width
+        stop = k * width * (_softplus(hi) - _softplus(lo))
+        sat = min(max(u, -1.0), 1.0)
+        a = w2 * (gain * sat - xv) - 2 * zeta * wn * vv - stop
+        return a, -w2 - k * (_logistic(hi) + _logistic(lo)), -2 * zeta * wn
+
+    # --- the model ----------------------------------------------------------------
+    def rhs_and_jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """State derivative and its Jacobian d xdot / d x (8 x 8)."""
+        P = self.params
+        xl, v, p1, p2, xv1, vv1, xv2, vv2 = (float(s) for s in x)
+        u1, u2, fl, d1, d2, d3 = (float(s) for s in u)
+        a1, a2, be, ci = self.a1, self.a2, P.bulk_modulus, P.cross_port_leakage
+        vol1 = P.dead_volume_cap + a1 * xl
+        vol2 = P.dead_volume_rod + a2 * (P.stroke - xl)
+        q1, dq1_ds, dq1_dp = self._orifice(xv1, p1, self.kv1)  # eqs. (1), (3)
+        q2, dq2_ds, dq2_dp = self._orifice(xv2, p2, self.kv2)  # eqs. (2), (3)
+        ql1, dql1 = self._limit_flow(p1)
+        ql2, dql2 = self._limit_flow(p2)
+        n1 = q1 + ql1 - ci * (p1 - p2) - a1 * v
+        n2 = q2 + ql2 + ci * (p1 - p2) + a2 * v
+        dp1 = n1 * be / vol1 + d1  # eq. (19)
+        dp2 = n2 * be / vol2 + d2  # eq. (20), with A2 (README)
+        fr, dfr = self._friction(v)
+        fs, dfs_dx, dfs_dv = self._end_stop(xl, v)
+        m = P.moving_mass
+        acc = (p1 * a1 - p2 * a2 - fr - fl + fs + d3) / m  # eq. (21)
+        av1, dav1_dx, dav1_dv = self._spool(
+            xv1, vv1, u1, P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
+            P.meter_in_valve_damping)  # eq. (17)
+        av2, dav2_dx, dav2_dv = self._spool(
+            xv2, vv2, u2, P.meter_out_valve_gain, P.meter_out_valve_natural_frequency,
+            P.meter_out_valve_damping)  # eq. (18)
+        f = np.array([v, acc, dp1, dp2, vv1, av1, vv2, av2])
+        J = np.zeros((8, 8))
+        J[0, 1] = 1.0
+        J[1, 0] = dfs_dx / m
+        J[1, 1] = (dfs_dv - dfr) / m
+        J[1, 2] = a1 / m
+        J[1, 3] = -a2 / m
+        J[2, 0] = -n1 * be / vol1**2 * a1
+        J[2, 1] = -a1 * be / vol1
+        J[2, 2] = (dq1_dp + dql1 - ci) * be / vol1
+        J[2, 3] = ci * be / vol1
+        J[2, 4] = dq1_ds * be / vol1
+        J[3, 0] = n2 * be / vol2**2 * a2
+        J[3, 1] = a2 * be / vol2
+        J[3, 2] = ci * be / vol2
+        J[3, 3] = (dq2_dp + dql2 - ci) * be / vol2
+        J[3, 6] = dq2_ds * be / vol2
+        J[4, 5] = 1.0
+        J[5, 4], J[5, 5] = dav1_dx, dav1_dv
+        J[6, 7] = 1.0
+        J[7, 6], J[7, 7] = dav2_dx, dav2_dv
+        return f, J
+
+    def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """State derivative xdot = f(x, u)."""
+        return self.rhs_and_jacobian(x, u)[0]
+
+    def jacobian(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Jacobian d xdot / d x."""
+        return self.rhs_and_jacobian(x, u)[1]
+
+    def measure(self, x: np.ndarray) -> np.ndarray:
+        """Outputs y = (x_L, p1, p2)."""
+        return np.array([x[0], x[2], x[3]])
+
+    def held_input_functions(
+        self, u: np.ndarray
+    ) -> tuple[Callable[[float, np.ndarray], np.ndarray],
+               Callable[[float, np.ndarray], np.ndarray]]:
+        """``fun(t, x)`` and ``jac(t, x)`` for ``solve_ivp`` with the input held at ``u``."""
+        u = np.array(u, dtype=float)
+        return (lambda t, x: self.rhs(x, u)), (lambda t, x: self.jacobian(x, u))

@@ -1,0 +1,91 @@
+"""The benchmark script and its plain numpy baselines (analysis/benchmark.py,
+analysis/_baseline_numpy.py).
+
+No timing is asserted here (machines are noisy); the only performance assertion is the
+deterministic instruction count of the generated controller step.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "analysis"))
+
+import benchmark  # noqa: E402
+from _baseline_numpy import NumpyPlant  # noqa: E402
+
+from smehs_sym.model import plant  # noqa: E402
+from smehs_sym.params import PAPER_RIG  # noqa: E402
+
+RATE_SCALE = np.array([0.3, 100.0, 1e9, 1e9, 700.0, 5e5, 700.0, 5e5])
+STATE_SCALE = np.array([0.28, 0.3, 2.1e7, 2.1e7, 1.0, 700.0, 1.0, 700.0])
+
+
+def _casadi_jacobian() -> ca.Function:
+    x = ca.SX.sym("x", 8)
+    u = ca.SX.sym("u", 6)
+    p = ca.SX.sym("p", len(PAPER_RIG.to_vector()))
+    return ca.Function("J", [x, u, p], [ca.jacobian(plant().ode(x, u, p), x)])
+
+
+def test_numpy_plant_equals_the_casadi_model_everywhere_including_the_limits():
+    # Friction and cross-port leakage switched on so that every term is exercised.
+    params = PAPER_RIG.replace(coulomb_friction=300.0, stribeck_excess=90.0,
+                               cross_port_leakage=1e-13)
+    npl, pv, J = NumpyPlant(params), params.to_vector(), _casadi_jacobian()
+    rng = np.random.default_rng(7)
+    lo = np.array([-1e-3, -0.5, -0.5e6, -0.5e6, -1.2, -300, -1.2, -300])
+    hi = np.array([0.281, 0.5, 24e6, 24e6, 1.2, 300, 1.2, 300])
+    for k in range(400):
+        x = rng.uniform(lo, hi)
+        if k % 4 == 0:  # inside the laminar band of the meter-in supply land
+            x[2] = params.supply_pressure + rng.uniform(-2e5, 2e5)
+        if k % 4 == 1:  # near the stroke ends and the cavitation floor
+            x[0] = rng.choice([rng.uniform(-2e-4, 2e-4), params.stroke + rng.uniform(-2e-4, 2e-4)])
+            x[3] = rng.uniform(-0.2e6, 0.0)
+        u = np.array([*rng.uniform(-1.5, 1.5, 2), rng.uniform(-6e4, 6e4),
+                      *rng.uniform(-1e6, 1e6, 2), rng.uniform(-1e3, 1e3)])
+        f, Jn = npl.rhs_and_jacobian(x, u)
+        want_f = np.array(plant().ode(x, u, pv)).ravel()
+        want_J = np.array(J(x, u, pv))
+        np.testing.assert_allclose(f / RATE_SCALE, want_f / RATE_SCALE, rtol=0, atol=1e-11)
+        jac_scale = RATE_SCALE[:, None] / STATE_SCALE[None, :]
+        np.testing.assert_allclose(Jn / jac_scale, want_J / jac_scale, rtol=0, atol=1e-9)
+
+
+def test_numpy_plant_measures_position_and_pressures():
+    x = np.arange(8.0)
+    np.testing.assert_array_equal(NumpyPlant(PAPER_RIG).measure(x),
+                                  np.array(plant().measure(x)).ravel())
+
+
+def test_check_close_rejects_a_mismatch_and_nan():
+    benchmark.check_close("same", np.ones(3), np.ones(3) * (1 + 1e-9), 1.0, 1e-6)
+    with pytest.raises(benchmark.BaselineMismatchError, match="differ by"):
+        benchmark.check_close("off", np.ones(3), np.ones(3) * 1.1, 1.0, 1e-6)
+    with pytest.raises(benchmark.BaselineMismatchError, match="non-finite"):
+        benchmark.check_close("nan", np.array([np.nan]), np.array([1.0]), 1.0, 1e-6)
+
+
+def test_time_repeated_reports_medians_of_all_repeats():
+    calls = []
+    t = benchmark.time_repeated(lambda: calls.append(1), repeats=3, warmup=2)
+    assert len(calls) == 5 and len(t.samples) == 3
+    assert t.spread[0] <= t.median <= t.spread[1]
+    with pytest.raises(ValueError, match="repeats"):
+        benchmark.time_repeated(lambda: None, repeats=0)
+
+
+def test_speedup_figure_ratio_and_target():
+    fast = benchmark.Timing((1.0, 2.0, 3.0))
+    slow = benchmark.Timing((100.0, 120.0, 140.0))
+    f = benchmark.speedup_figure("k", "t", fast, slow, "b", 50.0)
+    assert f.ratio == pytest.approx(60.0) and f.met is True
+    f = benchmark.speedup_figure("k", "t", fast, slow, "b", 100.0)
+    assert f.met is False
