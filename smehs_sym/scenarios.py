@@ -1,0 +1,394 @@
+"""Scenario data of closed-loop simulations: reference signals and load steps.
+
+A :class:`Scenario` says what happens during a run, as data: its duration, the
+reference signals the controller receives (by reference name, e.g. ``x_d``, ``p2_set``),
+the load force as a piecewise-constant function of time, and the pressure p2 the run
+starts from. Nothing in here integrates anything; :mod:`smehs_sym.simulate` samples a
+scenario on its grid ``t_k = k·Ts`` and holds the load over each sample interval.
+
+Validation (:meth:`Scenario.validate`) runs before every simulation and raises
+:class:`ValueError` naming the field, the value and its unit: negative or
+non-increasing times, a position reference outside the stroke, a pressure reference
+outside [p_0, p_s), a load step or duration off the sample grid.
+
+The two experiments of the paper (§5.2, §5.3) are :func:`tracking_scenario` and
+:func:`damping_scenario`; the paper does not give its reference signals (Figs. 9, 14),
+so the ones chosen here are stated in the functions' docstrings and the README.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from smehs_sym.params import RigParameters
+
+# Relative tolerance with which event times must sit on the sample grid.
+_GRID_TOLERANCE = 1e-9
+
+
+def _finite(owner: str, name: str, value: float, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+        raise ValueError(f"{owner}: {name} must be a real number in {unit}, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{owner}: {name} = {value!r} {unit} is not finite")
+    return value
+
+
+def _times(owner: str, times: tuple[float, ...]) -> tuple[float, ...]:
+    out = tuple(_finite(owner, f"times[{k}]", t, "s") for k, t in enumerate(times))
+    for k, t in enumerate(out):
+        if t < 0.0:
+            raise ValueError(f"{owner}: times[{k}] = {t!r} s is negative")
+        if k and t <= out[k - 1]:
+            raise ValueError(
+                f"{owner}: times must increase strictly, but times[{k}] = {t!r} s follows "
+                f"times[{k - 1}] = {out[k - 1]!r} s"
+            )
+    return out
+
+
+@dataclass(frozen=True)
+class Constant:
+    """A constant signal."""
+
+    value: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "value", _finite("Constant", "value", self.value, "SI"))
+
+    def evaluate(self, t: np.ndarray) -> np.ndarray:
+        """Values at times ``t`` (s)."""
+        return np.full(np.shape(t), self.value)
+
+    def range(self, duration: float) -> tuple[float, float]:
+        """Smallest and largest value on [0, duration]."""
+        return self.value, self.value
+
+    def event_times(self) -> tuple[float, ...]:
+        """Times at which the signal jumps (none)."""
+        return ()
+
+
+@dataclass(frozen=True)
+class PiecewiseLinear:
+    """Linear interpolation between breakpoints, constant before the first and after
+    the last (a ramp/slope reference)."""
+
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        times = _times("PiecewiseLinear", tuple(self.times))
+        values = tuple(
+            _finite("PiecewiseLinear", f"values[{k}]", v, "SI")
+            for k, v in enumerate(self.values)
+        )
+        if not times or len(times) != len(values):
+            raise ValueError(
+                f"PiecewiseLinear: needs equally many (≥ 1) times and values, got "
+                f"{len(times)} times and {len(values)} values"
+            )
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+
+    def evaluate(self, t: np.ndarray) -> np.ndarray:
+        """Values at times ``t`` (s)."""
+        return np.interp(t, self.times, self.values)
+
+    def range(self, duration: float) -> tuple[float, float]:
+        """Smallest and largest value on [0, duration]."""
+        pts = [t for t in self.times if t <= duration] + [0.0, duration]
+        v = self.evaluate(np.array(pts))
+        return float(v.min()), float(v.max())
+
+    def event_times(self) -> tuple[float, ...]:
+        """Times at which the signal jumps (none: it is continuous)."""
+        return ()
+
+
+@dataclass(frozen=True)
+class CosineSweep:
+    """``offset − amplitude·cos(2π·frequency·(t − start))`` for t ≥ start, else
+    ``offset − amplitude``: starts at rest (zero slope), so a run can begin at a
+    standstill operating point without a start-up transient."""
+
+    offset: float
+    amplitude: float
+    frequency: float
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, unit in (("offset", "SI"), ("amplitude", "SI"), ("frequency", "Hz"),
+                           ("start", "s")):
+            object.__setattr__(self, name, _finite("CosineSweep", name,
+                                                   getattr(self, name), unit))
+        if self.frequency <= 0.0:
+            raise ValueError(f"CosineSweep: frequency = {self.frequency!r} Hz must be positive")
+        if self.start < 0.0:
+            raise ValueError(f"CosineSweep: start = {self.start!r} s is negative")
+
+    def evaluate(self, t: np.ndarray) -> np.ndarray:
+        """Values at times ``t`` (s)."""
+        phase = 2 * np.pi * self.frequency * np.maximum(np.asarray(t, float) - self.start, 0)
+        return self.offset - self.amplitude * np.cos(phase)
+
+    def range(self, duration: float) -> tuple[float, float]:
+        """Smallest and largest value on [0, duration] (bounded by offset ± amplitude)."""
+        t = np.linspace(0.0, duration, 20001)
+        v = self.evaluate(t)
+        lo, hi = self.offset - abs(self.amplitude), self.offset + abs(self.amplitude)
+        return float(max(lo, v.min())), float(min(hi, v.max()))
+
+    def event_times(self) -> tuple[float, ...]:
+        """Times at which the signal jumps (none)."""
+        return ()
+
+
+@dataclass(frozen=True)
+class PiecewiseConstant:
+    """``values[i]`` on ``[times[i], times[i+1])``; ``times[0]`` must be 0 (load steps)."""
+
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        times = _times("PiecewiseConstant", tuple(self.times))
+        values = tuple(
+            _finite("PiecewiseConstant", f"values[{k}]", v, "SI")
+            for k, v in enumerate(self.values)
+        )
+        if not times or len(times) != len(values):
+            raise ValueError(
+                f"PiecewiseConstant: needs equally many (≥ 1) times and values, got "
+                f"{len(times)} times and {len(values)} values"
+            )
+        if times[0] != 0.0:
+            raise ValueError(
+                f"PiecewiseConstant: times[0] = {times[0]!r} s must be 0 (the value at the "
+                "start of the run)"
+            )
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+
+    def evaluate(self, t: np.ndarray) -> np.ndarray:
+        """Values at times ``t`` (s); right-continuous at the steps."""
+        idx = np.searchsorted(self.times, np.asarray(t, float), side="right") - 1
+        return np.asarray(self.values)[np.clip(idx, 0, None)]
+
+    def range(self, duration: float) -> tuple[float, float]:
+        """Smallest and largest value on [0, duration]."""
+        v = [val for t, val in zip(self.times, self.values) if t <= duration]
+        return min(v), max(v)
+
+    def event_times(self) -> tuple[float, ...]:
+        """Times of the steps."""
+        return self.times[1:]
+
+
+Signal = Constant | PiecewiseLinear | CosineSweep | PiecewiseConstant
+
+# Units and physical limits of the reference names the controllers use.
+REFERENCE_UNITS: dict[str, str] = {"x_d": "m", "p2_set": "Pa"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What happens during one closed-loop run (data only).
+
+    Attributes
+    ----------
+    name : str
+        Identifier (used in file names and tables).
+    duration : float
+        Length of the run, s; a whole number of samples.
+    references : Mapping[str, Signal]
+        Reference signals by reference name (``x_d`` in m, ``p2_set`` in Pa, ...).
+    load_force : PiecewiseConstant
+        Load force f_L opposing extension, N, held over each sample interval.
+    initial_p2 : float
+        Rod-side pressure of the standstill operating point the run starts from, Pa.
+    description : str
+        One sentence for tables and plots.
+    """
+
+    name: str
+    duration: float
+    references: Mapping[str, Signal]
+    load_force: PiecewiseConstant
+    initial_p2: float
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        owner = f"scenario {self.name!r}"
+        duration = _finite(owner, "duration", self.duration, "s")
+        if duration <= 0.0:
+            raise ValueError(f"{owner}: duration = {duration!r} s must be positive")
+        object.__setattr__(self, "duration", duration)
+        object.__setattr__(self, "initial_p2",
+                           _finite(owner, "initial_p2", self.initial_p2, "Pa"))
+        if not isinstance(self.load_force, PiecewiseConstant):
+            raise ValueError(f"{owner}: load_force must be a PiecewiseConstant, got "
+                             f"{type(self.load_force).__name__}")
+        refs = dict(self.references)
+        for key, sig in refs.items():
+            if not isinstance(sig, (Constant, PiecewiseLinear, CosineSweep,
+                                    PiecewiseConstant)):
+                raise ValueError(f"{owner}: reference {key!r} is not a signal: {sig!r}")
+        object.__setattr__(self, "references", refs)
+
+    # ------------------------------------------------------------------------------
+    def sample_count(self, sample_time: float) -> int:
+        """Number of samples N = duration / Ts (must be whole)."""
+        n = round(self.duration / sample_time)
+        if n < 1 or abs(n * sample_time - self.duration) > _GRID_TOLERANCE * self.duration:
+            raise ValueError(
+                f"scenario {self.name!r}: duration = {self.duration!r} s is not a whole "
+                f"number of samples of Ts = {sample_time!r} s"
+            )
+        return n
+
+    def validate(self, params: RigParameters, sample_time: float,
+                 reference_names: tuple[str, ...]) -> None:
+        """Raise ValueError unless this scenario can be run on ``params`` at ``sample_time``.
+
+        Checks the sample time, that every reference the controller needs is given and
+        within its physical range (x_d strictly inside the stroke (0, L); p2_set in
+        [p_0, p_s)), that the initial p2 is in [p_0, p_s), that the duration and every
+        load step lie on the sample grid.
+        """
+        owner = f"scenario {self.name!r}"
+        ts = _finite(owner, "sample_time", sample_time, "s")
+        if ts <= 0.0:
+            raise ValueError(f"{owner}: sample_time = {ts!r} s must be positive")
+        if ts > self.duration:
+            raise ValueError(f"{owner}: sample_time = {ts!r} s is longer than the duration "
+                             f"{self.duration!r} s")
+        self.sample_count(ts)
+        for t in self.load_force.event_times():
+            k = round(t / ts)
+            if abs(k * ts - t) > _GRID_TOLERANCE * max(t, ts):
+                raise ValueError(
+                    f"{owner}: load step at {t!r} s is not on the sample grid of "
+                    f"Ts = {ts!r} s (a zero-order hold can only change at samples)"
+                )
+        missing = [n for n in reference_names if n not in self.references]
+        if missing:
+            raise ValueError(f"{owner}: the controller needs references {missing} "
+                             f"(given: {sorted(self.references)})")
+        for name in reference_names:
+            lo, hi = self.references[name].range(self.duration)
+            unit = REFERENCE_UNITS.get(name, "SI")
+            if name == "x_d" and not (0.0 < lo and hi < params.stroke):
+                bad = lo if lo <= 0.0 else hi
+                raise ValueError(
+                    f"{owner}: reference x_d reaches {bad!r} m, outside the stroke "
+                    f"(0, {params.stroke!r}) m"
+                )
+            if name == "p2_set" and not (params.tank_pressure <= lo
+                                         and hi < params.supply_pressure):
+                bad = lo if lo < params.tank_pressure else hi
+                raise ValueError(
+                    f"{owner}: reference p2_set reaches {bad!r} {unit}, outside "
+                    f"[tank_pressure, supply_pressure) = [{params.tank_pressure!r}, "
+                    f"{params.supply_pressure!r}) Pa"
+                )
+        if not params.tank_pressure <= self.initial_p2 < params.supply_pressure:
+            raise ValueError(
+                f"{owner}: initial_p2 = {self.initial_p2!r} Pa is outside [tank_pressure, "
+                f"supply_pressure) = [{params.tank_pressure!r}, {params.supply_pressure!r}) Pa"
+            )
+
+    def sample(self, sample_time: float, reference_names: tuple[str, ...]
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The scenario on the sample grid.
+
+        Returns
+        -------
+        time : np.ndarray
+            ``(N+1,)`` sample instants t_k = k·Ts, s.
+        references : np.ndarray
+            ``(N, n_r)`` reference vector at t_k, columns in ``reference_names`` order.
+        load_force : np.ndarray
+            ``(N,)`` load held over [t_k, t_{k+1}), N.
+        """
+        n = self.sample_count(sample_time)
+        time = np.arange(n + 1) * sample_time
+        tk = time[:-1]
+        refs = np.column_stack(
+            [self.references[name].evaluate(tk) for name in reference_names]
+        ) if reference_names else np.zeros((n, 0))
+        # The load is sampled half a step in: exact on the grid, immune to round-off
+        # of k·Ts against a step time that lies on the grid.
+        load = self.load_force.evaluate(tk + 0.5 * sample_time)
+        return time, refs, load
+
+
+# --- The paper's experiments -----------------------------------------------------------
+
+TRACKING_LOAD = 50e3
+"""Constant load of the tracking experiment (§5.2), N."""
+TRACKING_INITIAL_P2 = 5e4
+"""Rod-side pressure the tracking run starts from (meter-out valve open to tank), Pa."""
+DAMPING_LOAD_STEP_TIME = 1.0
+"""Time of the 50 kN → 0 load step of the damping experiment (§5.3), s."""
+DAMPING_P2_SET = 2.5e6
+"""Meter-out pressure set-point of the damping experiment (§5.3: 25 bar), Pa."""
+
+
+def tracking_scenario(duration: float = 4.0, centre: float = 0.14, amplitude: float = 0.05,
+                      frequency: float = 0.25) -> Scenario:
+    """§5.2 displacement tracking: constant 50 kN, meter-out valve fully open.
+
+    The paper's reference (Fig. 9) is not given. Chosen here: a raised cosine
+    ``x_d = centre − amplitude·cos(2π f t)`` — by default 90 → 190 → 90 mm in one 4 s
+    period (0.25 Hz), peak speed 2π·f·a = 79 mm/s and peak acceleration 0.12 m/s²,
+    inside the stroke (0–280 mm) and well inside the meter-in valve's capacity at
+    50 kN (≈ 0.3 m/s). It starts at rest, so the run begins at a standstill operating
+    point. With the meter-out valve open to tank the rod side sits at tank pressure;
+    the standstill operating point is solved at p2 = 50 kPa (with the valve's null
+    leakage from supply, p2 settles near 23 kPa once the spool is fully open; below
+    about 30 kPa the standstill needs more than full opening, so no operating point
+    exists there). The 27 kPa difference on A2 is a 57 N transient at the start.
+    ``p2_set`` is given (25 bar) for controllers that read it.
+    """
+    return Scenario(
+        name="tracking",
+        duration=duration,
+        references={
+            "x_d": CosineSweep(centre, amplitude, frequency),
+            "p2_set": Constant(DAMPING_P2_SET),
+        },
+        load_force=PiecewiseConstant((0.0,), (TRACKING_LOAD,)),
+        initial_p2=TRACKING_INITIAL_P2,
+        description=(f"tracking: x_d = {centre * 1e3:g} - {amplitude * 1e3:g} cos(2 pi "
+                     f"{frequency:g} Hz t) mm, 50 kN, meter-out valve fully open"),
+    )
+
+
+def damping_scenario(duration: float = 2.0, start: float = 0.10, hold: float = 0.25,
+                     slope: float = 0.02, step_time: float = DAMPING_LOAD_STEP_TIME
+                     ) -> Scenario:
+    """§5.3 active damping: slope reference, p2 regulated to 25 bar, 50 kN → 0 at 1 s.
+
+    The paper's slope (Fig. 14) is not given. Chosen here: hold x_d = 100 mm for
+    0.25 s, then a slope of 20 mm/s (to 135 mm at 2 s); the load steps from 50 kN to 0
+    at t = 1 s, in the middle of the slope.
+    """
+    end = start + slope * max(duration - hold, 0.0)
+    return Scenario(
+        name="damping",
+        duration=duration,
+        references={
+            "x_d": PiecewiseLinear((0.0, hold, duration), (start, start, end)),
+            "p2_set": Constant(DAMPING_P2_SET),
+        },
+        load_force=PiecewiseConstant((0.0, step_time), (TRACKING_LOAD, 0.0)),
+        initial_p2=DAMPING_P2_SET,
+        description=(f"damping: x_d = {start * 1e3:g} mm, slope {slope * 1e3:g} mm/s from "
+                     f"{hold:g} s; p2 set 25 bar; load 50 kN -> 0 at {step_time:g} s"),
+    )

@@ -1,0 +1,618 @@
+"""Sampled-data closed-loop simulation of the SMEHS plant with a discrete controller.
+
+Every sample ``t_k = k·Ts``: the controller reads ``y_k = measure(x_k)`` and the
+scenario's reference ``r_k``, returns the valve commands ``u_k``; the plant is then
+integrated over ``[t_k, t_k+1]`` with ``u_k`` held (zero-order hold) and the load
+``f_L`` of that interval. One CasADi "sample" Function is composed from the
+controller's ``step`` and the plant integrator and ``mapaccum``-ed over the horizon,
+so the whole run is a single CasADi call. Plant integrators:
+
+* ``"cvodes"`` — the ODE form ``plant().ode`` (BDF, Newton, dense QR on 8 states);
+* ``"idas"`` — the DAE form ``plant().dae`` with the valve flows as algebraic
+  variables, started from consistent flows ``plant().valve_flows``;
+* ``"rk4"`` — fixed-step classical Runge–Kutta with ``substeps`` steps per sample on
+  ``plant().ode`` (fast mode for sweeps; optionally compiled to C with gcc).
+
+Both adaptive integrators work on scaled states (positions/0.1 m, pressures/1e7 Pa,
+spools/1, spool rates/100 s⁻¹; flows/1e-3 m³/s) so their absolute tolerance means the
+same on every state. The controller is any Function with the ``step`` signature of
+:class:`~smehs_sym.controllers.base.DiscreteController` (a compiled one from
+``casadi.external`` too); the plant parameters are an input, so the plant can differ
+from the controller's own model of it.
+
+A failure of the integrator (or, in RK4 mode, a non-finite state) raises
+:class:`SimulationError` naming the time, the state and the solver's message, with the
+trajectory up to the last good sample attached as ``.partial``.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import time as _time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.model import INPUTS, OUTPUTS, STATES, plant
+from smehs_sym.operating_point import solve_operating_point
+from smehs_sym.params import PAPER_RIG, RigParameters
+from smehs_sym.scenarios import Scenario
+
+SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4")
+"""Plant integrators of :func:`simulate`."""
+
+STATE_SCALE = np.array([0.1, 0.1, 1e7, 1e7, 1.0, 100.0, 1.0, 100.0])
+"""Typical magnitude of each state (m, m/s, Pa, Pa, 1, 1/s, 1, 1/s); used to scale the
+integrators' states and to compare trajectories."""
+FLOW_SCALE = 1e-3
+"""Typical magnitude of the valve flows (algebraic variables of the DAE), m³/s."""
+
+DEFAULT_RTOL = 1e-8
+DEFAULT_ATOL = 1e-8  # on the scaled states
+DEFAULT_SUBSTEPS = 8
+
+COMMAND_NAMES: tuple[str, ...] = INPUTS.names[:2]
+
+
+class SimulationError(RuntimeError):
+    """The plant integration failed; the trajectory up to the failure is kept.
+
+    Attributes
+    ----------
+    time : float
+        Start of the sample interval that failed, s.
+    sample : int
+        Index k of that interval.
+    state : np.ndarray
+        Plant state at ``time``.
+    solver_message : str
+        What the integrator reported.
+    partial : SimulationResult
+        The trajectory up to ``time`` (``complete`` is False).
+    """
+
+    def __init__(self, message: str, *, time: float, sample: int, state: np.ndarray,
+                 solver_message: str, partial: SimulationResult) -> None:
+        super().__init__(message)
+        self.time = time
+        self.sample = sample
+        self.state = state
+        self.solver_message = solver_message
+        self.partial = partial
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Wall-clock seconds spent building Functions, compiling C, and running."""
+
+    build: float = 0.0
+    compile: float = 0.0
+    run: float = 0.0
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A closed-loop trajectory on the sample grid (SI units, pressures gauge).
+
+    Attributes
+    ----------
+    time : np.ndarray
+        ``(N+1,)`` sample instants, s.
+    states : np.ndarray
+        ``(N+1, 8)`` plant states at the samples, columns ``state_names``.
+    commands : np.ndarray
+        ``(N, 2)`` valve commands (u1, u2) held over [t_k, t_k+1).
+    references : np.ndarray
+        ``(N+1, n_r)`` reference signals at the samples, columns ``reference_names``.
+    load_force : np.ndarray
+        ``(N,)`` load force held over [t_k, t_k+1), N.
+    controller_states : np.ndarray
+        ``(N+1, n_xc)`` controller states, columns ``controller_state_names``.
+    diagnostics : np.ndarray
+        ``(N, n_d)`` controller diagnostics of each step, columns ``diagnostic_names``.
+    controller_name, scenario_name, solver : str
+        What was simulated, and with which plant integrator.
+    sample_time : float
+        Ts, s.
+    plant_params : RigParameters
+        Parameters of the simulated plant (the controller may assume others).
+    controller_parameters : np.ndarray
+        The controller's numeric parameter vector ``pc``.
+    complete : bool
+        False for the partial trajectory attached to a :class:`SimulationError`.
+    timing : Timing
+        Build, compile and run times.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    commands: np.ndarray
+    references: np.ndarray
+    load_force: np.ndarray
+    controller_states: np.ndarray
+    diagnostics: np.ndarray
+    state_names: tuple[str, ...]
+    reference_names: tuple[str, ...]
+    controller_state_names: tuple[str, ...]
+    diagnostic_names: tuple[str, ...]
+    controller_name: str
+    scenario_name: str
+    solver: str
+    sample_time: float
+    plant_params: RigParameters
+    controller_parameters: np.ndarray
+    complete: bool = True
+    timing: Timing = field(default_factory=Timing)
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """``(N+1,)`` tracking error x_L − x_d at the samples, m."""
+        return self.signal("x_L") - self.signal("x_d")
+
+    def signal(self, name: str) -> np.ndarray:
+        """One column by name: a state, ``u1``/``u2``, ``f_L``, a reference or a
+        diagnostic (commands, load and diagnostics have one entry fewer than states)."""
+        if name in self.state_names:
+            return self.states[:, self.state_names.index(name)]
+        if name in COMMAND_NAMES:
+            return self.commands[:, COMMAND_NAMES.index(name)]
+        if name == "f_L":
+            return self.load_force
+        if name in self.reference_names:
+            return self.references[:, self.reference_names.index(name)]
+        if name in self.diagnostic_names:
+            return self.diagnostics[:, self.diagnostic_names.index(name)]
+        if name in self.controller_state_names:
+            return self.controller_states[:, self.controller_state_names.index(name)]
+        raise ValueError(
+            f"unknown signal {name!r}; known: states {self.state_names}, commands "
+            f"{COMMAND_NAMES}, f_L, references {self.reference_names}, diagnostics "
+            f"{self.diagnostic_names}, controller states {self.controller_state_names}"
+        )
+
+    def scaled_states(self) -> np.ndarray:
+        """States divided by :data:`STATE_SCALE` (for comparisons)."""
+        return self.states / STATE_SCALE
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the trajectory as CSV, one row per sample, units in the header.
+
+        Commands, load and diagnostics of row k act over [t_k, t_k+1); they are empty
+        in the last row. The file is written atomically (temp file, then rename).
+        """
+        path = Path(path)
+        units = dict(zip(STATES.names, STATES.units))
+        header = ["time [s]"]
+        header += [f"{n} [{units.get(n, '')}]" for n in self.state_names]
+        header += [f"{n} [1]" for n in COMMAND_NAMES] + ["f_L [N]"]
+        header += [f"{n} [{_reference_unit(n)}]" for n in self.reference_names]
+        header += list(self.diagnostic_names)
+        header += [f"xc.{n}" for n in self.controller_state_names]
+        n = self.commands.shape[0]
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", newline="", encoding="utf-8") as fh:
+                w = csv.writer(fh)
+                w.writerow([f"# {self.controller_name} on {self.scenario_name}, solver "
+                            f"{self.solver}, Ts = {self.sample_time!r} s, complete = "
+                            f"{self.complete}"])
+                w.writerow(header)
+                for k in range(self.time.size):
+                    held = (list(self.commands[k]) + [self.load_force[k]]
+                            if k < n else [""] * 3)
+                    diag = list(self.diagnostics[k]) if k < n else [""] * len(
+                        self.diagnostic_names)
+                    row = ([self.time[k]] + list(self.states[k]) + held
+                           + list(self.references[k]) + diag
+                           + list(self.controller_states[k]))
+                    w.writerow([repr(float(v)) if v != "" else "" for v in row])
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+
+def _reference_unit(name: str) -> str:
+    from smehs_sym.scenarios import REFERENCE_UNITS
+    return REFERENCE_UNITS.get(name, "")
+
+
+# --- Plant integrators over one sample -------------------------------------------------
+
+
+@functools.cache
+def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_RTOL,
+                        atol: float = DEFAULT_ATOL, substeps: int = DEFAULT_SUBSTEPS,
+                        max_num_steps: int = 20000) -> ca.Function:
+    """``plant_step(x, u, p) -> x_next``: the plant over one sample with u held.
+
+    Built once per (solver, Ts, tolerances) and cached. ``rtol``/``atol`` apply to
+    CVODES/IDAS on scaled states; ``substeps`` to RK4.
+    """
+    _check_solver(solver)
+    ts = float(sample_time)
+    f = plant()
+    x = ca.MX.sym("x", len(STATES))
+    u = ca.MX.sym("u", len(INPUTS))
+    p = ca.MX.sym("p", len(f.parameter_names))
+    scale = ca.DM(STATE_SCALE)
+    if solver == "rk4":
+        if not isinstance(substeps, int) or substeps < 1:
+            raise ValueError(f"substeps = {substeps!r} must be a positive integer")
+        h = ts / substeps
+        xs = ca.SX.sym("x", len(STATES))
+        us = ca.SX.sym("u", len(INPUTS))
+        ps = ca.SX.sym("p", len(f.parameter_names))
+        k1 = f.ode(xs, us, ps)
+        k2 = f.ode(xs + h / 2 * k1, us, ps)
+        k3 = f.ode(xs + h / 2 * k2, us, ps)
+        k4 = f.ode(xs + h * k3, us, ps)
+        rk4 = ca.Function("plant_rk4_substep", [xs, us, ps],
+                          [xs + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+        xn = x
+        for _ in range(substeps):
+            xn = rk4(xn, u, p)
+        return ca.Function("plant_step", [x, u, p], [xn], ["x", "u", "p"], ["x_next"])
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps,
+            "disable_internal_warnings": True}
+    xs = ca.SX.sym("xs", len(STATES))
+    us = ca.SX.sym("u", len(INPUTS))
+    ps = ca.SX.sym("p", len(f.parameter_names))
+    x_un = xs * scale
+    if solver == "cvodes":
+        dae = {"x": xs, "p": ca.vertcat(us, ps), "ode": f.ode(x_un, us, ps) / scale}
+        integ = ca.integrator("plant_cvodes", "cvodes", dae, 0.0, ts, opts)
+        xf = integ(x0=x / scale, p=ca.vertcat(u, p))["xf"]
+    else:
+        zs = ca.SX.sym("zs", len(f.algebraic))
+        ode, alg = f.dae(x_un, zs * FLOW_SCALE, us, ps)
+        dae = {"x": xs, "z": zs, "p": ca.vertcat(us, ps), "ode": ode / scale,
+               "alg": alg / FLOW_SCALE}
+        integ = ca.integrator("plant_idas", "idas", dae, 0.0, ts, opts)
+        q1, q2 = f.valve_flows(x, u, p)
+        xf = integ(x0=x / scale, z0=ca.vertcat(q1, q2) / FLOW_SCALE,
+                   p=ca.vertcat(u, p))["xf"]
+    return ca.Function("plant_step", [x, u, p], [xf * scale], ["x", "u", "p"], ["x_next"])
+
+
+def _check_solver(solver: str) -> None:
+    if solver not in SOLVERS:
+        raise ValueError(f"solver = {solver!r} is not one of {SOLVERS}")
+
+
+def closed_loop_sample_function(step: ca.Function, plant_step: ca.Function) -> ca.Function:
+    """``sample(x, xc, r, f_L, pc, p) -> (x_next, xc_next, u, diag)``: one sample.
+
+    ``y = measure(x)``; ``(u, xc_next, diag) = step(xc, y, r, pc)``; the plant with
+    inputs (u1, u2, f_L, 0, 0, 0) is integrated over one sample by ``plant_step``.
+    """
+    _check_step_signature(step)
+    nxc, nr, npc = (step.size1_in(k) for k in range(4) if k != 1)
+    x = ca.MX.sym("x", len(STATES))
+    xc = ca.MX.sym("xc", nxc)
+    r = ca.MX.sym("r", nr)
+    f_load = ca.MX.sym("f_L")
+    pc = ca.MX.sym("pc", npc)
+    p = ca.MX.sym("p", len(plant().parameter_names))
+    y = plant().measure(x)
+    u, xc_next, diag = step(xc, y, r, pc)
+    inputs = ca.vertcat(u, f_load, ca.MX.zeros(len(INPUTS) - 3))
+    x_next = plant_step(x, inputs, p)
+    return ca.Function("closed_loop_sample", [x, xc, r, f_load, pc, p],
+                       [x_next, xc_next, u, diag],
+                       ["x", "xc", "r", "f_L", "pc", "p"], ["x_next", "xc_next", "u", "diag"])
+
+
+def _check_step_signature(step: ca.Function) -> None:
+    if step.n_in() != 4 or step.n_out() != 3:
+        raise ValueError(
+            f"controller step {step.name()!r} must be step(xc, y, r, pc) -> (u, xc_next, "
+            f"diag); it has {step.n_in()} inputs and {step.n_out()} outputs"
+        )
+    if step.size1_in(1) != len(OUTPUTS) or step.size_out(0) != (2, 1):
+        raise ValueError(
+            f"controller step {step.name()!r}: y must be {len(OUTPUTS)}x1 and u 2x1, got "
+            f"y {step.size_in(1)} and u {step.size_out(0)}"
+        )
+    if step.size_out(1) != step.size_in(0):
+        raise ValueError(
+            f"controller step {step.name()!r}: xc_next {step.size_out(1)} differs from "
+            f"xc {step.size_in(0)}"
+        )
+
+
+# --- Horizon Functions, cached -------------------------------------------------------
+
+_HORIZON_CACHE: OrderedDict[tuple, tuple[ca.Function, ca.Function, float]] = OrderedDict()
+_HORIZON_CACHE_SIZE = 32
+
+
+def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: int,
+                       rtol: float, atol: float, substeps: int, compiled: bool
+                       ) -> tuple[ca.Function, ca.Function, float, float]:
+    """(sample Function, horizon Function, build s, compile s), cached per controller."""
+    key = (id(step), solver, float(sample_time), n, rtol, atol, substeps, compiled)
+    hit = _HORIZON_CACHE.get(key)
+    if hit is not None and hit[0] is step:
+        _HORIZON_CACHE.move_to_end(key)
+        _, sample, horizon = hit[:3]
+        return sample, horizon, 0.0, 0.0
+    t0 = _time.perf_counter()
+    sample = closed_loop_sample_function(
+        step, plant_step_function(solver, sample_time, rtol, atol, substeps))
+    horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
+    build = _time.perf_counter() - t0
+    compile_s = 0.0
+    if compiled:
+        if solver != "rk4":
+            raise ValueError(f"compiled = True is only available for solver 'rk4', "
+                             f"not {solver!r}")
+        horizon, compile_s = compile_function(horizon)
+    _HORIZON_CACHE[key] = (step, sample, horizon)
+    while len(_HORIZON_CACHE) > _HORIZON_CACHE_SIZE:
+        _HORIZON_CACHE.popitem(last=False)
+    return sample, horizon, build, compile_s
+
+
+def cache_directory() -> Path:
+    """Where compiled Functions are cached: ``$SMEHS_SYM_CACHE`` or
+    ``<tmp>/smehs_sym_cache``."""
+    d = Path(os.environ.get("SMEHS_SYM_CACHE",
+                            Path(tempfile.gettempdir()) / "smehs_sym_cache"))
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def compile_function(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)
+                     ) -> tuple[ca.Function, float]:
+    """Generate C for ``fun``, compile it with gcc into a shared library and load it.
+
+    The library is cached under :func:`cache_directory` by a hash of the C code and the
+    flags, so an identical Function is compiled only once. Returns the loaded Function
+    (``casadi.external``) and the seconds spent compiling (0 on a cache hit).
+    """
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise RuntimeError("compiled simulation needs a C compiler (gcc or cc) on PATH")
+    with tempfile.TemporaryDirectory() as tmp:
+        cname = f"{fun.name()}.c"
+        cg = ca.CodeGenerator(cname, {"with_header": False})
+        cg.add(fun)
+        cg.generate(tmp + os.sep)
+        code = Path(tmp, cname).read_text(encoding="utf-8")
+        digest = hashlib.sha256((code + " ".join(flags)).encode()).hexdigest()[:20]
+        lib = cache_directory() / f"{fun.name()}_{digest}.so"
+        elapsed = 0.0
+        if not lib.exists():
+            t0 = _time.perf_counter()
+            out = Path(tmp, "lib.so")
+            proc = subprocess.run(
+                [compiler, *flags, "-shared", "-fPIC", "-o", str(out), str(Path(tmp, cname)),
+                 "-lm"], capture_output=True, text=True, check=False)
+            if proc.returncode != 0:
+                raise RuntimeError(f"compiling {fun.name()} failed:\n{proc.stderr[-2000:]}")
+            os.replace(out, lib)  # atomic: a concurrent reader never sees half a file
+            elapsed = _time.perf_counter() - t0
+    return ca.external(fun.name(), str(lib)), elapsed
+
+
+# --- Checks before simulating ------------------------------------------------------
+
+
+def controller_update_spectral_radius(controller: DiscreteController, xc: np.ndarray,
+                                      y: np.ndarray, r: np.ndarray) -> tuple[float, str]:
+    """Spectral radius of ∂xc_next/∂xc with y and r frozen, by central differences.
+
+    With the measurement frozen the controller's own dynamics (tracking
+    differentiator, disturbance observer, filters) must not grow: a radius above one
+    means Ts is too long for their gains (e.g. an Euler-discretised observer with
+    η·Ts > 2). Returns the radius and the name of the state that dominates the
+    offending eigenvector. Works for any Function (no derivatives needed).
+    """
+    xc = np.asarray(xc, float).ravel()
+    n = xc.size
+    if n == 0:
+        return 0.0, ""
+    pc = controller.parameters
+    jac = np.zeros((n, n))
+    for j in range(n):
+        d = 1e-6 * max(abs(xc[j]), 1.0)
+        xp, xm = xc.copy(), xc.copy()
+        xp[j] += d
+        xm[j] -= d
+        fp = np.array(controller.step(xp, y, r, pc)[1]).ravel()
+        fm = np.array(controller.step(xm, y, r, pc)[1]).ravel()
+        jac[:, j] = (fp - fm) / (2 * d)
+    if not np.all(np.isfinite(jac)):
+        return math.inf, controller.state_names[int(np.argmax(~np.isfinite(jac).all(0)))]
+    eigval, eigvec = np.linalg.eig(jac)
+    k = int(np.argmax(np.abs(eigval)))
+    names = controller.state_names or tuple(f"xc[{i}]" for i in range(n))
+    return float(abs(eigval[k])), names[int(np.argmax(np.abs(eigvec[:, k])))]
+
+
+@dataclass(frozen=True)
+class InitialCondition:
+    """Where a run starts: a standstill operating point and the controller's init."""
+
+    state: np.ndarray
+    controller_state: np.ndarray
+
+
+def initial_condition(controller: DiscreteController, scenario: Scenario,
+                      plant_params: RigParameters, reference0: np.ndarray,
+                      load0: float) -> InitialCondition:
+    """Standstill operating point at x_d(0) with the scenario's load and initial p2."""
+    if "x_d" not in scenario.references:
+        raise ValueError(f"scenario {scenario.name!r} has no reference 'x_d' to start from")
+    x_d0 = float(scenario.references["x_d"].evaluate(np.array(0.0)))
+    op = solve_operating_point(x_d0, 0.0, load0, scenario.initial_p2, plant_params)
+    y0 = np.array(plant().measure(op.state)).ravel()
+    xc0 = np.array(controller.init(y0, reference0, controller.parameters)).ravel()
+    return InitialCondition(state=op.state.copy(), controller_state=xc0)
+
+
+# --- The simulation ------------------------------------------------------------------
+
+
+def simulate(controller: DiscreteController, scenario: Scenario,
+             plant_params: RigParameters = PAPER_RIG, *, solver: str = "cvodes",
+             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+             substeps: int = DEFAULT_SUBSTEPS, compiled: bool = False,
+             step: ca.Function | None = None) -> SimulationResult:
+    """Simulate ``controller`` on the plant with ``plant_params`` through ``scenario``.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        Gives Ts, the parameter vector, names, ``init`` and (unless ``step`` is given)
+        the ``step`` Function.
+    scenario : Scenario
+        References, load and duration; validated before anything is simulated.
+    plant_params : RigParameters
+        The simulated plant (the controller keeps its own nominal model in ``pc``).
+    solver : {"cvodes", "idas", "rk4"}
+        Plant integrator between samples.
+    rtol, atol : float
+        CVODES/IDAS tolerances (atol on scaled states).
+    substeps : int
+        RK4 steps per sample.
+    compiled : bool
+        RK4 only: generate C for the whole horizon, compile with gcc (cached), run it.
+    step : ca.Function, optional
+        Another Function with the ``step`` signature to use instead of
+        ``controller.step`` (e.g. the generated C controller via ``casadi.external``).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Bad scenario, Ts, solver, an impossible initial operating point, or a Ts for
+        which the controller's own update is unstable — before anything is simulated.
+    SimulationError
+        The integrator failed or the state became non-finite; ``.partial`` holds the
+        trajectory up to there.
+    """
+    _check_solver(solver)
+    ts = controller.sample_time
+    scenario.validate(plant_params, ts, controller.reference_names)
+    step = controller.step if step is None else step
+    _check_step_signature(step)
+    time, refs_k, load = scenario.sample(ts, controller.reference_names)
+    refs_all = np.vstack([refs_k, np.column_stack(
+        [scenario.references[n].evaluate(time[-1:]) for n in controller.reference_names]
+    ) if controller.reference_names else np.zeros((1, 0))])
+    ic = initial_condition(controller, scenario, plant_params, refs_k[0], float(load[0]))
+    y0 = np.array(plant().measure(ic.state)).ravel()
+    radius, worst = controller_update_spectral_radius(controller, ic.controller_state, y0,
+                                                      refs_k[0])
+    if radius > 1.0 + 1e-6:
+        raise ValueError(
+            f"{controller.name}: sample_time = {ts!r} s makes the controller's own update "
+            f"unstable (spectral radius {radius:.4g} > 1 of d xc_next / d xc with the "
+            f"measurement frozen, dominated by state {worst!r}); shorten Ts or lower that "
+            "observer/differentiator gain"
+        )
+    n = time.size - 1
+    sample, horizon, build, compile_s = _horizon_functions(
+        step, solver, ts, n, rtol, atol, substeps, compiled)
+    pc, pv = controller.parameters, plant_params.to_vector()
+    meta = dict(
+        state_names=STATES.names, reference_names=controller.reference_names,
+        controller_state_names=controller.state_names,
+        diagnostic_names=controller.diagnostic_names, controller_name=controller.name,
+        scenario_name=scenario.name, solver=solver, sample_time=ts,
+        plant_params=plant_params, controller_parameters=pc,
+    )
+    t0 = _time.perf_counter()
+    try:
+        xs, xcs, us, ds = horizon(ic.state, ic.controller_state, refs_k.T, load[None, :],
+                                  pc, pv)
+        failed = None
+    except RuntimeError as exc:
+        failed = exc
+    run = _time.perf_counter() - t0
+    if failed is None:
+        states = np.vstack([ic.state, np.array(xs).T])
+        xc_all = np.vstack([ic.controller_state, np.array(xcs).T])
+        cmds = np.array(us).T
+        diags = np.array(ds).T.reshape(n, -1)
+        bad = ~np.all(np.isfinite(states), axis=1)
+        if not bad.any():
+            return SimulationResult(
+                time=time, states=states, commands=cmds, references=refs_all,
+                load_force=load, controller_states=xc_all, diagnostics=diags,
+                timing=Timing(build, compile_s, run), **meta)
+        k = int(np.argmax(bad)) - 1  # interval that produced the first bad state
+        message = (f"non-finite plant state after the step (the fixed-step integrator "
+                   f"diverged; try more substeps than {substeps})" if solver == "rk4"
+                   else "non-finite plant state after the step")
+        partial = _partial(time, states, xc_all, cmds, diags, refs_all, load, k, meta)
+        raise _error(solver, time[k], k, states[k], message, partial)
+    # Locate the failure sample by sample with the same sample Function.
+    x, xc = ic.state.copy(), ic.controller_state.copy()
+    st, xcl, cm, dg = [x], [xc], [], []
+    for k in range(n):
+        try:
+            xn, xcn, u, d = sample(x, xc, refs_k[k], load[k], pc, pv)
+        except RuntimeError as exc:
+            partial = _partial(time, np.array(st), np.array(xcl),
+                               np.array(cm).reshape(-1, 2), np.array(dg).reshape(k, -1),
+                               refs_all, load, k, meta)
+            raise _error(solver, time[k], k, x, _short(str(exc)), partial) from exc
+        x, xc = np.array(xn).ravel(), np.array(xcn).ravel()
+        st.append(x)
+        xcl.append(xc)
+        cm.append(np.array(u).ravel())
+        dg.append(np.array(d).ravel())
+    raise RuntimeError(  # the horizon call failed but every single sample succeeded
+        f"the closed-loop horizon call failed but no single sample did: {failed}")
+
+
+def _short(message: str) -> str:
+    """The integrator's own words from a CasADi error chain (last line)."""
+    lines = [ln.strip() for ln in message.strip().splitlines() if ln.strip()]
+    return lines[-1] if lines else message
+
+
+def _partial(time, states, xc_all, cmds, diags, refs_all, load, k, meta) -> SimulationResult:
+    """Trajectory up to sample k (states 0..k, held signals 0..k-1)."""
+    return SimulationResult(
+        time=time[: k + 1], states=states[: k + 1], commands=cmds[:k],
+        references=refs_all[: k + 1], load_force=load[:k],
+        controller_states=xc_all[: k + 1], diagnostics=diags[:k], complete=False, **meta)
+
+
+def _error(solver: str, t: float, k: int, state: np.ndarray, message: str,
+           partial: SimulationResult) -> SimulationError:
+    described = ", ".join(
+        f"{n} = {v:.6g} {u}" for n, v, u in zip(STATES.names, state, STATES.units))
+    return SimulationError(
+        f"{solver} failed on the sample interval starting at t = {t:.6g} s (sample {k}) "
+        f"from state {described}: {message}",
+        time=float(t), sample=k, state=np.array(state, float), solver_message=message,
+        partial=partial)
+
+
+def compare_trajectories(a: SimulationResult, b: SimulationResult) -> float:
+    """Largest difference of the scaled states of two runs on the same grid,
+    relative to the largest scaled state magnitude (a single number ≥ 0)."""
+    if a.states.shape != b.states.shape or not np.allclose(a.time, b.time):
+        raise ValueError(f"trajectories are on different grids: {a.states.shape} vs "
+                         f"{b.states.shape}")
+    sa, sb = a.scaled_states(), b.scaled_states()
+    return float(np.max(np.abs(sa - sb)) / max(np.max(np.abs(sa)), 1.0))
