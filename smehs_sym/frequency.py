@@ -1,0 +1,474 @@
+"""Frequency responses and loop margins of linearised SMEHS systems, as data.
+
+Everything here works on python-control LTI objects built elsewhere from the plant's and
+the controllers' CasADi Functions (:mod:`smehs_sym.linearize` for the plant,
+:func:`linearise_controller` below for a :class:`~smehs_sym.controllers.base.DiscreteController`);
+no model equation is written here.
+
+* :func:`frequency_response` — Bode data (magnitude in the channel's own units, phase in
+  degrees) of one input→output channel, as a frozen :class:`FrequencyResponse`.
+* :func:`linearise_controller` — the controller's ``step`` linearised at its equilibrium
+  (exact CasADi Jacobians), as a discrete-time state space ``(y, r) -> u``.
+* :func:`sampled_loop` — the zero-order-hold discretised plant closed with that
+  controller; the loop is *broken at the meter-in valve command* ``u1`` (see there).
+* :func:`loop_margins` — gain/phase/stability margins and closed-loop bandwidth of such
+  a loop as a frozen :class:`LoopMargins`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import control
+import numpy as np
+from scipy.optimize import brentq
+
+from smehs_sym.controllers.base import DiscreteController
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Bode data of one channel of a linear system.
+
+    Attributes
+    ----------
+    name : str
+        What the channel is (e.g. ``"u1 -> x_L"``).
+    input_name, input_unit, output_name, output_unit : str
+        The channel; the magnitude has the unit ``output_unit/input_unit``.
+    omega : np.ndarray
+        Angular frequencies, rad/s.
+    magnitude : np.ndarray
+        ``|G(jω)|`` (or ``|G(e^{jωTs})|`` for a sampled system), output unit per input
+        unit.
+    phase_deg : np.ndarray
+        Phase of G, degrees, unwrapped along ``omega``.
+    sample_time : float
+        0 for a continuous-time system, Ts (s) for a sampled one.
+    """
+
+    name: str
+    input_name: str
+    input_unit: str
+    output_name: str
+    output_unit: str
+    omega: np.ndarray
+    magnitude: np.ndarray
+    phase_deg: np.ndarray
+    sample_time: float = 0.0
+
+    @property
+    def unit(self) -> str:
+        """Unit of the magnitude, ``output_unit/input_unit``."""
+        return f"{self.output_unit}/{self.input_unit}"
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        """``omega`` in Hz."""
+        return self.omega / (2 * math.pi)
+
+
+def _channel(sys: control.LTI, input_name: str, output_name: str) -> control.LTI:
+    try:
+        i = list(sys.input_labels).index(input_name)
+    except ValueError:
+        raise ValueError(
+            f"input {input_name!r} is not an input of the system; inputs: {sys.input_labels}"
+        ) from None
+    try:
+        o = list(sys.output_labels).index(output_name)
+    except ValueError:
+        raise ValueError(
+            f"output {output_name!r} is not an output of the system; "
+            f"outputs: {sys.output_labels}"
+        ) from None
+    return sys[o, i]
+
+
+def check_frequencies(omega: np.ndarray, sample_time: float = 0.0) -> np.ndarray:
+    """``omega`` as a 1-D float array; raise unless finite, positive and increasing.
+
+    For a sampled system (``sample_time`` > 0) the frequencies must lie below the Nyquist
+    frequency π/Ts.
+    """
+    w = np.asarray(omega, dtype=float).ravel()
+    if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise ValueError(f"frequencies omega must be finite and positive rad/s, got {omega!r}")
+    if np.any(np.diff(w) <= 0):
+        raise ValueError("frequencies omega (rad/s) must be strictly increasing")
+    if sample_time > 0 and w[-1] >= math.pi / sample_time:
+        raise ValueError(
+            f"frequency omega = {w[-1]!r} rad/s is not below the Nyquist frequency "
+            f"pi/Ts = {math.pi / sample_time!r} rad/s of the sampled system"
+        )
+    return w
+
+
+def frequency_response(
+    sys: control.LTI,
+    omega: np.ndarray,
+    input_name: str,
+    output_name: str,
+    *,
+    input_unit: str = "1",
+    output_unit: str = "1",
+    name: str | None = None,
+) -> FrequencyResponse:
+    """Bode data of the channel ``input_name -> output_name`` of ``sys``.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        Continuous- or discrete-time system with named inputs and outputs.
+    omega : array_like
+        Angular frequencies, rad/s (positive, increasing; below π/Ts if sampled).
+    input_name, output_name : str
+        Labels of the channel in ``sys``.
+    input_unit, output_unit : str
+        Units of the channel, for the magnitude's unit.
+    name : str, optional
+        Label of the response (default ``"input -> output"``).
+
+    Returns
+    -------
+    FrequencyResponse
+    """
+    dt = float(sys.dt) if control.isdtime(sys, strict=True) else 0.0
+    w = check_frequencies(omega, dt)
+    g = _channel(sys, input_name, output_name)
+    resp = control.frequency_response(g, w)
+    value = np.asarray(resp.complex).ravel()
+    return FrequencyResponse(
+        name=name or f"{input_name} -> {output_name}",
+        input_name=input_name, input_unit=input_unit,
+        output_name=output_name, output_unit=output_unit,
+        omega=w, magnitude=np.abs(value), phase_deg=np.degrees(np.unwrap(np.angle(value))),
+        sample_time=dt,
+    )
+
+
+# --- Linearised digital controller ------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ControllerLinearisation:
+    """A controller's ``step`` linearised at an equilibrium.
+
+    Attributes
+    ----------
+    system : control.StateSpace
+        Discrete-time (dt = Ts) deviation model with inputs ``y`` (model outputs
+        x_L, p1, p2) then ``r`` (references), outputs ``u`` (u1, u2), states ``xc``.
+    state, measurement, reference, command : np.ndarray
+        The equilibrium (xc*, y*, r*) and the command u* it gives.
+    fixed_point_residual : float
+        max |step(xc*)·xc_next − xc*|, scaled by max(1, |xc*|) per entry.
+    """
+
+    system: control.StateSpace
+    state: np.ndarray
+    measurement: np.ndarray
+    reference: np.ndarray
+    command: np.ndarray
+    fixed_point_residual: float
+
+
+def _controller_equilibrium(
+    ctrl: DiscreteController, y: np.ndarray, r: np.ndarray, max_steps: int
+) -> tuple[np.ndarray, float]:
+    """Fixed point of xc -> step(xc, y, r) from init(y, r), by iteration then Newton."""
+    pc = ctrl.parameters
+    xc = np.array(ctrl.init(y, r, pc)).ravel()
+
+    def residual(v: np.ndarray) -> np.ndarray:
+        nxt = np.array(ctrl.step(v, y, r, pc)[1]).ravel()
+        return (nxt - v) / np.maximum(1.0, np.abs(v))
+
+    for _ in range(max_steps):
+        nxt = np.array(ctrl.step(xc, y, r, pc)[1]).ravel()
+        if not np.all(np.isfinite(nxt)):
+            raise ValueError(f"controller {ctrl.name!r} produced a non-finite state")
+        done = np.max(np.abs(nxt - xc) / np.maximum(1.0, np.abs(xc)), initial=0.0) < 1e-13
+        xc = nxt
+        if done:
+            break
+    if xc.size:
+        # Newton polish on the fixed-point equation with the exact Jacobian.
+        v = ca.MX.sym("xc", xc.size)
+        fx = ctrl.step(v, ca.DM(y), ca.DM(r), ca.DM(pc))[1] - v
+        jac = ca.Function("fixed_point_jacobian", [v], [fx, ca.jacobian(fx, v)])
+        for _ in range(5):
+            f_val, j_val = (np.array(m) for m in jac(xc))
+            try:
+                dx = np.linalg.solve(j_val, -f_val.ravel())
+            except np.linalg.LinAlgError:
+                break
+            trial = xc + dx
+            if np.max(np.abs(residual(trial)), initial=0) <= np.max(np.abs(residual(xc))):
+                xc = trial
+            else:
+                break
+    return xc, float(np.max(np.abs(residual(xc)), initial=0.0))
+
+
+def linearise_controller(
+    ctrl: DiscreteController,
+    measurement: np.ndarray,
+    reference: np.ndarray,
+    *,
+    max_steps: int = 20000,
+    tolerance: float = 1e-9,
+) -> ControllerLinearisation:
+    """Linearise ``ctrl.step`` at the controller's equilibrium for fixed ``y``, ``r``.
+
+    The equilibrium xc* is the fixed point of ``xc -> step(xc, y, r, pc).xc_next``,
+    found by iterating from ``init(y, r, pc)`` and polishing with Newton. The Jacobians
+    of ``step`` with respect to ``xc``, ``y`` and ``r`` are CasADi's exact ones.
+
+    Parameters
+    ----------
+    ctrl : DiscreteController
+        The controller (its numeric parameters are used).
+    measurement : array_like
+        y* = (x_L, p1, p2) of the plant's operating point, (m, Pa, Pa).
+    reference : array_like
+        r*, entries as ``ctrl.reference_names``.
+    max_steps : int
+        Largest number of fixed-point iterations.
+    tolerance : float
+        Largest accepted scaled fixed-point residual.
+
+    Raises
+    ------
+    ValueError
+        If no equilibrium is found (the residual is named).
+    """
+    y = np.asarray(measurement, dtype=float).ravel()
+    r = np.asarray(reference, dtype=float).ravel()
+    if r.size != len(ctrl.reference_names):
+        raise ValueError(
+            f"reference has {r.size} entries, controller {ctrl.name!r} expects "
+            f"{len(ctrl.reference_names)}: {ctrl.reference_names}"
+        )
+    xc, res = _controller_equilibrium(ctrl, y, r, max_steps)
+    if not res <= tolerance:
+        raise ValueError(
+            f"controller {ctrl.name!r} has no equilibrium at y = {y.tolist()} (m, Pa, Pa), "
+            f"r = {r.tolist()}: scaled fixed-point residual {res:.3g} > {tolerance:g}"
+        )
+    nx, ny, nr = xc.size, y.size, r.size
+    sx, sy, sr = ca.MX.sym("xc", nx), ca.MX.sym("y", ny), ca.MX.sym("r", nr)
+    u_sym, xn_sym, _ = ctrl.step(sx, sy, sr, ca.DM(ctrl.parameters))
+    w = ca.vertcat(sy, sr)
+    jac = ca.Function(
+        "controller_jacobians", [sx, sy, sr],
+        [ca.jacobian(xn_sym, sx), ca.jacobian(xn_sym, w), ca.jacobian(u_sym, sx),
+         ca.jacobian(u_sym, w), u_sym],
+    )
+    A, B, C, D, u = (np.array(m, dtype=float) for m in jac(xc, y, r))
+    for name, m in (("A", A), ("B", B), ("C", C), ("D", D)):
+        if not np.all(np.isfinite(m)):
+            raise ValueError(
+                f"controller {ctrl.name!r}: Jacobian {name} of step is not finite at its "
+                "equilibrium (a non-smooth term, e.g. |e|^alpha with alpha < 1 at e = 0)"
+            )
+    y_names = ["x_L", "p1", "p2"][:ny] if ny <= 3 else [f"y{k}" for k in range(ny)]
+    sys = control.ss(
+        A.reshape(nx, nx), B.reshape(nx, ny + nr), C.reshape(-1, nx), D.reshape(-1, ny + nr),
+        dt=ctrl.sample_time,
+        inputs=[f"y_{n}" for n in y_names] + [f"r_{n}" for n in ctrl.reference_names],
+        outputs=[f"u{k + 1}" for k in range(C.reshape(-1, nx).shape[0])],
+        states=list(ctrl.state_names) if len(ctrl.state_names) == nx else None,
+        name=f"{ctrl.name}_lin",
+    )
+    return ControllerLinearisation(sys, xc, y, r, u.ravel(), res)
+
+
+@dataclass(frozen=True)
+class SampledLoop:
+    """Plant (ZOH-discretised) and linearised controller, closed and broken at u1.
+
+    Attributes
+    ----------
+    loop : control.StateSpace
+        Loop transfer L(z), SISO: inject a deviation ``u1_in`` at the plant's meter-in
+        command, read the controller's meter-in command ``u1_out`` with every other
+        connection (including the meter-out pressure loop through u2) closed and the
+        references held; ``L = −u1_out/u1_in``, so the closed loop is stable iff
+        ``1 + L`` has its zeros inside the unit circle and the margins are the usual ones.
+    closed_loop : control.StateSpace
+        All loops closed: inputs the references ``r_*`` and the load force ``f_L``,
+        outputs the plant outputs ``x_L``, ``p1``, ``p2`` and the commands ``u1``, ``u2``.
+    sample_time : float
+        Ts, s.
+    """
+
+    loop: control.StateSpace
+    closed_loop: control.StateSpace
+    sample_time: float
+
+
+def sampled_loop(
+    plant_ss: control.StateSpace, ctrl_lin: ControllerLinearisation
+) -> SampledLoop:
+    """Close the ZOH-discretised plant linearisation with a linearised controller.
+
+    The controller samples y = (x_L, p1, p2) at t_k and applies u(t_k) through a
+    zero-order hold over [t_k, t_k + Ts) — no computation delay, as in the simulator.
+
+    Parameters
+    ----------
+    plant_ss : control.StateSpace
+        Continuous-time plant linearisation with inputs including ``u1``, ``u2`` and
+        ``f_L`` and outputs including ``x_L``, ``p1``, ``p2``.
+    ctrl_lin : ControllerLinearisation
+        From :func:`linearise_controller`, at the same operating point.
+    """
+    Ts = float(ctrl_lin.system.dt)
+    for needed in ("u1", "u2", "f_L"):
+        if needed not in plant_ss.input_labels:
+            raise ValueError(f"plant linearisation has no input {needed!r}")
+    for needed in ("x_L", "p1", "p2"):
+        if needed not in plant_ss.output_labels:
+            raise ValueError(f"plant linearisation has no output {needed!r}")
+    ins = [plant_ss.input_labels.index(n) for n in ("u1", "u2", "f_L")]
+    outs = [plant_ss.output_labels.index(n) for n in ("x_L", "p1", "p2")]
+    pc = control.ss(
+        plant_ss.A, plant_ss.B[:, ins], plant_ss.C[outs, :], plant_ss.D[np.ix_(outs, ins)],
+        inputs=["u1_p", "u2", "f_L"], outputs=["x_L", "p1", "p2"], name="plant",
+    )
+    pd = control.c2d(pc, Ts, method="zoh", name="plant")
+    k = ctrl_lin.system
+    k_in = list(k.input_labels)
+    y_in = k_in[:3]
+    r_in = k_in[3:]
+    kc = control.ss(k.A, k.B, k.C, k.D, dt=Ts, inputs=k_in, outputs=["u1_c", "u2_c"],
+                    name="controller")
+    conn_common = [
+        ["controller." + y_in[0], "plant.x_L"],
+        ["controller." + y_in[1], "plant.p1"],
+        ["controller." + y_in[2], "plant.p2"],
+        ["plant.u2", "controller.u2_c"],
+    ]
+    opened = control.interconnect(
+        [pd, kc], connections=conn_common,
+        inplist=["plant.u1_p"], outlist=["-controller.u1_c"],
+        inputs=["u1_in"], outputs=["minus_u1_out"], name="loop_at_u1", check_unused=False,
+    )
+    closed = control.interconnect(
+        [pd, kc], connections=[*conn_common, ["plant.u1_p", "controller.u1_c"]],
+        inplist=[f"controller.{n}" for n in r_in] + ["plant.f_L"],
+        outlist=["plant.x_L", "plant.p1", "plant.p2", "controller.u1_c", "controller.u2_c"],
+        inputs=list(r_in) + ["f_L"], outputs=["x_L", "p1", "p2", "u1", "u2"],
+        name="closed_loop",
+    )
+    return SampledLoop(loop=opened, closed_loop=closed, sample_time=Ts)
+
+
+@dataclass(frozen=True)
+class LoopMargins:
+    """Stability margins of a loop transfer and the bandwidth of its closed loop.
+
+    Attributes
+    ----------
+    gain_margin : float
+        Factor by which the loop gain may grow before instability (inf if the phase
+        never crosses −180° below the Nyquist frequency).
+    phase_margin_deg : float
+        Phase margin, degrees (inf if |L| never crosses 1).
+    stability_margin : float
+        min |1 + L|, the distance of the Nyquist curve from −1.
+    phase_crossover : float
+        Frequency of the gain margin, rad/s (nan if none).
+    gain_crossover : float
+        Frequency of the phase margin, rad/s (nan if none).
+    bandwidth : float
+        First frequency where the closed-loop channel drops 3 dB below its DC gain,
+        rad/s (nan if not computed or the DC gain is 0).
+    closed_loop_stable : bool
+        All closed-loop poles inside the unit circle (or left half-plane).
+    sample_time : float
+        Ts of the loop, s (0 for continuous time).
+    """
+
+    gain_margin: float
+    phase_margin_deg: float
+    stability_margin: float
+    phase_crossover: float
+    gain_crossover: float
+    bandwidth: float
+    closed_loop_stable: bool
+    sample_time: float
+
+    @property
+    def gain_margin_db(self) -> float:
+        """Gain margin in dB."""
+        return 20 * math.log10(self.gain_margin) if self.gain_margin > 0 else -math.inf
+
+
+def _finite_or(value: float, default: float) -> float:
+    value = float(value)
+    return value if math.isfinite(value) else default
+
+
+def closed_loop_bandwidth(sys: control.LTI, max_omega: float | None = None,
+                          drop_db: float = -3.0) -> float:
+    """First frequency (rad/s) where |sys| falls ``drop_db`` below its DC gain.
+
+    Works for sampled systems (searched below π/Ts). nan if the DC gain is zero or not
+    finite; inf if the gain does not drop within the searched range.
+    """
+    dt = float(sys.dt) if control.isdtime(sys, strict=True) else 0.0
+    top = max_omega if max_omega is not None else (0.999 * math.pi / dt if dt else 1e6)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dc = abs(complex(np.squeeze(sys.dcgain())))
+    if not math.isfinite(dc) or dc == 0.0:
+        return math.nan
+    level = dc * 10 ** (drop_db / 20)
+    grid = np.logspace(math.log10(top) - 6, math.log10(top), 600)
+    mag = np.abs(np.asarray(control.frequency_response(sys, grid).complex).ravel())
+    below = np.nonzero(mag < level)[0]
+    if below.size == 0:
+        return math.inf
+    k = int(below[0])
+    if k == 0:
+        return float(grid[0])
+
+    def f(w: float) -> float:
+        return abs(complex(np.squeeze(control.frequency_response(sys, [w]).complex))) - level
+
+    return float(brentq(f, grid[k - 1], grid[k], xtol=1e-10 * grid[k]))
+
+
+def loop_margins(loop: control.LTI, closed_channel: control.LTI | None = None,
+                 closed_loop: control.LTI | None = None) -> LoopMargins:
+    """Margins of the SISO loop transfer ``loop`` (closed loop is 1/(1 + L)).
+
+    Parameters
+    ----------
+    loop : control.LTI
+        Loop transfer L (SISO), continuous or sampled.
+    closed_channel : control.LTI, optional
+        SISO closed-loop channel whose −3 dB bandwidth is reported (e.g. x_d → x_L).
+    closed_loop : control.LTI, optional
+        The closed loop whose poles decide ``closed_loop_stable`` (default: the
+        feedback of ``loop``).
+    """
+    if loop.ninputs != 1 or loop.noutputs != 1:
+        raise ValueError(f"loop transfer must be SISO, got {loop.noutputs}x{loop.ninputs}")
+    gm, pm, sm, wpc, wgc, _ = control.stability_margins(loop, method="frd"
+                                                       if control.isdtime(loop, strict=True)
+                                                       else "best")
+    dt = float(loop.dt) if control.isdtime(loop, strict=True) else 0.0
+    cl = closed_loop if closed_loop is not None else control.feedback(loop, 1)
+    poles = np.asarray(cl.poles())
+    stable = bool(np.all(np.abs(poles) < 1.0)) if dt else bool(np.all(poles.real < 0))
+    bw = closed_loop_bandwidth(closed_channel) if closed_channel is not None else math.nan
+    return LoopMargins(
+        gain_margin=_finite_or(gm, math.inf), phase_margin_deg=_finite_or(pm, math.inf),
+        stability_margin=float(sm), phase_crossover=_finite_or(wpc, math.nan),
+        gain_crossover=_finite_or(wgc, math.nan), bandwidth=bw, closed_loop_stable=stable,
+        sample_time=dt,
+    )
