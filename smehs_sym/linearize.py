@@ -1,0 +1,585 @@
+"""Exact linearisation of the SMEHS plant and of its active-damping (ADS) closures.
+
+Every matrix here is an exact Jacobian (CasADi algorithmic differentiation) of the one
+symbolic plant, :func:`smehs_sym.model.plant`, at a solved operating point. Nothing of
+the model is re-typed: the reduced models select rows and columns of the plant's
+Jacobian, and the ADS closures compose the plant's own ``ode`` Function with the
+feedback law before differentiating.
+
+Models (all in deviation variables about the operating point)
+-------------------------------------------------------------
+``linearize_plant``
+    The full 8-state plant, inputs u = (u1, u2, f_L, Δ1, Δ2, Δ3), outputs y.
+``reduced_meter_in_model``
+    §2 of the paper, eq. (8): states (x_L, v_L, p1); inputs (x_v1, p2, f_L) — the
+    spool is an input (its dynamics removed) and the meter-out pressure p2 is an input
+    (held by valve 2); outputs (x_L, p1, a_L) with a_L = ẍ_L.
+``two_chamber_model``
+    States (x_L, v_L, p1, p2) with both spools as inputs (x_v1, x_v2, f_L): both
+    chambers' stiffness, valve 2 at a fixed opening.
+``ideal_ads_model``
+    ADS (a), eq. (11) as an exact algebraic relation p2 = p2_set + K_a·ẍ_L. Because ẍ_L
+    depends on p2 this is a DAE (algebraic variable p2); it is linearised and the
+    algebraic variable eliminated. Inputs (x_v1, p2_set, f_L).
+``pressure_loop_model``
+    ADS (b): valve 2 (spool as an input, no spool dynamics) regulates p2 to
+    p2_ref = p2_set + K_a·ẍ_L by a proportional law of closed-loop bandwidth ω_p.
+    States (x_L, v_L, p1, p2).
+``full_ads_model``
+    ADS (c): the full 8-state plant (both servo valves' dynamics) with u2 regulating
+    p2 to the same reference; u1 held. Inputs (u1, p2_set, f_L).
+
+Units of K_a
+------------
+In SI, p2 = p2_set + K_a·ẍ_L makes K_a a pressure per acceleration,
+[K_a] = Pa/(m/s²) = Pa·s²/m = kg/m². Substituted into the force balance (7),
+m·ẍ = p1·A1 − (p2_set + K_a·ẍ)·A2 − …, it gives (m + K_a·A2)·ẍ = …: the paper's
+convention, K_a added to m as a mass (eqs. 13–16), is the added mass
+m_a = K_a·A2 in kg (:func:`added_mass`, :func:`ka_from_added_mass`).
+
+Pressure-loop bandwidth
+-----------------------
+ω_p (rad/s) is the closed-loop pole of the p2 regulator with the piston held and
+K_a = 0 and an ideal (infinitely fast) valve: with a_pp = ∂ṗ2/∂p2 and
+a_pv = ∂ṗ2/∂x_v2 from the plant's Jacobian, the spool law
+x_v2 = x_v2,0 + K_p·(p2_ref − p2) with K_p = (ω_p + a_pp)/a_pv places that pole at
+−ω_p. With ADS on, the acceleration in p2_ref contains −A2·p2/m, which multiplies the
+loop gain on p2 by (m + m_a)/m; in the full model the valve's second-order dynamics
+come on top. The regulator is tuned once (ADS off) and ADS then adds K_a·ẍ_L to its
+reference, as in the paper's Figure 5.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import control
+import numpy as np
+
+from smehs_sym.model import INPUTS, OUTPUTS, STATES, SymbolicParameters, plant
+from smehs_sym.operating_point import OperatingPoint
+from smehs_sym.params import RigParameters
+
+KA_UNIT = "Pa*s^2/m"
+"""SI unit of the ADS gain K_a (pressure per acceleration; equal to kg/m²)."""
+
+_IX = {name: k for k, name in enumerate(STATES.names)}
+_IU = {name: k for k, name in enumerate(INPUTS.names)}
+_N_P = len(RigParameters.field_names())
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """A linear state-space model ẋ = A·x + B·u, y = C·x + D·u in deviation variables.
+
+    Attributes
+    ----------
+    A, B, C, D : np.ndarray
+        The matrices (read-only), SI units of the named signals.
+    states, inputs, outputs : tuple of str
+        Signal names.
+    state_units, input_units, output_units : tuple of str
+        SI units of the signals.
+    operating_point : OperatingPoint
+        The steady state it was linearised at.
+    description : str
+        What the model is (which route, which closure).
+    ka : float
+        ADS gain K_a, Pa·s²/m (0 without ADS).
+    pressure_bandwidth : float or None
+        Bandwidth ω_p of the p2 regulator, rad/s (None where there is no p2 loop).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    state_units: tuple[str, ...]
+    input_units: tuple[str, ...]
+    output_units: tuple[str, ...]
+    operating_point: OperatingPoint
+    description: str
+    ka: float = 0.0
+    pressure_bandwidth: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("A", "B", "C", "D"):
+            m = np.array(getattr(self, name), dtype=float)
+            m.setflags(write=False)
+            object.__setattr__(self, name, m)
+        n, nu, ny = len(self.states), len(self.inputs), len(self.outputs)
+        shapes = {"A": (n, n), "B": (n, nu), "C": (ny, n), "D": (ny, nu)}
+        for name, shape in shapes.items():
+            if getattr(self, name).shape != shape:
+                raise ValueError(f"{name} has shape {getattr(self, name).shape}, expected {shape}")
+
+    def state_space(self) -> control.StateSpace:
+        """The model as a named python-control ``StateSpace``."""
+        return control.ss(
+            self.A, self.B, self.C, self.D, states=list(self.states),
+            inputs=list(self.inputs), outputs=list(self.outputs),
+        )
+
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of A (numpy), rad/s."""
+        return np.linalg.eigvals(self.A)
+
+
+@dataclass(frozen=True)
+class ValveCoefficients:
+    """Linearised orifice coefficients of both valves at an operating point (eqs. 4–5).
+
+    q_i ≈ q_i0 + K_qi·Δx_vi − K_ci·Δp_i, from the exact Jacobian of the model's valve
+    flows (the orifice law with null leakage; pressure limits and cylinder leakage are
+    not part of it).
+
+    Attributes
+    ----------
+    flow_gain_1, flow_gain_2 : float
+        K_q1 = ∂q1/∂x_v1, K_q2 = ∂q2/∂x_v2, m³/s per unit (normalised) spool opening.
+    flow_pressure_1, flow_pressure_2 : float
+        K_c1 = −∂q1/∂p1, K_c2 = −∂q2/∂p2, m³/(s·Pa).
+    """
+
+    flow_gain_1: float
+    flow_gain_2: float
+    flow_pressure_1: float
+    flow_pressure_2: float
+
+
+# --- Added mass: the SI K_a and the paper's convention ------------------------------
+
+
+def added_mass(ka: float, params: RigParameters) -> float:
+    """Paper's K_a (a mass added to m, eqs. 13–16) for an SI gain ``ka``: m_a = K_a·A2, kg."""
+    return float(ka) * params.annulus_area
+
+
+def ka_from_added_mass(mass: float, params: RigParameters) -> float:
+    """SI gain K_a = m_a / A2 (Pa·s²/m) for the paper's K_a given as a mass ``mass`` (kg)."""
+    return float(mass) / params.annulus_area
+
+
+def check_ka(ka: float, params: RigParameters) -> float:
+    """Validate an ADS gain: finite, and the effective mass m + K_a·A2 positive.
+
+    Returns
+    -------
+    float
+        ``ka`` as a float.
+
+    Raises
+    ------
+    ValueError
+        Naming ``ka``, its value and unit, and the effective mass it would give.
+    """
+    if isinstance(ka, bool) or not isinstance(ka, (int, float, np.floating, np.integer)):
+        raise ValueError(f"ka = {ka!r} must be a real number in {KA_UNIT}")
+    ka = float(ka)
+    if not math.isfinite(ka):
+        raise ValueError(f"ka = {ka!r} {KA_UNIT} is not finite")
+    m_eff = params.moving_mass + added_mass(ka, params)
+    ka_min = -params.moving_mass / params.annulus_area
+    if m_eff <= 0.0:
+        raise ValueError(
+            f"ka = {ka!r} {KA_UNIT} makes the effective mass m + K_a*A2 = {m_eff:.6g} kg "
+            f"non-positive (moving_mass = {params.moving_mass!r} kg, A2 = "
+            f"{params.annulus_area:.6g} m^2); need ka > {ka_min:.6g} {KA_UNIT}"
+        )
+    return ka
+
+
+def _check_bandwidth(bandwidth: float) -> float:
+    if isinstance(bandwidth, bool) or not isinstance(
+        bandwidth, (int, float, np.floating, np.integer)
+    ):
+        raise ValueError(f"pressure_bandwidth = {bandwidth!r} must be a real number in rad/s")
+    bandwidth = float(bandwidth)
+    if not (math.isfinite(bandwidth) and bandwidth > 0.0):
+        raise ValueError(f"pressure_bandwidth = {bandwidth!r} rad/s must be positive and finite")
+    return bandwidth
+
+
+# --- Symbolic Jacobian Functions (built once per process) ----------------------------
+
+
+@functools.cache
+def plant_jacobian_function() -> ca.Function:
+    """``(x, u, p) -> (A, B, C, D)``: exact Jacobians of the plant's ode and measure."""
+    f = plant()
+    x = ca.SX.sym("x", len(STATES))
+    u = ca.SX.sym("u", len(INPUTS))
+    p = ca.SX.sym("p", _N_P)
+    xdot = f.ode(x, u, p)
+    y = f.measure(x)
+    return ca.Function(
+        "smehs_jacobians", [x, u, p],
+        [ca.jacobian(xdot, x), ca.jacobian(xdot, u), ca.jacobian(y, x), ca.jacobian(y, u)],
+        ["x", "u", "p"], ["A", "B", "C", "D"],
+    )
+
+
+@functools.cache
+def _valve_jacobian_function() -> ca.Function:
+    f = plant()
+    x = ca.SX.sym("x", len(STATES))
+    u = ca.SX.sym("u", len(INPUTS))
+    p = ca.SX.sym("p", _N_P)
+    q1, q2 = f.valve_flows(x, u, p)
+    return ca.Function(
+        "valve_coefficients", [x, u, p],
+        [ca.jacobian(q1, x[_IX["x_v1"]]), ca.jacobian(q2, x[_IX["x_v2"]]),
+         -ca.jacobian(q1, x[_IX["p1"]]), -ca.jacobian(q2, x[_IX["p2"]])],
+        ["x", "u", "p"], ["Kq1", "Kq2", "Kc1", "Kc2"],
+    )
+
+
+def _regulator_gain(x_op: ca.SX, u_op: ca.SX, bandwidth: ca.SX, p: ca.SX) -> ca.SX:
+    """K_p = (ω_p + a_pp)/a_pv from the plant's Jacobian at the operating point."""
+    a = plant_jacobian_function()(x_op, u_op, p)[0]
+    return (bandwidth + a[_IX["p2"], _IX["p2"]]) / a[_IX["p2"], _IX["x_v2"]]
+
+
+def _acceleration(x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
+    """ẍ_L from the plant's ode (it does not depend on the valve commands)."""
+    return plant().ode(x, u, p)[_IX["v_L"]]
+
+
+@functools.cache
+def ideal_ads_dae() -> ca.Function:
+    """The nonlinear DAE of ADS (a): ``(xr, z, w, x_op, u_op, ka, p) -> (ode, alg)``.
+
+    xr = (x_L, v_L, p1), z = p2 (algebraic), w = (x_v1, p2_set, f_L); x_op, u_op fix the
+    meter-out spool and the valve commands (which do not enter these rows).
+    ``alg = p2 − p2_set − K_a·ẍ_L(xr, p2)`` is eq. (11) as an exact relation.
+    """
+    f = plant()
+    xr = ca.SX.sym("xr", 3)
+    z = ca.SX.sym("z", 1)
+    w = ca.SX.sym("w", 3)
+    x_op = ca.SX.sym("x_op", len(STATES))
+    u_op = ca.SX.sym("u_op", len(INPUTS))
+    ka = ca.SX.sym("ka")
+    p = ca.SX.sym("p", _N_P)
+    x = ca.vertcat(xr, z, w[0], 0, x_op[_IX["x_v2"]], 0)
+    u = ca.vertcat(u_op[0], u_op[1], w[2], 0, 0, 0)
+    xdot = f.ode(x, u, p)
+    alg = z - w[1] - ka * xdot[_IX["v_L"]]
+    return ca.Function(
+        "ideal_ads_dae", [xr, z, w, x_op, u_op, ka, p], [xdot[0:3], alg],
+        ["xr", "z", "w", "x_op", "u_op", "ka", "p"], ["ode", "alg"],
+    )
+
+
+@functools.cache
+def ideal_ads_jacobian_function() -> ca.Function:
+    """``(x_op, u_op, ka, p) -> (A, B, G_z)`` of ADS (a), algebraic p2 eliminated.
+
+    A = F_x − F_z·G_z⁻¹·G_x, B = F_w − F_z·G_z⁻¹·G_w from the DAE's exact Jacobians;
+    G_z = ∂alg/∂p2 = (m + K_a·A2)/m is the index-1 condition (effective mass ratio).
+    """
+    dae = ideal_ads_dae()
+    xr = ca.SX.sym("xr", 3)
+    z = ca.SX.sym("z", 1)
+    w = ca.SX.sym("w", 3)
+    x_op = ca.SX.sym("x_op", len(STATES))
+    u_op = ca.SX.sym("u_op", len(INPUTS))
+    ka = ca.SX.sym("ka")
+    p = ca.SX.sym("p", _N_P)
+    ode, alg = dae(xr, z, w, x_op, u_op, ka, p)
+    fx, fz, fw = ca.jacobian(ode, xr), ca.jacobian(ode, z), ca.jacobian(ode, w)
+    gx, gz, gw = ca.jacobian(alg, xr), ca.jacobian(alg, z), ca.jacobian(alg, w)
+    a = fx - fz @ gx / gz
+    b = fw - fz @ gw / gz
+    at_op = {
+        "xr": x_op[0:3], "z": x_op[_IX["p2"]],
+        "w": ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]]),
+    }
+    inner = ca.Function("ads_a_inner", [xr, z, w, x_op, u_op, ka, p], [a, b, gz])
+    outs = inner(at_op["xr"], at_op["z"], at_op["w"], x_op, u_op, ka, p)
+    return ca.Function(
+        "ideal_ads_jacobians", [x_op, u_op, ka, p], list(outs),
+        ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"],
+    )
+
+
+@functools.cache
+def pressure_loop_jacobian_function() -> ca.Function:
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2)."""
+    f = plant()
+    xr = ca.SX.sym("xr", 4)
+    w = ca.SX.sym("w", 3)  # x_v1, p2_set, f_L
+    x_op = ca.SX.sym("x_op", len(STATES))
+    u_op = ca.SX.sym("u_op", len(INPUTS))
+    ka = ca.SX.sym("ka")
+    kp = ca.SX.sym("kp")
+    bandwidth = ca.SX.sym("bandwidth")
+    p = ca.SX.sym("p", _N_P)
+    u = ca.vertcat(u_op[0], u_op[1], w[2], 0, 0, 0)
+    x_held = ca.vertcat(xr, w[0], 0, x_op[_IX["x_v2"]], 0)
+    p2_ref = w[1] + ka * _acceleration(x_held, u, p)  # eq. (11)
+    xv2 = x_op[_IX["x_v2"]] + kp * (p2_ref - xr[3])
+    x = ca.vertcat(xr, w[0], 0, xv2, 0)
+    rhs = f.ode(x, u, p)[0:4]
+    inner = ca.Function(
+        "ads_b_inner", [xr, w, x_op, u_op, ka, kp, p],
+        [ca.jacobian(rhs, xr), ca.jacobian(rhs, w)],
+    )
+    w_op = ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
+    kp_op = _regulator_gain(x_op, u_op, bandwidth, p)
+    a, b = inner(x_op[0:4], w_op, x_op, u_op, ka, kp_op, p)
+    return ca.Function(
+        "pressure_loop_jacobians", [x_op, u_op, ka, bandwidth, p], [a, b],
+        ["x_op", "u_op", "ka", "bandwidth", "p"], ["A", "B"],
+    )
+
+
+@functools.cache
+def full_ads_jacobian_function() -> ca.Function:
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (c), the full 8 states."""
+    f = plant()
+    x = ca.SX.sym("x", len(STATES))
+    w = ca.SX.sym("w", 3)  # u1, p2_set, f_L
+    x_op = ca.SX.sym("x_op", len(STATES))
+    u_op = ca.SX.sym("u_op", len(INPUTS))
+    ka = ca.SX.sym("ka")
+    kp = ca.SX.sym("kp")
+    bandwidth = ca.SX.sym("bandwidth")
+    p = ca.SX.sym("p", _N_P)
+    P = SymbolicParameters(p)
+    u_held = ca.vertcat(w[0], u_op[1], w[2], 0, 0, 0)
+    p2_ref = w[1] + ka * _acceleration(x, u_held, p)  # eq. (11)
+    u2 = u_op[1] + kp / P.meter_out_valve_gain * (p2_ref - x[_IX["p2"]])
+    rhs = f.ode(x, ca.vertcat(w[0], u2, w[2], 0, 0, 0), p)
+    inner = ca.Function(
+        "ads_c_inner", [x, w, x_op, u_op, ka, kp, p],
+        [ca.jacobian(rhs, x), ca.jacobian(rhs, w)],
+    )
+    w_op = ca.vertcat(u_op[_IU["u1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
+    kp_op = _regulator_gain(x_op, u_op, bandwidth, p)
+    a, b = inner(x_op, w_op, x_op, u_op, ka, kp_op, p)
+    return ca.Function(
+        "full_ads_jacobians", [x_op, u_op, ka, bandwidth, p], [a, b],
+        ["x_op", "u_op", "ka", "bandwidth", "p"], ["A", "B"],
+    )
+
+
+# --- Numeric models at an operating point --------------------------------------------
+
+
+def _jacobians(op: OperatingPoint) -> tuple[np.ndarray, ...]:
+    out = plant_jacobian_function()(op.state, op.inputs, op.params.to_vector())
+    return tuple(np.array(m, dtype=float) for m in out)
+
+
+def _units(info, names: tuple[str, ...]) -> tuple[str, ...]:
+    return tuple(info.units[info.index(n)] for n in names)
+
+
+def valve_coefficients(op: OperatingPoint) -> ValveCoefficients:
+    """K_q and K_c of both valves at ``op`` (exact Jacobian of the model's orifice law)."""
+    kq1, kq2, kc1, kc2 = (
+        float(v) for v in _valve_jacobian_function()(op.state, op.inputs, op.params.to_vector())
+    )
+    return ValveCoefficients(kq1, kq2, kc1, kc2)
+
+
+def linearize_plant(op: OperatingPoint) -> LinearModel:
+    """The full 8-state plant linearised exactly at ``op`` (inputs u, outputs y)."""
+    a, b, c, d = _jacobians(op)
+    return LinearModel(
+        A=a, B=b, C=c, D=d, states=STATES.names, inputs=INPUTS.names,
+        outputs=OUTPUTS.names, state_units=STATES.units, input_units=INPUTS.units,
+        output_units=OUTPUTS.units, operating_point=op,
+        description="full plant, eqs. (17)-(21), exact Jacobian",
+    )
+
+
+def _select(a: np.ndarray, b: np.ndarray, rows: list[int],
+            inputs: list[tuple[str, int]]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows/columns of the plant Jacobian; inputs name ('x', k) state or ('u', k) columns."""
+    ar = a[np.ix_(rows, rows)]
+    br = np.column_stack([(a if kind == "x" else b)[rows, k] for kind, k in inputs])
+    return ar, br
+
+
+def _with_acceleration_output(
+    ar: np.ndarray, br: np.ndarray, measured: list[int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Outputs: the listed states, then a_L = ẍ_L (the v_L row of A and B)."""
+    n = ar.shape[0]
+    c = np.vstack([np.eye(n)[measured], ar[1]])
+    d = np.vstack([np.zeros((len(measured), br.shape[1])), br[1]])
+    return c, d
+
+
+def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
+    """The paper's §2 model (eq. 8): states (x_L, v_L, p1), inputs (x_v1, p2, f_L).
+
+    Selected from the exact Jacobian of the plant: rows and columns of x_L, v_L, p1;
+    the columns of x_v1 and p2 (states of the plant, inputs here) and of f_L. The
+    spool dynamics are removed (x_v1 is an input) and p2 is held by valve 2.
+    Outputs (x_L, p1, a_L).
+    """
+    a, b, _, _ = _jacobians(op)
+    rows = [_IX["x_L"], _IX["v_L"], _IX["p1"]]
+    ar, br = _select(a, b, rows, [("x", _IX["x_v1"]), ("x", _IX["p2"]), ("u", _IU["f_L"])])
+    c, d = _with_acceleration_output(ar, br, [0, 2])
+    states = ("x_L", "v_L", "p1")
+    inputs = ("x_v1", "p2", "f_L")
+    return LinearModel(
+        A=ar, B=br, C=c, D=d, states=states, inputs=inputs, outputs=("x_L", "p1", "a_L"),
+        state_units=_units(STATES, states), input_units=("1", "Pa", "N"),
+        output_units=("m", "Pa", "m/s^2"), operating_point=op,
+        description="reduced meter-in model (paper eq. 8): p2 held, spool as input",
+    )
+
+
+def two_chamber_model(op: OperatingPoint) -> LinearModel:
+    """States (x_L, v_L, p1, p2), inputs (x_v1, x_v2, f_L): both chambers compliant.
+
+    Valve 2 at a fixed opening (no pressure regulation); its flow-pressure coefficient
+    acts. Outputs (x_L, p1, p2, a_L).
+    """
+    a, b, _, _ = _jacobians(op)
+    rows = [_IX["x_L"], _IX["v_L"], _IX["p1"], _IX["p2"]]
+    ar, br = _select(a, b, rows,
+                     [("x", _IX["x_v1"]), ("x", _IX["x_v2"]), ("u", _IU["f_L"])])
+    c, d = _with_acceleration_output(ar, br, [0, 2, 3])
+    states = ("x_L", "v_L", "p1", "p2")
+    return LinearModel(
+        A=ar, B=br, C=c, D=d, states=states, inputs=("x_v1", "x_v2", "f_L"),
+        outputs=("x_L", "p1", "p2", "a_L"), state_units=_units(STATES, states),
+        input_units=("1", "1", "N"), output_units=("m", "Pa", "Pa", "m/s^2"),
+        operating_point=op,
+        description="two-chamber model: spools as inputs, valve 2 at fixed opening",
+    )
+
+
+def ideal_ads_model(op: OperatingPoint, ka: float) -> LinearModel:
+    """ADS (a): p2 = p2_set + K_a·ẍ_L exactly (DAE, algebraic p2 eliminated).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+    ka : float
+        ADS gain K_a, Pa·s²/m (see :data:`KA_UNIT`).
+
+    Raises
+    ------
+    ValueError
+        If m + K_a·A2 ≤ 0 (the algebraic equation has no unique solution).
+    """
+    ka = check_ka(ka, op.params)
+    a, b, gz = (np.array(m, dtype=float) for m in ideal_ads_jacobian_function()(
+        op.state, op.inputs, ka, op.params.to_vector()))
+    gz = float(gz.item())
+    if not gz > 0.0:  # the same condition as check_ka, from the DAE itself
+        raise ValueError(
+            f"ka = {ka!r} {KA_UNIT}: the ADS DAE is singular (dalg/dp2 = {gz:.3g})"
+        )
+    c, d = _with_acceleration_output(a, b, [0, 2])
+    states = ("x_L", "v_L", "p1")
+    return LinearModel(
+        A=a, B=b, C=c, D=d, states=states, inputs=("x_v1", "p2_set", "f_L"),
+        outputs=("x_L", "p1", "a_L"), state_units=_units(STATES, states),
+        input_units=("1", "Pa", "N"), output_units=("m", "Pa", "m/s^2"),
+        operating_point=op, ka=ka,
+        description="ideal ADS (a): p2 = p2_set + K_a*a_L as an algebraic relation (DAE)",
+    )
+
+
+def reduced_model_with_ads(op: OperatingPoint, ka: float) -> LinearModel:
+    """ADS (a) by python-control: the reduced model with p2 = p2_set + K_a·a_L fed back.
+
+    A second route to :func:`ideal_ads_model`: the StateSpace of
+    :func:`reduced_meter_in_model` with the static positive feedback K_a from its
+    output a_L to its input p2 (python-control ``feedback`` solves the algebraic loop
+    through the direct feed-through of p2 into a_L).
+    """
+    ka = check_ka(ka, op.params)
+    red = reduced_meter_in_model(op)
+    gain = np.zeros((len(red.inputs), len(red.outputs)))
+    gain[red.inputs.index("p2"), red.outputs.index("a_L")] = ka
+    closed = control.feedback(red.state_space(), gain, sign=1)
+    return LinearModel(
+        A=closed.A, B=closed.B, C=closed.C, D=closed.D, states=red.states,
+        inputs=("x_v1", "p2_set", "f_L"), outputs=red.outputs,
+        state_units=red.state_units, input_units=red.input_units,
+        output_units=red.output_units, operating_point=op, ka=ka,
+        description="reduced meter-in model with K_a*a_L fed back to p2 (python-control)",
+    )
+
+
+def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
+    """Spool gain K_p (1/Pa) of the p2 regulator with closed-loop bandwidth ω_p (rad/s).
+
+    Raises
+    ------
+    ValueError
+        If ω_p is not above the open-loop pole of chamber 2 (K_p would be ≤ 0).
+    """
+    bandwidth = _check_bandwidth(bandwidth)
+    a = _jacobians(op)[0]
+    a_pp, a_pv = a[_IX["p2"], _IX["p2"]], a[_IX["p2"], _IX["x_v2"]]
+    if a_pv == 0.0:
+        raise ValueError("valve 2 has no flow gain at this operating point (dq2/dx_v2 = 0)")
+    kp = (bandwidth + a_pp) / a_pv
+    if kp <= 0.0:
+        raise ValueError(
+            f"pressure_bandwidth = {bandwidth!r} rad/s is not above the open-loop pole of "
+            f"chamber 2 ({-a_pp:.6g} rad/s)"
+        )
+    return float(kp)
+
+
+def pressure_loop_model(op: OperatingPoint, ka: float, bandwidth: float) -> LinearModel:
+    """ADS (b): valve 2 (no spool dynamics) regulates p2 to p2_set + K_a·ẍ_L.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+    ka : float
+        ADS gain K_a, Pa·s²/m.
+    bandwidth : float
+        Closed-loop bandwidth ω_p of the p2 regulator (ADS off, piston held), rad/s.
+    """
+    ka = check_ka(ka, op.params)
+    pressure_loop_gain(op, bandwidth)  # validates the bandwidth
+    a, b = (np.array(m, dtype=float) for m in pressure_loop_jacobian_function()(
+        op.state, op.inputs, ka, bandwidth, op.params.to_vector()))
+    c, d = _with_acceleration_output(a, b, [0, 2, 3])
+    states = ("x_L", "v_L", "p1", "p2")
+    return LinearModel(
+        A=a, B=b, C=c, D=d, states=states, inputs=("x_v1", "p2_set", "f_L"),
+        outputs=("x_L", "p1", "p2", "a_L"), state_units=_units(STATES, states),
+        input_units=("1", "Pa", "N"), output_units=("m", "Pa", "Pa", "m/s^2"),
+        operating_point=op, ka=ka, pressure_bandwidth=float(bandwidth),
+        description="ADS (b): p2 loop of finite bandwidth on valve 2, spool as input",
+    )
+
+
+def full_ads_model(op: OperatingPoint, ka: float, bandwidth: float) -> LinearModel:
+    """ADS (c): the full 8-state plant, u2 regulating p2 to p2_set + K_a·ẍ_L, u1 held.
+
+    Outputs are the plant's y = (x_L, p1, p2) and a_L.
+    """
+    ka = check_ka(ka, op.params)
+    pressure_loop_gain(op, bandwidth)
+    a, b = (np.array(m, dtype=float) for m in full_ads_jacobian_function()(
+        op.state, op.inputs, ka, bandwidth, op.params.to_vector()))
+    measured = [_IX["x_L"], _IX["p1"], _IX["p2"]]
+    c, d = _with_acceleration_output(a, b, measured)
+    return LinearModel(
+        A=a, B=b, C=c, D=d, states=STATES.names, inputs=("u1", "p2_set", "f_L"),
+        outputs=("x_L", "p1", "p2", "a_L"), state_units=STATES.units,
+        input_units=("1", "Pa", "N"), output_units=("m", "Pa", "Pa", "m/s^2"),
+        operating_point=op, ka=ka, pressure_bandwidth=float(bandwidth),
+        description="ADS (c): full plant with valve dynamics, u2 regulates p2",
+    )
