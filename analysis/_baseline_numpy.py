@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from smehs_sym.params import RigParameters
 
@@ -195,3 +197,58 @@ class NumpyPlant:
         """``fun(t, x)`` and ``jac(t, x)`` for ``solve_ivp`` with the input held at ``u``."""
         u = np.array(u, dtype=float)
         return (lambda t, x: self.rhs(x, u)), (lambda t, x: self.jacobian(x, u))
+
+
+@dataclass(frozen=True)
+class SampledRun:
+    """A sampled-data closed-loop run of the baseline: states at the samples, commands."""
+
+    time: np.ndarray      # (N+1,) s
+    states: np.ndarray    # (N+1, 8) plant state at t_k
+    commands: np.ndarray  # (N, 2) valve commands held over [t_k, t_k+1)
+    steps: int            # BDF steps taken in all
+    rhs_evaluations: int
+    jacobian_evaluations: int
+
+
+def simulate_sampled_bdf(
+    plant: NumpyPlant,
+    controller_step: Callable[[np.ndarray, np.ndarray, np.ndarray],
+                              tuple[np.ndarray, np.ndarray]],
+    controller_state: np.ndarray,
+    initial_state: np.ndarray,
+    references: np.ndarray,
+    load_force: np.ndarray,
+    sample_time: float,
+    rtol: float,
+    atol: float | np.ndarray,
+    analytic_jacobian: bool = True,
+) -> SampledRun:
+    """Closed loop with ``solve_ivp(method="BDF")``: what a scipy user would write.
+
+    For each sample k: measure y_k, run the controller once (``controller_step(xc, y,
+    r) -> (u, xc_next)``), then integrate the plant over [t_k, t_k + Ts] with the valve
+    commands and the load held (zero-order hold), restarting BDF at each sample.
+    """
+    n = len(load_force)
+    x = np.array(initial_state, dtype=float)
+    xc = np.array(controller_state, dtype=float)
+    states = np.empty((n + 1, x.size))
+    commands = np.empty((n, 2))
+    states[0] = x
+    steps = nfev = njev = 0
+    for k in range(n):
+        u_valves, xc = controller_step(xc, plant.measure(x), references[k])
+        u = np.array([u_valves[0], u_valves[1], load_force[k], 0.0, 0.0, 0.0])
+        fun, jac = plant.held_input_functions(u)
+        sol = solve_ivp(fun, (k * sample_time, (k + 1) * sample_time), x, method="BDF",
+                        rtol=rtol, atol=atol, jac=jac if analytic_jacobian else None)
+        if sol.status != 0:
+            raise RuntimeError(f"solve_ivp failed in sample {k}: {sol.message}")
+        x = sol.y[:, -1]
+        states[k + 1] = x
+        commands[k] = u_valves[:2]
+        steps += sol.t.size - 1
+        nfev += sol.nfev
+        njev += sol.njev
+    return SampledRun(np.arange(n + 1) * sample_time, states, commands, steps, nfev, njev)

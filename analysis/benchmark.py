@@ -24,6 +24,7 @@ import json
 import os
 import platform
 import resource
+import shutil
 import subprocess
 import sys
 import time
@@ -34,6 +35,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _baseline_numpy import NumpyPlant, simulate_sampled_bdf  # noqa: E402
+
+from smehs_sym.params import PAPER_RIG  # noqa: E402
 
 MIB = 1024.0 * 1024.0
 
@@ -314,7 +319,7 @@ def format_json(figures: Sequence[Figure], machine: dict, settings: Settings,
     }, indent=2) + "\n"
 
 
-# --- Cases (filled below) ---------------------------------------------------------
+# --- Cases registry ---------------------------------------------------------
 
 
 @dataclass
@@ -327,6 +332,403 @@ class Report:
 
 CASES: dict[str, Callable[[Settings, Report], None]] = {}
 MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {}
+
+
+# --- Case 1: closed-loop simulation of the paper's ADS experiment -------------------
+
+SIM_MATCH_RTOL = 1e-4
+"""Largest allowed |baseline − CVODES| / STATE_SCALE over the whole run."""
+RK4_MATCH_RTOL = 1e-2
+"""Largest allowed |RK4 − CVODES| / STATE_SCALE (a fixed-step method, 8 substeps)."""
+
+
+def ads_controller():
+    """The controller of the paper's ADS experiment (BSTDNDO + p2 regulator + ADS)."""
+    try:
+        from smehs_sym.controllers import ads_experiment_controller
+    except ImportError as exc:
+        raise NotAvailableError(
+            f"the ADS experiment controller is not in smehs_sym.controllers yet ({exc})"
+        ) from None
+    return ads_experiment_controller()
+
+
+def ads_scenario(settings: Settings):
+    """§5.3: 3 s (full) or a compressed 0.2 s run with the load step at 0.1 s (quick)."""
+    from smehs_sym.scenarios import damping_scenario
+
+    if settings.quick:
+        return damping_scenario(duration=settings.sim_horizon, hold=0.02,
+                                step_time=round(settings.sim_horizon / 2, 3))
+    return damping_scenario(duration=settings.sim_horizon)
+
+
+def _sim_figures_unavailable(report: Report, reason: str) -> None:
+    for key, title, unit, target in (
+        ("sim.cvodes", "ADS experiment, CVODES sampled-data mode", "s", ">= 50x faster"),
+        ("sim.idas", "ADS experiment, IDAS (DAE form)", "s", ""),
+        ("sim.rk4_compiled", "ADS experiment, fixed-step RK4, compiled", "s",
+         ">= 1000x faster"),
+        ("sim.rk4_compiled.realtime", "simulated s per wall s, compiled RK4",
+         "x real time", ">= 500x real time"),
+    ):
+        report.figures.append(not_available(key, title, unit, reason, target))
+
+
+def case_simulation(settings: Settings, report: Report) -> None:
+    """Closed-loop ADS experiment: CVODES, IDAS, compiled RK4 against scipy BDF."""
+    try:
+        from smehs_sym import simulate as sim
+
+        controller = ads_controller()
+        scenario = ads_scenario(settings)
+    except (ImportError, NotAvailableError) as exc:
+        _sim_figures_unavailable(report, str(exc))
+        return
+    ts = controller.sample_time
+    horizon = scenario.duration
+    n = scenario.sample_count(ts)
+    work = (f"{horizon:g} s simulated, Ts = {ts * 1e3:g} ms, {n} samples"
+            + (" (QUICK: shortened run, load step at "
+               f"{scenario.load_force.times[1]:g} s)" if settings.quick else ""))
+
+    # A fresh compile cache, so that the compile time is a real one.
+    import tempfile
+    cache = tempfile.mkdtemp(prefix="smehs_bench_cache_")
+    os.environ["SMEHS_SYM_CACHE"] = cache
+
+    def run(solver: str, compiled: bool = False):
+        return sim.simulate(controller, scenario, PAPER_RIG, solver=solver,
+                            compiled=compiled)
+
+    first = {}
+    t0 = time.perf_counter()
+    first["cvodes"] = run("cvodes")
+    first_cvodes_wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    first["rk4_compiled"] = run("rk4", compiled=True)
+    first_rk4_wall = time.perf_counter() - t0
+    first["idas"] = run("idas")
+    first["rk4"] = run("rk4")
+
+    # --- the baseline, checked against CVODES before timing ---------------------
+    time_grid, refs_k, load = scenario.sample(ts, controller.reference_names)
+    ic = sim.initial_condition(controller, scenario, PAPER_RIG, refs_k[0], float(load[0]))
+    npl = NumpyPlant(PAPER_RIG)
+    pc = controller.parameters
+    step = controller.step
+
+    def controller_step(xc, y, r):
+        u, xc_next, _ = step(xc, y, r, pc)
+        return np.array(u).ravel(), np.array(xc_next).ravel()
+
+    atol = sim.DEFAULT_ATOL * sim.STATE_SCALE
+
+    def baseline():
+        return simulate_sampled_bdf(npl, controller_step, ic.controller_state, ic.state,
+                                    refs_k, load, ts, rtol=sim.DEFAULT_RTOL, atol=atol,
+                                    analytic_jacobian=True)
+
+    base_run = baseline()
+    ref = first["cvodes"]
+    err = check_close("scipy BDF baseline vs CVODES states", base_run.states, ref.states,
+                      sim.STATE_SCALE, SIM_MATCH_RTOL)
+    report.notes.append(
+        f"simulation: scipy BDF baseline matches CVODES to {err:.2g} (max |diff| / "
+        f"state scale {tuple(sim.STATE_SCALE)}; tolerance {SIM_MATCH_RTOL:g}); "
+        f"BDF took {base_run.steps} steps, {base_run.rhs_evaluations} RHS and "
+        f"{base_run.jacobian_evaluations} Jacobian evaluations")
+    for name, tol in (("idas", SIM_MATCH_RTOL), ("rk4", RK4_MATCH_RTOL),
+                      ("rk4_compiled", RK4_MATCH_RTOL)):
+        e = check_close(f"{name} vs CVODES states", first[name].states, ref.states,
+                        sim.STATE_SCALE, tol)
+        report.notes.append(f"simulation: {name} matches CVODES to {e:.2g} (scaled; "
+                            f"tolerance {tol:g})")
+
+    # --- timing -----------------------------------------------------------------
+    timings = {
+        "cvodes": time_repeated(lambda: run("cvodes"), settings.sim_repeats, warmup=0),
+        "idas": time_repeated(lambda: run("idas"), settings.sim_repeats, warmup=0),
+        "rk4": time_repeated(lambda: run("rk4"), settings.sim_repeats, warmup=0),
+        "rk4_compiled": time_repeated(lambda: run("rk4", compiled=True),
+                                      max(settings.sim_repeats, 5), warmup=0),
+    }
+    base = time_repeated(baseline, settings.baseline_sim_repeats, warmup=0)
+    bname = ("scipy solve_ivp(BDF) per 1 ms sample on a hand numpy transcription of the "
+             "plant with its analytic Jacobian (CVODES gets CasADi's exact Jacobian too), "
+             "rtol/atol as CVODES; controller step evaluated through the same CasADi "
+             "Function in both paths")
+    titles = {
+        "cvodes": "ADS experiment, CVODES sampled-data mode (simulate(solver='cvodes'))",
+        "idas": "ADS experiment, IDAS, DAE form (simulate(solver='idas'))",
+        "rk4": "ADS experiment, fixed-step RK4 (8 substeps), CasADi VM, not compiled",
+        "rk4_compiled": "ADS experiment, fixed-step RK4 (8 substeps), compiled with gcc -O2",
+    }
+    targets = {"cvodes": 50.0, "idas": None, "rk4": None, "rk4_compiled": 1000.0}
+    for key in ("cvodes", "idas", "rk4", "rk4_compiled"):
+        report.figures.append(speedup_figure(
+            f"sim.{key}", f"{titles[key]}; {work}", timings[key], base, bname,
+            targets[key]))
+    for key in ("cvodes", "idas", "rk4", "rk4_compiled"):
+        rt = horizon / timings[key].median
+        target = 500.0 if key == "rk4_compiled" else None
+        report.figures.append(Figure(
+            key=f"sim.{key}.realtime", title=f"simulated seconds per wall second, {key}",
+            unit="x real time", value=rt,
+            target="" if target is None else f">= {target:g}x real time",
+            met=None if target is None else bool(rt >= target)))
+    report.figures.append(Figure(
+        key="sim.baseline.realtime", title="simulated seconds per wall second, scipy BDF",
+        unit="x real time", value=horizon / base.median))
+    tim = first["rk4_compiled"].timing
+    report.figures.append(Figure(
+        key="sim.rk4_compiled.compile",
+        title="one-off cost of the compiled mode: gcc -O2 of the generated horizon C "
+              f"(build of the CasADi graph {tim.build:.2f} s, first call in all "
+              f"{first_rk4_wall:.2f} s; cached afterwards)",
+        unit="s", value=tim.compile))
+    report.figures.append(Figure(
+        key="sim.cvodes.build", title="one-off cost of the CVODES mode: building the "
+        f"Functions (first call in all {first_cvodes_wall:.2f} s)", unit="s",
+        value=first["cvodes"].timing.build))
+    shutil.rmtree(cache, ignore_errors=True)
+
+
+CASES["simulation"] = case_simulation
+
+
+# --- Case 3: the controller step, generated C against a Python call per sample ---------
+
+C_DRIVER = r"""/* analysis/benchmark.py driver: P_step over a recorded input sequence. */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "@P@.h"
+#include "bench_seq.h"
+
+static @P@_state_t state;
+
+int main(int argc, char** argv) {
+  long n = argc > 1 ? atol(argv[1]) : @U@_SEQ_LENGTH;
+  int reps = argc > 2 ? atoi(argv[2]) : 1;
+  int dump = argc > 3;
+  @P@_real_t u[@U@_N_U], diag[@U@_N_DIAG > 0 ? @U@_N_DIAG : 1];
+  double sink = 0.0;
+  long k;
+  int rep, flag;
+  for (rep = 0; rep < reps; ++rep) {
+    struct timespec t0, t1;
+    if (@P@_init(&state, &@P@_default_params, @P@_seq_y[0], @P@_seq_r[0]) != 0) return 2;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (k = 0; k < n; ++k) {
+      long i = k % @U@_SEQ_LENGTH;
+      flag = @P@_step(&state, @P@_seq_y[i], @P@_seq_r[i], u, diag);
+      if (dump) printf("%.17g %.17g %d\n", (double)u[0], (double)u[1], flag);
+      sink += (double)u[0];
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    if (!dump) {
+      printf("ns_per_step %.6f\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9
+             + (double)(t1.tv_nsec - t0.tv_nsec)) / (double)n);
+    }
+  }
+  fprintf(stderr, "sink %g\n", sink);
+  return 0;
+}
+"""
+
+
+@dataclass(frozen=True)
+class CBuild:
+    """The generated controller compiled with the benchmark's driver."""
+
+    gen: object           # codegen.GeneratedCode
+    executable: Path
+    sequence_length: int
+
+
+def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
+                   precision: str = "double", optimisation: str = "-O2") -> CBuild:
+    """Generate the controller's C (``smehs_sym.codegen``), compile it with the driver."""
+    try:
+        from smehs_sym import codegen
+    except ImportError as exc:
+        raise NotAvailableError(f"smehs_sym.codegen is missing ({exc})") from None
+    if shutil.which("gcc") is None:
+        raise NotAvailableError("gcc is not on PATH")
+    prefix = "bench"
+    gen = codegen.generate_c(controller, work_dir / f"gen_{precision}", prefix=prefix,
+                             precision=precision)
+    seq = codegen.InputSequence(y=y, r=r)
+    (gen.directory / "bench_seq.h").write_text(
+        codegen.input_sequence_header(seq, prefix, precision), encoding="utf-8")
+    driver = work_dir / f"bench_driver_{precision}.c"
+    driver.write_text(C_DRIVER.replace("@P@", prefix).replace("@U@", prefix.upper()),
+                      encoding="utf-8")
+    exe = work_dir / f"bench_driver_{precision}{optimisation.replace('-', '_')}"
+    codegen.run_tool(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", optimisation,
+                      "-I", str(gen.directory), str(driver),
+                      *[str(gen.path(s)) for s in gen.controller_sources],
+                      "-o", str(exe), "-lm"])
+    return CBuild(gen=gen, executable=exe, sequence_length=len(seq))
+
+
+def c_commands(build: CBuild) -> np.ndarray:
+    """(N, 2) commands of P_step over the whole sequence (and fail if a step fell back)."""
+    out = subprocess.run([str(build.executable), str(build.sequence_length), "1", "dump"],
+                         capture_output=True, text=True, check=True, timeout=120).stdout
+    rows = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    if np.any(rows[:, 2] != 0):
+        raise BaselineMismatchError(
+            f"generated C fell back to the safe command in {int(np.sum(rows[:, 2] != 0))} "
+            "of the recorded samples")
+    return rows[:, :2]
+
+
+def c_ns_per_step(build: CBuild, n_steps: int, repeats: int) -> Timing:
+    """Per-step wall time of P_step, s, measured inside the C driver (one run per repeat)."""
+    out = subprocess.run([str(build.executable), str(n_steps), str(repeats)],
+                         capture_output=True, text=True, check=True, timeout=300).stdout
+    ns = [float(line.split()[1]) for line in out.splitlines() if line.startswith("ns_per")]
+    return Timing(tuple(v * 1e-9 for v in ns))
+
+
+def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
+    """Instructions per P_step by ``valgrind --tool=callgrind``: runs of n and 2n steps
+    over the recorded sequence, difference of the totals over n (removes start-up)."""
+    if shutil.which("valgrind") is None:
+        raise NotAvailableError("valgrind is not installed (make system-deps installs it)")
+    import re
+
+    totals = []
+    for n in (n_steps, 2 * n_steps):
+        out_file = build.executable.parent / f"callgrind.{n}.out"
+        done = subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}",
+             str(build.executable), str(n), "1"], capture_output=True, text=True,
+            timeout=600, check=False)
+        match = re.search(r"Collected : (\d+)", done.stderr)
+        if done.returncode != 0 or match is None:
+            raise RuntimeError(f"callgrind failed: {done.stderr[-1000:]}")
+        totals.append(int(match.group(1)))
+    return (totals[1] - totals[0]) / n_steps
+
+
+_RECORDING: dict[tuple, tuple] = {}
+
+
+def recorded_closed_loop(controller, settings: Settings) -> tuple[np.ndarray, np.ndarray,
+                                                                  np.ndarray]:
+    """(y, r, u) of every sample of the ADS experiment (CVODES run), for replaying."""
+    key = (id(controller), settings.sim_horizon)
+    if key not in _RECORDING:
+        from smehs_sym import simulate as sim
+        from smehs_sym.model import plant
+
+        res = sim.simulate(controller, ads_scenario(settings), PAPER_RIG, solver="cvodes")
+        y = np.array(plant().measure.map(res.states.shape[0] - 1)(res.states[:-1].T)).T
+        _RECORDING[key] = (y, res.references[:-1], res.commands)
+    return _RECORDING[key]
+
+
+def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The baseline: the controller's CasADi step Function called from Python per sample."""
+    step, pc = controller.step, controller.parameters
+    xc = np.array(controller.init(y[0], r[0], pc)).ravel()
+    out = np.empty((y.shape[0], 2))
+    for k in range(y.shape[0]):
+        u, xc_next, _ = step(xc, y[k], r[k], pc)
+        out[k] = np.array(u).ravel()
+        xc = np.array(xc_next).ravel()
+    return out
+
+
+STEP_MATCH_ATOL = 1e-9
+"""Largest allowed |u_C − u_Python| (commands are normalised to [−1, 1])."""
+
+
+def case_controller_step(settings: Settings, report: Report) -> None:
+    """Controller step: generated C (host, -O2) vs CasADi from Python; instructions."""
+    import tempfile
+
+    titles = {
+        "step.c_vs_python": ("controller step, generated C (host gcc -O2, P_step) per "
+                             "sample", "s"),
+        "step.instructions.double": ("instructions per P_step, double build, callgrind, "
+                                     "over the recorded ADS run", "instructions"),
+        "step.instructions.float": ("instructions per P_step, float build, callgrind "
+                                    "(host; for reference)", "instructions"),
+    }
+    try:
+        controller = ads_controller()
+        y, r, u_sim = recorded_closed_loop(controller, settings)
+    except (ImportError, NotAvailableError) as exc:
+        for key, (title, unit) in titles.items():
+            report.figures.append(not_available(
+                key, title, unit, str(exc),
+                "<= 2000 instructions" if key.endswith("double") else ""))
+        return
+    n = min(settings.step_samples, y.shape[0])
+    y, r = y[:n], r[:n]
+    work = Path(tempfile.mkdtemp(prefix="smehs_bench_c_"))
+    try:
+        try:
+            build = build_c_driver(controller, y, r, work)
+        except NotAvailableError as exc:
+            for key, (title, unit) in titles.items():
+                report.figures.append(not_available(key, title, unit, str(exc)))
+            return
+        u_py = python_step_loop(controller, y, r)
+        e_sim = check_close("Python step loop vs the simulation's commands", u_py,
+                            u_sim[:n], 1.0, STEP_MATCH_ATOL)
+        e_c = check_close("generated C vs Python step loop", c_commands(build), u_py, 1.0,
+                          STEP_MATCH_ATOL)
+        report.notes.append(
+            f"controller step: replaying the {n} recorded samples (y, r) of the CVODES ADS "
+            f"run, the Python loop reproduces the simulated commands to {e_sim:.2g} and "
+            f"the generated C (double) the Python loop to {e_c:.2g} (tolerance "
+            f"{STEP_MATCH_ATOL:g} on u in [-1, 1])")
+        py = time_repeated(lambda: python_step_loop(controller, y, r), settings.step_repeats)
+        py_step = Timing(tuple(t / n for t in py.samples))
+        c_step = c_ns_per_step(build, max(n, 20000), settings.step_repeats)
+        report.figures.append(speedup_figure(
+            "step.c_vs_python", titles["step.c_vs_python"][0] + f", {n} recorded samples",
+            c_step, py_step, "controller.step (CasADi Function) called from Python per "
+            "sample, numpy in/out", None))
+        try:
+            ipc = callgrind_instructions_per_step(build, min(n, 1000))
+            report.figures.append(Figure(
+                key="step.instructions.double", title=titles["step.instructions.double"][0],
+                unit="instructions", value=ipc, target="<= 2000 instructions",
+                met=bool(ipc <= 2000)))
+            try:
+                from smehs_sym import codegen
+
+                theirs = codegen.count_instructions_per_step(build.gen, work / "cg")
+                report.notes.append(
+                    f"controller step: codegen.count_instructions_per_step (the codegen "
+                    f"module's own driver, fixed input) gives {theirs:,.0f} instructions "
+                    f"per step; the benchmark's driver over the recorded run {ipc:,.0f}")
+            except Exception as exc:  # noqa: BLE001 - a second route, reported if absent
+                report.notes.append(f"controller step: second route "
+                                    f"codegen.count_instructions_per_step not usable: {exc}")
+            fbuild = build_c_driver(controller, y, r, work, precision="float")
+            fipc = callgrind_instructions_per_step(fbuild, min(n, 1000))
+            report.figures.append(Figure(
+                key="step.instructions.float", title=titles["step.instructions.float"][0],
+                unit="instructions", value=fipc))
+        except NotAvailableError as exc:
+            for key in ("step.instructions.double", "step.instructions.float"):
+                report.figures.append(not_available(key, titles[key][0], titles[key][1],
+                                                    str(exc)))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+CASES["controller_step"] = case_controller_step
+
+
 
 
 def run_cases(settings: Settings, only: Sequence[str] | None = None) -> Report:
