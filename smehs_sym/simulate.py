@@ -27,7 +27,9 @@ trajectory up to the last good sample attached as ``.partial``.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import ctypes
 import functools
 import hashlib
 import math
@@ -37,6 +39,7 @@ import subprocess
 import tempfile
 import time as _time
 from collections import OrderedDict
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -55,6 +58,9 @@ SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4")
 STATE_SCALE = np.array([0.1, 0.1, 1e7, 1e7, 1.0, 100.0, 1.0, 100.0])
 """Typical magnitude of each state (m, m/s, Pa, Pa, 1, 1/s, 1, 1/s); used to scale the
 integrators' states and to compare trajectories."""
+DIVERGENCE_BOUND = 1e4
+"""A state beyond this multiple of :data:`STATE_SCALE` (e.g. 1e11 Pa, 1 km) means the
+integration diverged: an error, never a result."""
 FLOW_SCALE = 1e-3
 """Typical magnitude of the valve flows (algebraic variables of the DAE), m³/s."""
 
@@ -339,10 +345,12 @@ _HORIZON_CACHE_SIZE = 32
 
 
 def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: int,
-                       rtol: float, atol: float, substeps: int, compiled: bool
+                       rtol: float, atol: float, substeps: int, compiled: bool,
+                       max_num_steps: int
                        ) -> tuple[ca.Function, ca.Function, float, float]:
     """(sample Function, horizon Function, build s, compile s), cached per controller."""
-    key = (id(step), solver, float(sample_time), n, rtol, atol, substeps, compiled)
+    key = (id(step), solver, float(sample_time), n, rtol, atol, substeps, compiled,
+           max_num_steps)
     hit = _HORIZON_CACHE.get(key)
     if hit is not None and hit[0] is step:
         _HORIZON_CACHE.move_to_end(key)
@@ -350,7 +358,7 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         return sample, horizon, 0.0, 0.0
     t0 = _time.perf_counter()
     sample = closed_loop_sample_function(
-        step, plant_step_function(solver, sample_time, rtol, atol, substeps))
+        step, plant_step_function(solver, sample_time, rtol, atol, substeps, max_num_steps))
     horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
     build = _time.perf_counter() - t0
     compile_s = 0.0
@@ -470,7 +478,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
              plant_params: RigParameters = PAPER_RIG, *, solver: str = "cvodes",
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
              substeps: int = DEFAULT_SUBSTEPS, compiled: bool = False,
-             step: ca.Function | None = None) -> SimulationResult:
+             max_num_steps: int = 20000, step: ca.Function | None = None
+             ) -> SimulationResult:
     """Simulate ``controller`` on the plant with ``plant_params`` through ``scenario``.
 
     Parameters
@@ -490,6 +499,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         RK4 steps per sample.
     compiled : bool
         RK4 only: generate C for the whole horizon, compile with gcc (cached), run it.
+    max_num_steps : int
+        CVODES/IDAS: most internal steps within one sample before giving up.
     step : ca.Function, optional
         Another Function with the ``step`` signature to use instead of
         ``controller.step`` (e.g. the generated C controller via ``casadi.external``).
@@ -529,7 +540,7 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         )
     n = time.size - 1
     sample, horizon, build, compile_s = _horizon_functions(
-        step, solver, ts, n, rtol, atol, substeps, compiled)
+        step, solver, ts, n, rtol, atol, substeps, compiled, max_num_steps)
     pc, pv = controller.parameters, plant_params.to_vector()
     meta = dict(
         state_names=STATES.names, reference_names=controller.reference_names,
@@ -540,8 +551,9 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     )
     t0 = _time.perf_counter()
     try:
-        xs, xcs, us, ds = horizon(ic.state, ic.controller_state, refs_k.T, load[None, :],
-                                  pc, pv)
+        with _native_output_discarded():
+            xs, xcs, us, ds = horizon(ic.state, ic.controller_state, refs_k.T,
+                                      load[None, :], pc, pv)
         failed = None
     except RuntimeError as exc:
         failed = exc
@@ -551,16 +563,18 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         xc_all = np.vstack([ic.controller_state, np.array(xcs).T])
         cmds = np.array(us).T
         diags = np.array(ds).T.reshape(n, -1)
-        bad = ~np.all(np.isfinite(states), axis=1)
+        bad = ~np.all(np.isfinite(states) & (np.abs(states) < DIVERGENCE_BOUND * STATE_SCALE),
+                      axis=1)
         if not bad.any():
             return SimulationResult(
                 time=time, states=states, commands=cmds, references=refs_all,
                 load_force=load, controller_states=xc_all, diagnostics=diags,
                 timing=Timing(build, compile_s, run), **meta)
         k = int(np.argmax(bad)) - 1  # interval that produced the first bad state
-        message = (f"non-finite plant state after the step (the fixed-step integrator "
-                   f"diverged; try more substeps than {substeps})" if solver == "rk4"
-                   else "non-finite plant state after the step")
+        what = (f"plant state non-finite or beyond {DIVERGENCE_BOUND:g} x its typical size "
+                "after the step")
+        message = (f"{what} (the fixed-step integrator diverged; try more substeps than "
+                   f"{substeps})" if solver == "rk4" else what)
         partial = _partial(time, states, xc_all, cmds, diags, refs_all, load, k, meta)
         raise _error(solver, time[k], k, states[k], message, partial)
     # Locate the failure sample by sample with the same sample Function.
@@ -568,10 +582,12 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     st, xcl, cm, dg = [x], [xc], [], []
     for k in range(n):
         try:
-            xn, xcn, u, d = sample(x, xc, refs_k[k], load[k], pc, pv)
+            with _native_output_discarded():
+                xn, xcn, u, d = sample(x, xc, refs_k[k], load[k], pc, pv)
         except RuntimeError as exc:
+            n_diag = len(controller.diagnostic_names)
             partial = _partial(time, np.array(st), np.array(xcl),
-                               np.array(cm).reshape(-1, 2), np.array(dg).reshape(k, -1),
+                               np.array(cm).reshape(k, 2), np.array(dg).reshape(k, n_diag),
                                refs_all, load, k, meta)
             raise _error(solver, time[k], k, x, _short(str(exc)), partial) from exc
         x, xc = np.array(xn).ravel(), np.array(xcn).ravel()
@@ -581,6 +597,44 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         dg.append(np.array(d).ravel())
     raise RuntimeError(  # the horizon call failed but every single sample succeeded
         f"the closed-loop horizon call failed but no single sample did: {failed}")
+
+
+@contextlib.contextmanager
+def _native_output_discarded() -> Iterator[None]:
+    """Discard what native code writes to stdout/stderr while a horizon runs.
+
+    When an integrator fails inside a composed MX Function, CasADi dumps the numeric
+    inputs of every enclosing Function to the C-level output streams before raising;
+    the library must not print, and the error raised here carries time and state.
+    """
+    saved: list[tuple[int, int]] = []
+    try:
+        for fd in (1, 2):
+            saved.append((fd, os.dup(fd)))
+    except OSError:  # no usable descriptors: nothing to protect
+        for _, copy in saved:
+            os.close(copy)
+        yield
+        return
+    sink = os.open(os.devnull, os.O_WRONLY)
+    try:
+        for fd, _ in saved:
+            os.dup2(sink, fd)
+        yield
+    finally:
+        _flush_native_stdout()
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(sink)
+
+
+def _flush_native_stdout() -> None:
+    """fflush(NULL): push C/C++ buffered output to the current file descriptor."""
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
 
 
 def _short(message: str) -> str:

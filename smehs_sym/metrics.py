@@ -1,0 +1,152 @@
+"""Performance metrics of closed-loop runs, defined precisely.
+
+All metrics are computed on the sample grid t_k = k·Ts of a
+:class:`~smehs_sym.simulate.SimulationResult`, from the position error
+``e_k = x_L(t_k) − x_d(t_k)`` (m).
+
+* **Max tracking error** (§5.2): ``max_k |e_k|`` over ``start ≤ t_k ≤ end``
+  (default: the whole run; the runs start at a standstill operating point on the
+  reference, so there is no start-up transient to exclude).
+* **Max overshoot after a load step** (§5.3): ``max |e_k|`` over ``t_k ≥ t_step``: the
+  largest excursion of the rod from the reference caused by the step.
+* **Oscillation duration after a load step** (§5.3): ``t_settle − t_step``, where
+  ``t_settle`` is the first sample time after which ``|e_k|`` stays within the band
+  (default 1 mm) up to the end of the run: the time from the step until the rod is
+  back and stays within ±1 mm of the reference. It is 0 if the error never leaves the
+  band. The run counts as settled only if the error is inside the band for at least
+  ``minimum_hold`` (default 0.2 s) before the run ends; otherwise ``settled`` is False
+  and the duration is only a lower bound.
+* **Relative change** (the paper's percentages): ``(ours − baseline)/baseline·100 %``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from smehs_sym.simulate import SimulationResult
+
+DEFAULT_SETTLING_BAND = 1e-3
+"""Half-width of the band around the reference within which the rod counts as settled, m."""
+DEFAULT_MINIMUM_HOLD = 0.2
+"""How long the error must stay in the band before the run ends to count as settled, s."""
+
+
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """Tracking accuracy over a window of a run.
+
+    Attributes
+    ----------
+    max_abs_error : float
+        max |x_L − x_d|, m.
+    time_of_max : float
+        Sample time at which it occurs, s.
+    rms_error : float
+        Root mean square of x_L − x_d over the window, m.
+    start, end : float
+        The window, s.
+    """
+
+    max_abs_error: float
+    time_of_max: float
+    rms_error: float
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class LoadStepMetrics:
+    """Response to a load step (paper §5.3).
+
+    Attributes
+    ----------
+    step_time : float
+        Time of the load step, s.
+    max_overshoot : float
+        max |x_L − x_d| for t ≥ step_time, m.
+    time_of_max_overshoot : float
+        When it occurs, s.
+    oscillation_duration : float
+        Time from the step until |x_L − x_d| stays within ``band`` to the end, s.
+    settled : bool
+        Whether it stayed within the band for at least ``minimum_hold`` before the end.
+    band : float
+        Settling band half-width, m.
+    minimum_hold : float
+        Required time inside the band before the end of the run, s.
+    """
+
+    step_time: float
+    max_overshoot: float
+    time_of_max_overshoot: float
+    oscillation_duration: float
+    settled: bool
+    band: float
+    minimum_hold: float
+
+
+def _finite_result(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    e = result.position_error
+    if not np.all(np.isfinite(e)):
+        raise ValueError(f"{result.controller_name} on {result.scenario_name}: the position "
+                         "error has non-finite samples; no metric can be computed")
+    return result.time, e
+
+
+def tracking_metrics(result: SimulationResult, start: float = 0.0,
+                     end: float | None = None) -> TrackingMetrics:
+    """Max and RMS tracking error over ``start ≤ t ≤ end`` (default: whole run)."""
+    t, e = _finite_result(result)
+    end = float(t[-1]) if end is None else float(end)
+    if not (math.isfinite(start) and math.isfinite(end)) or start > end:
+        raise ValueError(f"tracking window [{start!r}, {end!r}] s is empty or not finite")
+    mask = (t >= start - 1e-12) & (t <= end + 1e-12)
+    if not mask.any():
+        raise ValueError(f"tracking window [{start!r}, {end!r}] s contains no sample of the "
+                         f"run (0 … {t[-1]!r} s)")
+    ew, tw = e[mask], t[mask]
+    k = int(np.argmax(np.abs(ew)))
+    return TrackingMetrics(max_abs_error=float(abs(ew[k])), time_of_max=float(tw[k]),
+                           rms_error=float(np.sqrt(np.mean(ew**2))), start=float(start),
+                           end=end)
+
+
+def load_step_metrics(result: SimulationResult, step_time: float,
+                      band: float = DEFAULT_SETTLING_BAND,
+                      minimum_hold: float = DEFAULT_MINIMUM_HOLD) -> LoadStepMetrics:
+    """Max overshoot and oscillation duration after a load step at ``step_time``."""
+    t, e = _finite_result(result)
+    if not band > 0.0:
+        raise ValueError(f"settling band = {band!r} m must be positive")
+    if not minimum_hold >= 0.0:
+        raise ValueError(f"minimum_hold = {minimum_hold!r} s must not be negative")
+    if not 0.0 <= step_time < t[-1]:
+        raise ValueError(f"step_time = {step_time!r} s is not inside the run (0 … "
+                         f"{t[-1]!r} s)")
+    after = t >= step_time - 1e-12
+    ta, ea = t[after], np.abs(e[after])
+    k = int(np.argmax(ea))
+    outside = np.flatnonzero(ea > band)
+    if outside.size == 0:
+        settle_time = float(ta[0])
+    elif outside[-1] + 1 < ta.size:
+        settle_time = float(ta[outside[-1] + 1])
+    else:
+        settle_time = float(ta[-1])
+    settled = bool(ea[-1] <= band and float(t[-1]) - settle_time >= minimum_hold)
+    return LoadStepMetrics(
+        step_time=float(step_time), max_overshoot=float(ea[k]),
+        time_of_max_overshoot=float(ta[k]),
+        oscillation_duration=settle_time - float(ta[0]), settled=settled, band=float(band),
+        minimum_hold=float(minimum_hold))
+
+
+def relative_change(value: float, baseline: float) -> float:
+    """``(value − baseline)/baseline·100``, percent (the paper's −35 %, −41 %, −10.5 %)."""
+    if baseline == 0.0 or not (math.isfinite(value) and math.isfinite(baseline)):
+        raise ValueError(f"relative change of {value!r} against baseline {baseline!r} is "
+                         "undefined")
+    return (value - baseline) / baseline * 100.0

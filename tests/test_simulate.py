@@ -1,0 +1,184 @@
+"""Sampled-data simulation: CVODES vs an independent scipy loop, CVODES vs IDAS vs RK4,
+zero-order hold bookkeeping, failures with partial trajectories, bad input, CSV."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from smehs_sym.model import plant
+from smehs_sym.params import PAPER_RIG
+from smehs_sym.scenarios import (
+    Constant,
+    PiecewiseConstant,
+    PiecewiseLinear,
+    Scenario,
+    damping_scenario,
+    tracking_scenario,
+)
+from smehs_sym.simulate import (
+    STATE_SCALE,
+    SimulationError,
+    compare_trajectories,
+    simulate,
+)
+
+
+def _short_step_scenario(duration=0.2, step=0.1):
+    """Ramp reference and a 50 → 20 kN load step: excites every state quickly."""
+    return Scenario(
+        "short", duration,
+        {"x_d": PiecewiseLinear((0.0, duration / 4, duration), (0.14, 0.14, 0.145)),
+         "p2_set": Constant(2.5e6)},
+        PiecewiseConstant((0.0, step), (50e3, 20e3)), 5e4)
+
+
+def test_cvodes_matches_an_independent_scipy_loop(pi_position_controller):
+    """Route 2: per-sample scipy BDF on the plant RHS with the PI written in numpy."""
+    c = pi_position_controller
+    sc = _short_step_scenario()
+    res = simulate(c, sc, solver="cvodes")
+    f, pv = plant(), PAPER_RIG.to_vector()
+    kp, ki, ts, lam = c.parameters
+    x = res.states[0].copy()
+    integral, filtered = 0.0, x[0]
+    xs = [x]
+    for k in range(res.commands.shape[0]):
+        error = res.references[k, 0] - x[0]
+        integral += ts * error
+        filtered += ts * lam * (x[0] - filtered)
+        u1 = min(max(kp * error + ki * integral, -1.0), 1.0)
+        u = np.array([u1, -1.0, res.load_force[k], 0, 0, 0])
+        sol = solve_ivp(lambda _t, z, u=u: np.array(f.ode(z, u, pv)).ravel(),
+                        (0.0, ts), x, method="BDF", rtol=1e-10,
+                        atol=1e-10 * STATE_SCALE)
+        x = sol.y[:, -1]
+        xs.append(x)
+        assert res.commands[k, 0] == pytest.approx(u1, abs=1e-6)
+    ref = np.array(xs) / STATE_SCALE
+    assert np.max(np.abs(res.scaled_states() - ref)) < 1e-5
+    # The load step really did something (so agreement is not trivial).
+    assert np.ptp(res.signal("p1")) > 1e6
+
+
+def test_commands_are_the_controller_step_on_the_sampled_measurement(pi_position_controller):
+    """ZOH bookkeeping: u_k = step(xc_k, measure(x_k), r_k); xc_{k+1} its next state."""
+    c = pi_position_controller
+    res = simulate(c, _short_step_scenario(0.05, 0.02), solver="rk4")
+    for k in (0, 7, 19, 33, 49):
+        y = np.array(plant().measure(res.states[k])).ravel()
+        u, xn, d = c.step(res.controller_states[k], y, res.references[k], c.parameters)
+        assert np.allclose(np.array(u).ravel(), res.commands[k], rtol=1e-12, atol=1e-14)
+        assert np.allclose(np.array(xn).ravel(), res.controller_states[k + 1], rtol=1e-12)
+        assert np.allclose(np.array(d).ravel(), res.diagnostics[k], rtol=1e-12)
+    assert res.signal("u2").tolist() == [-1.0] * 50
+
+
+@pytest.mark.parametrize("scenario", [tracking_scenario(duration=1.5),
+                                      damping_scenario(duration=1.5)],
+                         ids=["tracking", "damping"])
+def test_cvodes_idas_and_rk4_agree(pi_position_controller, scenario):
+    c = pi_position_controller
+    cv = simulate(c, scenario, solver="cvodes")
+    ida = simulate(c, scenario, solver="idas")
+    rk = simulate(c, scenario, solver="rk4")
+    # Relative difference of scaled states (x/0.1 m, p/1e7 Pa, ...).
+    assert compare_trajectories(cv, ida) < 1e-5
+    assert compare_trajectories(cv, rk) < 1e-3
+    assert np.max(np.abs(cv.position_error - rk.position_error)) < 1e-5  # m
+
+
+def test_compiled_rk4_equals_uncompiled(pi_position_controller):
+    sc = _short_step_scenario()
+    a = simulate(pi_position_controller, sc, solver="rk4")
+    b = simulate(pi_position_controller, sc, solver="rk4", compiled=True)
+    assert compare_trajectories(a, b) < 1e-12
+    assert b.timing.run > 0.0
+
+
+def test_plant_parameters_are_those_of_the_simulated_plant(pi_position_controller):
+    sc = _short_step_scenario()
+    a = simulate(pi_position_controller, sc, solver="rk4")
+    heavy = PAPER_RIG.replace(moving_mass=400.0)
+    b = simulate(pi_position_controller, sc, heavy, solver="rk4")
+    assert b.plant_params.moving_mass == 400.0
+    assert compare_trajectories(a, b) > 1e-4
+
+
+def test_integrator_failure_names_time_state_and_keeps_partial(pi_position_controller):
+    sc = Scenario("violent", 0.1, {"x_d": Constant(0.14), "p2_set": Constant(2.5e6)},
+                  PiecewiseConstant((0.0, 0.05), (50e3, -2e6)), 5e4)
+    with pytest.raises(SimulationError) as info:
+        simulate(pi_position_controller, sc, solver="cvodes", max_num_steps=100)
+    err = info.value
+    assert err.time == pytest.approx(0.05) and err.sample == 50
+    assert "t = 0.05 s" in str(err) and "x_L = " in str(err) and "CV_TOO_MUCH_WORK" in str(err)
+    part = err.partial
+    assert not part.complete
+    assert part.time.size == 51 and part.states.shape == (51, 8)
+    assert part.commands.shape == (50, 2)
+    assert np.array_equal(part.states[-1], err.state)
+    assert np.all(np.isfinite(part.states))
+
+
+def test_fixed_step_divergence_is_an_error(make_pi_position_controller):
+    c = make_pi_position_controller(sample_time=1e-2, filter_gain=100.0)
+    sc = _short_step_scenario()
+    with pytest.raises(SimulationError, match="substeps") as info:
+        simulate(c, sc, solver="rk4", substeps=1)
+    assert np.all(np.isfinite(info.value.partial.states))
+    assert not info.value.partial.complete
+
+
+def test_observer_unstable_sample_time_is_rejected_before_simulating(
+        make_pi_position_controller):
+    c = make_pi_position_controller(sample_time=5e-3, filter_gain=500.0)  # λ·Ts = 2.5
+    with pytest.raises(ValueError, match=r"sample_time = 0\.005 s.*'x_filtered'"):
+        simulate(c, _short_step_scenario(0.1, 0.05))
+
+
+def test_bad_input_is_rejected(pi_position_controller):
+    c = pi_position_controller
+    outside = Scenario("out", 0.1, {"x_d": Constant(0.30), "p2_set": Constant(2.5e6)},
+                       PiecewiseConstant((0.0,), (50e3,)), 5e4)
+    with pytest.raises(ValueError, match=r"x_d reaches 0\.3 m, outside the stroke"):
+        simulate(c, outside)
+    with pytest.raises(ValueError, match="solver"):
+        simulate(c, _short_step_scenario(), solver="euler")
+    with pytest.raises(ValueError, match="only available for solver 'rk4'"):
+        simulate(c, _short_step_scenario(), solver="cvodes", compiled=True)
+    off_grid = Scenario("grid", 0.1, {"x_d": Constant(0.14), "p2_set": Constant(2.5e6)},
+                        PiecewiseConstant((0.0, 0.0505), (50e3, 0.0)), 5e4)
+    with pytest.raises(ValueError, match="not on the sample grid"):
+        simulate(c, off_grid)
+
+
+def test_csv_export(tmp_path, pi_position_controller):
+    res = simulate(pi_position_controller, _short_step_scenario(0.02, 0.01), solver="rk4")
+    path = tmp_path / "run.csv"
+    res.to_csv(path)
+    assert [p.name for p in tmp_path.iterdir()] == ["run.csv"]  # no temp file left
+    with path.open() as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0][0].startswith("# pi on short")
+    header = rows[1]
+    assert header[:3] == ["time [s]", "x_L [m]", "v_L [m/s]"]
+    data = rows[2:]
+    assert len(data) == 21
+    col = header.index("p1 [Pa]")
+    assert np.allclose([float(r[col]) for r in data], res.signal("p1"), rtol=1e-15)
+    ucol = header.index("u1 [1]")
+    assert data[-1][ucol] == ""  # nothing is held after the last sample
+    assert float(data[3][ucol]) == res.commands[3, 0]
+
+
+def test_signal_lookup(pi_position_controller):
+    res = simulate(pi_position_controller, _short_step_scenario(0.01, 0.005), solver="rk4")
+    assert res.signal("x_d").shape == (11,)
+    assert res.signal("error").shape == (10,)
+    assert np.allclose(res.position_error, res.signal("x_L") - res.signal("x_d"))
+    with pytest.raises(ValueError, match="unknown signal 'nope'"):
+        res.signal("nope")
