@@ -893,27 +893,61 @@ class InputSequence:
                    comments="", fmt="%.17g")
 
 
-def input_sequence_header(seq: InputSequence, prefix: str, precision: str) -> str:
-    """C header embedding ``seq`` as ``static const`` arrays (exact hex-float literals)."""
-    prefix = validate_prefix(prefix)
+def input_sequence_header(seq: InputSequence, precision: str) -> str:
+    """C header ``input_sequence.h`` embedding ``seq`` for ``replay_target.c``.
+
+    Defines ``SEQ_LENGTH``, ``SEQ_N_R`` and ``static const ctrl_real_t
+    seq_y[SEQ_LENGTH][3], seq_r[SEQ_LENGTH][SEQ_N_R]`` as exact hex-float literals of
+    the values rounded to ``precision`` (NaN and ±Inf as the C99 macros).
+    """
     precision = validate_precision(precision)
-    P, U = prefix, prefix.upper()
     cast = np.float32 if precision == "float" else np.float64
+    suffix = "f" if precision == "float" else ""
 
     def literal(v: float) -> str:
         v = float(cast(v))
-        if not math.isfinite(v):
-            return "(1.0f/0.0f)" if v > 0 else "(-1.0f/0.0f)" if v < 0 else "(0.0f/0.0f)"
-        return v.hex() + ("f" if precision == "float" else "")
+        if math.isnan(v):
+            return "NAN"
+        if math.isinf(v):
+            return "INFINITY" if v > 0 else "-INFINITY"
+        return v.hex() + suffix
 
-    def table(name: str, data: np.ndarray) -> str:
+    def table(name: str, data: np.ndarray, width: str) -> str:
         rows = ",\n".join("  {" + ", ".join(literal(v) for v in row) + "}" for row in data)
-        return (f"static const {P}_real_t {name}[{U}_SEQ_LENGTH][{data.shape[1]}] = {{\n"
-                f"{rows}\n}};\n")
+        return f"static const ctrl_real_t {name}[SEQ_LENGTH][{width}] = {{\n{rows}\n}};\n"
 
-    return (f"/* Recorded input sequence for the {P} controller ({len(seq)} samples). */\n"
-            f"#define {U}_SEQ_LENGTH {len(seq)}\n"
-            + table(f"{P}_seq_y", seq.y) + table(f"{P}_seq_r", seq.r))
+    r = seq.r if seq.r.shape[1] > 0 else np.zeros((len(seq), 1))
+    return (f"/* Recorded input sequence ({len(seq)} samples, {precision}), written by "
+            "smehs_sym.codegen. */\n#include <math.h>\n"
+            f"#define SEQ_LENGTH {len(seq)}\n#define SEQ_N_R {r.shape[1]}\n"
+            + table("seq_y", seq.y, "CTRL_N_Y") + table("seq_r", r, "SEQ_N_R"))
+
+
+def parse_replay_output(text: str, precision: str, width: int
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Status codes and (u, diag) rows from the hex output of ``replay_target.c``.
+
+    Returns
+    -------
+    status : np.ndarray
+        (N,) int status of every sample.
+    values : np.ndarray
+        (N, width) floats decoded exactly from their IEEE-754 bits.
+    """
+    precision = validate_precision(precision)
+    digits, fmt = (8, ">f") if precision == "float" else (16, ">d")
+    body = text.split("begin\n", 1)
+    if len(body) != 2 or "end\n" not in body[1]:
+        raise BuildError(f"replay output has no begin/end markers:\n{text[-2000:]}")
+    status, rows = [], []
+    for line in body[1].split("end\n", 1)[0].splitlines():
+        words = line.split()
+        if len(words) != width + 1 or len(words[0]) != 8 or any(
+                len(w) != digits for w in words[1:]):
+            raise BuildError(f"malformed replay line {line!r}")
+        status.append(struct.unpack(">i", bytes.fromhex(words[0]))[0])
+        rows.append([struct.unpack(fmt, bytes.fromhex(w))[0] for w in words[1:]])
+    return np.array(status, dtype=int), np.array(rows, dtype=float).reshape(-1, width)
 
 
 # --- Building and measuring -------------------------------------------------------------
@@ -1096,21 +1130,6 @@ def host_struct_sizes(gen: GeneratedCode, build_dir: str | Path) -> dict[str, in
     values = [int(v) for v in run_tool([str(exe)]).split()]
     keys = ("sz_arg", "sz_res", "sz_iw", "sz_w", "work_bytes", "state_bytes", "params_bytes")
     return dict(zip(keys, values))
-
-
-def float_bits(values: np.ndarray) -> np.ndarray:
-    """IEEE-754 single-precision bit patterns of ``values`` (uint32)."""
-    return np.asarray(values, dtype=np.float32).view(np.uint32)
-
-
-def parse_hex_floats(text: str, width: int) -> np.ndarray:
-    """Rows of ``width`` 8-digit hex words (IEEE-754 float bits) to a float array."""
-    rows = []
-    for line in text.splitlines():
-        words = line.split()
-        if len(words) == width and all(re.fullmatch(r"[0-9a-f]{8}", w) for w in words):
-            rows.append([struct.unpack("<f", bytes.fromhex(w)[::-1])[0] for w in words])
-    return np.array(rows, dtype=float).reshape(-1, width)
 
 
 def count_instructions_per_step(gen: GeneratedCode, build_dir: str | Path, *,
