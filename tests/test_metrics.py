@@ -1,0 +1,93 @@
+"""Metrics on hand-made trajectories whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from smehs_sym.metrics import load_step_metrics, relative_change, tracking_metrics
+from smehs_sym.params import PAPER_RIG
+from smehs_sym.simulate import SimulationResult
+
+
+def _result(t: np.ndarray, error: np.ndarray, x_d: float = 0.1) -> SimulationResult:
+    n = t.size - 1
+    states = np.zeros((t.size, 8))
+    states[:, 0] = x_d + error
+    return SimulationResult(
+        time=t, states=states, commands=np.zeros((n, 2)),
+        references=np.column_stack([np.full(t.size, x_d), np.full(t.size, 2.5e6)]),
+        load_force=np.zeros(n), controller_states=np.zeros((t.size, 0)),
+        diagnostics=np.zeros((n, 0)),
+        state_names=("x_L", "v_L", "p1", "p2", "x_v1", "v_v1", "x_v2", "v_v2"),
+        reference_names=("x_d", "p2_set"), controller_state_names=(),
+        diagnostic_names=(), controller_name="hand", scenario_name="hand", solver="none",
+        sample_time=float(t[1] - t[0]), plant_params=PAPER_RIG,
+        controller_parameters=np.zeros(0))
+
+
+def test_tracking_metrics_of_a_sine():
+    t = np.arange(2001) * 1e-3
+    e = 2e-3 * np.sin(2 * np.pi * t)  # max 2 mm at t = 0.25 s, RMS 2/sqrt(2) mm
+    m = tracking_metrics(_result(t, e))
+    assert m.max_abs_error == pytest.approx(2e-3, rel=1e-9)
+    assert m.time_of_max == pytest.approx(0.25)
+    assert m.rms_error == pytest.approx(2e-3 / math.sqrt(2), rel=1e-3)
+    window = tracking_metrics(_result(t, e), start=0.5, end=0.6)
+    assert window.max_abs_error == pytest.approx(abs(e[600]), rel=1e-9)
+    with pytest.raises(ValueError, match="contains no sample"):
+        tracking_metrics(_result(t, e), start=5.0, end=6.0)
+
+
+def test_load_step_metrics_of_a_damped_oscillation():
+    # e = A·exp(−στ)·sin(ωτ) after the step at 1 s; before it, 0.
+    ts, a, sigma, omega = 1e-4, 15e-3, 20.0, 2 * np.pi * 12
+    t = np.arange(int(round(2.0 / ts)) + 1) * ts
+    tau = np.maximum(t - 1.0, 0.0)
+    e = np.where(t >= 1.0, a * np.exp(-sigma * tau) * np.sin(omega * tau), 0.0)
+    m = load_step_metrics(_result(t, e), 1.0, band=1e-3)
+    # Peak: tan(ωτ) = ω/σ.
+    tau_peak = math.atan(omega / sigma) / omega
+    assert m.max_overshoot == pytest.approx(a * math.exp(-sigma * tau_peak)
+                                            * math.sin(omega * tau_peak), rel=1e-4)
+    assert m.time_of_max_overshoot == pytest.approx(1.0 + tau_peak, abs=ts)
+    # Settling: the last sample with |e| > band, brute force independently of the code.
+    outside = np.flatnonzero((np.abs(e) > 1e-3) & (t >= 1.0))
+    assert m.oscillation_duration == pytest.approx(t[outside[-1] + 1] - 1.0, abs=1e-12)
+    # The envelope bounds it: A·exp(−στ) = band at τ = ln(A/band)/σ.
+    assert m.oscillation_duration <= math.log(a / 1e-3) / sigma
+    assert m.settled and m.band == 1e-3
+
+
+def test_no_excursion_settles_at_once_and_late_excursion_is_not_settled():
+    t = np.arange(2001) * 1e-3
+    quiet = load_step_metrics(_result(t, np.full(t.size, 1e-4)), 1.0)
+    assert quiet.oscillation_duration == 0.0 and quiet.settled
+    late = np.where(t > 1.9, 5e-3, 0.0)
+    m = load_step_metrics(_result(t, late), 1.0)
+    assert not m.settled and m.max_overshoot == pytest.approx(5e-3, rel=1e-12)
+    short_hold = np.where((t > 1.0) & (t < 1.9), 5e-3, 0.0)  # back in band 0.1 s before end
+    m2 = load_step_metrics(_result(t, short_hold), 1.0, minimum_hold=0.2)
+    assert not m2.settled and m2.oscillation_duration == pytest.approx(0.9)
+
+
+def test_bad_metric_input():
+    t = np.arange(11) * 0.1
+    with pytest.raises(ValueError, match="settling band = 0.0 m must be positive"):
+        load_step_metrics(_result(t, np.zeros(11)), 0.5, band=0.0)
+    with pytest.raises(ValueError, match="step_time = 2.0 s is not inside the run"):
+        load_step_metrics(_result(t, np.zeros(11)), 2.0)
+    bad = np.zeros(11)
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        tracking_metrics(_result(t, bad))
+
+
+def test_relative_change_reproduces_the_papers_percentages():
+    assert relative_change(2.35, 3.62) == pytest.approx(-35.08, abs=0.01)
+    assert relative_change(0.13, 0.22) == pytest.approx(-40.9, abs=0.1)
+    assert relative_change(13.6, 15.2) == pytest.approx(-10.5, abs=0.05)
+    with pytest.raises(ValueError, match="undefined"):
+        relative_change(1.0, 0.0)
