@@ -1,0 +1,452 @@
+"""Bode diagrams of the linearised rig and the margins of the BSTDNDO loop.
+
+Usage: python analysis/bode_report.py [--format text|csv|json|markdown]
+       [--plot DIR] [--params FILE.toml]
+
+At the paper's operating point (x_L = 140 mm, f_L = 50 kN, p2 = 25 bar):
+
+* valve command u1 → rod position x_L of the full 8-state plant (valve 2 held);
+* load force f_L → x_L, the dynamic compliance, of the full plant (both valves held);
+* f_L → x_L with the ideal active damping (ADS, p2 = p2_set + K_a·ẍ_L) for several K_a;
+* where the BSTDNDO controller is available: its sampled loop with the plant, broken at
+  the meter-in valve command u1 (margins, bandwidth of x_d → x_L).
+
+Prints the margins table (and, with ``--plot``, writes the figures as PNG and SVG).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+from _common import add_params_option, load_params, run_cli  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from smehs_sym import linearize  # noqa: E402
+from smehs_sym.frequency import (  # noqa: E402
+    FrequencyResponse,
+    LoopMargins,
+    frequency_response,
+)
+from smehs_sym.operating_point import OperatingPoint, solve_operating_point  # noqa: E402
+from smehs_sym.params import RigParameters  # noqa: E402
+
+#: The paper's operating point (§5.3): mid-stroke, 50 kN, meter-out pressure 25 bar.
+PAPER_POSITION, PAPER_LOAD, PAPER_P2 = 0.14, 50e3, 2.5e6
+
+#: ADS gains shown, as the added mass m_a = K_a·A2 (kg) that the paper's eqs. (13)–(16)
+#: add to m (the paper gives no value of K_a).
+ADDED_MASSES_KG: tuple[float, ...] = (0.0, 50.0, 100.0, 200.0, 400.0)
+
+FORMATS = ("text", "csv", "json", "markdown")
+
+
+# --- Tables ----------------------------------------------------------------------------
+
+
+def _cell(value: object) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "n/a"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return f"{value:.6g}"
+    return str(value)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of the report: written as CSV and shown as text/markdown/HTML.
+
+    Attributes
+    ----------
+    name : str
+        File stem of the CSV (``tables/<name>.csv``).
+    caption : str
+        What the table shows.
+    header : tuple of str
+        Column names (with units in brackets where they have one).
+    rows : tuple of tuples
+        The values (numbers stay numbers until formatted).
+    """
+
+    name: str
+    caption: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[object, ...], ...]
+
+    def __post_init__(self) -> None:
+        for k, row in enumerate(self.rows):
+            if len(row) != len(self.header):
+                raise ValueError(f"table {self.name!r}: row {k} has {len(row)} cells, "
+                                 f"header has {len(self.header)}")
+
+    def text_rows(self) -> list[list[str]]:
+        """Every cell formatted as text."""
+        return [[_cell(c) for c in row] for row in self.rows]
+
+    def format(self, fmt: str) -> str:
+        """The table as ``text``, ``csv``, ``json`` or ``markdown``."""
+        if fmt == "csv":
+            buf = io.StringIO()
+            w = csv.writer(buf, lineterminator="\n")
+            w.writerow(self.header)
+            for row in self.rows:
+                w.writerow([repr(c) if isinstance(c, float) and math.isfinite(c)
+                            else _cell(c) for c in row])
+            return buf.getvalue()
+        if fmt == "json":
+            def val(c: object) -> object:
+                if isinstance(c, float) and not math.isfinite(c):
+                    return None if math.isnan(c) else ("inf" if c > 0 else "-inf")
+                if isinstance(c, (np.floating, np.integer)):
+                    return c.item()
+                return c
+            data = {"name": self.name, "caption": self.caption, "columns": list(self.header),
+                    "rows": [[val(c) for c in row] for row in self.rows]}
+            return json.dumps(data, indent=1) + "\n"
+        cells = self.text_rows()
+        if fmt == "markdown":
+            lines = ["| " + " | ".join(self.header) + " |",
+                     "|" + "|".join("---" for _ in self.header) + "|"]
+            lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |"
+                      for r in cells]
+            return "\n".join(lines) + "\n"
+        if fmt == "text":
+            widths = [max(len(h), *(len(r[k]) for r in cells)) if cells else len(h)
+                      for k, h in enumerate(self.header)]
+            lines = [self.caption, "  ".join(h.ljust(w) for h, w in zip(self.header, widths))]
+            lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in cells]
+            return "\n".join(lines) + "\n"
+        raise ValueError(f"unknown table format {fmt!r}; choose one of {FORMATS}")
+
+
+# --- Computation -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LoopAnalysis:
+    """A linearised sampled closed loop and its margins.
+
+    Attributes
+    ----------
+    name : str
+        Which controller(s).
+    loop : FrequencyResponse
+        L(e^{jωTs}) broken at u1 (see :func:`smehs_sym.frequency.sampled_loop`).
+    tracking : FrequencyResponse
+        Closed loop x_d → x_L.
+    margins : LoopMargins
+    note : str
+        How it was obtained (gains, equilibrium residual).
+    """
+
+    name: str
+    loop: FrequencyResponse
+    tracking: FrequencyResponse
+    margins: LoopMargins
+    note: str
+
+
+@dataclass(frozen=True)
+class BodeAnalysis:
+    """Everything the Bode report shows, as data."""
+
+    operating_point: OperatingPoint
+    valve_to_position: FrequencyResponse
+    compliance: FrequencyResponse
+    compliance_ads: tuple[tuple[float, FrequencyResponse], ...]
+    hydraulic_poles: np.ndarray
+    loops: tuple[LoopAnalysis, ...]
+    loop_unavailable: str | None
+
+
+def frequency_grid(fast: bool = False) -> np.ndarray:
+    """Angular frequencies of the plant's Bode diagrams: 0.1 Hz … 1 kHz, rad/s."""
+    return 2 * math.pi * np.logspace(-1, 3, 150 if fast else 500)
+
+
+def ads_gains(params: RigParameters,
+              added_masses: Sequence[float] = ADDED_MASSES_KG) -> tuple[float, ...]:
+    """SI ADS gains K_a (Pa·s²/m) for the added masses ``added_masses`` (kg)."""
+    return tuple(linearize.ka_from_added_mass(m, params) for m in added_masses)
+
+
+def lightly_damped_pair(poles: np.ndarray) -> np.ndarray:
+    """The complex pole pair of smallest damping ratio (the hydraulic mode)."""
+    poles = np.asarray(poles, dtype=complex)
+    cplx = poles[poles.imag > 1e-9]
+    if cplx.size == 0:
+        return np.array([], dtype=complex)
+    zeta = -cplx.real / np.abs(cplx)
+    p = cplx[int(np.argmin(zeta))]
+    return np.array([p, np.conj(p)])
+
+
+def analyse(params: RigParameters, *, fast: bool = False,
+            loop_builder: Callable[[OperatingPoint, bool], Sequence[LoopAnalysis]] | None
+            = None) -> BodeAnalysis:
+    """Compute the Bode data and margins at the paper's operating point.
+
+    Parameters
+    ----------
+    params : RigParameters
+    fast : bool
+        Fewer frequency points.
+    loop_builder : callable, optional
+        ``(op, fast) -> loops`` for the controller loops; default
+        :func:`controller_loops`. It raises ``LookupError`` with the reason when no
+        controller is available.
+    """
+    op = solve_operating_point(PAPER_POSITION, 0.0, PAPER_LOAD, PAPER_P2, params)
+    w = frequency_grid(fast)
+    full = linearize.linearize_plant(op)
+    ss = full.state_space()
+    valve = frequency_response(ss, w, "u1", "x_L", input_unit="1", output_unit="m",
+                               name="u1 -> x_L (full plant, valve 2 held)")
+    comp = frequency_response(ss, w, "f_L", "x_L", input_unit="N", output_unit="m",
+                              name="f_L -> x_L (full plant, both valves held)")
+    with_ads = []
+    for ka in ads_gains(params):
+        m = linearize.ideal_ads_model(op, ka)
+        with_ads.append((ka, frequency_response(
+            m.state_space(), w, "f_L", "x_L", input_unit="N", output_unit="m",
+            name=f"f_L -> x_L, ideal ADS, m_a = {linearize.added_mass(ka, params):.0f} kg")))
+    builder = loop_builder or controller_loops
+    try:
+        loops, unavailable = tuple(builder(op, fast)), None
+    except LookupError as exc:
+        loops, unavailable = (), str(exc)
+    return BodeAnalysis(op, valve, comp, tuple(with_ads),
+                        lightly_damped_pair(full.poles()), loops, unavailable)
+
+
+def controller_loops(op: OperatingPoint, fast: bool) -> list[LoopAnalysis]:
+    """The BSTDNDO loop (with the meter-out pressure regulator) at ``op``.
+
+    Raises
+    ------
+    LookupError
+        If the controllers are not available in this checkout.
+    """
+    raise LookupError("the BSTDNDO controller (smehs_sym.controllers) is not available yet")
+
+
+# --- Tables and figures ----------------------------------------------------------------------
+
+
+def margins_table(analysis: BodeAnalysis) -> Table:
+    """Gain/phase margins and bandwidths of the linearised closed loops."""
+    rows = []
+    for lp in analysis.loops:
+        m = lp.margins
+        rows.append((
+            lp.name, m.sample_time * 1e3, m.gain_margin, m.gain_margin_db,
+            m.phase_crossover / (2 * math.pi), m.phase_margin_deg,
+            m.gain_crossover / (2 * math.pi), m.stability_margin,
+            m.bandwidth / (2 * math.pi), m.closed_loop_stable,
+        ))
+    return Table(
+        "margins",
+        "Margins of the linearised sampled loop, broken at the meter-in valve command u1 "
+        "(L = -u1_out/u1_in, meter-out pressure loop closed); bandwidth of x_d -> x_L",
+        ("loop", "Ts [ms]", "gain margin [1]", "gain margin [dB]", "phase crossover [Hz]",
+         "phase margin [deg]", "gain crossover [Hz]", "min |1+L| [1]",
+         "bandwidth x_d->x_L [Hz]", "closed loop stable"),
+        tuple(rows),
+    )
+
+
+def _peak(fr: FrequencyResponse) -> tuple[float, float]:
+    k = int(np.argmax(fr.magnitude))
+    return float(fr.frequency_hz[k]), float(fr.magnitude[k])
+
+
+def compliance_table(analysis: BodeAnalysis) -> Table:
+    """Resonance of the dynamic compliance f_L → x_L without and with ideal ADS."""
+    params = analysis.operating_point.params
+    rows = []
+    base = analysis.compliance
+    f0, m0 = _peak(base)
+    rows.append(("full plant, valves held", 0.0, 0.0, f0, m0, m0 / base.magnitude[0]))
+    for ka, fr in analysis.compliance_ads:
+        f, m = _peak(fr)
+        rows.append(("ideal ADS (reduced model)", ka, linearize.added_mass(ka, params), f, m,
+                     m / fr.magnitude[0]))
+    return Table(
+        "compliance_resonance",
+        "Resonance of the dynamic compliance f_L -> x_L at the paper's operating point "
+        f"(magnitude at the lowest plotted frequency, {base.frequency_hz[0]:.2g} Hz, as "
+        "reference)",
+        ("model", f"K_a [{linearize.KA_UNIT}]", "added mass K_a*A2 [kg]",
+         "peak frequency [Hz]", "peak compliance [m/N]", "peak / low-frequency [1]"),
+        tuple(rows),
+    )
+
+
+def _bode_axes(fig: Figure) -> tuple:
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    ax_m.set_xscale("log")
+    ax_m.set_yscale("log")
+    ax_p.set_xlabel("frequency [Hz]")
+    ax_p.set_ylabel("phase [deg]")
+    ax_m.grid(True, which="both", alpha=0.3)
+    ax_p.grid(True, which="both", alpha=0.3)
+    return ax_m, ax_p
+
+
+def _mark_hydraulic(ax_m, ax_p, analysis: BodeAnalysis) -> None:
+    pair = analysis.hydraulic_poles
+    if pair.size:
+        f = abs(pair[0]) / (2 * math.pi)
+        zeta = -pair[0].real / abs(pair[0])
+        for ax in (ax_m, ax_p):
+            ax.axvline(f, color="0.4", ls=":", lw=1)
+        ax_m.annotate(f"hydraulic mode {f:.1f} Hz, zeta = {zeta:.3f}", (f, 0.02),
+                      xycoords=("data", "axes fraction"), rotation=90, fontsize=7,
+                      ha="right", va="bottom", color="0.3")
+
+
+def _op_text(op: OperatingPoint) -> str:
+    return (f"x_L = {op.position * 1e3:.0f} mm, f_L = {op.load_force / 1e3:.0f} kN, "
+            f"p2 = {op.p2 / 1e5:.0f} bar (paper, section 5.3)")
+
+
+def figure_valve(analysis: BodeAnalysis) -> Figure:
+    """Bode diagram u1 → x_L."""
+    fr = analysis.valve_to_position
+    fig = Figure(figsize=(7.5, 6), layout="constrained")
+    ax_m, ax_p = _bode_axes(fig)
+    ax_m.plot(fr.frequency_hz, fr.magnitude, label=fr.name)
+    ax_p.plot(fr.frequency_hz, fr.phase_deg, label=fr.name)
+    ax_m.set_ylabel("|x_L / u1| [m per unit command]")
+    _mark_hydraulic(ax_m, ax_p, analysis)
+    ax_m.legend(fontsize=8)
+    ax_m.set_title("Valve command to rod position, " + _op_text(analysis.operating_point),
+                   fontsize=9)
+    return fig
+
+
+def figure_compliance(analysis: BodeAnalysis) -> Figure:
+    """Bode diagram of the dynamic compliance f_L → x_L, without and with ideal ADS."""
+    fig = Figure(figsize=(7.5, 6), layout="constrained")
+    ax_m, ax_p = _bode_axes(fig)
+    fr = analysis.compliance
+    ax_m.plot(fr.frequency_hz, fr.magnitude, "k", lw=2, label=fr.name)
+    ax_p.plot(fr.frequency_hz, fr.phase_deg, "k", lw=2)
+    params = analysis.operating_point.params
+    for ka, frk in analysis.compliance_ads:
+        lab = (f"ideal ADS, K_a = {ka:.3g} {linearize.KA_UNIT} "
+               f"(m_a = {linearize.added_mass(ka, params):.0f} kg)")
+        ax_m.plot(frk.frequency_hz, frk.magnitude, lw=1, label=lab)
+        ax_p.plot(frk.frequency_hz, frk.phase_deg, lw=1)
+    ax_m.set_ylabel("|x_L / f_L| [m/N]")
+    _mark_hydraulic(ax_m, ax_p, analysis)
+    ax_m.legend(fontsize=7)
+    ax_m.set_title("Dynamic compliance, " + _op_text(analysis.operating_point), fontsize=9)
+    return fig
+
+
+def figure_loop(analysis: BodeAnalysis) -> Figure | None:
+    """Bode diagram of the loop transfer at u1 and of the closed loop x_d → x_L."""
+    if not analysis.loops:
+        return None
+    fig = Figure(figsize=(7.5, 6), layout="constrained")
+    ax_m, ax_p = _bode_axes(fig)
+    for lp in analysis.loops:
+        line, = ax_m.plot(lp.loop.frequency_hz, lp.loop.magnitude,
+                          label=f"loop L at u1, {lp.name}")
+        ax_p.plot(lp.loop.frequency_hz, lp.loop.phase_deg, color=line.get_color())
+        ax_m.plot(lp.tracking.frequency_hz, lp.tracking.magnitude, "--",
+                  color=line.get_color(), label=f"closed loop x_d -> x_L, {lp.name}")
+        m = lp.margins
+        if math.isfinite(m.gain_crossover):
+            ax_m.plot(m.gain_crossover / (2 * math.pi), 1.0, "o", color=line.get_color())
+            ax_p.annotate(f"PM = {m.phase_margin_deg:.1f} deg",
+                          (m.gain_crossover / (2 * math.pi), m.phase_margin_deg - 180),
+                          fontsize=7)
+        if math.isfinite(m.phase_crossover):
+            ax_p.plot(m.phase_crossover / (2 * math.pi), -180, "s", color=line.get_color())
+            ax_m.annotate(f"GM = {m.gain_margin_db:.1f} dB",
+                          (m.phase_crossover / (2 * math.pi), 1 / m.gain_margin), fontsize=7)
+    ax_m.axhline(1.0, color="0.5", lw=0.8)
+    ax_p.axhline(-180.0, color="0.5", lw=0.8)
+    ax_m.set_ylabel("|L|, |X_L/X_d| [1]")
+    ax_m.legend(fontsize=7)
+    ax_m.set_title("Sampled loop broken at u1 (paper gains), " +
+                   _op_text(analysis.operating_point), fontsize=9)
+    return fig
+
+
+def figures(analysis: BodeAnalysis) -> list[tuple[str, str, Figure]]:
+    """``(name, caption, figure)`` of every Bode figure."""
+    out = [
+        ("bode_valve_to_position", "Bode diagram of the linearised full plant, meter-in "
+         "valve command u1 to rod position x_L (valve 2 held at its operating opening); "
+         "dotted: the lightly damped hydraulic mode.", figure_valve(analysis)),
+        ("bode_compliance", "Dynamic compliance f_L -> x_L: full plant with both valves "
+         "held (black) and the reduced meter-in model with ideal ADS, "
+         "p2 = p2_set + K_a*a_L, for several K_a (K_a*A2 is the mass the paper's "
+         "eqs. (13)-(16) add to m).", figure_compliance(analysis)),
+    ]
+    loop = figure_loop(analysis)
+    if loop is not None:
+        out.append(("bode_loop", "Loop transfer L(e^{jwTs}) of the linearised sampled loop "
+                    "broken at u1, and the closed-loop response x_d -> x_L; margins marked.",
+                    loop))
+    return out
+
+
+def write_figures(analysis: BodeAnalysis, folder: Path) -> list[Path]:
+    """Write every figure as PNG and SVG into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, _caption, fig in figures(analysis):
+        for ext in ("png", "svg"):
+            path = folder / f"{name}.{ext}"
+            fig.savefig(path, dpi=110)
+            paths.append(path)
+    return paths
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--format", choices=FORMATS, default="text",
+                        help="format of the tables (default text)")
+    parser.add_argument("--plot", metavar="DIR", default=None,
+                        help="also write the figures (PNG and SVG) into DIR")
+    parser.add_argument("--fast", action="store_true", help="fewer frequency points")
+    add_params_option(parser)
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    analysis = analyse(params, fast=args.fast)
+    print(margins_table(analysis).format(args.format), end="")
+    if analysis.loop_unavailable:
+        print(f"(closed loop not available: {analysis.loop_unavailable})", file=sys.stderr)
+    if args.format in ("text", "markdown"):
+        print()
+    print(compliance_table(analysis).format(args.format), end="")
+    if args.plot:
+        for path in write_figures(analysis, Path(args.plot)):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli(main))

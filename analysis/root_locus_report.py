@@ -1,0 +1,447 @@
+"""Pole loci of the linearised rig: ADS gain K_a, rod position, load, backstepping gains.
+
+Usage: python analysis/root_locus_report.py [--format text|csv|json|markdown]
+       [--plot DIR] [--fast] [--params FILE.toml]
+
+* K_a: the poles of the ideal-ADS linearisation (p2 = p2_set + K_a·ẍ_L, a DAE with p2
+  eliminated) at every K_a — a parameter locus — and python-control's root locus of
+  G(s) = −s²·X_L(s)/P2(s) of the reduced meter-in model, whose closed-loop poles are the
+  roots of 1 + K_a·G(s) = 0. The two routes must coincide (their distance is printed).
+* Rod position and load force: poles of the full 8-state plant (valves held).
+* Backstepping gains k1, k2, k3 (each scaled about the paper's value, the others at
+  the paper's values): poles of the linearised sampled closed loop (when available).
+
+The paper's operating point (x_L = 140 mm, 50 kN, p2 = 25 bar) and gains are marked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import control  # noqa: E402
+import numpy as np  # noqa: E402
+from _common import add_params_option, load_params, run_cli  # noqa: E402
+from bode_report import (  # noqa: E402
+    FORMATS,
+    PAPER_LOAD,
+    PAPER_P2,
+    PAPER_POSITION,
+    Table,
+    lightly_damped_pair,
+)
+from matplotlib.figure import Figure  # noqa: E402
+
+from smehs_sym import linearize  # noqa: E402
+from smehs_sym.locus import PoleLocus, gain_locus, locus_distance, parameter_locus  # noqa: E402
+from smehs_sym.operating_point import OperatingPoint, solve_operating_point  # noqa: E402
+from smehs_sym.params import RigParameters  # noqa: E402
+
+#: Largest ADS gain of the locus, as added mass K_a·A2 (kg).
+MAX_ADDED_MASS_KG = 1000.0
+
+
+@dataclass(frozen=True)
+class GainSweep:
+    """Closed-loop poles as one controller gain varies (the others fixed)."""
+
+    gain_name: str
+    paper_value: float
+    locus: PoleLocus
+
+
+@dataclass(frozen=True)
+class LocusAnalysis:
+    """Everything the root-locus report shows, as data.
+
+    Attributes
+    ----------
+    operating_point : OperatingPoint
+        The paper's operating point.
+    ka_parameter : PoleLocus
+        Poles of the ideal-ADS linearisation at every K_a (Pa·s²/m).
+    ka_root_locus : PoleLocus
+        python-control's root locus of G = −s²·X_L/P2 at the same gains.
+    ka_distance : float
+        :func:`smehs_sym.locus.locus_distance` of the two (relative).
+    position, load : PoleLocus
+        Poles of the full plant along the stroke and along the load.
+    gain_sweeps : tuple of GainSweep
+        Closed-loop poles as the backstepping gains vary (empty if unavailable).
+    gain_unavailable : str or None
+        Why there are no gain sweeps.
+    """
+
+    operating_point: OperatingPoint
+    ka_parameter: PoleLocus
+    ka_root_locus: PoleLocus
+    ka_distance: float
+    position: PoleLocus
+    load: PoleLocus
+    gain_sweeps: tuple[GainSweep, ...]
+    gain_unavailable: str | None
+
+
+def ka_values(params: RigParameters, fast: bool = False) -> np.ndarray:
+    """K_a (Pa·s²/m) from 0 to an added mass of MAX_ADDED_MASS_KG, denser near 0."""
+    n = 25 if fast else 120
+    masses = MAX_ADDED_MASS_KG * np.linspace(0.0, 1.0, n) ** 2
+    return np.array([linearize.ka_from_added_mass(m, params) for m in masses])
+
+
+def ads_loop_gain_system(op: OperatingPoint) -> control.StateSpace:
+    """G(s) = −A_L(s)/P2(s) = −s²·X_L(s)/P2(s) of the reduced meter-in model.
+
+    With p2 = p2_set + K_a·a_L fed back (ideal ADS, eq. 11), the closed loop's poles are
+    the roots of 1 − K_a·A_L/P2 = 1 + K_a·G = 0: K_a enters as a loop gain.
+    """
+    red = linearize.reduced_meter_in_model(op).state_space()
+    return -red[red.output_labels.index("a_L"), red.input_labels.index("p2")]
+
+
+def ka_loci(op: OperatingPoint, values: np.ndarray) -> tuple[PoleLocus, PoleLocus, float]:
+    """The K_a locus by both routes and their distance."""
+    par = parameter_locus(lambda ka: linearize.ideal_ads_model(op, ka).A, values,
+                          "K_a", linearize.KA_UNIT)
+    rl = gain_locus(ads_loop_gain_system(op), values, "K_a", linearize.KA_UNIT)
+    return par, rl, locus_distance(par, rl)
+
+
+def position_values(params: RigParameters, fast: bool = False) -> np.ndarray:
+    """Rod positions 5 % … 95 % of the stroke, m (including the paper's 140 mm)."""
+    n = 12 if fast else 40
+    v = np.linspace(0.05, 0.95, n) * params.stroke
+    return np.unique(np.append(v, PAPER_POSITION))
+
+
+def load_values(params: RigParameters, fast: bool = False) -> np.ndarray:
+    """Load forces from 0 to 95 % of what the supply can hold at p2 = 25 bar, N."""
+    f_max = params.supply_pressure * params.piston_area - PAPER_P2 * params.annulus_area
+    n = 12 if fast else 40
+    v = np.linspace(0.0, 0.95 * f_max, n)
+    return np.unique(np.append(v, PAPER_LOAD)) if PAPER_LOAD < f_max else v
+
+
+def plant_locus(params: RigParameters, values: np.ndarray, name: str, unit: str,
+                op_at: Callable[[float], OperatingPoint]) -> PoleLocus:
+    """Poles of the full plant linearised at ``op_at(v)`` for every value."""
+    return parameter_locus(lambda v: linearize.linearize_plant(op_at(v)).A, values, name, unit)
+
+
+def analyse(params: RigParameters, *, fast: bool = False,
+            gain_builder: Callable[[OperatingPoint, bool], Sequence[GainSweep]] | None = None
+            ) -> LocusAnalysis:
+    """Compute every locus at the paper's operating point.
+
+    ``gain_builder(op, fast)`` gives the backstepping-gain sweeps (default
+    :func:`gain_sweeps`); it raises ``LookupError`` with the reason if the controller is
+    not available.
+    """
+    op = solve_operating_point(PAPER_POSITION, 0.0, PAPER_LOAD, PAPER_P2, params)
+    par, rl, dist = ka_loci(op, ka_values(params, fast))
+    pos = plant_locus(params, position_values(params, fast), "x_L", "m",
+                      lambda x: solve_operating_point(x, 0.0, PAPER_LOAD, PAPER_P2, params))
+    load = plant_locus(params, load_values(params, fast), "f_L", "N",
+                       lambda f: solve_operating_point(PAPER_POSITION, 0.0, f, PAPER_P2,
+                                                       params))
+    builder = gain_builder or gain_sweeps
+    try:
+        sweeps, why = tuple(builder(op, fast)), None
+    except LookupError as exc:
+        sweeps, why = (), str(exc)
+    return LocusAnalysis(op, par, rl, dist, pos, load, sweeps, why)
+
+
+def gain_sweeps(op: OperatingPoint, fast: bool) -> list[GainSweep]:
+    """Closed-loop poles of the linearised BSTDNDO loop as k1, k2, k3 vary.
+
+    Raises
+    ------
+    LookupError
+        If the controller is not available in this checkout.
+    """
+    raise LookupError("the BSTDNDO controller (smehs_sym.controllers) is not available yet")
+
+
+# --- Tables ---------------------------------------------------------------------------------
+
+
+def _mode_rows(locus: PoleLocus, scale: float) -> list[tuple[float, float, float]]:
+    rows = []
+    for v, poles in zip(locus.values, locus.poles):
+        pair = lightly_damped_pair(poles)
+        if pair.size:
+            s = pair[0] if not locus.sample_time else np.log(pair[0]) / locus.sample_time
+            rows.append((v * scale, abs(s) / (2 * math.pi), -s.real / abs(s)))
+        else:
+            rows.append((v * scale, math.nan, math.nan))
+    return rows
+
+
+def ka_table(analysis: LocusAnalysis) -> Table:
+    """Hydraulic mode along K_a by both routes."""
+    params = analysis.operating_point.params
+    par = _mode_rows(analysis.ka_parameter, 1.0)
+    rl = _mode_rows(analysis.ka_root_locus, 1.0)
+    rows = tuple(
+        (ka, linearize.added_mass(ka, params), f1, z1, f2, z2)
+        for (ka, f1, z1), (_, f2, z2) in zip(par, rl)
+    )
+    return Table(
+        "locus_ka",
+        "Hydraulic mode of the ideal-ADS linearisation vs K_a: parameter locus (poles of "
+        "the DAE linearisation) and python-control root locus of 1 + K_a*G(s), "
+        f"G = -s^2 X_L/P2; largest relative pole distance {analysis.ka_distance:.2e}",
+        (f"K_a [{linearize.KA_UNIT}]", "added mass K_a*A2 [kg]",
+         "f_n parameter locus [Hz]", "zeta parameter locus [1]",
+         "f_n root locus [Hz]", "zeta root locus [1]"),
+        rows,
+    )
+
+
+def position_table(analysis: LocusAnalysis) -> Table:
+    """Hydraulic mode of the full plant along the stroke."""
+    return Table(
+        "locus_position",
+        f"Hydraulic mode of the full plant vs rod position (f_L = {PAPER_LOAD / 1e3:.0f} kN,"
+        f" p2 = {PAPER_P2 / 1e5:.0f} bar, valves held)",
+        ("x_L [mm]", "f_n [Hz]", "zeta [1]"),
+        tuple(_mode_rows(analysis.position, 1e3)),
+    )
+
+
+def load_table(analysis: LocusAnalysis) -> Table:
+    """Hydraulic mode of the full plant along the load force."""
+    return Table(
+        "locus_load",
+        f"Hydraulic mode of the full plant vs load force (x_L = {PAPER_POSITION * 1e3:.0f} "
+        f"mm, p2 = {PAPER_P2 / 1e5:.0f} bar, valves held)",
+        ("f_L [kN]", "f_n [Hz]", "zeta [1]"),
+        tuple(_mode_rows(analysis.load, 1e-3)),
+    )
+
+
+def gains_table(analysis: LocusAnalysis) -> Table | None:
+    """Slowest and least damped closed-loop poles as each backstepping gain varies."""
+    if not analysis.gain_sweeps:
+        return None
+    rows = []
+    for sw in analysis.gain_sweeps:
+        loc = sw.locus
+        wn, zeta = loc.natural_frequency(), loc.damping_ratio()
+        rad = np.abs(loc.poles)
+        for k, v in enumerate(loc.values):
+            j = int(np.argmin(np.where(wn[k] > 1e-6, zeta[k], np.inf)))
+            rows.append((sw.gain_name, v, v / sw.paper_value, float(rad[k].max()),
+                         wn[k, j] / (2 * math.pi), zeta[k, j]))
+    return Table(
+        "locus_gains",
+        "Linearised sampled closed loop (BSTDNDO + p2 regulator) as each backstepping "
+        "gain varies, the others at the paper's values: largest pole radius |z| (stable "
+        "below 1) and the least damped mode (s = ln z / Ts)",
+        ("gain", "value [1/s]", "value / paper [1]", "max |z| [1]",
+         "least damped f_n [Hz]", "least damped zeta [1]"),
+        tuple(rows),
+    )
+
+
+def tables(analysis: LocusAnalysis) -> list[Table]:
+    """Every table of the root-locus report."""
+    out = [ka_table(analysis), position_table(analysis), load_table(analysis)]
+    g = gains_table(analysis)
+    if g is not None:
+        out.append(g)
+    return out
+
+
+# --- Figures -----------------------------------------------------------------------------------
+
+
+def _s_plane_axes(fig: Figure, title: str):
+    ax = fig.subplots()
+    ax.set_xlabel("Re s [1/s]")
+    ax.set_ylabel("Im s [rad/s]")
+    ax.grid(True, alpha=0.3)
+    ax.axvline(0.0, color="0.5", lw=0.8)
+    ax.set_title(title, fontsize=9)
+    return ax
+
+
+def _mark(ax, poles: np.ndarray, label: str) -> None:
+    ax.plot(poles.real, poles.imag, "r*", ms=12, mfc="none", mew=1.5, label=label)
+
+
+def _hydraulic_branches(poles: np.ndarray, k: int) -> np.ndarray:
+    """Columns of the tracked branches that form the lightly damped pair at row ``k``."""
+    pair = lightly_damped_pair(poles[k])
+    if not pair.size:
+        return np.array([], dtype=int)
+    return np.array([int(np.argmin(np.abs(poles[k] - p))) for p in pair])
+
+
+def _zoom_to(ax, poles: np.ndarray) -> None:
+    re, im = poles.real.ravel(), poles.imag.ravel()
+    dx = max(float(re.max() - re.min()), 1.0)
+    dy = max(float(im.max() - im.min()), 1.0)
+    ax.set_xlim(float(re.min()) - 0.15 * dx, float(re.max()) + 0.15 * dx)
+    ax.set_ylim(float(im.min()) - 0.1 * dy, float(im.max()) + 0.1 * dy)
+
+
+def figure_ka(analysis: LocusAnalysis) -> Figure:
+    """K_a locus: parameter locus (lines) and python-control's root locus (markers)."""
+    params = analysis.operating_point.params
+    fig = Figure(figsize=(7.5, 6), layout="constrained")
+    ax = _s_plane_axes(fig, "Ideal ADS: hydraulic poles as K_a grows from 0 (reduced model, "
+                       "x_L = 140 mm, 50 kN, 25 bar)")
+    par, rl = analysis.ka_parameter, analysis.ka_root_locus
+    for j in range(par.poles.shape[1]):
+        ax.plot(par.poles[:, j].real, par.poles[:, j].imag, "-", color="C0", lw=1.5,
+                label="parameter locus (DAE linearisation)" if j == 0 else None)
+    ax.plot(rl.poles.real.ravel(), rl.poles.imag.ravel(), "o", ms=4, mfc="none",
+            color="C1", label="python-control root_locus of 1 + K_a G(s)")
+    _mark(ax, par.poles[0], "K_a = 0 (no ADS)")
+    ax.plot(par.poles[-1].real, par.poles[-1].imag, "kx", ms=8,
+            label=f"K_a = {par.values[-1]:.3g} {linearize.KA_UNIT} "
+                  f"(m_a = {linearize.added_mass(par.values[-1], params):.0f} kg)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.annotate("paper: K_a not given", (0.02, 0.02), xycoords="axes fraction", fontsize=7)
+    return fig
+
+
+def figure_plant_locus(locus: PoleLocus, mark_value: float, scale: float, unit_label: str,
+                       title: str, mark_label: str) -> Figure:
+    """Poles of the full plant along a parameter, coloured by its value.
+
+    Left: all poles (valve modes included); right: the upper hydraulic branch enlarged.
+    """
+    fig = Figure(figsize=(11, 5), layout="constrained")
+    ax_all, ax_zoom = fig.subplots(1, 2)
+    k = int(np.argmin(np.abs(locus.values - mark_value)))
+    values = np.repeat(locus.values[:, None] * scale, locus.poles.shape[1], axis=1)
+    for ax, sub in ((ax_all, "all poles"), (ax_zoom, "hydraulic mode (upper branch)")):
+        ax.set_xlabel("Re s [1/s]")
+        ax.set_ylabel("Im s [rad/s]")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"{title}: {sub}", fontsize=9)
+    sc = ax_all.scatter(locus.poles.real.ravel(), locus.poles.imag.ravel(), c=values.ravel(),
+                        s=9, cmap="viridis")
+    ax_all.axvline(0.0, color="0.5", lw=0.8)
+    _mark(ax_all, locus.poles[k], mark_label)
+    cols = _hydraulic_branches(locus.poles, k)
+    upper = [c for c in cols if locus.poles[k, c].imag > 0]
+    if upper:
+        branch = locus.poles[:, upper[0]]
+        ax_zoom.plot(branch.real, branch.imag, "-", color="0.6", lw=0.8)
+        ax_zoom.scatter(branch.real, branch.imag, c=locus.values * scale, s=14,
+                        cmap="viridis")
+        _mark(ax_zoom, branch[k:k + 1], mark_label)
+        _zoom_to(ax_zoom, branch)
+    fig.colorbar(sc, ax=[ax_all, ax_zoom], label=unit_label)
+    ax_all.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def figure_gains(analysis: LocusAnalysis) -> Figure | None:
+    """Closed-loop poles (s = ln z/Ts) as k1, k2, k3 vary; paper gains marked."""
+    if not analysis.gain_sweeps:
+        return None
+    n = len(analysis.gain_sweeps)
+    fig = Figure(figsize=(4.2 * n, 4.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, n))
+    for ax, sw in zip(axes, analysis.gain_sweeps):
+        loc = sw.locus
+        s = np.log(loc.poles) / loc.sample_time
+        ratio = np.repeat((loc.values / sw.paper_value)[:, None], s.shape[1], axis=1)
+        sc = ax.scatter(s.real.ravel(), s.imag.ravel(), c=np.log2(ratio).ravel(), s=8,
+                        cmap="coolwarm")
+        k = int(np.argmin(np.abs(loc.values - sw.paper_value)))
+        ax.plot(s[k].real, s[k].imag, "k*", ms=10, mfc="none",
+                label=f"paper {sw.gain_name} = {sw.paper_value:g}")
+        ax.set_xlabel("Re s [1/s]")
+        ax.set_ylabel("Im s [rad/s]")
+        ax.grid(True, alpha=0.3)
+        ax.axvline(0.0, color="0.5", lw=0.8)
+        ax.set_xlim(-1500, 100)
+        ax.set_ylim(-50, 1600)
+        ax.set_title(f"varying {sw.gain_name}", fontsize=9)
+        ax.legend(fontsize=7)
+        fig.colorbar(sc, ax=ax, label=f"log2({sw.gain_name} / paper value)")
+    return fig
+
+
+def figures(analysis: LocusAnalysis) -> list[tuple[str, str, Figure]]:
+    """``(name, caption, figure)`` of every root-locus figure."""
+    op = analysis.operating_point
+    out = [
+        ("locus_ka", "Poles of the ideal-ADS linearisation (reduced meter-in model, "
+         "p2 = p2_set + K_a*a_L) as K_a grows: the parameter locus (lines) and "
+         "python-control's root locus of 1 + K_a*G(s) with G = -s^2 X_L/P2 (circles) "
+         f"coincide (largest relative distance {analysis.ka_distance:.1e}). The paper "
+         "gives no value of K_a.", figure_ka(analysis)),
+        ("locus_position", "Poles of the full plant (valves held) along the stroke, "
+         f"f_L = {op.load_force / 1e3:.0f} kN, p2 = {op.p2 / 1e5:.0f} bar; star: the "
+         "paper's x_L = 140 mm.",
+         figure_plant_locus(analysis.position, PAPER_POSITION, 1e3, "x_L [mm]",
+                            "Full-plant poles vs rod position", "paper: x_L = 140 mm")),
+        ("locus_load", "Poles of the full plant (valves held) along the load force, "
+         f"x_L = {op.position * 1e3:.0f} mm, p2 = {op.p2 / 1e5:.0f} bar; star: the paper's "
+         "50 kN.",
+         figure_plant_locus(analysis.load, PAPER_LOAD, 1e-3, "f_L [kN]",
+                            "Full-plant poles vs load force", "paper: f_L = 50 kN")),
+    ]
+    g = figure_gains(analysis)
+    if g is not None:
+        out.append(("locus_gains", "Poles of the linearised sampled closed loop (BSTDNDO "
+                    "and meter-out pressure regulator), mapped to s = ln(z)/Ts, as each "
+                    "backstepping gain is scaled from 1/4 to 4 times the paper's value; "
+                    "star: the paper's gains.", g))
+    return out
+
+
+def write_figures(analysis: LocusAnalysis, folder: Path) -> list[Path]:
+    """Write every figure as PNG and SVG into ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, _caption, fig in figures(analysis):
+        for ext in ("png", "svg"):
+            path = folder / f"{name}.{ext}"
+            fig.savefig(path, dpi=110)
+            paths.append(path)
+    return paths
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--format", choices=FORMATS, default="text",
+                        help="format of the tables (default text)")
+    parser.add_argument("--plot", metavar="DIR", default=None,
+                        help="also write the figures (PNG and SVG) into DIR")
+    parser.add_argument("--fast", action="store_true", help="fewer points on every locus")
+    add_params_option(parser)
+    args = parser.parse_args(argv)
+    params = load_params(args.params)
+    analysis = analyse(params, fast=args.fast)
+    for k, table in enumerate(tables(analysis)):
+        if k and args.format in ("text", "markdown"):
+            print()
+        print(table.format(args.format), end="")
+    if analysis.gain_unavailable:
+        print(f"(gain sweeps not available: {analysis.gain_unavailable})", file=sys.stderr)
+    if args.plot:
+        for path in write_figures(analysis, Path(args.plot)):
+            print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli(main))
