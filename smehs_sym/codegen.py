@@ -20,7 +20,9 @@ file was written, so a failure leaves nothing partial.
 
 Two thin, checked edits are made to CasADi's text (:func:`_post_process`): ``(void)``
 casts of unused arguments of the generated entry points (``-Wextra``) and, for the float
-build, an ``f`` suffix on floating literals (``-Wconversion``).
+build, an ``f`` suffix on floating literals (``-Wconversion``), where the largest
+finite double (the controllers' finiteness test ``|v| <= DBL_MAX``) becomes the largest
+finite float; any other constant beyond the float range is an error.
 
 The helpers below also build and measure that code: compile with a given toolchain,
 section sizes (``size``), referenced symbols (``nm``), stack use (``-fstack-usage``),
@@ -78,6 +80,7 @@ _C_KEYWORDS = frozenset(
 )
 _MAX_PREFIX_LENGTH = 24
 _FLT_MAX = 3.4028234663852886e38
+_DBL_MAX = 1.7976931348623157e308
 
 
 class CodegenError(ValueError):
@@ -316,6 +319,8 @@ _MEM_ONLY = re.compile(r"^void \w+_release\(int mem\) ?\{$")
 def _float_suffixed(line: str) -> str:
     def repl(match: re.Match[str]) -> str:
         value = float(match.group(1))
+        if value == _DBL_MAX:  # "largest finite" (finiteness tests) → FLT_MAX
+            return "3.40282347e+38f"
         if math.isfinite(value) and abs(value) > _FLT_MAX:
             raise CodegenError(
                 f"constant {match.group(1)} in the generated code exceeds the float range"
@@ -787,6 +792,8 @@ def _alias_header_text(gen: dict) -> str:
     lines += [f"typedef {P}_{t} ctrl_{t};" for t in _ALIASED_TYPES]
     lines += [f"#define ctrl_{f} {P}_{f}" for f in _ALIASED_FUNCTIONS]
     lines += [f"#define CTRL_{m} {U}_{m}" for m in _ALIASED_MACROS]
+    lines += [f"#define ctrl_seq_y {P}_seq_y", f"#define ctrl_seq_r {P}_seq_r",
+              f"#define CTRL_SEQ_LENGTH {U}_SEQ_LENGTH"]
     lines += ["#endif", ""]
     return "\n".join(lines)
 
@@ -893,13 +900,15 @@ class InputSequence:
                    comments="", fmt="%.17g")
 
 
-def input_sequence_header(seq: InputSequence, precision: str) -> str:
-    """C header ``input_sequence.h`` embedding ``seq`` for ``replay_target.c``.
+def input_sequence_header(seq: InputSequence, prefix: str, precision: str) -> str:
+    """C header embedding ``seq`` (e.g. ``input_sequence.h`` of ``replay_target.c``).
 
-    Defines ``SEQ_LENGTH``, ``SEQ_N_R`` and ``static const ctrl_real_t
-    seq_y[SEQ_LENGTH][3], seq_r[SEQ_LENGTH][SEQ_N_R]`` as exact hex-float literals of
-    the values rounded to ``precision`` (NaN and ±Inf as the C99 macros).
+    Defines ``P_SEQ_LENGTH``, ``P_SEQ_N_R`` and ``static const P_real_t
+    P_seq_y[P_SEQ_LENGTH][3], P_seq_r[P_SEQ_LENGTH][P_SEQ_N_R]`` as exact hex-float
+    literals of the values rounded to ``precision`` (NaN and ±Inf as the C99 macros).
+    Include it after ``P.h``.
     """
+    P, U = validate_prefix(prefix), prefix.upper()
     precision = validate_precision(precision)
     cast = np.float32 if precision == "float" else np.float64
     suffix = "f" if precision == "float" else ""
@@ -914,13 +923,13 @@ def input_sequence_header(seq: InputSequence, precision: str) -> str:
 
     def table(name: str, data: np.ndarray, width: str) -> str:
         rows = ",\n".join("  {" + ", ".join(literal(v) for v in row) + "}" for row in data)
-        return f"static const ctrl_real_t {name}[SEQ_LENGTH][{width}] = {{\n{rows}\n}};\n"
+        return f"static const {P}_real_t {name}[{U}_SEQ_LENGTH][{width}] = {{\n{rows}\n}};\n"
 
     r = seq.r if seq.r.shape[1] > 0 else np.zeros((len(seq), 1))
     return (f"/* Recorded input sequence ({len(seq)} samples, {precision}), written by "
             "smehs_sym.codegen. */\n#include <math.h>\n"
-            f"#define SEQ_LENGTH {len(seq)}\n#define SEQ_N_R {r.shape[1]}\n"
-            + table("seq_y", seq.y, "CTRL_N_Y") + table("seq_r", r, "SEQ_N_R"))
+            f"#define {U}_SEQ_LENGTH {len(seq)}\n#define {U}_SEQ_N_R {r.shape[1]}\n"
+            + table(f"{P}_seq_y", seq.y, f"{U}_N_Y") + table(f"{P}_seq_r", r, f"{U}_SEQ_N_R"))
 
 
 def parse_replay_output(text: str, precision: str, width: int
@@ -1172,3 +1181,66 @@ def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
               str(CODEGEN_DIR / "host" / "bench.c"),
               *[str(gen.path(s)) for s in gen.controller_sources], "-o", str(exe), "-lm"])
     return exe
+
+
+# --- The controller that ships ------------------------------------------------------
+
+
+def default_ads_gain(nominal: RigParameters = PAPER_RIG) -> float:
+    """K_a of the shipped controller, Pa·s²/m: added mass m_a = K_a·A2 equal to m.
+
+    The paper gives no value for K_a (§5.3); this choice doubles the effective mass
+    seen by the meter-out pressure loop (eq. 13) and is overridable.
+    """
+    return nominal.moving_mass / nominal.annulus_area
+
+
+def default_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | None = None,
+                       sample_time: float = 1e-3) -> DiscreteController:
+    """The paper's damping-experiment controller (§5.3): BSTDNDO, p2 regulated, ADS on."""
+    from smehs_sym.controllers.bstdndo import bstdndo_controller
+
+    gain = default_ads_gain(nominal) if ads_gain is None else float(ads_gain)
+    return bstdndo_controller(nominal=nominal, sample_time=sample_time,
+                              meter_out="regulate", ads_gain=gain)
+
+
+def size_report(gen: GeneratedCode, build_dir: str | Path,
+                float_gen: GeneratedCode | None = None) -> SizeReport:
+    """Measure ``gen`` on the host, and its float version on the Cortex-M4F if available.
+
+    ``float_gen`` is the float build of the same controller (``gen`` itself when it is
+    float). Toolchains that are not installed are left out of ``targets``.
+    """
+    build_dir = Path(build_dir)
+    sizes = host_struct_sizes(gen, build_dir / "sizes")
+    targets = [measure_target(gen, build_dir / "host", HOST)]
+    arm_gen = gen if gen.precision == "float" else float_gen
+    if arm_gen is not None and CORTEX_M4F.available():
+        targets.append(measure_target(arm_gen, build_dir / "cortex-m4f", CORTEX_M4F))
+    return SizeReport(work_entries=gen.work, work_bytes=sizes["work_bytes"],
+                      state_bytes_host=sizes["state_bytes"], targets=tuple(targets))
+
+
+def format_size_report(gen: GeneratedCode, report: SizeReport) -> str:
+    """The size report as text (for ``codegen/generate.py``)."""
+    w = report.work_entries
+    lines = [
+        f"generated {gen.controller_name} controller '{gen.prefix}' ({gen.precision}) "
+        f"in {gen.directory}",
+        f"  sample time {gen.sample_time:g} s; {gen.n_parameters} parameters, "
+        f"{gen.n_states} states, {gen.n_references} references, {gen.n_diagnostics} "
+        "diagnostics",
+        f"  work arrays: sz_arg {w.sz_arg}, sz_res {w.sz_res}, sz_iw {w.sz_iw}, "
+        f"sz_w {w.sz_w} = {report.work_bytes} bytes (host); "
+        f"{gen.prefix}_state_t {report.state_bytes_host} bytes (host)",
+    ]
+    for t in report.targets:
+        s = t.sections
+        lines.append(
+            f"  {t.toolchain:<11} ({t.precision}): .text {s.text} .data {s.data} "
+            f".bss {s.bss} bytes; stack <= {t.stack_bound} bytes (sum of all frames)")
+        lines.append(
+            f"  {t.toolchain:<11} heap/stdio references (malloc, calloc, free, printf, ...): "
+            + (", ".join(t.forbidden) if t.forbidden else "none"))
+    return "\n".join(lines)

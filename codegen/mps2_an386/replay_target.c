@@ -7,7 +7,8 @@
  *   end
  *
  * input_sequence.h (written by smehs_sym.codegen.input_sequence_header) defines
- * SEQ_LENGTH, seq_y[SEQ_LENGTH][CTRL_N_Y] and seq_r[SEQ_LENGTH][SEQ_N_R]. The same file
+ * P_SEQ_LENGTH, P_seq_y and P_seq_r (aliased CTRL_SEQ_LENGTH, ctrl_seq_y,
+ * ctrl_seq_r). The same file
  * runs on the host (host/semihosting_host.c) for the host-vs-target comparison. */
 #include <string.h>
 
@@ -43,15 +44,15 @@ static char* put_real(char* p, ctrl_real_t v) {
 int main(void) {
   ctrl_real_t u[CTRL_N_U], diag[CTRL_N_DIAG + 1];
   int k, d, status;
-  status = ctrl_init(&state, &ctrl_default_params, seq_y[0], seq_r[0]);
+  status = ctrl_init(&state, &ctrl_default_params, ctrl_seq_y[0], ctrl_seq_r[0]);
   if (status != CTRL_STATUS_OK) {
     sh_write0("init failed\n");
     return 1;
   }
   sh_write0("begin\n");
-  for (k = 0; k < SEQ_LENGTH; ++k) {
+  for (k = 0; k < CTRL_SEQ_LENGTH; ++k) {
     char* p = line;
-    status = ctrl_step(&state, seq_y[k], seq_r[k], u, diag);
+    status = ctrl_step(&state, ctrl_seq_y[k], ctrl_seq_r[k], u, diag);
     p = put_hex(p, (unsigned long long)(unsigned int)status, 8);
     for (d = 0; d < CTRL_N_U; ++d) p = put_real(p, u[d]);
     for (d = 0; d < CTRL_N_DIAG; ++d) p = put_real(p, diag[d]);

@@ -1,0 +1,77 @@
+"""Generate the firmware C code of the paper's damping-experiment controller.
+
+    python codegen/generate.py --out DIR [--precision double|float] [--params FILE.toml]
+                               [--prefix NAME] [--ads-gain K_A] [--no-report]
+
+Writes DIR (see ``smehs_sym/codegen.py``) atomically: into a temporary sibling first,
+renamed into place only when everything succeeded. Then prints the size report:
+work-array bytes, stack bound, .text/.data/.bss on the host and on the Cortex-M4F
+(float), and whether the controller objects reference malloc/calloc/free/printf.
+Bad arguments give one clear line on stderr and exit status 2, and nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from smehs_sym import codegen  # noqa: E402
+from smehs_sym.params import RigParameters  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    parser.add_argument("--precision", default="double",
+                        help="scalar type of the generated code: double or float")
+    parser.add_argument("--params", metavar="FILE.toml", default=None,
+                        help="rig parameters of the controller's model (default: paper rig)")
+    parser.add_argument("--prefix", default="smehs", help="C prefix of all symbols and files")
+    parser.add_argument("--ads-gain", type=float, default=None, metavar="K_A",
+                        help="ADS gain K_a, Pa*s^2/m (default: added mass = moving mass)")
+    parser.add_argument("--no-report", action="store_true",
+                        help="skip compiling for the size report")
+    args = parser.parse_args(argv)
+    codegen.validate_prefix(args.prefix)
+    codegen.validate_precision(args.precision)
+    nominal = (RigParameters() if args.params is None
+               else RigParameters.load_toml(Path(args.params)))
+    if args.ads_gain is not None and not (math.isfinite(args.ads_gain)
+                                          and args.ads_gain >= 0):
+        raise codegen.CodegenError(
+            f"--ads-gain = {args.ads_gain!r} Pa*s^2/m must be finite and not negative")
+    controller = codegen.default_controller(nominal, args.ads_gain)
+    gen = codegen.generate_c(controller, args.out, prefix=args.prefix,
+                             precision=args.precision, plant_params=nominal)
+    print(f"wrote {', '.join(gen.controller_sources + gen.plant_sources + gen.headers)}")
+    if args.no_report:
+        return 0
+    with tempfile.TemporaryDirectory(prefix="smehs_size_") as tmp:
+        float_gen = None
+        if gen.precision != "float":
+            float_gen = codegen.generate_c(controller, Path(tmp) / "float",
+                                           prefix=args.prefix, precision="float")
+        report = codegen.size_report(gen, Path(tmp) / "build", float_gen)
+    print(codegen.format_size_report(gen, report))
+    if not codegen.CORTEX_M4F.available():
+        print("  cortex-m4f: arm-none-eabi-gcc not installed, not measured")
+    return 1 if any(t.forbidden for t in report.targets) else 0
+
+
+def run(argv: list[str] | None = None) -> int:
+    """:func:`main` with a ValueError/OSError/BuildError as one line and exit status 2."""
+    try:
+        return main(argv)
+    except (ValueError, OSError, codegen.BuildError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(run())
