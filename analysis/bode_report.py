@@ -96,6 +96,10 @@ class Table:
             if len(row) != len(self.header):
                 raise ValueError(f"table {self.name!r}: row {k} has {len(row)} cells, "
                                  f"header has {len(self.header)}")
+        # numpy scalars become plain Python numbers (for CSV/JSON)
+        object.__setattr__(self, "rows", tuple(
+            tuple(c.item() if isinstance(c, (np.generic,)) else c for c in row)
+            for row in self.rows))
 
     def text_rows(self) -> list[list[str]]:
         """Every cell formatted as text."""
@@ -115,8 +119,6 @@ class Table:
             def val(c: object) -> object:
                 if isinstance(c, float) and not math.isfinite(c):
                     return None if math.isnan(c) else ("inf" if c > 0 else "-inf")
-                if isinstance(c, (np.floating, np.integer)):
-                    return c.item()
                 return c
             data = {"name": self.name, "caption": self.caption, "columns": list(self.header),
                     "rows": [[val(c) for c in row] for row in self.rows]}
@@ -273,29 +275,35 @@ def margins_table(analysis: BodeAnalysis) -> Table:
     )
 
 
-def _peak(fr: FrequencyResponse) -> tuple[float, float]:
-    k = int(np.argmax(fr.magnitude))
-    return float(fr.frequency_hz[k]), float(fr.magnitude[k])
+def resonance_peak(fr: FrequencyResponse) -> tuple[float, float]:
+    """(frequency in Hz, magnitude) of the largest interior local maximum of |G|.
+
+    The low-frequency rise of a channel with a (near-)integrator is not a resonance;
+    (nan, nan) if the magnitude has no interior maximum on the grid.
+    """
+    m = fr.magnitude
+    k = np.nonzero((m[1:-1] > m[:-2]) & (m[1:-1] >= m[2:]))[0] + 1
+    if k.size == 0:
+        return math.nan, math.nan
+    j = int(k[np.argmax(m[k])])
+    return float(fr.frequency_hz[j]), float(m[j])
 
 
 def compliance_table(analysis: BodeAnalysis) -> Table:
     """Resonance of the dynamic compliance f_L → x_L without and with ideal ADS."""
     params = analysis.operating_point.params
     rows = []
-    base = analysis.compliance
-    f0, m0 = _peak(base)
-    rows.append(("full plant, valves held", 0.0, 0.0, f0, m0, m0 / base.magnitude[0]))
+    f0, m0 = resonance_peak(analysis.compliance)
+    rows.append(("full plant, valves held", 0.0, 0.0, f0, m0))
     for ka, fr in analysis.compliance_ads:
-        f, m = _peak(fr)
-        rows.append(("ideal ADS (reduced model)", ka, linearize.added_mass(ka, params), f, m,
-                     m / fr.magnitude[0]))
+        f, m = resonance_peak(fr)
+        rows.append(("ideal ADS (reduced model)", ka, linearize.added_mass(ka, params), f, m))
     return Table(
         "compliance_resonance",
-        "Resonance of the dynamic compliance f_L -> x_L at the paper's operating point "
-        f"(magnitude at the lowest plotted frequency, {base.frequency_hz[0]:.2g} Hz, as "
-        "reference)",
+        "Resonance peak of the dynamic compliance f_L -> x_L at the paper's operating "
+        "point (largest local maximum of |x_L/f_L| on the plotted grid)",
         ("model", f"K_a [{linearize.KA_UNIT}]", "added mass K_a*A2 [kg]",
-         "peak frequency [Hz]", "peak compliance [m/N]", "peak / low-frequency [1]"),
+         "peak frequency [Hz]", "peak compliance [m/N]"),
         tuple(rows),
     )
 

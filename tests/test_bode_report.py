@@ -1,0 +1,138 @@
+"""Tests of analysis/bode_report.py: Bode data against direct evaluation, tables, CLI."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "analysis"))
+
+import bode_report  # noqa: E402
+from _common import run_cli  # noqa: E402
+
+from smehs_sym import linearize  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def analysis(paper_rig) -> bode_report.BodeAnalysis:
+    return bode_report.analyse(paper_rig, fast=True)
+
+
+def _direct(A, B, C, D, s: complex, i: int, o: int) -> complex:
+    n = A.shape[0]
+    return complex(C[o] @ np.linalg.solve(s * np.eye(n) - A, B[:, i]) + D[o, i])
+
+
+def test_operating_point_is_the_papers(analysis) -> None:
+    op = analysis.operating_point
+    assert (op.position, op.load_force, op.p2) == (0.14, 50e3, 2.5e6)
+    assert op.p1 == pytest.approx(17.72e6, rel=1e-3)
+
+
+@pytest.mark.parametrize("which", ["valve_to_position", "compliance"])
+def test_bode_magnitudes_agree_with_c_inverse_si_minus_a_b(analysis, which) -> None:
+    """|C (jωI − A)^{-1} B + D| of the plant linearisation at a few plotted frequencies."""
+    fr = getattr(analysis, which)
+    lin = linearize.linearize_plant(analysis.operating_point)
+    i = lin.inputs.index(fr.input_name)
+    o = lin.outputs.index(fr.output_name)
+    for k in (0, 37, 75, 110, len(fr.omega) - 1):
+        g = _direct(lin.A, lin.B, lin.C, lin.D, 1j * fr.omega[k], i, o)
+        assert fr.magnitude[k] == pytest.approx(abs(g), rel=1e-8)
+        dphi = (fr.phase_deg[k] - math.degrees(np.angle(g)) + 180) % 360 - 180
+        assert abs(dphi) < 1e-6
+
+
+def test_ads_compliance_agrees_with_closing_p2_by_hand(analysis) -> None:
+    """With p2 = K_a·s²·x_L: X/F = H_f / (1 − K_a s² H_p), H from the reduced model."""
+    red = linearize.reduced_meter_in_model(analysis.operating_point)
+    io_f, io_p = red.inputs.index("f_L"), red.inputs.index("p2")
+    ox = red.outputs.index("x_L")
+    for ka, fr in analysis.compliance_ads:
+        for k in (5, 60, 100, 140):
+            s = 1j * fr.omega[k]
+            hf = _direct(red.A, red.B, red.C, red.D, s, io_f, ox)
+            hp = _direct(red.A, red.B, red.C, red.D, s, io_p, ox)
+            assert fr.magnitude[k] == pytest.approx(abs(hf / (1 - ka * s**2 * hp)), rel=1e-7)
+    assert [ka for ka, _ in analysis.compliance_ads][0] == 0.0
+    assert len(analysis.compliance_ads) == len(bode_report.ADDED_MASSES_KG)
+
+
+def test_ads_lowers_the_resonance_frequency(analysis) -> None:
+    """Eq. (13)/(15): the added mass K_a·A2 lowers the hydraulic eigenfrequency."""
+    peaks = [bode_report.resonance_peak(fr)[0] for _, fr in analysis.compliance_ads]
+    assert all(b < a for a, b in zip(peaks, peaks[1:]))
+    # and the peak is the hydraulic mode of each ideal-ADS linearisation (grid spacing)
+    for (ka, _), f in zip(analysis.compliance_ads, peaks):
+        pair = bode_report.lightly_damped_pair(
+            linearize.ideal_ads_model(analysis.operating_point, ka).poles())
+        assert f == pytest.approx(abs(pair[0]) / (2 * math.pi), rel=0.05)
+
+
+def test_hydraulic_pair_is_the_lightly_damped_mode(analysis) -> None:
+    pair = analysis.hydraulic_poles
+    assert pair.shape == (2,)
+    f = abs(pair[0]) / (2 * math.pi)
+    # eq. (9)-type estimate with both chambers: ω² = β(A1²/V1 + A2²/V2)/m
+    p = analysis.operating_point.params
+    v1 = p.dead_volume_cap + p.piston_area * 0.14
+    v2 = p.dead_volume_rod + p.annulus_area * (p.stroke - 0.14)
+    w = math.sqrt(p.bulk_modulus * (p.piston_area**2 / v1 + p.annulus_area**2 / v2)
+                  / p.moving_mass)
+    assert f == pytest.approx(w / (2 * math.pi), rel=0.05)
+
+
+def test_table_formats_round_trip() -> None:
+    t = bode_report.Table("t", "a table", ("a [m]", "b", "c"),
+                          ((np.float64(1.5), "x|y", True), (math.inf, "z", False),
+                           (math.nan, "w", np.bool_(True))))
+    rows = list(csv.reader(io.StringIO(t.format("csv"))))
+    assert rows[0] == ["a [m]", "b", "c"]
+    assert float(rows[1][0]) == 1.5 and rows[2][0] == "inf" and rows[3][0] == "n/a"
+    data = json.loads(t.format("json"))
+    assert data["columns"] == ["a [m]", "b", "c"]
+    assert data["rows"][0] == [1.5, "x|y", True] and data["rows"][1][0] == "inf"
+    assert data["rows"][2][0] is None
+    md = t.format("markdown").splitlines()
+    assert len(md) == 5 and "x\\|y" in md[2]
+    assert "a table" in t.format("text")
+    with pytest.raises(ValueError, match="unknown table format 'xml'"):
+        t.format("xml")
+    with pytest.raises(ValueError, match="row 0 has 1 cells"):
+        bode_report.Table("u", "bad", ("a", "b"), ((1.0,),))
+
+
+def test_tables_and_figures_have_units_and_legends(analysis) -> None:
+    comp = bode_report.compliance_table(analysis)
+    assert len(comp.rows) == 1 + len(analysis.compliance_ads)
+    assert all("[" in h for h in comp.header[1:])
+    figs = bode_report.figures(analysis)
+    assert {n for n, _, _ in figs} >= {"bode_valve_to_position", "bode_compliance"}
+    for _name, caption, fig in figs:
+        assert caption
+        ax_m, ax_p = fig.axes[:2]
+        assert "[" in ax_m.get_ylabel() and "[" in ax_p.get_ylabel()
+        assert ax_p.get_xlabel() == "frequency [Hz]"
+        assert ax_m.get_legend() is not None
+
+
+def test_cli_prints_json_tables(capsys) -> None:
+    assert bode_report.main(["--format", "json", "--fast"]) == 0
+    out = capsys.readouterr().out
+    docs = [json.loads(chunk) for chunk in out.replace("}\n{", "}\n\x00{").split("\x00")]
+    assert [d["name"] for d in docs] == ["margins", "compliance_resonance"]
+
+
+def test_cli_bad_parameter_file_is_one_clear_error(tmp_path, capsys) -> None:
+    bad = tmp_path / "rig.toml"
+    bad.write_text("[rig]\nbulk_modulus = -1.0\n")
+    assert run_cli(bode_report.main, ["--params", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bulk_modulus" in err[0] and "Pa" in err[0]

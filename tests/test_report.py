@@ -1,0 +1,137 @@
+"""Tests of analysis/report.py: the whole report, built into a temporary folder (fast)."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import re
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ANALYSIS = Path(__file__).resolve().parent.parent / "analysis"
+sys.path.insert(0, str(ANALYSIS))
+
+import report  # noqa: E402
+from _common import run_cli  # noqa: E402
+
+EXPECTED_SECTIONS = (
+    "Model, parameters and operating point",
+    "Bode diagrams and loop margins",
+    "Root loci",
+)
+EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "locus_ka",
+                    "locus_position", "locus_load")
+EXPECTED_TABLES = ("parameters", "operating_point", "compliance_resonance", "locus_ka",
+                   "locus_position", "locus_load")
+
+
+def _png_size(data: bytes) -> tuple[int, int]:
+    """Width and height of a PNG; raises AssertionError if it is not a valid PNG."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG signature"
+    length, kind = struct.unpack(">I4s", data[8:16])
+    assert kind == b"IHDR" and length == 13
+    width, height = struct.unpack(">II", data[16:24])
+    assert data.endswith(b"IEND\xaeB`\x82"), "PNG is truncated"
+    return width, height
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("rep") / "report"
+    assert report.main(["--out", str(out), "--fast"]) == 0
+    return out
+
+
+def test_every_section_is_in_both_documents(built) -> None:
+    md = (built / "index.md").read_text(encoding="utf-8")
+    page = (built / "index.html").read_text(encoding="utf-8")
+    for title in EXPECTED_SECTIONS:
+        assert f"## {title}" in md
+        assert f">{title}</h2>" in page
+    # parameters with sources and the operating point
+    assert "paper Table 1 (63 mm)" in md and "17.72" in md
+    assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+
+
+def test_figures_are_written_and_embedded_as_valid_pngs(built) -> None:
+    page = (built / "index.html").read_text(encoding="utf-8")
+    pngs = sorted((built / "figures").glob("*.png"))
+    assert {p.stem for p in pngs} >= set(EXPECTED_FIGURES)
+    for p in pngs:
+        assert p.with_suffix(".svg").read_text(encoding="utf-8").lstrip().startswith("<?xml")
+        w, h = _png_size(p.read_bytes())
+        assert 300 <= w <= 3000 and 200 <= h <= 3000, (p.name, w, h)
+    srcs = re.findall(r'<img src="([^"]*)"', page)
+    assert len(srcs) == len(pngs)
+    for src in srcs:
+        assert src.startswith("data:image/png;base64,"), "HTML must be self-contained"
+        w, h = _png_size(base64.b64decode(src.split(",", 1)[1]))
+        assert 300 <= w <= 3000 and 200 <= h <= 3000
+    # nothing else is loaded from outside the page
+    assert not re.search(r'<(script|link)\b', page)
+
+
+def test_every_table_is_a_csv_next_to_the_report(built) -> None:
+    md = (built / "index.md").read_text(encoding="utf-8")
+    csvs = {p.stem: p for p in (built / "tables").glob("*.csv")}
+    assert set(EXPECTED_TABLES) <= set(csvs)
+    for name, path in csvs.items():
+        rows = list(csv.reader(path.read_text(encoding="utf-8").splitlines()))
+        assert len(rows) >= 2 and all(len(r) == len(rows[0]) for r in rows)
+        assert f"tables/{name}.csv" in md
+
+
+def test_missing_parts_are_said_to_be_missing_not_faked(built) -> None:
+    md = (built / "index.md").read_text(encoding="utf-8")
+    for line in md.splitlines():
+        if line.startswith("> **Not available"):
+            assert len(line) > 30  # a reason is given
+
+
+def test_no_temporary_folder_is_left_behind(built) -> None:
+    assert [p.name for p in built.parent.iterdir()] == ["report"]
+
+
+def test_a_failure_leaves_the_previous_report_untouched(built, monkeypatch, capsys) -> None:
+    before = {p: p.read_bytes() for p in built.rglob("*") if p.is_file()}
+
+    def broken(settings, op, progress):
+        raise ValueError("simulated failure in a part of the report")
+
+    monkeypatch.setattr(report, "PARTS", (("Broken", "broken", "broken", broken),))
+    assert run_cli(report.main, ["--out", str(built), "--fast"]) == 2
+    assert "simulated failure" in capsys.readouterr().err
+    after = {p: p.read_bytes() for p in built.rglob("*") if p.is_file()}
+    assert after == before
+    assert [p.name for p in built.parent.iterdir()] == ["report"]
+
+
+def test_unwritable_output_folder_is_one_clear_error(tmp_path, capsys) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    assert run_cli(report.main, ["--out", str(blocker / "report"), "--fast"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("error: cannot write the report to")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+    assert run_cli(report.main, ["--out", str(blocker), "--fast"]) == 2
+    assert "is not a folder" in capsys.readouterr().err
+
+
+def test_bad_parameter_file_and_unknown_option_exit_non_zero(tmp_path) -> None:
+    bad = tmp_path / "rig.toml"
+    bad.write_text("[rig]\nmoving_mass = 'heavy'\n")
+    out = tmp_path / "report"
+    cmd = [sys.executable, str(ANALYSIS / "report.py"), "--out", str(out), "--fast"]
+    proc = subprocess.run([*cmd, "--params", str(bad)], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]  # one line
+    assert "moving_mass" in proc.stderr and "kg" in proc.stderr
+    proc = subprocess.run([*cmd, "--colour"], capture_output=True, text=True, timeout=120,
+                          check=False)
+    assert proc.returncode == 2 and "unrecognized arguments: --colour" in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rig.toml"]

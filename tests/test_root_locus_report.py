@@ -1,0 +1,120 @@
+"""Tests of analysis/root_locus_report.py: the K_a locus by two routes, plant loci, CLI."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "analysis"))
+
+import root_locus_report as rlr  # noqa: E402
+from _common import run_cli  # noqa: E402
+
+from smehs_sym import linearize  # noqa: E402
+from smehs_sym.locus import locus_distance, parameter_locus  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def analysis(paper_rig) -> rlr.LocusAnalysis:
+    return rlr.analyse(paper_rig, fast=True)
+
+
+def test_ka_parameter_locus_and_python_control_root_locus_coincide(analysis) -> None:
+    assert analysis.ka_distance < 1e-8
+    assert locus_distance(analysis.ka_parameter, analysis.ka_root_locus) < 1e-8
+    assert analysis.ka_parameter.values[0] == 0.0
+    assert analysis.ka_parameter.poles.shape == analysis.ka_root_locus.poles.shape
+
+
+def test_ka_loop_gain_is_minus_s2_xl_over_p2(analysis) -> None:
+    """G(jω) = −(jω)²·X_L/P2 of the reduced model, evaluated by hand."""
+    op = analysis.operating_point
+    g = rlr.ads_loop_gain_system(op)
+    red = linearize.reduced_meter_in_model(op)
+    i, o = red.inputs.index("p2"), red.outputs.index("x_L")
+    for w in (10.0, 300.0, 2000.0):
+        s = 1j * w
+        xp = complex(red.C[o] @ np.linalg.solve(s * np.eye(3) - red.A, red.B[:, i]))
+        lib = complex(np.squeeze(g(s)))
+        assert lib == pytest.approx(-(s**2) * xp, rel=1e-8)
+
+
+def test_ka_locus_matches_a_third_route_python_control_feedback(analysis) -> None:
+    """linearize's reduced-model-with-feedback route gives the same poles."""
+    op = analysis.operating_point
+    third = parameter_locus(lambda ka: linearize.reduced_model_with_ads(op, ka).A,
+                            analysis.ka_parameter.values, "K_a", linearize.KA_UNIT)
+    assert locus_distance(analysis.ka_parameter, third) < 1e-8
+
+
+def test_a_wrongly_scaled_gain_would_be_detected(analysis) -> None:
+    op = analysis.operating_point
+    wrong = parameter_locus(lambda ka: linearize.ideal_ads_model(op, 1.2 * ka).A,
+                            analysis.ka_parameter.values, "K_a", linearize.KA_UNIT)
+    assert locus_distance(analysis.ka_root_locus, wrong) > 1e-3
+
+
+def test_ka_lowers_the_hydraulic_frequency_as_eq_15_says(analysis) -> None:
+    """ω_h3/ω_h → the mass ratio: f_n falls monotonically with K_a (added mass)."""
+    t = rlr.ka_table(analysis)
+    f = [row[2] for row in t.rows]
+    assert all(b < a for a, b in zip(f, f[1:]))
+    # parameter and root-locus columns agree
+    for row in t.rows:
+        assert row[4] == pytest.approx(row[2], rel=1e-8)
+        assert row[5] == pytest.approx(row[3], rel=1e-6)
+
+
+def test_plant_loci_contain_the_papers_point(analysis) -> None:
+    assert np.any(np.isclose(analysis.position.values, 0.14, rtol=0, atol=1e-12))
+    assert np.any(np.isclose(analysis.load.values, 50e3, rtol=0, atol=1e-9))
+    k = int(np.argmin(np.abs(analysis.position.values - 0.14)))
+    direct = np.linalg.eigvals(linearize.linearize_plant(analysis.operating_point).A)
+    assert locus_distance(
+        type(analysis.position)("x_L", "m", np.array([0.14]), analysis.position.poles[k:k + 1]),
+        type(analysis.position)("x_L", "m", np.array([0.14]), direct[None, :]),
+    ) < 1e-9
+    # the hydraulic mode stiffens towards the ends of the stroke (smaller chamber volume)
+    fn = [row[1] for row in rlr.position_table(analysis).rows]
+    assert fn[0] > min(fn) and fn[-1] > min(fn)
+
+
+def test_tables_and_figures(analysis) -> None:
+    tables = rlr.tables(analysis)
+    names = [t.name for t in tables]
+    assert names[:3] == ["locus_ka", "locus_position", "locus_load"]
+    for t in tables:
+        rows = list(csv.reader(io.StringIO(t.format("csv"))))
+        assert len(rows) == len(t.rows) + 1
+        assert all(math.isfinite(float(c)) for c in rows[1][:3])
+    figs = rlr.figures(analysis)
+    assert {n for n, _, _ in figs} >= {"locus_ka", "locus_position", "locus_load"}
+    for _name, _caption, fig in figs:
+        ax = fig.axes[0]
+        assert ax.get_xlabel() == "Re s [1/s]" and ax.get_ylabel() == "Im s [rad/s]"
+        assert ax.get_legend() is not None
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert any("paper" in lab or "K_a = 0" in lab for lab in labels)
+
+
+def test_cli_writes_figures_and_rejects_bad_input(tmp_path, capsys) -> None:
+    assert rlr.main(["--fast", "--format", "markdown", "--plot", str(tmp_path / "f")]) == 0
+    out = capsys.readouterr().out
+    assert out.count("| K_a [") == 1
+    for name in ("locus_ka", "locus_position", "locus_load"):
+        assert (tmp_path / "f" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (tmp_path / "f" / f"{name}.svg").read_text().lstrip().startswith("<?xml")
+    bad = tmp_path / "rig.toml"
+    bad.write_text("[rig]\nno_such_field = 1.0\n")
+    assert run_cli(rlr.main, ["--params", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no_such_field" in err[0]
+    with pytest.raises(SystemExit) as exc:
+        rlr.main(["--no-such-option"])
+    assert exc.value.code == 2
