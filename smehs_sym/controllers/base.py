@@ -21,6 +21,7 @@ Function that is simulated is the one exported to C.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -45,6 +46,10 @@ class DiscreteController:
         Numeric value of ``pc`` this controller was built with.
     parameter_names, state_names, reference_names, diagnostic_names : tuple[str, ...]
         Names of the entries of ``pc``, ``xc``, ``r`` and ``diag``.
+    validator : callable or None
+        ``validator(pc)`` raises ValueError (naming the entry, value and unit) for a
+        parameter vector the Functions cannot run safely with (e.g. an observer gain
+        unstable at Ts); :meth:`with_parameters` calls it.
     """
 
     name: str
@@ -56,6 +61,7 @@ class DiscreteController:
     state_names: tuple[str, ...]
     reference_names: tuple[str, ...]
     diagnostic_names: tuple[str, ...]
+    validator: Callable[[np.ndarray], None] | None = None
 
     def with_parameters(self, parameters: np.ndarray) -> DiscreteController:
         """The same Functions with another numeric parameter vector."""
@@ -65,8 +71,10 @@ class DiscreteController:
                 f"{self.name}: {parameters.size} parameters given, "
                 f"expected {len(self.parameter_names)}"
             )
+        if self.validator is not None:
+            self.validator(parameters)
         return DiscreteController(
             self.name, self.step, self.init, self.sample_time, parameters,
             self.parameter_names, self.state_names, self.reference_names,
-            self.diagnostic_names,
+            self.diagnostic_names, self.validator,
         )

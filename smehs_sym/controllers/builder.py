@@ -1,0 +1,208 @@
+"""Assembly of a :class:`DiscreteController` from named symbolic pieces.
+
+A controller is written as plain CasADi SX algebra on named symbols: parameters
+(entries of ``pc``), controller states (entries of ``xc``), measurements ``y`` and
+references ``r``. :class:`ControllerBuilder` hands out those symbols, collects for every
+state its next value and its value at start-up, and turns the lot into the ``step``
+and ``init`` Functions of the :mod:`smehs_sym.controllers.base` contract.
+
+Only SX operations are used, so the Functions are C-exportable as they stand.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+
+import casadi as ca
+import numpy as np
+
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.nominal import is_finite
+from smehs_sym.model import OUTPUTS
+from smehs_sym.params import RigParameters
+
+
+def gain_field(default: float, unit: str, doc: str) -> float:
+    """Declare a gain of a frozen gains dataclass with its unit and meaning."""
+    return field(default=default, metadata={"unit": unit, "doc": doc})
+
+
+def gain_entries(gains: object) -> list[tuple[str, float, str]]:
+    """``(name, value, unit)`` for every field of a gains dataclass, in field order."""
+    return [(f.name, float(getattr(gains, f.name)), f.metadata.get("unit", "1"))
+            for f in fields(gains)]
+
+
+def check_finite_fields(gains: object) -> None:
+    """Raise ValueError for a gain that is not a finite real number."""
+    for name, _value, unit in gain_entries(gains):
+        value = getattr(gains, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"gain {name!r} must be a real number in {unit}, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"gain {name!r} = {value!r} {unit} is not finite")
+
+
+def require_positive(name: str, value: float, unit: str) -> None:
+    """Raise ValueError naming field, value and unit unless ``value > 0``."""
+    if not value > 0.0:
+        raise ValueError(f"{name!r} = {value!r} {unit} must be positive")
+
+
+def require_non_negative(name: str, value: float, unit: str) -> None:
+    """Raise ValueError naming field, value and unit unless ``value >= 0``."""
+    if not value >= 0.0:
+        raise ValueError(f"{name!r} = {value!r} {unit} must not be negative")
+
+
+def validate_sample_time(sample_time: float) -> float:
+    """Return Ts as float; raise ValueError if it is not a positive finite number."""
+    if isinstance(sample_time, bool) or not isinstance(sample_time, (int, float)):
+        raise ValueError(f"'sample_time' must be a real number in s, got {sample_time!r}")
+    if not (math.isfinite(sample_time) and sample_time > 0.0):
+        raise ValueError(f"'sample_time' = {sample_time!r} s must be positive and finite")
+    return float(sample_time)
+
+
+@dataclass
+class _State:
+    name: str
+    unit: str
+    symbol: ca.SX
+    next: ca.SX | None = None
+    start: ca.SX | None = None
+
+
+class LawContext:
+    """What a control law sees: symbols of y, r, pc and its own states.
+
+    The same law is run twice: in ``"step"`` mode states are symbols and the law sets
+    their next values; in ``"start"`` mode reading a state gives its start-up value
+    (an expression of y0, r0, pc) and next values are ignored. This way the start-up
+    state (TD states at the signals they track, observers at the rest estimate) comes
+    from the very same algebra as the step, not from a second transcription.
+    """
+
+    def __init__(self, builder: ControllerBuilder, mode: str) -> None:
+        if mode not in ("step", "start"):
+            raise ValueError(f"unknown mode {mode!r}")
+        self._b = builder
+        self.mode = mode
+        self.y = builder.y
+        self.r = builder.r
+
+    def state(self, name: str, unit: str, start: ca.SX | float) -> ca.SX:
+        """A scalar controller state: its symbol (step) or its start value (start)."""
+        if self.mode == "step":
+            if any(s.name == name for s in self._b._states):
+                raise ValueError(f"duplicate controller state {name!r}")
+            sym = ca.SX.sym(name)
+            self._b._states.append(_State(name, unit, sym))
+            return sym
+        entry = self._b._find(name)
+        entry.start = ca.SX(start)
+        return entry.start
+
+    def set_next(self, name: str, value: ca.SX) -> None:
+        """The value of state ``name`` at the next sample (step mode only)."""
+        if self.mode == "step":
+            self._b._find(name).next = value
+
+
+class ControllerBuilder:
+    """Collects named symbols and expressions and builds the controller Functions.
+
+    Parameters
+    ----------
+    name : str
+        Controller name (a C identifier).
+    reference_names : tuple[str, ...]
+        Names of the reference entries ``r``.
+    """
+
+    def __init__(self, name: str, reference_names: tuple[str, ...]) -> None:
+        self.name = name
+        self.reference_names = tuple(reference_names)
+        self.y = ca.SX.sym("y", len(OUTPUTS))
+        self.r = ca.SX.sym("r", len(self.reference_names))
+        self._params: list[tuple[str, float, str, ca.SX]] = []
+        self._states: list[_State] = []
+
+    def _find(self, name: str) -> _State:
+        for s in self._states:
+            if s.name == name:
+                return s
+        raise ValueError(f"unknown controller state {name!r}")
+
+    # --- parameters -----------------------------------------------------------------
+    def parameter(self, name: str, value: float, unit: str) -> ca.SX:
+        """A new scalar entry of ``pc`` with its numeric default."""
+        if any(p[0] == name for p in self._params):
+            raise ValueError(f"duplicate parameter {name!r}")
+        sym = ca.SX.sym(name)
+        self._params.append((name, float(value), unit, sym))
+        return sym
+
+    def gains(self, gains: object, prefix: str = "") -> dict[str, ca.SX]:
+        """Entries of ``pc`` for every field of a gains dataclass, by field name."""
+        return {n: self.parameter(prefix + n, v, u) for n, v, u in gain_entries(gains)}
+
+    def rig(self, nominal: RigParameters) -> ca.SX:
+        """The controller's own copy of the rig parameters, in ``field_names()`` order."""
+        values = nominal.to_vector()
+        syms = [self.parameter(n, v, RigParameters.unit(n))
+                for n, v in zip(RigParameters.field_names(), values)]
+        return ca.vertcat(*syms)
+
+    # --- assembly ---------------------------------------------------------------------
+    def build(
+        self,
+        law: Callable[[LawContext], tuple[ca.SX, dict[str, ca.SX]]],
+        sample_time: float,
+        validator: Callable[[np.ndarray], None] | None = None,
+    ) -> DiscreteController:
+        """Run ``law`` in step and start mode and make the controller Functions.
+
+        ``law(ctx) -> (commands, diagnostics)`` with commands = (u1, u2) and
+        diagnostics a dict name -> scalar expression.
+        """
+        commands, diagnostics = law(LawContext(self, "step"))
+        law(LawContext(self, "start"))
+        missing = [s.name for s in self._states if s.next is None or s.start is None]
+        if missing:
+            raise ValueError(f"controller states without update or start value: {missing}")
+        xc = ca.vertcat(*[s.symbol for s in self._states])
+        pc = ca.vertcat(*[p[3] for p in self._params])
+        # Last-resort guard: a state whose update is not finite keeps its value (or 0 if
+        # the state given was not finite either), so xc_next is finite for any input.
+        xc_next = ca.vertcat(*[
+            ca.if_else(is_finite(s.next), s.next,
+                       ca.if_else(is_finite(s.symbol), s.symbol, 0))
+            for s in self._states])
+        diag = ca.vertcat(*diagnostics.values())
+        step = ca.Function(
+            f"{self.name}_step", [xc, self.y, self.r, pc], [commands, xc_next, diag],
+            ["xc", "y", "r", "pc"], ["u", "xc_next", "diag"],
+        )
+        start = ca.vertcat(*[s.start for s in self._states])
+        init = ca.Function(
+            f"{self.name}_init", [self.y, self.r, pc], [start], ["y0", "r0", "pc"], ["xc0"]
+        )
+        return DiscreteController(
+            name=self.name,
+            step=step,
+            init=init,
+            sample_time=sample_time,
+            parameters=np.array([p[1] for p in self._params]),
+            parameter_names=tuple(p[0] for p in self._params),
+            state_names=tuple(s.name for s in self._states),
+            reference_names=self.reference_names,
+            diagnostic_names=tuple(diagnostics),
+            validator=validator,
+        )
+
+    def parameter_units(self) -> tuple[str, ...]:
+        """Units of the entries of ``pc``."""
+        return tuple(p[2] for p in self._params)

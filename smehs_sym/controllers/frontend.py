@@ -1,0 +1,257 @@
+"""What every controller of the toolkit does before and after its control law.
+
+* **Discretisation settings** (:class:`Discretisation`): Ts and the structural choices
+  (TD scaling and substeps, NDO method, spool-model substeps), validated at
+  construction.
+* **Measurements and references** (:func:`read_inputs`): each sample of y = (x_L, p1,
+  p2) and r = (x_d, p2_set) is checked; a NaN, ±Inf or implausible value is replaced by
+  the last good value held in the controller state and raises the fault flag. The
+  controller state is therefore never poisoned by a bad sample.
+* **Velocity and acceleration** of the rod come from tracking differentiators on the
+  measured position (v̂) and on v̂ (â): nothing a rig cannot measure is read.
+* **Spool models**: x_v1, ẋ_v1, x_v2, ẋ_v2 are not measured; :func:`spool_models`
+  carries the controller's own model of both servo valves, eqs. (17)–(18), driven by
+  the controller's own (clipped) previous commands.
+* **Commands** (:func:`finish_commands`): non-finite values are replaced by the safe
+  command, everything is clipped to [−1, 1]; after ``fault_limit`` consecutive faulty
+  samples the controller falls back to u1 = 0 (meter-in valve closed: the rod is held
+  hydraulically) and u2 held at its last value, until a good sample arrives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from smehs_sym.controllers.builder import (
+    LawContext,
+    check_finite_fields,
+    gain_entries,
+    gain_field,
+    require_positive,
+    validate_sample_time,
+)
+from smehs_sym.controllers.ndo import NDO_METHODS, ndo_sigma_for, ndo_step
+from smehs_sym.controllers.nominal import (
+    clip,
+    guard_finite,
+    is_finite,
+    measurement_bounds,
+    sanitise,
+    spool_model_step,
+)
+from smehs_sym.controllers.td import TD_SCALINGS, td_step
+from smehs_sym.model import SymbolicParameters
+
+FAULT_COUNT_CAP = 1e6  # the consecutive-fault counter saturates here (stays finite)
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """Structural (not tunable at run time) choices of a discrete controller.
+
+    Attributes
+    ----------
+    sample_time : float
+        Ts, s (default 1 ms).
+    td_scaling : str
+        ``"r2"`` (default, ẋ2 = −r²·fal − r·x2) or ``"r"`` (as printed in eq. 29).
+    td_substeps : int
+        Semi-implicit Euler substeps per sample of every TD.
+    ndo_method : str
+        ``"exact"`` (default) or ``"euler"`` discretisation of the observers.
+    spool_model_substeps : int
+        RK4 substeps per sample of the controller's spool models.
+    """
+
+    sample_time: float = 1e-3
+    td_scaling: str = "r2"
+    td_substeps: int = 4
+    ndo_method: str = "exact"
+    spool_model_substeps: int = 4
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
+        if self.td_scaling not in TD_SCALINGS:
+            raise ValueError(f"'td_scaling' = {self.td_scaling!r} must be one of {TD_SCALINGS}")
+        if self.ndo_method not in NDO_METHODS:
+            raise ValueError(f"'ndo_method' = {self.ndo_method!r} must be one of {NDO_METHODS}")
+        for name in ("td_substeps", "spool_model_substeps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name!r} = {value!r} must be a positive integer")
+
+
+def differentiate(
+    ctx: LawContext, name: str, unit: str, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
+    linear_zone: ca.SX, disc: Discretisation,
+) -> tuple[ca.SX, ca.SX]:
+    """Run a TD (two states ``td_<name>``, ``td_<name>_rate``) on ``signal``.
+
+    Returns the TD's (x1, x2) after this sample; it starts at the signal, at rest.
+    """
+    x1 = ctx.state(f"td_{name}", unit, start=signal)
+    x2 = ctx.state(f"td_{name}_rate", f"{unit}/s", start=0.0)
+    n1, n2 = td_step(x1, x2, signal, speed, exponent, linear_zone, disc.sample_time,
+                     disc.td_substeps, disc.td_scaling)
+    ctx.set_next(f"td_{name}", n1)
+    ctx.set_next(f"td_{name}_rate", n2)
+    return n1, n2
+
+
+def observe(
+    ctx: LawContext, name: str, unit: str, measured: ca.SX, nominal_rate: ca.SX,
+    gain: ca.SX, disc: Discretisation,
+) -> ca.SX:
+    """Run an NDO channel (state ``ndo_<name>``) and return its estimate θ̂.
+
+    At start-up the plant is taken to be at rest, so θ̂ starts at −(nominal rate):
+    whatever holds the measured state still is, to the observer, disturbance.
+    """
+    sigma0 = ndo_sigma_for(-nominal_rate, measured, gain, disc.sample_time, disc.ndo_method)
+    sigma = ctx.state(f"ndo_{name}", unit, start=sigma0)
+    estimate, sigma_next = ndo_step(sigma, measured, nominal_rate, gain, disc.sample_time,
+                                    disc.ndo_method)
+    ctx.set_next(f"ndo_{name}", sigma_next)
+    return estimate
+
+
+@dataclass
+class Inputs:
+    """Checked measurements and references of one sample, and the fault state."""
+
+    x_l: ca.SX
+    p1: ca.SX
+    p2: ca.SX
+    x_d: ca.SX
+    p2_set: ca.SX
+    fault: ca.SX
+    fault_count: ca.SX
+    fallback: ca.SX
+
+
+def read_inputs(
+    ctx: LawContext, P: SymbolicParameters, fault_limit: ca.SX,
+    set_point_bounds: tuple[ca.SX, ca.SX],
+) -> Inputs:
+    """Check y and r, hold the last good values, count consecutive faults.
+
+    The position reference is clipped to the stroke [0, L], the pressure set-point to
+    ``set_point_bounds``; a non-finite reference is a fault and is held.
+    """
+    bounds = measurement_bounds(P)
+    names = ("x_L", "p1", "p2")
+    units = ("m", "Pa", "Pa")
+    defaults = (P.stroke / 2, ca.SX(0), ca.SX(0))
+    values, oks = [], []
+    for k, (name, unit, (lo, hi)) in enumerate(zip(names, units, bounds)):
+        start_ok = ca.logic_and(ctx.y[k] >= lo, ctx.y[k] <= hi)
+        held = ctx.state(f"held_{name}", unit, start=ca.if_else(start_ok, ctx.y[k], defaults[k]))
+        value, ok = sanitise(ctx.y[k], held, lo, hi)
+        ctx.set_next(f"held_{name}", value)
+        values.append(value)
+        oks.append(ok)
+    ref_bounds = ((ca.SX(0), P.stroke), set_point_bounds)
+    ref_defaults = (values[0], set_point_bounds[0])
+    refs = []
+    for k, (name, unit) in enumerate(zip(("x_d", "p2_set"), ("m", "Pa"))):
+        lo, hi = ref_bounds[k]
+        ok = is_finite(ctx.r[k])
+        held = ctx.state(f"held_{name}", unit,
+                         start=ca.if_else(ok, clip(ctx.r[k], lo, hi), ref_defaults[k]))
+        value = ca.if_else(ok, clip(ctx.r[k], lo, hi), held)
+        ctx.set_next(f"held_{name}", value)
+        refs.append(value)
+        oks.append(ok)
+    all_ok = oks[0]
+    for ok in oks[1:]:
+        all_ok = ca.logic_and(all_ok, ok)
+    fault = 1 - all_ok
+    count = ctx.state("fault_count", "1", start=0.0)
+    count_next = ca.if_else(fault, ca.fmin(count + 1, FAULT_COUNT_CAP), 0)
+    ctx.set_next("fault_count", count_next)
+    fallback = ca.logic_and(fault, count_next >= fault_limit)
+    return Inputs(values[0], values[1], values[2], refs[0], refs[1], fault, count_next,
+                  fallback)
+
+
+@dataclass
+class SpoolModels:
+    """The controller's estimates of both spools at this sample (not measured)."""
+
+    x_v1: ca.SX
+    v_v1: ca.SX
+    x_v2: ca.SX
+    v_v2: ca.SX
+    previous_u2: ca.SX
+
+
+def spool_models(ctx: LawContext) -> SpoolModels:
+    """States of the two spool models (start: spools at null, at rest)."""
+    x_v1 = ctx.state("model_x_v1", "1", start=0.0)
+    v_v1 = ctx.state("model_v_v1", "1/s", start=0.0)
+    x_v2 = ctx.state("model_x_v2", "1", start=0.0)
+    v_v2 = ctx.state("model_v_v2", "1/s", start=0.0)
+    u2_prev = ctx.state("previous_u2", "1", start=0.0)
+    return SpoolModels(x_v1, v_v1, x_v2, v_v2, u2_prev)
+
+
+def finish_commands(
+    ctx: LawContext, raw_u1: ca.SX, raw_u2: ca.SX, inputs: Inputs, spools: SpoolModels,
+    P: SymbolicParameters, disc: Discretisation,
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Safe, clipped commands ``(u1, u2, saturated)``; advance the spool models.
+
+    ``saturated`` is 1 when a raw command was outside [−1, 1] or not finite.
+    """
+    safe_u1 = ca.SX(0)
+    safe_u2 = spools.previous_u2
+    u1 = ca.if_else(inputs.fallback, safe_u1, guard_finite(raw_u1, safe_u1))
+    u2 = ca.if_else(inputs.fallback, safe_u2, guard_finite(raw_u2, safe_u2))
+    saturated = ca.logic_or(ca.logic_not(ca.logic_and(raw_u1 >= -1, raw_u1 <= 1)),
+                            ca.logic_not(ca.logic_and(raw_u2 >= -1, raw_u2 <= 1)))
+    u1 = clip(u1, -1, 1)
+    u2 = clip(u2, -1, 1)
+    ts, n = disc.sample_time, disc.spool_model_substeps
+    x1, v1 = spool_model_step(spools.x_v1, spools.v_v1, u1, 1, P, ts, n)
+    x2, v2 = spool_model_step(spools.x_v2, spools.v_v2, u2, 2, P, ts, n)
+    ctx.set_next("model_x_v1", x1)
+    ctx.set_next("model_v_v1", v1)
+    ctx.set_next("model_x_v2", x2)
+    ctx.set_next("model_v_v2", v2)
+    ctx.set_next("previous_u2", u2)
+    return u1, u2, saturated
+
+
+@dataclass(frozen=True)
+class FrontEndGains:
+    """Settings of the measurement side shared by all controllers.
+
+    The linear zones δ of the TDs' fal (see ``td.py``) are per physical quantity, in
+    its unit; a TD acting on that quantity uses that δ.
+    """
+
+    measurement_td_speed: float = gain_field(
+        300.0, "1/s", "TD speed r of the rod velocity/acceleration estimates from x_L"
+    )
+    zone_position: float = gain_field(1e-3, "m", "TD linear zone for positions")
+    zone_velocity: float = gain_field(1e-2, "m/s", "TD linear zone for velocities")
+    zone_pressure: float = gain_field(1e5, "Pa", "TD linear zone for pressures")
+    zone_spool: float = gain_field(1e-2, "1", "TD linear zone for spool openings")
+    zone_spool_rate: float = gain_field(1.0, "1/s", "TD linear zone for spool velocities")
+    fault_limit: float = gain_field(
+        10.0, "samples", "consecutive faulty samples before the safe fallback command"
+    )
+
+    def __post_init__(self) -> None:
+        check_finite_fields(self)
+        for name, _value, unit in gain_entries(self):
+            require_positive(name, getattr(self, name), unit)
+
+
+def zones(fe: dict[str, ca.SX]) -> dict[str, ca.SX]:
+    """The TD linear zones by quantity name, from the front-end parameter symbols."""
+    return {"position": fe["zone_position"], "velocity": fe["zone_velocity"],
+            "pressure": fe["zone_pressure"], "spool": fe["zone_spool"],
+            "spool_rate": fe["zone_spool_rate"]}

@@ -1,0 +1,138 @@
+"""Meter-out side: backstepping pressure regulator on valve 2, and the ADS reference.
+
+The paper omits this regulator ("designed similarly"); it is designed here the same way
+as the position loop, on the meter-out subsystem eq. (25)::
+
+    ṗ2   = d1·x_v2 + δ_o1 + θ_o1        (d1 = β/V2·K_v2·√ΔP2, δ_o1 = β/V2·A2·ẋ_L)
+    ẋ_v2 = ẍ... eqs. (18):  ẍ_v2 = d2·u2 + d3·ẋ_v2 + d4·x_v2
+
+with the nominal terms from the controller's own plant model (``nominal.py``) and θ_o1
+from the observer eq. (28). Three steps, errors e_o1 = p2 − p_d, e_o2 = x_v2 − α_o1,
+e_o3 = ẋ_v2 − α_o2::
+
+    α_o1 : d1·α_o1 + δ_o1 + θ̂_o1 = −k_o1·e_o1 + ṗ_d        (spool opening, clipped to ±1)
+    α_o2 = −k_o2·e_o2 + α̇_o1 − w_o12·d1·e_o1
+    u2   = (−k_o3·e_o3 − w_o23·e_o2 + α̇_o2 − (d3·ẋ_v2 + d4·x_v2)) / d2
+
+ṗ_d, α̇_o1 and α̇_o2 come from tracking differentiators, as in the position loop.
+With V = ½e_o1² + ½e_o2²/w_o12 + ½e_o3²/(w_o12·w_o23) the step gives
+V̇ = −k_o1·e_o1² − k_o2·e_o2²/w_o12 − k_o3·e_o3²/(w_o12·w_o23) + (TD and NDO errors).
+The coupling weights w make the cross terms dimensionally consistent; see the README.
+
+**ADS** (active damping, eq. 11): p_d = p2_set + K_a·â, â the TD estimate of the rod
+acceleration, limited to [p_0 + margin, p_s − margin] (valve 2 can only raise p2 towards
+supply and lower it towards tank). K_a is in Pa·s²/m (SI); the paper's "mass" is
+m_a = K_a·A2 in kg. K_a = 0 disables ADS.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from smehs_sym.controllers.builder import (
+    LawContext,
+    check_finite_fields,
+    gain_field,
+    require_non_negative,
+    require_positive,
+)
+from smehs_sym.controllers.frontend import Discretisation, Inputs, SpoolModels, differentiate
+from smehs_sym.controllers.nominal import (
+    clip,
+    invert_flow_split,
+    spool_command_split,
+    spool_flow_split,
+)
+from smehs_sym.controllers.td import validate_td
+from smehs_sym.model import SymbolicParameters
+
+METER_OUT_MODES = ("regulate", "full_open")
+
+P2_INDEX, X_V2_INDEX = 3, 6  # in the plant state x
+
+
+@dataclass(frozen=True)
+class MeterOutGains:
+    """Gains of the meter-out pressure regulator and the ADS limits.
+
+    The paper gives only η_o1 = 100 1/s. The loop gains are chosen for a pressure loop
+    of about 100 rad/s (well below the valve's ω_v2 = 691 rad/s and the 1 kHz sampling)
+    and spool-model loops near 300 rad/s; see the README.
+    """
+
+    k_o1: float = gain_field(100.0, "1/s", "pressure error gain (e_o1 = p2 - p_d)")
+    k_o2: float = gain_field(300.0, "1/s", "spool position error gain (e_o2)")
+    k_o3: float = gain_field(300.0, "1/s", "spool velocity error gain (e_o3)")
+    eta_o1: float = gain_field(100.0, "1/s", "NDO gain of the p2 channel, eq. (28), paper")
+    coupling_o12: float = gain_field(
+        1e-14, "1/Pa^2",
+        "weight ratio w_o12 of the e_o1*e_o2 cross term; about (k_o1/d1)^2 at 25 bar",
+    )
+    coupling_o23: float = gain_field(
+        1.0, "1/s^2", "weight ratio w_o23 of the e_o2*e_o3 cross term"
+    )
+    td_speed: float = gain_field(200.0, "1/s", "TD speed r for p_d, alpha_o1, alpha_o2")
+    pressure_margin: float = gain_field(
+        1e6, "Pa", "p_d is kept within [p_0 + margin, p_s - margin]"
+    )
+
+    def __post_init__(self) -> None:
+        check_finite_fields(self)
+        for name in ("k_o1", "k_o2", "k_o3", "eta_o1", "td_speed"):
+            require_positive(name, getattr(self, name), "1/s")
+        require_non_negative("coupling_o12", self.coupling_o12, "1/Pa^2")
+        require_non_negative("coupling_o23", self.coupling_o23, "1/s^2")
+        require_non_negative("pressure_margin", self.pressure_margin, "Pa")
+
+
+def validate_meter_out(gains: MeterOutGains, td_exponent: float, disc: Discretisation,
+                       supply: float, tank: float) -> None:
+    """Raise ValueError for meter-out settings that cannot run at Ts."""
+    validate_td("td_speed_o", gains.td_speed, td_exponent, disc.sample_time,
+                disc.td_substeps, disc.td_scaling)
+    if not tank + gains.pressure_margin < supply - gains.pressure_margin:
+        raise ValueError(
+            f"'pressure_margin' = {gains.pressure_margin!r} Pa leaves no pressure range "
+            f"between tank ({tank!r} Pa) and supply ({supply!r} Pa)"
+        )
+
+
+def set_point_bounds(g: dict[str, ca.SX], P: SymbolicParameters) -> tuple[ca.SX, ca.SX]:
+    """[p_0 + margin, p_s − margin], Pa: the range of p2 valve 2 can hold."""
+    return (P.tank_pressure + g["pressure_margin"], P.supply_pressure - g["pressure_margin"])
+
+
+def ads_reference(
+    p2_set: ca.SX, acceleration: ca.SX, ads_gain: ca.SX, bounds: tuple[ca.SX, ca.SX]
+) -> ca.SX:
+    """p_d = p2_set + K_a·â, limited to ``bounds`` (eq. 11 with H_af = K_a·s²)."""
+    return clip(p2_set + ads_gain * acceleration, bounds[0], bounds[1])
+
+
+def pressure_regulator(
+    ctx: LawContext, g: dict[str, ca.SX], td_exponent: ca.SX, zones: dict[str, ca.SX],
+    inputs: Inputs, spools: SpoolModels, x_hat: ca.SX, theta_o1: ca.SX, p_d: ca.SX,
+    P: SymbolicParameters, p_nominal: ca.SX, disc: Discretisation,
+) -> tuple[ca.SX, dict[str, ca.SX]]:
+    """Raw command u2 of the meter-out pressure regulator and its diagnostics."""
+    _p_d_f, p_d_rate = differentiate(ctx, "p_d", "Pa", p_d, g["td_speed"], td_exponent,
+                                     zones["pressure"], disc)
+    e_o1 = inputs.p2 - p_d
+    base, gain_supply, gain_tank = spool_flow_split(x_hat, p_nominal, P2_INDEX, X_V2_INDEX)
+    floor = 1e-3 * gain_tank + 1.0  # Pa/s per unit opening; keeps the inverse finite
+    wanted = -g["k_o1"] * e_o1 + p_d_rate - theta_o1
+    alpha_o1_raw, d1 = invert_flow_split(wanted, base, gain_supply, gain_tank, floor)
+    alpha_o1 = clip(alpha_o1_raw, -1, 1)
+    _a, alpha_o1_rate = differentiate(ctx, "alpha_o1", "1", alpha_o1, g["td_speed"],
+                                      td_exponent, zones["spool"], disc)
+    e_o2 = spools.x_v2 - alpha_o1
+    alpha_o2 = -g["k_o2"] * e_o2 + alpha_o1_rate - g["coupling_o12"] * d1 * e_o1
+    _b, alpha_o2_rate = differentiate(ctx, "alpha_o2", "1/s", alpha_o2, g["td_speed"],
+                                      td_exponent, zones["spool_rate"], disc)
+    e_o3 = spools.v_v2 - alpha_o2
+    free, d2 = spool_command_split(spools.x_v2, spools.v_v2, 2, P)
+    u2 = (-g["k_o3"] * e_o3 - g["coupling_o23"] * e_o2 + alpha_o2_rate - free) / d2
+    diag = {"e_o1": e_o1, "alpha_o1": alpha_o1, "alpha_o2": alpha_o2, "d1": d1}
+    return u2, diag

@@ -1,0 +1,210 @@
+"""The controller's model of the plant, and the guards every controller applies.
+
+A controller only measures y = (x_L, p1, p2). What it needs besides — the nominal rates
+of eqs. (23) and (25), the flow gains c3, d1 and the spool states — comes from its *own*
+copy of the rig parameters (entries of ``pc``) through the plant's CasADi Function
+``plant().ode`` and its building blocks, never from a second transcription:
+
+* :func:`nominal_rates` — ẋ of the nominal plant (no load, no uncertainty) at the
+  controller's estimate x̂ = (x_L, v̂, p1, p2, x̂_v1, v̂_v1, x̂_v2, v̂_v2). Row 1 is
+  c1·x3 + c2·x2 + δ2 of eq. (23), row 2 is c3·x4 + c4·x2, row 3 is d1·x_o2 + δ_o1 of
+  eq. (25) (plus the limits and leakages the model knows).
+* :func:`spool_flow_split` — the pressure rate of a chamber as the spool-independent
+  part plus the gains per unit opening towards supply and towards tank, i.e. c3 (or
+  d1) for x_v ≥ 0 and for x_v < 0 (eq. 3's ΔP depends on the sign of the spool).
+* :func:`invert_flow_split` — the spool opening that gives a wanted pressure rate.
+* :func:`spool_model_step` — the servo valve eqs. (17)–(18) (the model's
+  ``spool_acceleration``), integrated by RK4 over Ts from the controller's own
+  previous command: the spools are not measured, so the controller carries a model.
+* :func:`sanitise` — replaces a NaN, ±Inf or implausible sample by the last good one.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import casadi as ca
+
+from smehs_sym.model import INPUTS, STATES, SymbolicParameters, plant, spool_acceleration
+from smehs_sym.params import RigParameters
+
+DBL_MAX = 1.7976931348623157e308
+
+# Plausible measurement ranges, as fractions of the nominal rig (documented policy):
+# a position more than 10 % of the stroke outside [0, L], or a pressure below −0.2 MPa
+# gauge (beyond vacuum) or above 1.5× the relief pressure, is a faulty sample.
+POSITION_MARGIN_FRACTION = 0.1
+PRESSURE_FLOOR = -0.2e6  # Pa gauge
+PRESSURE_CEILING_FACTOR = 1.5
+
+# RK4 is stable for λh on the negative real axis down to −2.785 and on the imaginary
+# axis up to ±2.828; the spool model's fastest eigenvalue must keep |λ|h below this.
+RK4_STABLE_STEP = 2.5
+
+
+def is_finite(value: ca.SX) -> ca.SX:
+    """1 where ``value`` is finite, 0 for NaN and ±Inf (comparisons with NaN are false)."""
+    return ca.fabs(value) <= DBL_MAX
+
+
+def sanitise(value: ca.SX, held: ca.SX, lower: ca.SX, upper: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """``(value or held, ok)``: the sample if it is finite and within [lower, upper].
+
+    NaN fails both comparisons, so it is caught without an isnan operation; ``if_else``
+    selects without arithmetic on the rejected branch, so a NaN never leaks through.
+    """
+    ok = ca.logic_and(value >= lower, value <= upper)
+    return ca.if_else(ok, value, held), ok
+
+
+def guard_finite(value: ca.SX, fallback: ca.SX) -> ca.SX:
+    """``value`` if it is finite, else ``fallback``."""
+    return ca.if_else(is_finite(value), value, fallback)
+
+
+def measurement_bounds(P: SymbolicParameters) -> tuple[tuple[ca.SX, ca.SX], ...]:
+    """Plausible ranges of (x_L, p1, p2) in (m, Pa, Pa), from the nominal rig."""
+    margin = POSITION_MARGIN_FRACTION * P.stroke
+    pressure = (ca.SX(PRESSURE_FLOOR), PRESSURE_CEILING_FACTOR * P.relief_pressure)
+    return (-margin, P.stroke + margin), pressure, pressure
+
+
+def clip(value: ca.SX, lower: ca.SX | float, upper: ca.SX | float) -> ca.SX:
+    """``value`` limited to [lower, upper]."""
+    return ca.fmin(ca.fmax(value, lower), upper)
+
+
+@functools.cache
+def _rate_functions() -> tuple[ca.Function, ca.Function]:
+    ode = plant().ode
+    x = ca.SX.sym("x", len(STATES))
+    u = ca.SX.sym("u", len(INPUTS))
+    p = ca.SX.sym("p", ode.size1_in(2))
+    xdot = ode(x, u, p)
+    jac = ca.Function("nominal_rate_jacobian", [x, u, p], [ca.jacobian(xdot, x)])
+    return ode, jac
+
+
+def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
+    """ẋ of the nominal plant at the estimate x̂, with no load and no uncertainty.
+
+    The valve commands are set to zero: they only enter the spool accelerations, which
+    the controllers take from :func:`spool_model_step` instead.
+    """
+    ode, _ = _rate_functions()
+    return ode(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
+
+
+def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
+    """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m."""
+    _, jac = _rate_functions()
+    return jac(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
+
+
+def spool_flow_split(
+    x_hat: ca.SX, p_nominal: ca.SX, pressure_index: int, spool_index: int
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Pressure rate = base + x⁺·gain_supply + x⁻·gain_tank for the spool at ``spool_index``.
+
+    Obtained by evaluating the nominal plant with that spool at 0, +1 and −1 (the
+    orifice law is linear in the opening on either side of null, eq. 3):
+    gain_supply = β/V·K_v·√(p_s − p) and gain_tank = β/V·K_v·√(p − p_0) per unit
+    opening, i.e. the paper's c3 (chamber 1) or d1 (chamber 2) for each spool sign.
+    """
+    def rate_at(opening: float) -> ca.SX:
+        x = ca.vertcat(*[x_hat[k] if k != spool_index else ca.SX(opening)
+                         for k in range(x_hat.numel())])
+        return nominal_rates(x, p_nominal)[pressure_index]
+
+    base = rate_at(0.0)
+    return base, rate_at(1.0) - base, base - rate_at(-1.0)
+
+
+def invert_flow_split(
+    wanted_rate: ca.SX, base: ca.SX, gain_supply: ca.SX, gain_tank: ca.SX,
+    gain_floor: ca.SX,
+) -> tuple[ca.SX, ca.SX]:
+    """Spool opening giving ``wanted_rate`` (unclipped) and the gain used (c3 or d1).
+
+    A rate above the base needs the supply land (x_v > 0), below it the tank land.
+    Gains are floored at ``gain_floor`` (> 0) so that a vanishing pressure drop gives
+    a large but finite opening instead of a division by zero.
+    """
+    excess = wanted_rate - base
+    gain = ca.if_else(excess >= 0, ca.fmax(gain_supply, gain_floor),
+                      ca.fmax(gain_tank, gain_floor))
+    return excess / gain, gain
+
+
+def spool_model_step(
+    spool: ca.SX, spool_rate: ca.SX, command: ca.SX, valve: int, P: SymbolicParameters,
+    sample_time: float, substeps: int,
+) -> tuple[ca.SX, ca.SX]:
+    """The controller's spool model advanced over Ts with the command held (RK4).
+
+    ``valve`` is 1 (meter-in, eq. 17) or 2 (meter-out, eq. 18).
+    """
+    gain, omega, zeta = valve_constants(valve, P)
+
+    def rhs(x: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
+        return v, spool_acceleration(x, v, command, gain, omega, zeta, P)
+
+    h = sample_time / substeps
+    x, v = spool, spool_rate
+    for _ in range(substeps):
+        k1 = rhs(x, v)
+        k2 = rhs(x + h / 2 * k1[0], v + h / 2 * k1[1])
+        k3 = rhs(x + h / 2 * k2[0], v + h / 2 * k2[1])
+        k4 = rhs(x + h * k3[0], v + h * k3[1])
+        x = x + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v = v + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    return x, v
+
+
+def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(K_s, ω_v, ξ_v) of valve 1 or 2."""
+    if valve == 1:
+        return (P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
+                P.meter_in_valve_damping)
+    if valve == 2:
+        return (P.meter_out_valve_gain, P.meter_out_valve_natural_frequency,
+                P.meter_out_valve_damping)
+    raise ValueError(f"valve must be 1 or 2, got {valve!r}")
+
+
+def spool_command_split(
+    spool: ca.SX, spool_rate: ca.SX, valve: int, P: SymbolicParameters
+) -> tuple[ca.SX, ca.SX]:
+    """Spool acceleration = free + gain·u (eqs. 17–18): ``(free, gain)``.
+
+    ``free`` is the acceleration at u = 0 (c6·x4 + c7·x5 of eq. 43, with the travel
+    stop); ``gain`` = ∂ẍ_v/∂u = K_s·ω_v² (c5, d2), by ``casadi.jacobian``.
+    """
+    gain, omega, zeta = valve_constants(valve, P)
+    u = ca.SX.sym("u_probe")
+    acc = spool_acceleration(spool, spool_rate, u, gain, omega, zeta, P)
+    free = ca.substitute(acc, u, ca.SX(0))
+    command_gain = ca.substitute(ca.jacobian(acc, u), u, ca.SX(0))
+    return free, command_gain
+
+
+def validate_spool_model(nominal: RigParameters, sample_time: float, substeps: int) -> None:
+    """Raise ValueError if RK4 with ``substeps`` cannot integrate the spool model at Ts.
+
+    The bound uses the stiffest spool eigenvalue, ω_v·√(1 + stop ratio) (the travel
+    stop adds ``spool_stop_frequency_ratio``·ω_v² of stiffness).
+    """
+    if not (isinstance(substeps, int) and substeps >= 1):
+        raise ValueError(f"'spool_model_substeps' = {substeps!r} must be a positive integer")
+    h = sample_time / substeps
+    stiff = math.sqrt(1.0 + nominal.spool_stop_frequency_ratio)
+    for name in ("meter_in_valve_natural_frequency", "meter_out_valve_natural_frequency"):
+        omega = getattr(nominal, name)
+        if not omega * stiff * h < RK4_STABLE_STEP:
+            raise ValueError(
+                f"{name!r} = {omega!r} rad/s is too fast for the controller's spool model "
+                f"at sample_time = {sample_time!r} s with {substeps} RK4 substeps: "
+                f"ω·√(1+{nominal.spool_stop_frequency_ratio:g})·Ts/N = "
+                f"{omega * stiff * h:.4g} must be below {RK4_STABLE_STEP}"
+            )
