@@ -64,6 +64,13 @@ integration diverged: an error, never a result."""
 FLOW_SCALE = 1e-3
 """Typical magnitude of the valve flows (algebraic variables of the DAE), m³/s."""
 
+INTERNAL_GROWTH_LIMIT = 0.05
+"""Generic pre-check: the controller's update with the measurement frozen may not grow
+faster than this per sample (an Euler observer with η·Ts > 2 grows by η·Ts − 1 ≥ 100 %).
+Slightly-above-one radii are normal where the controller's states respond to its own
+commands (an NDO seeing a frozen plant), which the real plant closes; the precise
+checks are the controller's own ``validator``."""
+
 DEFAULT_RTOL = 1e-8
 DEFAULT_ATOL = 1e-8  # on the scaled states
 DEFAULT_SUBSTEPS = 8
@@ -423,10 +430,10 @@ def controller_update_spectral_radius(controller: DiscreteController, xc: np.nda
     """Spectral radius of ∂xc_next/∂xc with y and r frozen, by central differences.
 
     With the measurement frozen the controller's own dynamics (tracking
-    differentiator, disturbance observer, filters) must not grow: a radius above one
-    means Ts is too long for their gains (e.g. an Euler-discretised observer with
-    η·Ts > 2). Returns the radius and the name of the state that dominates the
-    offending eigenvector. Works for any Function (no derivatives needed).
+    differentiator, disturbance observer, filters) should not grow fast: a radius well
+    above one means Ts is too long for their gains (e.g. an Euler-discretised observer
+    with η·Ts > 2 has |1 − η·Ts| > 1). Returns the radius and the name of the state
+    that dominates that eigenvector. Works for any Function (no derivatives needed).
     """
     xc = np.asarray(xc, float).ravel()
     n = xc.size
@@ -528,14 +535,18 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         [scenario.references[n].evaluate(time[-1:]) for n in controller.reference_names]
     ) if controller.reference_names else np.zeros((1, 0))])
     ic = initial_condition(controller, scenario, plant_params, refs_k[0], float(load[0]))
+    validator = getattr(controller, "validator", None)
+    if validator is not None:  # the controller's own, precise checks (TD, NDO vs Ts)
+        validator(controller.parameters)
     y0 = np.array(plant().measure(ic.state)).ravel()
     radius, worst = controller_update_spectral_radius(controller, ic.controller_state, y0,
                                                       refs_k[0])
-    if radius > 1.0 + 1e-6:
+    if radius > 1.0 + INTERNAL_GROWTH_LIMIT:
         raise ValueError(
             f"{controller.name}: sample_time = {ts!r} s makes the controller's own update "
-            f"unstable (spectral radius {radius:.4g} > 1 of d xc_next / d xc with the "
-            f"measurement frozen, dominated by state {worst!r}); shorten Ts or lower that "
+            f"unstable (spectral radius {radius:.4g} of d xc_next / d xc with the "
+            f"measurement frozen, i.e. growth by more than {INTERNAL_GROWTH_LIMIT:.0%} per "
+            f"sample, dominated by state {worst!r}); shorten Ts or lower that "
             "observer/differentiator gain"
         )
     n = time.size - 1
