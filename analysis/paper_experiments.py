@@ -25,6 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _common import add_params_option, load_params, run_cli  # noqa: E402
+
 from smehs_sym.experiments import (  # noqa: E402
     ComparisonRow,
     PaperExperiments,
