@@ -336,21 +336,31 @@ MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {}
 
 # --- Case 1: closed-loop simulation of the paper's ADS experiment -------------------
 
-SIM_MATCH_RTOL = 1e-4
-"""Largest allowed |baseline − CVODES| / STATE_SCALE over the whole run."""
+SIM_MATCH_RTOL = 1e-3
+"""Largest allowed |baseline − CVODES| / STATE_SCALE over the timed run, both at the
+simulator's default tolerances (rtol = atol = 1e-8 on scaled states). It is the
+integrators' own error that sets it: in the 50 kN load step CVODES at 1e-8 itself
+differs from CVODES at 1e-10 by about 3e-4 (rod velocity)."""
+SIM_TIGHT_MATCH_RTOL = 2e-5
+"""Largest allowed |baseline − CVODES| / STATE_SCALE with both at rtol = atol = 1e-10
+(short run through the load step): the same model, up to integration error."""
+TIGHT_TOLERANCE = 1e-10
 RK4_MATCH_RTOL = 1e-2
 """Largest allowed |RK4 − CVODES| / STATE_SCALE (a fixed-step method, 8 substeps)."""
 
 
 def ads_controller():
-    """The controller of the paper's ADS experiment (BSTDNDO + p2 regulator + ADS)."""
+    """The controller of the paper's ADS experiment as ``smehs_sym.experiments`` builds
+    it ("damping_with_ads"): BSTDNDO on valve 1, the meter-out pressure regulator with
+    ADS on valve 2, K_a = ``experiments.default_ads_gain()``, Ts = 1 ms."""
     try:
-        from smehs_sym.controllers import ads_experiment_controller
+        from smehs_sym.controllers.bstdndo import bstdndo_controller
+        from smehs_sym.experiments import default_ads_gain
     except ImportError as exc:
         raise NotAvailableError(
-            f"the ADS experiment controller is not in smehs_sym.controllers yet ({exc})"
-        ) from None
-    return ads_experiment_controller()
+            f"the ADS experiment's controller is not available ({exc})") from None
+    return bstdndo_controller(PAPER_RIG, sample_time=1e-3, meter_out="regulate",
+                              ads_gain=default_ads_gain(PAPER_RIG))
 
 
 def ads_scenario(settings: Settings):
@@ -434,10 +444,27 @@ def case_simulation(settings: Settings, report: Report) -> None:
     err = check_close("scipy BDF baseline vs CVODES states", base_run.states, ref.states,
                       sim.STATE_SCALE, SIM_MATCH_RTOL)
     report.notes.append(
-        f"simulation: scipy BDF baseline matches CVODES to {err:.2g} (max |diff| / "
-        f"state scale {tuple(sim.STATE_SCALE)}; tolerance {SIM_MATCH_RTOL:g}); "
-        f"BDF took {base_run.steps} steps, {base_run.rhs_evaluations} RHS and "
+        f"simulation: scipy BDF baseline matches CVODES to {err:.2g} (max |diff| / state "
+        f"scale ({', '.join(f'{v:g}' for v in sim.STATE_SCALE)}); tolerance "
+        f"{SIM_MATCH_RTOL:g}) at rtol = atol = {sim.DEFAULT_RTOL:g} (scaled); BDF took "
+        f"{base_run.steps} steps, {base_run.rhs_evaluations} RHS and "
         f"{base_run.jacobian_evaluations} Jacobian evaluations")
+    # Second route: at tight tolerances the two integrations must converge onto each
+    # other, which shows that they integrate the same model (short run through the step).
+    short = ads_scenario(Settings.quick_settings())
+    _, refs_s, load_s = short.sample(ts, controller.reference_names)
+    ic_s = sim.initial_condition(controller, short, PAPER_RIG, refs_s[0], float(load_s[0]))
+    tight = sim.simulate(controller, short, PAPER_RIG, solver="cvodes",
+                         rtol=TIGHT_TOLERANCE, atol=TIGHT_TOLERANCE)
+    tight_base = simulate_sampled_bdf(
+        npl, controller_step, ic_s.controller_state, ic_s.state, refs_s, load_s, ts,
+        rtol=TIGHT_TOLERANCE, atol=TIGHT_TOLERANCE * sim.STATE_SCALE)
+    e_tight = check_close("scipy BDF vs CVODES at tight tolerances", tight_base.states,
+                          tight.states, sim.STATE_SCALE, SIM_TIGHT_MATCH_RTOL)
+    report.notes.append(
+        f"simulation: at rtol = atol = {TIGHT_TOLERANCE:g} the two agree to {e_tight:.2g} "
+        f"(tolerance {SIM_TIGHT_MATCH_RTOL:g}; {short.duration:g} s run through the load "
+        "step): the difference above is integration error, not a different model")
     for name, tol in (("idas", SIM_MATCH_RTOL), ("rk4", RK4_MATCH_RTOL),
                       ("rk4_compiled", RK4_MATCH_RTOL)):
         e = check_close(f"{name} vs CVODES states", first[name].states, ref.states,
@@ -615,6 +642,51 @@ def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
     return (totals[1] - totals[0]) / n_steps
 
 
+def _callgrind_by_function(out_file: Path) -> dict[str, int]:
+    """Exclusive instruction counts per function of a callgrind output file."""
+    import re
+
+    text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100",
+                           str(out_file)], capture_output=True, text=True, check=True,
+                          timeout=120).stdout
+    counts: dict[str, int] = {}
+    for line in text.splitlines():
+        m = re.match(r"\s*([\d,]+) \([\s\d.]+%\)\s+(\S+?):(\S+)(?: \[(.*)\])?\s*$", line)
+        if m is None or "PROGRAM TOTALS" in line:
+            continue
+        n = int(m.group(1).replace(",", ""))
+        source, func, obj = m.group(2), m.group(3), m.group(4) or ""
+        if "libm" in obj or "/math/" in source or "sysdeps" in source:
+            base = Path(source).stem
+            for pre in ("e_", "s_", "w_"):
+                base = base.removeprefix(pre)
+            base = base.removesuffix("_template")
+            name = f"libm {base}" if base not in ("math_err", "math_config") else \
+                "libm error/range handling"
+        elif "bench_driver" in obj or func.startswith("bench_"):
+            name = "generated controller code and API"
+        else:
+            name = "other (start-up, libc)"
+        counts[name] = counts.get(name, 0) + n
+    return counts
+
+
+def callgrind_breakdown(build: CBuild, n_steps: int) -> dict[str, float]:
+    """Instructions per P_step by where they are spent (libm function or generated code),
+    from the difference of callgrind runs of n and 2n steps."""
+    runs = []
+    for n in (n_steps, 2 * n_steps):
+        out_file = build.executable.parent / f"callgrind.breakdown.{n}.out"
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}",
+                        str(build.executable), str(n), "1"], capture_output=True,
+                       text=True, timeout=600, check=True)
+        runs.append(_callgrind_by_function(out_file))
+    keys = set(runs[0]) | set(runs[1])
+    per_step = {k: (runs[1].get(k, 0) - runs[0].get(k, 0)) / n_steps for k in keys}
+    return dict(sorted(((k, v) for k, v in per_step.items() if v > 0.5),
+                       key=lambda kv: -kv[1]))
+
+
 _RECORDING: dict[tuple, tuple] = {}
 
 
@@ -703,6 +775,15 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 unit="instructions", value=ipc, target="<= 2000 instructions",
                 met=bool(ipc <= 2000)))
             try:
+                parts = callgrind_breakdown(build, min(n, 1000))
+                total = sum(parts.values())
+                report.notes.append(
+                    "controller step, where the instructions go (callgrind, double, per "
+                    "step): " + "; ".join(f"{k} {v:,.0f} ({100 * v / total:.0f} %)"
+                                          for k, v in parts.items()))
+            except (OSError, subprocess.SubprocessError) as exc:
+                report.notes.append(f"controller step: no callgrind breakdown: {exc}")
+            try:
                 from smehs_sym import codegen
 
                 theirs = codegen.count_instructions_per_step(build.gen, work / "cg")
@@ -727,6 +808,94 @@ def case_controller_step(settings: Settings, report: Report) -> None:
 
 
 CASES["controller_step"] = case_controller_step
+
+
+# --- Case 4: peak resident memory, each in a fresh interpreter ------------------------
+
+MEMORY_LIMIT_MIB = 1024.0
+
+
+def memory_idle(settings: Settings) -> dict:
+    """The interpreter with smehs_sym, casadi, scipy and control imported (reference)."""
+    import casadi  # noqa: F401
+    import control  # noqa: F401
+    import scipy.integrate  # noqa: F401
+
+    import smehs_sym.simulate  # noqa: F401
+
+    return {"what": "imports only"}
+
+
+def memory_montecarlo(settings: Settings) -> dict:
+    """A Monte-Carlo batch of the fast mode: compiled RK4 runs of the ADS experiment on
+    plants with scattered bulk modulus, mass, friction and dead volumes; all results
+    are kept (as a sweep would)."""
+    try:
+        from smehs_sym import simulate as sim
+    except ImportError as exc:
+        raise NotAvailableError(f"smehs_sym.simulate is missing ({exc})") from None
+    controller = ads_controller()
+    scenario = ads_scenario(dataclasses.replace(settings,
+                                                sim_horizon=settings.montecarlo_horizon))
+    rng = np.random.default_rng(2020)
+    results = []
+    t0 = time.perf_counter()
+    for _ in range(settings.montecarlo_runs):
+        params = PAPER_RIG.replace(
+            bulk_modulus=PAPER_RIG.bulk_modulus * rng.uniform(0.8, 1.2),
+            moving_mass=PAPER_RIG.moving_mass * rng.uniform(0.9, 1.1),
+            viscous_friction=PAPER_RIG.viscous_friction * rng.uniform(0.5, 1.5),
+            dead_volume_cap=PAPER_RIG.dead_volume_cap * rng.uniform(0.8, 1.2),
+            dead_volume_rod=PAPER_RIG.dead_volume_rod * rng.uniform(0.8, 1.2),
+        )
+        results.append(sim.simulate(controller, scenario, params, solver="rk4",
+                                    compiled=True))
+    wall = time.perf_counter() - t0
+    worst = max(float(np.max(np.abs(r.position_error))) for r in results)
+    return {"runs": len(results), "horizon_s": scenario.duration, "wall_s": wall,
+            "max_abs_position_error_m": worst}
+
+
+MEMORY_CASES["idle"] = memory_idle
+MEMORY_CASES["montecarlo"] = memory_montecarlo
+
+
+def case_memory(settings: Settings, report: Report) -> None:
+    """Peak RSS of the damping map and of the Monte-Carlo batch, fresh interpreters."""
+    try:
+        idle = measure_peak_rss("idle", settings)["peak_rss_mib"]
+    except (NotAvailableError, RuntimeError) as exc:
+        idle = None
+        report.notes.append(f"memory: reference interpreter failed: {exc}")
+    cases = (
+        ("mem.damping_map", "damping_map",
+         f"peak RSS, damping map of {settings.damping_points:,} operating points"),
+        ("mem.montecarlo", "montecarlo",
+         f"peak RSS, {settings.montecarlo_runs}-run Monte-Carlo batch of compiled RK4 "
+         f"runs ({settings.montecarlo_horizon:g} s each, all results kept)"),
+    )
+    for key, case, title in cases:
+        if idle is not None:
+            title += f"; the bare interpreter with the imports: {idle:.0f} MiB"
+        target = f"< {MEMORY_LIMIT_MIB:g} MiB"
+        if case not in MEMORY_CASES:
+            report.figures.append(not_available(key, title, "MiB",
+                                                f"no {case} memory case", target))
+            continue
+        try:
+            out = measure_peak_rss(case, settings)
+        except NotAvailableError as exc:
+            report.figures.append(not_available(key, title, "MiB", str(exc), target))
+            continue
+        rss = out.pop("peak_rss_mib")
+        report.figures.append(Figure(key=key, title=title, unit="MiB", value=rss,
+                                     target=target, met=bool(rss < MEMORY_LIMIT_MIB),
+                                     note=", ".join(f"{k} = {v:.4g}" if isinstance(v, float)
+                                                    else f"{k} = {v}"
+                                                    for k, v in out.items())))
+
+
+CASES["memory"] = case_memory
 
 
 
