@@ -252,3 +252,24 @@ def simulate_sampled_bdf(
         nfev += sol.nfev
         njev += sol.njev
     return SampledRun(np.arange(n + 1) * sample_time, states, commands, steps, nfev, njev)
+
+
+def one_sample_maps(
+    plant: NumpyPlant, states: np.ndarray, commands: np.ndarray, load_force: np.ndarray,
+    sample_time: float, rtol: float, atol: float | np.ndarray,
+) -> np.ndarray:
+    """x_{k+1} from each given x_k with u_k held, by ``solve_ivp(BDF)`` (no feedback).
+
+    Replays another simulator's samples one by one, so that the two integrations can be
+    compared without the closed loop amplifying their differences.
+    """
+    out = np.empty((len(load_force), states.shape[1]))
+    for k in range(len(load_force)):
+        u = np.array([commands[k, 0], commands[k, 1], load_force[k], 0.0, 0.0, 0.0])
+        fun, jac = plant.held_input_functions(u)
+        sol = solve_ivp(fun, (k * sample_time, (k + 1) * sample_time), states[k],
+                        method="BDF", rtol=rtol, atol=atol, jac=jac)
+        if sol.status != 0:
+            raise RuntimeError(f"solve_ivp failed in sample {k}: {sol.message}")
+        out[k] = sol.y[:, -1]
+    return out
