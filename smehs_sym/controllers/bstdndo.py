@@ -88,16 +88,18 @@ class BstdndoGains:
     """Gains of the BSTDNDO position loop (paper §5.2 where given).
 
     k1, k2, k3, r (``td_speed``), α (``td_exponent``), η_i2, η_i3 are the paper's.
-    k4, k5 (not given) act on the controller's spool model: 300 1/s puts the commanded
-    spool motion a little below the valve's own ω_v1 = 503 rad/s, so the commands stay
-    within range and the 1 kHz sampling (k·Ts = 0.3) does not erode them.
+    k4, k5 (not given) act on the controller's spool model. They are set to 30 1/s by
+    the linearised sampled loop (plant RK4 + this step Function, paper rig at 140 mm,
+    50 kN, valve 2 fully open): its largest eigenvalue modulus is 0.9985 for k4 = k5 =
+    30, 1.005 for 60, 1.009 for 100 and 1.022 for 300 — faster spool loops destabilise
+    the loop through the θ_i3 observer (see the README).
     """
 
     k1: float = gain_field(55.0, "1/s", "position error gain, eq. (31), paper")
     k2: float = gain_field(35.0, "1/s", "velocity error gain, eq. (34), paper")
     k3: float = gain_field(230.0, "1/s", "pressure error gain, eq. (37), paper")
-    k4: float = gain_field(300.0, "1/s", "spool position error gain, eq. (40), chosen")
-    k5: float = gain_field(300.0, "1/s", "spool velocity error gain, eq. (44), chosen")
+    k4: float = gain_field(30.0, "1/s", "spool position error gain, eq. (40), chosen")
+    k5: float = gain_field(30.0, "1/s", "spool velocity error gain, eq. (44), chosen")
     td_speed: float = gain_field(40.0, "1/s", "TD speed r of x_d and alpha1..4, paper")
     td_exponent: float = gain_field(0.8, "1", "TD power alpha of fal, eq. (29), paper")
     eta_i2: float = gain_field(200.0, "1/s", "NDO gain, velocity channel, eq. (26), paper")

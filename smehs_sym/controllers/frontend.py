@@ -32,7 +32,7 @@ from smehs_sym.controllers.builder import (
     require_positive,
     validate_sample_time,
 )
-from smehs_sym.controllers.ndo import NDO_METHODS, ndo_sigma_for, ndo_step
+from smehs_sym.controllers.ndo import NDO_METHODS, ndo_update
 from smehs_sym.controllers.nominal import (
     clip,
     guard_finite,
@@ -104,17 +104,22 @@ def observe(
     ctx: LawContext, name: str, unit: str, measured: ca.SX, nominal_rate: ca.SX,
     gain: ca.SX, disc: Discretisation,
 ) -> ca.SX:
-    """Run an NDO channel (state ``ndo_<name>``) and return its estimate θ̂.
+    """Run an NDO channel and return its estimate θ̂ at this sample.
 
-    At start-up the plant is taken to be at rest, so θ̂ starts at −(nominal rate):
-    whatever holds the measured state still is, to the observer, disturbance.
+    States ``ndo_<name>`` (θ̂), ``ndo_<name>_signal`` and ``ndo_<name>_rate`` (the
+    signal and the nominal rate of the previous sample). At start-up the plant is taken
+    to be at rest, so θ̂ starts at −(nominal rate): whatever holds the measured state
+    still is, to the observer, disturbance.
     """
-    sigma0 = ndo_sigma_for(-nominal_rate, measured, gain, disc.sample_time, disc.ndo_method)
-    sigma = ctx.state(f"ndo_{name}", unit, start=sigma0)
-    estimate, sigma_next = ndo_step(sigma, measured, nominal_rate, gain, disc.sample_time,
-                                    disc.ndo_method)
-    ctx.set_next(f"ndo_{name}", sigma_next)
-    return estimate
+    estimate = ctx.state(f"ndo_{name}", f"{unit}/s", start=-nominal_rate)
+    x_prev = ctx.state(f"ndo_{name}_signal", unit, start=measured)
+    f_prev = ctx.state(f"ndo_{name}_rate", f"{unit}/s", start=nominal_rate)
+    new = ndo_update(estimate, x_prev, f_prev, measured, nominal_rate, gain,
+                     disc.sample_time, disc.ndo_method)
+    ctx.set_next(f"ndo_{name}", new)
+    ctx.set_next(f"ndo_{name}_signal", measured)
+    ctx.set_next(f"ndo_{name}_rate", nominal_rate)
+    return new
 
 
 @dataclass

@@ -57,14 +57,15 @@ P2_INDEX, X_V2_INDEX = 3, 6  # in the plant state x
 class MeterOutGains:
     """Gains of the meter-out pressure regulator and the ADS limits.
 
-    The paper gives only η_o1 = 100 1/s. The loop gains are chosen for a pressure loop
-    of about 100 rad/s (well below the valve's ω_v2 = 691 rad/s and the 1 kHz sampling)
-    and spool-model loops near 300 rad/s; see the README.
+    The paper gives only η_o1 = 100 1/s. k_o1 = 100 1/s aims at a pressure loop well
+    below the valve's ω_v2 = 691 rad/s; the spool-model gains k_o2 = k_o3 = 30 1/s were
+    the least unstable of those tried in the linearised sampled loop (see the README:
+    the regulated loop is NOT yet stable with these defaults).
     """
 
     k_o1: float = gain_field(100.0, "1/s", "pressure error gain (e_o1 = p2 - p_d)")
-    k_o2: float = gain_field(300.0, "1/s", "spool position error gain (e_o2)")
-    k_o3: float = gain_field(300.0, "1/s", "spool velocity error gain (e_o3)")
+    k_o2: float = gain_field(30.0, "1/s", "spool position error gain (e_o2)")
+    k_o3: float = gain_field(30.0, "1/s", "spool velocity error gain (e_o3)")
     eta_o1: float = gain_field(100.0, "1/s", "NDO gain of the p2 channel, eq. (28), paper")
     coupling_o12: float = gain_field(
         1e-14, "1/Pa^2",

@@ -43,6 +43,30 @@ def _decay_and_gain(gain: ca.SX, sample_time: float, method: str) -> tuple[ca.SX
     raise ValueError(f"'ndo_method' = {method!r} must be one of {NDO_METHODS}")
 
 
+def ndo_update(
+    previous_estimate: ca.SX, previous_measured: ca.SX, previous_rate: ca.SX,
+    measured: ca.SX, nominal_rate: ca.SX, gain: ca.SX, sample_time: float,
+    method: str = "exact",
+) -> ca.SX:
+    """θ̂_k from θ̂_{k−1}, the signal x_{k−1}, x_k and the nominal rates f_{k−1}, f_k.
+
+    ``"exact"``: θ̂_k = e^{−ηTs}·θ̂_{k−1} + (1 − e^{−ηTs})·((x_k − x_{k−1})/Ts − (f_{k−1} + f_k)/2),
+    the lag solved exactly with the sample's mean rate (trapezoidal mean of f).
+    ``"euler"``: θ̂_k = (1 − ηTs)·θ̂_{k−1} + ηTs·((x_k − x_{k−1})/Ts − f_{k−1}), which is
+    forward Euler of eqs. (26)–(28) with σ eliminated (θ̂ = σ + η·x).
+    """
+    increment = (measured - previous_measured) / sample_time
+    if method == "exact":
+        decay = ca.exp(-gain * sample_time)
+        mean_rate = (previous_rate + nominal_rate) / 2
+    elif method == "euler":
+        decay = 1 - gain * sample_time
+        mean_rate = previous_rate
+    else:
+        raise ValueError(f"'ndo_method' = {method!r} must be one of {NDO_METHODS}")
+    return decay * previous_estimate + (1 - decay) * (increment - mean_rate)
+
+
 def ndo_step(
     sigma: ca.SX, measured: ca.SX, nominal_rate: ca.SX, gain: ca.SX,
     sample_time: float, method: str = "exact",

@@ -1,0 +1,221 @@
+"""Sliding-mode position controller on valve 1: the paper's comparison baseline (§5.2).
+
+The paper gives no SMC law or gains ("a large number of parameter sets were tested").
+This is a standard boundary-layer SMC for a valve-controlled cylinder, relative degree
+three from the spool to x_L, with the servo valve dynamics neglected in the design
+(the spool is commanded directly, u1 = x_v1 wanted)::
+
+    e = x_L − x_d,   s = ë + 2λ·ė + λ²·e            (ė = v̂ − ẋ_d, ë = â − ẍ_d)
+    wanted jerk  J* = x⃛_d − 2λ·ë − λ²·ė − K·sat(s/φ)
+    ṗ1*  from  (∂f2/∂p1)·ṗ1* + (∂f2/∂p2)·ṗ2 + (∂f2/∂v)·â + (∂f2/∂x)·v̂ = J*
+    u1   = opening that gives ṗ1* (inverse of the nominal orifice law, eq. 3)
+
+f2 is the nominal acceleration (``plant().ode`` at the estimate x̂), its Jacobian row
+gives the jerk of the nominal plant; ṗ2 is the nominal ṗ2. A constant load drops out
+of the jerk, so no observer is needed for it. v̂, â come from TDs on x_L; ẋ_d, ẍ_d,
+x⃛_d from a chain of TDs on the x_d samples.
+
+Free gains (entries of ``pc``): λ (1/s), K (m/s³), φ (m/s²) — see :class:`SmcGains`.
+Valve 2: the same meter-out options as BSTDNDO (regulator with ADS, or fully open).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.bstdndo import REFERENCE_NAMES, _split
+from smehs_sym.controllers.builder import (
+    ControllerBuilder,
+    LawContext,
+    check_finite_fields,
+    gain_field,
+    require_non_negative,
+    require_positive,
+)
+from smehs_sym.controllers.frontend import (
+    Discretisation,
+    FrontEndGains,
+    differentiate,
+    finish_commands,
+    observe,
+    read_inputs,
+    spool_models,
+    zones,
+)
+from smehs_sym.controllers.meter_out import (
+    METER_OUT_MODES,
+    MeterOutGains,
+    ads_reference,
+    pressure_regulator,
+    set_point_bounds,
+    validate_meter_out,
+)
+from smehs_sym.controllers.ndo import validate_ndo
+from smehs_sym.controllers.nominal import (
+    invert_flow_split,
+    nominal_rate_jacobian,
+    nominal_rates,
+    spool_flow_split,
+    validate_spool_model,
+)
+from smehs_sym.controllers.td import validate_td
+from smehs_sym.model import SymbolicParameters
+from smehs_sym.params import PAPER_RIG, RigParameters
+
+P1_INDEX, P2_INDEX, X_V1_INDEX = 2, 3, 4
+
+
+@dataclass(frozen=True)
+class SmcGains:
+    """Free gains of the sliding-mode baseline (to be tuned; defaults are a start).
+
+    Inside the boundary layer the surface decays at K/φ = 100 1/s; the surface
+    polynomial (s + λ)² places the sliding dynamics at λ = 30 1/s.
+    """
+
+    smc_lambda: float = gain_field(30.0, "1/s", "surface s = e'' + 2 lambda e' + lambda^2 e")
+    smc_switching_gain: float = gain_field(200.0, "m/s^3", "switching gain K")
+    smc_boundary_layer: float = gain_field(2.0, "m/s^2", "boundary layer width phi of sat(s/phi)")
+    td_speed: float = gain_field(40.0, "1/s", "TD speed r of the x_d derivative chain")
+    td_exponent: float = gain_field(0.8, "1", "TD power alpha of fal, eq. (29)")
+
+    def __post_init__(self) -> None:
+        check_finite_fields(self)
+        require_positive("smc_lambda", self.smc_lambda, "1/s")
+        require_non_negative("smc_switching_gain", self.smc_switching_gain, "m/s^3")
+        require_positive("smc_boundary_layer", self.smc_boundary_layer, "m/s^2")
+        require_positive("td_speed", self.td_speed, "1/s")
+        if not 0.0 < self.td_exponent <= 1.0:
+            raise ValueError(f"'td_exponent' = {self.td_exponent!r} (1) must lie in (0, 1]")
+
+
+def validate_smc(gains: SmcGains, meter_out_gains: MeterOutGains, front_end: FrontEndGains,
+                 nominal: RigParameters, disc: Discretisation) -> None:
+    """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts."""
+    ts = disc.sample_time
+    validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
+                disc.td_scaling)
+    validate_td("measurement_td_speed", front_end.measurement_td_speed, gains.td_exponent,
+                ts, disc.td_substeps, disc.td_scaling)
+    validate_ndo("eta_o1", meter_out_gains.eta_o1, ts, disc.ndo_method)
+    validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
+                       nominal.tank_pressure)
+    validate_spool_model(nominal, ts, disc.spool_model_substeps)
+
+
+def smc_controller(
+    nominal: RigParameters = PAPER_RIG,
+    gains: SmcGains = SmcGains(),  # noqa: B008 (frozen dataclass default)
+    sample_time: float = 1e-3,
+    meter_out: str = "regulate",
+    ads_gain: float = 0.0,
+    meter_out_gains: MeterOutGains = MeterOutGains(),  # noqa: B008
+    front_end: FrontEndGains = FrontEndGains(),  # noqa: B008
+    td_scaling: str = "r2",
+    ndo_method: str = "exact",
+    td_substeps: int = 4,
+    spool_model_substeps: int = 4,
+) -> DiscreteController:
+    """The sliding-mode baseline as a :class:`DiscreteController`.
+
+    Same interface and valve-2 options as
+    :func:`~smehs_sym.controllers.bstdndo.bstdndo_controller`; ``pc`` = SMC gains,
+    meter-out gains (prefix ``mo_``), ``ads_gain``, front-end settings, nominal rig.
+    """
+    if meter_out not in METER_OUT_MODES:
+        raise ValueError(f"'meter_out' = {meter_out!r} must be one of {METER_OUT_MODES}")
+    if not np.isfinite(ads_gain):
+        raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
+    require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
+    disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
+                          spool_model_substeps)
+    validate_smc(gains, meter_out_gains, front_end, nominal, disc)
+
+    b = ControllerBuilder("smc", REFERENCE_NAMES)
+    g = b.gains(gains)
+    mo = b.gains(meter_out_gains, prefix="mo_")
+    k_a = b.parameter("ads_gain", ads_gain, "Pa*s^2/m")
+    fe = b.gains(front_end)
+    p_nom = b.rig(nominal)
+
+    def law(ctx: LawContext) -> tuple[ca.SX, dict[str, ca.SX]]:
+        return _smc_law(ctx, g, mo, k_a, fe, p_nom, disc, meter_out)
+
+    names_cache: list[tuple[str, ...]] = []
+
+    def validator(pc: np.ndarray) -> None:
+        names = names_cache[0]
+        index = {n: k for k, n in enumerate(names)}
+        rig = RigParameters(**{n: float(pc[index[n]]) for n in RigParameters.field_names()})
+        require_non_negative("ads_gain", float(pc[index["ads_gain"]]), "Pa*s^2/m")
+        validate_smc(_split(pc, names, SmcGains), _split(pc, names, MeterOutGains, "mo_"),
+                     _split(pc, names, FrontEndGains), rig, disc)
+
+    controller = b.build(law, disc.sample_time, validator)
+    names_cache.append(controller.parameter_names)
+    return controller
+
+
+def _smc_law(
+    ctx: LawContext, g: dict[str, ca.SX], mo: dict[str, ca.SX], k_a: ca.SX,
+    fe: dict[str, ca.SX], p_nom: ca.SX, disc: Discretisation, meter_out: str,
+) -> tuple[ca.SX, dict[str, ca.SX]]:
+    P = SymbolicParameters(p_nom)
+    z = zones(fe)
+    alpha = g["td_exponent"]
+    bounds = set_point_bounds(mo, P)
+    inp = read_inputs(ctx, P, fe["fault_limit"], bounds)
+    spools = spool_models(ctx)
+
+    _x_f, v_hat = differentiate(ctx, "x_L", "m", inp.x_l, fe["measurement_td_speed"],
+                                alpha, z["position"], disc)
+    _v_f, a_hat = differentiate(ctx, "v_hat", "m/s", v_hat, fe["measurement_td_speed"],
+                                alpha, z["velocity"], disc)
+    _xd, v_d = differentiate(ctx, "x_d", "m", inp.x_d, g["td_speed"], alpha,
+                             z["position"], disc)
+    _vd, a_d = differentiate(ctx, "v_d", "m/s", v_d, g["td_speed"], alpha, z["velocity"],
+                             disc)
+    _ad, j_d = differentiate(ctx, "a_d", "m/s^2", a_d, g["td_speed"], alpha,
+                             100 * z["velocity"], disc)
+
+    x_hat = ca.vertcat(inp.x_l, v_hat, inp.p1, inp.p2, spools.x_v1, spools.v_v1,
+                       spools.x_v2, spools.v_v2)
+    rates = nominal_rates(x_hat, p_nom)
+    jac = nominal_rate_jacobian(x_hat, p_nom)
+    theta_o1 = observe(ctx, "theta_o1", "Pa", inp.p2, rates[3], mo["eta_o1"], disc)
+
+    lam = g["smc_lambda"]
+    e = inp.x_l - inp.x_d
+    e_rate = v_hat - v_d
+    e_acc = a_hat - a_d
+    s = e_acc + 2 * lam * e_rate + lam**2 * e
+    sat = ca.fmin(ca.fmax(s / g["smc_boundary_layer"], -1), 1)
+    jerk = j_d - 2 * lam * e_acc - lam**2 * e_rate - g["smc_switching_gain"] * sat
+    dfdp1 = ca.fmax(jac[1, P1_INDEX], 1e-12)
+    wanted_dp1 = (jerk - jac[1, P2_INDEX] * rates[3] - jac[1, 1] * a_hat
+                  - jac[1, 0] * v_hat) / dfdp1
+    base, gain_supply, gain_tank = spool_flow_split(x_hat, p_nom, P1_INDEX, X_V1_INDEX)
+    floor = 1e-3 * ca.fmax(gain_supply, gain_tank) + 1.0
+    u1_raw, _c3 = invert_flow_split(wanted_dp1, base, gain_supply, gain_tank, floor)
+    u1_raw = u1_raw / P.meter_in_valve_gain
+
+    p_d = ads_reference(inp.p2_set, a_hat, k_a, bounds)
+    if meter_out == "regulate":
+        u2_raw, mo_diag = pressure_regulator(ctx, mo, alpha, z, inp, spools, x_hat, theta_o1,
+                                             p_d, P, p_nom, disc)
+    else:
+        u2_raw, mo_diag = ca.SX(-1.0), {}
+    u1, u2, saturated = finish_commands(ctx, u1_raw, u2_raw, inp, spools, P, disc)
+    diag = {
+        "e1": e, "s": s, "v_hat": v_hat, "a_hat": a_hat, "v_d": v_d, "a_d": a_d,
+        "theta_o1": theta_o1, "p_d": p_d,
+        "model_x_v1": spools.x_v1, "model_x_v2": spools.x_v2,
+        **mo_diag,
+        "fault": inp.fault, "fault_count": inp.fault_count, "fallback": inp.fallback,
+        "saturated": saturated,
+    }
+    return ca.vertcat(u1, u2), diag
