@@ -244,6 +244,8 @@ class GeneratedCode:
             data = json.loads((directory / "manifest.json").read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise CodegenError(f"{directory} is not a generated C folder: {exc}") from exc
+        for extra in ("parameter_names", "parameter_values", "plant_parameters"):
+            data.pop(extra, None)
         data["directory"] = directory
         data["work"] = WorkSizes(**data["work"])
         for key in ("controller_sources", "plant_sources", "headers", "parameter_fields",

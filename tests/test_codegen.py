@@ -1,0 +1,605 @@
+"""Tests of smehs_sym/codegen.py, codegen/generate.py and the C drivers in codegen/.
+
+The C that ships is checked against the CasADi Functions it came from by independent
+routes: ``casadi.external`` on the compiled generated code, a ctypes call of the
+hand-written API, the Makefile-built CSV replay, the closed loop with the compiled
+controller in the simulator, and the same replay program on the host and on a
+Cortex-M4F under QEMU.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from smehs_sym import codegen as cg
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.model import plant
+from smehs_sym.params import PAPER_RIG
+from smehs_sym.scenarios import damping_scenario
+from smehs_sym.simulate import compare_trajectories, simulate
+
+ROOT = Path(__file__).resolve().parent.parent
+CODEGEN = ROOT / "codegen"
+PREFIX = "smehs"
+
+DOUBLE_RTOL = 1e-12
+"""Generated C (double) vs the CasADi Function, relative to the entry's scale."""
+FLOAT_U_ATOL = 2e-3
+"""Float C vs the CasADi (double) Function on the recorded run: commands, absolute
+(u is normalised to [-1, 1]); measured maximum about 1e-4 (see test output)."""
+TARGET_VS_HOST_RTOL = 1e-4
+"""Cortex-M4F (newlib libm) vs host float (glibc libm): relative to the entry's scale."""
+INSTRUCTIONS_CEILING = 40000
+"""Generous ceiling of callgrind instructions per step (double, -O2). The issue's target
+is 2000; the BSTDNDO+ADS step measured about 2.0e4 (not met, see README)."""
+
+needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
+                               reason="gcc/make not installed (.ci/system-deps.sh does)")
+needs_arm = pytest.mark.skipif(
+    not cg.CORTEX_M4F.available() or shutil.which("qemu-system-arm") is None,
+    reason="arm-none-eabi-gcc or qemu-system-arm not installed (.ci/system-deps.sh does)")
+needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None,
+                                    reason="valgrind not installed (.ci/system-deps.sh does)")
+
+
+# --- Fixtures ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def shipped_controller() -> DiscreteController:
+    """The controller codegen/generate.py exports by default (BSTDNDO + ADS, §5.3)."""
+    return cg.default_controller()
+
+
+@pytest.fixture(scope="session")
+def damping_run(shipped_controller):
+    """The paper's ADS experiment, shortened to 1.3 s (load step at 1 s), RK4 plant."""
+    return simulate(shipped_controller, damping_scenario(duration=1.3), solver="rk4")
+
+
+@pytest.fixture(scope="session")
+def recorded_inputs(damping_run) -> cg.InputSequence:
+    """Measurements and references the controller saw in the damping run."""
+    y = np.array(plant().measure(damping_run.states[:-1].T)).T
+    return cg.InputSequence(y=y, r=damping_run.references[:-1])
+
+
+@pytest.fixture(scope="session")
+def generated(tmp_path_factory, shipped_controller) -> dict[str, cg.GeneratedCode]:
+    """The shipped controller generated in double and in float."""
+    root = tmp_path_factory.mktemp("codegen")
+    return {p: cg.generate_c(shipped_controller, root / f"gen_{p}", prefix=PREFIX,
+                             precision=p) for p in cg.PRECISIONS}
+
+
+@pytest.fixture(scope="session")
+def double_library(generated, tmp_path_factory) -> Path:
+    """Host shared library of the double build (controller, API and plant)."""
+    return cg.build_shared_library(generated["double"],
+                                   tmp_path_factory.mktemp("lib") / "libsmehs_double.so")
+
+
+@pytest.fixture(scope="session")
+def float_library(generated, tmp_path_factory) -> Path:
+    """Host shared library of the float build (controller and API)."""
+    return cg.build_shared_library(generated["float"],
+                                   tmp_path_factory.mktemp("lib") / "libsmehs_float.so",
+                                   sources=generated["float"].controller_sources)
+
+
+def casadi_replay(controller: DiscreteController, seq: cg.InputSequence):
+    """(u, diag, xc) of the CasADi step Function over ``seq`` from ``init``."""
+    pc = controller.parameters
+    xc = np.array(controller.init(seq.y[0], seq.r[0], pc)).ravel()
+    us, ds, xs = [], [], []
+    for y, r in zip(seq.y, seq.r):
+        u, xc_next, d = controller.step(xc, y, r, pc)
+        xs.append(xc)
+        xc = np.array(xc_next).ravel()
+        us.append(np.array(u).ravel())
+        ds.append(np.array(d).ravel())
+    return np.array(us), np.array(ds), np.array(xs)
+
+
+@pytest.fixture(scope="session")
+def casadi_reference(shipped_controller, recorded_inputs):
+    """The CasADi Function's own replay of the recorded inputs."""
+    return casadi_replay(shipped_controller, recorded_inputs)
+
+
+class CApi:
+    """The hand-written C API of a generated controller, called through ctypes."""
+
+    def __init__(self, library: Path, gen: cg.GeneratedCode) -> None:
+        self.gen = gen
+        self.lib = ctypes.CDLL(str(library))
+        self.real = ctypes.c_double if gen.precision == "double" else ctypes.c_float
+        sizes = (ctypes.c_long * 7)()
+        getattr(self.lib, f"{gen.prefix}_work_sizes")(sizes)
+        self.state = ctypes.create_string_buffer(int(sizes[5]))
+        self.params = ctypes.c_char.in_dll(self.lib, f"{gen.prefix}_default_params")
+        self._init = getattr(self.lib, f"{gen.prefix}_init")
+        self._step = getattr(self.lib, f"{gen.prefix}_step")
+
+    def _arr(self, values) -> ctypes.Array:
+        values = np.asarray(values, dtype=float).ravel()
+        return (self.real * max(1, values.size))(*values)
+
+    def init(self, y0, r0) -> int:
+        """Status of ``P_init`` with the default parameters."""
+        return self._init(self.state, ctypes.byref(self.params), self._arr(y0),
+                          self._arr(r0))
+
+    def step(self, y, r) -> tuple[int, np.ndarray, np.ndarray]:
+        """(status, u, diag) of one ``P_step``."""
+        u = (self.real * 2)()
+        d = (self.real * max(1, self.gen.n_diagnostics))()
+        status = self._step(self.state, self._arr(y), self._arr(r), u, d)
+        return status, np.array(u[:]), np.array(d[: self.gen.n_diagnostics])
+
+    @property
+    def xc(self) -> np.ndarray:
+        """The controller state held in the state struct (its first member)."""
+        return np.array((self.real * self.gen.n_states).from_buffer(self.state)[:])
+
+    def replay(self, seq: cg.InputSequence):
+        """(status, u, diag) over ``seq``, initialised from its first sample."""
+        assert self.init(seq.y[0], seq.r[0]) == 0
+        out = [self.step(y, r) for y, r in zip(seq.y, seq.r)]
+        return (np.array([o[0] for o in out]), np.array([o[1] for o in out]),
+                np.array([o[2] for o in out]))
+
+
+def assert_close_scaled(actual: np.ndarray, expected: np.ndarray, rtol: float,
+                        what: str) -> float:
+    """Entry-wise |a − e| ≤ rtol·(|e| + scale of the column); returns the worst ratio."""
+    actual, expected = np.atleast_2d(actual), np.atleast_2d(expected)
+    scale = np.max(np.abs(expected), axis=0, keepdims=True) + 1e-300
+    ratio = np.abs(actual - expected) / (np.abs(expected) + scale)
+    worst = float(np.max(ratio))
+    assert worst <= rtol, f"{what}: worst scaled difference {worst:.3g} > {rtol:g}"
+    return worst
+
+
+# --- Validation: bad input writes nothing ----------------------------------------------
+
+
+@pytest.mark.parametrize("prefix", ["1x", "a-b", "", "int", "casadi_ctrl", "__x",
+                                    "x" * 30, "a b", None])
+def test_bad_prefix_is_refused_and_nothing_is_written(tmp_path, prefix, shipped_controller):
+    with pytest.raises(cg.CodegenError, match="prefix"):
+        cg.generate_c(shipped_controller, tmp_path / "out", prefix=prefix)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("precision", ["quad", "single", "Double", "", None])
+def test_unknown_precision_is_refused(tmp_path, precision, shipped_controller):
+    with pytest.raises(cg.CodegenError, match="precision"):
+        cg.generate_c(shipped_controller, tmp_path / "out", precision=precision)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_or_foreign_output_folder_is_refused(tmp_path, shipped_controller):
+    a_file = tmp_path / "file"
+    a_file.write_text("x", encoding="utf-8")
+    with pytest.raises(cg.CodegenError, match="does not exist"):
+        cg.generate_c(shipped_controller, a_file / "out")
+    with pytest.raises(cg.CodegenError, match="cannot write output folder"):
+        cg.generate_c(shipped_controller, "/proc/smehs_codegen_out")
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine", encoding="utf-8")
+    with pytest.raises(cg.CodegenError, match="refusing to replace"):
+        cg.generate_c(shipped_controller, foreign)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "foreign"]
+    assert [p.name for p in foreign.iterdir()] == ["notes.txt"]
+
+
+def test_inconsistent_controller_is_refused(tmp_path, shipped_controller):
+    c = shipped_controller
+    broken = DiscreteController(c.name, c.step, c.init, c.sample_time, c.parameters,
+                                c.parameter_names, c.state_names[:-1], c.reference_names,
+                                c.diagnostic_names)
+    n = len(c.state_names)
+    with pytest.raises(cg.CodegenError, match=f"xc has {n} entries, its names say {n - 1}"):
+        cg.generate_c(broken, tmp_path / "out")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_regeneration_replaces_the_folder_as_a_whole(tmp_path, shipped_controller):
+    out = tmp_path / "out"
+    cg.generate_c(shipped_controller, out, prefix="first")
+    gen = cg.generate_c(shipped_controller, out, prefix="second", precision="float")
+    assert not list(out.glob("first*"))
+    assert cg.GeneratedCode.load(out) == gen
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging left
+
+
+def run_generate(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(CODEGEN / "generate.py"), *args],
+                          capture_output=True, text=True, timeout=300, check=False)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--precision", "quad"], "precision 'quad' is not supported"),
+    (["--prefix", "9lives"], "prefix '9lives' is not a C identifier"),
+    (["--params", "BAD"], "parameter 'stroke' = -1.0 m must be positive"),
+    (["--ads-gain", "nan"], "--ads-gain"),
+])
+def test_generate_cli_errors_name_the_problem(tmp_path, args, message):
+    bad_params = tmp_path / "bad.toml"
+    bad_params.write_text("[rig]\nstroke = -1.0\n", encoding="utf-8")
+    args = [str(bad_params) if a == "BAD" else a for a in args]
+    done = run_generate("--out", str(tmp_path / "out"), "--no-report", *args)
+    assert done.returncode == 2
+    assert message in done.stderr and done.stderr.startswith("error: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_float_literals_get_a_suffix_and_comments_do_not():
+    text = "/* CasADi 3.8.2 */\n  a1=1.0000000000000001e-01;\n  a2=(2.*a1);\n  a3=-1.;\n" \
+           "  a4=1.7976931348623157e+308;\n  a5=3e+10;\n  x1=a10;\n"
+    out = cg._post_process(text, "float")
+    assert "CasADi 3.8.2" in out
+    assert "a1=1.0000000000000001e-01f;" in out and "(2.f*a1)" in out and "-1.f;" in out
+    assert "a4=3.40282347e+38f;" in out and "a5=3e+10f;" in out and "x1=a10;" in out
+    assert cg._post_process(text, "double") == text
+    with pytest.raises(cg.CodegenError, match="exceeds the float range"):
+        cg._post_process("  a=1e+300;\n", "float")
+
+
+def test_manifest_and_header_document_the_interface(generated, shipped_controller):
+    gen = generated["float"]
+    assert cg.GeneratedCode.load(gen.directory) == gen
+    header = gen.path(f"{PREFIX}.h").read_text(encoding="utf-8")
+    assert f"#define SMEHS_SAMPLE_TIME {shipped_controller.sample_time!r} /* s */" in header
+    assert "x_L [m], p1 [Pa gauge], p2 [Pa gauge]" in header
+    assert "#define SMEHS_COMMAND_MIN (-1)" in header and "#define SMEHS_COMMAND_MAX (1)" in header
+    assert "smehs_real_t bulk_modulus; /* bulk_modulus, Pa */" in header
+    for name in shipped_controller.parameter_names:
+        assert re.search(rf"smehs_real_t {name};", header)
+    assert f"#define SMEHS_DIAG_FAULT {shipped_controller.diagnostic_names.index('fault')}" \
+        in header
+    assert f"#define SMEHS_SZ_W {gen.work.sz_w}" in header
+    assert gen.work == cg.WorkSizes.of(shipped_controller.step).merged(
+        cg.WorkSizes.of(shipped_controller.init))
+
+
+# --- Host compile and equality with CasADi ---------------------------------------------
+
+
+@needs_gcc
+@pytest.mark.toolchain
+@pytest.mark.parametrize("precision", cg.PRECISIONS)
+def test_strict_host_compile_without_heap_or_stdio(generated, tmp_path, precision):
+    gen = generated[precision]
+    objects = cg.compile_objects(gen, tmp_path, sources=gen.controller_sources
+                                 + gen.plant_sources, extra_flags=("-O0",))
+    controller_objects = objects[: len(gen.controller_sources)]
+    assert cg.forbidden_references(controller_objects) == ()
+    undefined = set(cg.undefined_symbols(controller_objects))
+    assert undefined <= {"sqrt", "exp", "tanh", "fabs", "fmin", "fmax", "log", "log1p",
+                         "pow", "sqrtf", "expf", "tanhf", "fabsf", "fminf", "fmaxf",
+                         "logf", "log1pf", "powf", f"{PREFIX}_ctrl_step",
+                         f"{PREFIX}_ctrl_init", "memset", "memcpy"}, undefined
+
+
+def random_inputs(controller, xc_recorded, n, seed):
+    rng = np.random.default_rng(seed)
+    xc = xc_recorded[rng.integers(0, len(xc_recorded), n)]
+    xc = xc * (1 + 0.05 * rng.standard_normal(xc.shape))
+    y = np.column_stack([rng.uniform(0.0, 0.28, n), rng.uniform(-0.1e6, 23e6, n),
+                         rng.uniform(-0.1e6, 23e6, n)])
+    r = np.column_stack([rng.uniform(0.02, 0.26, n), rng.uniform(1e6, 5e6, n)])
+    return xc, y, r
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_external_double_equals_casadi_on_random_and_recorded_inputs(
+        double_library, shipped_controller, damping_run, recorded_inputs):
+    c = shipped_controller
+    ext_step = ca.external(f"{PREFIX}_ctrl_step", str(double_library))
+    ext_init = ca.external(f"{PREFIX}_ctrl_init", str(double_library))
+    xc_rec = damping_run.controller_states[:-1]
+    xc_rnd, y_rnd, r_rnd = random_inputs(c, xc_rec, 400, seed=1)
+    for xc, y, r in ((xc_rnd, y_rnd, r_rnd), (xc_rec, recorded_inputs.y, recorded_inputs.r)):
+        n = len(y)
+        ref = c.step.map(n)(xc.T, y.T, r.T, np.tile(c.parameters[:, None], n))
+        got = ext_step.map(n)(xc.T, y.T, r.T, np.tile(c.parameters[:, None], n))
+        for name, a, b in zip(("u", "xc_next", "diag"), got, ref):
+            assert_close_scaled(np.array(a).T, np.array(b).T, DOUBLE_RTOL, name)
+    ref0 = c.init.map(400)(y_rnd.T, r_rnd.T, np.tile(c.parameters[:, None], 400))
+    got0 = ext_init.map(400)(y_rnd.T, r_rnd.T, np.tile(c.parameters[:, None], 400))
+    assert_close_scaled(np.array(got0).T, np.array(ref0).T, DOUBLE_RTOL, "xc0")
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_external_plant_equals_casadi(double_library, damping_run, shipped_controller):
+    from smehs_sym.simulate import plant_step_function
+
+    ode = ca.external(f"{PREFIX}_plant_ode", str(double_library))
+    step = ca.external(f"{PREFIX}_plant_step", str(double_library))
+    x = damping_run.states[:-1:10]
+    n = len(x)
+    u = np.column_stack([damping_run.commands[::10], damping_run.load_force[::10],
+                         np.zeros((n, 3))])
+    p = np.tile(PAPER_RIG.to_vector()[:, None], n)
+    assert_close_scaled(np.array(ode.map(n)(x.T, u.T, p)).T,
+                        np.array(plant().ode.map(n)(x.T, u.T, p)).T, DOUBLE_RTOL, "xdot")
+    rk4 = plant_step_function("rk4", shipped_controller.sample_time, substeps=8)
+    assert_close_scaled(np.array(step.map(n)(x.T, u.T, p)).T,
+                        np.array(rk4.map(n)(x.T, u.T, p)).T, DOUBLE_RTOL, "x_next")
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_c_api_double_replay_equals_casadi(double_library, generated, recorded_inputs,
+                                           casadi_reference):
+    api = CApi(double_library, generated["double"])
+    status, u, diag = api.replay(recorded_inputs)
+    assert np.all(status == 0)
+    assert_close_scaled(u, casadi_reference[0], DOUBLE_RTOL, "u")
+    assert_close_scaled(diag, casadi_reference[1], DOUBLE_RTOL, "diag")
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_c_api_float_replay_is_within_the_float_tolerance(float_library, generated,
+                                                          recorded_inputs, casadi_reference):
+    api = CApi(float_library, generated["float"])
+    status, u, _ = api.replay(recorded_inputs)
+    assert np.all(status == 0)
+    assert np.all(np.abs(u) <= 1.0)
+    err = float(np.max(np.abs(u - casadi_reference[0])))
+    print(f"float build vs CasADi double: max |du| = {err:.3g} over {len(u)} samples")
+    assert err <= FLOAT_U_ATOL
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_sil_damping_experiment_with_compiled_controller(double_library, shipped_controller,
+                                                         damping_run):
+    ext_step = ca.external(f"{PREFIX}_ctrl_step", str(double_library))
+    sil = simulate(shipped_controller, damping_scenario(duration=1.3), solver="rk4",
+                   step=ext_step)
+    assert sil.complete
+    assert compare_trajectories(sil, damping_run) <= 1e-10
+    assert np.max(np.abs(sil.commands - damping_run.commands)) <= 1e-10
+    assert np.max(np.abs(sil.states[:, 0] - damping_run.states[:, 0])) <= 1e-12 * 0.28
+
+
+# --- Safety of the step -----------------------------------------------------------------
+
+BAD_VALUES = {"nan p1": (1, np.nan), "+inf p1": (1, np.inf), "-inf p2": (2, -np.inf),
+              "huge p2": (2, 1e30), "negative p1": (1, -5e6), "nan x_L": (0, np.nan),
+              "beyond stroke": (0, 1.0), "before stroke": (0, -1.0)}
+
+
+@pytest.mark.parametrize("which", list(BAD_VALUES))
+def test_one_bad_measurement_faults_and_does_not_poison_the_state(
+        which, shipped_controller, recorded_inputs, casadi_reference):
+    c = shipped_controller
+    k_bad = 600
+    y = recorded_inputs.y.copy()
+    column, value = BAD_VALUES[which]
+    y[k_bad, column] = value
+    u, diag, xc = casadi_replay(c, cg.InputSequence(y=y, r=recorded_inputs.r))
+    u_ref, diag_ref, _ = casadi_reference
+    assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+    assert np.all(np.isfinite(xc)) and np.all(np.isfinite(diag))
+    fault = c.diagnostic_names.index("fault")
+    assert diag[k_bad, fault] == 1.0 and diag[k_bad + 1, fault] == 0.0
+    assert np.all(diag[:k_bad, fault] == diag_ref[:k_bad, fault])
+    # the state is not poisoned: the held sample's transient dies out, and 0.4 s later
+    # the commands are back on the nominal run (replay of recorded measurements)
+    later = slice(k_bad + 400, k_bad + 500)
+    assert np.max(np.abs(u[later] - u_ref[later])) <= 1e-4
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_c_api_bad_measurements_give_finite_limited_commands(double_library, generated,
+                                                             recorded_inputs):
+    api = CApi(double_library, generated["double"])
+    assert api.init(recorded_inputs.y[0], recorded_inputs.r[0]) == 0
+    r = recorded_inputs.r[0]
+    for bad in (np.nan, np.inf, -np.inf, 1e300, -1e300):
+        for column in range(3):
+            y = recorded_inputs.y[0].copy()
+            y[column] = bad
+            status, u, diag = api.step(y, r)
+            assert status == 0  # handled by the controller itself, no wrapper fallback
+            assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+            assert np.all(np.isfinite(api.xc))
+    status, u, _ = api.step(recorded_inputs.y[0], [np.nan, np.inf])  # bad references
+    assert status in (0, 1) and np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+
+
+# --- Builds with the codegen/ Makefile and CMake ------------------------------------------
+
+
+def make(gen: cg.GeneratedCode, build: Path, *targets: str, **variables: str) -> str:
+    cmd = ["make", "-s", "-C", str(CODEGEN), f"GEN={gen.directory}", f"BUILD={build}",
+           *[f"{k}={v}" for k, v in variables.items()], *targets]
+    return cg.run_tool(cmd, timeout=300)
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_makefile_csv_replay_equals_casadi(generated, tmp_path, recorded_inputs,
+                                           casadi_reference, shipped_controller):
+    gen = generated["double"]
+    make(gen, tmp_path / "build", "lib", "plant-lib", "replay")
+    assert (tmp_path / "build" / "host" / f"lib{PREFIX}.a").is_file()
+    csv = tmp_path / "inputs.csv"
+    recorded_inputs.to_csv(csv, shipped_controller.reference_names)
+    out = cg.run_tool([str(tmp_path / "build" / "host" / "replay"), str(csv)])
+    rows = np.loadtxt(out.splitlines()[1:], delimiter=",")
+    assert np.all(rows[:, 1] == 0)
+    assert_close_scaled(rows[:, 2:4], casadi_reference[0], DOUBLE_RTOL, "u")
+    assert_close_scaled(rows[:, 4:], casadi_reference[1], DOUBLE_RTOL, "diag")
+
+
+@needs_gcc
+@pytest.mark.toolchain
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake is not installed")
+def test_cmake_builds_the_library_and_replay(generated, tmp_path):
+    build = tmp_path / "cmake"
+    cg.run_tool(["cmake", "-S", str(CODEGEN), "-B", str(build),
+                 f"-DSMEHS_GEN={generated['float'].directory}"])
+    cg.run_tool(["cmake", "--build", str(build), "-j", "2"], timeout=300)
+    assert (build / f"lib{PREFIX}.a").is_file() and (build / f"{PREFIX}_replay").is_file()
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_two_prefixes_link_into_one_image(tmp_path, shipped_controller, recorded_inputs,
+                                          casadi_reference):
+    gens = [cg.generate_c(shipped_controller, tmp_path / "a", prefix="ctl_a"),
+            cg.generate_c(shipped_controller, tmp_path / "b", prefix="ctl_b",
+                          precision="float")]
+    main = tmp_path / "main.c"
+    main.write_text("""#include <stdio.h>
+#include "ctl_a.h"
+#include "ctl_b.h"
+static ctl_a_state_t a;
+static ctl_b_state_t b;
+int main(void) {
+  const double ya[3] = {@Y@}, ra[2] = {@R@};
+  const float yb[3] = {(float)ya[0], (float)ya[1], (float)ya[2]};
+  const float rb[2] = {(float)ra[0], (float)ra[1]};
+  double ua[2], da[CTL_A_N_DIAG];
+  float ub[2], db[CTL_B_N_DIAG];
+  if (ctl_a_init(&a, &ctl_a_default_params, ya, ra) || ctl_b_init(&b, &ctl_b_default_params,
+      yb, rb)) return 1;
+  if (ctl_a_step(&a, ya, ra, ua, da) || ctl_b_step(&b, yb, rb, ub, db)) return 1;
+  printf("%.17g %.17g %.9g %.9g\\n", ua[0], ua[1], (double)ub[0], (double)ub[1]);
+  return 0;
+}
+""".replace("@Y@", ", ".join(repr(float(v)) for v in recorded_inputs.y[0]))
+       .replace("@R@", ", ".join(repr(float(v)) for v in recorded_inputs.r[0])),
+        encoding="utf-8")
+    sources = [str(g.path(s)) for g in gens for s in g.controller_sources]
+    exe = tmp_path / "two"
+    cg.run_tool(["gcc", *cg.HOST_WARNING_FLAGS, "-I", str(gens[0].directory), "-I",
+                 str(gens[1].directory), str(main), *sources, "-o", str(exe), "-lm"])
+    values = np.array(cg.run_tool([str(exe)]).split(), dtype=float)
+    assert_close_scaled(values[:2], casadi_reference[0][0], DOUBLE_RTOL, "u (ctl_a)")
+    assert np.max(np.abs(values[2:] - casadi_reference[0][0])) <= FLOAT_U_ATOL
+
+
+# --- Sanitizers, valgrind, instruction count ----------------------------------------------
+
+
+@needs_gcc
+@pytest.mark.toolchain
+@pytest.mark.slow
+@pytest.mark.parametrize("precision", cg.PRECISIONS)
+def test_fuzz_a_million_calls_under_asan_and_ubsan(generated, tmp_path, precision):
+    gen = generated[precision]
+    make(gen, tmp_path / "build", "fuzz")
+    done = subprocess.run([str(tmp_path / "build" / "host" / "fuzz"), "1000000", "20260101"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr[-3000:]
+    assert "runtime error" not in done.stderr and "AddressSanitizer" not in done.stderr
+    stats = dict(kv.split("=") for kv in done.stdout.split())
+    assert int(stats["calls"]) == 1_000_000 and int(stats["bad_measurement_calls"]) > 200_000
+    assert int(stats["fallbacks_good_reference"]) == 0
+    assert float(stats["max_abs_u"]) <= 1.0
+
+
+@needs_gcc
+@needs_valgrind
+@pytest.mark.toolchain
+def test_valgrind_memcheck_is_clean(generated, tmp_path):
+    gen = generated["double"]
+    make(gen, tmp_path / "build", "bench", OPT="-O1 -g")
+    done = subprocess.run(["valgrind", "--error-exitcode=3", "--leak-check=full",
+                           "--errors-for-leak-kinds=all", str(tmp_path / "build" / "host" /
+                                                               "bench"), "10000"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in done.stderr
+
+
+@needs_gcc
+@needs_valgrind
+@pytest.mark.toolchain
+@pytest.mark.slow
+def test_instructions_per_step_stay_under_the_ceiling(generated, tmp_path):
+    per_step = cg.count_instructions_per_step(generated["double"], tmp_path, n_steps=2000)
+    print(f"callgrind: {per_step:.0f} instructions per step (double, -O2)")
+    assert 100 < per_step <= INSTRUCTIONS_CEILING
+
+
+# --- Cortex-M4F under QEMU -------------------------------------------------------------------
+
+
+@needs_gcc
+@needs_arm
+@pytest.mark.toolchain
+def test_cortex_m4f_replay_under_qemu_matches_the_host_float_build(
+        generated, tmp_path, recorded_inputs, casadi_reference):
+    gen = generated["float"]
+    seq_dir = tmp_path / "seq"
+    seq_dir.mkdir()
+    (seq_dir / "input_sequence.h").write_text(
+        cg.input_sequence_header(recorded_inputs, PREFIX, "float"), encoding="utf-8")
+    build = tmp_path / "build"
+    make(gen, build, "arm", "replay-target", SEQ=str(seq_dir))
+    elf = build / "arm" / "replay_target.elf"
+    done = subprocess.run(
+        ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
+         "-monitor", "none", "-serial", "null", "-semihosting-config",
+         "enable=on,target=native", "-kernel", str(elf)],
+        capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    width = 2 + gen.n_diagnostics
+    status_t, target = cg.parse_replay_output(done.stdout + done.stderr, "float", width)
+    host_out = cg.run_tool([str(build / "host" / "replay_target")])
+    status_h, host = cg.parse_replay_output(host_out, "float", width)
+    assert len(target) == len(recorded_inputs) and np.all(status_t == 0)
+    assert np.array_equal(status_t, status_h)
+    identical = float(np.mean(np.all(target == host, axis=1)))
+    print(f"Cortex-M4F vs host float: {identical:.1%} of samples bit-identical")
+    assert_close_scaled(target, host, TARGET_VS_HOST_RTOL, "target vs host float")
+    assert np.max(np.abs(target[:, :2] - casadi_reference[0])) <= FLOAT_U_ATOL
+    arm_objects = sorted((build / "arm").glob("*.o"))
+    assert cg.forbidden_references(arm_objects, cg.CORTEX_M4F) == ()
+    nm = cg.run_tool(["arm-none-eabi-nm", str(elf)])
+    assert not re.search(r"\b(malloc|calloc|realloc|free|_sbrk|printf)\b", nm)
+
+
+# --- The generator's size report ---------------------------------------------------------------
+
+
+@needs_gcc
+@pytest.mark.toolchain
+@pytest.mark.slow
+def test_generate_cli_writes_the_folder_and_prints_the_size_report(tmp_path):
+    out = tmp_path / "out"
+    done = run_generate("--out", str(out), "--precision", "double", "--prefix", "fw")
+    assert done.returncode == 0, done.stderr
+    gen = cg.GeneratedCode.load(out)
+    assert gen.prefix == "fw" and gen.controller_name == "bstdndo"
+    assert all(gen.path(f).is_file() for f in gen.controller_sources + gen.headers)
+    text = done.stdout
+    assert re.search(r"work arrays: .* = \d+ bytes", text)
+    assert re.search(r"host +\(double\): \.text \d+ \.data \d+ \.bss \d+ bytes; stack <= \d+",
+                     text)
+    if cg.CORTEX_M4F.available():
+        assert re.search(r"cortex-m4f +\(float\): \.text \d+", text)
+    assert text.count("(malloc, calloc, free, printf, ...): none") >= 1
+    assert os.listdir(tmp_path) == ["out"]
