@@ -55,8 +55,8 @@ def format_text(data: PaperExperiments) -> str:
         f"solver {s.solver}, Ts = {s.sample_time:g} s, K_a = {s.ads_gain:.4g} Pa*s^2/m "
         f"(m_a = K_a*A2 = {s.ads_gain * s.nominal_params.annulus_area:.4g} kg), settling "
         f"band ±{s.settling_band * 1e3:g} mm, tuner budget {s.tune_budget} per controller",
-        f"tracking: {s.tracking_description}",
-        f"damping:  {s.damping_description}",
+        s.tracking_description,
+        s.damping_description,
         "",
     ]
     head = ["metric", "unit", "paper (prop / base / change)", "ours (prop / base / change)",

@@ -46,6 +46,8 @@ mass, which by the paper's eq. (16) doubles the hydraulic damping ratio."""
 
 BSTDNDO_FREE_GAINS: tuple[str, ...] = ("k4", "k5")
 """BSTDNDO gains the paper does not give (§5.2 gives k1–k3, r, α, η): the ones tuned."""
+SMC_FREE_GAINS: tuple[str, ...] = ("smc_lambda", "smc_switching_gain", "smc_boundary_layer")
+"""All gains of the SMC law (the paper tuned its SMC by trying many sets): the ones tuned."""
 DEFAULT_TUNE_BUDGET = 0
 """Objective evaluations per controller when tuning is asked for without a budget."""
 
@@ -125,13 +127,6 @@ class PaperExperiments:
     settings: ExperimentSettings
 
 
-def smc_free_gains(controller: DiscreteController) -> tuple[str, ...]:
-    """All gains of the SMC baseline (the paper tuned it by trying many sets)."""
-    from smehs_sym.controllers import smc
-
-    return tuple(n for n in smc.SMC_TUNABLE_GAINS if n in controller.parameter_names)
-
-
 def build_controllers(nominal: RigParameters, sample_time: float, ads_gain: float
                       ) -> dict[str, DiscreteController]:
     """The four controllers of the two experiments, built on the nominal model."""
@@ -191,7 +186,7 @@ def run_paper_experiments(
     if tune_budget > 0:
         tuned_b = tune_gains(ctrl["tracking_bstdndo"], BSTDNDO_FREE_GAINS,
                              budget=tune_budget, scenario=tracking, plant_params=params)
-        tuned_s = tune_gains(ctrl["tracking_smc"], smc_free_gains(ctrl["tracking_smc"]),
+        tuned_s = tune_gains(ctrl["tracking_smc"], SMC_FREE_GAINS,
                              budget=tune_budget, scenario=tracking, plant_params=params)
         tuning = (tuned_b, tuned_s)
         ctrl = {
@@ -262,16 +257,19 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
     """Sentences, generated from the numbers, on how ours compare and why they may differ."""
     out = []
     for r in rows:
-        same_direction = (math.copysign(1.0, r.ours_change_percent)
-                          == math.copysign(1.0, r.paper_change_percent))
-        if not math.isfinite(r.ours_change_percent):
-            verdict = "cannot be compared (baseline is zero)"
-        elif same_direction and abs(r.ours_change_percent) >= 0.5 * abs(r.paper_change_percent):
-            verdict = "agrees with the paper in direction and roughly in size"
-        elif same_direction:
-            verdict = "agrees with the paper in direction but is smaller"
-        else:
+        ours, theirs = r.ours_change_percent, r.paper_change_percent
+        if not math.isfinite(ours):
+            verdict = "cannot be compared (our baseline is zero)"
+        elif abs(ours) < 0.5:
+            verdict = "shows no difference where the paper reports one"
+        elif (ours > 0) != (theirs > 0):
             verdict = "disagrees with the paper in direction"
+        elif abs(ours) > 2 * abs(theirs):
+            verdict = "agrees with the paper in direction, with a larger change"
+        elif abs(ours) < 0.5 * abs(theirs):
+            verdict = "agrees with the paper in direction, with a smaller change"
+        else:
+            verdict = "agrees with the paper in direction and roughly in size"
         out.append(
             f"{r.metric}: ours {r.ours_proposed:.3g} vs {r.ours_baseline:.3g} {r.unit} "
             f"({r.proposed_label} vs {r.baseline_label}, {r.ours_change_percent:+.1f} %), "

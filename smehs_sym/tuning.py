@@ -8,11 +8,12 @@ and repeatable, both controllers get exactly the same tuning effort from this mo
 controller's current gains ``g``. Evaluate the objective J(g). Then sweep over the
 free gains in the given order; for each gain ``g_i`` try ``g_i·s`` and ``g_i/s`` (in
 that order) and keep a trial if it lowers J (the sweep goes on from the improved
-point). After a sweep without improvement the factor is refined, ``s ← √s``. The
-search stops after exactly ``budget`` objective evaluations (the initial point
-included), so two controllers tuned with the same budget get the same number of
-simulations. There is no randomness (nothing to seed); the same inputs give the same
-table on every machine up to floating-point round-off of the simulation.
+point). After a sweep without improvement the factor is refined, ``s ← √s``. A point
+met again is not simulated again. The search stops after exactly ``budget`` objective
+evaluations of distinct points (the initial point included), so two controllers tuned
+with the same budget get the same number of simulations. There is no randomness
+(nothing to seed); the same inputs give the same table on every machine up to
+floating-point round-off of the simulation.
 
 **Objective:** the max tracking error ``max_k |x_L − x_d|`` of
 :func:`smehs_sym.metrics.tracking_metrics` on the given scenario (default: the
@@ -170,11 +171,15 @@ def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
         start.append(value)
 
     evaluations: list[TuningEvaluation] = []
+    known: dict[tuple[float, ...], float] = {}
 
     def evaluate(gains: tuple[float, ...]) -> float:
+        if gains in known:  # a point met again costs no evaluation
+            return known[gains]
         trial = with_gains(controller, dict(zip(names, gains)))
         value, why = tracking_objective(trial, scenario, plant_params, substeps, compiled)
         evaluations.append(TuningEvaluation(gains, value, why))
+        known[gains] = value
         return value
 
     best = tuple(start)
@@ -193,6 +198,8 @@ def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
                     break
         if not improved:
             factor = math.sqrt(factor)
+            if factor - 1.0 < 1e-12:  # no distinct points left to try
+                break
     return TuningResult(
         controller_name=controller.name, scenario_name=scenario.name, gain_names=names,
         initial_gains=tuple(start), best_gains=best, initial_objective=initial_value,

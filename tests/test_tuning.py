@@ -23,6 +23,7 @@ def test_tuner_budget_best_and_reproducibility(pi_position_controller, short_tra
     a = tune_gains(c, ("kp", "ki"), budget=7, scenario=short_tracking)
     b = tune_gains(c, ("kp", "ki"), budget=7, scenario=short_tracking)
     assert len(a.evaluations) == 7
+    assert len({e.gains for e in a.evaluations}) == 7  # no point simulated twice
     assert a.evaluations == b.evaluations and a.best_gains == b.best_gains
     assert a.evaluations[0].gains == (20.0, 40.0)
     finite = [e.objective for e in a.evaluations if math.isfinite(e.objective)]
