@@ -69,3 +69,28 @@ def _pi_position_controller(sample_time: float = 1e-3, kp: float = 20.0,
         "pi", step, init, sample_time, np.array([kp, ki, sample_time, filter_gain]),
         ("kp", "ki", "Ts", "filter_gain"), ("integral", "x_filtered"), ("x_d", "p2_set"),
         ("error", "x_filtered"))
+
+
+@pytest.fixture(scope="session")
+def sampled_plant_stepper():
+    """``F(x, u, p) -> x`` one Ts = 1 ms of the plant with inputs held (10 RK4 substeps).
+
+    A plain RK4 loop on ``plant().ode``, independent of ``smehs_sym.simulate``, for the
+    controller tests' closed loops.
+    """
+    import casadi as ca
+
+    from smehs_sym.model import plant
+
+    ode = plant().ode
+    x = ca.SX.sym("x", 8)
+    u = ca.SX.sym("u", 6)
+    p = ca.SX.sym("p", ode.size1_in(2))
+    h, xk = 1e-3 / 10, x
+    for _ in range(10):
+        k1 = ode(xk, u, p)
+        k2 = ode(xk + h / 2 * k1, u, p)
+        k3 = ode(xk + h / 2 * k2, u, p)
+        k4 = ode(xk + h * k3, u, p)
+        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("plant_1ms", [x, u, p], [xk])
