@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import add_params_option, load_params, run_cli  # noqa: E402
 
 from smehs_sym.experiments import (  # noqa: E402
+    DEFAULT_TUNE_BUDGET,
     ComparisonRow,
     PaperExperiments,
     run_paper_experiments,
@@ -221,8 +222,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ts", type=float, default=1e-3, help="controller sample time, s")
     ap.add_argument("--ka", type=float, default=None,
                     help="ADS gain K_a, Pa*s^2/m (default: m_a = K_a*A2 = 100 kg)")
-    ap.add_argument("--tune-budget", type=int, default=0,
-                    help="tuner evaluations per controller (0: default gains)")
+    ap.add_argument("--tune-budget", type=int, default=DEFAULT_TUNE_BUDGET,
+                    help="tuner evaluations per controller, the same for SMC and BSTDNDO "
+                         f"(default {DEFAULT_TUNE_BUDGET}; 0: untuned default gains)")
     ap.add_argument("--band", type=float, default=1e-3,
                     help="settling band of the oscillation duration, m (default 1e-3)")
     ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")

@@ -48,8 +48,9 @@ BSTDNDO_FREE_GAINS: tuple[str, ...] = ("k4", "k5")
 """BSTDNDO gains the paper does not give (§5.2 gives k1–k3, r, α, η): the ones tuned."""
 SMC_FREE_GAINS: tuple[str, ...] = ("smc_lambda", "smc_switching_gain", "smc_boundary_layer")
 """All gains of the SMC law (the paper tuned its SMC by trying many sets): the ones tuned."""
-DEFAULT_TUNE_BUDGET = 0
-"""Objective evaluations per controller when tuning is asked for without a budget."""
+DEFAULT_TUNE_BUDGET = 16
+"""Tuner evaluations per controller by default (about 0.1–0.3 s each in compiled RK4), so
+the default comparison gives SMC and BSTDNDO the same tuning effort."""
 
 
 def default_ads_gain(params: RigParameters = PAPER_RIG) -> float:

@@ -92,7 +92,7 @@ def test_tracking_loop_is_robust_to_plant_model_mismatch(case, tracking_bstdndo)
 @pytest.fixture(scope="module")
 def fast_experiments():
     """Both experiments in the fixed-step mode (cheap), default gains."""
-    return run_paper_experiments(PAPER_RIG, solver="rk4")
+    return run_paper_experiments(PAPER_RIG, solver="rk4", tune_budget=0)
 
 
 def test_comparison_table_is_computed_from_the_runs(fast_experiments):
@@ -122,7 +122,7 @@ def test_comparison_table_is_computed_from_the_runs(fast_experiments):
 
 def test_table_follows_the_plant_not_a_typed_number(fast_experiments):
     softer = run_paper_experiments(PAPER_RIG.replace(bulk_modulus=0.8 * 700e6),
-                                   solver="rk4")
+                                   solver="rk4", tune_budget=0)
     a = {r.metric: r.ours_proposed for r in fast_experiments.rows}
     b = {r.metric: r.ours_proposed for r in softer.rows}
     assert a["max tracking error"] != b["max tracking error"]
