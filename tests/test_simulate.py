@@ -182,3 +182,15 @@ def test_signal_lookup(pi_position_controller):
     assert np.allclose(res.position_error, res.signal("x_L") - res.signal("x_d"))
     with pytest.raises(ValueError, match="unknown signal 'nope'"):
         res.signal("nope")
+
+
+def test_any_function_with_the_step_signature_can_run_the_loop(pi_position_controller):
+    """A compiled controller (casadi.external, as from the C generator) in the loop."""
+    from smehs_sym.simulate import compile_function
+
+    c = pi_position_controller
+    external, _ = compile_function(c.step)
+    sc = _short_step_scenario()
+    a = simulate(c, sc, solver="cvodes")
+    b = simulate(c, sc, solver="cvodes", step=external)
+    assert compare_trajectories(a, b) < 1e-12
