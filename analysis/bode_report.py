@@ -38,9 +38,14 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from smehs_sym import linearize  # noqa: E402
 from smehs_sym.frequency import (  # noqa: E402
+    ControllerLinearisation,
     FrequencyResponse,
     LoopMargins,
+    SampledLoop,
     frequency_response,
+    linearise_controller,
+    loop_margins,
+    sampled_loop,
 )
 from smehs_sym.operating_point import OperatingPoint, solve_operating_point  # noqa: E402
 from smehs_sym.params import RigParameters  # noqa: E402
@@ -239,15 +244,90 @@ def analyse(params: RigParameters, *, fast: bool = False,
                         lightly_damped_pair(full.poles()), loops, unavailable)
 
 
-def controller_loops(op: OperatingPoint, fast: bool) -> list[LoopAnalysis]:
-    """The BSTDNDO loop (with the meter-out pressure regulator) at ``op``.
+#: Sample time of the digital controllers analysed, s (the paper's rig runs at 1 kHz).
+SAMPLE_TIME = 1e-3
+
+
+def loop_frequency_grid(sample_time: float, fast: bool = False) -> np.ndarray:
+    """Angular frequencies of a sampled loop: 0.1 Hz … 0.99 of the Nyquist frequency."""
+    top = 0.99 * math.pi / sample_time
+    return np.logspace(math.log10(2 * math.pi * 0.1), math.log10(top), 150 if fast else 500)
+
+
+def paper_controllers(params: RigParameters) -> list[tuple[str, object]]:
+    """The paper-gain BSTDNDO controllers analysed: without and with ADS.
 
     Raises
     ------
     LookupError
         If the controllers are not available in this checkout.
     """
-    raise LookupError("the BSTDNDO controller (smehs_sym.controllers) is not available yet")
+    try:
+        from smehs_sym.controllers.bstdndo import bstdndo_controller
+    except ImportError as exc:
+        raise LookupError(f"the BSTDNDO controller is not available ({exc})") from None
+    try:
+        from smehs_sym.experiments import DEFAULT_ADS_MASS
+    except ImportError:
+        DEFAULT_ADS_MASS = 100.0  # noqa: N806  (same default as the experiments)
+    ka = linearize.ka_from_added_mass(DEFAULT_ADS_MASS, params)
+    return [
+        ("BSTDNDO + p2 regulator", bstdndo_controller(
+            params, sample_time=SAMPLE_TIME, meter_out="regulate", ads_gain=0.0)),
+        (f"BSTDNDO + p2 regulator + ADS (m_a = {DEFAULT_ADS_MASS:g} kg)", bstdndo_controller(
+            params, sample_time=SAMPLE_TIME, meter_out="regulate", ads_gain=ka)),
+    ]
+
+
+def linearised_loop(op: OperatingPoint, ctrl, initial_state: np.ndarray | None = None
+                    ) -> tuple[ControllerLinearisation, SampledLoop]:
+    """Linearise ``ctrl`` at the closed loop's equilibrium at ``op`` and close the loop.
+
+    Raises
+    ------
+    LookupError
+        With the reason, if the controller has no equilibrium there that the
+        linearisation could be taken at.
+    """
+    plant_ss = linearize.linearize_plant(op).state_space()
+    y = np.array([op.position, op.p1, op.p2])
+    refs = {"x_d": op.position, "p2_set": op.p2}
+    r = np.array([refs[n] for n in ctrl.reference_names])
+    try:
+        lin = linearise_controller(ctrl, y, r, command=op.inputs[:2], plant=plant_ss,
+                                   initial_state=initial_state)
+    except ValueError as exc:
+        raise LookupError(
+            "no closed-loop equilibrium found to linearise at, at the paper's operating "
+            f"point ({exc})"
+        ) from None
+    return lin, sampled_loop(plant_ss, lin)
+
+
+def controller_loops(op: OperatingPoint, fast: bool) -> list[LoopAnalysis]:
+    """The BSTDNDO loops (meter-out pressure regulator, without and with ADS) at ``op``.
+
+    Raises
+    ------
+    LookupError
+        If the controllers are not available, or have no equilibrium at ``op``.
+    """
+    out = []
+    for name, ctrl in paper_controllers(op.params):
+        lin, sl = linearised_loop(op, ctrl)
+        w = loop_frequency_grid(ctrl.sample_time, fast)
+        loop = frequency_response(sl.loop, w, "u1_in", "minus_u1_out",
+                                  name=f"L at u1, {name}")
+        track = frequency_response(sl.closed_loop, w, "x_d", "x_L", input_unit="m",
+                                   output_unit="m", name=f"x_d -> x_L, {name}")
+        x_l, x_d = sl.closed_loop.output_labels.index("x_L"), \
+            sl.closed_loop.input_labels.index("x_d")
+        margins = loop_margins(sl.loop, sl.closed_loop[x_l, x_d], sl.closed_loop)
+        note = (f"Ts = {ctrl.sample_time * 1e3:g} ms, {len(ctrl.state_names)} controller "
+                f"states, equilibrium residuals {lin.fixed_point_residual:.1e} (fixed point)"
+                f" and {lin.command_residual:.1e} (command = plant's steady u).")
+        out.append(LoopAnalysis(name, loop, track, margins, note))
+    return out
 
 
 # --- Tables and figures ----------------------------------------------------------------------

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 import control
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from smehs_sym.controllers.base import DiscreteController
 
@@ -164,7 +164,9 @@ class ControllerLinearisation:
     state, measurement, reference, command : np.ndarray
         The equilibrium (xc*, y*, r*) and the command u* it gives.
     fixed_point_residual : float
-        max |step(xc*)·xc_next − xc*|, scaled by max(1, |xc*|) per entry.
+        max |step(xc*).xc_next − xc*| per entry, scaled by max(1, |xc at init|, |xc*|).
+    command_residual : float
+        max |u(xc*) − u*| when a steady command u* was required (else 0).
     """
 
     system: control.StateSpace
@@ -173,19 +175,57 @@ class ControllerLinearisation:
     reference: np.ndarray
     command: np.ndarray
     fixed_point_residual: float
+    command_residual: float = 0.0
 
 
-def _controller_equilibrium(
-    ctrl: DiscreteController, y: np.ndarray, r: np.ndarray, max_steps: int
-) -> tuple[np.ndarray, float]:
-    """Fixed point of xc -> step(xc, y, r) from init(y, r), by iteration then Newton."""
+def _zoh_plant(plant_ss: control.StateSpace, sample_time: float) -> control.StateSpace:
+    """Channels u1, u2, f_L -> x_L, p1, p2 of a plant linearisation, ZOH-discretised."""
+    for needed in ("u1", "u2", "f_L"):
+        if needed not in plant_ss.input_labels:
+            raise ValueError(f"plant linearisation has no input {needed!r}")
+    for needed in ("x_L", "p1", "p2"):
+        if needed not in plant_ss.output_labels:
+            raise ValueError(f"plant linearisation has no output {needed!r}")
+    ins = [plant_ss.input_labels.index(n) for n in ("u1", "u2", "f_L")]
+    outs = [plant_ss.output_labels.index(n) for n in ("x_L", "p1", "p2")]
+    pc = control.ss(
+        plant_ss.A, plant_ss.B[:, ins], plant_ss.C[outs, :], plant_ss.D[np.ix_(outs, ins)],
+        inputs=["u1_p", "u2", "f_L"], outputs=["x_L", "p1", "p2"], name="plant",
+    )
+    return control.c2d(pc, sample_time, method="zoh", name="plant")
+
+
+def _settle_with_linear_plant(
+    ctrl: DiscreteController, y: np.ndarray, r: np.ndarray, command: np.ndarray,
+    plant_ss: control.StateSpace, xc: np.ndarray, max_steps: int,
+) -> np.ndarray | None:
+    """Run the controller against the ZOH plant linearisation until the loop settles.
+
+    The plant deviation obeys δx⁺ = A_d·δx + B_d·(u − u*), y = y* + C·δx. Returns the
+    settled controller state, or None if the loop does not settle (unstable or slow).
+    """
+    pd = _zoh_plant(plant_ss, ctrl.sample_time)
+    ad, bd, cd = pd.A, pd.B[:, :2], pd.C
     pc = ctrl.parameters
-    xc = np.array(ctrl.init(y, r, pc)).ravel()
+    dx = np.zeros(ad.shape[0])
+    for _ in range(max_steps):
+        u, nxt, _ = ctrl.step(xc, y + cd @ dx, r, pc)
+        u, nxt = np.array(u).ravel(), np.array(nxt).ravel()
+        dx_next = ad @ dx + bd @ (u - command)
+        if not (np.all(np.isfinite(nxt)) and np.all(np.isfinite(dx_next))):
+            return None
+        change = max(np.max(np.abs(nxt - xc) / np.maximum(1.0, np.abs(xc)), initial=0.0),
+                     float(np.max(np.abs(u - command))))
+        xc, dx = nxt, dx_next
+        if change < 1e-12:
+            break
+    return xc
 
-    def residual(v: np.ndarray) -> np.ndarray:
-        nxt = np.array(ctrl.step(v, y, r, pc)[1]).ravel()
-        return (nxt - v) / np.maximum(1.0, np.abs(v))
 
+def _iterate_frozen(ctrl: DiscreteController, y: np.ndarray, r: np.ndarray, xc: np.ndarray,
+                    max_steps: int) -> np.ndarray:
+    """Iterate xc -> step(xc, y, r).xc_next with y, r frozen until it stops changing."""
+    pc = ctrl.parameters
     for _ in range(max_steps):
         nxt = np.array(ctrl.step(xc, y, r, pc)[1]).ravel()
         if not np.all(np.isfinite(nxt)):
@@ -194,23 +234,94 @@ def _controller_equilibrium(
         xc = nxt
         if done:
             break
-    if xc.size:
-        # Newton polish on the fixed-point equation with the exact Jacobian.
-        v = ca.MX.sym("xc", xc.size)
-        fx = ctrl.step(v, ca.DM(y), ca.DM(r), ca.DM(pc))[1] - v
-        jac = ca.Function("fixed_point_jacobian", [v], [fx, ca.jacobian(fx, v)])
-        for _ in range(5):
-            f_val, j_val = (np.array(m) for m in jac(xc))
-            try:
-                dx = np.linalg.solve(j_val, -f_val.ravel())
-            except np.linalg.LinAlgError:
+    return xc
+
+
+def _polish(ctrl: DiscreteController, y: np.ndarray, r: np.ndarray,
+            command: np.ndarray | None, xc: np.ndarray, scale: np.ndarray
+            ) -> tuple[np.ndarray, float, float]:
+    """Levenberg-Marquardt on xc_next(xc) = xc (and u(xc) = u*), variables scaled.
+
+    Small, trusted steps keep the iterate where the (only piecewise smooth) law is well
+    approximated by its exact Jacobian. Returns xc, fixed-point and command residuals.
+    """
+    v = ca.MX.sym("xc", xc.size)
+    u_v, xn_v, _ = ctrl.step(v, ca.DM(y), ca.DM(r), ca.DM(ctrl.parameters))
+    fixed = (xn_v - v) / ca.DM(scale)
+    cmd = (u_v - ca.DM(command)) if command is not None else ca.MX.zeros(0, 1)
+    res = ca.vertcat(fixed, cmd)
+    fun = ca.Function("controller_equilibrium_residual", [v], [res, ca.jacobian(res, v)])
+    nf = xc.size
+
+    def norms(vec: np.ndarray) -> tuple[float, float]:
+        return (float(np.max(np.abs(vec[:nf]), initial=0.0)),
+                float(np.max(np.abs(vec[nf:]), initial=0.0)))
+
+    lam = 1e-6
+    rv, jv = (np.array(m, dtype=float) for m in fun(xc))
+    rv = rv.ravel()
+    for _ in range(200):
+        if max(norms(rv)) < 1e-14:
+            break
+        js = jv * scale
+        h = js.T @ js
+        dz = np.linalg.solve(h + lam * (np.diag(np.diag(h)) + 1e-12 * np.eye(len(h))),
+                             -js.T @ rv)
+        trial = xc + scale * dz
+        rt, jt = (np.array(m, dtype=float) for m in fun(trial))
+        rt = rt.ravel()
+        if np.all(np.isfinite(rt)) and np.linalg.norm(rt) < np.linalg.norm(rv):
+            xc, rv, jv = trial, rt, jt
+            lam = max(lam / 10, 1e-12)
+        else:
+            lam *= 10
+            if lam > 1e12:
                 break
-            trial = xc + dx
-            if np.max(np.abs(residual(trial)), initial=0) <= np.max(np.abs(residual(xc))):
-                xc = trial
-            else:
-                break
-    return xc, float(np.max(np.abs(residual(xc)), initial=0.0))
+    fp, cr = norms(rv)
+    return xc, fp, cr
+
+
+def _controller_equilibrium(
+    ctrl: DiscreteController, y: np.ndarray, r: np.ndarray, command: np.ndarray | None,
+    max_steps: int, plant_ss: control.StateSpace | None = None,
+    initial_state: np.ndarray | None = None, tolerance: float = 1e-9,
+) -> tuple[np.ndarray, float, float]:
+    """Equilibrium xc* of the controller for fixed y, r (and, if given, command u*).
+
+    A controller with integral action (e.g. a disturbance observer) has a family of
+    fixed points for frozen y; the closed loop's equilibrium is the one whose command
+    is the plant's steady command u*. Starting points, tried in turn:
+    ``initial_state`` if given; else (with ``plant_ss`` and u*) the state after running
+    the controller against the ZOH plant linearisation
+    (:func:`_settle_with_linear_plant`), and the fixed point of the frozen-y iteration
+    from init(y, r). From each, Levenberg-Marquardt with the exact Jacobian solves
+    xc_next(xc*) = xc* together with u(xc*) = u* (least squares). Residuals are scaled
+    per entry by the magnitude that entry takes at init (at least 1), i.e. relative to
+    the size of the quantities it carries. Returns xc*, the scaled fixed-point residual
+    and the command residual of the best start.
+    """
+    pc = ctrl.parameters
+    xc0 = np.array(ctrl.init(y, r, pc)).ravel()
+    starts: list[np.ndarray] = []
+    if initial_state is not None:
+        starts.append(np.asarray(initial_state, dtype=float).ravel().copy())
+    else:
+        if plant_ss is not None and command is not None:
+            settled = _settle_with_linear_plant(ctrl, y, r, command, plant_ss, xc0.copy(),
+                                                max_steps)
+            if settled is not None:
+                starts.append(settled)
+        starts.append(_iterate_frozen(ctrl, y, r, xc0.copy(), max_steps))
+    best = None
+    for start in starts:
+        scale = np.maximum(1.0, np.maximum(np.abs(xc0), np.abs(start)))
+        xc, fp, cr = _polish(ctrl, y, r, command, start, scale)
+        if best is None or max(fp, cr) < max(best[1], best[2]):
+            best = (xc, fp, cr)
+        if max(fp, cr) <= tolerance:
+            break
+    assert best is not None
+    return best
 
 
 def linearise_controller(
@@ -218,14 +329,19 @@ def linearise_controller(
     measurement: np.ndarray,
     reference: np.ndarray,
     *,
-    max_steps: int = 20000,
-    tolerance: float = 1e-9,
+    command: np.ndarray | None = None,
+    plant: control.StateSpace | None = None,
+    initial_state: np.ndarray | None = None,
+    max_steps: int = 5000,
+    tolerance: float = 1e-7,
 ) -> ControllerLinearisation:
     """Linearise ``ctrl.step`` at the controller's equilibrium for fixed ``y``, ``r``.
 
-    The equilibrium xc* is the fixed point of ``xc -> step(xc, y, r, pc).xc_next``,
-    found by iterating from ``init(y, r, pc)`` and polishing with Newton. The Jacobians
-    of ``step`` with respect to ``xc``, ``y`` and ``r`` are CasADi's exact ones.
+    The equilibrium xc* is a fixed point of ``xc -> step(xc, y, r, pc).xc_next``,
+    found by iterating from ``init(y, r, pc)`` and polishing with Gauss-Newton; with
+    ``command`` given it is the fixed point whose command equals the plant's steady
+    command u* (see :func:`_controller_equilibrium`). The Jacobians of ``step`` with
+    respect to ``xc``, ``y`` and ``r`` are CasADi's exact ones.
 
     Parameters
     ----------
@@ -235,15 +351,26 @@ def linearise_controller(
         y* = (x_L, p1, p2) of the plant's operating point, (m, Pa, Pa).
     reference : array_like
         r*, entries as ``ctrl.reference_names``.
+    command : array_like, optional
+        The plant's steady valve commands u* = (u1, u2) at the operating point.
+    plant : control.StateSpace, optional
+        Continuous plant linearisation at the operating point (inputs u1, u2, f_L;
+        outputs x_L, p1, p2): with ``command``, the controller first settles against
+        its ZOH discretisation, which picks the closed loop's equilibrium.
+    initial_state : array_like, optional
+        Start of the search (e.g. the equilibrium at neighbouring gains); skips the
+        settling and iteration.
     max_steps : int
         Largest number of fixed-point iterations.
     tolerance : float
-        Largest accepted scaled fixed-point residual.
+        Largest accepted scaled residual (fixed point, and command if given). The
+        default 1e-7 is a relative change per sample far below anything that moves the
+        Jacobian, and above the rounding floor of observers that cancel terms of 1e7.
 
     Raises
     ------
     ValueError
-        If no equilibrium is found (the residual is named).
+        If no equilibrium is found (the residuals are named).
     """
     y = np.asarray(measurement, dtype=float).ravel()
     r = np.asarray(reference, dtype=float).ravel()
@@ -252,11 +379,15 @@ def linearise_controller(
             f"reference has {r.size} entries, controller {ctrl.name!r} expects "
             f"{len(ctrl.reference_names)}: {ctrl.reference_names}"
         )
-    xc, res = _controller_equilibrium(ctrl, y, r, max_steps)
-    if not res <= tolerance:
+    u_star = None if command is None else np.asarray(command, dtype=float).ravel()
+    xc, res, cres = _controller_equilibrium(ctrl, y, r, u_star, max_steps, plant,
+                                            initial_state, tolerance)
+    if not (res <= tolerance and cres <= tolerance):
+        want = "" if u_star is None else f" with command u = {u_star.tolist()}"
         raise ValueError(
-            f"controller {ctrl.name!r} has no equilibrium at y = {y.tolist()} (m, Pa, Pa), "
-            f"r = {r.tolist()}: scaled fixed-point residual {res:.3g} > {tolerance:g}"
+            f"controller {ctrl.name!r} has no equilibrium{want} at y = {y.tolist()} "
+            f"(m, Pa, Pa), r = {r.tolist()}: scaled fixed-point residual {res:.3g}, "
+            f"command residual {cres:.3g} (tolerance {tolerance:g})"
         )
     nx, ny, nr = xc.size, y.size, r.size
     sx, sy, sr = ca.MX.sym("xc", nx), ca.MX.sym("y", ny), ca.MX.sym("r", nr)
@@ -283,7 +414,7 @@ def linearise_controller(
         states=list(ctrl.state_names) if len(ctrl.state_names) == nx else None,
         name=f"{ctrl.name}_lin",
     )
-    return ControllerLinearisation(sys, xc, y, r, u.ravel(), res)
+    return ControllerLinearisation(sys, xc, y, r, u.ravel(), res, cres)
 
 
 @dataclass(frozen=True)
@@ -299,7 +430,8 @@ class SampledLoop:
         references held; ``L = −u1_out/u1_in``, so the closed loop is stable iff
         ``1 + L`` has its zeros inside the unit circle and the margins are the usual ones.
     closed_loop : control.StateSpace
-        All loops closed: inputs the references ``r_*`` and the load force ``f_L``,
+        All loops closed: inputs the references (``x_d``, ``p2_set``, … as named by the
+        controller) and the load force ``f_L``,
         outputs the plant outputs ``x_L``, ``p1``, ``p2`` and the commands ``u1``, ``u2``.
     sample_time : float
         Ts, s.
@@ -327,19 +459,7 @@ def sampled_loop(
         From :func:`linearise_controller`, at the same operating point.
     """
     Ts = float(ctrl_lin.system.dt)
-    for needed in ("u1", "u2", "f_L"):
-        if needed not in plant_ss.input_labels:
-            raise ValueError(f"plant linearisation has no input {needed!r}")
-    for needed in ("x_L", "p1", "p2"):
-        if needed not in plant_ss.output_labels:
-            raise ValueError(f"plant linearisation has no output {needed!r}")
-    ins = [plant_ss.input_labels.index(n) for n in ("u1", "u2", "f_L")]
-    outs = [plant_ss.output_labels.index(n) for n in ("x_L", "p1", "p2")]
-    pc = control.ss(
-        plant_ss.A, plant_ss.B[:, ins], plant_ss.C[outs, :], plant_ss.D[np.ix_(outs, ins)],
-        inputs=["u1_p", "u2", "f_L"], outputs=["x_L", "p1", "p2"], name="plant",
-    )
-    pd = control.c2d(pc, Ts, method="zoh", name="plant")
+    pd = _zoh_plant(plant_ss, Ts)
     k = ctrl_lin.system
     k_in = list(k.input_labels)
     y_in = k_in[:3]
@@ -361,7 +481,8 @@ def sampled_loop(
         [pd, kc], connections=[*conn_common, ["plant.u1_p", "controller.u1_c"]],
         inplist=[f"controller.{n}" for n in r_in] + ["plant.f_L"],
         outlist=["plant.x_L", "plant.p1", "plant.p2", "controller.u1_c", "controller.u2_c"],
-        inputs=list(r_in) + ["f_L"], outputs=["x_L", "p1", "p2", "u1", "u2"],
+        inputs=[n.removeprefix("r_") for n in r_in] + ["f_L"],
+        outputs=["x_L", "p1", "p2", "u1", "u2"],
         name="closed_loop",
     )
     return SampledLoop(loop=opened, closed_loop=closed, sample_time=Ts)
@@ -408,11 +529,6 @@ class LoopMargins:
         return 20 * math.log10(self.gain_margin) if self.gain_margin > 0 else -math.inf
 
 
-def _finite_or(value: float, default: float) -> float:
-    value = float(value)
-    return value if math.isfinite(value) else default
-
-
 def closed_loop_bandwidth(sys: control.LTI, max_omega: float | None = None,
                           drop_db: float = -3.0) -> float:
     """First frequency (rad/s) where |sys| falls ``drop_db`` below its DC gain.
@@ -442,9 +558,28 @@ def closed_loop_bandwidth(sys: control.LTI, max_omega: float | None = None,
     return float(brentq(f, grid[k - 1], grid[k], xtol=1e-10 * grid[k]))
 
 
+def _evaluate(sys: control.LTI, w: np.ndarray) -> np.ndarray:
+    """G(jω) (continuous) or G(e^{jωTs}) (sampled) at the angular frequencies ``w``."""
+    return np.asarray(control.frequency_response(sys, np.atleast_1d(w)).complex).ravel()
+
+
+def _margin_grid(loop: control.LTI) -> np.ndarray:
+    dt = float(loop.dt) if control.isdtime(loop, strict=True) else 0.0
+    top = 0.9999 * math.pi / dt if dt else 1e6
+    return np.logspace(math.log10(top) - 7, math.log10(top), 6000)
+
+
 def loop_margins(loop: control.LTI, closed_channel: control.LTI | None = None,
                  closed_loop: control.LTI | None = None) -> LoopMargins:
     """Margins of the SISO loop transfer ``loop`` (closed loop is 1/(1 + L)).
+
+    The definitions and the choice among several crossings are python-control's
+    (:func:`control.stability_margins`: the gain margin closest to 1 in dB, the phase
+    margin smallest in magnitude, the least distance of the Nyquist curve from −1), but
+    every crossing is located on a dense logarithmic grid (7 decades below the Nyquist
+    frequency of a sampled loop, 6000 points) and refined by root finding on the exact
+    transfer function — python-control's own "frd" method interpolates a coarse grid
+    and misplaces the crossings of high-order sampled loops.
 
     Parameters
     ----------
@@ -458,17 +593,50 @@ def loop_margins(loop: control.LTI, closed_channel: control.LTI | None = None,
     """
     if loop.ninputs != 1 or loop.noutputs != 1:
         raise ValueError(f"loop transfer must be SISO, got {loop.noutputs}x{loop.ninputs}")
-    gm, pm, sm, wpc, wgc, _ = control.stability_margins(loop, method="frd"
-                                                       if control.isdtime(loop, strict=True)
-                                                       else "best")
     dt = float(loop.dt) if control.isdtime(loop, strict=True) else 0.0
+    w = _margin_grid(loop)
+    g = _evaluate(loop, w)
+
+    def one(x: float) -> complex:
+        return complex(_evaluate(loop, np.array([x]))[0])
+
+    # phase crossings: L on the negative real axis
+    arg = np.angle(-g)
+    k180 = np.nonzero(np.diff(np.sign(arg)) != 0)[0]
+    k180 = k180[(g.real[k180] <= 0) & (np.abs(arg[k180] - arg[k180 + 1]) < math.pi)]
+    w180 = np.array([brentq(lambda x: float(np.angle(-one(x))), w[i], w[i + 1])
+                     for i in k180])
+    # gain crossings: |L| = 1
+    kc = np.nonzero(np.diff(np.sign(np.abs(g) - 1.0)) != 0)[0]
+    wc = np.array([brentq(lambda x: abs(one(x)) - 1.0, w[i], w[i + 1]) for i in kc])
+    # least distance from -1
+    dist = np.abs(g + 1.0)
+    j = int(np.argmin(dist))
+    lo, hi = w[max(j - 1, 0)], w[min(j + 1, len(w) - 1)]
+    res = minimize_scalar(lambda x: abs(one(x) + 1.0), bounds=(lo, hi), method="bounded")
+    sm = min(float(res.fun), float(dist[j]))
+
+    with np.errstate(divide="ignore"):
+        gms = 1.0 / np.abs(np.array([one(x) for x in w180])) if w180.size else np.array([])
+    pms = (np.remainder(np.degrees(np.angle(np.array([one(x) for x in wc]))), 360.0) - 180.0
+           if wc.size else np.array([]))
+    if gms.size and not np.all(np.isinf(gms)):
+        with np.errstate(divide="ignore"):
+            kg = int(np.argmin(np.abs(np.log(gms))))
+        gm, wpc = float(gms[kg]), float(w180[kg])
+    else:
+        gm, wpc = math.inf, math.nan
+    if pms.size:
+        kp = int(np.argmin(np.abs(pms)))
+        pm, wgc = float(pms[kp]), float(wc[kp])
+    else:
+        pm, wgc = math.inf, math.nan
+
     cl = closed_loop if closed_loop is not None else control.feedback(loop, 1)
     poles = np.asarray(cl.poles())
     stable = bool(np.all(np.abs(poles) < 1.0)) if dt else bool(np.all(poles.real < 0))
     bw = closed_loop_bandwidth(closed_channel) if closed_channel is not None else math.nan
     return LoopMargins(
-        gain_margin=_finite_or(gm, math.inf), phase_margin_deg=_finite_or(pm, math.inf),
-        stability_margin=float(sm), phase_crossover=_finite_or(wpc, math.nan),
-        gain_crossover=_finite_or(wgc, math.nan), bandwidth=bw, closed_loop_stable=stable,
-        sample_time=dt,
+        gain_margin=gm, phase_margin_deg=pm, stability_margin=sm, phase_crossover=wpc,
+        gain_crossover=wgc, bandwidth=bw, closed_loop_stable=stable, sample_time=dt,
     )

@@ -215,3 +215,35 @@ def test_bandwidth_of_a_first_order_lag_is_its_corner_frequency() -> None:
     sysd = control.c2d(control.tf([a], [1, a]), 1e-4)
     assert closed_loop_bandwidth(sysd) == pytest.approx(w3, rel=1e-3)
     assert math.isnan(closed_loop_bandwidth(control.tf([1, 0], [1, a])))
+
+
+def test_margins_agree_with_python_control_on_a_continuous_loop() -> None:
+    """L = 4/(s(s+1)(s+2)): python-control's polynomial method is exact here."""
+    L = control.ss(control.tf([4.0], [1.0, 3.0, 2.0, 0.0]))
+    gm, pm, sm, wpc, wgc, _ = control.stability_margins(L, method="poly")
+    m = loop_margins(L)
+    assert m.gain_margin == pytest.approx(gm, rel=1e-6)
+    assert m.gain_margin == pytest.approx(1.5, rel=1e-6)  # 1/|L(j sqrt 2)| = 6/4
+    assert m.phase_crossover == pytest.approx(math.sqrt(2.0), rel=1e-6)
+    assert m.phase_margin_deg == pytest.approx(pm, rel=1e-5)
+    assert m.gain_crossover == pytest.approx(wgc, rel=1e-6)
+    assert m.stability_margin == pytest.approx(sm, rel=1e-4)
+    assert m.closed_loop_stable
+
+
+@pytest.mark.parametrize("with_plant", [False, True])
+def test_equilibrium_with_integral_action_is_the_one_giving_the_steady_command(
+    with_plant,
+) -> None:
+    """For frozen y a PI controller has a fixed point for every integrator value; the
+    closed loop's equilibrium is the one whose command is the plant's steady command."""
+    ctrl = _pi_controller(kp=20.0, ki=10.0, kq=1e-8, u0=(0.0, 0.0))
+    y, r = np.zeros(3), np.zeros(2)
+    lin = linearise_controller(ctrl, y, r, command=np.array([0.3, 0.0]),
+                               plant=_toy_plant() if with_plant else None)
+    np.testing.assert_allclose(lin.state, [0.3], rtol=1e-9)
+    np.testing.assert_allclose(lin.command, [0.3, 0.0], atol=1e-12)
+    assert lin.command_residual < 1e-12
+    # a command the controller cannot give at this y (u2 has no integrator) is refused
+    with pytest.raises(ValueError, match="command residual"):
+        linearise_controller(ctrl, y, r, command=np.array([0.3, 0.2]))
