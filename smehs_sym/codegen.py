@@ -1191,22 +1191,27 @@ def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
 
 
 def default_ads_gain(nominal: RigParameters = PAPER_RIG) -> float:
-    """K_a of the shipped controller, Pa·s²/m: added mass m_a = K_a·A2 equal to m.
+    """K_a of the shipped controller, Pa·s²/m: the damping experiment's default.
 
-    The paper gives no value for K_a (§5.3); this choice doubles the effective mass
-    seen by the meter-out pressure loop (eq. 13) and is overridable.
+    The paper gives no value for K_a (§5.3); this is
+    :func:`smehs_sym.experiments.default_ads_gain`, so the exported controller is the
+    one the experiments simulate.
     """
-    return nominal.moving_mass / nominal.annulus_area
+    from smehs_sym.experiments import default_ads_gain as experiments_ads_gain
+
+    return experiments_ads_gain(nominal)
 
 
 def default_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | None = None,
                        sample_time: float = 1e-3) -> DiscreteController:
-    """The paper's damping-experiment controller (§5.3): BSTDNDO, p2 regulated, ADS on."""
-    from smehs_sym.controllers.bstdndo import bstdndo_controller
+    """The paper's damping-experiment controller (§5.3): BSTDNDO, p2 regulated, ADS on.
+
+    Built by :func:`smehs_sym.experiments.build_controllers` (``"damping_with_ads"``).
+    """
+    from smehs_sym.experiments import build_controllers
 
     gain = default_ads_gain(nominal) if ads_gain is None else float(ads_gain)
-    return bstdndo_controller(nominal=nominal, sample_time=sample_time,
-                              meter_out="regulate", ads_gain=gain)
+    return build_controllers(nominal, sample_time, gain)["damping_with_ads"]
 
 
 def size_report(gen: GeneratedCode, build_dir: str | Path,
