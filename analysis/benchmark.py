@@ -395,6 +395,151 @@ def _sim_figures_unavailable(report: Report, reason: str) -> None:
         report.figures.append(not_available(key, title, unit, reason, target))
 
 
+def profile_cvodes_samples(ref, load: np.ndarray, ts: float) -> str:
+    """Where the CVODES mode's time goes: the simulator's own CVODES integrator (the
+    one inside ``plant_step_function``) on every sample of the run, with its statistics."""
+    import casadi as ca
+
+    from smehs_sym import simulate as sim
+
+    outer = sim.plant_step_function("cvodes", ts)
+    integ = next(outer.instruction_MX(k).which_function() for k in
+                 range(outer.n_instructions()) if outer.instruction_id(k) == ca.OP_CALL)
+    pv = PAPER_RIG.to_vector()
+    keys = ("nsteps", "nfevals", "n_call_jacF", "nlinsetups", "netfails", "nncfails")
+    tot = dict.fromkeys(keys, 0.0)
+    first_steps = []
+    n = len(load)
+    t0 = time.perf_counter()
+    for k in range(n):
+        u = np.array([ref.commands[k, 0], ref.commands[k, 1], load[k], 0, 0, 0])
+        integ(x0=ref.states[k] / sim.STATE_SCALE, p=np.concatenate([u, pv]))
+        st = integ.stats()
+        for key in keys:
+            tot[key] += float(st.get(key, 0))
+        first_steps.append(float(st.get("hinused", np.nan)))
+    wall = (time.perf_counter() - t0) / n
+    per = {k: v / n for k, v in tot.items()}
+    return (f"profile of the CVODES mode (the simulator's integrator called on each of "
+            f"the {n} samples): {wall * 1e6:.0f} us per sample; per sample "
+            f"{per['nsteps']:.1f} steps, {per['nfevals']:.1f} RHS, {per['n_call_jacF']:.1f} "
+            f"Jacobian evaluations, {per['nlinsetups']:.1f} linear-solver setups, "
+            f"{per['netfails'] + per['nncfails']:.2f} failed steps; i.e. "
+            f"{wall / max(per['nsteps'], 1e-12) * 1e6:.1f} us per step. Each sample restarts "
+            f"the integrator from order 1 with a first step of median "
+            f"{np.nanmedian(first_steps):.2g} s, so most steps climb back to the sample "
+            "length: the per-sample restart, not the model, bounds the speed-up")
+
+
+RHS_DRIVER = r"""/* analysis/benchmark.py: the generated plant RHS over recorded states. */
+#include <stdio.h>
+#include <stdlib.h>
+#include "plant_rhs.h"
+#include "plant_states.h"
+
+int main(int argc, char** argv) {
+  long n = argc > 1 ? atol(argv[1]) : 1, k;
+  casadi_real xdot[8], sink = 0;
+  const casadi_real* arg[3];
+  casadi_real* res[1];
+  casadi_int iw[64];
+  casadi_real w[1024];
+  for (k = 0; k < n; ++k) {
+    long i = k % N_REC;
+    arg[0] = rec_x[i]; arg[1] = rec_u[i]; arg[2] = rec_p;
+    res[0] = xdot;
+    plant_rhs(arg, res, iw, w, 0);
+    sink += xdot[1];
+  }
+  fprintf(stderr, "sink %g\n", (double)sink);
+  return 0;
+}
+"""
+
+
+def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> float:
+    """Instructions per evaluation of the plant RHS (CasADi C of ``plant().ode``, gcc
+    -O2) over the given states and inputs, by callgrind (runs of n and 2n calls)."""
+    import casadi as ca
+
+    from smehs_sym.model import plant
+
+    if shutil.which("valgrind") is None or shutil.which("gcc") is None:
+        raise NotAvailableError("valgrind or gcc missing")
+    ode = plant().ode
+    if ode.sz_iw() > 64 or ode.sz_w() > 1024:
+        raise NotAvailableError("work arrays of the RHS larger than the driver's")
+    xs, us, ps = (ca.SX.sym(n, ode.size1_in(k)) for k, n in enumerate(("x", "u", "p")))
+    fun = ca.Function("plant_rhs", [xs, us, ps], [ode(xs, us, ps)])
+    work.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator("plant_rhs.c", {"with_header": True})
+    cg.add(fun)
+    cg.generate(str(work) + os.sep)
+
+    def table(name: str, a: np.ndarray) -> str:
+        rows = ",\n".join("{" + ", ".join(float(v).hex() for v in row) + "}" for row in a)
+        return f"static const casadi_real {name}[{a.shape[0]}][{a.shape[1]}] = {{\n{rows}}};\n"
+
+    pv = PAPER_RIG.to_vector()
+    (work / "plant_states.h").write_text(
+        f"#define N_REC {states.shape[0]}\n" + table("rec_x", states) + table("rec_u", inputs)
+        + "static const casadi_real rec_p[" + str(pv.size) + "] = {"
+        + ", ".join(float(v).hex() for v in pv) + "};\n", encoding="utf-8")
+    (work / "rhs_driver.c").write_text(RHS_DRIVER, encoding="utf-8")
+    exe = work / "rhs_driver"
+    subprocess.run(["gcc", "-O2", "-I", str(work), str(work / "rhs_driver.c"),
+                    str(work / "plant_rhs.c"), "-o", str(exe), "-lm"], check=True,
+                   capture_output=True, timeout=120)
+    import re
+
+    totals = []
+    n = min(states.shape[0], 2000)
+    for m in (n, 2 * n):
+        done = subprocess.run(["valgrind", "--tool=callgrind",
+                               f"--callgrind-out-file={work / f'rhs.{m}.out'}", str(exe),
+                               str(m)], capture_output=True, text=True, timeout=600)
+        match = re.search(r"Collected : (\d+)", done.stderr)
+        if done.returncode != 0 or match is None:
+            raise RuntimeError(f"callgrind of the RHS failed: {done.stderr[-500:]}")
+        totals.append(int(match.group(1)))
+    return (totals[1] - totals[0]) / n
+
+
+def profile_compiled_rk4(ref, load: np.ndarray, controller) -> str:
+    """Where the compiled RK4 mode's time goes: compiled plant RHS and compiled controller
+    step, each timed alone over the states of the run."""
+    from smehs_sym import simulate as sim
+    from smehs_sym.model import plant
+
+    n = len(load)
+    pv = PAPER_RIG.to_vector()
+    inputs = np.column_stack([ref.commands, load, np.zeros((n, 3))])
+    rhs, _ = sim.compile_function(plant().ode.map(n, "serial"))
+    y = np.array(plant().measure.map(n)(ref.states[:-1].T))
+    step, _ = sim.compile_function(controller.step.map(n, "serial"))
+    t_rhs = time_repeated(lambda: rhs(ref.states[:-1].T, inputs.T, pv), 5).median / n
+    t_step = time_repeated(lambda: step(ref.controller_states[:-1].T, y,
+                                        ref.references[:-1].T, controller.parameters),
+                           5).median / n
+    evals = 4 * sim.DEFAULT_SUBSTEPS
+    import tempfile
+
+    work = Path(tempfile.mkdtemp(prefix="smehs_bench_rhs_"))
+    try:
+        ipr = f"{rhs_instructions(ref.states[:-1], inputs, work):,.0f} instructions"
+    except (NotAvailableError, RuntimeError, OSError, subprocess.SubprocessError) as exc:
+        ipr = f"instruction count not available ({exc})"
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return (f"profile of the compiled RK4 mode: one compiled plant RHS evaluation ({ipr}, "
+            f"callgrind, over the run's states) costs "
+            f"{t_rhs * 1e9:.0f} ns on the run's states and one compiled controller step "
+            f"{t_step * 1e6:.2f} us; a sample needs {evals} RHS evaluations "
+            f"({sim.DEFAULT_SUBSTEPS} RK4 substeps) + 1 step = "
+            f"{(evals * t_rhs + t_step) * 1e6:.1f} us, i.e. at most "
+            f"{1e-3 / (evals * t_rhs + t_step):.0f}x real time at Ts = 1 ms")
+
+
 def _rms(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(v))))
 
@@ -532,6 +677,12 @@ def case_simulation(settings: Settings, report: Report) -> None:
                                       max(settings.sim_repeats, 5), warmup=0),
     }
     base = time_repeated(baseline, settings.baseline_sim_repeats, warmup=0)
+    for profile in (lambda: profile_cvodes_samples(ref, load, ts),
+                    lambda: profile_compiled_rk4(ref, load, controller)):
+        try:
+            report.notes.append("simulation: " + profile())
+        except Exception as exc:  # noqa: BLE001 - a profile is optional information
+            report.notes.append(f"simulation: profile not available: {exc}")
     bname = ("scipy solve_ivp(BDF) per 1 ms sample on a hand numpy transcription of the "
              "plant with its analytic Jacobian (CVODES gets CasADi's exact Jacobian too), "
              "rtol/atol as CVODES; controller step evaluated through the same CasADi "
