@@ -44,7 +44,6 @@ def damping_bstdndo_ads():
                               ads_gain=default_ads_gain(PAPER_RIG))
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("which", ["tracking", "damping"])
 def test_cvodes_idas_and_fixed_step_agree(which, tracking_bstdndo, damping_bstdndo_ads):
     c, sc = ((tracking_bstdndo, tracking_scenario()) if which == "tracking"
@@ -146,7 +145,6 @@ def test_formats_and_plots(fast_experiments, tmp_path):
         p.name for p in paths)  # no temp files left behind
 
 
-@pytest.mark.slow
 def test_cli_with_tuning_gives_both_controllers_the_same_budget(capsys):
     code = paper_experiments.main(["--solver", "rk4", "--tune-budget", "3",
                                    "--format", "json"])
