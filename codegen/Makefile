@@ -5,7 +5,7 @@
 #   make -C codegen GEN=out/smehs            # host library + replay example
 #   make -C codegen GEN=out/smehs run-arm    # bare-metal replay under qemu-system-arm
 #
-# Targets: lib plant-lib replay bench fuzz replay-target arm-lib arm run-arm clean.
+# Targets: lib plant-lib replay sil bench fuzz replay-target arm-lib arm run-arm clean.
 # GEN is the generated folder (holds codegen.mk); BUILD receives all outputs.
 
 HERE := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
@@ -39,13 +39,14 @@ PLANT_OBJ := $(patsubst $(GEN)/%.c,$(BUILD)/host/%.o,$(PLANT_SRC))
 ARM_OBJ := $(patsubst $(GEN)/%.c,$(BUILD)/arm/%.o,$(CTRL_SRC))
 INC := -I$(GEN) -I$(HERE)/mps2_an386
 
-.PHONY: all lib plant-lib replay bench fuzz replay-target arm-lib arm run-arm clean
+.PHONY: all lib plant-lib replay sil bench fuzz replay-target arm-lib arm run-arm clean
 
 all: lib replay
 
 lib: $(BUILD)/host/lib$(PREFIX).a
 plant-lib: $(BUILD)/host/lib$(PREFIX)_plant.a
 replay: $(BUILD)/host/replay
+sil: $(BUILD)/host/sil
 bench: $(BUILD)/host/bench
 fuzz: $(BUILD)/host/fuzz
 replay-target: $(BUILD)/host/replay_target
@@ -70,6 +71,10 @@ $(BUILD)/arm/lib$(PREFIX).a: $(ARM_OBJ)
 
 $(BUILD)/host/replay: $(HERE)/host/main.c $(BUILD)/host/lib$(PREFIX).a
 	$(CC) $(WARN) $(OPT) $(INC) $< -L$(BUILD)/host -l$(PREFIX) -lm -o $@
+
+$(BUILD)/host/sil: $(HERE)/host/sil.c $(BUILD)/host/lib$(PREFIX).a \
+    $(BUILD)/host/lib$(PREFIX)_plant.a
+	$(CC) $(WARN) $(OPT) $(INC) $< -L$(BUILD)/host -l$(PREFIX) -l$(PREFIX)_plant -lm -o $@
 
 $(BUILD)/host/bench: $(HERE)/host/bench.c $(BUILD)/host/lib$(PREFIX).a
 	$(CC) $(WARN) $(OPT) $(INC) $< -L$(BUILD)/host -l$(PREFIX) -lm -o $@

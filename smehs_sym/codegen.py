@@ -737,7 +737,7 @@ def generate_c(
         "controller_sources": (f"{prefix}.c", f"{prefix}_ctrl.c"),
         "plant_sources": (f"{prefix}_plant.c",),
         "headers": (f"{prefix}.h", f"{prefix}_ctrl.h", f"{prefix}_plant.h", f"{prefix}_real.h",
-                    "ctrl_alias.h"),
+                    "ctrl_alias.h", "plant_alias.h"),
         "work": WorkSizes.of(step).merged(WorkSizes.of(init)),
         "n_parameters": len(controller.parameter_names),
         "n_states": len(controller.state_names),
@@ -763,6 +763,9 @@ def generate_c(
                         parameter_values=[float(v) for v in controller.parameters],
                         plant_parameters=plant_params.to_vector().tolist())
         (staging / "ctrl_alias.h").write_text(_alias_header_text(gen), encoding="utf-8")
+        (staging / "plant_alias.h").write_text(
+            _plant_alias_header_text(prefix, WorkSizes.of(rk4), plant_substeps),
+            encoding="utf-8")
         (staging / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n",
                                                encoding="utf-8")
         (staging / "codegen.mk").write_text(_make_fragment(gen), encoding="utf-8")
@@ -800,6 +803,25 @@ def _alias_header_text(gen: dict) -> str:
               f"#define CTRL_SEQ_LENGTH {U}_SEQ_LENGTH"]
     lines += ["#endif", ""]
     return "\n".join(lines)
+
+
+def _plant_alias_header_text(prefix: str, work: WorkSizes, substeps: int) -> str:
+    """``plant_alias.h``: the plant step for the software-in-the-loop driver."""
+    P = prefix
+    return "\n".join([
+        f"/* plant_alias.h: the {P} plant model for codegen/host/sil.c (not firmware). */",
+        "#ifndef PLANT_ALIAS_H", "#define PLANT_ALIAS_H",
+        f'#include "{P}_real.h"', f'#include "{P}_plant.h"',
+        f"#define plant_step {P}_plant_step /* (x[8], u[6], p[np]) -> x_next[8] */",
+        "#define PLANT_N_X 8", "#define PLANT_N_U 6",
+        f"#define PLANT_N_P {len(RigParameters.field_names())}",
+        f"#define PLANT_SUBSTEPS {substeps} /* RK4 steps per sample */",
+        f"#define PLANT_SZ_ARG {max(1, work.sz_arg)}",
+        f"#define PLANT_SZ_RES {max(1, work.sz_res)}",
+        f"#define PLANT_SZ_IW {max(1, work.sz_iw)}",
+        f"#define PLANT_SZ_W {max(1, work.sz_w)}",
+        "#endif", "",
+    ])
 
 
 def _make_fragment(gen: dict) -> str:

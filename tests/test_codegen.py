@@ -380,6 +380,33 @@ def test_sil_damping_experiment_with_compiled_controller(double_library, shipped
     assert np.max(np.abs(sil.states[:, 0] - damping_run.states[:, 0])) <= 1e-12 * 0.28
 
 
+@needs_gcc
+@pytest.mark.toolchain
+@pytest.mark.parametrize("precision, tolerance", [("double", 1e-12), ("float", 2e-3)])
+def test_c_only_sil_closes_the_loop_like_the_simulator(generated, tmp_path, damping_run,
+                                                       precision, tolerance):
+    """codegen/host/sil.c: generated controller around the generated plant RK4 step."""
+    from smehs_sym.simulate import DEFAULT_SUBSTEPS, STATE_SCALE
+
+    gen = generated[precision]
+    assert gen.plant_substeps == DEFAULT_SUBSTEPS  # the simulator's RK4 in damping_run
+    make(gen, tmp_path / "build", "sil")
+    lines = ["x0; p; then x_d,p2_set,f_L per sample",
+             ",".join(repr(float(v)) for v in damping_run.states[0]),
+             ",".join(repr(float(v)) for v in damping_run.plant_params.to_vector())]
+    lines += [",".join(repr(float(v)) for v in (*r, f))
+              for r, f in zip(damping_run.references[:-1], damping_run.load_force)]
+    (tmp_path / "in.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out = cg.run_tool([str(tmp_path / "build" / "host" / "sil"), str(tmp_path / "in.csv")])
+    rows = np.loadtxt(out.splitlines(), delimiter=",")
+    assert rows.shape == (len(damping_run.time), 12) and np.all(rows[:, 1] == 0)
+    state_error = np.max(np.abs(rows[:, 2:10] - damping_run.states) / STATE_SCALE)
+    command_error = np.max(np.abs(rows[:-1, 10:12] - damping_run.commands))
+    print(f"C-only SIL ({precision}) vs simulator: scaled state error {state_error:.3g}, "
+          f"command error {command_error:.3g}")
+    assert state_error <= tolerance and command_error <= tolerance
+
+
 # --- Safety of the step -----------------------------------------------------------------
 
 BAD_VALUES = {"nan p1": (1, np.nan), "+inf p1": (1, np.inf), "-inf p2": (2, -np.inf),
