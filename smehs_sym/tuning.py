@@ -174,12 +174,13 @@ def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
     known: dict[tuple[float, ...], float] = {}
 
     def evaluate(gains: tuple[float, ...]) -> float:
-        if gains in known:  # a point met again costs no evaluation
-            return known[gains]
+        key = tuple(float(f"{g:.10g}") for g in gains)  # equal up to round-off
+        if key in known:  # a point met again costs no evaluation
+            return known[key]
         trial = with_gains(controller, dict(zip(names, gains)))
         value, why = tracking_objective(trial, scenario, plant_params, substeps, compiled)
         evaluations.append(TuningEvaluation(gains, value, why))
-        known[gains] = value
+        known[key] = value
         return value
 
     best = tuple(start)
