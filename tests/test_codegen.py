@@ -369,15 +369,18 @@ def test_c_api_float_replay_is_within_the_float_tolerance(float_library, generat
 
 @needs_gcc
 @pytest.mark.toolchain
-def test_sil_damping_experiment_with_compiled_controller(double_library, shipped_controller,
-                                                         damping_run):
+def test_sil_damping_experiment_with_compiled_controller(double_library, shipped_controller):
+    """The paper's ADS experiment (§5.3, 2 s, CVODES) with the compiled controller."""
     ext_step = ca.external(f"{PREFIX}_ctrl_step", str(double_library))
-    sil = simulate(shipped_controller, damping_scenario(duration=1.3), solver="rk4",
-                   step=ext_step)
-    assert sil.complete
-    assert compare_trajectories(sil, damping_run) <= 1e-10
-    assert np.max(np.abs(sil.commands - damping_run.commands)) <= 1e-10
-    assert np.max(np.abs(sil.states[:, 0] - damping_run.states[:, 0])) <= 1e-12 * 0.28
+    pure = simulate(shipped_controller, damping_scenario())
+    sil = simulate(shipped_controller, damping_scenario(), step=ext_step)
+    assert sil.complete and pure.complete
+    difference = compare_trajectories(sil, pure)
+    print(f"SIL vs pure CasADi (CVODES, 2 s): scaled state difference {difference:.3g}")
+    assert difference <= 1e-10
+    assert np.max(np.abs(sil.commands - pure.commands)) <= 1e-10
+    assert np.max(np.abs(sil.diagnostics - pure.diagnostics)
+                  / (np.max(np.abs(pure.diagnostics), axis=0) + 1e-300)) <= 1e-10
 
 
 @needs_gcc
