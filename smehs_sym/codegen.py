@@ -688,7 +688,8 @@ def generate_c(
         The controller whose ``step`` and ``init`` Functions are exported unchanged.
     out_dir : str or Path
         Output folder. It must not exist, be empty, or hold an earlier output of this
-        function (``manifest.json``), which is then replaced as a whole.
+        function (``manifest.json``), which is then replaced as a whole. Missing parent
+        folders are created (and removed again if generation fails).
     prefix : str
         C identifier prefix of every exported symbol and file name.
     precision : {"double", "float"}
@@ -749,7 +750,12 @@ def generate_c(
         "state_fields": _c_names(controller.state_names, "state"),
         "plant_substeps": plant_substeps,
     }
-    staging = _staging_folder(out_dir)
+    created = _make_parents(out_dir.parent)
+    try:
+        staging = _staging_folder(out_dir)
+    except CodegenError:
+        _remove_folders(created)
+        raise
     try:
         real_h = f"{prefix}_real.h"
         (staging / real_h).write_text(_real_header_text(prefix, precision), encoding="utf-8")
@@ -773,6 +779,7 @@ def generate_c(
         _move_into_place(staging, out_dir)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
+        _remove_folders(created)
         raise
     data = {k: v for k, v in gen.items()}
     return GeneratedCode(directory=out_dir, **data)
@@ -853,13 +860,40 @@ def _check_output_folder(out_dir: Path) -> None:
                 f"output folder {str(out_dir)!r} is not empty and was not written by "
                 f"the generator (no manifest.json); refusing to replace it"
             )
-    parent = out_dir.parent
-    if not parent.is_dir():
+    existing = out_dir.parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
         raise CodegenError(f"cannot write output folder {str(out_dir)!r}: "
-                           f"parent folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
+                           f"{str(existing)!r} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
         raise CodegenError(f"cannot write output folder {str(out_dir)!r}: "
-                           f"parent folder {str(parent)!r} is not writable")
+                           f"folder {str(existing)!r} is not writable")
+
+
+def _make_parents(folder: Path) -> list[Path]:
+    """Create the missing ancestors of the output folder; return them, outermost first."""
+    missing = []
+    while not folder.exists():
+        missing.append(folder)
+        folder = folder.parent
+    created = []
+    try:
+        for path in reversed(missing):
+            path.mkdir()
+            created.append(path)
+    except OSError as exc:
+        _remove_folders(created)
+        raise CodegenError(f"cannot create folder {str(path)!r}: {exc}") from exc
+    return created
+
+
+def _remove_folders(created: list[Path]) -> None:
+    for path in reversed(created):
+        try:
+            path.rmdir()
+        except OSError:
+            pass
 
 
 def _staging_folder(out_dir: Path) -> Path:

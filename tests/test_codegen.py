@@ -192,8 +192,8 @@ def test_unknown_precision_is_refused(tmp_path, precision, shipped_controller):
 def test_unwritable_or_foreign_output_folder_is_refused(tmp_path, shipped_controller):
     a_file = tmp_path / "file"
     a_file.write_text("x", encoding="utf-8")
-    with pytest.raises(cg.CodegenError, match="does not exist"):
-        cg.generate_c(shipped_controller, a_file / "out")
+    with pytest.raises(cg.CodegenError, match="is not a folder"):
+        cg.generate_c(shipped_controller, a_file / "sub" / "out")
     with pytest.raises(cg.CodegenError, match="cannot write output folder"):
         cg.generate_c(shipped_controller, "/proc/smehs_codegen_out")
     foreign = tmp_path / "foreign"
@@ -214,6 +214,21 @@ def test_inconsistent_controller_is_refused(tmp_path, shipped_controller):
     with pytest.raises(cg.CodegenError, match=f"xc has {n} entries, its names say {n - 1}"):
         cg.generate_c(broken, tmp_path / "out")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_parents_are_created_and_removed_again_on_failure(tmp_path,
+                                                                   shipped_controller,
+                                                                   monkeypatch):
+    gen = cg.generate_c(shipped_controller, tmp_path / "a" / "b" / "out")
+    assert gen.path(f"{PREFIX}.h").is_file()
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(cg, "_header_text", broken)
+    with pytest.raises(OSError, match="disk full"):
+        cg.generate_c(shipped_controller, tmp_path / "c" / "d" / "out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
 
 
 def test_regeneration_replaces_the_folder_as_a_whole(tmp_path, shipped_controller):
