@@ -2,11 +2,16 @@
 
     python codegen/generate.py --out DIR [--precision double|float] [--params FILE.toml]
                                [--prefix NAME] [--ads-gain K_A] [--no-report]
+                               [--no-recording]
 
 Writes DIR (see ``smehs_sym/codegen.py``) atomically: into a temporary sibling first,
-renamed into place only when everything succeeded. Then prints the size report:
-work-array bytes, stack bound, .text/.data/.bss on the host and on the Cortex-M4F
-(float), and whether the controller objects reference malloc/calloc/free/printf.
+renamed into place only when everything succeeded. Unless ``--no-recording``, DIR also
+gets the inputs the controller sees in the damping experiment simulated on the same rig
+(``input_sequence.h``/``.csv``, for ``make -C codegen GEN=DIR run-arm`` and the host
+replay) and the CasADi step's outputs on them (``expected_output.csv``).
+Then prints the size report: work-array bytes, stack bound, .text/.data/.bss on the
+host and on the Cortex-M4F (float), and whether the controller objects reference
+malloc/calloc/free/printf.
 Bad arguments give one clear line on stderr and exit status 2, and nothing is written.
 """
 
@@ -18,10 +23,23 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from smehs_sym import codegen  # noqa: E402
 from smehs_sym.params import RigParameters  # noqa: E402
+
+
+def record_damping_inputs(controller, nominal: RigParameters) -> codegen.InputSequence:
+    """What the controller measures in the damping experiment (1.3 s, load step at 1 s)."""
+    from smehs_sym.model import plant
+    from smehs_sym.scenarios import damping_scenario
+    from smehs_sym.simulate import simulate
+
+    run = simulate(controller, damping_scenario(duration=1.3), nominal, solver="rk4")
+    y = np.array(plant().measure(run.states[:-1].T)).T
+    return codegen.InputSequence(y=y, r=run.references[:-1])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,6 +55,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="ADS gain K_a, Pa*s^2/m (default: added mass = moving mass)")
     parser.add_argument("--no-report", action="store_true",
                         help="skip compiling for the size report")
+    parser.add_argument("--no-recording", action="store_true",
+                        help="do not embed the recorded damping-experiment inputs")
     args = parser.parse_args(argv)
     codegen.validate_prefix(args.prefix)
     codegen.validate_precision(args.precision)
@@ -47,8 +67,10 @@ def main(argv: list[str] | None = None) -> int:
         raise codegen.CodegenError(
             f"--ads-gain = {args.ads_gain!r} Pa*s^2/m must be finite and not negative")
     controller = codegen.default_controller(nominal, args.ads_gain)
+    recording = None if args.no_recording else record_damping_inputs(controller, nominal)
     gen = codegen.generate_c(controller, args.out, prefix=args.prefix,
-                             precision=args.precision, plant_params=nominal)
+                             precision=args.precision, plant_params=nominal,
+                             recording=recording)
     print(f"wrote {', '.join(gen.controller_sources + gen.plant_sources + gen.headers)}")
     if args.no_report:
         return 0
@@ -68,7 +90,7 @@ def run(argv: list[str] | None = None) -> int:
     """:func:`main` with a ValueError/OSError/BuildError as one line and exit status 2."""
     try:
         return main(argv)
-    except (ValueError, OSError, codegen.BuildError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:  # BuildError, SimulationError too
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

@@ -679,6 +679,7 @@ def generate_c(
     precision: str = "double",
     plant_params: RigParameters = PAPER_RIG,
     plant_substeps: int = 8,
+    recording: InputSequence | None = None,
 ) -> GeneratedCode:
     """Write the C sources of ``controller`` (and of the plant) to ``out_dir``.
 
@@ -699,6 +700,10 @@ def generate_c(
         C functions take ``p`` as an argument).
     plant_substeps : int
         RK4 substeps of ``P_plant_step`` per call (one call = one sample Ts).
+    recording : InputSequence, optional
+        Measurements and references to embed as ``input_sequence.h`` (for
+        ``codegen/mps2_an386/replay_target.c``) and ``input_sequence.csv`` (for the
+        host replay), with the CasADi step's own commands as ``expected_output.csv``.
 
     Returns
     -------
@@ -776,6 +781,8 @@ def generate_c(
                                                encoding="utf-8")
         (staging / "codegen.mk").write_text(_make_fragment(gen), encoding="utf-8")
         (staging / "codegen.cmake").write_text(_cmake_fragment(gen), encoding="utf-8")
+        if recording is not None:
+            _write_recording(staging, controller, recording, prefix, precision)
         _move_into_place(staging, out_dir)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
@@ -829,6 +836,27 @@ def _plant_alias_header_text(prefix: str, work: WorkSizes, substeps: int) -> str
         f"#define PLANT_SZ_W {max(1, work.sz_w)}",
         "#endif", "",
     ])
+
+
+def _write_recording(folder: Path, controller: DiscreteController, seq: InputSequence,
+                     prefix: str, precision: str) -> None:
+    """input_sequence.h/.csv and the CasADi step's outputs on them (expected_output.csv)."""
+    if seq.r.shape[1] != len(controller.reference_names):
+        raise CodegenError(f"recording has {seq.r.shape[1]} references, the controller "
+                           f"{len(controller.reference_names)}")
+    (folder / "input_sequence.h").write_text(input_sequence_header(seq, prefix, precision),
+                                             encoding="utf-8")
+    seq.to_csv(folder / "input_sequence.csv", controller.reference_names)
+    pc = controller.parameters
+    xc = np.array(controller.init(seq.y[0], seq.r[0], pc)).ravel()
+    rows = []
+    for y, r in zip(seq.y, seq.r):
+        u, xc_next, diag = controller.step(xc, y, r, pc)
+        xc = np.array(xc_next).ravel()
+        rows.append(np.concatenate([np.array(u).ravel(), np.array(diag).ravel()]))
+    header = ",".join(["u1", "u2", *controller.diagnostic_names])
+    np.savetxt(folder / "expected_output.csv", np.array(rows), delimiter=",",
+               header=header, comments="", fmt="%.17g")
 
 
 def _make_fragment(gen: dict) -> str:

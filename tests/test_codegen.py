@@ -648,3 +648,12 @@ def test_generate_cli_writes_the_folder_and_prints_the_size_report(tmp_path):
         assert re.search(r"cortex-m4f +\(float\): \.text \d+", text)
     assert text.count("(malloc, calloc, free, printf, ...): none") >= 1
     assert os.listdir(tmp_path) == ["out"]
+    # the firmware engineer's check: the host replay of the embedded recording gives
+    # the CasADi step's outputs written next to it
+    make(gen, tmp_path / "build", "replay")
+    out = cg.run_tool([str(tmp_path / "build" / "host" / "replay"),
+                       str(out / "input_sequence.csv")])
+    rows = np.loadtxt(out.splitlines()[1:], delimiter=",")
+    expected = np.loadtxt(gen.path("expected_output.csv"), delimiter=",", skiprows=1)
+    assert gen.path("input_sequence.h").is_file() and len(expected) == 1300
+    assert_close_scaled(rows[:, 2:], expected, DOUBLE_RTOL, "replay vs expected_output.csv")
