@@ -167,20 +167,21 @@ class Settings:
     step_repeats: int
     montecarlo_runs: int
     montecarlo_horizon: float
+    extras: bool                # profiles, float build, second routes, idle reference
 
     @staticmethod
     def full() -> Settings:
         return Settings(quick=False, sim_horizon=3.0, sim_repeats=5, baseline_sim_repeats=3,
                         damping_points=10_000, damping_repeats=5,
                         baseline_damping_points=10_000, step_samples=3000, step_repeats=5,
-                        montecarlo_runs=100, montecarlo_horizon=3.0)
+                        montecarlo_runs=100, montecarlo_horizon=3.0, extras=True)
 
     @staticmethod
     def quick_settings() -> Settings:
         return Settings(quick=True, sim_horizon=0.15, sim_repeats=2, baseline_sim_repeats=1,
                         damping_points=400, damping_repeats=2, baseline_damping_points=400,
-                        step_samples=300, step_repeats=2, montecarlo_runs=4,
-                        montecarlo_horizon=0.15)
+                        step_samples=300, step_repeats=2, montecarlo_runs=3,
+                        montecarlo_horizon=0.15, extras=False)
 
 
 # --- Peak resident memory, each case in a fresh interpreter ------------------------
@@ -360,17 +361,18 @@ RK4_MATCH_RTOL = 1e-3
 
 
 def ads_controller():
-    """The controller of the paper's ADS experiment as ``smehs_sym.experiments`` builds
-    it ("damping_with_ads"): BSTDNDO on valve 1, the meter-out pressure regulator with
-    ADS on valve 2, K_a = ``experiments.default_ads_gain()``, Ts = 1 ms."""
+    """The controller of the paper's ADS experiment exactly as the toolkit builds it:
+    ``experiments.build_controllers(...)["damping_with_ads"]`` (BSTDNDO on valve 1, the
+    meter-out pressure regulator with ADS on valve 2, K_a = ``default_ads_gain()``,
+    Ts = 1 ms) — the same controller ``codegen.default_controller`` exports."""
     try:
-        from smehs_sym.controllers.bstdndo import bstdndo_controller
-        from smehs_sym.experiments import default_ads_gain
+        from smehs_sym.experiments import build_controllers, default_ads_gain
+
+        return build_controllers(PAPER_RIG, 1e-3, default_ads_gain(PAPER_RIG))[
+            "damping_with_ads"]
     except ImportError as exc:
         raise NotAvailableError(
             f"the ADS experiment's controller is not available ({exc})") from None
-    return bstdndo_controller(PAPER_RIG, sample_time=1e-3, meter_out="regulate",
-                              ads_gain=default_ads_gain(PAPER_RIG))
 
 
 def ads_scenario(settings: Settings):
@@ -561,11 +563,6 @@ def case_simulation(settings: Settings, report: Report) -> None:
             + (" (QUICK: shortened run, load step at "
                f"{scenario.load_force.times[1]:g} s)" if settings.quick else ""))
 
-    # A fresh compile cache, so that the compile time is a real one.
-    import tempfile
-    cache = tempfile.mkdtemp(prefix="smehs_bench_cache_")
-    os.environ["SMEHS_SYM_CACHE"] = cache
-
     def run(solver: str, compiled: bool = False):
         return sim.simulate(controller, scenario, PAPER_RIG, solver=solver,
                             compiled=compiled)
@@ -598,7 +595,9 @@ def case_simulation(settings: Settings, report: Report) -> None:
                                     refs_k, load, ts, rtol=sim.DEFAULT_RTOL, atol=atol,
                                     analytic_jacobian=True)
 
+    t0 = time.perf_counter()
     base_run = baseline()
+    base_first = time.perf_counter() - t0  # the checked run is also the first timed one
     ref = first["cvodes"]
     # 1. Same model, same sampling and hold: replay every CVODES sample (x_k, u_k, f_L)
     #    through the baseline's BDF, one sample at a time (no feedback to amplify).
@@ -639,7 +638,10 @@ def case_simulation(settings: Settings, report: Report) -> None:
             f"{SIM_MATCH_RTOL:g} (CVODES vs IDAS: {spread_toolkit:.3g})")
     # Second route: at tight tolerances the two integrations must converge onto each
     # other, which shows that they integrate the same model (short run through the step).
-    short = ads_scenario(Settings.quick_settings())
+    from smehs_sym.scenarios import damping_scenario
+
+    short_horizon = 0.04 if settings.quick else 0.15
+    short = damping_scenario(duration=short_horizon, hold=0.01, step_time=short_horizon / 2)
     _, refs_s, load_s = short.sample(ts, controller.reference_names)
     ic_s = sim.initial_condition(controller, short, PAPER_RIG, refs_s[0], float(load_s[0]))
     tight = sim.simulate(controller, short, PAPER_RIG, solver="cvodes",
@@ -676,9 +678,12 @@ def case_simulation(settings: Settings, report: Report) -> None:
         "rk4_compiled": time_repeated(lambda: run("rk4", compiled=True),
                                       max(settings.sim_repeats, 5), warmup=0),
     }
-    base = time_repeated(baseline, settings.baseline_sim_repeats, warmup=0)
-    for profile in (lambda: profile_cvodes_samples(ref, load, ts),
-                    lambda: profile_compiled_rk4(ref, load, controller)):
+    more = settings.baseline_sim_repeats - 1
+    base = Timing((base_first,) + (time_repeated(baseline, more, warmup=0).samples
+                                   if more > 0 else ()))
+    for profile in ((lambda: profile_cvodes_samples(ref, load, ts),
+                     lambda: profile_compiled_rk4(ref, load, controller))
+                    if settings.extras else ()):
         try:
             report.notes.append("simulation: " + profile())
         except Exception as exc:  # noqa: BLE001 - a profile is optional information
@@ -720,7 +725,6 @@ def case_simulation(settings: Settings, report: Report) -> None:
         key="sim.cvodes.build", title="one-off cost of the CVODES mode: building the "
         f"Functions (first call in all {first_cvodes_wall:.2f} s)", unit="s",
         value=first["cvodes"].timing.build))
-    shutil.rmtree(cache, ignore_errors=True)
 
 
 CASES["simulation"] = case_simulation
@@ -976,6 +980,8 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 key="step.instructions.double", title=titles["step.instructions.double"][0],
                 unit="instructions", value=ipc, target="<= 2000 instructions",
                 met=bool(ipc <= 2000)))
+            if not settings.extras:
+                return
             try:
                 parts = callgrind_breakdown(build, min(n, 1000))
                 total = sum(parts.values())
@@ -1064,11 +1070,12 @@ MEMORY_CASES["montecarlo"] = memory_montecarlo
 
 def case_memory(settings: Settings, report: Report) -> None:
     """Peak RSS of the damping map and of the Monte-Carlo batch, fresh interpreters."""
-    try:
-        idle = measure_peak_rss("idle", settings)["peak_rss_mib"]
-    except (NotAvailableError, RuntimeError) as exc:
-        idle = None
-        report.notes.append(f"memory: reference interpreter failed: {exc}")
+    idle = None
+    if settings.extras:
+        try:
+            idle = measure_peak_rss("idle", settings)["peak_rss_mib"]
+        except (NotAvailableError, RuntimeError) as exc:
+            report.notes.append(f"memory: reference interpreter failed: {exc}")
     cases = (
         ("mem.damping_map", "damping_map",
          f"peak RSS, damping map of {settings.damping_points:,} operating points"),
@@ -1104,11 +1111,25 @@ CASES["memory"] = case_memory
 
 def run_cases(settings: Settings, only: Sequence[str] | None = None) -> Report:
     """Run the cases (all, or those named in ``only``) and collect their figures."""
+    import tempfile
+
     report = Report()
-    for name, case in CASES.items():
-        if only and name not in only:
-            continue
-        case(settings, report)
+    # A fresh compile cache for the whole run (shared with the memory subprocesses), so
+    # that the reported compile time is a real one and nothing stale is reused.
+    cache = tempfile.mkdtemp(prefix="smehs_bench_cache_")
+    previous = os.environ.get("SMEHS_SYM_CACHE")
+    os.environ["SMEHS_SYM_CACHE"] = cache
+    try:
+        for name, case in CASES.items():
+            if only and name not in only:
+                continue
+            case(settings, report)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+        if previous is None:
+            os.environ.pop("SMEHS_SYM_CACHE", None)
+        else:
+            os.environ["SMEHS_SYM_CACHE"] = previous
     return report
 
 

@@ -7,6 +7,9 @@ deterministic instruction count of the generated controller step.
 
 from __future__ import annotations
 
+import json
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -89,3 +92,74 @@ def test_speedup_figure_ratio_and_target():
     assert f.ratio == pytest.approx(60.0) and f.met is True
     f = benchmark.speedup_figure("k", "t", fast, slow, "b", 100.0)
     assert f.met is False
+
+
+EXPECTED_FIGURES = {
+    "sim.cvodes", "sim.idas", "sim.rk4_compiled", "sim.rk4_compiled.realtime",
+    "damping.map", "step.c_vs_python", "step.instructions.double", "mem.damping_map",
+    "mem.montecarlo",
+}
+
+
+@pytest.fixture(scope="module")
+def quick_run() -> dict:
+    """One ``benchmark.py --quick --format json`` run, as ``make bench`` would start it."""
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "analysis" / "benchmark.py"), "--quick", "--format",
+         "json"], capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return json.loads(done.stdout)
+
+
+def test_quick_run_reports_every_figure_with_a_number_or_a_reason(quick_run):
+    figures = {f["key"]: f for f in quick_run["figures"]}
+    assert EXPECTED_FIGURES <= set(figures), EXPECTED_FIGURES - set(figures)
+    for f in figures.values():
+        if f["available"]:
+            assert np.isfinite(f["value"]) and f["value"] > 0, f
+            if f["baseline"] is not None:
+                assert np.isfinite(f["baseline"]) and f["ratio"] == pytest.approx(
+                    f["baseline"] / f["value"])
+            if f["target"]:
+                assert isinstance(f["met"], bool), f
+        else:
+            assert f["note"].startswith("not available: ") and f["met"] is None, f
+    assert quick_run["settings"]["quick"] is True
+    for key in ("cpu", "nproc", "memory_gib", "date_utc"):
+        assert quick_run["machine"][key], key
+
+
+def test_quick_run_measured_the_toolkit_paths(quick_run):
+    # Every toolkit part exists by now; a figure that is not available is a defect.
+    missing = {f["key"]: f["note"] for f in quick_run["figures"] if not f["available"]
+               and f["key"] in EXPECTED_FIGURES}
+    if shutil.which("valgrind") is None:
+        missing.pop("step.instructions.double", None)
+    assert not missing, missing
+
+
+def test_text_format_has_one_row_per_figure(quick_run):
+    figures = [benchmark.Figure(**{k: (tuple(v) if isinstance(v, list) else v)
+                                   for k, v in f.items() if k != "available"})
+               for f in quick_run["figures"]]
+    settings = benchmark.Settings(**quick_run["settings"])
+    text = benchmark.format_text(figures, quick_run["machine"], settings, ["a note"])
+    for f in figures:
+        assert f"\n{f.key} " in text or f"\n{f.key}\n" in text
+    assert "QUICK" in text and "a note" in text
+
+
+# Regression ceiling of the deterministic instruction count (double build, callgrind,
+# host gcc -O2). The issue's target is 2 000; the current controller needs about 20 000
+# (two thirds in libm pow/exp/log1p, see README "Benchmarks"), so the target is reported
+# as missed by the benchmark and this ceiling only guards against further growth.
+INSTRUCTION_CEILING = 30_000
+
+
+@pytest.mark.toolchain
+def test_instructions_per_controller_step_stay_under_the_ceiling(quick_run):
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed (make system-deps installs it)")
+    fig = {f["key"]: f for f in quick_run["figures"]}["step.instructions.double"]
+    assert fig["available"], fig["note"]
+    assert 100 < fig["value"] <= INSTRUCTION_CEILING
