@@ -5,7 +5,8 @@
 #   make -C codegen GEN=out/smehs            # host library + replay example
 #   make -C codegen GEN=out/smehs run-arm    # bare-metal replay under qemu-system-arm
 #
-# Targets: lib plant-lib replay sil bench fuzz replay-target arm-lib arm run-arm clean.
+# Targets: lib plant-lib replay sil bench fuzz fuzz-plain replay-target arm-lib arm run-arm
+# clean. fuzz is sanitized (ASan+UBSan); fuzz-plain is the same driver for valgrind.
 # GEN is the generated folder (holds codegen.mk); BUILD receives all outputs.
 
 HERE := $(abspath $(dir $(lastword $(MAKEFILE_LIST))))
@@ -39,7 +40,7 @@ PLANT_OBJ := $(patsubst $(GEN)/%.c,$(BUILD)/host/%.o,$(PLANT_SRC))
 ARM_OBJ := $(patsubst $(GEN)/%.c,$(BUILD)/arm/%.o,$(CTRL_SRC))
 INC := -I$(GEN) -I$(HERE)/mps2_an386
 
-.PHONY: all lib plant-lib replay sil bench fuzz replay-target arm-lib arm run-arm clean
+.PHONY: all lib plant-lib replay sil bench fuzz fuzz-plain replay-target arm-lib arm run-arm clean
 
 all: lib replay
 
@@ -49,6 +50,7 @@ replay: $(BUILD)/host/replay
 sil: $(BUILD)/host/sil
 bench: $(BUILD)/host/bench
 fuzz: $(BUILD)/host/fuzz
+fuzz-plain: $(BUILD)/host/fuzz_plain
 replay-target: $(BUILD)/host/replay_target
 arm-lib: $(BUILD)/arm/lib$(PREFIX).a
 arm: $(BUILD)/arm/replay_target.elf
@@ -82,6 +84,9 @@ $(BUILD)/host/bench: $(HERE)/host/bench.c $(BUILD)/host/lib$(PREFIX).a
 # Sanitized build: the controller sources are compiled into the driver with the flags.
 $(BUILD)/host/fuzz: $(HERE)/host/fuzz.c $(CTRL_SRC) | $(BUILD)/host
 	$(CC) $(WARN) -O1 $(SANITIZE) $(INC) $(HERE)/host/fuzz.c $(CTRL_SRC) -lm -o $@
+
+$(BUILD)/host/fuzz_plain: $(HERE)/host/fuzz.c $(BUILD)/host/lib$(PREFIX).a
+	$(CC) $(WARN) $(OPT) -g $(INC) $< -L$(BUILD)/host -l$(PREFIX) -lm -o $@
 
 $(BUILD)/host/replay_target: $(HERE)/mps2_an386/replay_target.c \
     $(HERE)/host/semihosting_host.c $(SEQ)/input_sequence.h $(BUILD)/host/lib$(PREFIX).a

@@ -570,13 +570,14 @@ def test_fuzz_a_million_calls_under_asan_and_ubsan(generated, tmp_path, precisio
 @pytest.mark.toolchain
 def test_valgrind_memcheck_is_clean(generated, tmp_path):
     gen = generated["double"]
-    make(gen, tmp_path / "build", "bench", OPT="-O1 -g")
+    make(gen, tmp_path / "build", "fuzz-plain", OPT="-O1")
     done = subprocess.run(["valgrind", "--error-exitcode=3", "--leak-check=full",
-                           "--errors-for-leak-kinds=all", str(tmp_path / "build" / "host" /
-                                                               "bench"), "10000"],
+                           "--errors-for-leak-kinds=all",
+                           str(tmp_path / "build" / "host" / "fuzz_plain"), "10000", "7"],
                           capture_output=True, text=True, timeout=300, check=False)
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 0, done.stdout + done.stderr[-3000:]
     assert "ERROR SUMMARY: 0 errors" in done.stderr
+    assert "calls=10000 " in done.stdout
 
 
 @needs_gcc
