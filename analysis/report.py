@@ -18,6 +18,7 @@ import html
 import importlib
 import importlib.util
 import io
+import math
 import os
 import shutil
 import subprocess
@@ -224,10 +225,174 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
     return blocks
 
 
+def _foreign_table(table, name: str) -> Table:
+    """A table of analysis/damping_table.py as a report table (same cells and units)."""
+    header = tuple(f"{c.header} [{c.unit}]" if c.unit else c.header for c in table.columns)
+    caption = table.title + ("" if not table.notes else " (" + "; ".join(table.notes) + ")")
+    return Table(name, caption, header, tuple(tuple(r) for r in table.rows))
+
+
+def part_damping(settings: ReportSettings, op: OperatingPoint,
+                 progress: Progress) -> list[Block]:
+    """Damping/natural-frequency tables and the generated conclusion (damping_table.py)."""
+    why = _missing("damping_table", ("damping_table", "stroke_table", "bandwidth_table",
+                                     "claims_table"), "analysis/damping_table.py")
+    if why is None:
+        why = _missing("smehs_sym.damping", ("damping_study", "stroke_study",
+                                             "bandwidth_sweep", "conclusions",
+                                             "DEFAULT_ADDED_MASSES",
+                                             "DEFAULT_PRESSURE_BANDWIDTH"),
+                       "smehs_sym/damping.py")
+    if why is not None:
+        return [Unavailable("damping and natural-frequency tables", why)]
+    import damping_table as dt
+
+    from smehs_sym import damping
+    from smehs_sym.linearize import ka_from_added_mass
+
+    params = settings.params
+    ka = [ka_from_added_mass(m, params) for m in damping.DEFAULT_ADDED_MASSES]
+    study = damping.damping_study(ka, op.position, op.load_force, op.velocity, params,
+                                  p2=op.p2, pressure_bandwidth=damping.DEFAULT_PRESSURE_BANDWIDTH)
+    progress("damping: stroke study and p2-loop bandwidth sweep")
+    stroke = damping.stroke_study(None, op.load_force, op.velocity, params, p2=op.p2)
+    bandwidths = [2 * math.pi * f for f in ((10, 50, 1000) if settings.fast
+                                            else (10, 20, 50, 100, 1000))]
+    sweep = damping.bandwidth_sweep(bandwidths, [k for k in ka if k != 0.0][-2:] or ka,
+                                    study.operating_point)
+    sentences = damping.conclusions(study, stroke)
+    return [
+        Text("The hydraulic mode at the paper's operating point by every route: the "
+             "paper's formulas as printed and as read, the sympy closed form, the "
+             "python-control reduced model, the ideal-ADS DAE and the full model with a "
+             "realised p2 loop (smehs_sym.damping, analysis/damping_table.py)."),
+        _foreign_table(dt.damping_table(study), "damping_vs_ka"),
+        _foreign_table(dt.stroke_table(stroke), "damping_vs_stroke"),
+        _foreign_table(dt.bandwidth_table(sweep), "ads_p2_loop_bandwidth"),
+        _foreign_table(dt.claims_table(), "paper_equations_check"),
+        Text("Conclusion (generated from the numbers above):"),
+        *(Text("- " + c) for c in sentences),
+    ]
+
+
+def _time_history_figure(title: str, runs, step_time: float | None) -> Figure:
+    """Position, error, pressures and commands of a pair of runs (from their data)."""
+    fig = Figure(figsize=(8, 9), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    first = runs[0][1]
+    axes[0].plot(first.time, first.signal("x_d") * 1e3, "k--", lw=1, label="x_d")
+    for label, r in runs:
+        t, tk = r.time, r.time[:-1]
+        axes[0].plot(t, r.signal("x_L") * 1e3, label=f"x_L, {label}")
+        axes[1].plot(t, r.position_error * 1e3, label=label)
+        line, = axes[2].plot(t, r.signal("p1") / 1e6, label=f"p1, {label}")
+        axes[2].plot(t, r.signal("p2") / 1e6, "--", color=line.get_color(),
+                     label=f"p2, {label}")
+        line, = axes[3].step(tk, r.signal("u1"), where="post", label=f"u1, {label}")
+        axes[3].step(tk, r.signal("u2"), where="post", ls="--", color=line.get_color(),
+                     label=f"u2, {label}")
+    for ax, lab in zip(axes, ("position [mm]", "x_L - x_d [mm]", "pressure [MPa]",
+                              "valve command [1]")):
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+        if step_time is not None:
+            ax.axvline(step_time, color="0.5", lw=0.8)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_title(title, fontsize=9)
+    return fig
+
+
+def part_experiments(settings: ReportSettings, op: OperatingPoint,
+                     progress: Progress) -> list[Block]:
+    """The paper's two experiments against its numbers (smehs_sym.experiments)."""
+    why = _missing("smehs_sym.experiments", ("run_paper_experiments",),
+                   "smehs_sym/experiments.py")
+    if why is None:
+        why = _missing("paper_experiments", ("COLUMNS",), "analysis/paper_experiments.py")
+    if why is not None:
+        return [Unavailable("paper-experiment comparison", why)]
+    import paper_experiments as pe
+
+    from smehs_sym.experiments import run_paper_experiments
+    from smehs_sym.scenarios import tracking_scenario
+
+    if settings.fast:
+        data = run_paper_experiments(settings.params, solver="rk4", tune_budget=0,
+                                     tracking=tracking_scenario(duration=2.0))
+    else:
+        data = run_paper_experiments(settings.params, solver="cvodes")
+    s = data.settings
+    rows = tuple(tuple(pe._row_values(r)) for r in data.rows)
+    header = tuple(pe.COLUMNS)
+    return [
+        Text(f"Simulated on the model (solver {s.solver}, Ts = {s.sample_time:g} s, "
+             f"K_a = {s.ads_gain:.4g} Pa*s^2/m, i.e. m_a = "
+             f"{s.ads_gain * s.nominal_params.annulus_area:.4g} kg; tuner budget "
+             f"{s.tune_budget} evaluations per controller). {s.tracking_description}. "
+             f"{s.damping_description}. Every 'ours' number is computed; the paper's are "
+             "shown for comparison only."),
+        Table("paper_comparison", "The paper's results and ours", header, rows),
+        *(Text(e) for e in data.explanation),
+        FigureBlock("experiment_tracking", "Section 5.2 tracking experiment: BSTDNDO vs "
+                    "SMC, 50 kN, meter-out valve fully open.", _time_history_figure(
+                        "Tracking, 50 kN, meter-out valve fully open",
+                        (("BSTDNDO", data.tracking_bstdndo), ("SMC", data.tracking_smc)),
+                        None)),
+        FigureBlock("experiment_damping", "Section 5.3 damping experiment: load 50 kN -> 0 "
+                    "at t = 1 s, p2 set to 25 bar, without and with ADS.",
+                    _time_history_figure(
+                        "Damping, 50 kN -> 0 at t = 1 s, p2 set 25 bar",
+                        (("without ADS", data.damping_without_ads),
+                         ("with ADS", data.damping_with_ads)),
+                        data.load_step_with_ads.step_time)),
+    ]
+
+
+def part_codegen(settings: ReportSettings, op: OperatingPoint,
+                 progress: Progress) -> list[Block]:
+    """Generated C code of the damping-experiment controller and its size report."""
+    why = _missing("smehs_sym.codegen", ("default_controller", "generate_c", "size_report",
+                                         "format_size_report"), "smehs_sym/codegen.py")
+    if why is not None:
+        return [Unavailable("code-generation summary", why)]
+    from smehs_sym import codegen
+
+    controller = codegen.default_controller(settings.params)
+    with tempfile.TemporaryDirectory(prefix="smehs_report_codegen_") as tmp:
+        gen = codegen.generate_c(controller, Path(tmp) / "c", plant_params=settings.params)
+        if settings.fast:
+            w = gen.work
+            text = (f"generated {gen.controller_name} controller '{gen.prefix}' "
+                    f"({gen.precision}): {gen.n_parameters} parameters, {gen.n_states} "
+                    f"states, {gen.n_references} references, {gen.n_diagnostics} "
+                    f"diagnostics; work arrays sz_arg {w.sz_arg}, sz_res {w.sz_res}, "
+                    f"sz_iw {w.sz_iw}, sz_w {w.sz_w} = {w.bytes(gen.real_size)} bytes "
+                    "(fast settings: not compiled, no size measurement)")
+        else:
+            progress("code generation: compiling for the size report")
+            float_gen = codegen.generate_c(controller, Path(tmp) / "float",
+                                           precision="float")
+            report = codegen.size_report(gen, Path(tmp) / "build", float_gen)
+            text = codegen.format_size_report(gen, report)
+        text = text.replace(tmp, "<temporary folder>")
+    return [
+        Text("The paper's damping-experiment controller (BSTDNDO, p2 regulated, ADS on), "
+             "exported to C by CasADi's code generator (smehs_sym/codegen.py; "
+             "python codegen/generate.py --out DIR writes the full package)."),
+        Preformatted(text),
+    ]
+
+
 #: The computed parts of the report: (title, anchor, progress label, builder).
 PARTS: tuple[tuple[str, str, str, Callable[..., list[Block]]], ...] = (
+    ("Damping and natural frequency of the hydraulic mode", "damping", "damping tables",
+     part_damping),
     ("Bode diagrams and loop margins", "bode", "Bode diagrams", part_bode),
     ("Root loci", "root-locus", "root loci", part_root_locus),
+    ("The paper's experiments, simulated", "experiments", "paper experiments (slow)",
+     part_experiments),
+    ("Code generation", "codegen", "code generation", part_codegen),
 )
 
 

@@ -29,6 +29,7 @@ matplotlib.use("Agg")
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import bode_report  # noqa: E402
 import control  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import add_params_option, load_params, run_cli  # noqa: E402
@@ -43,7 +44,13 @@ from bode_report import (  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from smehs_sym import linearize  # noqa: E402
-from smehs_sym.locus import PoleLocus, gain_locus, locus_distance, parameter_locus  # noqa: E402
+from smehs_sym.locus import (  # noqa: E402
+    PoleLocus,
+    gain_locus,
+    locus_distance,
+    parameter_locus,
+    track_branches,
+)
 from smehs_sym.operating_point import OperatingPoint, solve_operating_point  # noqa: E402
 from smehs_sym.params import RigParameters  # noqa: E402
 
@@ -53,11 +60,16 @@ MAX_ADDED_MASS_KG = 1000.0
 
 @dataclass(frozen=True)
 class GainSweep:
-    """Closed-loop poles as one controller gain varies (the others fixed)."""
+    """Closed-loop poles as one controller gain varies (the others fixed).
+
+    ``left_out`` are the values at which the loop had no equilibrium (or the gain was
+    refused by the controller's validation), with the reason.
+    """
 
     gain_name: str
     paper_value: float
     locus: PoleLocus
+    left_out: tuple[tuple[float, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -162,15 +174,51 @@ def analyse(params: RigParameters, *, fast: bool = False,
     return LocusAnalysis(op, par, rl, dist, pos, load, sweeps, why)
 
 
+#: Backstepping gains swept, each scaled by 2^(-2 … 2) about the paper's value.
+SWEPT_GAINS: tuple[str, ...] = ("k1", "k2", "k3")
+
+
+def gain_factors(fast: bool = False) -> np.ndarray:
+    """Scale factors of a swept gain: 1/4 … 4, log-spaced, including 1."""
+    return 2.0 ** np.linspace(-2.0, 2.0, 5 if fast else 17)
+
+
 def gain_sweeps(op: OperatingPoint, fast: bool) -> list[GainSweep]:
     """Closed-loop poles of the linearised BSTDNDO loop as k1, k2, k3 vary.
+
+    The loop is the paper-gain BSTDNDO with the meter-out pressure regulator (no ADS)
+    of :func:`bode_report.paper_controllers`, linearised as in the Bode report; each
+    gain is scaled with the others at the paper's values. The equilibrium found at the
+    paper's gains is the starting point at the others.
 
     Raises
     ------
     LookupError
-        If the controller is not available in this checkout.
+        If the controller is not available or has no equilibrium at ``op``.
     """
-    raise LookupError("the BSTDNDO controller (smehs_sym.controllers) is not available yet")
+    name, ctrl = bode_report.paper_controllers(op.params)[0]
+    lin0, _ = bode_report.linearised_loop(op, ctrl)
+    out = []
+    for gain in SWEPT_GAINS:
+        k = ctrl.parameter_names.index(gain)
+        paper = float(ctrl.parameters[k])
+        values, sets, left_out = [], [], []
+        for factor in gain_factors(fast):
+            pc = ctrl.parameters.copy()
+            pc[k] = paper * factor
+            try:
+                _, sl = bode_report.linearised_loop(op, ctrl.with_parameters(pc),
+                                                    initial_state=lin0.state)
+            except (LookupError, ValueError) as exc:
+                left_out.append((paper * factor, str(exc)))
+                continue
+            values.append(paper * factor)
+            sets.append(np.asarray(sl.closed_loop.poles(), dtype=complex))
+        if values:
+            loc = PoleLocus(gain, "1/s", np.array(values), track_branches(sets),
+                            ctrl.sample_time)
+            out.append(GainSweep(gain, paper, loc, tuple(left_out)))
+    return out
 
 
 # --- Tables ---------------------------------------------------------------------------------
@@ -238,17 +286,20 @@ def gains_table(analysis: LocusAnalysis) -> Table | None:
     rows = []
     for sw in analysis.gain_sweeps:
         loc = sw.locus
-        wn, zeta = loc.natural_frequency(), loc.damping_ratio()
         rad = np.abs(loc.poles)
         for k, v in enumerate(loc.values):
-            j = int(np.argmin(np.where(wn[k] > 1e-6, zeta[k], np.inf)))
+            s = _z_to_s(loc.poles[k], loc.sample_time)
+            s = s[np.isfinite(s) & (np.abs(s) > 1e-6)]
+            zeta = -s.real / np.abs(s)
+            j = int(np.argmin(zeta))
             rows.append((sw.gain_name, v, v / sw.paper_value, float(rad[k].max()),
-                         wn[k, j] / (2 * math.pi), zeta[k, j]))
+                         abs(s[j]) / (2 * math.pi), float(zeta[j])))
     return Table(
         "locus_gains",
         "Linearised sampled closed loop (BSTDNDO + p2 regulator) as each backstepping "
         "gain varies, the others at the paper's values: largest pole radius |z| (stable "
-        "below 1) and the least damped mode (s = ln z / Ts)",
+        "below 1) and the least damped mode (s = ln z / Ts; poles at z = 0, the "
+        "controller's one-sample delays, left out)",
         ("gain", "value [1/s]", "value / paper [1]", "max |z| [1]",
          "least damped f_n [Hz]", "least damped zeta [1]"),
         tuple(rows),
@@ -265,6 +316,15 @@ def tables(analysis: LocusAnalysis) -> list[Table]:
 
 
 # --- Figures -----------------------------------------------------------------------------------
+
+
+def _z_to_s(z: np.ndarray, sample_time: float) -> np.ndarray:
+    """s = ln(z)/Ts; poles at z = 0 (pure delays of the controller) map to nan."""
+    z = np.asarray(z, dtype=complex)
+    out = np.full(z.shape, np.nan, dtype=complex)
+    nz = np.abs(z) > 1e-12
+    out[nz] = np.log(z[nz]) / sample_time
+    return out
 
 
 def _s_plane_axes(fig: Figure, title: str):
@@ -352,30 +412,39 @@ def figure_plant_locus(locus: PoleLocus, mark_value: float, scale: float, unit_l
 
 
 def figure_gains(analysis: LocusAnalysis) -> Figure | None:
-    """Closed-loop poles (s = ln z/Ts) as k1, k2, k3 vary; paper gains marked."""
+    """Closed-loop poles (s = ln z/Ts) as k1, k2, k3 vary; paper gains marked.
+
+    Top row: every pole; bottom row: the slow and lightly damped region near the
+    imaginary axis, where stability is decided.
+    """
     if not analysis.gain_sweeps:
         return None
     n = len(analysis.gain_sweeps)
-    fig = Figure(figsize=(4.2 * n, 4.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, n))
-    for ax, sw in zip(axes, analysis.gain_sweeps):
+    fig = Figure(figsize=(4.4 * n, 8.4), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(2, n)).reshape(2, n)
+    for col, sw in enumerate(analysis.gain_sweeps):
         loc = sw.locus
-        s = np.log(loc.poles) / loc.sample_time
+        s = _z_to_s(loc.poles, loc.sample_time)
         ratio = np.repeat((loc.values / sw.paper_value)[:, None], s.shape[1], axis=1)
-        sc = ax.scatter(s.real.ravel(), s.imag.ravel(), c=np.log2(ratio).ravel(), s=8,
-                        cmap="coolwarm")
         k = int(np.argmin(np.abs(loc.values - sw.paper_value)))
-        ax.plot(s[k].real, s[k].imag, "k*", ms=10, mfc="none",
-                label=f"paper {sw.gain_name} = {sw.paper_value:g}")
-        ax.set_xlabel("Re s [1/s]")
-        ax.set_ylabel("Im s [rad/s]")
-        ax.grid(True, alpha=0.3)
-        ax.axvline(0.0, color="0.5", lw=0.8)
-        ax.set_xlim(-1500, 100)
-        ax.set_ylim(-50, 1600)
-        ax.set_title(f"varying {sw.gain_name}", fontsize=9)
-        ax.legend(fontsize=7)
-        fig.colorbar(sc, ax=ax, label=f"log2({sw.gain_name} / paper value)")
+        for row, (xlim, ylim, sub) in enumerate((
+                ((-1600.0, 100.0), (-20.0, 1700.0), "all poles"),
+                ((-60.0, 20.0), (-5.0, 80.0), "slow poles near the imaginary axis"))):
+            ax = axes[row, col]
+            sc = ax.scatter(s.real.ravel(), s.imag.ravel(), c=np.log2(ratio).ravel(), s=12,
+                            cmap="coolwarm", vmin=-2, vmax=2)
+            ax.plot(s[k].real, s[k].imag, "k+", ms=9, mew=1.2,
+                    label=f"paper {sw.gain_name} = {sw.paper_value:g} 1/s")
+            ax.set_xlabel("Re s [1/s]")
+            ax.set_ylabel("Im s [rad/s]")
+            ax.grid(True, alpha=0.3)
+            ax.axvline(0.0, color="0.3", lw=0.8)
+            ax.set_xlim(*xlim)
+            ax.set_ylim(*ylim)
+            ax.set_title(f"varying {sw.gain_name}: {sub}", fontsize=9)
+            ax.legend(fontsize=7, loc="upper left")
+        fig.colorbar(sc, ax=axes[:, col], label=f"log2({sw.gain_name} / paper value)",
+                     shrink=0.6)
     return fig
 
 

@@ -222,6 +222,32 @@ def _settle_with_linear_plant(
     return xc
 
 
+_JACOBIAN_CACHE: dict[int, tuple[ca.Function, ca.Function]] = {}
+
+
+def _step_jacobians(step: ca.Function) -> ca.Function:
+    """``(xc, y, r, pc) -> (∂xc⁺/∂xc, ∂xc⁺/∂(y, r), ∂u/∂xc, ∂u/∂(y, r), u, xc⁺)``.
+
+    Exact CasADi Jacobians of a controller's ``step``; built once per step Function
+    (the gains are an input, so every gain value shares it).
+    """
+    hit = _JACOBIAN_CACHE.get(id(step))
+    if hit is not None and hit[0] is step:
+        return hit[1]
+    nx, ny, nr, npc = (step.numel_in(k) for k in range(4))
+    sx, sy, sr, sp = (ca.MX.sym(n, m) for n, m in
+                      (("xc", nx), ("y", ny), ("r", nr), ("pc", npc)))
+    u, xn, _ = step(sx, sy, sr, sp)
+    w = ca.vertcat(sy, sr)
+    fun = ca.Function(
+        "controller_step_jacobians", [sx, sy, sr, sp],
+        [ca.jacobian(xn, sx), ca.jacobian(xn, w), ca.jacobian(u, sx), ca.jacobian(u, w),
+         u, xn],
+    )
+    _JACOBIAN_CACHE[id(step)] = (step, fun)
+    return fun
+
+
 def _iterate_frozen(ctrl: DiscreteController, y: np.ndarray, r: np.ndarray, xc: np.ndarray,
                     max_steps: int) -> np.ndarray:
     """Iterate xc -> step(xc, y, r).xc_next with y, r frozen until it stops changing."""
@@ -245,12 +271,18 @@ def _polish(ctrl: DiscreteController, y: np.ndarray, r: np.ndarray,
     Small, trusted steps keep the iterate where the (only piecewise smooth) law is well
     approximated by its exact Jacobian. Returns xc, fixed-point and command residuals.
     """
-    v = ca.MX.sym("xc", xc.size)
-    u_v, xn_v, _ = ctrl.step(v, ca.DM(y), ca.DM(r), ca.DM(ctrl.parameters))
-    fixed = (xn_v - v) / ca.DM(scale)
-    cmd = (u_v - ca.DM(command)) if command is not None else ca.MX.zeros(0, 1)
-    res = ca.vertcat(fixed, cmd)
-    fun = ca.Function("controller_equilibrium_residual", [v], [res, ca.jacobian(res, v)])
+    jac = _step_jacobians(ctrl.step)
+    pc = ctrl.parameters
+    with_cmd = command is not None
+
+    def fun(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        a, _, c, _, u, xn = (np.array(m, dtype=float) for m in jac(v, y, r, pc))
+        rv = np.concatenate([(xn.ravel() - v) / scale,
+                             (u.ravel() - command) if with_cmd else np.zeros(0)])
+        jf = (a - np.eye(v.size)) / scale[:, None]
+        jv = np.vstack([jf, c]) if with_cmd else jf
+        return rv, jv
+
     nf = xc.size
 
     def norms(vec: np.ndarray) -> tuple[float, float]:
@@ -258,19 +290,20 @@ def _polish(ctrl: DiscreteController, y: np.ndarray, r: np.ndarray,
                 float(np.max(np.abs(vec[nf:]), initial=0.0)))
 
     lam = 1e-6
-    rv, jv = (np.array(m, dtype=float) for m in fun(xc))
-    rv = rv.ravel()
+    rv, jv = fun(xc)
+    stalled = 0
     for _ in range(200):
-        if max(norms(rv)) < 1e-14:
+        if max(norms(rv)) < 1e-14 or stalled >= 3:
             break
         js = jv * scale
         h = js.T @ js
         dz = np.linalg.solve(h + lam * (np.diag(np.diag(h)) + 1e-12 * np.eye(len(h))),
                              -js.T @ rv)
         trial = xc + scale * dz
-        rt, jt = (np.array(m, dtype=float) for m in fun(trial))
-        rt = rt.ravel()
+        rt, jt = fun(trial)
         if np.all(np.isfinite(rt)) and np.linalg.norm(rt) < np.linalg.norm(rv):
+            # count steps that gain less than 1 % (the rounding floor is reached)
+            stalled = stalled + 1 if np.linalg.norm(rt) > 0.99 * np.linalg.norm(rv) else 0
             xc, rv, jv = trial, rt, jt
             lam = max(lam / 10, 1e-12)
         else:
@@ -390,15 +423,8 @@ def linearise_controller(
             f"command residual {cres:.3g} (tolerance {tolerance:g})"
         )
     nx, ny, nr = xc.size, y.size, r.size
-    sx, sy, sr = ca.MX.sym("xc", nx), ca.MX.sym("y", ny), ca.MX.sym("r", nr)
-    u_sym, xn_sym, _ = ctrl.step(sx, sy, sr, ca.DM(ctrl.parameters))
-    w = ca.vertcat(sy, sr)
-    jac = ca.Function(
-        "controller_jacobians", [sx, sy, sr],
-        [ca.jacobian(xn_sym, sx), ca.jacobian(xn_sym, w), ca.jacobian(u_sym, sx),
-         ca.jacobian(u_sym, w), u_sym],
-    )
-    A, B, C, D, u = (np.array(m, dtype=float) for m in jac(xc, y, r))
+    A, B, C, D, u, _ = (np.array(m, dtype=float) for m in
+                        _step_jacobians(ctrl.step)(xc, y, r, ctrl.parameters))
     for name, m in (("A", A), ("B", B), ("C", C), ("D", D)):
         if not np.all(np.isfinite(m)):
             raise ValueError(

@@ -20,13 +20,18 @@ from _common import run_cli  # noqa: E402
 
 EXPECTED_SECTIONS = (
     "Model, parameters and operating point",
+    "Damping and natural frequency of the hydraulic mode",
     "Bode diagrams and loop margins",
     "Root loci",
+    "The paper's experiments, simulated",
+    "Code generation",
 )
-EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "locus_ka",
-                    "locus_position", "locus_load")
-EXPECTED_TABLES = ("parameters", "operating_point", "compliance_resonance", "locus_ka",
-                   "locus_position", "locus_load")
+EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "bode_loop", "locus_ka",
+                    "locus_position", "locus_load", "locus_gains", "experiment_tracking",
+                    "experiment_damping")
+EXPECTED_TABLES = ("parameters", "operating_point", "damping_vs_ka", "damping_vs_stroke",
+                   "compliance_resonance", "margins", "locus_ka", "locus_position",
+                   "locus_load", "locus_gains", "paper_comparison")
 
 
 def _png_size(data: bytes) -> tuple[int, int]:
