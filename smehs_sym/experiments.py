@@ -48,6 +48,9 @@ BSTDNDO_FREE_GAINS: tuple[str, ...] = ("k4", "k5")
 """BSTDNDO gains the paper does not give (§5.2 gives k1–k3, r, α, η): the ones tuned."""
 SMC_FREE_GAINS: tuple[str, ...] = ("smc_lambda", "smc_switching_gain", "smc_boundary_layer")
 """All gains of the SMC law (the paper tuned its SMC by trying many sets): the ones tuned."""
+UNSTABLE_TRACKING_ERROR_MM = 10.0
+"""A tracking error beyond this (4x the paper's 2.35 mm) is reported as a loop that does
+not hold the reference, mm."""
 DEFAULT_TUNE_BUDGET = 16
 """Tuner evaluations per controller by default (about 0.1–0.3 s each in compiled RK4), so
 the default comparison gives SMC and BSTDNDO the same tuning effort."""
@@ -277,6 +280,22 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
             f"paper {r.paper_proposed:g} vs {r.paper_baseline:g} {r.unit} "
             f"({r.paper_change_percent:+.1f} %): {verdict}."
         )
+    by_metric = {r.metric: r for r in rows}
+    track = by_metric["max tracking error"]
+    for label, value in ((track.proposed_label, track.ours_proposed),
+                         (track.baseline_label, track.ours_baseline)):
+        if value > UNSTABLE_TRACKING_ERROR_MM:
+            out.append(
+                f"{label} strays {value:.3g} mm from the reference (more than "
+                f"{UNSTABLE_TRACKING_ERROR_MM:g} mm): its loop does not hold the reference "
+                "at these gains, so this row compares against a failing loop, not a "
+                "well-tuned one as in the paper.")
+    duration = by_metric["oscillation duration"]
+    if duration.note.startswith("not settled"):
+        out.append(
+            "The damping runs do not settle within the run (the error is still outside "
+            "the band at the end, a sustained oscillation after the step), so the "
+            "durations are lower bounds and the effect of ADS on them cannot be judged.")
     out.append(
         "Why the numbers may differ: the paper does not give its reference signals "
         f"(ours: {settings.tracking_description}; {settings.damping_description}), nor "

@@ -170,3 +170,25 @@ def test_cli_bad_input_is_one_clear_line(capsys):
 def test_default_ads_gain_is_an_added_mass_equal_to_the_moving_mass():
     assert default_ads_gain(PAPER_RIG) * PAPER_RIG.annulus_area == pytest.approx(100.0)
     assert math.isclose(default_ads_gain(PAPER_RIG), 4.764e4, rel_tol=1e-3)
+
+
+def test_explanation_is_generated_from_the_numbers(fast_experiments):
+    from smehs_sym.experiments import comparison_rows, explain
+    from smehs_sym.metrics import LoadStepMetrics, TrackingMetrics
+
+    def tm(e):
+        return TrackingMetrics(e, 1.0, e / 2, 0.0, 4.0)
+
+    def ls(d, o, settled=True):
+        return LoadStepMetrics(1.0, o, 1.05, d, settled, 1e-3, 0.2)
+
+    good = comparison_rows(tm(2.0e-3), tm(4.0e-3), ls(0.1, 12e-3), ls(0.2, 14e-3))
+    text = explain(good, fast_experiments.settings, ())
+    assert "ours 2 vs 4 mm (BSTDNDO vs SMC, -50.0 %)" in text[0]
+    assert "roughly in size" in text[0] and "roughly in size" in text[1]
+    assert not any("strays" in s or "do not settle" in s for s in text)
+    bad = comparison_rows(tm(2.0e-3), tm(40e-3), ls(1.0, 12e-3, False), ls(1.0, 11e-3))
+    text = explain(bad, fast_experiments.settings, ())
+    assert "larger change" in text[0] and "disagrees with the paper in direction" in text[2]
+    assert any(s.startswith("SMC strays 40 mm") for s in text)
+    assert any("do not settle" in s for s in text)
