@@ -370,9 +370,6 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
     build = _time.perf_counter() - t0
     compile_s = 0.0
     if compiled:
-        if solver != "rk4":
-            raise ValueError(f"compiled = True is only available for solver 'rk4', "
-                             f"not {solver!r}")
         horizon, compile_s = compile_function(horizon)
     _HORIZON_CACHE[key] = (step, sample, horizon)
     while len(_HORIZON_CACHE) > _HORIZON_CACHE_SIZE:
@@ -530,6 +527,12 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     scenario.validate(plant_params, ts, controller.reference_names)
     step = controller.step if step is None else step
     _check_step_signature(step)
+    if compiled and solver != "rk4":
+        raise ValueError(f"compiled = True is only available for solver 'rk4', not {solver!r}")
+    if compiled and step.class_name() not in ("SXFunction", "MXFunction"):
+        raise ValueError(
+            f"compiled = True needs a symbolic step Function to generate C from; "
+            f"{step.name()!r} is a {step.class_name()} (run it with compiled = False)")
     time, refs_k, load = scenario.sample(ts, controller.reference_names)
     refs_all = np.vstack([refs_k, np.column_stack(
         [scenario.references[n].evaluate(time[-1:]) for n in controller.reference_names]

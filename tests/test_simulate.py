@@ -194,3 +194,5 @@ def test_any_function_with_the_step_signature_can_run_the_loop(pi_position_contr
     a = simulate(c, sc, solver="cvodes")
     b = simulate(c, sc, solver="cvodes", step=external)
     assert compare_trajectories(a, b) < 1e-12
+    with pytest.raises(ValueError, match="needs a symbolic step Function"):
+        simulate(c, sc, solver="rk4", step=external, compiled=True)
