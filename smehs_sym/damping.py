@@ -317,12 +317,11 @@ def _mapped_jacobian(route: str, n: int) -> ca.Function:
         p = ca.MX.sym("p", len(RigParameters.field_names()))
         a = f(x_op, u_op, ka, p)[0]
         g = ca.Function("ideal_a", [x_op, u_op, ka, bw, p], [a])
-    elif route == "pressure_loop":
-        full = linearize.pressure_loop_jacobian_function()
-        g = ca.Function("pl_a", full.mx_in(), [full(*full.mx_in())[0]])
     else:
-        full = linearize.full_ads_jacobian_function()
-        g = ca.Function("full_a", full.mx_in(), [full(*full.mx_in())[0]])
+        full = (linearize.pressure_loop_jacobian_function() if route == "pressure_loop"
+                else linearize.full_ads_jacobian_function())
+        ins = full.mx_in()
+        g = ca.Function(f"{route}_a", ins, [full(*ins)[0]])
     return g.map(n, "thread", 2)
 
 

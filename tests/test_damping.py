@@ -1,0 +1,189 @@
+"""Tests of smehs_sym.damping: damp vs eig, hydraulic mode, closed form, sweeps, study."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from smehs_sym import damping as dm
+from smehs_sym import linearize as lin
+from smehs_sym.operating_point import OperatingPointError, solve_operating_point
+from smehs_sym.params import PAPER_RIG
+
+
+@pytest.fixture(scope="module")
+def study():
+    return dm.damping_study()
+
+
+@settings(max_examples=20, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(
+    beta=st.floats(5e8, 1.6e9), v01=st.floats(5e-5, 5e-4), mass=st.floats(20.0, 2000.0),
+    b=st.floats(0.0, 8000.0), diameter=st.floats(0.04, 0.1), rod_ratio=st.floats(0.3, 0.8),
+    kc0=st.floats(0.0, 1e-11), leak=st.floats(0.0, 2e-13), flow=st.floats(2e-4, 2e-3),
+    position_frac=st.floats(0.05, 0.95), p1_frac=st.floats(0.2, 0.85),
+    velocity=st.one_of(st.just(0.0), st.floats(1e-3, 0.05)), added_mass_ratio=st.floats(-0.8, 5.0),
+)
+def test_reduced_linearisation_equals_sympy_closed_form(
+        beta, v01, mass, b, diameter, rod_ratio, kc0, leak, flow, position_frac, p1_frac,
+        velocity, added_mass_ratio):
+    params = PAPER_RIG.replace(
+        bulk_modulus=beta, dead_volume_cap=v01, moving_mass=mass, viscous_friction=b,
+        piston_diameter=diameter, rod_diameter=rod_ratio * diameter,
+        valve_null_pressure_coefficient=kc0, cross_port_leakage=leak,
+        meter_in_rated_flow=flow, meter_out_rated_flow=0.6 * flow)
+    p2 = 2.5e6
+    load = p1_frac * params.supply_pressure * params.piston_area - p2 * params.annulus_area
+    position = position_frac * params.stroke
+    op = solve_operating_point(position, velocity * flow / 1e-3, load, p2, params)
+    ka = added_mass_ratio * mass / params.annulus_area
+    mode = dm.analyse(lin.ideal_ads_model(op, ka)).hydraulic
+    w, z, s = dm.closed_form_mode(op, ka)
+    assert mode.natural_frequency == pytest.approx(w, rel=1e-9)
+    assert mode.damping_ratio == pytest.approx(z, rel=1e-9)
+    assert mode.decay_rate == pytest.approx(s, rel=1e-9)
+
+
+@pytest.mark.parametrize("which", ["op_point_50kN", "op_point_extending"])
+def test_damp_agrees_with_numpy_eigenvalues_of_the_casadi_jacobian(which, request):
+    op = request.getfixturevalue(which)
+    model = lin.linearize_plant(op)
+    an = dm.analyse(model)
+    a = np.array(lin.plant_jacobian_function()(op.state, op.inputs,
+                                               op.params.to_vector())[0])
+    eig = np.linalg.eigvals(a)
+    scale = np.max(np.abs(eig))
+    for p in an.poles:
+        assert np.min(np.abs(eig - p)) <= 1e-12 * scale
+    for p, wn, z in zip(an.poles, an.natural_frequencies, an.damping_ratios):
+        assert wn == pytest.approx(abs(p), rel=1e-12, abs=1e-12 * scale)
+        if abs(p) > 1e-9 * scale:
+            assert z == pytest.approx(-p.real / abs(p), rel=1e-12)
+
+
+def test_hydraulic_mode_is_not_a_valve_mode(op_point_50kN):
+    """Full plant, valve 2 fixed: the hydraulic pair is the two-chamber oscillation."""
+    full = dm.analyse(lin.linearize_plant(op_point_50kN)).hydraulic
+    two = dm.analyse(lin.two_chamber_model(op_point_50kN)).hydraulic
+    assert full.natural_frequency == pytest.approx(two.natural_frequency, rel=1e-9)
+    assert full.oscillatory
+    wv1 = op_point_50kN.params.meter_in_valve_natural_frequency
+    assert abs(full.natural_frequency - wv1) > 0.1 * wv1
+
+
+def test_overdamped_mode_is_reported_as_a_real_pair():
+    # A quadratic factor (s + 1)(s + 9) and an integrator: ω = 3, ζ = 5/3.
+    a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, -9.0, -10.0]])
+    modes = dm.hydraulic_modes(a, ("x_L", "v_L", "p1"))
+    assert not modes.oscillatory[0]
+    assert modes.omega[0] == pytest.approx(3.0)
+    assert modes.zeta[0] == pytest.approx(5 / 3)
+    assert modes.decay_rate[0] == pytest.approx(5.0)
+
+
+def test_damping_map_equals_per_point_analysis():
+    ka = [0.0, 3e4, 1.2e5]
+    pos, loads, vel = [0.05, 0.2], [10e3, 45e3], [0.0, 0.04]
+    for route, bw in (("ideal", None), ("pressure_loop", 700.0), ("full", 300.0)):
+        mp = dm.damping_map(ka, pos, loads, vel, route=route, pressure_bandwidth=bw)
+        assert mp.omega.shape == (3, 2, 2, 2)
+        assert np.all(np.isfinite(mp.omega)) and np.all(np.isfinite(mp.zeta))
+        for i, k in enumerate(ka):
+            for j, x in enumerate(pos):
+                for f_i, f in enumerate(loads):
+                    for v_i, v in enumerate(vel):
+                        op = solve_operating_point(x, v, f, 2.5e6)
+                        if route == "ideal":
+                            model = lin.ideal_ads_model(op, k)
+                        elif route == "pressure_loop":
+                            model = lin.pressure_loop_model(op, k, bw)
+                        else:
+                            model = lin.full_ads_model(op, k, bw)
+                        h = dm.analyse(model).hydraulic
+                        assert mp.omega[i, j, f_i, v_i] == pytest.approx(
+                            h.natural_frequency, rel=1e-9)
+                        assert mp.zeta[i, j, f_i, v_i] == pytest.approx(
+                            h.damping_ratio, rel=1e-9)
+
+
+def test_damping_map_bad_input():
+    with pytest.raises(ValueError, match="effective mass"):
+        dm.damping_map([-1e6], [0.1], [1e4], [0.0])
+    with pytest.raises(OperatingPointError, match="outside the stroke"):
+        dm.damping_map([0.0], [0.1, 0.3], [1e4], [0.0])
+    with pytest.raises(OperatingPointError, match="supply"):
+        dm.damping_map([0.0], [0.1], [1e6], [0.0])
+    with pytest.raises(ValueError, match="route"):
+        dm.damping_map([0.0], [0.1], [1e4], [0.0], route="magic")
+    with pytest.raises(ValueError, match="positions"):
+        dm.damping_map([0.0], [float("nan")], [1e4], [0.0])
+    with pytest.raises(ValueError, match="pressure_bandwidth"):
+        dm.damping_map([0.0], [0.1], [1e4], [0.0], route="full")
+
+
+def test_study_exact_routes_agree_and_paper_columns_are_as_printed(study):
+    c = study.coefficients
+    w9 = c.A_1 * math.sqrt(c.beta_e / (c.V_1 * c.m))  # eq. (9), typed from the paper
+    z10 = c.K_c / (2 * c.A_1) * math.sqrt(c.beta_e * c.m / c.V_1)  # eq. (10)
+    for r in study.rows:
+        for key in ("omega_sympy", "omega_reduced"):
+            assert getattr(r, key) == pytest.approx(r.omega_dae, rel=1e-9)
+        for key in ("zeta_sympy", "zeta_reduced"):
+            assert getattr(r, key) == pytest.approx(r.zeta_dae, rel=1e-9)
+        assert r.omega_eq15 == pytest.approx(w9 * c.m / (c.m + r.added_mass), rel=1e-12)
+        assert r.zeta_eq16 == pytest.approx(z10 * (c.m + r.added_mass) / c.m, rel=1e-12)
+        flagged = {k for k, _ in r.disagreements}
+        assert not flagged & {"omega_sympy", "omega_reduced", "zeta_sympy", "zeta_reduced"}
+        for key, ref in dm._COMPARED:
+            value = getattr(r, key)
+            if value is not None and abs(value / getattr(r, ref) - 1) > dm.DISAGREEMENT:
+                assert key in flagged
+        assert r.added_mass == pytest.approx(r.ka * PAPER_RIG.annulus_area)
+    base = study.rows[0]
+    assert base.ka == 0.0 and base.zeta_eq14 is None
+    assert "zeta_eq16" in {k for k, _ in base.disagreements}  # b ignored by eq. (10)
+
+
+def test_conclusions_are_computed_from_the_numbers(study):
+    text = dm.conclusions(study)
+    assert any("sqrt(m/(m+m_a))" in s for s in text)
+    assert any(f"{study.rows[0].zeta_dae:.4g}" in s for s in text)
+    no_friction = dm.damping_study(position=0.1, load=20e3,
+                                   params=PAPER_RIG.replace(viscous_friction=0.0))
+    other = dm.conclusions(no_friction)
+    assert other != text
+    assert any("higher damping ratio" in s for s in other)
+
+
+def test_stroke_minimum_positions(paper_rig):
+    stroke = dm.stroke_study(np.linspace(0.01, 0.27, 6))
+    P = paper_rig
+    r = (P.annulus_area / P.piston_area) ** 1.5  # textbook: A1^3/V1^2 = A2^3/V2^2
+    x_star = (P.dead_volume_rod + P.annulus_area * P.stroke - r * P.dead_volume_cap) / (
+        P.annulus_area + r * P.piston_area)
+    assert stroke.min_two_position == pytest.approx(x_star, rel=1e-2)
+    assert stroke.min_single_position == pytest.approx(0.27)
+    omegas = [row.omega_single for row in stroke.rows]
+    assert omegas == sorted(omegas, reverse=True)
+    for row in stroke.rows:
+        assert row.omega_single == pytest.approx(row.omega_eq9, rel=2e-3)
+        assert row.omega_two == pytest.approx(row.omega_two_lossless, rel=2e-3)
+
+
+def test_study_bad_input():
+    with pytest.raises(ValueError, match="effective mass"):
+        dm.damping_study([0.0, -1e5])
+    with pytest.raises(OperatingPointError, match="outside the stroke"):
+        dm.damping_study(position=0.29)
+    with pytest.raises(OperatingPointError):
+        dm.damping_study(load=2e5)
+
+
+def test_bandwidth_sweep_tends_to_ideal(op_point_50kN):
+    rows = dm.bandwidth_sweep([1e6], [5e4], op_point_50kN)
+    assert rows[0].omega_loop == pytest.approx(rows[0].omega_ideal, rel=1e-4)
