@@ -678,6 +678,15 @@ def case_simulation(settings: Settings, report: Report) -> None:
         "rk4_compiled": time_repeated(lambda: run("rk4", compiled=True),
                                       max(settings.sim_repeats, 5), warmup=0),
     }
+    runs_k = [run("rk4", compiled=True).timing.run for _ in range(max(settings.sim_repeats, 3))]
+    whole = timings["rk4_compiled"].median
+    report.notes.append(
+        f"simulation: of the compiled RK4 simulate() call ({whole * 1e3:.3g} ms median), "
+        f"the compiled horizon call itself takes {np.median(runs_k) * 1e3:.3g} ms "
+        f"({horizon / np.median(runs_k):.0f}x real time); the rest is the per-call set-up "
+        "in Python (scenario validation, the operating point, the controller's "
+        f"spectral-radius check with 2 x {len(controller.state_names)} step calls, result "
+        "arrays)")
     more = settings.baseline_sim_repeats - 1
     base = Timing((base_first,) + (time_repeated(baseline, more, warmup=0).samples
                                    if more > 0 else ()))
@@ -729,6 +738,129 @@ def case_simulation(settings: Settings, report: Report) -> None:
 
 CASES["simulation"] = case_simulation
 
+
+# --- Case 2: damping map, vectorised against a per-point python-control loop ---------
+
+DAMPING_OMEGA_RTOL = 1e-8
+"""Largest allowed |ω_map − ω_loop| / ω_loop of the hydraulic mode."""
+DAMPING_ZETA_ATOL = 1e-8
+"""Largest allowed |ζ_map − ζ_loop| (damping ratios are of order 0.01–1)."""
+
+
+def damping_grid(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """K_a × position × load × velocity axes with ``points`` grid points in all
+    (10 000: 10 K_a from 0 to an added mass of 400 kg, 25 positions 20–260 mm, 40 loads
+    0–55 kN, standstill; the quick grid is 4 × 10 × 10 × 1)."""
+    shapes = {10_000: (10, 25, 40), 400: (4, 10, 10)}
+    if points not in shapes:
+        raise ValueError(f"damping_points = {points!r}: grids exist for {sorted(shapes)}")
+    n_ka, n_x, n_f = shapes[points]
+    ka = np.linspace(0.0, 400.0, n_ka) / PAPER_RIG.annulus_area
+    return (ka, np.linspace(0.02, 0.26, n_x), np.linspace(0.0, 55e3, n_f),
+            np.array([0.0]))
+
+
+def damping_loop(ka: np.ndarray, positions: np.ndarray, loads: np.ndarray,
+                 velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The baseline: per grid point, the linear model (``linearize.ideal_ads_model``),
+    its python-control StateSpace and ``control.damp`` (``damping.analyse``), in a
+    Python loop; operating points solved once per (position, load, velocity), as the
+    vectorised path does."""
+    from smehs_sym import damping, linearize
+    from smehs_sym.operating_point import solve_operating_point
+
+    shape = (ka.size, positions.size, loads.size, velocities.size)
+    omega, zeta = np.empty(shape), np.empty(shape)
+    for i, x in enumerate(positions):
+        for j, f in enumerate(loads):
+            for k, v in enumerate(velocities):
+                op = solve_operating_point(float(x), float(v), float(f), 2.5e6, PAPER_RIG)
+                for m, gain in enumerate(ka):
+                    mode = damping.analyse(linearize.ideal_ads_model(op, float(gain)))
+                    omega[m, i, j, k] = mode.hydraulic.natural_frequency
+                    zeta[m, i, j, k] = mode.hydraulic.damping_ratio
+    return omega, zeta
+
+
+def memory_damping_map(settings: Settings) -> dict:
+    """The vectorised damping map of ``settings.damping_points`` points."""
+    try:
+        from smehs_sym.damping import damping_map
+    except ImportError as exc:
+        raise NotAvailableError(f"smehs_sym.damping is missing ({exc})") from None
+    t0 = time.perf_counter()
+    dm = damping_map(*damping_grid(settings.damping_points), PAPER_RIG)
+    return {"points": int(dm.omega.size), "wall_s": time.perf_counter() - t0,
+            "min_zeta": float(np.min(dm.zeta))}
+
+
+MEMORY_CASES["damping_map"] = memory_damping_map
+
+
+def case_damping(settings: Settings, report: Report) -> None:
+    """Damping map of many operating points: CasADi map + batched eig vs a loop."""
+    title = (f"damping map of {settings.damping_points:,} operating points (K_a x position "
+             "x load, ideal ADS), damping.damping_map: CasADi map of the exact Jacobian "
+             "+ batched numpy eig")
+    try:
+        from smehs_sym.damping import damping_map
+    except ImportError as exc:
+        report.figures.append(not_available("damping.map", title, "s",
+                                            f"smehs_sym.damping is missing ({exc})",
+                                            ">= 50x faster"))
+        return
+    grid = damping_grid(settings.damping_points)
+    dm = damping_map(*grid, PAPER_RIG)
+    t0 = time.perf_counter()
+    omega, zeta = damping_loop(*grid)
+    loop_first = time.perf_counter() - t0
+    e_w = check_close("damping map omega vs per-point control.damp", dm.omega, omega,
+                      np.abs(omega), DAMPING_OMEGA_RTOL)
+    e_z = check_close("damping map zeta vs per-point control.damp", dm.zeta, zeta, 1.0,
+                      DAMPING_ZETA_ATOL)
+    report.notes.append(
+        f"damping map: on all {omega.size:,} points the vectorised map and the per-point "
+        f"loop agree: omega to {e_w:.2g} relative (tolerance {DAMPING_OMEGA_RTOL:g}), "
+        f"zeta to {e_z:.2g} absolute (tolerance {DAMPING_ZETA_ATOL:g}); zeta spans "
+        f"{np.min(zeta):.3g} .. {np.max(zeta):.3g}, omega {np.min(omega):.0f} .. "
+        f"{np.max(omega):.0f} rad/s")
+    toolkit = time_repeated(lambda: damping_map(*grid, PAPER_RIG), settings.damping_repeats,
+                            warmup=0)
+    more = settings.damping_repeats - 1 if not settings.quick else 0
+    loop = Timing((loop_first,) + (time_repeated(lambda: damping_loop(*grid), more,
+                                                 warmup=0).samples if more > 0 else ()))
+    report.figures.append(speedup_figure(
+        "damping.map", title, toolkit, loop,
+        "per point: linearize.ideal_ads_model + control.ss + control.damp "
+        "(damping.analyse) in a Python loop; operating points solved once per "
+        "(position, load) on both sides", 50.0))
+    # Where the time goes: both sides solve the same operating points (one Newton solve
+    # per position x load from Python); timed alone, the rest is linearisation + modes.
+    from smehs_sym.operating_point import solve_operating_point
+
+    def solve_ops() -> None:
+        for x in grid[1]:
+            for f in grid[2]:
+                for v in grid[3]:
+                    solve_operating_point(float(x), float(v), float(f), 2.5e6, PAPER_RIG)
+
+    ops = time_repeated(solve_ops, settings.damping_repeats, warmup=0).median
+    n_ops = grid[1].size * grid[2].size * grid[3].size
+    report.notes.append(
+        f"damping map, where the time goes: solving the {n_ops:,} operating points (both "
+        f"sides, one Newton solve each from Python) takes {ops:.3g} s, i.e. "
+        f"{100 * ops / toolkit.median:.0f} % of the vectorised map's {toolkit.median:.3g} s")
+    rest_t, rest_b = toolkit.median - ops, loop.median - ops
+    if rest_t > 0 and rest_b > 0:
+        report.figures.append(Figure(
+            key="damping.map.without_ops",
+            title="the same figure without the shared operating-point solves "
+                  "(medians minus the median time of the solves alone): linearisation "
+                  "and modes only", unit="s", value=rest_t, baseline=rest_b,
+            baseline_name="the per-point loop without the shared solves",
+            ratio=rest_b / rest_t))
+
+CASES["damping"] = case_damping
 
 # --- Case 3: the controller step, generated C against a Python call per sample ---------
 
