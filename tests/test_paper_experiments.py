@@ -57,6 +57,10 @@ def test_cvodes_idas_and_fixed_step_agree(which, tracking_bstdndo, damping_bstdn
     # The metrics the paper reports agree to well below their own size.
     assert np.max(np.abs(cv.position_error - ida.position_error)) < 1e-5  # m
     assert np.max(np.abs(cv.position_error - rk.position_error)) < 1e-4  # m
+    # The tuner's setting (4 substeps) is accurate enough to rank gain sets.
+    rk4_tuner = simulate(c, sc, solver="rk4", substeps=4, compiled=True)
+    assert compare_trajectories(cv, rk4_tuner) < 1e-3
+    assert np.max(np.abs(cv.position_error - rk4_tuner.position_error)) < 1e-4  # m
 
 
 ROBUSTNESS_CASES = {
