@@ -1,0 +1,75 @@
+"""Tests of analysis/damping_table.py: tables as data, formats, CLI errors."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
+
+import damping_table as dt  # noqa: E402
+
+from smehs_sym import damping as dm  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def tables():
+    study = dm.damping_study([0.0, 5e4])
+    stroke = dm.stroke_study([0.05, 0.14, 0.25])
+    sweep = dm.bandwidth_sweep([300.0, 3000.0], [5e4], study.operating_point)
+    return [dt.damping_table(study), dt.stroke_table(stroke), dt.bandwidth_table(sweep),
+            dt.claims_table()], dm.conclusions(study, stroke), study
+
+
+def test_table_rows_are_the_study_numbers(tables):
+    (main, stroke, sweep, claims), _, study = tables
+    assert main.column("ka") == [0.0, 5e4]
+    assert main.column("zeta_dae") == [r.zeta_dae for r in study.rows]
+    assert main.column("zeta_eq14")[0] is None
+    assert "z(10,16)" in main.column("flag")[0]
+    assert len(stroke.rows) == 3 and len(sweep.rows) == 2
+    assert dict(zip(claims.column("label"), claims.column("printed")))["(15)"] is False
+
+
+@pytest.mark.parametrize("fmt", dt.FORMATS)
+def test_every_format(tables, fmt):
+    tabs, sentences, _ = tables
+    out = dt.format_all(tabs, sentences, fmt)
+    assert "nan" not in out.lower()
+    if fmt == "json":
+        doc = json.loads(out)
+        assert doc["tables"][0]["rows"][1]["ka"] == 5e4
+        assert doc["conclusions"] == list(sentences)
+    elif fmt == "csv":
+        rows = list(csv.reader(io.StringIO(dt.format_table(tabs[0], "csv"))))
+        assert rows[0][0] == "K_a [Pa*s^2/m]" and len(rows) == 3
+    elif fmt == "markdown":
+        assert "| K_a [Pa*s^2/m] |" in out and "**Conclusions**" in out
+    else:
+        assert "Hydraulic mode versus K_a" in out and "n/a" in out
+
+
+def test_cli_json_defaults(capsys):
+    assert dt.main(["--format", "json", "--added-mass", "0", "100",
+                    "--bandwidths", "1000"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    rows = doc["tables"][0]["rows"]
+    assert [r["added_mass"] for r in rows] == pytest.approx([0.0, 100.0])
+    assert rows[1]["omega_dae"] < rows[0]["omega_dae"]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--position", "0.3"], "outside the stroke"),
+    (["--ka=-6e4"], "effective mass"),
+    (["--load", "8e4"], "supply"),
+    (["--params", "/nonexistent.toml"], "cannot read"),
+])
+def test_cli_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
+    assert dt.run_cli(dt.main, argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and err.startswith("error:")
