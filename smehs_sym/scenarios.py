@@ -113,14 +113,16 @@ class PiecewiseLinear:
 
 @dataclass(frozen=True)
 class CosineSweep:
-    """``offset − amplitude·cos(2π·frequency·(t − start))`` for t ≥ start, else
-    ``offset − amplitude``: starts at rest (zero slope), so a run can begin at a
-    standstill operating point without a start-up transient."""
+    """``offset − amplitude·cos(2π·frequency·(t − start))`` for start ≤ t ≤ stop, held
+    constant before ``start`` and after ``stop`` (default: never stops): starts at rest
+    (zero slope), so a run can begin at a standstill operating point without a
+    start-up transient; stopping after whole periods ends at rest, too."""
 
     offset: float
     amplitude: float
     frequency: float
     start: float = 0.0
+    stop: float = math.inf
 
     def __post_init__(self) -> None:
         for name, unit in (("offset", "SI"), ("amplitude", "SI"), ("frequency", "Hz"),
@@ -131,10 +133,16 @@ class CosineSweep:
             raise ValueError(f"CosineSweep: frequency = {self.frequency!r} Hz must be positive")
         if self.start < 0.0:
             raise ValueError(f"CosineSweep: start = {self.start!r} s is negative")
+        stop = float(self.stop)
+        if math.isnan(stop) or stop < self.start:
+            raise ValueError(f"CosineSweep: stop = {self.stop!r} s must not precede start = "
+                             f"{self.start!r} s")
+        object.__setattr__(self, "stop", stop)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """Values at times ``t`` (s)."""
-        phase = 2 * np.pi * self.frequency * np.maximum(np.asarray(t, float) - self.start, 0)
+        tt = np.clip(np.asarray(t, float), self.start, self.stop)
+        phase = 2 * np.pi * self.frequency * (tt - self.start)
         return self.offset - self.amplitude * np.cos(phase)
 
     def range(self, duration: float) -> tuple[float, float]:
@@ -341,7 +349,7 @@ DAMPING_P2_SET = 2.5e6
 
 
 def tracking_scenario(duration: float = 4.0, centre: float = 0.14, amplitude: float = 0.05,
-                      frequency: float = 0.25) -> Scenario:
+                      frequency: float = 0.25, hold: float = 0.0) -> Scenario:
     """§5.2 displacement tracking: constant 50 kN, meter-out valve fully open.
 
     The paper's reference (Fig. 9) is not given. Chosen here: a raised cosine
@@ -354,19 +362,23 @@ def tracking_scenario(duration: float = 4.0, centre: float = 0.14, amplitude: fl
     leakage from supply, p2 settles near 23 kPa once the spool is fully open; below
     about 30 kPa the standstill needs more than full opening, so no operating point
     exists there). The 27 kPa difference on A2 is a 57 N transient at the start.
-    ``p2_set`` is given (25 bar) for controllers that read it.
+    ``p2_set`` is given (25 bar) for controllers that read it. With ``hold`` > 0 the
+    reference stops at ``duration`` and stays there for another ``hold`` seconds (a
+    settling tail that shows whether the loop comes to rest).
     """
     return Scenario(
         name="tracking",
-        duration=duration,
+        duration=duration + hold,
         references={
-            "x_d": CosineSweep(centre, amplitude, frequency),
+            "x_d": CosineSweep(centre, amplitude, frequency, stop=duration),
             "p2_set": Constant(DAMPING_P2_SET),
         },
         load_force=PiecewiseConstant((0.0,), (TRACKING_LOAD,)),
         initial_p2=TRACKING_INITIAL_P2,
         description=(f"tracking: x_d = {centre * 1e3:g} - {amplitude * 1e3:g} cos(2 pi "
-                     f"{frequency:g} Hz t) mm, 50 kN, meter-out valve fully open"),
+                     f"{frequency:g} Hz t) mm for {duration:g} s"
+                     + (f", then held for {hold:g} s" if hold else "")
+                     + ", 50 kN, meter-out valve fully open"),
     )
 
 

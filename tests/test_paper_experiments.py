@@ -28,9 +28,12 @@ sys.path.insert(0, str(ROOT / "analysis"))
 import paper_experiments  # noqa: E402
 
 STABLE_ERROR_BOUND = 10e-3
-"""A loop counts as stable on the tracking experiment if it completes and never strays
-more than 10 mm from x_d (4x the paper's 2.35 mm; a loop that is unstable grows into a
-limit cycle against the valve or stroke limits, tens of mm)."""
+"""A loop counts as holding the reference if it never strays more than 10 mm from x_d
+(4x the paper's 2.35 mm; an unstable loop grows into a limit cycle against the valve or
+stroke limits, tens of mm)."""
+REST_ERROR_BOUND = 0.5e-3
+"""... and as stable if, once x_d stops, it comes to rest: within 0.5 mm over the last
+0.5 s of a 1 s hold (a growing or sustained oscillation does not)."""
 
 
 @pytest.fixture(scope="module")
@@ -82,13 +85,13 @@ def test_tracking_loop_is_robust_to_plant_model_mismatch(case, tracking_bstdndo)
     factors = ROBUSTNESS_CASES[case]
     plant_params = PAPER_RIG.replace(
         **{k: getattr(PAPER_RIG, k) * f for k, f in factors.items()})
-    res = simulate(tracking_bstdndo, tracking_scenario(), plant_params, solver="rk4",
-                   substeps=8, compiled=True)
+    res = simulate(tracking_bstdndo, tracking_scenario(hold=1.0), plant_params,
+                   solver="rk4", substeps=4, compiled=True)
     assert res.complete
     err = np.abs(res.position_error)
     assert err.max() < STABLE_ERROR_BOUND, f"max error {err.max() * 1e3:.2f} mm"
-    # Not drifting away: the last second is no worse than the whole run allows.
-    assert err[-1000:].max() < STABLE_ERROR_BOUND
+    rest = err[res.time >= res.time[-1] - 0.5].max()
+    assert rest < REST_ERROR_BOUND, f"not at rest after the hold: {rest * 1e3:.2f} mm"
     assert np.all(res.signal("p1") < PAPER_RIG.relief_pressure + 1e6)
 
 
