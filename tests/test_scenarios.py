@@ -105,3 +105,12 @@ def test_validation_names_field_value_and_unit():
             PAPER_RIG, 1e-3, NAMES)
     with pytest.raises(ValueError, match=r"initial_p2 = -1\.0 Pa is outside"):
         _scenario(initial_p2=-1.0).validate(PAPER_RIG, 1e-3, NAMES)
+
+
+def test_cosine_sweep_stops_and_holds():
+    sweep = CosineSweep(0.14, 0.05, 0.25, stop=4.0)
+    assert np.allclose(sweep.evaluate(np.array([4.0, 4.5, 9.0])), 0.09)
+    sc = tracking_scenario(hold=1.0)
+    assert sc.duration == 5.0 and "held for 1 s" in sc.description
+    with pytest.raises(ValueError, match="must not precede start"):
+        CosineSweep(0.1, 0.01, 1.0, start=1.0, stop=0.5)
