@@ -194,6 +194,22 @@ def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
     )
 
 
+def cavitation_softening(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
+    """Factor on the bulk modulus for air release and cavitation at low pressure, 1.
+
+    Exactly 1 at and above the air-release pressure p_ar; s_min (the cavitated ratio) at
+    and below the cavitation pressure p_cav; in between s_min + (1 − s_min)·r²(3 − 2r),
+    r = (p − p_cav)/(p_ar − p_cav), which is C¹. A chamber whose volume grows faster
+    than it is fed therefore forms a soft void near p_cav instead of reaching a
+    negative absolute pressure, and the void is compressed away (reversibly) when the
+    flow turns. Always positive, so the pressure can always rise again.
+    """
+    r = (pressure - P.cavitation_pressure) / (P.air_release_pressure - P.cavitation_pressure)
+    r = ca.fmin(ca.fmax(r, 0), 1)
+    s_min = P.cavitated_bulk_modulus_ratio
+    return s_min + (1 - s_min) * r**2 * (3 - 2 * r)
+
+
 def chamber_volumes(position: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.SX]:
     """Chamber volumes V1 = V01 + A1·x_L and V2 = V02 + A2·(L − x_L), m³.
 
@@ -269,8 +285,10 @@ def plant_equations(
     q1_in, q2_in = (q1, q2) if flows is None else (flows[0], flows[1])
     leak12 = P.cross_port_leakage * (p1 - p2)
 
-    dp1 = (q1_in + pressure_limit_flow(p1, P) - leak12 - a1 * v_l) * P.bulk_modulus / v1 + delta1
-    dp2 = (q2_in + pressure_limit_flow(p2, P) + leak12 + a2 * v_l) * P.bulk_modulus / v2 + delta2
+    beta1 = P.bulk_modulus * cavitation_softening(p1, P)
+    beta2 = P.bulk_modulus * cavitation_softening(p2, P)
+    dp1 = (q1_in + pressure_limit_flow(p1, P) - leak12 - a1 * v_l) * beta1 / v1 + delta1
+    dp2 = (q2_in + pressure_limit_flow(p2, P) + leak12 + a2 * v_l) * beta2 / v2 + delta2
     force = (
         p1 * a1 - p2 * a2 - friction_force(v_l, P) - f_load
         + end_stop_force(x_l, v_l, P) + delta3

@@ -142,6 +142,17 @@ class RigParameters:
         -0.09e6, "Pa", "air release near 0.01 MPa absolute (gauge -0.09 MPa)"
     )
     """Pressure floor: anti-cavitation inflow starts below this gauge pressure, Pa."""
+    air_release_pressure: float = _f(
+        0.1e6, "Pa", "assumption: entrained air softens the oil below ~1 bar gauge"
+    )
+    """Below this gauge pressure the effective bulk modulus falls smoothly towards its
+    cavitated value, reached at the cavitation pressure (air release / vaporous
+    cavitation), Pa."""
+    cavitated_bulk_modulus_ratio: float = _f(
+        1e-3, "1", "assumption: a cavitated chamber (vapour/air void) is ~1000x softer"
+    )
+    """Effective bulk modulus at and below the cavitation pressure, as a fraction of
+    bulk_modulus: the compliance of the vapour/air void that forms there, 1."""
     relief_pressure: float = _f(
         23e6, "Pa", "assumption: port relief about 10 % above supply"
     )
@@ -199,7 +210,7 @@ class RigParameters:
             "stribeck_velocity", "friction_smoothing_velocity",
             "orifice_transition_pressure", "pressure_limit_conductance",
             "pressure_limit_width", "end_stop_stiffness", "end_stop_width",
-            "spool_stop_frequency_ratio",
+            "spool_stop_frequency_ratio", "cavitated_bulk_modulus_ratio",
         )
         for name in positive:
             if getattr(self, name) <= 0.0:
@@ -226,6 +237,13 @@ class RigParameters:
                 "cavitation_pressure",
                 f"must be below tank_pressure = {self.tank_pressure!r} Pa",
             )
+        if self.air_release_pressure <= self.cavitation_pressure:
+            raise self._bad(
+                "air_release_pressure",
+                f"must be above cavitation_pressure = {self.cavitation_pressure!r} Pa",
+            )
+        if self.cavitated_bulk_modulus_ratio > 1.0:
+            raise self._bad("cavitated_bulk_modulus_ratio", "must not exceed 1")
         if self.relief_pressure <= self.supply_pressure:
             raise self._bad(
                 "relief_pressure",
