@@ -54,8 +54,11 @@ from smehs_sym.params import RigParameters  # noqa: E402
 PAPER_POSITION, PAPER_LOAD, PAPER_P2 = 0.14, 50e3, 2.5e6
 
 #: ADS gains shown, as the added mass m_a = K_a·A2 (kg) that the paper's eqs. (13)–(16)
-#: add to m (the paper gives no value of K_a).
-ADDED_MASSES_KG: tuple[float, ...] = (0.0, 50.0, 100.0, 200.0, 400.0)
+#: add to m (the paper gives no value of K_a); the damping tables' default set.
+try:
+    from smehs_sym.damping import DEFAULT_ADDED_MASSES as ADDED_MASSES_KG
+except ImportError:  # pragma: no cover - the damping module not there yet
+    ADDED_MASSES_KG = (0.0, 25.0, 50.0, 100.0, 200.0, 400.0)
 
 FORMATS = ("text", "csv", "json", "markdown")
 
@@ -254,6 +257,15 @@ def loop_frequency_grid(sample_time: float, fast: bool = False) -> np.ndarray:
     return np.logspace(math.log10(2 * math.pi * 0.1), math.log10(top), 150 if fast else 500)
 
 
+def experiments_ads_gain(params: RigParameters) -> float:
+    """K_a (Pa·s²/m) of the paper-experiment controllers: added mass DEFAULT_ADS_MASS."""
+    try:
+        from smehs_sym.experiments import DEFAULT_ADS_MASS
+    except ImportError:
+        DEFAULT_ADS_MASS = 100.0  # noqa: N806  (same default as the experiments)
+    return linearize.ka_from_added_mass(DEFAULT_ADS_MASS, params)
+
+
 def paper_controllers(params: RigParameters) -> list[tuple[str, object]]:
     """The paper-gain BSTDNDO controllers analysed: without and with ADS.
 
@@ -266,15 +278,12 @@ def paper_controllers(params: RigParameters) -> list[tuple[str, object]]:
         from smehs_sym.controllers.bstdndo import bstdndo_controller
     except ImportError as exc:
         raise LookupError(f"the BSTDNDO controller is not available ({exc})") from None
-    try:
-        from smehs_sym.experiments import DEFAULT_ADS_MASS
-    except ImportError:
-        DEFAULT_ADS_MASS = 100.0  # noqa: N806  (same default as the experiments)
-    ka = linearize.ka_from_added_mass(DEFAULT_ADS_MASS, params)
+    ka = experiments_ads_gain(params)
+    mass = linearize.added_mass(ka, params)
     return [
         ("BSTDNDO + p2 regulator", bstdndo_controller(
             params, sample_time=SAMPLE_TIME, meter_out="regulate", ads_gain=0.0)),
-        (f"BSTDNDO + p2 regulator + ADS (m_a = {DEFAULT_ADS_MASS:g} kg)", bstdndo_controller(
+        (f"BSTDNDO + p2 regulator + ADS (m_a = {mass:g} kg)", bstdndo_controller(
             params, sample_time=SAMPLE_TIME, meter_out="regulate", ads_gain=ka)),
     ]
 

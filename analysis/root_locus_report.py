@@ -373,6 +373,11 @@ def figure_ka(analysis: LocusAnalysis) -> Figure:
     ax.plot(par.poles[-1].real, par.poles[-1].imag, "kx", ms=8,
             label=f"K_a = {par.values[-1]:.3g} {linearize.KA_UNIT} "
                   f"(m_a = {linearize.added_mass(par.values[-1], params):.0f} kg)")
+    ka_exp = bode_report.experiments_ads_gain(params)
+    ka_poles = linearize.ideal_ads_model(analysis.operating_point, ka_exp).poles()
+    ax.plot(ka_poles.real, ka_poles.imag, "gD", ms=7, mfc="none",
+            label=f"K_a of the experiments, {ka_exp:.3g} {linearize.KA_UNIT} "
+                  f"(m_a = {linearize.added_mass(ka_exp, params):.0f} kg)")
     ax.legend(fontsize=7, loc="upper left")
     ax.annotate("paper: K_a not given", (0.02, 0.02), xycoords="axes fraction", fontsize=7)
     return fig

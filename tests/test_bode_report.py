@@ -136,3 +136,72 @@ def test_cli_bad_parameter_file_is_one_clear_error(tmp_path, capsys) -> None:
     assert run_cli(bode_report.main, ["--params", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "bulk_modulus" in err[0] and "Pa" in err[0]
+
+
+@pytest.fixture(scope="module")
+def paper_loop(analysis):
+    """The paper-gain BSTDNDO (+ p2 regulator) loop, linearised at its equilibrium."""
+    try:
+        name, ctrl = bode_report.paper_controllers(analysis.operating_point.params)[0]
+        lin, sl = bode_report.linearised_loop(analysis.operating_point, ctrl)
+    except LookupError as exc:
+        pytest.skip(f"controller loop not available: {exc}")
+    return ctrl, lin, sl
+
+
+def test_equilibrium_of_the_loop_gives_the_plants_steady_command(analysis, paper_loop) -> None:
+    ctrl, lin, _ = paper_loop
+    op = analysis.operating_point
+    np.testing.assert_allclose(lin.command, op.inputs[:2], rtol=0, atol=1e-7)
+    nxt = np.array(ctrl.step(lin.state, lin.measurement, lin.reference,
+                             ctrl.parameters)[1]).ravel()
+    scale = np.maximum(1.0, np.abs(lin.state))
+    assert np.max(np.abs(nxt - lin.state) / scale) < 1e-6
+
+
+def test_sampled_loop_poles_agree_with_an_rk4_jacobian_of_the_loop(analysis, paper_loop) -> None:
+    """Second route: casadi.jacobian of (controller step, then the nonlinear plant
+    integrated over Ts by RK4 with the command held) at the loop's equilibrium."""
+    import casadi as ca
+
+    from smehs_sym.locus import PoleLocus, locus_distance
+    from smehs_sym.model import plant
+
+    ctrl, lin, sl = paper_loop
+    op = analysis.operating_point
+    f = plant()
+    x = ca.SX.sym("x", 8)
+    xc = ca.SX.sym("xc", len(lin.state))
+    u, xc_next, _ = ctrl.step(xc, f.measure(x), ca.DM(lin.reference), ca.DM(ctrl.parameters))
+    inputs = ca.vertcat(u, op.load_force, 0, 0, 0)
+    pv = ca.DM(op.params.to_vector())
+    n_sub = 40
+    h, xk = ctrl.sample_time / n_sub, x
+    for _ in range(n_sub):
+        k1 = f.ode(xk, inputs, pv)
+        k2 = f.ode(xk + h / 2 * k1, inputs, pv)
+        k3 = f.ode(xk + h / 2 * k2, inputs, pv)
+        k4 = f.ode(xk + h * k3, inputs, pv)
+        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    z = ca.vertcat(x, xc)
+    jac = ca.Function("loop_rk4_jacobian", [z], [ca.jacobian(ca.vertcat(xk, xc_next), z)])
+    m = np.array(jac(np.concatenate([op.state, lin.state])))
+    rk4 = np.linalg.eigvals(m)
+    ours = np.asarray(sl.closed_loop.poles())
+    a = PoleLocus("k", "1", np.array([1.0]), ours[None, :], ctrl.sample_time)
+    b = PoleLocus("k", "1", np.array([1.0]), rk4[None, :], ctrl.sample_time)
+    assert locus_distance(a, b) < 1e-6
+    assert (np.max(np.abs(ours)) < 1) == (np.max(np.abs(rk4)) < 1)
+
+
+def test_margins_table_reports_the_paper_gain_loops(analysis) -> None:
+    if analysis.loop_unavailable:
+        pytest.skip(analysis.loop_unavailable)
+    t = bode_report.margins_table(analysis)
+    assert len(t.rows) == len(analysis.loops) == 2
+    for lp, row in zip(analysis.loops, t.rows):
+        assert row[0] == lp.name and row[1] == 1.0
+        m = lp.margins
+        # the phase margin is read off the plotted loop response at its crossover
+        k = int(np.argmin(np.abs(lp.loop.omega - m.gain_crossover)))
+        assert lp.loop.magnitude[k] == pytest.approx(1.0, rel=0.1)
