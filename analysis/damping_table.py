@@ -94,6 +94,8 @@ def damping_table(study: DampingStudy) -> Table:
         Column("zeta_full", "z full+p2 loop", "1"),
         Column("decay_full", "z*w full", "1/s"),
         Column("full_stable", "full stable", ""),
+        Column("omega_full_least", "w least-damped pair, full", "rad/s"),
+        Column("zeta_full_least", "z least-damped pair, full", "1"),
         Column("flag", "differs from DAE by >1 % (relative)", ""),
     )
     rows = []

@@ -225,6 +225,17 @@ def analyse(model: LinearModel) -> DampingAnalysis:
                            bool(modes.stable[0]))
 
 
+def least_damped_pair(analysis: DampingAnalysis) -> tuple[float, float]:
+    """(ω, ζ) of the complex pole with the smallest damping ratio (any mode)."""
+    poles = analysis.poles
+    scale = np.max(np.abs(poles))
+    pair = np.abs(poles.imag) > 1e-9 * scale
+    if not pair.any():
+        raise ValueError(f"{analysis.description}: no complex pole")
+    k = np.flatnonzero(pair)[np.argmin(analysis.damping_ratios[pair])]
+    return float(analysis.natural_frequencies[k]), float(analysis.damping_ratios[k])
+
+
 # --- Coefficients for the sympy closed forms ----------------------------------------
 
 
@@ -462,6 +473,9 @@ class DampingRow:
         Full 8-state model, p2 regulated by valve 2 with bandwidth ω_p.
     full_stable : bool
         Every pole of the full closed loop in the closed left half plane.
+    omega_full_least, zeta_full_least : float
+        The least damped complex pair of the full closed loop, whichever mode it is
+        (the hydraulic one, or the p2-loop/valve mode); ζ < 0 if it is unstable.
     disagreements : tuple of (str, float)
         (column, relative difference to the ideal-ADS DAE) where it exceeds 1 %.
     """
@@ -484,6 +498,8 @@ class DampingRow:
     zeta_full: float
     decay_full: float
     full_stable: bool
+    omega_full_least: float
+    zeta_full_least: float
     disagreements: tuple[tuple[str, float], ...]
 
 
@@ -589,7 +605,9 @@ def damping_study(
             rel = relative_difference(values[key], values[ref])
             if abs(rel) > DISAGREEMENT:
                 flags.append((key, rel))
+        w_least, z_least = least_damped_pair(full_an)
         rows.append(DampingRow(ka=ka, added_mass=m_a, full_stable=full_an.stable,
+                               omega_full_least=w_least, zeta_full_least=z_least,
                                disagreements=tuple(flags), **values))
     return DampingStudy(tuple(rows), op, coeff, bw, tuple(no_friction))
 
@@ -846,10 +864,21 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
         unstable = [r for r in rows if not r.full_stable]
         full_txt = ", ".join(f"m_a = {r.added_mass:.4g} kg: omega = {r.omega_full:.4g} rad/s, "
                              f"zeta = {r.zeta_full:.3g}" for r in rows)
+        other = [r for r in rows
+                 if abs(r.zeta_full_least - r.zeta_full) > 1e-9 * abs(r.zeta_full)]
+        least_txt = (
+            " The least damped pair of the full loop is then another mode (the p2-loop/"
+            "valve mode): " + ", ".join(
+                f"m_a = {r.added_mass:.4g} kg: omega = {r.omega_full_least:.4g} rad/s, "
+                f"zeta = {r.zeta_full_least:.3g}" for r in other) + "."
+            if other else "")
         out.append(
-            f"Realised through valve 2 (full model, p2 loop of {bw_hz:.4g} Hz): {full_txt}. "
-            + ("The closed loop is unstable (pressure-loop/valve mode) for m_a = "
-               + ", ".join(f"{r.added_mass:.4g}" for r in unstable) + " kg."
+            f"Realised through valve 2 (full model, p2 loop of {bw_hz:.4g} Hz), hydraulic "
+            f"mode: {full_txt}.{least_txt} "
+            + ("The closed loop is unstable for m_a = "
+               + ", ".join(f"{r.added_mass:.4g}" for r in unstable) + " kg"
+               + (" (not in the hydraulic mode, which stays damped)."
+                  if all(r.zeta_full > 0 for r in unstable) else ".")
                if unstable else "The closed loop is stable for all K_a listed.")
         )
         more = base.zeta_full > base.zeta_dae

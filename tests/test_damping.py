@@ -187,3 +187,9 @@ def test_study_bad_input():
 def test_bandwidth_sweep_tends_to_ideal(op_point_50kN):
     rows = dm.bandwidth_sweep([1e6], [5e4], op_point_50kN)
     assert rows[0].omega_loop == pytest.approx(rows[0].omega_ideal, rel=1e-4)
+
+
+def test_least_damped_pair_of_the_full_loop(study):
+    for r in study.rows:
+        assert r.zeta_full_least <= r.zeta_full + 1e-12
+        assert (r.zeta_full_least < 0) == (not r.full_stable)
