@@ -444,6 +444,53 @@ def damping_map(
     )
 
 
+def damping_map_per_point(
+    ka_values: Sequence[float], positions: Sequence[float], loads: Sequence[float],
+    velocities: Sequence[float], params: RigParameters = PAPER_RIG, *,
+    route: str = "ideal", pressure_bandwidth: float | None = None, p2: float = 2.5e6,
+) -> DampingMap:
+    """:func:`damping_map` computed point by point with python-control (reference).
+
+    One :class:`LinearModel`, one python-control ``StateSpace`` and one ``damp`` per grid
+    point: the slow route the vectorised map is checked and timed against.
+    """
+    if route not in ROUTES:
+        raise ValueError(f"route = {route!r} is not one of {ROUTES}")
+    ka = _axis("ka_values", ka_values, KA_UNIT)
+    pos = _axis("positions", positions, "m")
+    load = _axis("loads", loads, "N")
+    vel = _axis("velocities", velocities, "m/s")
+    shape = (ka.size, pos.size, load.size, vel.size)
+    out = {k: np.zeros(shape) for k in ("omega", "zeta", "decay_rate")}
+    osc = np.zeros(shape, dtype=bool)
+    stable = np.zeros(shape, dtype=bool)
+    for j, x in enumerate(pos):
+        for f_i, f in enumerate(load):
+            for v_i, v in enumerate(vel):
+                op = solve_operating_point(float(x), float(v), float(f), p2, params)
+                for i, k in enumerate(ka):
+                    if route == "ideal":
+                        model = linearize.ideal_ads_model(op, float(k))
+                    elif route == "pressure_loop":
+                        model = linearize.pressure_loop_model(op, float(k), pressure_bandwidth)
+                    else:
+                        model = linearize.full_ads_model(op, float(k), pressure_bandwidth)
+                    an = analyse(model)
+                    idx = (i, j, f_i, v_i)
+                    out["omega"][idx] = an.hydraulic.natural_frequency
+                    out["zeta"][idx] = an.hydraulic.damping_ratio
+                    out["decay_rate"][idx] = an.hydraulic.decay_rate
+                    osc[idx] = an.hydraulic.oscillatory
+                    stable[idx] = an.stable
+    return DampingMap(
+        ka=ka, positions=pos, loads=load, velocities=vel, omega=out["omega"],
+        zeta=out["zeta"], decay_rate=out["decay_rate"], oscillatory=osc, stable=stable,
+        route=route,
+        pressure_bandwidth=None if route == "ideal" else float(pressure_bandwidth),
+        p2=float(p2),
+    )
+
+
 # --- The comparison study at one operating point ------------------------------------
 
 

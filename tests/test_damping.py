@@ -90,25 +90,20 @@ def test_damping_map_equals_per_point_analysis():
     ka = [0.0, 3e4, 1.2e5]
     pos, loads, vel = [0.05, 0.2], [10e3, 45e3], [0.0, 0.04]
     for route, bw in (("ideal", None), ("pressure_loop", 700.0), ("full", 300.0)):
-        mp = dm.damping_map(ka, pos, loads, vel, route=route, pressure_bandwidth=bw)
-        assert mp.omega.shape == (3, 2, 2, 2)
-        assert np.all(np.isfinite(mp.omega)) and np.all(np.isfinite(mp.zeta))
-        for i, k in enumerate(ka):
-            for j, x in enumerate(pos):
-                for f_i, f in enumerate(loads):
-                    for v_i, v in enumerate(vel):
-                        op = solve_operating_point(x, v, f, 2.5e6)
-                        if route == "ideal":
-                            model = lin.ideal_ads_model(op, k)
-                        elif route == "pressure_loop":
-                            model = lin.pressure_loop_model(op, k, bw)
-                        else:
-                            model = lin.full_ads_model(op, k, bw)
-                        h = dm.analyse(model).hydraulic
-                        assert mp.omega[i, j, f_i, v_i] == pytest.approx(
-                            h.natural_frequency, rel=1e-9)
-                        assert mp.zeta[i, j, f_i, v_i] == pytest.approx(
-                            h.damping_ratio, rel=1e-9)
+        fast = dm.damping_map(ka, pos, loads, vel, route=route, pressure_bandwidth=bw)
+        slow = dm.damping_map_per_point(ka, pos, loads, vel, route=route,
+                                        pressure_bandwidth=bw)
+        assert fast.omega.shape == (3, 2, 2, 2)
+        assert np.all(np.isfinite(fast.omega)) and np.all(np.isfinite(fast.zeta))
+        np.testing.assert_allclose(fast.omega, slow.omega, rtol=1e-9)
+        np.testing.assert_allclose(fast.zeta, slow.zeta, rtol=1e-9)
+        np.testing.assert_allclose(fast.decay_rate, slow.decay_rate, rtol=1e-9)
+        np.testing.assert_array_equal(fast.stable, slow.stable)
+    # One point by hand: the map's (1, 0, 1, 1) entry is ideal_ads_model at that point.
+    op = solve_operating_point(0.05, 0.04, 45e3, 2.5e6)
+    h = dm.analyse(lin.ideal_ads_model(op, 3e4)).hydraulic
+    ideal = dm.damping_map(ka, pos, loads, vel)
+    assert ideal.omega[1, 0, 1, 1] == pytest.approx(h.natural_frequency, rel=1e-9)
 
 
 def test_damping_map_bad_input():
