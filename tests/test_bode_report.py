@@ -9,6 +9,7 @@ import math
 import sys
 from pathlib import Path
 
+import control
 import numpy as np
 import pytest
 
@@ -155,8 +156,10 @@ def test_equilibrium_of_the_loop_gives_the_plants_steady_command(analysis, paper
     np.testing.assert_allclose(lin.command, op.inputs[:2], rtol=0, atol=1e-7)
     nxt = np.array(ctrl.step(lin.state, lin.measurement, lin.reference,
                              ctrl.parameters)[1]).ravel()
-    scale = np.maximum(1.0, np.abs(lin.state))
-    assert np.max(np.abs(nxt - lin.state) / scale) < 1e-6
+    # per entry, relative to the size that entry takes at start-up or at equilibrium
+    init = np.array(ctrl.init(lin.measurement, lin.reference, ctrl.parameters)).ravel()
+    scale = np.maximum(1.0, np.maximum(np.abs(init), np.abs(lin.state)))
+    assert np.max(np.abs(nxt - lin.state) / scale) < 1e-7
 
 
 def test_sampled_loop_poles_agree_with_an_rk4_jacobian_of_the_loop(analysis, paper_loop) -> None:
@@ -194,14 +197,18 @@ def test_sampled_loop_poles_agree_with_an_rk4_jacobian_of_the_loop(analysis, pap
     assert (np.max(np.abs(ours)) < 1) == (np.max(np.abs(rk4)) < 1)
 
 
-def test_margins_table_reports_the_paper_gain_loops(analysis) -> None:
+def test_margins_table_reports_the_paper_gain_loops(analysis, paper_loop) -> None:
     if analysis.loop_unavailable:
         pytest.skip(analysis.loop_unavailable)
     t = bode_report.margins_table(analysis)
     assert len(t.rows) == len(analysis.loops) == 2
     for lp, row in zip(analysis.loops, t.rows):
         assert row[0] == lp.name and row[1] == 1.0
-        m = lp.margins
-        # the phase margin is read off the plotted loop response at its crossover
-        k = int(np.argmin(np.abs(lp.loop.omega - m.gain_crossover)))
-        assert lp.loop.magnitude[k] == pytest.approx(1.0, rel=0.1)
+    # the first row is the paper-gain loop without ADS: |L| = 1 at its gain crossover,
+    # and the phase there is the phase margin
+    _, _, sl = paper_loop
+    m = analysis.loops[0].margins
+    g = complex(np.squeeze(control.frequency_response(sl.loop, [m.gain_crossover]).complex))
+    assert abs(g) == pytest.approx(1.0, rel=1e-6)
+    assert (math.degrees(np.angle(g)) % 360.0) - 180.0 == pytest.approx(m.phase_margin_deg,
+                                                                        abs=1e-6)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import html
 import re
 import struct
 import subprocess
@@ -56,7 +57,7 @@ def test_every_section_is_in_both_documents(built) -> None:
     page = (built / "index.html").read_text(encoding="utf-8")
     for title in EXPECTED_SECTIONS:
         assert f"## {title}" in md
-        assert f">{title}</h2>" in page
+        assert f">{html.escape(title)}</h2>" in page
     # parameters with sources and the operating point
     assert "paper Table 1 (63 mm)" in md and "17.72" in md
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")

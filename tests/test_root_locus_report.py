@@ -92,7 +92,8 @@ def test_tables_and_figures(analysis) -> None:
     for t in tables:
         rows = list(csv.reader(io.StringIO(t.format("csv"))))
         assert len(rows) == len(t.rows) + 1
-        assert all(math.isfinite(float(c)) for c in rows[1][:3])
+        numeric = [k for k, h in enumerate(rows[0]) if "[" in h]
+        assert numeric and all(math.isfinite(float(rows[1][k])) for k in numeric)
     figs = rlr.figures(analysis)
     assert {n for n, _, _ in figs} >= {"locus_ka", "locus_position", "locus_load"}
     for _name, _caption, fig in figs:
@@ -118,3 +119,25 @@ def test_cli_writes_figures_and_rejects_bad_input(tmp_path, capsys) -> None:
     with pytest.raises(SystemExit) as exc:
         rlr.main(["--no-such-option"])
     assert exc.value.code == 2
+
+
+def test_gain_sweeps_pass_through_the_paper_gain_loop(analysis) -> None:
+    """At the paper's gains the swept loop is the Bode report's loop; the marked point
+    is in every sweep and the other gains stay at the paper's values."""
+    if analysis.gain_unavailable:
+        pytest.skip(analysis.gain_unavailable)
+    import bode_report
+
+    assert [sw.gain_name for sw in analysis.gain_sweeps] == list(rlr.SWEPT_GAINS)
+    name, ctrl = bode_report.paper_controllers(analysis.operating_point.params)[0]
+    _, sl = bode_report.linearised_loop(analysis.operating_point, ctrl)
+    direct = np.asarray(sl.closed_loop.poles())
+    for sw in analysis.gain_sweeps:
+        assert sw.paper_value == ctrl.parameters[ctrl.parameter_names.index(sw.gain_name)]
+        k = int(np.argmin(np.abs(sw.locus.values - sw.paper_value)))
+        assert sw.locus.values[k] == pytest.approx(sw.paper_value, rel=1e-12)
+        one = type(sw.locus)("k", "1", np.array([1.0]), sw.locus.poles[k:k + 1])
+        ref = type(sw.locus)("k", "1", np.array([1.0]), direct[None, :])
+        assert locus_distance(one, ref) < 1e-8
+    t = rlr.gains_table(analysis)
+    assert t is not None and {r[0] for r in t.rows} == set(rlr.SWEPT_GAINS)
