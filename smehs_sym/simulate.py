@@ -71,9 +71,15 @@ Slightly-above-one radii are normal where the controller's states respond to its
 commands (an NDO seeing a frozen plant), which the real plant closes; the precise
 checks are the controller's own ``validator``."""
 
-DEFAULT_RTOL = 1e-8
-DEFAULT_ATOL = 1e-8  # on the scaled states
-DEFAULT_SUBSTEPS = 8
+DEFAULT_RTOL = 1e-10
+DEFAULT_ATOL = 1e-10  # on the scaled states
+# 1e-10: where a chamber passes through the air-release/cavitation zone (the meter-out
+# chamber open to tank while retracting, the cap side after the 50 kN -> 0 step) 1e-8
+# leaves ~3e-5 (scaled) of error, which a sensitive loop can amplify to millimetres.
+DEFAULT_SUBSTEPS = 16
+# 16 RK4 steps per 1 ms sample (h = 62.5 us): the air-release zone has modes near
+# 1.2e4 1/s during fast transients, beyond RK4's stability at 8 substeps (2.2e4 1/s is
+# the limit at h = 125 us, with little margin); 16 agree with CVODES to ~5e-4 (scaled).
 
 COMMAND_NAMES: tuple[str, ...] = INPUTS.names[:2]
 

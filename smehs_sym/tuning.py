@@ -38,7 +38,7 @@ from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.metrics import tracking_metrics
 from smehs_sym.params import PAPER_RIG, RigParameters
 from smehs_sym.scenarios import Scenario, tracking_scenario
-from smehs_sym.simulate import SimulationError, simulate
+from smehs_sym.simulate import DEFAULT_SUBSTEPS, SimulationError, simulate
 
 DEFAULT_BUDGET = 24
 """Objective evaluations per controller when nothing else is asked for."""
@@ -128,7 +128,8 @@ def tracking_objective(controller: DiscreteController, scenario: Scenario,
 def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
                budget: int = DEFAULT_BUDGET, scenario: Scenario | None = None,
                plant_params: RigParameters = PAPER_RIG,
-               initial_factor: float = DEFAULT_INITIAL_FACTOR, substeps: int = 4,
+               initial_factor: float = DEFAULT_INITIAL_FACTOR,
+               substeps: int = DEFAULT_SUBSTEPS,
                compiled: bool = True) -> TuningResult:
     """Tune ``gain_names`` of ``controller`` by the coordinate search described above.
 

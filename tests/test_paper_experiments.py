@@ -53,17 +53,13 @@ def test_cvodes_idas_and_fixed_step_agree(which, tracking_bstdndo, damping_bstdn
              else (damping_bstdndo_ads, damping_scenario()))
     cv = simulate(c, sc, solver="cvodes")
     ida = simulate(c, sc, solver="idas")
-    rk = simulate(c, sc, solver="rk4", substeps=8, compiled=True)
+    rk = simulate(c, sc, solver="rk4", compiled=True)  # default 16 substeps, as the tuner
     # Relative, on scaled states (x/0.1 m, p/1e7 Pa, spools/1, spool rates/100 1/s).
     assert compare_trajectories(cv, ida) < 1e-4
     assert compare_trajectories(cv, rk) < 1e-3
     # The metrics the paper reports agree to well below their own size.
     assert np.max(np.abs(cv.position_error - ida.position_error)) < 1e-5  # m
     assert np.max(np.abs(cv.position_error - rk.position_error)) < 1e-4  # m
-    # The tuner's setting (4 substeps) is accurate enough to rank gain sets.
-    rk4_tuner = simulate(c, sc, solver="rk4", substeps=4, compiled=True)
-    assert compare_trajectories(cv, rk4_tuner) < 1e-3
-    assert np.max(np.abs(cv.position_error - rk4_tuner.position_error)) < 1e-4  # m
 
 
 ROBUSTNESS_CASES = {
@@ -86,7 +82,7 @@ def test_tracking_loop_is_robust_to_plant_model_mismatch(case, tracking_bstdndo)
     plant_params = PAPER_RIG.replace(
         **{k: getattr(PAPER_RIG, k) * f for k, f in factors.items()})
     res = simulate(tracking_bstdndo, tracking_scenario(hold=1.0), plant_params,
-                   solver="rk4", substeps=4, compiled=True)
+                   solver="rk4", compiled=True)
     assert res.complete
     err = np.abs(res.position_error)
     assert err.max() < STABLE_ERROR_BOUND, f"max error {err.max() * 1e3:.2f} mm"

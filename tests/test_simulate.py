@@ -40,7 +40,10 @@ def test_cvodes_matches_an_independent_scipy_loop(pi_position_controller):
     """Route 2: per-sample scipy BDF on the plant RHS with the PI written in numpy."""
     c = pi_position_controller
     sc = _short_step_scenario()
-    res = simulate(c, sc, solver="cvodes")
+    # Tight tolerances on both sides: this checks the sample-and-hold loop, and the
+    # rod-side chamber passes through the air-release zone where 1e-8 would leave
+    # ~3e-5 (scaled) of integration error.
+    res = simulate(c, sc, solver="cvodes", rtol=1e-11, atol=1e-11)
     f, pv = plant(), PAPER_RIG.to_vector()
     kp, ki, ts, lam = c.parameters
     x = res.states[0].copy()
@@ -85,7 +88,9 @@ def test_cvodes_idas_and_rk4_agree(pi_position_controller, scenario):
     cv = simulate(c, scenario, solver="cvodes")
     ida = simulate(c, scenario, solver="idas")
     rk = simulate(c, scenario, solver="rk4")
-    # Relative difference of scaled states (x/0.1 m, p/1e7 Pa, ...).
+    # Relative difference of scaled states (x/0.1 m, p/1e7 Pa, ...). At the default
+    # tolerances (1e-10) each adaptive run is within ~1e-6 of a 1e-11 reference here,
+    # where both chambers dip into the air-release zone (meter-out valve open).
     assert compare_trajectories(cv, ida) < 1e-5
     assert compare_trajectories(cv, rk) < 1e-3
     assert np.max(np.abs(cv.position_error - rk.position_error)) < 1e-5  # m
@@ -112,7 +117,8 @@ def test_integrator_failure_names_time_state_and_keeps_partial(pi_position_contr
     sc = Scenario("violent", 0.1, {"x_d": Constant(0.14), "p2_set": Constant(2.5e6)},
                   PiecewiseConstant((0.0, 0.05), (50e3, -2e6)), 5e4)
     with pytest.raises(SimulationError) as info:
-        simulate(pi_position_controller, sc, solver="cvodes", max_num_steps=100)
+        simulate(pi_position_controller, sc, solver="cvodes", rtol=1e-8, atol=1e-8,
+                 max_num_steps=100)
     err = info.value
     assert err.time == pytest.approx(0.05) and err.sample == 50
     assert "t = 0.05 s" in str(err) and "x_L = " in str(err) and "CV_TOO_MUCH_WORK" in str(err)
