@@ -46,20 +46,27 @@ class PoleLocus:
     sample_time: float = 0.0
 
     def natural_frequency(self) -> np.ndarray:
-        """ω_n = |s| of every pole, rad/s (s-plane; z-plane poles mapped by s = ln z/Ts)."""
+        """ω_n = |s| of every pole, rad/s (z-plane poles mapped by s = ln z/Ts; nan at
+        z = 0)."""
         return np.abs(self._s_plane())
 
     def damping_ratio(self) -> np.ndarray:
-        """ζ = −Re s/|s| of every pole (1 for a pole at the origin)."""
+        """ζ = −Re s/|s| of every pole (1 for a pole at s = 0, nan at z = 0)."""
         s = self._s_plane()
         mag = np.abs(s)
         with np.errstate(invalid="ignore", divide="ignore"):
             zeta = np.where(mag > 0, -s.real / np.where(mag > 0, mag, 1.0), 1.0)
-        return zeta
+        return np.where(np.isnan(mag), np.nan, zeta)
 
     def _s_plane(self) -> np.ndarray:
+        """s-plane poles; for z-plane poles s = ln z / Ts, and nan for z = 0 (a pure
+        one-sample delay has no s-plane equivalent)."""
         if self.sample_time:
-            return np.log(self.poles.astype(complex)) / self.sample_time
+            z = self.poles.astype(complex)
+            s = np.full(z.shape, np.nan, dtype=complex)
+            nz = np.abs(z) > 0
+            s[nz] = np.log(z[nz]) / self.sample_time
+            return s
         return self.poles
 
 

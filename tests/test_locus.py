@@ -77,3 +77,10 @@ def test_z_plane_poles_map_to_s_plane_frequencies() -> None:
     loc = PoleLocus("k", "1", np.array([1.0]), np.exp(np.array([[s, np.conj(s)]]) * Ts), Ts)
     assert loc.natural_frequency() == pytest.approx(np.array([[wn, wn]]), rel=1e-10)
     assert loc.damping_ratio() == pytest.approx(np.array([[zeta, zeta]]), rel=1e-10)
+
+
+def test_a_pole_at_z_zero_has_no_s_plane_equivalent() -> None:
+    loc = PoleLocus("k", "1", np.array([1.0]), np.array([[0.0, 0.5]]), 1e-3)
+    wn, zeta = loc.natural_frequency(), loc.damping_ratio()
+    assert np.isnan(wn[0, 0]) and wn[0, 1] == pytest.approx(np.log(2.0) / 1e-3)
+    assert np.isnan(zeta[0, 0]) and zeta[0, 1] == pytest.approx(1.0)
