@@ -222,6 +222,11 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
     if analysis.gain_unavailable:
         blocks.append(Unavailable("closed-loop poles as the backstepping gains vary",
                                   analysis.gain_unavailable))
+    for sw in analysis.gain_sweeps:
+        for value, reason in sw.left_out:
+            short = reason if len(reason) <= 300 else reason[:297] + "..."
+            blocks.append(Text(f"{sw.gain_name} = {value:g} 1/s left out of the gain "
+                               f"locus: {short}"))
     return blocks
 
 
