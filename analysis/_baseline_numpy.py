@@ -3,10 +3,11 @@
 What an engineer without smehs-sym would write: the SMEHS plant of ``smehs_sym/model.py``
 transcribed by hand into plain Python/numpy, with its analytic Jacobian, for
 ``scipy.integrate.solve_ivp``. It transcribes the *whole* library model (regularised
-orifice law, null leakage, anti-cavitation/relief paths, stroke end stops, spool travel
-limits, optional friction), so that both sides of the benchmark integrate the same
-equations; ``analysis/benchmark.py`` checks the transcription against the CasADi model
-before it times anything.
+orifice law, null leakage, anti-cavitation/relief paths, the bulk-modulus softening of
+air release/cavitation, stroke end stops, spool travel limits, optional friction), so
+that both sides of the benchmark integrate the same equations; ``analysis/benchmark.py``
+checks the transcription against the CasADi model before it times anything, and
+``tests/test_benchmark.py`` checks it (and its Jacobian) everywhere, limits included.
 
 Scalar ``math`` is used inside (the fastest plain-Python form for an 8-state model);
 the results are numpy arrays, as ``solve_ivp`` expects.
@@ -91,6 +92,16 @@ class NumpyPlant:
         hi = (p - P.relief_pressure) / w
         return g * w * (_softplus(lo) - _softplus(hi)), -g * (_logistic(lo) + _logistic(hi))
 
+    def _softening(self, p: float) -> tuple[float, float]:
+        """Bulk-modulus factor for air release/cavitation at low pressure, and its slope."""
+        P = self.params
+        span = P.air_release_pressure - P.cavitation_pressure
+        r = (p - P.cavitation_pressure) / span
+        s_min = P.cavitated_bulk_modulus_ratio
+        if r <= 0.0 or r >= 1.0:
+            return (s_min if r <= 0.0 else 1.0), 0.0
+        return s_min + (1 - s_min) * r * r * (3 - 2 * r), (1 - s_min) * 6 * r * (1 - r) / span
+
     def _friction(self, v: float) -> tuple[float, float]:
         P = self.params
         th = math.tanh(v / P.friction_smoothing_velocity)
@@ -143,8 +154,11 @@ class NumpyPlant:
         ql2, dql2 = self._limit_flow(p2)
         n1 = q1 + ql1 - ci * (p1 - p2) - a1 * v
         n2 = q2 + ql2 + ci * (p1 - p2) + a2 * v
-        dp1 = n1 * be / vol1 + d1  # eq. (19)
-        dp2 = n2 * be / vol2 + d2  # eq. (20), with A2 (README)
+        s1, ds1 = self._softening(p1)  # air release / cavitation softening of beta_e
+        s2, ds2 = self._softening(p2)
+        g1, g2 = be * s1 / vol1, be * s2 / vol2
+        dp1 = n1 * g1 + d1  # eq. (19)
+        dp2 = n2 * g2 + d2  # eq. (20), with A2 (README)
         fr, dfr = self._friction(v)
         fs, dfs_dx, dfs_dv = self._end_stop(xl, v)
         m = P.moving_mass
@@ -162,16 +176,16 @@ class NumpyPlant:
         J[1, 1] = (dfs_dv - dfr) / m
         J[1, 2] = a1 / m
         J[1, 3] = -a2 / m
-        J[2, 0] = -n1 * be / vol1**2 * a1
-        J[2, 1] = -a1 * be / vol1
-        J[2, 2] = (dq1_dp + dql1 - ci) * be / vol1
-        J[2, 3] = ci * be / vol1
-        J[2, 4] = dq1_ds * be / vol1
-        J[3, 0] = n2 * be / vol2**2 * a2
-        J[3, 1] = a2 * be / vol2
-        J[3, 2] = ci * be / vol2
-        J[3, 3] = (dq2_dp + dql2 - ci) * be / vol2
-        J[3, 6] = dq2_ds * be / vol2
+        J[2, 0] = -n1 * g1 / vol1 * a1
+        J[2, 1] = -a1 * g1
+        J[2, 2] = (dq1_dp + dql1 - ci) * g1 + n1 * be * ds1 / vol1
+        J[2, 3] = ci * g1
+        J[2, 4] = dq1_ds * g1
+        J[3, 0] = n2 * g2 / vol2 * a2
+        J[3, 1] = a2 * g2
+        J[3, 2] = ci * g2
+        J[3, 3] = (dq2_dp + dql2 - ci) * g2 + n2 * be * ds2 / vol2
+        J[3, 6] = dq2_ds * g2
         J[4, 5] = 1.0
         J[5, 4], J[5, 5] = dav1_dx, dav1_dv
         J[6, 7] = 1.0
