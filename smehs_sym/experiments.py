@@ -290,6 +290,26 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
                 f"{UNSTABLE_TRACKING_ERROR_MM:g} mm): its loop does not hold the reference "
                 "at these gains, so this row compares against a failing loop, not a "
                 "well-tuned one as in the paper.")
+    if math.isfinite(track.ours_change_percent) and track.ours_change_percent > 0:
+        if tuning:
+            tuned = "; ".join(f"{t.controller_name}: {len(t.gain_names)} gains "
+                              f"({', '.join(t.gain_names)})" for t in tuning)
+            out.append(
+                f"Here {track.baseline_label} tracks better than {track.proposed_label}. Both "
+                f"had {tuning[0].budget} tuner evaluations, but over different freedoms "
+                f"({tuned}); BSTDNDO keeps the paper's k1-k3, r, alpha and eta, which were "
+                "chosen for the real rig, not for this model.")
+        else:
+            out.append(
+                f"Here {track.baseline_label} tracks better than {track.proposed_label} with "
+                "untuned default gains; give both the same tuning budget to compare fairly.")
+    overshoot = by_metric["max overshoot"]
+    if math.isfinite(overshoot.ours_change_percent) and overshoot.ours_change_percent > -0.5:
+        out.append(
+            f"ADS (K_a = {settings.ads_gain:.4g} Pa*s^2/m) changes the overshoot here by "
+            f"{overshoot.ours_change_percent:+.1f} %: it acts only through the meter-out "
+            "pressure loop, whose bandwidth and limits bound the added damping; try other "
+            "K_a (--ka) or see the damping tables for the linear prediction.")
     duration = by_metric["oscillation duration"]
     if duration.note.startswith("not settled"):
         out.append(

@@ -195,3 +195,7 @@ def test_explanation_is_generated_from_the_numbers(fast_experiments):
     assert "larger change" in text[0] and "disagrees with the paper in direction" in text[2]
     assert any(s.startswith("SMC strays 40 mm") for s in text)
     assert any("do not settle" in s for s in text)
+    assert any(s.startswith("ADS (K_a") and "+9.1 %" in s for s in text)
+    worse = comparison_rows(tm(3.0e-3), tm(1.0e-3), ls(0.1, 12e-3), ls(0.2, 14e-3))
+    text = explain(worse, fast_experiments.settings, ())
+    assert any(s.startswith("Here SMC tracks better than BSTDNDO") for s in text)
