@@ -44,8 +44,9 @@ DEFAULT_ADS_MASS = 100.0
 """Default ADS strength as the paper's added mass m_a = K_a·A2, kg: equal to the moving
 mass, which by the paper's eq. (16) doubles the hydraulic damping ratio."""
 
-BSTDNDO_FREE_GAINS: tuple[str, ...] = ("k4", "k5")
-"""BSTDNDO gains the paper does not give (§5.2 gives k1–k3, r, α, η): the ones tuned."""
+BSTDNDO_FREE_GAINS: tuple[str | tuple[str, ...], ...] = ("k4", "k5", ("k1", "k2", "k3"))
+"""BSTDNDO's tuning freedoms: k4, k5 (not given in the paper) and one common scale of
+the paper's k1–k3 — three freedoms, as many as the SMC's three gains."""
 SMC_FREE_GAINS: tuple[str, ...] = ("smc_lambda", "smc_switching_gain", "smc_boundary_layer")
 """All gains of the SMC law (the paper tuned its SMC by trying many sets): the ones tuned."""
 UNSTABLE_TRACKING_ERROR_MM = 10.0
@@ -297,8 +298,8 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
             out.append(
                 f"Here {track.baseline_label} tracks better than {track.proposed_label}. Both "
                 f"had {tuning[0].budget} tuner evaluations, but over different freedoms "
-                f"({tuned}); BSTDNDO keeps the paper's k1-k3, r, alpha and eta, which were "
-                "chosen for the real rig, not for this model.")
+                f"({tuned}); BSTDNDO keeps the ratios of the paper's k1-k3 and its r, alpha "
+                "and eta, which were chosen for the real rig, not for this model.")
         else:
             out.append(
                 f"Here {track.baseline_label} tracks better than {track.proposed_label} with "

@@ -8,8 +8,9 @@ and repeatable, both controllers get exactly the same tuning effort from this mo
 controller's current gains ``g``. Evaluate the objective J(g). Then sweep over the
 free gains in the given order; for each gain ``g_i`` try ``g_i·s`` and ``g_i/s`` (in
 that order) and keep a trial if it lowers J (the sweep goes on from the improved
-point). After a sweep without improvement the factor is refined, ``s ← √s``. A point
-met again is not simulated again. The search stops after exactly ``budget`` objective
+point); a group of gains moves by one common factor. After a sweep without
+improvement the factor is refined, ``s ← √s``. A point met again is not simulated
+again. The search stops after exactly ``budget`` objective
 evaluations of distinct points (the initial point included), so two controllers tuned
 with the same budget get the same number of simulations. There is no randomness
 (nothing to seed); the same inputs give the same table on every machine up to
@@ -125,7 +126,8 @@ def tracking_objective(controller: DiscreteController, scenario: Scenario,
     return value, ""
 
 
-def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
+def tune_gains(controller: DiscreteController,
+               gain_names: Sequence[str | tuple[str, ...]], *,
                budget: int = DEFAULT_BUDGET, scenario: Scenario | None = None,
                plant_params: RigParameters = PAPER_RIG,
                initial_factor: float = DEFAULT_INITIAL_FACTOR,
@@ -137,8 +139,11 @@ def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
     ----------
     controller : DiscreteController
         Its current parameter vector is the starting point.
-    gain_names : sequence of str
-        Entries of ``controller.parameter_names`` to tune (positive gains).
+    gain_names : sequence of str or tuple of str
+        The search's freedoms: a name of ``controller.parameter_names`` (a positive
+        gain), or a tuple of names scaled together by one factor (e.g. the paper's given
+        gains ``("k1", "k2", "k3")`` as one overall scale). ``TuningResult.gain_names``
+        lists every tuned entry, in this order.
     budget : int
         Exact number of objective evaluations (≥ 1).
     scenario : Scenario, optional
@@ -152,13 +157,15 @@ def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
     compiled : bool
         Compile the fast mode to C (once; cached).
     """
-    names = tuple(gain_names)
+    groups = tuple((g,) if isinstance(g, str) else tuple(g) for g in gain_names)
+    names = tuple(n for g in groups for n in g)
     if not isinstance(budget, int) or budget < 1:
         raise ValueError(f"budget = {budget!r} evaluations must be a positive integer")
     if not initial_factor > 1.0:
         raise ValueError(f"initial_factor = {initial_factor!r} must be above 1")
-    if not names or len(set(names)) != len(names):
-        raise ValueError(f"gain_names = {names!r} must be distinct and not empty")
+    if not names or any(not g for g in groups) or len(set(names)) != len(names):
+        raise ValueError(f"gain_names = {tuple(gain_names)!r} must be distinct and not empty")
+    members = [[names.index(n) for n in g] for g in groups]
     scenario = tracking_scenario() if scenario is None else scenario
     start = []
     for name in names:
@@ -189,11 +196,12 @@ def tune_gains(controller: DiscreteController, gain_names: Sequence[str], *,
     factor = initial_factor
     while len(evaluations) < budget:
         improved = False
-        for i in range(len(names)):
+        for member in members:
             for trial_factor in (factor, 1.0 / factor):
                 if len(evaluations) >= budget:
                     break
-                trial = best[:i] + (best[i] * trial_factor,) + best[i + 1:]
+                trial = tuple(g * trial_factor if j in member else g
+                              for j, g in enumerate(best))
                 value = evaluate(trial)
                 if value < best_value:
                     best, best_value, improved = trial, value, True

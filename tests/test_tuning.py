@@ -54,3 +54,11 @@ def test_bad_tuner_input(pi_position_controller):
         tune_gains(c, ("kp",), budget=0)
     with pytest.raises(ValueError, match="has no parameter"):
         with_gains(c, {"nope": 1.0})
+
+
+def test_a_group_of_gains_moves_by_one_factor(pi_position_controller, short_tracking):
+    res = tune_gains(pi_position_controller, (("kp", "ki"),), budget=3,
+                     scenario=short_tracking)
+    assert res.gain_names == ("kp", "ki")
+    assert res.evaluations[1].gains == (40.0, 80.0)
+    assert all(kp / ki == 0.5 for kp, ki in (e.gains for e in res.evaluations))
