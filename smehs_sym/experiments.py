@@ -293,8 +293,9 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
                 "well-tuned one as in the paper.")
     if math.isfinite(track.ours_change_percent) and track.ours_change_percent > 0:
         if tuning:
-            tuned = "; ".join(f"{t.controller_name}: {len(t.gain_names)} gains "
-                              f"({', '.join(t.gain_names)})" for t in tuning)
+            tuned = "; ".join(
+                f"{t.controller_name}: {len(t.freedoms)} freedoms ("
+                + ", ".join(" & ".join(f) for f in t.freedoms) + ")" for t in tuning)
             out.append(
                 f"Here {track.baseline_label} tracks better than {track.proposed_label}. Both "
                 f"had {tuning[0].budget} tuner evaluations, but over different freedoms "

@@ -75,6 +75,8 @@ class TuningResult:
     initial_factor : float
     substeps : int
         RK4 substeps of the fast mode used for the objective.
+    freedoms : tuple[tuple[str, ...], ...]
+        The search directions: each a gain, or a group of gains scaled together.
     """
 
     controller_name: str
@@ -88,6 +90,7 @@ class TuningResult:
     budget: int
     initial_factor: float
     substeps: int
+    freedoms: tuple[tuple[str, ...], ...] = ()
 
     def best_gain_dict(self) -> dict[str, float]:
         """Best gains by name."""
@@ -214,4 +217,4 @@ def tune_gains(controller: DiscreteController,
         controller_name=controller.name, scenario_name=scenario.name, gain_names=names,
         initial_gains=tuple(start), best_gains=best, initial_objective=initial_value,
         best_objective=best_value, evaluations=tuple(evaluations), budget=budget,
-        initial_factor=initial_factor, substeps=substeps)
+        initial_factor=initial_factor, substeps=substeps, freedoms=groups)
