@@ -165,6 +165,8 @@ class LoopAnalysis:
     margins : LoopMargins
     note : str
         How it was obtained (gains, equilibrium residual).
+    compliance : FrequencyResponse or None
+        Closed loop f_L → x_L: the dynamic compliance of the controlled rod.
     """
 
     name: str
@@ -172,6 +174,7 @@ class LoopAnalysis:
     tracking: FrequencyResponse
     margins: LoopMargins
     note: str
+    compliance: FrequencyResponse | None = None
 
 
 @dataclass(frozen=True)
@@ -335,7 +338,9 @@ def controller_loops(op: OperatingPoint, fast: bool) -> list[LoopAnalysis]:
         note = (f"Ts = {ctrl.sample_time * 1e3:g} ms, {len(ctrl.state_names)} controller "
                 f"states, equilibrium residuals {lin.fixed_point_residual:.1e} (fixed point)"
                 f" and {lin.command_residual:.1e} (command = plant's steady u).")
-        out.append(LoopAnalysis(name, loop, track, margins, note))
+        comp = frequency_response(sl.closed_loop, w, "f_L", "x_L", input_unit="N",
+                                  output_unit="m", name=f"f_L -> x_L, {name}")
+        out.append(LoopAnalysis(name, loop, track, margins, note, comp))
     return out
 
 
@@ -491,6 +496,28 @@ def figure_loop(analysis: BodeAnalysis) -> Figure | None:
     return fig
 
 
+def figure_closed_loop_compliance(analysis: BodeAnalysis) -> Figure | None:
+    """Compliance f_L → x_L of the controlled rod, next to the open plant's."""
+    loops = [lp for lp in analysis.loops if lp.compliance is not None]
+    if not loops:
+        return None
+    fig = Figure(figsize=(7.5, 6), layout="constrained")
+    ax_m, ax_p = _bode_axes(fig)
+    fr = analysis.compliance
+    ax_m.plot(fr.frequency_hz, fr.magnitude, "k", lw=1, label="open plant, valves held")
+    ax_p.plot(fr.frequency_hz, fr.phase_deg, "k", lw=1)
+    for lp in loops:
+        c = lp.compliance
+        ax_m.plot(c.frequency_hz, c.magnitude, label=f"closed loop, {lp.name}")
+        ax_p.plot(c.frequency_hz, c.phase_deg)
+    ax_m.set_ylabel("|x_L / f_L| [m/N]")
+    _mark_hydraulic(ax_m, ax_p, analysis)
+    ax_m.legend(fontsize=7)
+    ax_m.set_title("Controlled rod (paper gains): " + _op_text(analysis.operating_point),
+                   fontsize=9)
+    return fig
+
+
 def figures(analysis: BodeAnalysis) -> list[tuple[str, str, Figure]]:
     """``(name, caption, figure)`` of every Bode figure."""
     out = [
@@ -507,6 +534,12 @@ def figures(analysis: BodeAnalysis) -> list[tuple[str, str, Figure]]:
         out.append(("bode_loop", "Loop transfer L(e^{jwTs}) of the linearised sampled loop "
                     "broken at u1, and the closed-loop response x_d -> x_L; margins marked.",
                     loop))
+    comp = figure_closed_loop_compliance(analysis)
+    if comp is not None:
+        out.append(("bode_closed_loop_compliance", "Compliance f_L -> x_L of the rod "
+                    "under BSTDNDO control (linearised sampled loop, without and with ADS) "
+                    "next to the open plant's: how a load change moves the controlled rod.",
+                    comp))
     return out
 
 

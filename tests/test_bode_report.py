@@ -212,3 +212,21 @@ def test_margins_table_reports_the_paper_gain_loops(analysis, paper_loop) -> Non
     assert abs(g) == pytest.approx(1.0, rel=1e-6)
     assert (math.degrees(np.angle(g)) % 360.0) - 180.0 == pytest.approx(m.phase_margin_deg,
                                                                         abs=1e-6)
+
+
+def test_closed_loop_compliance_is_the_f_l_channel_of_the_sampled_loop(analysis,
+                                                                       paper_loop) -> None:
+    if analysis.loop_unavailable:
+        pytest.skip(analysis.loop_unavailable)
+    _, _, sl = paper_loop
+    c = analysis.loops[0].compliance
+    cl = sl.closed_loop
+    i, o = cl.input_labels.index("f_L"), cl.output_labels.index("x_L")
+    for k in (3, 70, 140):
+        z = np.exp(1j * c.omega[k] * sl.sample_time)
+        g = _direct(cl.A, cl.B, cl.C, cl.D, z, i, o)
+        assert c.magnitude[k] == pytest.approx(abs(g), rel=1e-8)
+    # integral action of the observers: the static load is rejected
+    assert c.magnitude[0] < analysis.compliance.magnitude[0]
+    names = [n for n, _, _ in bode_report.figures(analysis)]
+    assert "bode_closed_loop_compliance" in names

@@ -27,7 +27,8 @@ EXPECTED_SECTIONS = (
     "The paper's experiments, simulated",
     "Code generation",
 )
-EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "bode_loop", "locus_ka",
+EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "bode_loop",
+                    "bode_closed_loop_compliance", "locus_ka",
                     "locus_position", "locus_load", "locus_gains", "experiment_tracking",
                     "experiment_damping")
 EXPECTED_TABLES = ("parameters", "operating_point", "damping_vs_ka", "damping_vs_stroke",
