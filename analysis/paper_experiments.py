@@ -134,6 +134,7 @@ def to_dict(data: PaperExperiments) -> dict:
         },
         "tuning": [
             {"controller": t.controller_name, "gains": list(t.gain_names),
+             "freedoms": [list(f) for f in t.freedoms],
              "initial": list(t.initial_gains), "best": list(t.best_gains),
              "initial_objective_m": _jsonable(t.initial_objective),
              "best_objective_m": _jsonable(t.best_objective),

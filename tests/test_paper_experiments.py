@@ -155,6 +155,7 @@ def test_cli_with_tuning_gives_both_controllers_the_same_budget(capsys):
     doc = json.loads(capsys.readouterr().out)
     assert [t["controller"] for t in doc["tuning"]] == ["bstdndo", "smc"]
     assert [len(t["evaluations"]) for t in doc["tuning"]] == [3, 3]
+    assert [len(t["freedoms"]) for t in doc["tuning"]] == [3, 3]
     for t in doc["tuning"]:
         objectives = [e["objective_m"] for e in t["evaluations"]
                       if isinstance(e["objective_m"], float)]
