@@ -38,7 +38,11 @@ from scipy.optimize import minimize_scalar
 from smehs_sym import derivation, linearize
 from smehs_sym.linearize import KA_UNIT, LinearModel
 from smehs_sym.model import SymbolicParameters, chamber_volumes, friction_force
-from smehs_sym.operating_point import OperatingPoint, solve_operating_point
+from smehs_sym.operating_point import (
+    OperatingPoint,
+    solve_operating_point,
+    solve_operating_points,
+)
 from smehs_sym.params import PAPER_RIG, RigParameters
 
 HYDRAULIC_STATES = ("p1", "v_L")
@@ -390,9 +394,9 @@ def damping_map(
     """ω, ζ, σ of the hydraulic mode over a grid, vectorised.
 
     The operating points (one per position × load × velocity; K_a does not change
-    them) are solved by :func:`solve_operating_point`; the closed-loop Jacobians of all
-    grid points are one call of a CasADi ``map`` of the exact Jacobian Function, and
-    the eigen-decompositions one batched numpy call.
+    them) are solved by one batched call, :func:`solve_operating_points`; the
+    closed-loop Jacobians of all grid points are one call of a CasADi ``map`` of the
+    exact Jacobian Function, and the eigen-decompositions one batched numpy call.
 
     Raises
     ------
@@ -417,8 +421,8 @@ def damping_map(
         if pressure_bandwidth is None:
             raise ValueError(f"route {route!r} needs pressure_bandwidth (rad/s)")
         bw = linearize._check_bandwidth(pressure_bandwidth)
-    ops = [solve_operating_point(float(x), float(v), float(f), p2, params)
-           for x in pos for f in load for v in vel]
+    grid_x, grid_f, grid_v = np.meshgrid(pos, load, vel, indexing="ij")
+    ops = solve_operating_points(grid_x.ravel(), grid_v.ravel(), grid_f.ravel(), p2, params)
     if route != "ideal":
         for op in ops:
             linearize.pressure_loop_gain(op, bw)

@@ -272,3 +272,109 @@ def _first_guess(position: float, velocity: float, p1: float, p2: float,
         x2 = -direction * P.annulus_area * velocity / q2_max
     return np.array([p1 / P.supply_pressure, x1 / P.meter_in_valve_gain,
                      x2 / P.meter_out_valve_gain])
+
+
+# --- Many operating points at once (additive, issue 3: fast damping maps) ------------
+
+_BATCH: dict[tuple[str, int], ca.Function] = {}
+
+
+def _batch_function(name: str, n: int) -> ca.Function:
+    key = (name, n)
+    if key not in _BATCH:
+        solve, res = _solver()
+        f = plant()
+        base = {"solve": solve, "res": res, "ode": f.ode, "flows": f.valve_flows}[name]
+        _BATCH[key] = base.map(n, "serial")
+    return _BATCH[key]
+
+
+def solve_operating_points(
+    positions: np.ndarray, velocities: np.ndarray, load_forces: np.ndarray,
+    p2: np.ndarray | float = 2.5e6, params: RigParameters = PAPER_RIG,
+) -> list[OperatingPoint]:
+    """:func:`solve_operating_point` for many points at once (CasADi ``map``).
+
+    The arguments broadcast against each other (1-D results). The static force balance,
+    the first guesses, the Newton solves and the residuals are each one mapped CasADi
+    call. Any point that does not pass the checks of :func:`solve_operating_point`
+    (range, feasibility, convergence, spool travel) is handed to it, so it raises the
+    same :class:`OperatingPointError`, prefixed by the index of the point.
+    """
+    x, v, f, p2v = (np.atleast_1d(np.asarray(a, dtype=float)).ravel() for a in
+                    np.broadcast_arrays(positions, velocities, load_forces, p2))
+    n = x.size
+    if n == 0:
+        return []
+    P = params
+    pv = P.to_vector()
+
+    def scalar(k: int) -> OperatingPoint:
+        try:
+            return solve_operating_point(float(x[k]), float(v[k]), float(f[k]),
+                                         float(p2v[k]), P)
+        except OperatingPointError as exc:
+            raise OperatingPointError(f"point {k}: {exc}") from exc
+
+    finite = np.isfinite(x) & np.isfinite(v) & np.isfinite(f) & np.isfinite(p2v)
+    inside = finite & (x > 0.0) & (x < P.stroke) & (p2v >= P.tank_pressure) & (
+        p2v < P.supply_pressure)
+    for k in np.flatnonzero(~inside):
+        scalar(int(k))  # raises
+    # Static p1 (acceleration affine in p1), as in _static_cap_pressure, for all points.
+    zeros = np.zeros(n)
+    u_static = np.vstack([zeros, zeros, f, zeros, zeros, zeros])
+    acc = []
+    for p1 in (0.0, P.supply_pressure):
+        xs = np.vstack([x, v, np.full(n, p1), p2v, zeros, zeros, zeros, zeros])
+        acc.append(np.array(_batch_function("ode", n)(xs, u_static, pv))[1])
+    p1_static = -acc[0] / (acc[1] - acc[0]) * P.supply_pressure
+    ok = (p1_static < P.supply_pressure) & (p1_static > P.tank_pressure)
+    # First guesses (turbulent branch of the fully open valves, or a small opening).
+    direction = np.where(v > 0, 1.0, -1.0)
+    xo = np.vstack([x, zeros, p1_static, p2v, direction, zeros, -direction, zeros])
+    q1_max, q2_max = (np.array(q).ravel() for q in _batch_function("flows", n)(
+        xo, np.zeros((6, n)), pv))
+    mid = (P.supply_pressure + P.tank_pressure) / 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x1 = np.where(v == 0.0, np.where(p1_static > mid, 0.01, -0.01),
+                      direction * P.piston_area * v / q1_max)
+        x2 = np.where(v == 0.0, np.where(p2v > mid, 0.01, -0.01),
+                      -direction * P.annulus_area * v / q2_max)
+        moving = v != 0.0
+        ok &= ~moving | ((np.abs(P.piston_area * v) < np.abs(q1_max))
+                         & (np.abs(P.annulus_area * v) < np.abs(q2_max)))
+    guess = np.vstack([p1_static / P.supply_pressure, x1 / P.meter_in_valve_gain,
+                       x2 / P.meter_out_valve_gain])
+    # Points failing a pre-check never reach the batch Newton: the scalar solver raises
+    # its error for them (or solves them, if the pre-check was too strict).
+    done = {int(k): scalar(int(k)) for k in np.flatnonzero(~ok)}
+    sel = np.flatnonzero(ok)
+    m = sel.size
+    if m:
+        cond = np.vstack([x, v, f, p2v])[:, sel]
+        w = np.array(_batch_function("solve", m)(guess[:, sel], cond, pv))
+        r = np.array(_batch_function("res", m)(w, cond, pv))
+        residual = np.max(np.abs(r), axis=0)
+        spool1 = w[1] * P.meter_in_valve_gain
+        spool2 = w[2] * P.meter_out_valve_gain
+        good = np.all(np.isfinite(w), axis=0) & (residual <= 1e-9)
+        good &= (np.abs(spool1) <= 1.0) & (np.abs(spool2) <= 1.0)
+        zs = np.zeros(m)
+        states = np.vstack([x[sel], v[sel], w[0] * P.supply_pressure, p2v[sel], spool1, zs,
+                            spool2, zs])
+        inputs = np.vstack([w[1], w[2], f[sel], zs, zs, zs])
+        q1, q2 = (np.array(q).ravel()
+                  for q in _batch_function("flows", m)(states, inputs, pv))
+    for j, k in enumerate(sel):
+        if not good[j]:
+            done[int(k)] = scalar(int(k))  # raises, or solves what the batch could not
+            continue
+        done[int(k)] = OperatingPoint(
+            position=float(x[k]), velocity=float(v[k]), load_force=float(f[k]),
+            p1=float(states[2, j]), p2=float(p2v[k]), u1=float(w[1, j]),
+            u2=float(w[2, j]), q1=float(q1[j]), q2=float(q2[j]),
+            state=states[:, j].copy(), inputs=inputs[:, j].copy(),
+            residual=float(residual[j]), params=P,
+        )
+    return [done[k] for k in range(n)]

@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 
 from smehs_sym.model import plant
-from smehs_sym.operating_point import OperatingPointError, solve_operating_point
+from smehs_sym.operating_point import (
+    OperatingPointError,
+    solve_operating_point,
+    solve_operating_points,
+)
 
 
 def test_static_balance_at_50kN_25bar(op_point_50kN, paper_rig):
@@ -64,3 +68,25 @@ def test_position_outside_stroke_is_rejected(position):
 def test_p2_outside_pressure_range_is_rejected():
     with pytest.raises(OperatingPointError, match="p2"):
         solve_operating_point(0.14, 0.0, 50e3, 25e6)
+
+
+def test_batch_solve_equals_scalar_solve():
+    x = np.array([0.03, 0.14, 0.25, 0.14])
+    v = np.array([0.0, 0.05, -0.08, 0.0])
+    f = np.array([5e3, 50e3, 20e3, -3e3])
+    batch = solve_operating_points(x, v, f, 2.5e6)
+    scale = np.array([0.1, 0.1, 1e7, 1e7, 1.0, 1.0, 1.0, 1.0])
+    for k, op in enumerate(batch):
+        ref = solve_operating_point(x[k], v[k], f[k], 2.5e6)
+        assert np.max(np.abs((op.state - ref.state) / scale)) < 1e-12
+        assert op.inputs == pytest.approx(ref.inputs, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("x, v, f, needle", [
+    ([0.1, 0.3], 0.0, 1e4, "point 1: position"),
+    ([0.1], 0.0, [1e4, 1e6], "point 1: load_force"),
+    ([0.1], [0.0, 5.0], 1e4, "point 1: velocity"),
+])
+def test_batch_solve_names_the_bad_point(x, v, f, needle):
+    with pytest.raises(OperatingPointError, match=needle):
+        solve_operating_points(x, v, f)
