@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import control
 import numpy as np
+import sympy as sp
 from scipy.optimize import minimize_scalar
 
 from smehs_sym import derivation, linearize
@@ -420,7 +421,7 @@ def damping_map(
     else:
         if pressure_bandwidth is None:
             raise ValueError(f"route {route!r} needs pressure_bandwidth (rad/s)")
-        bw = linearize._check_bandwidth(pressure_bandwidth)
+        bw = linearize.check_bandwidth(pressure_bandwidth)
     grid_x, grid_f, grid_v = np.meshgrid(pos, load, vel, indexing="ij")
     ops = solve_operating_points(grid_x.ravel(), grid_v.ravel(), grid_f.ravel(), p2, params)
     if route != "ideal":
@@ -619,7 +620,7 @@ def damping_study(
         ka_values = [linearize.ka_from_added_mass(mm, params) for mm in DEFAULT_ADDED_MASSES]
     ka_arr = _axis("ka_values", ka_values, KA_UNIT)
     kas = [linearize.check_ka(float(k), params) for k in ka_arr]
-    bw = linearize._check_bandwidth(pressure_bandwidth)
+    bw = linearize.check_bandwidth(pressure_bandwidth)
     op = solve_operating_point(position, velocity, load, p2, params)
     linearize.pressure_loop_gain(op, bw)
     coeff = linear_coefficients(op)
@@ -744,11 +745,9 @@ def stroke_study(
         positions = np.linspace(0.02, 0.98, 15) * params.stroke
     pos = _axis("positions", positions, "m")
     w_two = derivation.derive().omega_two_chamber
-    import sympy as sp
-
     two_fn = sp.lambdify((derivation.beta_e, derivation.A_1, derivation.A_2, derivation.V_1,
                           derivation.V_2, derivation.m), w_two)
-    eq9 = derivation.paper_claims()[1].equation.rhs
+    eq9 = {c.label: c for c in derivation.paper_claims()}["(9)"].equation.rhs
     eq9_fn = sp.lambdify((derivation.A_1, derivation.beta_e, derivation.V_1, derivation.m),
                          eq9)
     rows = []

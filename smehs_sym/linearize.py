@@ -195,7 +195,8 @@ def check_ka(ka: float, params: RigParameters) -> float:
     return ka
 
 
-def _check_bandwidth(bandwidth: float) -> float:
+def check_bandwidth(bandwidth: float) -> float:
+    """Validate a pressure-loop bandwidth ω_p (rad/s): positive and finite."""
     if isinstance(bandwidth, bool) or not isinstance(
         bandwidth, (int, float, np.floating, np.integer)
     ):
@@ -525,7 +526,7 @@ def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     ValueError
         If ω_p is not above the open-loop pole of chamber 2 (K_p would be ≤ 0).
     """
-    bandwidth = _check_bandwidth(bandwidth)
+    bandwidth = check_bandwidth(bandwidth)
     a = _jacobians(op)[0]
     a_pp, a_pv = a[_IX["p2"], _IX["p2"]], a[_IX["p2"], _IX["x_v2"]]
     if a_pv == 0.0:
