@@ -890,10 +890,12 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
         b0, b0_base = study.without_friction[rows.index(big)], study.without_friction[
             rows.index(base)]
         ratio_z0 = b0[1] / b0_base[1]
+        sqrt_z = math.sqrt((m + big.added_mass) / m)
         out.append(
-            f"With b = 0, zeta_h3/zeta_h = {ratio_z0:.5g} follows sqrt((m+m_a)/m) = "
-            f"{math.sqrt((m + big.added_mass) / m):.5g}, not the printed (m+K_a)/m = "
-            f"{(m + big.added_mass) / m:.5g} of eq. (16)."
+            f"With b = 0, zeta_h3/zeta_h = {ratio_z0:.6g} at m_a = {big.added_mass:.4g} kg; "
+            f"sqrt((m+m_a)/m) = {sqrt_z:.6g} (relative difference "
+            f"{abs(relative_difference(ratio_z0, sqrt_z)):.2g}), the printed (m+K_a)/m of "
+            f"eq. (16) = {(m + big.added_mass) / m:.6g}."
         )
         ratio_z = big.zeta_dae / base.zeta_dae
         out.append(
@@ -901,8 +903,9 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
             f"{_pct(ratio_z - 1)} at m_a = {big.added_mass:.4g} kg "
             f"({'lower' if ratio_z < 1 else 'higher'} damping ratio), and the decay rate "
             f"zeta*omega goes from {base.decay_dae:.4g} to {big.decay_dae:.4g} 1/s "
-            f"({_pct(big.decay_dae / base.decay_dae - 1)}): the ideal ADS acts as an added "
-            f"mass; it does not make oscillations die out faster."
+            f"({_pct(big.decay_dae / base.decay_dae - 1)})"
+            + (": the ideal ADS acts as an added mass; it does not make oscillations die "
+               "out faster." if big.decay_dae <= base.decay_dae * (1 + 1e-9) else ".")
         )
         out.append(
             f"Eq. (13) read literally (omega_h3 on both sides) gives "
