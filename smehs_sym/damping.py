@@ -582,7 +582,10 @@ class DampingStudy:
     pressure_bandwidth : float
         ω_p of the full-model column, rad/s.
     without_friction : tuple of (float, float)
-        (ω, ζ) of the DAE route with b = 0 per row (the paper's assumption 1).
+        (ω, ζ) of the DAE route with b = 0 per row (the paper's assumption 1), at the
+        operating point of the frictionless rig.
+    zeta_eq10_without_friction : float
+        Eq. (10) with the K_c and V1 of that frictionless operating point.
     """
 
     rows: tuple[DampingRow, ...]
@@ -590,6 +593,7 @@ class DampingStudy:
     coefficients: LinearCoefficients
     pressure_bandwidth: float
     without_friction: tuple[tuple[float, float], ...]
+    zeta_eq10_without_friction: float
 
 
 DEFAULT_ADDED_MASSES = (0.0, 25.0, 50.0, 100.0, 200.0, 400.0)
@@ -661,7 +665,11 @@ def damping_study(
         rows.append(DampingRow(ka=ka, added_mass=m_a, full_stable=full_an.stable,
                                omega_full_least=w_least, zeta_full_least=z_least,
                                disagreements=tuple(flags), **values))
-    return DampingStudy(tuple(rows), op, coeff, bw, tuple(no_friction))
+    c0 = linear_coefficients(op_b0)
+    z10_b0 = derivation.evaluate_paper_claims(
+        K_c_value=c0.K_c, A_1_value=c0.A_1, beta_value=c0.beta_e, V_1_value=c0.V_1,
+        m_value=c0.m, added_mass_value=0.0).zeta_h_eq10
+    return DampingStudy(tuple(rows), op, coeff, bw, tuple(no_friction), z10_b0)
 
 
 # --- Over the stroke ------------------------------------------------------------------
@@ -872,7 +880,8 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
             f"Eq. (10) gives zeta_h = {base.zeta_eq16:.4g}; the reduced model gives "
             f"{base.zeta_dae:.4g} ({_pct(relative_difference(base.zeta_eq16, base.zeta_dae))})"
             f": eq. (10) holds only under assumption 1 (b = 0), where the model gives "
-            f"{b0[1]:.4g} ({_pct(relative_difference(base.zeta_eq16, b0[1]))})."
+            f"{b0[1]:.4g} against eq. (10)'s {study.zeta_eq10_without_friction:.4g} "
+            f"({_pct(relative_difference(study.zeta_eq10_without_friction, b0[1]))})."
         )
     with_ads = [r for r in rows if r.ka != 0.0]
     if base is not None and with_ads:

@@ -188,3 +188,9 @@ def test_least_damped_pair_of_the_full_loop(study):
     for r in study.rows:
         assert r.zeta_full_least <= r.zeta_full + 1e-12
         assert (r.zeta_full_least < 0) == (not r.full_stable)
+
+
+def test_eq10_holds_without_friction(study):
+    """Assumption 1 (b = 0, no leakage): the model's ζ_h equals eq. (10) exactly."""
+    assert study.without_friction[0][1] == pytest.approx(study.zeta_eq10_without_friction,
+                                                         rel=1e-9)
