@@ -225,7 +225,11 @@ def format_conclusions(sentences: tuple[str, ...], fmt: str) -> str:
     if fmt == "json":
         return json.dumps({"conclusions": list(sentences)}, indent=2)
     if fmt == "csv":
-        return "conclusion\n" + "\n".join(f'"{s}"' for s in sentences)
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["conclusion"])
+        w.writerows([s] for s in sentences)
+        return buf.getvalue().rstrip("\n")
     head = "**Conclusions**\n" if fmt == "markdown" else "Conclusions\n===========\n"
     return head + "\n".join(f"- {s}" for s in sentences)
 
