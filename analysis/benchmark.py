@@ -343,13 +343,14 @@ MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {}
 
 SIM_MATCH_RTOL = 1e-3
 """Largest allowed |baseline − CVODES| / STATE_SCALE over the timed run, both at the
-simulator's default tolerances (rtol = atol = 1e-8 on scaled states). It is the
-integrators' own error that sets it: in the 50 kN load step CVODES at 1e-8 itself
-differs from CVODES at 1e-10 by about 3e-4 (rod velocity)."""
+simulator's default tolerances. A sensitive closed loop amplifies integration error
+(with the earlier default 1e-8, CVODES itself differed from CVODES at 1e-10 by 3e-4 in
+the load step), so this is looser than the one-sample check below."""
 SIM_TIGHT_MATCH_RTOL = 2e-5
-"""Largest allowed |baseline − CVODES| / STATE_SCALE with both at rtol = atol = 1e-10
-(short run through the load step): the same model, up to integration error."""
-TIGHT_TOLERANCE = 1e-10
+"""Largest allowed |baseline − CVODES| / STATE_SCALE with both at TIGHT_FACTOR times the
+default tolerances (short run through the load step): the same model, up to
+integration error."""
+TIGHT_FACTOR = 1e-2
 SAMPLE_MAP_RTOL = 1e-5
 """Largest allowed |BDF − CVODES| / STATE_SCALE of x_(k+1) from the same x_k and u_k."""
 CHAOTIC_FACTOR = 3.0
@@ -357,7 +358,7 @@ CHAOTIC_FACTOR = 3.0
 the loop's own sensitivity (both correct), not as a different model."""
 RK4_MATCH_RTOL = 1e-3
 """Largest allowed |RK4 − CVODES| / STATE_SCALE of x_(k+1) from the same x_k and u_k
-(a fixed-step method, 8 substeps per sample)."""
+(a fixed-step method, the simulator's default substeps per sample)."""
 
 
 def ads_controller():
@@ -397,7 +398,8 @@ def _sim_figures_unavailable(report: Report, reason: str) -> None:
         report.figures.append(not_available(key, title, unit, reason, target))
 
 
-def profile_cvodes_samples(ref, load: np.ndarray, ts: float) -> str:
+def profile_cvodes_samples(ref, load: np.ndarray, ts: float, baseline_per_step: float
+                           ) -> str:
     """Where the CVODES mode's time goes: the simulator's own CVODES integrator (the
     one inside ``plant_step_function``) on every sample of the run, with its statistics."""
     import casadi as ca
@@ -422,15 +424,18 @@ def profile_cvodes_samples(ref, load: np.ndarray, ts: float) -> str:
         first_steps.append(float(st.get("hinused", np.nan)))
     wall = (time.perf_counter() - t0) / n
     per = {k: v / n for k, v in tot.items()}
+    per_step = wall / max(per["nsteps"], 1e-12)
     return (f"profile of the CVODES mode (the simulator's integrator called on each of "
             f"the {n} samples): {wall * 1e6:.0f} us per sample; per sample "
             f"{per['nsteps']:.1f} steps, {per['nfevals']:.1f} RHS, {per['n_call_jacF']:.1f} "
             f"Jacobian evaluations, {per['nlinsetups']:.1f} linear-solver setups, "
             f"{per['netfails'] + per['nncfails']:.2f} failed steps; i.e. "
-            f"{wall / max(per['nsteps'], 1e-12) * 1e6:.1f} us per step. Each sample restarts "
-            f"the integrator from order 1 with a first step of median "
-            f"{np.nanmedian(first_steps):.2g} s, so most steps climb back to the sample "
-            "length: the per-sample restart, not the model, bounds the speed-up")
+            f"{per_step * 1e6:.1f} us per step. Both sides restart "
+            f"their integrator at every sample (the held command jumps): CVODES from order "
+            f"1 with a first step of median {np.nanmedian(first_steps):.2g} s, scipy's BDF "
+            f"likewise, so both take a similar number of steps per sample and the "
+            f"speed-up is the ratio of the cost per step, {per_step * 1e6:.1f} us (CVODES) "
+            f"against {baseline_per_step * 1e6:.0f} us (scipy BDF in Python)")
 
 
 RHS_DRIVER = r"""/* analysis/benchmark.py: the generated plant RHS over recorded states. */
@@ -507,39 +512,34 @@ def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> floa
     return (totals[1] - totals[0]) / n
 
 
-def profile_compiled_rk4(ref, load: np.ndarray, controller) -> str:
-    """Where the compiled RK4 mode's time goes: compiled plant RHS and compiled controller
-    step, each timed alone over the states of the run."""
-    from smehs_sym import simulate as sim
-    from smehs_sym.model import plant
+_PROFILE: dict[str, float] = {}
+"""Numbers one case measures for another's profile note (RHS instructions, kernel time)."""
 
-    n = len(load)
-    pv = PAPER_RIG.to_vector()
-    inputs = np.column_stack([ref.commands, load, np.zeros((n, 3))])
-    rhs, _ = sim.compile_function(plant().ode.map(n, "serial"))
-    y = np.array(plant().measure.map(n)(ref.states[:-1].T))
-    step, _ = sim.compile_function(controller.step.map(n, "serial"))
-    t_rhs = time_repeated(lambda: rhs(ref.states[:-1].T, inputs.T, pv), 5).median / n
-    t_step = time_repeated(lambda: step(ref.controller_states[:-1].T, y,
-                                        ref.references[:-1].T, controller.parameters),
-                           5).median / n
-    evals = 4 * sim.DEFAULT_SUBSTEPS
+
+def profile_compiled_rk4(ref, load: np.ndarray, kernel_per_sample: float) -> str:
+    """Where the compiled RK4 mode's time goes, in deterministic instruction counts: the
+    plant RHS (callgrind of its CasADi C over the run's states) times the RK4
+    evaluations per sample; the controller step is counted in the step case."""
     import tempfile
 
+    from smehs_sym import simulate as sim
+
+    n = len(load)
+    inputs = np.column_stack([ref.commands, load, np.zeros((n, 3))])
+    evals = 4 * sim.DEFAULT_SUBSTEPS
     work = Path(tempfile.mkdtemp(prefix="smehs_bench_rhs_"))
     try:
-        ipr = f"{rhs_instructions(ref.states[:-1], inputs, work):,.0f} instructions"
-    except (NotAvailableError, RuntimeError, OSError, subprocess.SubprocessError) as exc:
-        ipr = f"instruction count not available ({exc})"
+        ipr = rhs_instructions(ref.states[:-1], inputs, work)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return (f"profile of the compiled RK4 mode: one compiled plant RHS evaluation ({ipr}, "
-            f"callgrind, over the run's states) costs "
-            f"{t_rhs * 1e9:.0f} ns on the run's states and one compiled controller step "
-            f"{t_step * 1e6:.2f} us; a sample needs {evals} RHS evaluations "
-            f"({sim.DEFAULT_SUBSTEPS} RK4 substeps) + 1 step = "
-            f"{(evals * t_rhs + t_step) * 1e6:.1f} us, i.e. at most "
-            f"{1e-3 / (evals * t_rhs + t_step):.0f}x real time at Ts = 1 ms")
+    _PROFILE.update(rhs_instructions=ipr, rk4_evaluations=evals,
+                    kernel_per_sample=kernel_per_sample)
+    return (f"profile of the compiled RK4 mode: one plant RHS evaluation is {ipr:,.0f} "
+            f"instructions (callgrind of its generated C, -O2, over the run's states); a "
+            f"sample needs {evals} of them ({sim.DEFAULT_SUBSTEPS} RK4 substeps), "
+            f"{evals * ipr:,.0f} instructions, plus one controller step (see the "
+            f"controller-step notes); the compiled horizon call took "
+            f"{kernel_per_sample * 1e6:.1f} us per sample here")
 
 
 def _rms(v: np.ndarray) -> float:
@@ -616,8 +616,8 @@ def case_simulation(settings: Settings, report: Report) -> None:
     if err <= SIM_MATCH_RTOL:
         report.notes.append(
             f"simulation: the closed-loop baseline trajectory matches CVODES to {err:.2g} "
-            f"(scaled; tolerance {SIM_MATCH_RTOL:g}) at rtol = atol = "
-            f"{sim.DEFAULT_RTOL:g}; BDF took {base_run.steps} steps, "
+            f"(scaled; tolerance {SIM_MATCH_RTOL:g}) at rtol = {sim.DEFAULT_RTOL:g}, atol = "
+            f"{sim.DEFAULT_ATOL:g} (scaled); BDF took {base_run.steps} steps, "
             f"{base_run.rhs_evaluations} RHS and {base_run.jacobian_evaluations} Jacobian "
             "evaluations")
     elif spread_toolkit > SIM_MATCH_RTOL and err <= CHAOTIC_FACTOR * spread_toolkit:
@@ -644,15 +644,16 @@ def case_simulation(settings: Settings, report: Report) -> None:
     short = damping_scenario(duration=short_horizon, hold=0.01, step_time=short_horizon / 2)
     _, refs_s, load_s = short.sample(ts, controller.reference_names)
     ic_s = sim.initial_condition(controller, short, PAPER_RIG, refs_s[0], float(load_s[0]))
+    tight_tol = TIGHT_FACTOR * sim.DEFAULT_RTOL
     tight = sim.simulate(controller, short, PAPER_RIG, solver="cvodes",
-                         rtol=TIGHT_TOLERANCE, atol=TIGHT_TOLERANCE)
+                         rtol=tight_tol, atol=TIGHT_FACTOR * sim.DEFAULT_ATOL)
     tight_base = simulate_sampled_bdf(
         npl, controller_step, ic_s.controller_state, ic_s.state, refs_s, load_s, ts,
-        rtol=TIGHT_TOLERANCE, atol=TIGHT_TOLERANCE * sim.STATE_SCALE)
+        rtol=tight_tol, atol=TIGHT_FACTOR * sim.DEFAULT_ATOL * sim.STATE_SCALE)
     e_tight = check_close("scipy BDF vs CVODES at tight tolerances", tight_base.states,
                           tight.states, sim.STATE_SCALE, SIM_TIGHT_MATCH_RTOL)
     report.notes.append(
-        f"simulation: at rtol = atol = {TIGHT_TOLERANCE:g} the two agree to {e_tight:.2g} "
+        f"simulation: at rtol = {tight_tol:g} the two agree to {e_tight:.2g} "
         f"(tolerance {SIM_TIGHT_MATCH_RTOL:g}; {short.duration:g} s run through the load "
         "step): the difference above is integration error, not a different model")
     # 3. The fixed-step mode against CVODES, sample by sample (its truncation error).
@@ -680,6 +681,7 @@ def case_simulation(settings: Settings, report: Report) -> None:
     }
     runs_k = [run("rk4", compiled=True).timing.run for _ in range(max(settings.sim_repeats, 3))]
     whole = timings["rk4_compiled"].median
+    kernel = float(np.median(runs_k)) / n
     report.notes.append(
         f"simulation: of the compiled RK4 simulate() call ({whole * 1e3:.3g} ms median), "
         f"the compiled horizon call itself takes {np.median(runs_k) * 1e3:.3g} ms "
@@ -690,8 +692,9 @@ def case_simulation(settings: Settings, report: Report) -> None:
     more = settings.baseline_sim_repeats - 1
     base = Timing((base_first,) + (time_repeated(baseline, more, warmup=0).samples
                                    if more > 0 else ()))
-    for profile in ((lambda: profile_cvodes_samples(ref, load, ts),
-                     lambda: profile_compiled_rk4(ref, load, controller))
+    base_per_step = base.median / max(base_run.steps, 1)
+    for profile in ((lambda: profile_cvodes_samples(ref, load, ts, base_per_step),
+                     lambda: profile_compiled_rk4(ref, load, kernel))
                     if settings.extras else ()):
         try:
             report.notes.append("simulation: " + profile())
@@ -704,8 +707,10 @@ def case_simulation(settings: Settings, report: Report) -> None:
     titles = {
         "cvodes": "ADS experiment, CVODES sampled-data mode (simulate(solver='cvodes'))",
         "idas": "ADS experiment, IDAS, DAE form (simulate(solver='idas'))",
-        "rk4": "ADS experiment, fixed-step RK4 (8 substeps), CasADi VM, not compiled",
-        "rk4_compiled": "ADS experiment, fixed-step RK4 (8 substeps), compiled with gcc -O2",
+        "rk4": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), CasADi "
+               "VM, not compiled",
+        "rk4_compiled": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), "
+                        "compiled with gcc -O2",
     }
     targets = {"cvodes": 50.0, "idas": None, "rk4": None, "rk4_compiled": 1000.0}
     for key in ("cvodes", "idas", "rk4", "rk4_compiled"):
@@ -1114,6 +1119,20 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 met=bool(ipc <= 2000)))
             if not settings.extras:
                 return
+            if "rhs_instructions" in _PROFILE:
+                per_sample = (_PROFILE["rk4_evaluations"] * _PROFILE["rhs_instructions"]
+                              + ipc)
+                rate = per_sample / (_PROFILE["kernel_per_sample"] * 1e9)
+                report.notes.append(
+                    f"compiled RK4 mode, where the time goes: a sample is "
+                    f"{_PROFILE['rk4_evaluations']:.0f} RHS x "
+                    f"{_PROFILE['rhs_instructions']:,.0f} + one controller step "
+                    f"{ipc:,.0f} = {per_sample:,.0f} instructions "
+                    f"({100 * ipc / per_sample:.0f} % controller); the horizon call ran "
+                    f"them at {rate:.2g} instructions/ns. 500x real time leaves 2 us per "
+                    f"1 ms sample, about {2e3 * rate:,.0f} instructions at that rate: "
+                    f"{per_sample / (2e3 * rate):.0f}x fewer than the model and controller "
+                    "need")
             try:
                 parts = callgrind_breakdown(build, min(n, 1000))
                 total = sum(parts.values())
