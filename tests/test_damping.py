@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from smehs_sym import damping as dm
+from smehs_sym import derivation as dv
 from smehs_sym import linearize as lin
 from smehs_sym.operating_point import OperatingPointError, solve_operating_point
 from smehs_sym.params import PAPER_RIG
@@ -42,11 +43,17 @@ def test_reduced_linearisation_equals_sympy_closed_form(
     position = position_frac * params.stroke
     op = solve_operating_point(position, velocity * flow / 1e-3, load, p2, params)
     ka = added_mass_ratio * mass / params.annulus_area
-    mode = dm.analyse(lin.ideal_ads_model(op, ka)).hydraulic
     w, z, s = dm.closed_form_mode(op, ka)
-    assert mode.natural_frequency == pytest.approx(w, rel=1e-9)
-    assert mode.damping_ratio == pytest.approx(z, rel=1e-9)
-    assert mode.decay_rate == pytest.approx(s, rel=1e-9)
+    for model in (lin.ideal_ads_model(op, ka), lin.reduced_model_with_ads(op, ka)):
+        mode = dm.analyse(model).hydraulic
+        assert mode.natural_frequency == pytest.approx(w, rel=1e-9)
+        assert mode.damping_ratio == pytest.approx(z, rel=1e-9)
+        assert mode.decay_rate == pytest.approx(s, rel=1e-9)
+    # Without ADS: the reduced meter-in model against the closed form of eq. (8).
+    w0, z0, _ = dv.derive().evaluator("meter_in")(*dm.linear_coefficients(op).arguments(0.0))
+    mode0 = dm.analyse(lin.reduced_meter_in_model(op)).hydraulic
+    assert mode0.natural_frequency == pytest.approx(float(w0), rel=1e-9)
+    assert mode0.damping_ratio == pytest.approx(float(z0), rel=1e-9)
 
 
 @pytest.mark.parametrize("which", ["op_point_50kN", "op_point_extending"])
