@@ -260,16 +260,19 @@ def _static_cap_pressure(position: float, velocity: float, load_force: float, p2
 def _first_guess(position: float, velocity: float, p1: float, p2: float,
                  P: RigParameters) -> np.ndarray:
     """Spool guesses: needed flow over the model's fully open flow (turbulent branch)."""
-    if velocity == 0.0:
-        # A small opening of the right sign for the null leakage at standstill.
-        mid = (P.supply_pressure + P.tank_pressure) / 2
-        x1 = 0.01 if p1 > mid else -0.01
-        x2 = 0.01 if p2 > mid else -0.01
-    else:
+    # At (near) standstill the spools only make up the null leakage: a small opening of
+    # the sign that feeds the leakage (a guess at the x_v = 0 kink can stall Newton).
+    mid = (P.supply_pressure + P.tank_pressure) / 2
+    x1_null = 0.01 if p1 > mid else -0.01
+    x2_null = 0.01 if p2 > mid else -0.01
+    x1, x2 = x1_null, x2_null
+    if velocity != 0.0:
         direction = 1.0 if velocity > 0 else -1.0
         q1_max, q2_max = _full_open_flow(direction, position, p1, p2, P)
         x1 = direction * P.piston_area * velocity / q1_max
         x2 = -direction * P.annulus_area * velocity / q2_max
+        x1 = x1 if abs(x1) >= 0.01 else x1_null
+        x2 = x2 if abs(x2) >= 0.01 else x2_null
     return np.array([p1 / P.supply_pressure, x1 / P.meter_in_valve_gain,
                      x2 / P.meter_out_valve_gain])
 

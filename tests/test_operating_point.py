@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from smehs_sym.model import plant
 from smehs_sym.operating_point import (
@@ -90,3 +92,22 @@ def test_batch_solve_equals_scalar_solve():
 def test_batch_solve_names_the_bad_point(x, v, f, needle):
     with pytest.raises(OperatingPointError, match=needle):
         solve_operating_points(x, v, f)
+
+
+@settings(max_examples=80, deadline=None)
+@given(position=st.floats(0.005, 0.275), velocity=st.one_of(
+    st.floats(-0.2, 0.2), st.sampled_from([1e-50, -1e-50, 1e-300, 5e-324, -1e-12])),
+    load=st.floats(0.0, 55e3), p2=st.floats(0.5e6, 5e6))
+def test_every_feasible_point_solves_and_balances(position, velocity, load, p2):
+    # Either a clear OperatingPointError, or a true equilibrium with the flows a hand
+    # calculation gives (q1 = A1 v, q2 = -A2 v).
+    try:
+        op = solve_operating_point(position, velocity, load, p2)
+    except OperatingPointError as exc:
+        assert "capacity" in str(exc) or "supply" in str(exc) or "pulls" in str(exc)
+        return
+    a1 = np.pi / 4 * 0.063**2
+    a2 = np.pi / 4 * (0.063**2 - 0.036**2)
+    assert abs(op.q1 - a1 * velocity) <= 1e-9 * 1.05e-3
+    assert abs(op.q2 + a2 * velocity) <= 1e-9 * 1.05e-3
+    assert abs(op.x_v1) <= 1 and abs(op.x_v2) <= 1
