@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from smehs_sym.controllers.bstdndo import BstdndoGains, bstdndo_controller
+from smehs_sym.controllers.meter_out import MeterOutGains
 from smehs_sym.model import plant
 from smehs_sym.params import PAPER_RIG
 
@@ -95,8 +96,10 @@ def test_a_sample_time_that_makes_a_loop_piece_unstable_is_rejected() -> None:
         bstdndo_controller(sample_time=0.011, ndo_method="euler")
     with pytest.raises(ValueError, match=r"'meter_in_valve_natural_frequency' = .* rad/s"):
         bstdndo_controller(sample_time=0.01)  # the spool model's RK4 limit
+    with pytest.raises(ValueError, match=r"'td_speed_o' = 1000.0 1/s .*unstable"):
+        bstdndo_controller(sample_time=0.005, meter_out_gains=MeterOutGains(td_speed=1e3))
     with pytest.raises(ValueError, match=r"'measurement_td_speed' = 300.0 1/s .*unstable"):
-        bstdndo_controller(sample_time=0.02, spool_model_substeps=32)  # r < 247 1/s
+        bstdndo_controller(sample_time=0.02, spool_model_substeps=32, velocity_estimator="td")
     with pytest.raises(ValueError, match="sample_time"):
         bstdndo_controller(sample_time=0.0)
     with pytest.raises(ValueError, match=r"'k1' = -1.0 1/s"):
@@ -187,3 +190,47 @@ def test_step_is_pure_sx_and_exportable(tracking_controller) -> None:
     cg.add(tracking_controller.step)
     assert "bstdndo_step" in cg.dump()
     assert not dataclasses.is_dataclass(tracking_controller.step)
+
+
+@pytest.mark.parametrize(
+    ("meter_out", "ads"),
+    [("full_open", False), ("regulate", False), ("regulate", True)],
+    ids=["valve2_open", "regulated", "regulated_with_ads"],
+)
+def test_default_loop_is_stable_with_margin(meter_out, ads, op_point_50kN) -> None:
+    # Sampled closed loop (plant RK4 over Ts + this step) at its fixed point near 140 mm,
+    # 50 kN; the ADS gain is the damping experiment's default (experiments.py).
+    from smehs_sym.controllers.loop_check import sampled_loop_eigenvalues
+    from smehs_sym.experiments import default_ads_gain
+
+    c = bstdndo_controller(meter_out=meter_out,
+                           ads_gain=default_ads_gain(PAPER_RIG) if ads else 0.0)
+    check = sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, (0.14, 2.5e6), 50e3)
+    assert check.spectral_radius < 0.999  # measured 0.9928 / 0.9941 / 0.9941
+
+
+def test_regulated_loop_rides_out_the_load_step_and_settles(
+    sampled_plant_stepper, op_point_50kN
+) -> None:
+    # The damping experiment's disturbance (§5.3): 50 kN → 0 at t = 1 s, x_d held at
+    # 140 mm, p2_set = 25 bar, ADS at its default gain. Independent plant stepper.
+    from smehs_sym.experiments import default_ads_gain
+
+    c = bstdndo_controller(meter_out="regulate", ads_gain=default_ads_gain(PAPER_RIG))
+    x = np.array(op_point_50kN.state, dtype=float)
+    measure, pc, p = plant().measure, c.parameters, PAPER_RIG.to_vector()
+    xc = c.init(measure(x), [0.14, 2.5e6], pc)
+    rows = []
+    for k in range(2500):
+        load = 50e3 if k * c.sample_time < 1.0 else 0.0
+        u, xc, _d = c.step(xc, measure(x), [0.14, 2.5e6], pc)
+        u = np.array(u).ravel()
+        x = np.array(sampled_plant_stepper(x, [u[0], u[1], load, 0, 0, 0], p)).ravel()
+        rows.append([x[0] - 0.14, x[3]])
+    error, p2 = np.array(rows).T
+    assert np.all(np.isfinite(error))
+    assert np.max(np.abs(error[:1000])) < 1e-3  # start-up transient: measured 0.3 mm
+    assert np.max(np.abs(error[500:1000])) < 1e-4  # at rest before the step
+    assert np.max(np.abs(error)) < 0.05  # bounded: measured 29 mm
+    assert np.max(np.abs(error[2200:])) < 1e-3  # settled within ±1 mm by 2.2 s
+    assert p2[-1] == pytest.approx(2.5e6, rel=0.02)  # and p2 back at its set-point

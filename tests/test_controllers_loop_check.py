@@ -7,42 +7,84 @@ import pytest
 
 from smehs_sym.controllers.bstdndo import BstdndoGains, bstdndo_controller
 from smehs_sym.controllers.loop_check import sampled_loop_eigenvalues
+from smehs_sym.model import plant
 from smehs_sym.params import PAPER_RIG
 
+REFERENCE = (0.14, 2.5e6)
 
-def test_chosen_spool_gains_are_stable_and_fast_ones_are_not(op_point_50kN) -> None:
-    # The measured facts the README reports (paper gains k1..k3, r, η; valve 2 open).
-    chosen = sampled_loop_eigenvalues(bstdndo_controller(meter_out="full_open"),
-                                      op_point_50kN, PAPER_RIG, (0.14, 2.5e6), 50e3)
-    fast = sampled_loop_eigenvalues(
-        bstdndo_controller(meter_out="full_open", gains=BstdndoGains(k4=300.0, k5=300.0)),
-        op_point_50kN, PAPER_RIG, (0.14, 2.5e6), 50e3)
-    assert chosen.spectral_radius < 1.0
-    assert fast.spectral_radius > 1.01
-    assert fast.growth_rate > 10.0
+# α-TDs at 150 1/s and spool loops at 50 1/s: a loop the check finds unstable (the
+# hydraulic mode, fed by the derivative estimates; see the README).
+UNSTABLE_GAINS = BstdndoGains(virtual_control_td_speed=150.0, k4=50.0, k5=50.0)
 
 
-def test_eigenvalues_of_a_known_loop_agree_with_its_time_response(
-    op_point_50kN, sampled_plant_stepper
+@pytest.fixture(scope="module")
+def open_valve_2_check(op_point_50kN):
+    c = bstdndo_controller(meter_out="full_open")
+    return c, sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3)
+
+
+def _loop_step(c, stepper, x, xc, load=50e3):
+    u, xc, _d = c.step(xc, plant().measure(x), list(REFERENCE), c.parameters)
+    u = np.array(u).ravel()
+    x = np.array(stepper(x, [u[0], u[1], load, 0, 0, 0], PAPER_RIG.to_vector())).ravel()
+    return x, np.array(xc).ravel()
+
+
+def test_linearisation_point_is_a_fixed_point_of_the_loop(
+    open_valve_2_check, sampled_plant_stepper
 ) -> None:
-    # Second route: a fast k4=k5=300 loop must show the growth the eigenvalue predicts.
-    c = bstdndo_controller(meter_out="full_open", gains=BstdndoGains(k4=300.0, k5=300.0))
-    eig = sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, (0.14, 2.5e6), 50e3)
-    from smehs_sym.model import plant
-
-    x = np.array(op_point_50kN.state, dtype=float)
-    xc = c.init(plant().measure(x), [0.14, 2.5e6], c.parameters)
-    peak = []
-    for _ in range(150):
-        u, xc, _d = c.step(xc, plant().measure(x), [0.14, 2.5e6], c.parameters)
-        x = np.array(sampled_plant_stepper(x, [float(u[0]), float(u[1]), 50e3, 0, 0, 0],
-                                           PAPER_RIG.to_vector())).ravel()
-        peak.append(abs(x[0] - 0.14))
-    assert eig.spectral_radius > 1.0
-    assert max(peak[100:]) > 3 * max(peak[:50])  # it grows, as predicted
+    # Second route: one sample of the loop with the tests' own RK4 plant.
+    c, check = open_valve_2_check
+    x, xc = _loop_step(c, sampled_plant_stepper, check.state, check.controller_state)
+    np.testing.assert_allclose(x[[0, 2, 3]] / [0.1, 1e7, 1e7],
+                               check.state[[0, 2, 3]] / [0.1, 1e7, 1e7], atol=1e-9)
+    assert abs(x[1]) < 1e-9
+    assert check.residual < 1e-6
 
 
-def test_bad_substeps_rejected(op_point_50kN) -> None:
+def test_open_valve_2_equilibrium_is_at_tank_pressure_not_25_bar(open_valve_2_check) -> None:
+    # With valve 2 fully open and the rod at rest, no flow crosses it: p2 is near the
+    # tank pressure (gauge 0), and p1 carries the load (independent force balance with
+    # Table 1 areas): p1·A1 − p2·A2 = 50 kN.
+    _c, check = open_valve_2_check
+    a1, a2 = np.pi / 4 * 0.063**2, np.pi / 4 * (0.063**2 - 0.036**2)
+    p1, p2 = check.state[2], check.state[3]
+    assert p2 < 0.1e6
+    assert p1 * a1 - p2 * a2 == pytest.approx(50e3, rel=1e-3)
+    assert check.state[0] == pytest.approx(0.14, abs=1e-5)
+
+
+def test_given_point_is_reported_as_not_a_fixed_point(op_point_50kN) -> None:
+    c = bstdndo_controller(meter_out="full_open")
+    given = sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3,
+                                     equilibrium="given")
+    assert given.residual > 1.0  # 25 bar on an open valve, spool models at null
+    np.testing.assert_array_equal(given.state, op_point_50kN.state)
+
+
+def test_predicted_growth_matches_the_time_response(op_point_50kN, sampled_plant_stepper
+                                                    ) -> None:
+    # Second route: start the unstable loop at its fixed point, perturb the rod velocity,
+    # run the nonlinear loop, and compare the growth of the oscillation with ln|λ|/Ts.
+    c = bstdndo_controller(meter_out="full_open", gains=UNSTABLE_GAINS)
+    check = sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3)
+    assert check.spectral_radius > 1.005
+    x, xc = check.state.copy(), check.controller_state.copy()
+    x[1] += 1e-5
+    deviation = []
+    for _ in range(400):
+        x, xc = _loop_step(c, sampled_plant_stepper, x, xc)
+        deviation.append(abs(x[2] - check.state[2]))
+    deviation = np.array(deviation)
+    early, late = deviation[100:200].max(), deviation[300:400].max()
+    measured = np.log(late / early) / 0.2
+    assert measured == pytest.approx(check.growth_rate, rel=0.25)
+
+
+def test_bad_arguments_rejected(op_point_50kN) -> None:
+    c = bstdndo_controller()
     with pytest.raises(ValueError, match="substeps"):
-        sampled_loop_eigenvalues(bstdndo_controller(), op_point_50kN, PAPER_RIG,
-                                 (0.14, 2.5e6), 50e3, substeps=0)
+        sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3, substeps=0)
+    with pytest.raises(ValueError, match="'equilibrium' = 'nearby'"):
+        sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3,
+                                 equilibrium="nearby")

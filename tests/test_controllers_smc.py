@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from smehs_sym.controllers.meter_out import MeterOutGains
 from smehs_sym.controllers.smc import SmcGains, smc_controller
 from smehs_sym.model import plant
 
@@ -53,5 +54,19 @@ def test_bad_gains_and_sample_time_are_rejected() -> None:
         SmcGains(smc_boundary_layer=0.0)
     with pytest.raises(ValueError, match=r"'smc_lambda' = -3.0 1/s"):
         SmcGains(smc_lambda=-3.0)
+    with pytest.raises(ValueError, match="td_speed_o"):  # needs r < 247 1/s at 20 ms
+        smc_controller(sample_time=0.02, spool_model_substeps=32,
+                       meter_out_gains=MeterOutGains(td_speed=300.0))
     with pytest.raises(ValueError, match="measurement_td_speed"):
-        smc_controller(sample_time=0.02, spool_model_substeps=32)
+        smc_controller(sample_time=0.02, spool_model_substeps=32, velocity_estimator="td",
+                       meter_out_gains=MeterOutGains(td_speed=100.0))
+
+
+def test_default_loop_with_valve_2_open_is_stable_with_margin(smc, op_point_50kN) -> None:
+    # As used in the tracking comparison (experiments.py): sampled closed loop at its
+    # fixed point near 140 mm, 50 kN.
+    from smehs_sym.controllers.loop_check import sampled_loop_eigenvalues
+    from smehs_sym.params import PAPER_RIG
+
+    check = sampled_loop_eigenvalues(smc, op_point_50kN, PAPER_RIG, (0.14, 2.5e6), 50e3)
+    assert check.spectral_radius < 0.999  # measured 0.9932

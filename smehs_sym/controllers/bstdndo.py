@@ -54,6 +54,7 @@ from smehs_sym.controllers.frontend import (
     finish_commands,
     observe,
     read_inputs,
+    rod_motion,
     spool_models,
     zones,
 )
@@ -98,9 +99,12 @@ class BstdndoGains:
     k1: float = gain_field(55.0, "1/s", "position error gain, eq. (31), paper")
     k2: float = gain_field(35.0, "1/s", "velocity error gain, eq. (34), paper")
     k3: float = gain_field(230.0, "1/s", "pressure error gain, eq. (37), paper")
-    k4: float = gain_field(30.0, "1/s", "spool position error gain, eq. (40), chosen")
-    k5: float = gain_field(30.0, "1/s", "spool velocity error gain, eq. (44), chosen")
-    td_speed: float = gain_field(40.0, "1/s", "TD speed r of x_d and alpha1..4, paper")
+    k4: float = gain_field(20.0, "1/s", "spool position error gain, eq. (40), chosen")
+    k5: float = gain_field(20.0, "1/s", "spool velocity error gain, eq. (44), chosen")
+    td_speed: float = gain_field(40.0, "1/s", "TD speed r of the reference x_d, paper")
+    virtual_control_td_speed: float = gain_field(
+        70.0, "1/s", "TD speed of alpha1..4 (their derivatives), chosen"
+    )
     td_exponent: float = gain_field(0.8, "1", "TD power alpha of fal, eq. (29), paper")
     eta_i2: float = gain_field(200.0, "1/s", "NDO gain, velocity channel, eq. (26), paper")
     eta_i3: float = gain_field(100.0, "1/s", "NDO gain, p1 channel, eq. (27), paper")
@@ -115,7 +119,8 @@ class BstdndoGains:
 
     def __post_init__(self) -> None:
         check_finite_fields(self)
-        for name in ("k1", "k2", "k3", "k4", "k5", "td_speed", "eta_i2", "eta_i3"):
+        for name in ("k1", "k2", "k3", "k4", "k5", "td_speed", "virtual_control_td_speed",
+                     "eta_i2", "eta_i3"):
             require_positive(name, getattr(self, name), "1/s")
         if not 0.0 < self.td_exponent <= 1.0:
             raise ValueError(f"'td_exponent' = {self.td_exponent!r} (1) must lie in (0, 1]")
@@ -132,8 +137,11 @@ def validate_bstdndo(
     ts = disc.sample_time
     validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
                 disc.td_scaling)
-    validate_td("measurement_td_speed", front_end.measurement_td_speed, gains.td_exponent,
-                ts, disc.td_substeps, disc.td_scaling)
+    validate_td("virtual_control_td_speed", gains.virtual_control_td_speed,
+                gains.td_exponent, ts, disc.td_substeps, disc.td_scaling)
+    if disc.velocity_estimator == "td":
+        validate_td("measurement_td_speed", front_end.measurement_td_speed,
+                    gains.td_exponent, ts, disc.td_substeps, disc.td_scaling)
     validate_ndo("eta_i2", gains.eta_i2, ts, disc.ndo_method)
     validate_ndo("eta_i3", gains.eta_i3, ts, disc.ndo_method)
     validate_ndo("eta_o1", meter_out_gains.eta_o1, ts, disc.ndo_method)
@@ -160,6 +168,7 @@ def bstdndo_controller(
     ndo_method: str = "exact",
     td_substeps: int = 4,
     spool_model_substeps: int = 4,
+    velocity_estimator: str = "observer",
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -201,7 +210,7 @@ def bstdndo_controller(
         raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
-                          spool_model_substeps)
+                          spool_model_substeps, velocity_estimator)
     validate_bstdndo(gains, meter_out_gains, front_end, nominal, disc)
 
     b = ControllerBuilder("bstdndo", REFERENCE_NAMES)
@@ -242,11 +251,8 @@ def _bstdndo_law(
     inp = read_inputs(ctx, P, fe["fault_limit"], bounds)
     spools = spool_models(ctx)
 
-    # Rod velocity and acceleration from the measured position; ẋ_d from the x_d samples.
-    _x_f, v_hat = differentiate(ctx, "x_L", "m", inp.x_l, fe["measurement_td_speed"],
-                                alpha, z["position"], disc)
-    _v_f, a_hat = differentiate(ctx, "v_hat", "m/s", v_hat, fe["measurement_td_speed"],
-                                alpha, z["velocity"], disc)
+    # Rod velocity and acceleration (measured position and pressures); ẋ_d from x_d.
+    v_hat, a_hat = rod_motion(ctx, inp, spools, p_nom, fe, alpha, disc)
     _xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, g["td_speed"], alpha,
                                z["position"], disc)
 
@@ -261,9 +267,10 @@ def _bstdndo_law(
     theta_o1 = observe(ctx, "theta_o1", "Pa", inp.p2, rates[3], mo["eta_o1"], disc)
 
     # Step 1, eqs. (30)–(31).
+    r_alpha = g["virtual_control_td_speed"]
     e1 = inp.x_l - inp.x_d
     alpha1 = -g["k1"] * e1 + v_d
-    _a1, alpha1_rate = differentiate(ctx, "alpha1", "m/s", alpha1, g["td_speed"], alpha,
+    _a1, alpha1_rate = differentiate(ctx, "alpha1", "m/s", alpha1, r_alpha, alpha,
                                      z["velocity"], disc)
     # Step 2, eq. (34): desired p1.
     e2 = v_hat - alpha1
@@ -271,7 +278,7 @@ def _bstdndo_law(
     alpha2 = inp.p1 + (-g["k2"] * e2 - g["coupling_12"] * e1 + alpha1_rate - theta_i2
                        - rates[1]) / c1
     alpha2 = clip(alpha2, P.tank_pressure, P.supply_pressure)
-    _a2, alpha2_rate = differentiate(ctx, "alpha2", "Pa", alpha2, g["td_speed"], alpha,
+    _a2, alpha2_rate = differentiate(ctx, "alpha2", "Pa", alpha2, r_alpha, alpha,
                                      z["pressure"], disc)
     # Step 3, eq. (37): desired spool opening.
     e3 = inp.p1 - alpha2
@@ -280,12 +287,12 @@ def _bstdndo_law(
     wanted = -g["k3"] * e3 - g["coupling_23"] * c1 * e2 + alpha2_rate - theta_i3
     alpha3_raw, c3 = invert_flow_split(wanted, base, gain_supply, gain_tank, floor)
     alpha3 = clip(alpha3_raw, -1, 1)
-    _a3, alpha3_rate = differentiate(ctx, "alpha3", "1", alpha3, g["td_speed"], alpha,
+    _a3, alpha3_rate = differentiate(ctx, "alpha3", "1", alpha3, r_alpha, alpha,
                                      z["spool"], disc)
     # Step 4, eq. (40): desired spool velocity.
     e4 = spools.x_v1 - alpha3
     alpha4 = -g["k4"] * e4 + alpha3_rate - g["coupling_34"] * c3 * e3
-    _a4, alpha4_rate = differentiate(ctx, "alpha4", "1/s", alpha4, g["td_speed"], alpha,
+    _a4, alpha4_rate = differentiate(ctx, "alpha4", "1/s", alpha4, r_alpha, alpha,
                                      z["spool_rate"], disc)
     # Step 5, eq. (44): the command.
     e5 = spools.v_v1 - alpha4

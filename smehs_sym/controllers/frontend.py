@@ -38,12 +38,14 @@ from smehs_sym.controllers.nominal import (
     guard_finite,
     is_finite,
     measurement_bounds,
+    nominal_rates,
     sanitise,
     spool_model_step,
 )
 from smehs_sym.controllers.td import TD_SCALINGS, td_step
 from smehs_sym.model import SymbolicParameters
 
+VELOCITY_ESTIMATORS = ("observer", "td")
 FAULT_COUNT_CAP = 1e6  # the consecutive-fault counter saturates here (stays finite)
 
 
@@ -63,6 +65,10 @@ class Discretisation:
         ``"exact"`` (default) or ``"euler"`` discretisation of the observers.
     spool_model_substeps : int
         RK4 substeps per sample of the controller's spool models.
+    velocity_estimator : str
+        ``"observer"`` (default): rod velocity and acceleration from the measured
+        position and pressures (:func:`rod_motion_observer`); ``"td"``: from tracking
+        differentiators on x_L and v̂ alone (the previous design, kept for comparison).
     """
 
     sample_time: float = 1e-3
@@ -70,6 +76,7 @@ class Discretisation:
     td_substeps: int = 4
     ndo_method: str = "exact"
     spool_model_substeps: int = 4
+    velocity_estimator: str = "observer"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
@@ -77,6 +84,9 @@ class Discretisation:
             raise ValueError(f"'td_scaling' = {self.td_scaling!r} must be one of {TD_SCALINGS}")
         if self.ndo_method not in NDO_METHODS:
             raise ValueError(f"'ndo_method' = {self.ndo_method!r} must be one of {NDO_METHODS}")
+        if self.velocity_estimator not in VELOCITY_ESTIMATORS:
+            raise ValueError(f"'velocity_estimator' = {self.velocity_estimator!r} must be "
+                             f"one of {VELOCITY_ESTIMATORS}")
         for name in ("td_substeps", "spool_model_substeps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -181,6 +191,73 @@ def read_inputs(
                   fallback)
 
 
+def observer_gains(bandwidth: ca.SX, sample_time: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Gains (L1, L2, L3) placing the rod-motion observer's three poles at e^{−ω_o·Ts}.
+
+    The observer's error dynamics are ε_k = (I − L·C)·A·ε_{k−1}, A the prediction over
+    one sample of (x, v, d) with d constant (A = [[1, T, T²/2], [0, 1, T], [0, 0, 1]])
+    and C = [1, 0, 0]. Equating det(zI − (I − LC)A) to (z − z0)³ gives (sympy)::
+
+        L1 = 1 − z0³,   L2 = 3·(1 − z0)²·(1 + z0)/(2T),   L3 = (1 − z0)³/T²
+    """
+    z0 = ca.exp(-bandwidth * sample_time)
+    t = sample_time
+    return 1 - z0**3, 3 * (1 - z0) ** 2 * (1 + z0) / (2 * t), (1 - z0) ** 3 / t**2
+
+
+def rod_motion_observer(
+    ctx: LawContext, inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX,
+    bandwidth: ca.SX, disc: Discretisation,
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Rod velocity and acceleration from the measured position AND pressures.
+
+    An extended-state observer of (x_L, ẋ_L, d) whose acceleration is the controller's
+    nominal plant, ``plant().ode`` row v̇ at (x_L, v̂, p1, p2) with no load, plus an
+    estimated disturbance d (load, friction and mass errors, m/s², constant between
+    samples)::
+
+        predict   v⁻ = v̂ + Ts·(½(a_{k−1} + a_k) + d̂),  x⁻ = x̂ + Ts·½(v̂ + v⁻)
+        correct   ε = x_L − x⁻;  x̂ = x⁻ + L1·ε,  v̂ = v⁻ + L2·ε,  d̂ = d̂ + L3·ε
+
+    with a_k the nominal acceleration at this sample's pressures and the previous v̂
+    (trapezoidal mean over the sample, as in the NDO) and L from :func:`observer_gains`.
+    The measured pressures carry the hydraulic mode into â and v̂ without the lag of a
+    differentiator of x_L; the observer bandwidth only has to follow the disturbance.
+    States ``obs_x_L``, ``obs_v_L``, ``obs_disturbance``, ``obs_acceleration``; it starts
+    at rest at the measured position with d̂ = −(nominal acceleration), i.e. whatever
+    holds the rod still is disturbance (the same policy as the NDOs).
+
+    Returns
+    -------
+    (v̂, â, d̂) : m/s, m/s², m/s².
+    """
+    def nominal_acceleration(velocity: ca.SX) -> ca.SX:
+        x_hat = ca.vertcat(inputs.x_l, velocity, inputs.p1, inputs.p2, spools.x_v1,
+                           spools.v_v1, spools.x_v2, spools.v_v2)
+        return nominal_rates(x_hat, p_nominal)[1]
+
+    at_rest = nominal_acceleration(ca.SX(0))
+    x_prev = ctx.state("obs_x_L", "m", start=inputs.x_l)
+    v_prev = ctx.state("obs_v_L", "m/s", start=0.0)
+    d_prev = ctx.state("obs_disturbance", "m/s^2", start=-at_rest)
+    a_prev = ctx.state("obs_acceleration", "m/s^2", start=at_rest)
+    ts = disc.sample_time
+    l1, l2, l3 = observer_gains(bandwidth, ts)
+    a_now = nominal_acceleration(v_prev)
+    v_pred = v_prev + ts * ((a_prev + a_now) / 2 + d_prev)
+    x_pred = x_prev + ts * (v_prev + v_pred) / 2
+    error = inputs.x_l - x_pred
+    x_new = x_pred + l1 * error
+    v_new = v_pred + l2 * error
+    d_new = d_prev + l3 * error
+    a_new = nominal_acceleration(v_new)
+    ctx.set_next("obs_x_L", x_new)
+    ctx.set_next("obs_v_L", v_new)
+    ctx.set_next("obs_disturbance", d_new)
+    ctx.set_next("obs_acceleration", a_new)
+    return v_new, a_new + d_new, d_new
+
+
 @dataclass
 class SpoolModels:
     """The controller's estimates of both spools at this sample (not measured)."""
@@ -238,7 +315,12 @@ class FrontEndGains:
     """
 
     measurement_td_speed: float = gain_field(
-        300.0, "1/s", "TD speed r of the rod velocity/acceleration estimates from x_L"
+        300.0, "1/s",
+        "TD speed r of the rod velocity/acceleration from x_L (velocity_estimator='td')",
+    )
+    observer_bandwidth: float = gain_field(
+        100.0, "1/s",
+        "pole of the rod-motion observer (velocity_estimator='observer'), triple",
     )
     zone_position: float = gain_field(1e-3, "m", "TD linear zone for positions")
     zone_velocity: float = gain_field(1e-2, "m/s", "TD linear zone for velocities")
@@ -253,6 +335,23 @@ class FrontEndGains:
         check_finite_fields(self)
         for name, _value, unit in gain_entries(self):
             require_positive(name, getattr(self, name), unit)
+
+
+def rod_motion(
+    ctx: LawContext, inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX,
+    fe: dict[str, ca.SX], td_exponent: ca.SX, disc: Discretisation,
+) -> tuple[ca.SX, ca.SX]:
+    """(v̂, â) of the rod by the estimator ``disc.velocity_estimator``."""
+    if disc.velocity_estimator == "observer":
+        v_hat, a_hat, _d = rod_motion_observer(ctx, inputs, spools, p_nominal,
+                                               fe["observer_bandwidth"], disc)
+        return v_hat, a_hat
+    z = zones(fe)
+    _x_f, v_hat = differentiate(ctx, "x_L", "m", inputs.x_l, fe["measurement_td_speed"],
+                                td_exponent, z["position"], disc)
+    _v_f, a_hat = differentiate(ctx, "v_hat", "m/s", v_hat, fe["measurement_td_speed"],
+                                td_exponent, z["velocity"], disc)
+    return v_hat, a_hat
 
 
 def zones(fe: dict[str, ca.SX]) -> dict[str, ca.SX]:

@@ -1,10 +1,21 @@
 """Local stability of a sampled closed loop: plant held over Ts + controller step.
 
-The closed loop maps (x_k, xc_k) to (x_{k+1}, xc_{k+1}): the controller's ``step`` at
-the measurement of x_k, then the plant integrated over Ts with the commands held (RK4
+The closed loop maps z_k = (x_k, xc_k) to z_{k+1}: the controller's ``step`` at the
+measurement of x_k, then the plant integrated over Ts with the commands held (RK4
 substeps on ``plant().ode``). Its Jacobian, by ``casadi.jacobian`` of that composition,
 has eigenvalues inside the unit circle iff the sampled loop is locally stable there.
-This is the check used to choose k4, k5 and to report what the paper's gains do.
+
+**Where it is linearised.** Only a fixed point z* = F(z*) of the loop is a meaningful
+linearisation point. The given operating point (e.g. the 25 bar standstill of
+``solve_operating_point``) with the controller's start-up state is not one in general:
+the controller starts with its spool models at null while the plant's spool holds the
+steady opening, its observers start from the rest estimate, and with valve 2 held fully
+open the rod-side pressure at standstill is not 25 bar but the tank pressure. By default
+(``equilibrium="closed_loop"``) the fixed point is therefore solved for by Newton's
+method on F(z) − z, started from the operating point and
+the controller's start-up state (and, if that stalls, polished from where the loop has
+run to after ``SETTLE_SAMPLES`` samples); ``equilibrium="given"`` linearises at that start as it
+is (the previous behaviour, kept to show the difference).
 """
 
 from __future__ import annotations
@@ -19,6 +30,12 @@ from smehs_sym.model import plant
 from smehs_sym.operating_point import OperatingPoint
 from smehs_sym.params import RigParameters
 
+EQUILIBRIA = ("closed_loop", "given")
+NEWTON_ITERATIONS = 30
+FIXED_POINT_TOLERANCE = 1e-9  # largest |F(z) − z| per scaled entry
+ACCEPTED_RESIDUAL = 1e-6  # a point farther from a fixed point is not linearised at
+SETTLE_SAMPLES = 1000  # samples the loop is run for when Newton from the start stalls
+
 
 @dataclass(frozen=True)
 class LoopEigenvalues:
@@ -30,10 +47,20 @@ class LoopEigenvalues:
         Complex eigenvalues of ∂(x, xc)_{k+1}/∂(x, xc)_k.
     sample_time : float
         Ts, s.
+    state : np.ndarray
+        Plant state x* the loop was linearised at (``model.STATES`` order).
+    controller_state : np.ndarray
+        Controller state xc* there (``controller.state_names`` order).
+    residual : float
+        Largest scaled entry of F(z*) − z* (0 up to round-off at a fixed point; for
+        ``equilibrium="given"`` it says how far the given point is from one).
     """
 
     eigenvalues: np.ndarray
     sample_time: float
+    state: np.ndarray
+    controller_state: np.ndarray
+    residual: float
 
     @property
     def spectral_radius(self) -> float:
@@ -50,33 +77,24 @@ class LoopEigenvalues:
         """|arg λ|/Ts of the worst mode, rad/s."""
         return float(abs(np.angle(self.eigenvalues[0])) / self.sample_time)
 
+    @property
+    def continuous_eigenvalues(self) -> np.ndarray:
+        """ln(λ)/Ts, 1/s: the eigenvalues as continuous-time rates, same order."""
+        with np.errstate(divide="ignore"):
+            return np.log(self.eigenvalues.astype(complex)) / self.sample_time
 
-def sampled_loop_eigenvalues(
-    controller: DiscreteController, point: OperatingPoint, rig: RigParameters,
-    reference: tuple[float, float], load_force: float, substeps: int = 10,
-) -> LoopEigenvalues:
-    """Eigenvalues of the sampled loop at ``point`` with the controller started there.
 
-    Parameters
-    ----------
-    controller : DiscreteController
-        Any controller of the toolkit (its ``parameters`` are used).
-    point : OperatingPoint
-        Plant state to linearise at (the controller state is ``init`` there).
-    rig : RigParameters
-        Parameters of the simulated plant.
-    reference : (x_d, p2_set)
-        Constant reference, (m, Pa).
-    load_force : float
-        f_L, N.
-    substeps : int
-        RK4 substeps of the plant per sample.
-    """
+def sampled_loop_map(
+    controller: DiscreteController, rig: RigParameters, reference: tuple[float, float],
+    load_force: float, substeps: int = 10,
+) -> ca.Function:
+    """``F(z) -> (z_next, dz_next/dz)`` of the sampled loop, z = (x, xc)."""
     if substeps < 1:
         raise ValueError(f"'substeps' = {substeps!r} must be a positive integer")
     ode, measure = plant().ode, plant().measure
     ts = controller.sample_time
-    x = ca.SX.sym("x", len(point.state))
+    n_x = ode.size1_in(0)
+    x = ca.SX.sym("x", n_x)
     xc = ca.SX.sym("xc", len(controller.state_names))
     pc = ca.DM(controller.parameters)
     p = ca.DM(rig.to_vector())
@@ -90,9 +108,118 @@ def sampled_loop_eigenvalues(
         k4 = ode(xk + h * k3, inputs, p)
         xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     z = ca.vertcat(x, xc)
-    jac = ca.Function("loop_jacobian", [z], [ca.jacobian(ca.vertcat(xk, xc_next), z)])
+    z_next = ca.vertcat(xk, xc_next)
+    return ca.Function("sampled_loop", [z], [z_next, ca.jacobian(z_next, z)],
+                       ["z"], ["z_next", "jacobian"])
+
+
+def closed_loop_fixed_point(
+    loop: ca.Function, start: np.ndarray, scale: np.ndarray,
+) -> tuple[np.ndarray, float]:
+    """Newton's method on F(z) − z from ``start``; returns (z*, scaled residual).
+
+    Steps solve (J − I)·δ = −(F(z) − z) (least squares if J − I is singular) and are
+    halved until the scaled residual ‖(F(z) − z)/scale‖ falls.
+    """
+    def residual(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        z_next, jac = loop(z)
+        return np.array(z_next).ravel() - z, np.array(jac)
+
+    z = np.array(start, dtype=float)
+    r, jac = residual(z)
+    merit = float(np.linalg.norm(r / scale))
+    eye = np.eye(z.size)
+    for _ in range(NEWTON_ITERATIONS):
+        if np.max(np.abs(r / scale)) <= FIXED_POINT_TOLERANCE:
+            break
+        try:
+            step = np.linalg.solve(jac - eye, -r)
+        except np.linalg.LinAlgError:
+            step = np.linalg.lstsq(jac - eye, -r, rcond=None)[0]
+        t = 1.0
+        while t > 1e-4:
+            trial = z + t * step
+            r_t, jac_t = residual(trial)
+            merit_t = float(np.linalg.norm(r_t / scale))
+            if np.isfinite(merit_t) and merit_t < merit:
+                z, r, jac, merit = trial, r_t, jac_t, merit_t
+                break
+            t /= 2
+        else:
+            break
+    norm = float(np.max(np.abs(r / scale)))
+    return z, norm
+
+
+def _scales(point: OperatingPoint, xc0: np.ndarray) -> np.ndarray:
+    """Typical magnitudes of z for scaled residuals: plant states, then xc."""
+    x_scale = [0.1, 0.1, 1e7, 1e7, 1.0, 100.0, 1.0, 100.0][:len(point.state)]
+    return np.concatenate([x_scale, np.maximum(np.abs(xc0), 1.0)])
+
+
+def sampled_loop_eigenvalues(
+    controller: DiscreteController, point: OperatingPoint, rig: RigParameters,
+    reference: tuple[float, float], load_force: float, substeps: int = 10,
+    equilibrium: str = "closed_loop",
+) -> LoopEigenvalues:
+    """Eigenvalues of the sampled loop at its fixed point near ``point``.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        Any controller of the toolkit (its ``parameters`` are used).
+    point : OperatingPoint
+        Plant state the search starts from (the controller state starts at ``init``).
+    rig : RigParameters
+        Parameters of the simulated plant.
+    reference : (x_d, p2_set)
+        Constant reference, (m, Pa).
+    load_force : float
+        f_L, N.
+    substeps : int
+        RK4 substeps of the plant per sample.
+    equilibrium : {"closed_loop", "given"}
+        Linearise at the loop's fixed point (default) or at the start point as given.
+
+    Raises
+    ------
+    ValueError
+        For bad ``substeps`` or ``equilibrium``, or if no fixed point is found (the
+        residual is named).
+    """
+    if equilibrium not in EQUILIBRIA:
+        raise ValueError(f"'equilibrium' = {equilibrium!r} must be one of {EQUILIBRIA}")
+    loop = sampled_loop_map(controller, rig, reference, load_force, substeps)
+    measure = plant().measure
     x0 = np.asarray(point.state, dtype=float)
-    xc0 = np.array(controller.init(measure(x0), ca.DM(reference), pc)).ravel()
-    matrix = np.array(jac(np.concatenate([x0, xc0])))
+    xc0 = np.array(controller.init(measure(x0), ca.DM(reference),
+                                   ca.DM(controller.parameters))).ravel()
+    start = np.concatenate([x0, xc0])
+    scale = _scales(point, xc0)
+    if equilibrium == "closed_loop":
+        z, residual = closed_loop_fixed_point(loop, start, scale)
+        if not residual <= FIXED_POINT_TOLERANCE:
+            # Newton from the start can stall on a non-smooth term (a spool on its
+            # travel stop); the loop itself, run for SETTLE_SAMPLES, ends near its
+            # fixed point if it is stable or slowly unstable. Polish from there.
+            settled = start
+            for _ in range(SETTLE_SAMPLES):
+                settled = np.array(loop(settled)[0]).ravel()
+            if np.all(np.isfinite(settled)):
+                z_s, residual_s = closed_loop_fixed_point(loop, settled, scale)
+                if residual_s < residual:
+                    z, residual = z_s, residual_s
+        if not residual <= ACCEPTED_RESIDUAL:
+            raise ValueError(
+                f"no fixed point of the sampled loop of {controller.name!r} found near "
+                f"x_L = {x0[0]!r} m, f_L = {load_force!r} N: scaled residual {residual:.3g}"
+            )
+    else:
+        z = start
+        z_next, _ = loop(z)
+        residual = float(np.max(np.abs((np.array(z_next).ravel() - z) / scale)))
+    matrix = np.array(loop(z)[1])
     eig = np.linalg.eigvals(matrix)
-    return LoopEigenvalues(eig[np.argsort(-np.abs(eig))], ts)
+    n_x = x0.size
+    return LoopEigenvalues(eig[np.argsort(-np.abs(eig))], controller.sample_time,
+                           z[:n_x].copy(), z[n_x:].copy(), residual)

@@ -43,6 +43,7 @@ from smehs_sym.controllers.frontend import (
     finish_commands,
     observe,
     read_inputs,
+    rod_motion,
     spool_models,
     zones,
 )
@@ -99,8 +100,9 @@ def validate_smc(gains: SmcGains, meter_out_gains: MeterOutGains, front_end: Fro
     ts = disc.sample_time
     validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
                 disc.td_scaling)
-    validate_td("measurement_td_speed", front_end.measurement_td_speed, gains.td_exponent,
-                ts, disc.td_substeps, disc.td_scaling)
+    if disc.velocity_estimator == "td":
+        validate_td("measurement_td_speed", front_end.measurement_td_speed,
+                    gains.td_exponent, ts, disc.td_substeps, disc.td_scaling)
     validate_ndo("eta_o1", meter_out_gains.eta_o1, ts, disc.ndo_method)
     validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
                        nominal.tank_pressure)
@@ -119,6 +121,7 @@ def smc_controller(
     ndo_method: str = "exact",
     td_substeps: int = 4,
     spool_model_substeps: int = 4,
+    velocity_estimator: str = "observer",
 ) -> DiscreteController:
     """The sliding-mode baseline as a :class:`DiscreteController`.
 
@@ -132,7 +135,7 @@ def smc_controller(
         raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
-                          spool_model_substeps)
+                          spool_model_substeps, velocity_estimator)
     validate_smc(gains, meter_out_gains, front_end, nominal, disc)
 
     b = ControllerBuilder("smc", REFERENCE_NAMES)
@@ -171,10 +174,7 @@ def _smc_law(
     inp = read_inputs(ctx, P, fe["fault_limit"], bounds)
     spools = spool_models(ctx)
 
-    _x_f, v_hat = differentiate(ctx, "x_L", "m", inp.x_l, fe["measurement_td_speed"],
-                                alpha, z["position"], disc)
-    _v_f, a_hat = differentiate(ctx, "v_hat", "m/s", v_hat, fe["measurement_td_speed"],
-                                alpha, z["velocity"], disc)
+    v_hat, a_hat = rod_motion(ctx, inp, spools, p_nom, fe, alpha, disc)
     _xd, v_d = differentiate(ctx, "x_d", "m", inp.x_d, g["td_speed"], alpha,
                              z["position"], disc)
     _vd, a_d = differentiate(ctx, "v_d", "m/s", v_d, g["td_speed"], alpha, z["velocity"],
