@@ -206,7 +206,7 @@ def test_default_loop_is_stable_with_margin(meter_out, ads, op_point_50kN) -> No
     c = bstdndo_controller(meter_out=meter_out,
                            ads_gain=default_ads_gain(PAPER_RIG) if ads else 0.0)
     check = sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, (0.14, 2.5e6), 50e3)
-    assert check.spectral_radius < 0.999  # measured 0.9928 / 0.9941 / 0.9941
+    assert check.spectral_radius < 0.999  # measured 0.9928 / 0.9941 / 0.9970
 
 
 def test_regulated_loop_rides_out_the_load_step_and_settles(

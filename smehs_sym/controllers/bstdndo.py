@@ -16,7 +16,8 @@ own plant model (:mod:`smehs_sym.controllers.nominal`)::
   per unit opening of the land that α3 opens (eq. 3: supply land for α3 ≥ 0, tank land
   otherwise), so the inversion for α3 is exact for the nominal orifice law.
 * α̇1 … α̇4 are TD outputs (the paper's α̂ in eqs. 34, 37 denotes these derivatives),
-  ẋ_d is a TD on the x_d samples, v̂ a TD on the measured x_L.
+  ẋ_d is a TD on the x_d samples, v̂ (and â) come from the rod-motion observer on the
+  measured x_L and pressures (``frontend.rod_motion_observer``), or TDs on x_L.
 * θ̂_i2, θ̂_i3 (and θ̂_o1 for the meter-out side) come from the NDOs eqs. (26)–(28).
 * x̂_v1, v̂_v1 are the controller's spool model, eq. (17), driven by its own commands.
 * w12, w23, w34, w45 are the ratios of consecutive Lyapunov weights. The paper's
@@ -88,12 +89,14 @@ P1_INDEX, X_V1_INDEX = 2, 4  # in the plant state x
 class BstdndoGains:
     """Gains of the BSTDNDO position loop (paper §5.2 where given).
 
-    k1, k2, k3, r (``td_speed``), α (``td_exponent``), η_i2, η_i3 are the paper's.
-    k4, k5 (not given) act on the controller's spool model. They are set to 30 1/s by
-    the linearised sampled loop (plant RK4 + this step Function, paper rig at 140 mm,
-    50 kN, valve 2 fully open): its largest eigenvalue modulus is 0.9985 for k4 = k5 =
-    30, 1.005 for 60, 1.009 for 100 and 1.022 for 300 — faster spool loops destabilise
-    the loop through the θ_i3 observer (see the README).
+    k1, k2, k3, r (``td_speed``, here the TD of the reference x_d), α (``td_exponent``),
+    η_i2, η_i3 are the paper's. k4, k5 (not given) act on the controller's spool model;
+    ``virtual_control_td_speed`` is the speed of the TDs that give α̇1…α̇4. Both were
+    chosen with the sampled loop linearised at its fixed point (``loop_check``; paper rig
+    at 140 mm, 50 kN): largest |λ| 0.9927 / 0.9941 / 0.9970 with valve 2 open / regulated
+    / regulated with the experiments' K_a. α-TDs at the paper's r = 40 1/s (below
+    k1 = 55 1/s) leave a mode decaying at ~1 1/s; at ≥ 150 1/s, or with k4 = k5 ≥ 50 1/s,
+    the hydraulic mode (~410 rad/s) loses its damping (see the README).
     """
 
     k1: float = gain_field(55.0, "1/s", "position error gain, eq. (31), paper")

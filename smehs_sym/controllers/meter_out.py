@@ -58,9 +58,10 @@ class MeterOutGains:
     """Gains of the meter-out pressure regulator and the ADS limits.
 
     The paper gives only η_o1 = 100 1/s. k_o1 = 100 1/s aims at a pressure loop well
-    below the valve's ω_v2 = 691 rad/s; the spool-model gains k_o2 = k_o3 = 30 1/s were
-    the least unstable of those tried in the linearised sampled loop (see the README:
-    the regulated loop is NOT yet stable with these defaults).
+    below the valve's ω_v2 = 691 rad/s; k_o2 = k_o3 = 30 1/s for the spool model. With
+    these, the regulated BSTDNDO loop is stable at its fixed point (largest |λ| 0.9941,
+    0.9970 with the experiments' ADS gain; see the README). Faster spool-model gains
+    (100 1/s) destabilise the hydraulic mode once ADS is on.
     """
 
     k_o1: float = gain_field(100.0, "1/s", "pressure error gain (e_o1 = p2 - p_d)")

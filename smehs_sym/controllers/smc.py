@@ -12,8 +12,11 @@ three from the spool to x_L, with the servo valve dynamics neglected in the desi
 
 f2 is the nominal acceleration (``plant().ode`` at the estimate x̂), its Jacobian row
 gives the jerk of the nominal plant; ṗ2 is the nominal ṗ2. A constant load drops out
-of the jerk, so no observer is needed for it. v̂, â come from TDs on x_L; ẋ_d, ẍ_d,
-x⃛_d from a chain of TDs on the x_d samples.
+of the jerk, so no observer is needed for it. v̂, â come from the same front end as
+BSTDNDO (the rod-motion observer on x_L and the pressures by default: with TDs on x_L
+alone the lagged â gives the loop a real unstable eigenvalue); ẋ_d, ẍ_d, x⃛_d from a
+chain of TDs on the x_d samples. Defaults: largest |λ| of the sampled loop 0.9932 with
+valve 2 open (140 mm, 50 kN, ``loop_check``).
 
 Free gains (entries of ``pc``): λ (1/s), K (m/s³), φ (m/s²) — see :class:`SmcGains`.
 Valve 2: the same meter-out options as BSTDNDO (regulator with ADS, or fully open).
