@@ -769,8 +769,8 @@ def damping_loop(ka: np.ndarray, positions: np.ndarray, loads: np.ndarray,
                  velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The baseline: per grid point, the linear model (``linearize.ideal_ads_model``),
     its python-control StateSpace and ``control.damp`` (``damping.analyse``), in a
-    Python loop; operating points solved once per (position, load, velocity), as the
-    vectorised path does."""
+    Python loop; each operating point solved once per (position, load, velocity) and
+    reused over K_a (the toolkit's ``damping.damping_map_per_point`` is the same loop)."""
     from smehs_sym import damping, linearize
     from smehs_sym.operating_point import solve_operating_point
 
@@ -805,8 +805,8 @@ MEMORY_CASES["damping_map"] = memory_damping_map
 def case_damping(settings: Settings, report: Report) -> None:
     """Damping map of many operating points: CasADi map + batched eig vs a loop."""
     title = (f"damping map of {settings.damping_points:,} operating points (K_a x position "
-             "x load, ideal ADS), damping.damping_map: CasADi map of the exact Jacobian "
-             "+ batched numpy eig")
+             "x load, ideal ADS), damping.damping_map: batched operating points, CasADi "
+             "map of the exact Jacobian, batched numpy eig")
     try:
         from smehs_sym.damping import damping_map
     except ImportError as exc:
@@ -837,10 +837,9 @@ def case_damping(settings: Settings, report: Report) -> None:
     report.figures.append(speedup_figure(
         "damping.map", title, toolkit, loop,
         "per point: linearize.ideal_ads_model + control.ss + control.damp "
-        "(damping.analyse) in a Python loop; operating points solved once per "
-        "(position, load) on both sides", 50.0))
-    # Where the time goes: both sides solve the same operating points (one Newton solve
-    # per position x load from Python); timed alone, the rest is linearisation + modes.
+        "(damping.analyse) in a Python loop, each operating point solved by "
+        "solve_operating_point once per (position, load) and reused over K_a", 50.0))
+    # Where the time goes, on both sides.
     from smehs_sym.operating_point import solve_operating_point
 
     def solve_ops() -> None:
@@ -849,21 +848,36 @@ def case_damping(settings: Settings, report: Report) -> None:
                 for v in grid[3]:
                     solve_operating_point(float(x), float(v), float(f), 2.5e6, PAPER_RIG)
 
-    ops = time_repeated(solve_ops, settings.damping_repeats, warmup=0).median
+    ops = time_repeated(solve_ops, 1, warmup=0).median
     n_ops = grid[1].size * grid[2].size * grid[3].size
     report.notes.append(
-        f"damping map, where the time goes: solving the {n_ops:,} operating points (both "
-        f"sides, one Newton solve each from Python) takes {ops:.3g} s, i.e. "
-        f"{100 * ops / toolkit.median:.0f} % of the vectorised map's {toolkit.median:.3g} s")
-    rest_t, rest_b = toolkit.median - ops, loop.median - ops
-    if rest_t > 0 and rest_b > 0:
-        report.figures.append(Figure(
-            key="damping.map.without_ops",
-            title="the same figure without the shared operating-point solves "
-                  "(medians minus the median time of the solves alone): linearisation "
-                  "and modes only", unit="s", value=rest_t, baseline=rest_b,
-            baseline_name="the per-point loop without the shared solves",
-            ratio=rest_b / rest_t))
+        f"damping map, where the baseline's time goes: its {n_ops:,} per-point "
+        f"operating-point solves take {ops:.3g} s of {loop.median:.3g} s; the rest is "
+        f"{omega.size:,} x (linear model + StateSpace + damp), "
+        f"{(loop.median - ops) / omega.size * 1e6:.0f} us per point")
+    if settings.extras:
+        import cProfile
+        import pstats
+
+        prof = cProfile.Profile()
+        prof.enable()
+        damping_map(*grid, PAPER_RIG)
+        prof.disable()
+        stats = pstats.Stats(prof)
+        parts = {}
+        for (_file, _line, func), (_cc, _nc, _tt, ct, _callers) in stats.stats.items():
+            if func in ("solve_operating_points", "hydraulic_modes", "damping_map"):
+                parts[func] = parts.get(func, 0.0) + ct
+        total = parts.get("damping_map", 0.0)
+        if total > 0:
+            rest = total - parts.get("solve_operating_points", 0.0) - parts.get(
+                "hydraulic_modes", 0.0)
+            report.notes.append(
+                f"damping map, where the vectorised map's time goes (cProfile, one call of "
+                f"{total:.3g} s): batched operating points (solve_operating_points) "
+                f"{parts.get('solve_operating_points', 0.0):.3g} s, batched eig and mode "
+                f"identification (hydraulic_modes) {parts.get('hydraulic_modes', 0.0):.3g}"
+                f" s, the mapped Jacobian call and the rest {rest:.3g} s")
 
 CASES["damping"] = case_damping
 
