@@ -88,3 +88,29 @@ def test_bad_arguments_rejected(op_point_50kN) -> None:
     with pytest.raises(ValueError, match="'equilibrium' = 'nearby'"):
         sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3,
                                  equilibrium="nearby")
+
+
+def test_a_limit_cycling_loop_is_linearised_at_the_centre_of_its_cycle(
+    op_point_50kN, sampled_plant_stepper
+) -> None:
+    # A fast SMC (λ = 170 1/s, φ = 0.71 m/s²): locally unstable, bounded by the boundary
+    # layer and the valve limits into a sustained oscillation. Newton from the start
+    # stalls; the loop's mean over a cycle is the start that finds the fixed point.
+    from smehs_sym.controllers.smc import SmcGains, smc_controller
+
+    c = smc_controller(meter_out="full_open", gains=SmcGains(
+        smc_lambda=169.7, smc_switching_gain=282.8, smc_boundary_layer=0.707))
+    check = sampled_loop_eigenvalues(c, op_point_50kN, PAPER_RIG, REFERENCE, 50e3)
+    assert check.residual < 1e-9
+    assert check.spectral_radius > 1.03  # measured 1.066, a ~540 rad/s mode
+    # Second route: the nonlinear loop neither settles nor diverges, and circles x*.
+    x = np.array(op_point_50kN.state, dtype=float)
+    xc = np.array(c.init(plant().measure(x), list(REFERENCE), c.parameters)).ravel()
+    p1 = []
+    for _ in range(1500):
+        x, xc = _loop_step(c, sampled_plant_stepper, x, xc)
+        p1.append(x[2])
+    p1 = np.array(p1)
+    swing_a, swing_b = np.ptp(p1[500:1000]), np.ptp(p1[1000:1500])
+    assert swing_b > 0.05e6 and swing_b == pytest.approx(swing_a, rel=0.2)
+    assert p1[1000:].min() < check.state[2] < p1[1000:].max()

@@ -13,9 +13,10 @@ steady opening, its observers start from the rest estimate, and with valve 2 hel
 open the rod-side pressure at standstill is not 25 bar but the tank pressure. By default
 (``equilibrium="closed_loop"``) the fixed point is therefore solved for by Newton's
 method on F(z) − z, started from the operating point and
-the controller's start-up state (and, if that stalls, polished from where the loop has
-run to after ``SETTLE_SAMPLES`` samples); ``equilibrium="given"`` linearises at that start as it
-is (the previous behaviour, kept to show the difference).
+the controller's start-up state (and, if that stalls, from where the loop has run to
+after ``SETTLE_SAMPLES`` samples, and from its mean over the next ``MEAN_SAMPLES``, the
+centre of a limit cycle of a locally unstable loop); ``equilibrium="given"`` linearises
+at that start as it is (the previous behaviour, kept to show the difference).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ NEWTON_ITERATIONS = 30
 FIXED_POINT_TOLERANCE = 1e-9  # largest |F(z) − z| per scaled entry
 ACCEPTED_RESIDUAL = 1e-6  # a point farther from a fixed point is not linearised at
 SETTLE_SAMPLES = 1000  # samples the loop is run for when Newton from the start stalls
+MEAN_SAMPLES = 200  # then averaged over this many (the centre of a limit cycle)
 
 
 @dataclass(frozen=True)
@@ -202,11 +204,19 @@ def sampled_loop_eigenvalues(
             # Newton from the start can stall on a non-smooth term (a spool on its
             # travel stop); the loop itself, run for SETTLE_SAMPLES, ends near its
             # fixed point if it is stable or slowly unstable. Polish from there.
+            # A loop that is locally unstable but bounded (a limit cycle) circles its
+            # fixed point: the mean over MEAN_SAMPLES more samples is a start near it.
             settled = start
             for _ in range(SETTLE_SAMPLES):
                 settled = np.array(loop(settled)[0]).ravel()
-            if np.all(np.isfinite(settled)):
-                z_s, residual_s = closed_loop_fixed_point(loop, settled, scale)
+            total, running = np.zeros_like(settled), settled
+            for _ in range(MEAN_SAMPLES):
+                running = np.array(loop(running)[0]).ravel()
+                total += running
+            for guess in (settled, total / MEAN_SAMPLES):
+                if residual <= FIXED_POINT_TOLERANCE or not np.all(np.isfinite(guess)):
+                    continue
+                z_s, residual_s = closed_loop_fixed_point(loop, guess, scale)
                 if residual_s < residual:
                     z, residual = z_s, residual_s
         if not residual <= ACCEPTED_RESIDUAL:
