@@ -382,14 +382,15 @@ def tracking_scenario(duration: float = 4.0, centre: float = 0.14, amplitude: fl
     )
 
 
-def damping_scenario(duration: float = 2.0, start: float = 0.10, hold: float = 0.25,
+def damping_scenario(duration: float = 3.0, start: float = 0.10, hold: float = 0.25,
                      slope: float = 0.02, step_time: float = DAMPING_LOAD_STEP_TIME
                      ) -> Scenario:
     """§5.3 active damping: slope reference, p2 regulated to 25 bar, 50 kN → 0 at 1 s.
 
     The paper's slope (Fig. 14) is not given. Chosen here: hold x_d = 100 mm for
-    0.25 s, then a slope of 20 mm/s (to 135 mm at 2 s); the load steps from 50 kN to 0
-    at t = 1 s, in the middle of the slope.
+    0.25 s, then a slope of 20 mm/s (to 155 mm at 3 s); the load steps from 50 kN to 0
+    at t = 1 s. The 2 s after the step leave room for the oscillation-duration metric
+    (with 1 s after the step the simulated loop had not settled to ±1 mm).
     """
     end = start + slope * max(duration - hold, 0.0)
     return Scenario(

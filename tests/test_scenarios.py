@@ -42,11 +42,11 @@ def test_signals_evaluate():
 def test_sampling_holds_the_load_from_the_step_sample_on():
     sc = damping_scenario()
     time, refs, load = sc.sample(1e-3, NAMES)
-    assert time.size == 2001 and refs.shape == (2000, 2) and load.shape == (2000,)
+    assert time.size == 3001 and refs.shape == (3000, 2) and load.shape == (3000,)
     k = int(np.argmax(load == 0.0))
     assert time[k] == pytest.approx(1.0)  # the step acts from t = 1 s exactly
     assert np.all(load[:k] == 50e3) and np.all(load[k:] == 0.0)
-    assert refs[0, 0] == pytest.approx(0.10) and refs[-1, 0] == pytest.approx(0.135, abs=1e-4)
+    assert refs[0, 0] == pytest.approx(0.10) and refs[-1, 0] == pytest.approx(0.155, abs=1e-4)
     assert np.all(refs[:, 1] == 2.5e6)
 
 
