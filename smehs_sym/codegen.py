@@ -49,7 +49,7 @@ import numpy as np
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.model import OUTPUTS, plant
 from smehs_sym.params import PAPER_RIG, RigParameters
-from smehs_sym.simulate import plant_step_function
+from smehs_sym.simulate import DEFAULT_SUBSTEPS, plant_step_function
 
 PRECISIONS: tuple[str, ...] = ("double", "float")
 """Supported scalar types of the generated code."""
@@ -678,7 +678,7 @@ def generate_c(
     prefix: str = "smehs",
     precision: str = "double",
     plant_params: RigParameters = PAPER_RIG,
-    plant_substeps: int = 8,
+    plant_substeps: int = DEFAULT_SUBSTEPS,
     recording: InputSequence | None = None,
 ) -> GeneratedCode:
     """Write the C sources of ``controller`` (and of the plant) to ``out_dir``.

@@ -342,7 +342,7 @@ def test_external_double_equals_casadi_on_random_and_recorded_inputs(
 @needs_gcc
 @pytest.mark.toolchain
 def test_external_plant_equals_casadi(double_library, damping_run, shipped_controller):
-    from smehs_sym.simulate import plant_step_function
+    from smehs_sym.simulate import DEFAULT_SUBSTEPS, plant_step_function
 
     ode = ca.external(f"{PREFIX}_plant_ode", str(double_library))
     step = ca.external(f"{PREFIX}_plant_step", str(double_library))
@@ -353,7 +353,8 @@ def test_external_plant_equals_casadi(double_library, damping_run, shipped_contr
     p = np.tile(PAPER_RIG.to_vector()[:, None], n)
     assert_close_scaled(np.array(ode.map(n)(x.T, u.T, p)).T,
                         np.array(plant().ode.map(n)(x.T, u.T, p)).T, DOUBLE_RTOL, "xdot")
-    rk4 = plant_step_function("rk4", shipped_controller.sample_time, substeps=8)
+    rk4 = plant_step_function("rk4", shipped_controller.sample_time,
+                              substeps=DEFAULT_SUBSTEPS)
     assert_close_scaled(np.array(step.map(n)(x.T, u.T, p)).T,
                         np.array(rk4.map(n)(x.T, u.T, p)).T, DOUBLE_RTOL, "x_next")
 
