@@ -58,6 +58,9 @@ def format_text(data: PaperExperiments) -> str:
         f"band ±{s.settling_band * 1e3:g} mm, tuner budget {s.tune_budget} per controller",
         s.tracking_description,
         s.damping_description,
+        "tuner criterion: " + ("none (untuned)" if not data.tuning else
+                               "tracking error alone" if s.tune_criterion is None else
+                               s.tune_criterion.describe()),
         "",
     ]
     head = ["metric", "unit", "paper (prop / base / change)", "ours (prop / base / change)",
@@ -81,11 +84,19 @@ def format_text(data: PaperExperiments) -> str:
     if data.tuning:
         lines.append("")
         for t in data.tuning:
+            counts = t.rejection_counts()
             lines.append(f"tuner evaluations of {t.controller_name} (gains {t.gain_names}, "
-                         "max tracking error mm):")
+                         "objective = max tracking error mm, inf if rejected; "
+                         f"{counts['rejected']} of {len(t.evaluations)} rejected):")
             for e in t.evaluations:
                 g = ", ".join(f"{v:.4g}" for v in e.gains)
+                measured = []
+                if not e.admissible and math.isfinite(e.tracking_error):
+                    measured.append(f"error {_num(e.tracking_error * 1e3, 4)} mm")
+                if math.isfinite(e.spectral_radius):
+                    measured.append(f"|lambda| {e.spectral_radius:.4f}")
                 lines.append(f"  ({g}) -> {_num(e.objective * 1e3, 4)}"
+                             + (f"  ({', '.join(measured)})" if measured else "")
                              + (f"  [{e.failure}]" if e.failure else ""))
     return "\n".join(lines) + "\n"
 
@@ -113,7 +124,15 @@ def to_dict(data: PaperExperiments) -> dict:
         "settings": {
             "solver": s.solver, "sample_time_s": s.sample_time,
             "ads_gain_Pa_s2_per_m": s.ads_gain, "settling_band_m": s.settling_band,
-            "tune_budget": s.tune_budget, "tracking": s.tracking_description,
+            "tune_budget": s.tune_budget,
+            "tune_criterion": (None if s.tune_criterion is None else
+                               {"description": s.tune_criterion.describe(),
+                                "max_spectral_radius": s.tune_criterion.max_spectral_radius,
+                                "hold_s": s.tune_criterion.hold,
+                                "tail_s": s.tune_criterion.tail,
+                                "max_pressure_swing_Pa": s.tune_criterion.max_pressure_swing,
+                                "max_command_swing": s.tune_criterion.max_command_swing}),
+            "tracking": s.tracking_description,
             "damping": s.damping_description,
         },
         "rows": [dict(zip(COLUMNS, (_jsonable(v) for v in _row_values(r))))
@@ -138,8 +157,16 @@ def to_dict(data: PaperExperiments) -> dict:
              "initial": list(t.initial_gains), "best": list(t.best_gains),
              "initial_objective_m": _jsonable(t.initial_objective),
              "best_objective_m": _jsonable(t.best_objective),
+             "found_admissible": t.found_admissible,
+             "rejections": t.rejection_counts(),
              "evaluations": [{"gains": list(e.gains), "objective_m": _jsonable(e.objective),
-                              "failure": e.failure} for e in t.evaluations]}
+                              "failure": e.failure,
+                              "tracking_error_m": _jsonable(e.tracking_error),
+                              "spectral_radius": _jsonable(e.spectral_radius),
+                              "tail_pressure_swing_Pa": _jsonable(e.tail_pressure_swing),
+                              "tail_command_swing": _jsonable(e.tail_command_swing),
+                              "rejected_by": list(e.rejected_by)}
+                             for e in t.evaluations]}
             for t in data.tuning
         ],
         "explanation": list(data.explanation),

@@ -11,7 +11,11 @@
    (:func:`~smehs_sym.metrics.load_step_metrics`).
 
 Optionally both controllers are first tuned by :func:`~smehs_sym.tuning.tune_gains`
-with the same budget (SMC: all its gains; BSTDNDO: the gains the paper does not give).
+with the same budget and the same admissibility criterion
+(:class:`~smehs_sym.tuning.AdmissibilityCriterion`: no sustained oscillation in a hold
+after the tracking run, and a locally stable sampled loop at mid-stroke), so that
+neither wins with a limit-cycling gain set (SMC: all its gains; BSTDNDO: the gains the
+paper does not give).
 Everything in the returned :class:`PaperExperiments` is computed; the paper's numbers
 are kept apart in :data:`PAPER_RESULTS` and only ever shown next to ours.
 """
@@ -38,7 +42,12 @@ from smehs_sym.scenarios import (
     tracking_scenario,
 )
 from smehs_sym.simulate import SimulationResult, simulate
-from smehs_sym.tuning import TuningResult, tune_gains
+from smehs_sym.tuning import (
+    DEFAULT_CRITERION,
+    AdmissibilityCriterion,
+    TuningResult,
+    tune_gains,
+)
 
 DEFAULT_ADS_MASS = 100.0
 """Default ADS strength as the paper's added mass m_a = K_a·A2, kg: equal to the moving
@@ -108,6 +117,7 @@ class ExperimentSettings:
     ads_gain: float
     settling_band: float
     tune_budget: int
+    tune_criterion: AdmissibilityCriterion | None
     tracking_description: str
     damping_description: str
     plant_params: RigParameters
@@ -155,6 +165,7 @@ def run_paper_experiments(
     solver: str = "cvodes", sample_time: float = 1e-3, ads_gain: float | None = None,
     tune_budget: int = DEFAULT_TUNE_BUDGET, settling_band: float = DEFAULT_SETTLING_BAND,
     tracking: Scenario | None = None, damping: Scenario | None = None,
+    tune_criterion: AdmissibilityCriterion | None = DEFAULT_CRITERION,
 ) -> PaperExperiments:
     """Run both experiments of the paper and compare them with its numbers.
 
@@ -176,6 +187,9 @@ def run_paper_experiments(
         Band of the oscillation-duration metric, m.
     tracking, damping : Scenario, optional
         Override the default scenarios.
+    tune_criterion : AdmissibilityCriterion or None
+        Which gain sets the tuner may pick, the same for both controllers (None: tracking
+        error alone, which lets a limit-cycling SMC win).
     """
     nominal = params if nominal is None else nominal
     ads_gain = default_ads_gain(nominal) if ads_gain is None else float(ads_gain)
@@ -190,9 +204,11 @@ def run_paper_experiments(
     tuning: tuple[TuningResult, ...] = ()
     if tune_budget > 0:
         tuned_b = tune_gains(ctrl["tracking_bstdndo"], BSTDNDO_FREE_GAINS,
-                             budget=tune_budget, scenario=tracking, plant_params=params)
+                             budget=tune_budget, scenario=tracking, plant_params=params,
+                             criterion=tune_criterion)
         tuned_s = tune_gains(ctrl["tracking_smc"], SMC_FREE_GAINS,
-                             budget=tune_budget, scenario=tracking, plant_params=params)
+                             budget=tune_budget, scenario=tracking, plant_params=params,
+                             criterion=tune_criterion)
         tuning = (tuned_b, tuned_s)
         ctrl = {
             "tracking_bstdndo": tuned_b.apply(ctrl["tracking_bstdndo"]),
@@ -219,6 +235,7 @@ def run_paper_experiments(
     settings = ExperimentSettings(
         solver=solver, sample_time=sample_time, ads_gain=ads_gain,
         settling_band=settling_band, tune_budget=tune_budget,
+        tune_criterion=tune_criterion if tune_budget > 0 else None,
         tracking_description=tracking.description, damping_description=damping.description,
         plant_params=params, nominal_params=nominal)
     return PaperExperiments(
@@ -330,6 +347,7 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
         "or seal friction unless configured."
     )
     if tuning:
+        out.append(tuning_criterion_sentence(tuning))
         out.append(
             "Tuning: " + "; ".join(
                 f"{t.controller_name} {dict(zip(t.gain_names, (f'{g:.4g}' for g in t.best_gains)))}"
@@ -340,3 +358,23 @@ def explain(rows: tuple[ComparisonRow, ...], settings: ExperimentSettings,
         out.append("Tuning: not run (default gains of both controllers; use a tune budget "
                    "to give both the same tuning effort).")
     return tuple(out)
+
+
+def tuning_criterion_sentence(tuning: tuple[TuningResult, ...]) -> str:
+    """Which criterion the tuner applied and, per controller, how many of its evaluated
+    gain sets were rejected and by which check (counted from the tuning record)."""
+    criterion = tuning[0].criterion
+    if criterion is None:
+        head = ("Tuning criterion: tracking error alone (no admissibility check; a "
+                "limit-cycling gain set may win)")
+    else:
+        head = f"Tuning criterion (the same for both): {criterion.describe()}"
+    parts = []
+    for t in tuning:
+        counts = t.rejection_counts()
+        why = ", ".join(f"{counts[k]} {k}" for k in counts if k != "rejected" and counts[k])
+        parts.append(f"{t.controller_name} {counts['rejected']} of {len(t.evaluations)} "
+                     "rejected" + (f" ({why})" if why else "")
+                     + ("" if t.found_admissible else
+                        ", none admissible: its start gains are kept"))
+    return f"{head}. Rejected: " + "; ".join(parts) + "."

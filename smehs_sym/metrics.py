@@ -16,6 +16,10 @@ All metrics are computed on the sample grid t_k = k·Ts of a
   band. The run counts as settled only if the error is inside the band for at least
   ``minimum_hold`` (default 0.2 s) before the run ends; otherwise ``settled`` is False
   and the duration is only a lower bound.
+* **Tail oscillation** (the tuner's admissibility, not a paper metric): the
+  peak-to-peak of p1, p2 (Pa), of u1, u2 and of ``e_k`` over the last ``window``
+  seconds of a run whose reference is held there: a settled loop leaves almost
+  nothing, a limit cycle its full swing.
 * **Relative change** (the paper's percentages): ``(ours − baseline)/baseline·100 %``.
 """
 
@@ -150,3 +154,52 @@ def relative_change(value: float, baseline: float) -> float:
         raise ValueError(f"relative change of {value!r} against baseline {baseline!r} is "
                          "undefined")
     return (value - baseline) / baseline * 100.0
+
+
+@dataclass(frozen=True)
+class TailOscillation:
+    """Peak-to-peak swings over the last ``window`` seconds of a run (a sustained
+    oscillation, e.g. a limit cycle, keeps them large; a settled loop does not).
+
+    Attributes
+    ----------
+    start, end : float
+        The window, s.
+    pressure_swing : float
+        Largest peak-to-peak of p1 and p2 over the window, Pa.
+    command_swing : float
+        Largest peak-to-peak of the commands u1 and u2 over the window (normalised).
+    position_swing : float
+        Peak-to-peak of x_L − x_d over the window, m.
+    """
+
+    start: float
+    end: float
+    pressure_swing: float
+    command_swing: float
+    position_swing: float
+
+
+def tail_oscillation(result: SimulationResult, window: float) -> TailOscillation:
+    """Peak-to-peak of p1, p2, u1, u2 and of x_L − x_d over ``end − window ≤ t ≤ end``.
+
+    The commands are held from t_k to t_{k+1}, so the ones of the samples t_k in the
+    window are used.
+    """
+    t, e = _finite_result(result)
+    end = float(t[-1])
+    if not (math.isfinite(window) and 0.0 < window < end):
+        raise ValueError(f"tail window = {window!r} s must be positive and shorter than the "
+                         f"run ({end!r} s)")
+    start = end - window
+    states = (t >= start - 1e-12)
+    commands = (t[:-1] >= start - 1e-12)
+    pressures = np.stack([result.signal("p1")[states], result.signal("p2")[states]])
+    inputs = np.stack([result.signal("u1")[commands], result.signal("u2")[commands]])
+    if not (np.all(np.isfinite(pressures)) and np.all(np.isfinite(inputs))):
+        raise ValueError(f"{result.controller_name} on {result.scenario_name}: pressures or "
+                         "commands are not finite in the tail window")
+    return TailOscillation(
+        start=start, end=end, pressure_swing=float(np.ptp(pressures, axis=1).max()),
+        command_swing=float(np.ptp(inputs, axis=1).max()),
+        position_swing=float(np.ptp(e[states])))

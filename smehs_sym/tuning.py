@@ -20,8 +20,32 @@ floating-point round-off of the simulation.
 :func:`smehs_sym.metrics.tracking_metrics` on the given scenario (default: the
 paper's tracking experiment), simulated in the fast fixed-step mode (RK4 substeps,
 compiled with gcc once; only the numeric parameter vector changes between
-evaluations). A gain set for which the run fails (integrator diverges, or the
-controller's own update is unstable at that Ts) scores +inf and is recorded as such.
+evaluations). The max is taken over the scenario as given (the run is extended by
+the hold below, which is not part of the objective). A gain set for which the run fails
+(integrator diverges, or the controller's own update is unstable at that Ts) scores
++inf and is recorded as such.
+
+**Admissibility** (:class:`AdmissibilityCriterion`, on by default, the same for every
+controller): a gain set that tracks well by limit-cycling would not be accepted on a
+rig, so it scores +inf, and is recorded with the reason, unless both
+
+1. *no sustained oscillation*: the run is continued with every reference held at its
+   final value for ``hold`` seconds (:func:`scenario_with_hold`), and over the last
+   ``tail`` seconds the peak-to-peak of p1 and p2 stays below ``max_pressure_swing``
+   and that of u1 and u2 below ``max_command_swing``
+   (:func:`smehs_sym.metrics.tail_oscillation`); and
+2. *local stability*: the sampled closed loop (plant over Ts ∘ controller step) at its
+   fixed point near the scenario's mid-stroke standstill (x_L at the middle of the x_d
+   range, the scenario's load and initial p2, references held) has spectral radius
+   below ``max_spectral_radius``
+   (:func:`smehs_sym.controllers.loop_check.sampled_loop_eigenvalues`, a Jacobian of one
+   sample at the fixed point; about 0.2-1.5 s per gain set). No fixed point found also
+   rejects the set.
+
+The two checks are independent routes to the same question (the first on the nonlinear
+time response at the end of the stroke's motion, the second on the linearisation at
+mid-stroke); both are evaluated for every successful run, and a set is admissible only
+if it passes both.
 
 Only gains that may be scaled by positive factors should be tuned (k1…k5, η, SMC gains);
 shape parameters with bounds (e.g. the TD exponent α ∈ (0, 1)) are not.
@@ -31,15 +55,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.metrics import tracking_metrics
+from smehs_sym.controllers.loop_check import sampled_loop_eigenvalues
+from smehs_sym.metrics import tail_oscillation, tracking_metrics
+from smehs_sym.operating_point import OperatingPoint, solve_operating_point
 from smehs_sym.params import PAPER_RIG, RigParameters
-from smehs_sym.scenarios import Scenario, tracking_scenario
-from smehs_sym.simulate import DEFAULT_SUBSTEPS, SimulationError, simulate
+from smehs_sym.scenarios import (
+    Constant,
+    CosineSweep,
+    PiecewiseConstant,
+    PiecewiseLinear,
+    Scenario,
+    Signal,
+    tracking_scenario,
+)
+from smehs_sym.simulate import DEFAULT_SUBSTEPS, SimulationError, SimulationResult, simulate
 
 DEFAULT_BUDGET = 24
 """Objective evaluations per controller when nothing else is asked for."""
@@ -47,14 +81,116 @@ DEFAULT_INITIAL_FACTOR = 2.0
 """First multiplicative step s of the coordinate search."""
 
 
+DEFAULT_MAX_SPECTRAL_RADIUS = 0.998
+"""Largest admissible |λ| of the sampled loop at Ts = 1 ms: the worst mode's envelope
+decays at least at −ln(0.998)/Ts = 2 1/s (the untuned defaults: 0.993)."""
+DEFAULT_HOLD = 1.0
+"""Seconds the references are held after the scenario before the tail is judged, s."""
+DEFAULT_TAIL = 0.5
+"""The last part of the hold over which the swings are measured, s."""
+DEFAULT_MAX_PRESSURE_SWING = 0.02e6
+"""Largest admissible peak-to-peak of p1, p2 in the tail, Pa (a settled loop: < 2 kPa;
+the limit-cycling SMC at λ = 170 1/s: 0.11 MPa)."""
+DEFAULT_MAX_COMMAND_SWING = 0.01
+"""Largest admissible peak-to-peak of u1, u2 in the tail (a settled loop: < 0.002; the
+limit-cycling SMC: 0.03)."""
+
+REJECTION_KINDS = ("run failed", "sustained oscillation", "locally unstable",
+                   "no fixed point")
+"""Why a gain set can score +inf, in the order the checks run."""
+
+
+@dataclass(frozen=True)
+class AdmissibilityCriterion:
+    """When a gain set counts as one an engineer would accept (see the module docstring).
+
+    Attributes
+    ----------
+    max_spectral_radius : float or None
+        Largest admissible |λ| of the sampled loop at its mid-stroke fixed point; None
+        skips the eigenvalue check (time-domain criterion only).
+    hold : float
+        References held for this long after the scenario, s.
+    tail : float
+        Swings are measured over the last ``tail`` seconds of the hold, s.
+    max_pressure_swing : float
+        Largest admissible peak-to-peak of p1 and p2 in the tail, Pa.
+    max_command_swing : float
+        Largest admissible peak-to-peak of u1 and u2 in the tail.
+    """
+
+    max_spectral_radius: float | None = DEFAULT_MAX_SPECTRAL_RADIUS
+    hold: float = DEFAULT_HOLD
+    tail: float = DEFAULT_TAIL
+    max_pressure_swing: float = DEFAULT_MAX_PRESSURE_SWING
+    max_command_swing: float = DEFAULT_MAX_COMMAND_SWING
+
+    def __post_init__(self) -> None:
+        rho = self.max_spectral_radius
+        if rho is not None and not (math.isfinite(rho) and 0.0 < rho <= 1.0):
+            raise ValueError(f"max_spectral_radius = {rho!r} must be in (0, 1] (or None)")
+        for name, unit in (("hold", "s"), ("tail", "s"), ("max_pressure_swing", "Pa"),
+                           ("max_command_swing", "(normalised command)")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r} {unit} must be positive and finite")
+        if self.tail > self.hold:
+            raise ValueError(f"tail = {self.tail!r} s must not exceed hold = {self.hold!r} s")
+
+    def describe(self) -> str:
+        """One sentence stating the criterion with its numbers."""
+        time_domain = (
+            f"after the scenario the references are held for {self.hold:g} s and over the "
+            f"last {self.tail:g} s the peak-to-peak of p1, p2 must stay below "
+            f"{self.max_pressure_swing / 1e6:g} MPa and of u1, u2 below "
+            f"{self.max_command_swing:g}")
+        if self.max_spectral_radius is None:
+            return f"admissible if {time_domain} (time-domain check only)"
+        return (f"admissible if {time_domain}, and the sampled loop at its mid-stroke "
+                f"fixed point has |lambda| < {self.max_spectral_radius:g}")
+
+
+DEFAULT_CRITERION = AdmissibilityCriterion()
+"""The criterion with its documented defaults (used when none is given)."""
+
+
 @dataclass(frozen=True)
 class TuningEvaluation:
-    """One evaluated gain set: the gains (in ``TuningResult.gain_names`` order), the
-    objective (m, +inf if the run failed) and why it failed ('' if it did not)."""
+    """One evaluated gain set.
+
+    Attributes
+    ----------
+    gains : tuple[float, ...]
+        In ``TuningResult.gain_names`` order.
+    objective : float
+        The max tracking error, m; +inf if the run failed or the set is inadmissible.
+    failure : str
+        Why it scores +inf ('' if it does not).
+    tracking_error : float
+        Max tracking error of the run, m, also for an inadmissible set (+inf if the run
+        failed).
+    spectral_radius : float
+        |λ| of the sampled loop at its fixed point (NaN if not evaluated or no fixed
+        point was found).
+    tail_pressure_swing, tail_command_swing : float
+        Peak-to-peak in the tail (Pa; normalised), NaN if not evaluated.
+    rejected_by : tuple[str, ...]
+        The checks it failed, from :data:`REJECTION_KINDS` (empty: admissible).
+    """
 
     gains: tuple[float, ...]
     objective: float
     failure: str = ""
+    tracking_error: float = math.nan
+    spectral_radius: float = math.nan
+    tail_pressure_swing: float = math.nan
+    tail_command_swing: float = math.nan
+    rejected_by: tuple[str, ...] = ()
+
+    @property
+    def admissible(self) -> bool:
+        """Whether the set scored a finite objective."""
+        return math.isfinite(self.objective)
 
 
 @dataclass(frozen=True)
@@ -77,6 +213,8 @@ class TuningResult:
         RK4 substeps of the fast mode used for the objective.
     freedoms : tuple[tuple[str, ...], ...]
         The search directions: each a gain, or a group of gains scaled together.
+    criterion : AdmissibilityCriterion or None
+        The admissibility criterion applied (None: tracking error only).
     """
 
     controller_name: str
@@ -91,6 +229,20 @@ class TuningResult:
     initial_factor: float
     substeps: int
     freedoms: tuple[tuple[str, ...], ...] = ()
+    criterion: AdmissibilityCriterion | None = None
+
+    @property
+    def found_admissible(self) -> bool:
+        """Whether any evaluated set was admissible (else the start gains are kept)."""
+        return math.isfinite(self.best_objective)
+
+    def rejection_counts(self) -> dict[str, int]:
+        """How many evaluated sets each check rejected (a set may fail several), by
+        :data:`REJECTION_KINDS`, and ``"rejected"``: the sets rejected at all."""
+        counts = {kind: sum(kind in e.rejected_by for e in self.evaluations)
+                  for kind in REJECTION_KINDS}
+        counts["rejected"] = sum(not e.admissible for e in self.evaluations)
+        return counts
 
     def best_gain_dict(self) -> dict[str, float]:
         """Best gains by name."""
@@ -112,21 +264,134 @@ def with_gains(controller: DiscreteController, gains: dict[str, float]) -> Discr
     return controller.with_parameters(pc)
 
 
+def _held_signal(signal: Signal, until: float) -> Signal:
+    """``signal`` on [0, until] and its value at ``until`` afterwards."""
+    if isinstance(signal, Constant):
+        return signal
+    if isinstance(signal, CosineSweep):
+        return replace(signal, stop=min(signal.stop, max(until, signal.start)))
+    if isinstance(signal, PiecewiseLinear):
+        kept = [(t, v) for t, v in zip(signal.times, signal.values) if t < until]
+        end = float(signal.evaluate(np.array(until)))
+        points = kept + [(until, end)]
+        return PiecewiseLinear(tuple(t for t, _ in points), tuple(v for _, v in points))
+    if isinstance(signal, PiecewiseConstant):
+        kept = [(t, v) for t, v in zip(signal.times, signal.values) if t <= until]
+        return PiecewiseConstant(tuple(t for t, _ in kept), tuple(v for _, v in kept))
+    raise ValueError(f"cannot hold a signal of type {type(signal).__name__}")
+
+
+def scenario_with_hold(scenario: Scenario, hold: float) -> Scenario:
+    """``scenario`` followed by ``hold`` seconds with every reference and the load held
+    at their values at the end of ``scenario`` (identical to it up to its duration)."""
+    if not (math.isfinite(hold) and hold > 0.0):
+        raise ValueError(f"hold = {hold!r} s must be positive and finite")
+    until = scenario.duration
+    return replace(
+        scenario, duration=until + hold,
+        references={k: _held_signal(v, until) for k, v in scenario.references.items()},
+        load_force=_held_signal(scenario.load_force, until),
+        description=f"{scenario.description}, then held for {hold:g} s")
+
+
+def mid_stroke_point(scenario: Scenario, controller: DiscreteController,
+                     plant_params: RigParameters
+                     ) -> tuple[OperatingPoint, tuple[float, ...], float]:
+    """Where the loop is linearised: standstill at the middle of the scenario's x_d
+    range, its load and initial p2 at t = 0; returns (point, reference in
+    ``controller.reference_names`` order with x_d there, load force N)."""
+    lo, hi = scenario.references["x_d"].range(scenario.duration)
+    position = 0.5 * (lo + hi)
+    load = float(scenario.load_force.evaluate(np.array(0.0)))
+    point = solve_operating_point(position, 0.0, load, scenario.initial_p2, plant_params)
+    reference = tuple(
+        position if name == "x_d" else float(scenario.references[name].evaluate(
+            np.array(0.0))) for name in controller.reference_names)
+    return point, reference, load
+
+
+def _tracking_run(controller: DiscreteController, scenario: Scenario,
+                  plant_params: RigParameters, substeps: int, compiled: bool
+                  ) -> tuple[SimulationResult | None, str]:
+    try:
+        return simulate(controller, scenario, plant_params, solver="rk4",
+                        substeps=substeps, compiled=compiled), ""
+    except SimulationError as exc:
+        return None, f"simulation failed at t = {exc.time:.4g} s"
+    except ValueError as exc:
+        return None, str(exc).split(";")[0]
+
+
 def tracking_objective(controller: DiscreteController, scenario: Scenario,
                        plant_params: RigParameters, substeps: int, compiled: bool
                        ) -> tuple[float, str]:
     """Max tracking error of one fast run (m), or (+inf, reason) if the run fails."""
-    try:
-        result = simulate(controller, scenario, plant_params, solver="rk4",
-                          substeps=substeps, compiled=compiled)
-    except SimulationError as exc:
-        return math.inf, f"simulation failed at t = {exc.time:.4g} s"
-    except ValueError as exc:
-        return math.inf, str(exc).split(";")[0]
+    result, why = _tracking_run(controller, scenario, plant_params, substeps, compiled)
+    if result is None:
+        return math.inf, why
     value = tracking_metrics(result).max_abs_error
     if not math.isfinite(value):
         return math.inf, "non-finite error"
     return value, ""
+
+
+def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,
+                      plant_params: RigParameters, criterion: AdmissibilityCriterion | None,
+                      substeps: int = DEFAULT_SUBSTEPS, compiled: bool = True,
+                      gains: tuple[float, ...] = (),
+                      linearisation: tuple[OperatingPoint, tuple[float, ...], float]
+                      | None = None) -> TuningEvaluation:
+    """Objective and admissibility of ``controller`` as it is (``gains`` only labels it).
+
+    With ``criterion`` None this is :func:`tracking_objective`. Otherwise the run is
+    ``scenario_with_hold(scenario, criterion.hold)``, the objective the max tracking
+    error up to ``scenario.duration`` (the same as a run of ``scenario`` alone), and the
+    set is rejected (objective +inf) if the tail swings or the loop's |λ| exceed the
+    criterion. ``linearisation`` (default :func:`mid_stroke_point`) may be passed in to
+    solve the operating point once for many gain sets.
+    """
+    if criterion is None:
+        value, why = tracking_objective(controller, scenario, plant_params, substeps,
+                                        compiled)
+        return TuningEvaluation(gains, value, why, tracking_error=value,
+                                rejected_by=("run failed",) if why else ())
+    result, why = _tracking_run(controller, scenario_with_hold(scenario, criterion.hold),
+                                plant_params, substeps, compiled)
+    if result is None:
+        return TuningEvaluation(gains, math.inf, why, tracking_error=math.inf,
+                                rejected_by=("run failed",))
+    error = tracking_metrics(result, end=scenario.duration).max_abs_error
+    tail = tail_oscillation(result, criterion.tail)
+    reasons, rejected = [], []
+    if (tail.pressure_swing >= criterion.max_pressure_swing
+            or tail.command_swing >= criterion.max_command_swing):
+        rejected.append("sustained oscillation")
+        reasons.append(
+            f"sustained oscillation: peak-to-peak {tail.pressure_swing / 1e6:.3g} MPa, "
+            f"command {tail.command_swing:.3g} over the last {criterion.tail:g} s of the "
+            "hold")
+    radius = math.nan
+    if criterion.max_spectral_radius is not None:
+        point, reference, load = (mid_stroke_point(scenario, controller, plant_params)
+                                  if linearisation is None else linearisation)
+        try:
+            radius = sampled_loop_eigenvalues(controller, point, plant_params, reference,
+                                              load).spectral_radius
+        except (ValueError, np.linalg.LinAlgError):
+            rejected.append("no fixed point")
+            reasons.append(f"no fixed point of the sampled loop near x_L = "
+                           f"{point.state[0] * 1e3:.4g} mm")
+        else:
+            if not radius < criterion.max_spectral_radius:
+                rejected.append("locally unstable")
+                reasons.append(f"|lambda| = {radius:.4f} >= "
+                               f"{criterion.max_spectral_radius:g} at mid-stroke")
+    objective = math.inf if rejected else error
+    return TuningEvaluation(gains, objective, "; ".join(reasons), tracking_error=error,
+                            spectral_radius=radius,
+                            tail_pressure_swing=tail.pressure_swing,
+                            tail_command_swing=tail.command_swing,
+                            rejected_by=tuple(rejected))
 
 
 def tune_gains(controller: DiscreteController,
@@ -135,7 +400,9 @@ def tune_gains(controller: DiscreteController,
                plant_params: RigParameters = PAPER_RIG,
                initial_factor: float = DEFAULT_INITIAL_FACTOR,
                substeps: int = DEFAULT_SUBSTEPS,
-               compiled: bool = True) -> TuningResult:
+               compiled: bool = True,
+               criterion: AdmissibilityCriterion | None = DEFAULT_CRITERION,
+               ) -> TuningResult:
     """Tune ``gain_names`` of ``controller`` by the coordinate search described above.
 
     Parameters
@@ -159,6 +426,9 @@ def tune_gains(controller: DiscreteController,
         RK4 substeps per sample of the fast mode.
     compiled : bool
         Compile the fast mode to C (once; cached).
+    criterion : AdmissibilityCriterion or None
+        Which gain sets count (default: both checks at their defaults); None scores the
+        tracking error alone, as before the criterion existed.
     """
     groups = tuple((g,) if isinstance(g, str) else tuple(g) for g in gain_names)
     names = tuple(n for g in groups for n in g)
@@ -181,6 +451,9 @@ def tune_gains(controller: DiscreteController,
                              "log scale")
         start.append(value)
 
+    linearisation = (mid_stroke_point(scenario, controller, plant_params)
+                     if criterion is not None and criterion.max_spectral_radius is not None
+                     else None)
     evaluations: list[TuningEvaluation] = []
     known: dict[tuple[float, ...], float] = {}
 
@@ -189,10 +462,11 @@ def tune_gains(controller: DiscreteController,
         if key in known:  # a point met again costs no evaluation
             return known[key]
         trial = with_gains(controller, dict(zip(names, gains)))
-        value, why = tracking_objective(trial, scenario, plant_params, substeps, compiled)
-        evaluations.append(TuningEvaluation(gains, value, why))
-        known[key] = value
-        return value
+        record = evaluate_gain_set(trial, scenario, plant_params, criterion, substeps,
+                                   compiled, gains, linearisation)
+        evaluations.append(record)
+        known[key] = record.objective
+        return record.objective
 
     best = tuple(start)
     best_value = initial_value = evaluate(best)
@@ -217,4 +491,5 @@ def tune_gains(controller: DiscreteController,
         controller_name=controller.name, scenario_name=scenario.name, gain_names=names,
         initial_gains=tuple(start), best_gains=best, initial_objective=initial_value,
         best_objective=best_value, evaluations=tuple(evaluations), budget=budget,
-        initial_factor=initial_factor, substeps=substeps, freedoms=groups)
+        initial_factor=initial_factor, substeps=substeps, freedoms=groups,
+        criterion=criterion)

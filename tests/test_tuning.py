@@ -19,9 +19,12 @@ def short_tracking():
 
 
 def test_tuner_budget_best_and_reproducibility(pi_position_controller, short_tracking):
+    # The search mechanics on the stand-in PI, on tracking error alone (criterion None):
+    # the PI's loop is slow (|lambda| 0.996-0.999), so the admissibility criterion, which
+    # is tested with the real controllers below, would reject most of its steps.
     c = pi_position_controller
-    a = tune_gains(c, ("kp", "ki"), budget=7, scenario=short_tracking)
-    b = tune_gains(c, ("kp", "ki"), budget=7, scenario=short_tracking)
+    a = tune_gains(c, ("kp", "ki"), budget=7, scenario=short_tracking, criterion=None)
+    b = tune_gains(c, ("kp", "ki"), budget=7, scenario=short_tracking, criterion=None)
     assert len(a.evaluations) == 7
     assert len({e.gains for e in a.evaluations}) == 7  # no point simulated twice
     assert a.evaluations == b.evaluations and a.best_gains == b.best_gains
@@ -58,7 +61,7 @@ def test_bad_tuner_input(pi_position_controller):
 
 def test_a_group_of_gains_moves_by_one_factor(pi_position_controller, short_tracking):
     res = tune_gains(pi_position_controller, (("kp", "ki"),), budget=3,
-                     scenario=short_tracking)
+                     scenario=short_tracking, criterion=None)
     assert res.gain_names == ("kp", "ki")
     assert res.evaluations[1].gains == (40.0, 80.0)
     assert all(kp / ki == 0.5 for kp, ki in (e.gains for e in res.evaluations))
