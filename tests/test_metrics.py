@@ -91,3 +91,29 @@ def test_relative_change_reproduces_the_papers_percentages():
     assert relative_change(13.6, 15.2) == pytest.approx(-10.5, abs=0.05)
     with pytest.raises(ValueError, match="undefined"):
         relative_change(1.0, 0.0)
+
+
+def test_tail_oscillation_of_known_swings():
+    # p1 = 10 MPa + 0.05 MPa·sin(2π·25 t) (peaks on the 1 ms grid), p2 swinging only
+    # before the tail, a command square wave of ±0.02 only in the tail: closed-form
+    # peak-to-peaks.
+    from smehs_sym.metrics import tail_oscillation
+
+    t = np.arange(2001) * 1e-3
+    res = _result(t, 1e-5 * np.sin(2 * np.pi * 25 * t))
+    states = res.states.copy()
+    states[:, 2] = 10e6 + 0.05e6 * np.sin(2 * np.pi * 25 * t)
+    states[:, 3] = np.where(t < 1.4, 1e6 * np.cos(t), 0.3e6)
+    commands = np.zeros((t.size - 1, 2))
+    commands[:, 0] = np.where(t[:-1] >= 1.5, 0.02 * np.sign(np.sin(2 * np.pi * 10 * t[:-1])),
+                              0.5)
+    from dataclasses import replace
+
+    res = replace(res, states=states, commands=commands)
+    tail = tail_oscillation(res, 0.5)
+    assert (tail.start, tail.end) == (1.5, 2.0)
+    assert tail.pressure_swing == pytest.approx(0.1e6, rel=1e-6)  # p1's 2·0.05 MPa
+    assert tail.command_swing == pytest.approx(0.04, rel=1e-12)  # 0.5 before is outside
+    assert tail.position_swing == pytest.approx(2e-5, rel=1e-6)
+    with pytest.raises(ValueError, match="tail window = 3.0 s"):
+        tail_oscillation(res, 3.0)

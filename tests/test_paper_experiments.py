@@ -135,6 +135,7 @@ def test_formats_and_plots(fast_experiments, tmp_path):
     data = fast_experiments
     text = paper_experiments.format_text(data)
     assert "max tracking error" in text and "2.35 / 3.62 / -35.0 %" in text
+    assert "tuner criterion: none (untuned)" in text  # tune_budget = 0 here
     csv_text = paper_experiments.format_csv(data)
     assert csv_text.splitlines()[0].startswith("metric,unit,paper proposed")
     assert len(csv_text.strip().splitlines()) == 4
@@ -156,10 +157,23 @@ def test_cli_with_tuning_gives_both_controllers_the_same_budget(capsys):
     assert [t["controller"] for t in doc["tuning"]] == ["bstdndo", "smc"]
     assert [len(t["evaluations"]) for t in doc["tuning"]] == [3, 3]
     assert [len(t["freedoms"]) for t in doc["tuning"]] == [3, 3]
+    criterion = doc["settings"]["tune_criterion"]
+    assert criterion["max_spectral_radius"] == 0.998 and criterion["hold_s"] == 1.0
+    sentence = next(s for s in doc["explanation"] if s.startswith("Tuning criterion"))
+    assert "the same for both" in sentence and "|lambda| < 0.998" in sentence
     for t in doc["tuning"]:
         objectives = [e["objective_m"] for e in t["evaluations"]
                       if isinstance(e["objective_m"], float)]
         assert t["best_objective_m"] == min(objectives)
+        # The tuner's result is admissible: both checks passed for the best gains.
+        best = next(e for e in t["evaluations"] if e["gains"] == t["best"])
+        assert t["found_admissible"] and best["rejected_by"] == []
+        assert best["spectral_radius"] < 0.998
+        assert best["tail_pressure_swing_Pa"] < criterion["max_pressure_swing_Pa"]
+        # The printed rejection count is computed from the record.
+        rejected = sum(bool(e["rejected_by"]) for e in t["evaluations"])
+        assert t["rejections"]["rejected"] == rejected
+        assert f"{t['controller']} {rejected} of 3 rejected" in sentence
 
 
 def test_cli_bad_input_is_one_clear_line(capsys):
@@ -200,3 +214,19 @@ def test_explanation_is_generated_from_the_numbers(fast_experiments):
     worse = comparison_rows(tm(3.0e-3), tm(1.0e-3), ls(0.1, 12e-3), ls(0.2, 14e-3))
     text = explain(worse, fast_experiments.settings, ())
     assert any(s.startswith("Here SMC tracks better than BSTDNDO") for s in text)
+
+
+@pytest.mark.slow
+def test_default_tuning_budget_picks_no_limit_cycle():
+    """With the default budget the SMC tuned on tracking error alone went to the
+    limit-cycling lambda = 170 1/s; with the criterion both choices are admissible."""
+    from smehs_sym.experiments import DEFAULT_TUNE_BUDGET
+
+    data = run_paper_experiments(PAPER_RIG, solver="rk4")
+    for t in data.tuning:
+        assert len(t.evaluations) == DEFAULT_TUNE_BUDGET and t.found_admissible
+        best = next(e for e in t.evaluations if e.gains == t.best_gains)
+        assert best.admissible and best.spectral_radius < 0.998
+    smc = data.tuning[1].best_gain_dict()
+    assert smc["smc_lambda"] < 120.0  # 120 and 170 1/s limit-cycle
+    assert data.tuning[1].rejection_counts()["sustained oscillation"] >= 1
