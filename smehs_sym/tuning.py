@@ -89,11 +89,11 @@ DEFAULT_HOLD = 1.0
 DEFAULT_TAIL = 0.5
 """The last part of the hold over which the swings are measured, s."""
 DEFAULT_MAX_PRESSURE_SWING = 0.02e6
-"""Largest admissible peak-to-peak of p1, p2 in the tail, Pa (a settled loop: < 2 kPa;
-the limit-cycling SMC at λ = 170 1/s: 0.11 MPa)."""
+"""Largest admissible peak-to-peak of p1, p2 in the tail, Pa (the admissible sets of the
+default comparison: ≤ 7 kPa; the limit-cycling SMC at λ = 170 1/s: 0.11 MPa)."""
 DEFAULT_MAX_COMMAND_SWING = 0.01
-"""Largest admissible peak-to-peak of u1, u2 in the tail (a settled loop: < 0.002; the
-limit-cycling SMC: 0.03)."""
+"""Largest admissible peak-to-peak of u1, u2 in the tail (the admissible sets of the
+default comparison: ≤ 0.006; the limit-cycling SMC: 0.03)."""
 
 REJECTION_KINDS = ("run failed", "sustained oscillation", "locally unstable",
                    "no fixed point")
