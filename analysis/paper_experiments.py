@@ -8,6 +8,10 @@
 t = 1 s, with and without ADS: oscillation duration, max overshoot). Every number
 under "ours" is computed by the simulation (``smehs_sym.experiments``); the paper's
 numbers are shown for comparison only. Metric definitions: ``smehs_sym/metrics.py``.
+With a tune budget, the output states the tuner's admissibility criterion (the same for
+both controllers: no sustained oscillation in a hold after the run, |lambda| of the
+sampled loop at mid-stroke below the margin) and how many sets each check rejected,
+counted from the tuning record.
 """
 
 from __future__ import annotations
