@@ -36,11 +36,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.builder import (
-    ControllerBuilder,
     LawContext,
     check_finite_fields,
     gain_entries,
@@ -48,40 +46,28 @@ from smehs_sym.controllers.builder import (
     require_non_negative,
     require_positive,
 )
-from smehs_sym.controllers.frontend import (
-    Discretisation,
-    FrontEndGains,
-    differentiate,
-    finish_commands,
-    observe,
-    read_inputs,
-    rod_motion,
-    spool_models,
-    zones,
-)
-from smehs_sym.controllers.meter_out import (
-    METER_OUT_MODES,
-    MeterOutGains,
-    ads_reference,
-    pressure_regulator,
-    set_point_bounds,
-    validate_meter_out,
-)
+from smehs_sym.controllers.frontend import Discretisation, FrontEndGains, differentiate, observe
+from smehs_sym.controllers.meter_out import MeterOutGains, validate_meter_out
 from smehs_sym.controllers.ndo import validate_ndo
 from smehs_sym.controllers.nominal import (
     clip,
     invert_flow_split,
-    nominal_rate_jacobian,
-    nominal_rates,
     spool_command_split,
     spool_flow_split,
     validate_spool_model,
 )
+from smehs_sym.controllers.position_loop import (
+    REFERENCE_NAMES as REFERENCE_NAMES,  # re-exported: the references of this controller
+)
+from smehs_sym.controllers.position_loop import (
+    LoopSymbols,
+    build_position_controller,
+    finish_position_loop,
+    read_front_end,
+)
 from smehs_sym.controllers.td import validate_td
-from smehs_sym.model import SymbolicParameters
 from smehs_sym.params import PAPER_RIG, RigParameters
 
-REFERENCE_NAMES = ("x_d", "p2_set")
 P1_INDEX, X_V1_INDEX = 2, 4  # in the plant state x
 
 
@@ -153,12 +139,6 @@ def validate_bstdndo(
     validate_spool_model(nominal, ts, disc.spool_model_substeps)
 
 
-def _split(values: np.ndarray, names: tuple[str, ...], cls: type, prefix: str = "") -> object:
-    index = {n: k for k, n in enumerate(names)}
-    return cls(**{f.name: float(values[index[prefix + f.name]])
-                  for f in cls.__dataclass_fields__.values()})
-
-
 def bstdndo_controller(
     nominal: RigParameters = PAPER_RIG,
     gains: BstdndoGains = BstdndoGains(),  # noqa: B008 (frozen dataclass default)
@@ -207,67 +187,29 @@ def bstdndo_controller(
         Naming the field, value and unit, for gains that are not positive, or a Ts at
         which a TD, an observer or the spool model would be unstable.
     """
-    if meter_out not in METER_OUT_MODES:
-        raise ValueError(f"'meter_out' = {meter_out!r} must be one of {METER_OUT_MODES}")
-    if not np.isfinite(ads_gain):
-        raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
-    require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
-    disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
-                          spool_model_substeps, velocity_estimator)
-    validate_bstdndo(gains, meter_out_gains, front_end, nominal, disc)
-
-    b = ControllerBuilder("bstdndo", REFERENCE_NAMES)
-    g = b.gains(gains)
-    mo = b.gains(meter_out_gains, prefix="mo_")
-    k_a = b.parameter("ads_gain", ads_gain, "Pa*s^2/m")
-    fe = b.gains(front_end)
-    p_nom = b.rig(nominal)
-
-    def law(ctx: LawContext) -> tuple[ca.SX, dict[str, ca.SX]]:
-        return _bstdndo_law(ctx, g, mo, k_a, fe, p_nom, disc, meter_out)
-
-    names_cache: list[tuple[str, ...]] = []
-
-    def validator(pc: np.ndarray) -> None:
-        names = names_cache[0]
-        index = {n: k for k, n in enumerate(names)}
-        rig = RigParameters(**{n: float(pc[index[n]]) for n in RigParameters.field_names()})
-        bg = _split(pc, names, BstdndoGains)
-        mg = _split(pc, names, MeterOutGains, prefix="mo_")
-        fg = _split(pc, names, FrontEndGains)
-        require_non_negative("ads_gain", float(pc[index["ads_gain"]]), "Pa*s^2/m")
-        validate_bstdndo(bg, mg, fg, rig, disc)
-
-    controller = b.build(law, disc.sample_time, validator)
-    names_cache.append(controller.parameter_names)
-    return controller
+    return build_position_controller(
+        "bstdndo", gains, validate_bstdndo, _bstdndo_law, nominal, sample_time, meter_out,
+        ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
+        spool_model_substeps, velocity_estimator)
 
 
 def _bstdndo_law(
-    ctx: LawContext, g: dict[str, ca.SX], mo: dict[str, ca.SX], k_a: ca.SX,
-    fe: dict[str, ca.SX], p_nom: ca.SX, disc: Discretisation, meter_out: str,
+    ctx: LawContext, sym: LoopSymbols, disc: Discretisation, meter_out: str,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
-    P = SymbolicParameters(p_nom)
-    z = zones(fe)
+    g, p_nom = sym.gains, sym.rig
+    # Inputs, spool models, rod velocity and acceleration (measured position and
+    # pressures), ẋ_d from x_d, the nominal model at x̂.
+    front = read_front_end(ctx, sym, disc)
+    P, z, inp, spools = front.P, front.zones, front.inputs, front.spools
+    v_hat, a_hat, v_d = front.v_hat, front.a_hat, front.v_d
+    x_hat, rates, jac = front.x_hat, front.rates, front.jacobian
     alpha = g["td_exponent"]
-    bounds = set_point_bounds(mo, P)
-    inp = read_inputs(ctx, P, fe["fault_limit"], bounds)
-    spools = spool_models(ctx)
-
-    # Rod velocity and acceleration (measured position and pressures); ẋ_d from x_d.
-    v_hat, a_hat = rod_motion(ctx, inp, spools, p_nom, fe, alpha, disc)
-    _xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, g["td_speed"], alpha,
-                               z["position"], disc)
-
-    x_hat = ca.vertcat(inp.x_l, v_hat, inp.p1, inp.p2, spools.x_v1, spools.v_v1,
-                       spools.x_v2, spools.v_v2)
-    rates = nominal_rates(x_hat, p_nom)
-    jac = nominal_rate_jacobian(x_hat, p_nom)
 
     # Disturbance observers, eqs. (26)–(28).
     theta_i2 = observe(ctx, "theta_i2", "m/s", v_hat, rates[1], g["eta_i2"], disc)
     theta_i3 = observe(ctx, "theta_i3", "Pa", inp.p1, rates[2], g["eta_i3"], disc)
-    theta_o1 = observe(ctx, "theta_o1", "Pa", inp.p2, rates[3], mo["eta_o1"], disc)
+    theta_o1 = observe(ctx, "theta_o1", "Pa", inp.p2, rates[3], sym.meter_out["eta_o1"],
+                       disc)
 
     # Step 1, eqs. (30)–(31).
     r_alpha = g["virtual_control_td_speed"]
@@ -302,14 +244,9 @@ def _bstdndo_law(
     free, c5 = spool_command_split(spools.x_v1, spools.v_v1, 1, P)
     u1_raw = (-g["k5"] * e5 - g["coupling_45"] * e4 + alpha4_rate - free) / ca.fmax(c5, 1e-9)
 
-    # Meter-out side.
-    p_d = ads_reference(inp.p2_set, a_hat, k_a, bounds)
-    if meter_out == "regulate":
-        u2_raw, mo_diag = pressure_regulator(ctx, mo, alpha, z, inp, spools, x_hat, theta_o1,
-                                             p_d, P, p_nom, disc)
-    else:
-        u2_raw, mo_diag = ca.SX(-1.0), {}
-    u1, u2, saturated = finish_commands(ctx, u1_raw, u2_raw, inp, spools, P, disc)
+    # Meter-out side and safe commands.
+    commands, p_d, loop_diag = finish_position_loop(ctx, sym, front, u1_raw, theta_o1, disc,
+                                                    meter_out)
 
     diag = {
         "e1": e1, "e2": e2, "e3": e3, "e4": e4, "e5": e5,
@@ -319,9 +256,6 @@ def _bstdndo_law(
         "v_hat": v_hat, "a_hat": a_hat, "v_d": v_d,
         "theta_i2": theta_i2, "theta_i3": theta_i3, "theta_o1": theta_o1,
         "p_d": p_d, "c3": c3,
-        "model_x_v1": spools.x_v1, "model_x_v2": spools.x_v2,
-        **mo_diag,
-        "fault": inp.fault, "fault_count": inp.fault_count, "fallback": inp.fallback,
-        "saturated": saturated,
+        **loop_diag,
     }
-    return ca.vertcat(u1, u2), diag
+    return commands, diag

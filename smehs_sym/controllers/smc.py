@@ -27,47 +27,30 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.controllers.bstdndo import REFERENCE_NAMES, _split
 from smehs_sym.controllers.builder import (
-    ControllerBuilder,
     LawContext,
     check_finite_fields,
     gain_field,
     require_non_negative,
     require_positive,
 )
-from smehs_sym.controllers.frontend import (
-    Discretisation,
-    FrontEndGains,
-    differentiate,
-    finish_commands,
-    observe,
-    read_inputs,
-    rod_motion,
-    spool_models,
-    zones,
-)
-from smehs_sym.controllers.meter_out import (
-    METER_OUT_MODES,
-    MeterOutGains,
-    ads_reference,
-    pressure_regulator,
-    set_point_bounds,
-    validate_meter_out,
-)
+from smehs_sym.controllers.frontend import Discretisation, FrontEndGains, differentiate, observe
+from smehs_sym.controllers.meter_out import MeterOutGains, validate_meter_out
 from smehs_sym.controllers.ndo import validate_ndo
 from smehs_sym.controllers.nominal import (
     invert_flow_split,
-    nominal_rate_jacobian,
-    nominal_rates,
     spool_flow_split,
     validate_spool_model,
 )
+from smehs_sym.controllers.position_loop import (
+    LoopSymbols,
+    build_position_controller,
+    finish_position_loop,
+    read_front_end,
+)
 from smehs_sym.controllers.td import validate_td
-from smehs_sym.model import SymbolicParameters
 from smehs_sym.params import PAPER_RIG, RigParameters
 
 P1_INDEX, P2_INDEX, X_V1_INDEX = 2, 3, 4
@@ -132,64 +115,29 @@ def smc_controller(
     :func:`~smehs_sym.controllers.bstdndo.bstdndo_controller`; ``pc`` = SMC gains,
     meter-out gains (prefix ``mo_``), ``ads_gain``, front-end settings, nominal rig.
     """
-    if meter_out not in METER_OUT_MODES:
-        raise ValueError(f"'meter_out' = {meter_out!r} must be one of {METER_OUT_MODES}")
-    if not np.isfinite(ads_gain):
-        raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
-    require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
-    disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
-                          spool_model_substeps, velocity_estimator)
-    validate_smc(gains, meter_out_gains, front_end, nominal, disc)
-
-    b = ControllerBuilder("smc", REFERENCE_NAMES)
-    g = b.gains(gains)
-    mo = b.gains(meter_out_gains, prefix="mo_")
-    k_a = b.parameter("ads_gain", ads_gain, "Pa*s^2/m")
-    fe = b.gains(front_end)
-    p_nom = b.rig(nominal)
-
-    def law(ctx: LawContext) -> tuple[ca.SX, dict[str, ca.SX]]:
-        return _smc_law(ctx, g, mo, k_a, fe, p_nom, disc, meter_out)
-
-    names_cache: list[tuple[str, ...]] = []
-
-    def validator(pc: np.ndarray) -> None:
-        names = names_cache[0]
-        index = {n: k for k, n in enumerate(names)}
-        rig = RigParameters(**{n: float(pc[index[n]]) for n in RigParameters.field_names()})
-        require_non_negative("ads_gain", float(pc[index["ads_gain"]]), "Pa*s^2/m")
-        validate_smc(_split(pc, names, SmcGains), _split(pc, names, MeterOutGains, "mo_"),
-                     _split(pc, names, FrontEndGains), rig, disc)
-
-    controller = b.build(law, disc.sample_time, validator)
-    names_cache.append(controller.parameter_names)
-    return controller
+    return build_position_controller(
+        "smc", gains, validate_smc, _smc_law, nominal, sample_time, meter_out, ads_gain,
+        meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
+        spool_model_substeps, velocity_estimator)
 
 
 def _smc_law(
-    ctx: LawContext, g: dict[str, ca.SX], mo: dict[str, ca.SX], k_a: ca.SX,
-    fe: dict[str, ca.SX], p_nom: ca.SX, disc: Discretisation, meter_out: str,
+    ctx: LawContext, sym: LoopSymbols, disc: Discretisation, meter_out: str,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
-    P = SymbolicParameters(p_nom)
-    z = zones(fe)
+    g, p_nom = sym.gains, sym.rig
+    front = read_front_end(ctx, sym, disc)
+    P, z, inp = front.P, front.zones, front.inputs
+    v_hat, a_hat, v_d = front.v_hat, front.a_hat, front.v_d
+    x_hat, rates, jac = front.x_hat, front.rates, front.jacobian
     alpha = g["td_exponent"]
-    bounds = set_point_bounds(mo, P)
-    inp = read_inputs(ctx, P, fe["fault_limit"], bounds)
-    spools = spool_models(ctx)
 
-    v_hat, a_hat = rod_motion(ctx, inp, spools, p_nom, fe, alpha, disc)
-    _xd, v_d = differentiate(ctx, "x_d", "m", inp.x_d, g["td_speed"], alpha,
-                             z["position"], disc)
     _vd, a_d = differentiate(ctx, "v_d", "m/s", v_d, g["td_speed"], alpha, z["velocity"],
                              disc)
     _ad, j_d = differentiate(ctx, "a_d", "m/s^2", a_d, g["td_speed"], alpha,
                              100 * z["velocity"], disc)
 
-    x_hat = ca.vertcat(inp.x_l, v_hat, inp.p1, inp.p2, spools.x_v1, spools.v_v1,
-                       spools.x_v2, spools.v_v2)
-    rates = nominal_rates(x_hat, p_nom)
-    jac = nominal_rate_jacobian(x_hat, p_nom)
-    theta_o1 = observe(ctx, "theta_o1", "Pa", inp.p2, rates[3], mo["eta_o1"], disc)
+    theta_o1 = observe(ctx, "theta_o1", "Pa", inp.p2, rates[3], sym.meter_out["eta_o1"],
+                       disc)
 
     lam = g["smc_lambda"]
     e = inp.x_l - inp.x_d
@@ -206,19 +154,11 @@ def _smc_law(
     u1_raw, _c3 = invert_flow_split(wanted_dp1, base, gain_supply, gain_tank, floor)
     u1_raw = u1_raw / P.meter_in_valve_gain
 
-    p_d = ads_reference(inp.p2_set, a_hat, k_a, bounds)
-    if meter_out == "regulate":
-        u2_raw, mo_diag = pressure_regulator(ctx, mo, alpha, z, inp, spools, x_hat, theta_o1,
-                                             p_d, P, p_nom, disc)
-    else:
-        u2_raw, mo_diag = ca.SX(-1.0), {}
-    u1, u2, saturated = finish_commands(ctx, u1_raw, u2_raw, inp, spools, P, disc)
+    commands, p_d, loop_diag = finish_position_loop(ctx, sym, front, u1_raw, theta_o1, disc,
+                                                    meter_out)
     diag = {
         "e1": e, "s": s, "v_hat": v_hat, "a_hat": a_hat, "v_d": v_d, "a_d": a_d,
         "theta_o1": theta_o1, "p_d": p_d,
-        "model_x_v1": spools.x_v1, "model_x_v2": spools.x_v2,
-        **mo_diag,
-        "fault": inp.fault, "fault_count": inp.fault_count, "fallback": inp.fallback,
-        "saturated": saturated,
+        **loop_diag,
     }
-    return ca.vertcat(u1, u2), diag
+    return commands, diag

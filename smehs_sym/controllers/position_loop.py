@@ -1,0 +1,261 @@
+"""What every valve-1 position controller (BSTDNDO, SMC) composes around its law.
+
+The position controllers differ only in how they compute the raw meter-in command u1.
+Everything around that is the same and lives here once:
+
+* **Construction** (:func:`build_position_controller`): the checks of ``meter_out`` and
+  K_a, the :class:`~smehs_sym.controllers.frontend.Discretisation`, the entries of
+  ``pc`` in the order controller gains, meter-out gains (prefix ``mo_``), ``ads_gain``,
+  front-end settings, nominal rig, and a validator that re-runs the controller's own
+  validation on a new ``pc``.
+* **Front end of one sample** (:func:`read_front_end`): checked inputs, spool models,
+  rod velocity and acceleration, ẋ_d from a TD on x_d, the estimate x̂ and the nominal
+  rates and their Jacobian at x̂.
+* **Valve 2 and safe commands** (:func:`finish_position_loop`): the ADS reference
+  p_d = p2_set + K_a·â (eq. 11), the meter-out regulator or u2 = −1 (paper §5.2),
+  then :func:`~smehs_sym.controllers.frontend.finish_commands`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+
+import casadi as ca
+import numpy as np
+
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.builder import ControllerBuilder, LawContext, require_non_negative
+from smehs_sym.controllers.frontend import (
+    Discretisation,
+    FrontEndGains,
+    Inputs,
+    SpoolModels,
+    differentiate,
+    finish_commands,
+    read_inputs,
+    rod_motion,
+    spool_models,
+    zones,
+)
+from smehs_sym.controllers.meter_out import (
+    METER_OUT_MODES,
+    MeterOutGains,
+    ads_reference,
+    pressure_regulator,
+    set_point_bounds,
+)
+from smehs_sym.controllers.nominal import nominal_rate_jacobian, nominal_rates
+from smehs_sym.model import SymbolicParameters
+from smehs_sym.params import RigParameters
+
+REFERENCE_NAMES = ("x_d", "p2_set")
+
+Validation = Callable[[object, MeterOutGains, FrontEndGains, RigParameters, Discretisation],
+                      None]
+
+
+@dataclass(frozen=True)
+class LoopSymbols:
+    """The ``pc`` symbols a position law reads, by group.
+
+    Attributes
+    ----------
+    gains, meter_out, front_end : dict[str, ca.SX]
+        Controller gains, meter-out gains (by field name, without the ``mo_`` prefix),
+        front-end settings.
+    ads_gain : ca.SX
+        K_a, Pa·s²/m.
+    rig : ca.SX
+        The nominal rig parameters in ``RigParameters.field_names()`` order.
+    """
+
+    gains: dict[str, ca.SX]
+    meter_out: dict[str, ca.SX]
+    ads_gain: ca.SX
+    front_end: dict[str, ca.SX]
+    rig: ca.SX
+
+
+def _gains_from_vector(values: np.ndarray, names: tuple[str, ...], cls: type,
+                       prefix: str = "") -> object:
+    index = {n: k for k, n in enumerate(names)}
+    return cls(**{f.name: float(values[index[prefix + f.name]]) for f in fields(cls)})
+
+
+def build_position_controller(
+    name: str,
+    gains: object,
+    validate: Validation,
+    law: Callable[[LawContext, LoopSymbols, Discretisation, str],
+                  tuple[ca.SX, dict[str, ca.SX]]],
+    nominal: RigParameters,
+    sample_time: float,
+    meter_out: str,
+    ads_gain: float,
+    meter_out_gains: MeterOutGains,
+    front_end: FrontEndGains,
+    td_scaling: str,
+    ndo_method: str,
+    td_substeps: int,
+    spool_model_substeps: int,
+    velocity_estimator: str,
+) -> DiscreteController:
+    """Check the settings, declare ``pc`` and build the controller around ``law``.
+
+    Parameters
+    ----------
+    name : str
+        Controller name (a C identifier).
+    gains : object
+        The controller's gains dataclass (its fields become the head of ``pc``).
+    validate : callable
+        ``validate(gains, meter_out_gains, front_end, nominal, disc)`` raising
+        ValueError for settings that cannot run; called now and by the validator on
+        every new ``pc`` (with the gains rebuilt from it).
+    law : callable
+        ``law(ctx, symbols, disc, meter_out) -> (commands, diagnostics)``.
+    nominal, sample_time, meter_out, ads_gain, meter_out_gains, front_end
+        As in :func:`~smehs_sym.controllers.bstdndo.bstdndo_controller`.
+    td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
+        See :class:`~smehs_sym.controllers.frontend.Discretisation`.
+
+    Returns
+    -------
+    DiscreteController
+        With ``pc`` = gains, meter-out gains (prefix ``mo_``), ``ads_gain``, front-end
+        settings, nominal rig parameters.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, value and unit: an unknown ``meter_out``, a K_a that is not
+        finite or negative, or whatever ``validate`` rejects.
+    """
+    if meter_out not in METER_OUT_MODES:
+        raise ValueError(f"'meter_out' = {meter_out!r} must be one of {METER_OUT_MODES}")
+    if not np.isfinite(ads_gain):
+        raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
+    require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
+    disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
+                          spool_model_substeps, velocity_estimator)
+    validate(gains, meter_out_gains, front_end, nominal, disc)
+
+    b = ControllerBuilder(name, REFERENCE_NAMES)
+    g = b.gains(gains)
+    mo = b.gains(meter_out_gains, prefix="mo_")
+    k_a = b.parameter("ads_gain", ads_gain, "Pa*s^2/m")
+    fe = b.gains(front_end)
+    p_nom = b.rig(nominal)
+    symbols = LoopSymbols(g, mo, k_a, fe, p_nom)
+    gains_class = type(gains)
+
+    def step_law(ctx: LawContext) -> tuple[ca.SX, dict[str, ca.SX]]:
+        return law(ctx, symbols, disc, meter_out)
+
+    names_cache: list[tuple[str, ...]] = []
+
+    def validator(pc: np.ndarray) -> None:
+        names = names_cache[0]
+        index = {n: k for k, n in enumerate(names)}
+        rig = RigParameters(**{n: float(pc[index[n]]) for n in RigParameters.field_names()})
+        controller_gains = _gains_from_vector(pc, names, gains_class)
+        mg = _gains_from_vector(pc, names, MeterOutGains, prefix="mo_")
+        fg = _gains_from_vector(pc, names, FrontEndGains)
+        require_non_negative("ads_gain", float(pc[index["ads_gain"]]), "Pa*s^2/m")
+        validate(controller_gains, mg, fg, rig, disc)
+
+    controller = b.build(step_law, disc.sample_time, validator)
+    names_cache.append(controller.parameter_names)
+    return controller
+
+
+@dataclass
+class FrontEndSignals:
+    """What a position law starts from at one sample.
+
+    Attributes
+    ----------
+    P : SymbolicParameters
+        Attribute access to the nominal rig symbols.
+    zones : dict[str, ca.SX]
+        TD linear zones by quantity.
+    set_point_bounds : tuple[ca.SX, ca.SX]
+        Range of p2 valve 2 can hold, Pa.
+    inputs : Inputs
+        Checked measurements and references, fault state.
+    spools : SpoolModels
+        The controller's spool models.
+    v_hat, a_hat : ca.SX
+        Rod velocity and acceleration estimates, m/s and m/s².
+    v_d : ca.SX
+        ẋ_d, the rate output of the TD on x_d, m/s.
+    x_hat : ca.SX
+        The controller's state estimate (x_L, v̂, p1, p2, spool models).
+    rates, jacobian : ca.SX
+        Nominal plant rates at x̂ (no load) and their Jacobian in x.
+    """
+
+    P: SymbolicParameters
+    zones: dict[str, ca.SX]
+    set_point_bounds: tuple[ca.SX, ca.SX]
+    inputs: Inputs
+    spools: SpoolModels
+    v_hat: ca.SX
+    a_hat: ca.SX
+    v_d: ca.SX
+    x_hat: ca.SX
+    rates: ca.SX
+    jacobian: ca.SX
+
+
+def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> FrontEndSignals:
+    """Inputs, spool models, rod motion, ẋ_d (TD ``x_d``) and the nominal model at x̂.
+
+    Uses the controller gains ``td_exponent`` (α of every TD) and ``td_speed`` (the TD
+    on x_d).
+    """
+    P = SymbolicParameters(sym.rig)
+    z = zones(sym.front_end)
+    alpha = sym.gains["td_exponent"]
+    bounds = set_point_bounds(sym.meter_out, P)
+    inp = read_inputs(ctx, P, sym.front_end["fault_limit"], bounds)
+    spools = spool_models(ctx)
+    v_hat, a_hat = rod_motion(ctx, inp, spools, sym.rig, sym.front_end, alpha, disc)
+    _xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, sym.gains["td_speed"], alpha,
+                               z["position"], disc)
+    x_hat = ca.vertcat(inp.x_l, v_hat, inp.p1, inp.p2, spools.x_v1, spools.v_v1,
+                       spools.x_v2, spools.v_v2)
+    rates = nominal_rates(x_hat, sym.rig)
+    jac = nominal_rate_jacobian(x_hat, sym.rig)
+    return FrontEndSignals(P, z, bounds, inp, spools, v_hat, a_hat, v_d, x_hat, rates, jac)
+
+
+def finish_position_loop(
+    ctx: LawContext, sym: LoopSymbols, front: FrontEndSignals, raw_u1: ca.SX,
+    theta_o1: ca.SX, disc: Discretisation, meter_out: str,
+) -> tuple[ca.SX, ca.SX, dict[str, ca.SX]]:
+    """Valve 2 and the safe commands: ``(commands, p_d, diagnostics)``.
+
+    p_d = p2_set + K_a·â within the set-point bounds (eq. 11); u2 from the meter-out
+    regulator (``meter_out="regulate"``) or −1, fully open to tank (``"full_open"``);
+    then both commands made safe and the spool models advanced. ``diagnostics`` are the
+    spool-model openings, the regulator's diagnostics, the fault state and
+    ``saturated``, in that order.
+    """
+    inp, spools = front.inputs, front.spools
+    p_d = ads_reference(inp.p2_set, front.a_hat, sym.ads_gain, front.set_point_bounds)
+    if meter_out == "regulate":
+        u2_raw, mo_diag = pressure_regulator(ctx, sym.meter_out, sym.gains["td_exponent"],
+                                             front.zones, inp, spools, front.x_hat,
+                                             theta_o1, p_d, front.P, sym.rig, disc)
+    else:
+        u2_raw, mo_diag = ca.SX(-1.0), {}
+    u1, u2, saturated = finish_commands(ctx, raw_u1, u2_raw, inp, spools, front.P, disc)
+    diag = {
+        "model_x_v1": spools.x_v1, "model_x_v2": spools.x_v2,
+        **mo_diag,
+        "fault": inp.fault, "fault_count": inp.fault_count, "fallback": inp.fallback,
+        "saturated": saturated,
+    }
+    return ca.vertcat(u1, u2), p_d, diag
