@@ -182,6 +182,10 @@ class ControllerBuilder:
                        ca.if_else(is_finite(s.symbol), s.symbol, 0))
             for s in self._states])
         diag = ca.vertcat(*diagnostics.values())
+        # Common subexpressions shared once (the nominal model is evaluated at several
+        # spool openings, the spool models re-use the same terms): the same arithmetic,
+        # node for node, in fewer operations, which the generated C inherits.
+        commands, xc_next, diag = ca.cse([commands, xc_next, diag])
         step = ca.Function(
             f"{self.name}_step", [xc, self.y, self.r, pc], [commands, xc_next, diag],
             ["xc", "y", "r", "pc"], ["u", "xc_next", "diag"],
