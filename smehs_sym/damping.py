@@ -323,22 +323,34 @@ _ROUTE_STATES = {
 }
 
 
+KA_PER_CALL = 16
+"""Most K_a values one mapped Jacobian call takes (longer axes are split)."""
+
+
 @functools.lru_cache(maxsize=16)
-def _mapped_jacobian(route: str, n: int) -> ca.Function:
+def _mapped_jacobian(route: str, n_op: int, n_ka: int) -> ca.Function:
+    """``(x_op, u_op, ka, bw, p) -> A`` of ``route``: ``n_op`` points × ``n_ka`` gains.
+
+    The per-point Function is SX and takes all ``n_ka`` values of K_a at once, so what
+    does not depend on K_a (the plant's Jacobians at the operating point) is evaluated
+    once per point (``ca.cse``); its output is the ``n_ka`` dense matrices A side by
+    side. It is mapped over the operating points; ``bw`` and ``p`` are the same for
+    every point and enter the map once (``reduce_in``) instead of ``n_op`` times.
+    """
+    x_op, u_op, bw = (ca.SX.sym(k, *s) for k, s in
+                      (("x_op", (8, 1)), ("u_op", (6, 1)), ("bw", (1, 1))))
+    ka = ca.SX.sym("ka", 1, n_ka)
+    p = ca.SX.sym("p", len(RigParameters.field_names()))
     if route == "ideal":
         f = linearize.ideal_ads_jacobian_function()
-        x_op, u_op, ka, bw = (ca.MX.sym(k, *s) for k, s in
-                              (("x_op", (8, 1)), ("u_op", (6, 1)), ("ka", (1, 1)),
-                               ("bw", (1, 1))))
-        p = ca.MX.sym("p", len(RigParameters.field_names()))
-        a = f(x_op, u_op, ka, p)[0]
-        g = ca.Function("ideal_a", [x_op, u_op, ka, bw, p], [a])
+        blocks = [f(x_op, u_op, ka[k], p)[0] for k in range(n_ka)]
     else:
         full = (linearize.pressure_loop_jacobian_function() if route == "pressure_loop"
                 else linearize.full_ads_jacobian_function())
-        ins = full.mx_in()
-        g = ca.Function(f"{route}_a", ins, [full(*ins)[0]])
-    return g.map(n, "thread", 2)
+        blocks = [full(x_op, u_op, ka[k], bw, p)[0] for k in range(n_ka)]
+    a = ca.cse(ca.densify(ca.horzcat(*blocks)))
+    g = ca.Function(f"{route}_a_{n_ka}", [x_op, u_op, ka, bw, p], [a])
+    return g.map(f"{route}_a_map", "serial", n_op, [2, 3, 4], [])
 
 
 @dataclass(frozen=True)
@@ -431,13 +443,15 @@ def damping_map(
     u_op = np.column_stack([op.inputs for op in ops])
     n_op, n_ka = len(ops), ka.size
     n = n_op * n_ka
-    x_all = np.tile(x_op, (1, n_ka))
-    u_all = np.tile(u_op, (1, n_ka))
-    ka_all = np.repeat(ka, n_op)[None, :]
-    a_flat = np.array(_mapped_jacobian(route, n)(
-        x_all, u_all, ka_all, np.full((1, n), bw), params.to_vector()))
     ns = len(_ROUTE_STATES[route])
-    a = a_flat.reshape(ns, n, ns).transpose(1, 0, 2)
+    chunks = []
+    for start in range(0, n_ka, KA_PER_CALL):  # bounded Function size for long K_a axes
+        ka_part = ka[start:start + KA_PER_CALL]
+        a_flat = np.array(_mapped_jacobian(route, n_op, ka_part.size)(
+            x_op, u_op, ka_part[None, :], bw, params.to_vector()))
+        # Columns: operating point, then K_a, then the column of A.
+        chunks.append(a_flat.reshape(ns, n_op, ka_part.size, ns).transpose(2, 1, 0, 3))
+    a = np.concatenate(chunks).reshape(n, ns, ns)  # points in K_a-major order
     modes = hydraulic_modes(a, _ROUTE_STATES[route])
     shape = (n_ka, pos.size, load.size, vel.size)
     return DampingMap(

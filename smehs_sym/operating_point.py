@@ -288,7 +288,8 @@ def _batch_function(name: str, n: int) -> ca.Function:
         solve, res = _solver()
         f = plant()
         base = {"solve": solve, "res": res, "ode": f.ode, "flows": f.valve_flows}[name]
-        _BATCH[key] = base.map(n, "serial")
+        # p (input 2 of each) is the same for every point: passed once, not n times.
+        _BATCH[key] = base.map(f"{base.name()}_batch", "serial", n, [2], [])
     return _BATCH[key]
 
 

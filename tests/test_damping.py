@@ -113,6 +113,19 @@ def test_damping_map_equals_per_point_analysis():
     assert ideal.omega[1, 0, 1, 1] == pytest.approx(h.natural_frequency, rel=1e-9)
 
 
+def test_damping_map_splits_a_long_ka_axis_without_mixing_points(monkeypatch):
+    # K_a axis longer than one mapped call takes: split into calls of 2 (and one of 1);
+    # every (K_a, position, load, velocity) entry must still be its own point's mode.
+    monkeypatch.setattr(dm, "KA_PER_CALL", 2)
+    ka = [0.0, 1e4, 3e4, 6e4, 1.2e5]
+    pos, loads, vel = [0.05, 0.15, 0.2], [10e3, 45e3], [0.04]
+    fast = dm.damping_map(ka, pos, loads, vel)
+    slow = dm.damping_map_per_point(ka, pos, loads, vel)
+    assert len({float(w) for w in fast.omega.ravel()}) == fast.omega.size  # all distinct
+    np.testing.assert_allclose(fast.omega, slow.omega, rtol=1e-9)
+    np.testing.assert_allclose(fast.zeta, slow.zeta, rtol=1e-9)
+
+
 def test_damping_map_bad_input():
     with pytest.raises(ValueError, match="effective mass"):
         dm.damping_map([-1e6], [0.1], [1e4], [0.0])
