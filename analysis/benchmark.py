@@ -576,6 +576,11 @@ def case_simulation(settings: Settings, report: Report) -> None:
     first_rk4_wall = time.perf_counter() - t0
     first["idas"] = run("idas")
     first["rk4"] = run("rk4")
+    compile_wall = {}
+    for solver in ("cvodes", "idas"):
+        t0 = time.perf_counter()
+        first[f"{solver}_compiled"] = run(solver, compiled=True)
+        compile_wall[solver] = time.perf_counter() - t0
 
     # --- the baseline, checked against CVODES before timing ---------------------
     time_grid, refs_k, load = scenario.sample(ts, controller.reference_names)
@@ -666,7 +671,7 @@ def case_simulation(settings: Settings, report: Report) -> None:
         f"simulation: the fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps) plant step "
         f"from every CVODES sample matches CVODES's x_(k+1) to {e_rk4:.2g} (scaled; "
         f"tolerance {RK4_MATCH_RTOL:g})")
-    for name in ("idas", "rk4", "rk4_compiled"):
+    for name in ("cvodes_compiled", "idas_compiled", "idas", "rk4", "rk4_compiled"):
         e = float(np.max(np.abs(first[name].states - ref.states) / sim.STATE_SCALE))
         report.notes.append(f"simulation: closed-loop {name} run differs from CVODES by "
                             f"{e:.2g} (scaled) over the run")
@@ -675,6 +680,10 @@ def case_simulation(settings: Settings, report: Report) -> None:
     timings = {
         "cvodes": time_repeated(lambda: run("cvodes"), settings.sim_repeats, warmup=0),
         "idas": time_repeated(lambda: run("idas"), settings.sim_repeats, warmup=0),
+        "cvodes_compiled": time_repeated(lambda: run("cvodes", compiled=True),
+                                         settings.sim_repeats, warmup=0),
+        "idas_compiled": time_repeated(lambda: run("idas", compiled=True),
+                                       settings.sim_repeats, warmup=0),
         "rk4": time_repeated(lambda: run("rk4"), settings.sim_repeats, warmup=0),
         "rk4_compiled": time_repeated(lambda: run("rk4", compiled=True),
                                       max(settings.sim_repeats, 5), warmup=0),
@@ -707,17 +716,25 @@ def case_simulation(settings: Settings, report: Report) -> None:
     titles = {
         "cvodes": "ADS experiment, CVODES sampled-data mode (simulate(solver='cvodes'))",
         "idas": "ADS experiment, IDAS, DAE form (simulate(solver='idas'))",
+        "cvodes_compiled": "ADS experiment, CVODES sampled-data mode with the controller "
+                           "step and the DAE Functions compiled by gcc -O2 "
+                           "(simulate(solver='cvodes', compiled=True))",
+        "idas_compiled": "ADS experiment, IDAS, controller and DAE Functions compiled "
+                         "(simulate(solver='idas', compiled=True))",
         "rk4": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), CasADi "
                "VM, not compiled",
         "rk4_compiled": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), "
                         "compiled with gcc -O2",
     }
-    targets = {"cvodes": 50.0, "idas": None, "rk4": None, "rk4_compiled": 1000.0}
-    for key in ("cvodes", "idas", "rk4", "rk4_compiled"):
+    # Target (a) is the CVODES sampled-data mode's, shown for both of its forms.
+    targets = {"cvodes": 50.0, "cvodes_compiled": 50.0, "idas": None, "idas_compiled": None,
+               "rk4": None, "rk4_compiled": 1000.0}
+    keys = ("cvodes", "cvodes_compiled", "idas", "idas_compiled", "rk4", "rk4_compiled")
+    for key in keys:
         report.figures.append(speedup_figure(
             f"sim.{key}", f"{titles[key]}; {work}", timings[key], base, bname,
             targets[key]))
-    for key in ("cvodes", "idas", "rk4", "rk4_compiled"):
+    for key in keys:
         rt = horizon / timings[key].median
         target = 500.0 if key == "rk4_compiled" else None
         report.figures.append(Figure(
@@ -739,6 +756,13 @@ def case_simulation(settings: Settings, report: Report) -> None:
         key="sim.cvodes.build", title="one-off cost of the CVODES mode: building the "
         f"Functions (first call in all {first_cvodes_wall:.2f} s)", unit="s",
         value=first["cvodes"].timing.build))
+    tim = first["cvodes_compiled"].timing
+    report.figures.append(Figure(
+        key="sim.cvodes_compiled.compile",
+        title="one-off cost of the compiled CVODES mode: gcc of the controller step "
+              "(cached on disk) and jit of the integrator's DAE Functions (first call "
+              f"in all {compile_wall['cvodes']:.2f} s)",
+        unit="s", value=tim.compile))
 
 
 CASES["simulation"] = case_simulation

@@ -253,11 +253,15 @@ def _reference_unit(name: str) -> str:
 @functools.cache
 def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_RTOL,
                         atol: float = DEFAULT_ATOL, substeps: int = DEFAULT_SUBSTEPS,
-                        max_num_steps: int = 20000) -> ca.Function:
+                        max_num_steps: int = 20000, compiled: bool = False) -> ca.Function:
     """``plant_step(x, u, p) -> x_next``: the plant over one sample with u held.
 
     Built once per (solver, Ts, tolerances) and cached. ``rtol``/``atol`` apply to
-    CVODES/IDAS on scaled states; ``substeps`` to RK4.
+    CVODES/IDAS on scaled states; ``substeps`` to RK4. ``compiled`` (CVODES/IDAS):
+    the integrator's right-hand side and Jacobian Functions are compiled with gcc
+    (CasADi's ``jit`` with the ``shell`` compiler) instead of run by CasADi's
+    virtual machine; the same expressions, so the same steps and results up to
+    rounding. (RK4 is compiled as a whole horizon by :func:`simulate` instead.)
     """
     _check_solver(solver)
     ts = float(sample_time)
@@ -285,6 +289,10 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
         return ca.Function("plant_step", [x, u, p], [xn], ["x", "u", "p"], ["x_next"])
     opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps,
             "disable_internal_warnings": True}
+    if compiled:
+        opts.update(jit=True, compiler="shell",
+                    jit_options={"compiler": _c_compiler(), "flags": ["-O2"],
+                                 "verbose": False})
     xs = ca.SX.sym("xs", len(STATES))
     us = ca.SX.sym("u", len(INPUTS))
     ps = ca.SX.sym("p", len(f.parameter_names))
@@ -370,14 +378,25 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         _, sample, horizon = hit[:3]
         return sample, horizon, 0.0, 0.0
     t0 = _time.perf_counter()
-    sample = closed_loop_sample_function(
-        step, plant_step_function(solver, sample_time, rtol, atol, substeps, max_num_steps))
-    horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
-    build = _time.perf_counter() - t0
     compile_s = 0.0
-    if compiled:
+    symbolic_step = step  # what the cache entry is checked against
+    if compiled and solver != "rk4":
+        # CVODES/IDAS cannot be turned into C; compile what they evaluate: the
+        # controller step (cached library) and the integrator's DAE Functions (jit).
+        step, compile_s = compile_function(step)
+        t1 = _time.perf_counter()
+        plant_step = plant_step_function(solver, sample_time, rtol, atol, substeps,
+                                         max_num_steps, compiled=True)
+        compile_s += _time.perf_counter() - t1
+    else:
+        plant_step = plant_step_function(solver, sample_time, rtol, atol, substeps,
+                                         max_num_steps)
+    sample = closed_loop_sample_function(step, plant_step)
+    horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
+    build = _time.perf_counter() - t0 - compile_s
+    if compiled and solver == "rk4":
         horizon, compile_s = compile_function(horizon)
-    _HORIZON_CACHE[key] = (step, sample, horizon)
+    _HORIZON_CACHE[key] = (symbolic_step, sample, horizon)
     while len(_HORIZON_CACHE) > _HORIZON_CACHE_SIZE:
         _HORIZON_CACHE.popitem(last=False)
     return sample, horizon, build, compile_s
@@ -392,6 +411,13 @@ def cache_directory() -> Path:
     return d
 
 
+def _c_compiler() -> str:
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        raise RuntimeError("compiled simulation needs a C compiler (gcc or cc) on PATH")
+    return compiler
+
+
 def compile_function(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)
                      ) -> tuple[ca.Function, float]:
     """Generate C for ``fun``, compile it with gcc into a shared library and load it.
@@ -400,9 +426,7 @@ def compile_function(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)
     flags, so an identical Function is compiled only once. Returns the loaded Function
     (``casadi.external``) and the seconds spent compiling (0 on a cache hit).
     """
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        raise RuntimeError("compiled simulation needs a C compiler (gcc or cc) on PATH")
+    compiler = _c_compiler()
     with tempfile.TemporaryDirectory() as tmp:
         cname = f"{fun.name()}.c"
         cg = ca.CodeGenerator(cname, {"with_header": False})
@@ -508,7 +532,10 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     substeps : int
         RK4 steps per sample.
     compiled : bool
-        RK4 only: generate C for the whole horizon, compile with gcc (cached), run it.
+        RK4: generate C for the whole horizon, compile with gcc (cached), run it.
+        CVODES/IDAS: compile the controller step (cached) and the integrator's DAE
+        right-hand side and Jacobian (CasADi ``jit``, about 0.5 s per new integrator);
+        the integrator itself stays SUNDIALS. Needs gcc (or cc) on PATH.
     max_num_steps : int
         CVODES/IDAS: most internal steps within one sample before giving up.
     step : ca.Function, optional
@@ -533,8 +560,6 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     scenario.validate(plant_params, ts, controller.reference_names)
     step = controller.step if step is None else step
     _check_step_signature(step)
-    if compiled and solver != "rk4":
-        raise ValueError(f"compiled = True is only available for solver 'rk4', not {solver!r}")
     if compiled and step.class_name() not in ("SXFunction", "MXFunction"):
         raise ValueError(
             f"compiled = True needs a symbolic step Function to generate C from; "

@@ -95,7 +95,8 @@ def test_speedup_figure_ratio_and_target():
 
 
 EXPECTED_FIGURES = {
-    "sim.cvodes", "sim.idas", "sim.rk4_compiled", "sim.rk4_compiled.realtime",
+    "sim.cvodes", "sim.cvodes_compiled", "sim.idas", "sim.idas_compiled", "sim.rk4_compiled",
+    "sim.rk4_compiled.realtime",
     "damping.map", "step.c_vs_python", "step.instructions.double", "mem.damping_map",
     "mem.montecarlo",
 }

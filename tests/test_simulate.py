@@ -104,6 +104,20 @@ def test_compiled_rk4_equals_uncompiled(pi_position_controller):
     assert b.timing.run > 0.0
 
 
+@pytest.mark.parametrize("solver", ["cvodes", "idas"])
+def test_compiled_sundials_mode_equals_the_interpreted_one(pi_position_controller, solver):
+    # Compiled controller step and jit-compiled DAE Functions: the same expressions, so
+    # the same integrator steps; the compile time is reported apart from the run.
+    sc = _short_step_scenario()
+    a = simulate(pi_position_controller, sc, solver=solver)
+    b = simulate(pi_position_controller, sc, solver=solver, compiled=True)
+    assert compare_trajectories(a, b) < 1e-12
+    assert np.max(np.abs(a.commands - b.commands)) <= 1e-12
+    again = simulate(pi_position_controller, sc, solver=solver, compiled=True)
+    assert again.timing.compile == 0.0 and again.timing.build == 0.0  # cached
+    assert compare_trajectories(b, again) == 0.0
+
+
 def test_plant_parameters_are_those_of_the_simulated_plant(pi_position_controller):
     sc = _short_step_scenario()
     a = simulate(pi_position_controller, sc, solver="rk4")
@@ -154,8 +168,6 @@ def test_bad_input_is_rejected(pi_position_controller):
         simulate(c, outside)
     with pytest.raises(ValueError, match="solver"):
         simulate(c, _short_step_scenario(), solver="euler")
-    with pytest.raises(ValueError, match="only available for solver 'rk4'"):
-        simulate(c, _short_step_scenario(), solver="cvodes", compiled=True)
     off_grid = Scenario("grid", 0.1, {"x_d": Constant(0.14), "p2_set": Constant(2.5e6)},
                         PiecewiseConstant((0.0, 0.0505), (50e3, 0.0)), 5e4)
     with pytest.raises(ValueError, match="not on the sample grid"):
