@@ -290,27 +290,40 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps,
             "disable_internal_warnings": True}
     if compiled:
-        opts.update(jit=True, compiler="shell",
+        # Built in a private folder that is removed afterwards (see _integrator), so
+        # CasADi's own clean-up of its files is switched off.
+        opts.update(jit=True, compiler="shell", jit_cleanup=False,
                     jit_options={"compiler": _c_compiler(), "flags": ["-O2"],
-                                 "verbose": False})
+                                 "verbose": False, "cleanup": False})
     xs = ca.SX.sym("xs", len(STATES))
     us = ca.SX.sym("u", len(INPUTS))
     ps = ca.SX.sym("p", len(f.parameter_names))
     x_un = xs * scale
     if solver == "cvodes":
         dae = {"x": xs, "p": ca.vertcat(us, ps), "ode": f.ode(x_un, us, ps) / scale}
-        integ = ca.integrator("plant_cvodes", "cvodes", dae, 0.0, ts, opts)
+        integ = _integrator("plant_cvodes", "cvodes", dae, ts, opts, compiled)
         xf = integ(x0=x / scale, p=ca.vertcat(u, p))["xf"]
     else:
         zs = ca.SX.sym("zs", len(f.algebraic))
         ode, alg = f.dae(x_un, zs * FLOW_SCALE, us, ps)
         dae = {"x": xs, "z": zs, "p": ca.vertcat(us, ps), "ode": ode / scale,
                "alg": alg / FLOW_SCALE}
-        integ = ca.integrator("plant_idas", "idas", dae, 0.0, ts, opts)
+        integ = _integrator("plant_idas", "idas", dae, ts, opts, compiled)
         q1, q2 = f.valve_flows(x, u, p)
         xf = integ(x0=x / scale, z0=ca.vertcat(q1, q2) / FLOW_SCALE,
                    p=ca.vertcat(u, p))["xf"]
     return ca.Function("plant_step", [x, u, p], [xf * scale], ["x", "u", "p"], ["x_next"])
+
+
+def _integrator(name: str, solver: str, dae: dict, ts: float, opts: dict,
+                compiled: bool) -> ca.Function:
+    if not compiled:
+        return ca.integrator(name, solver, dae, 0.0, ts, opts)
+    # CasADi's jit writes its C file and library into the working directory (and
+    # leaves a placeholder behind); build in a private folder so nothing lands in the
+    # user's. The loaded library stays mapped after the folder is removed.
+    with tempfile.TemporaryDirectory(prefix="smehs_jit_") as tmp, contextlib.chdir(tmp):
+        return ca.integrator(name, solver, dae, 0.0, ts, opts)
 
 
 def _check_solver(solver: str) -> None:

@@ -118,6 +118,22 @@ def test_compiled_sundials_mode_equals_the_interpreted_one(pi_position_controlle
     assert compare_trajectories(b, again) == 0.0
 
 
+@pytest.mark.parametrize("solver", ["cvodes", "idas"])
+def test_compiled_integrator_leaves_no_files_in_the_working_directory(
+    tmp_path, monkeypatch, solver
+):
+    from smehs_sym.simulate import plant_step_function
+
+    monkeypatch.chdir(tmp_path)
+    fresh = plant_step_function.__wrapped__(solver, 1e-3, compiled=True)  # not cached
+    x0 = np.array([0.1, 0.01, 8e6, 3e6, 0.1, 0.0, -0.1, 0.0])
+    u = np.array([0.3, -0.3, 5e4, 0.0, 0.0, 0.0])
+    interpreted = plant_step_function(solver, 1e-3)
+    assert np.array_equal(np.array(fresh(x0, u, PAPER_RIG.to_vector())),
+                          np.array(interpreted(x0, u, PAPER_RIG.to_vector())))
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_plant_parameters_are_those_of_the_simulated_plant(pi_position_controller):
     sc = _short_step_scenario()
     a = simulate(pi_position_controller, sc, solver="rk4")
