@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -25,10 +26,27 @@ def add_params_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+TRACEBACK_VARIABLE = "SMEHS_SYM_TRACEBACK"
+"""Set to 1 to see the traceback of a failure instead of its one-line summary."""
+
+
 def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
-    """Run ``main`` and turn a ValueError/OSError into one clear line and exit code 2."""
+    """Run ``main``; turn an error into one clear message on stderr and a non-zero exit.
+
+    Bad input (ValueError, OSError: a parameter out of range, a file that cannot be
+    read or written) exits with 2; any other failure (a simulation or build error, a
+    missing compiler) with 1, its type and message on one line and a hint how to see
+    the traceback (``SMEHS_SYM_TRACEBACK=1``).
+    """
     try:
         return main(argv)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:  # noqa: BLE001 - summarised for the user, traceback on request
+        if os.environ.get(TRACEBACK_VARIABLE) == "1":
+            raise
+        message = " ".join(str(exc).split()) or "(no message)"
+        print(f"error: {type(exc).__name__}: {message} (set {TRACEBACK_VARIABLE}=1 for the "
+              "traceback)", file=sys.stderr)
+        return 1

@@ -450,6 +450,9 @@ def write_report(sections: list[Section], settings: ReportSettings, folder: Path
     """Write index.md, index.html, figures/ and tables/ into ``folder`` (must exist)."""
     (folder / "figures").mkdir()
     (folder / "tables").mkdir()
+    (folder / REPORT_MARKER).write_text(
+        "written by smehs-sym analysis/report.py; the next report replaces this folder\n",
+        encoding="utf-8")
     md: list[str] = ["# smehs-sym analysis report", ""]
     body: list[str] = []
     head = _header_lines(settings)
@@ -530,10 +533,27 @@ def _write_block(block: Block, folder: Path, md: list[str], body: list[str]) -> 
         raise TypeError(f"unknown report block {block!r}")
 
 
+REPORT_MARKER = ".smehs-sym-report"
+"""File in every report folder: only such a folder (or an empty one) is replaced."""
+
+
 def _prepare_target(out: Path) -> Path:
-    """Check ``out`` can be written and return a fresh temporary folder next to it."""
+    """Check ``out`` can be written and return a fresh temporary folder next to it.
+
+    An existing ``out`` must be a folder that is empty or holds an earlier report
+    (:data:`REPORT_MARKER`); anything else is refused, never overwritten.
+    """
     if out.exists() and not out.is_dir():
         raise OSError(f"output folder {str(out)!r} exists and is not a folder")
+    if out.is_dir() and not (out / REPORT_MARKER).is_file():
+        entries = sorted(p.name for p in out.iterdir())
+        if entries:
+            shown = ", ".join(repr(e) for e in entries[:3]) + (", ..." if len(entries) > 3
+                                                                 else "")
+            raise OSError(
+                f"output folder {str(out)!r} already holds files that are not a "
+                f"smehs-sym report ({shown}); it is not replaced: choose a new or empty "
+                "folder")
     parent = out.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)

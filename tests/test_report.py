@@ -19,6 +19,8 @@ sys.path.insert(0, str(ANALYSIS))
 import report  # noqa: E402
 from _common import run_cli  # noqa: E402
 
+from smehs_sym.params import PAPER_RIG  # noqa: E402
+
 EXPECTED_SECTIONS = (
     "Model, parameters and operating point",
     "Damping and natural frequency of the hydraulic mode",
@@ -92,11 +94,38 @@ def test_every_table_is_a_csv_next_to_the_report(built) -> None:
         assert f"tables/{name}.csv" in md
 
 
-def test_missing_parts_are_said_to_be_missing_not_faked(built) -> None:
-    md = (built / "index.md").read_text(encoding="utf-8")
-    for line in md.splitlines():
-        if line.startswith("> **Not available"):
-            assert len(line) > 30  # a reason is given
+def test_missing_parts_are_said_to_be_missing_not_faked(tmp_path) -> None:
+    # A part that cannot be computed is written as "Not available" with its reason, in
+    # both documents, and nothing else stands in for it.
+    sections = [report.Section("Root loci", "loci", [
+        report.Text("Before."),
+        report.Unavailable("closed-loop poles as the gains vary", "no stable loop found"),
+    ])]
+    settings = report.ReportSettings(params=PAPER_RIG, params_source="test",
+                                     fast=True)
+    report.write_report(sections, settings, tmp_path)
+    md = (tmp_path / "index.md").read_text(encoding="utf-8")
+    page = (tmp_path / "index.html").read_text(encoding="utf-8")
+    assert ("> **Not available: closed-loop poles as the gains vary.** no stable loop "
+            "found") in md
+    assert ("<strong>Not available: closed-loop poles as the gains vary.</strong> no "
+            "stable loop found") in page
+    assert list((tmp_path / "figures").iterdir()) == []
+
+
+def test_a_folder_that_is_not_a_report_is_never_replaced(tmp_path, capsys) -> None:
+    mine = tmp_path / "thesis"
+    mine.mkdir()
+    (mine / "thesis.txt").write_text("three years of work")
+    assert run_cli(report.main, ["--out", str(mine), "--fast"]) == 2
+    err = capsys.readouterr().err
+    assert "already holds files that are not a smehs-sym report ('thesis.txt')" in err
+    assert [p.name for p in mine.iterdir()] == ["thesis.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis"]
+
+
+def test_a_report_folder_is_marked_so_it_can_be_replaced(built) -> None:
+    assert (built / report.REPORT_MARKER).is_file()
 
 
 def test_no_temporary_folder_is_left_behind(built) -> None:
