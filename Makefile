@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 system-deps:
 	@bash .ci/system-deps.sh
 
-report: $(STAMP)
+report: $(STAMP) system-deps
 	$(PY) analysis/report.py --out report
 
 test: $(STAMP) system-deps

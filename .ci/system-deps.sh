@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Install the system packages the C tests need, only where missing.
+# Install the system packages the C tests and the report need, only where missing.
 set -euo pipefail
 need=()
 command -v gcc >/dev/null || need+=(gcc)
@@ -7,6 +7,7 @@ command -v arm-none-eabi-gcc >/dev/null || need+=(gcc-arm-none-eabi)
 [ -d /usr/lib/arm-none-eabi/newlib ] || need+=(libnewlib-arm-none-eabi)
 command -v qemu-system-arm >/dev/null || need+=(qemu-system-arm)
 command -v valgrind >/dev/null || need+=(valgrind)
+command -v cmake >/dev/null || need+=(cmake)
 if [ ${#need[@]} -eq 0 ]; then exit 0; fi
 if [ "$(id -u)" != 0 ]; then
   echo "system-deps: missing ${need[*]} and not root: the tests that need them will skip" >&2

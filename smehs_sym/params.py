@@ -16,6 +16,7 @@ The field order defines the symbolic parameter vector ``p`` of the CasADi model
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -343,8 +344,13 @@ class RigParameters:
         known = set(cls.field_names())
         unknown = sorted(k for k in data if k not in known)
         if unknown:
+            given = ", ".join(f"{k} = {data[k]!r}" for k in unknown)
+            close = {k: difflib.get_close_matches(k, known, n=1) for k in unknown}
+            hints = "; ".join(f"did you mean {c[0]!r} for {k!r}?" for k, c in close.items()
+                              if c)
             raise ValueError(
-                f"unknown parameter(s) {unknown}; known parameters: {sorted(known)}"
+                f"unknown parameter(s) {given} (no unit: not a field of RigParameters)"
+                + (f"; {hints}" if hints else "") + f"; known parameters: {sorted(known)}"
             )
         base = base or cls()
         return dataclasses.replace(base, **dict(data.items()))

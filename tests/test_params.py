@@ -10,10 +10,22 @@ from hypothesis import strategies as st
 
 from smehs_sym.params import PAPER_RIG, RigParameters
 
+# Independent list (not read from params.py): every field that must be positive, and
+# every field that may be zero but not negative.
 POSITIVE = [
-    "piston_diameter", "stroke", "moving_mass", "bulk_modulus", "dead_volume_cap",
-    "dead_volume_rod", "meter_in_rated_flow", "meter_out_rated_flow",
-    "meter_in_valve_natural_frequency", "rated_land_pressure_drop",
+    "piston_diameter", "rod_diameter", "stroke", "moving_mass", "bulk_modulus",
+    "dead_volume_cap", "dead_volume_rod", "supply_pressure", "meter_in_rated_flow",
+    "meter_out_rated_flow", "rated_land_pressure_drop", "meter_in_valve_gain",
+    "meter_out_valve_gain", "meter_in_valve_natural_frequency",
+    "meter_out_valve_natural_frequency", "meter_in_valve_damping",
+    "meter_out_valve_damping", "stribeck_velocity", "friction_smoothing_velocity",
+    "orifice_transition_pressure", "pressure_limit_conductance", "pressure_limit_width",
+    "end_stop_stiffness", "end_stop_width", "spool_stop_frequency_ratio",
+    "cavitated_bulk_modulus_ratio",
+]
+NON_NEGATIVE = [
+    "viscous_friction", "coulomb_friction", "stribeck_excess",
+    "valve_null_pressure_coefficient", "cross_port_leakage", "end_stop_damping",
 ]
 
 
@@ -39,6 +51,53 @@ def test_non_positive_values_are_rejected_naming_the_field(name, value):
         PAPER_RIG.replace(**{name: value})
     msg = str(err.value)
     assert name in msg and RigParameters.unit(name) in msg and repr(float(value)) in msg
+
+
+@pytest.mark.parametrize("name", POSITIVE)
+def test_each_positive_field_rejects_zero_naming_field_value_and_unit(name):
+    with pytest.raises(ValueError) as err:
+        PAPER_RIG.replace(**{name: 0.0})
+    assert str(err.value) == (f"parameter {name!r} = 0.0 {RigParameters.unit(name)} "
+                              "must be positive")
+
+
+@pytest.mark.parametrize("name", NON_NEGATIVE)
+def test_each_non_negative_field_accepts_zero_and_rejects_negative(name):
+    assert getattr(PAPER_RIG.replace(**{name: 0.0}), name) == 0.0
+    with pytest.raises(ValueError) as err:
+        PAPER_RIG.replace(**{name: -1e-3})
+    assert str(err.value) == (f"parameter {name!r} = -0.001 {RigParameters.unit(name)} "
+                              "must not be negative")
+
+
+def test_fields_are_all_accounted_for():
+    # Every field not in the two lists is a pressure that may be negative gauge (tank,
+    # cavitation, air release) or the relief/supply pair checked against each other.
+    rest = set(RigParameters.field_names()) - set(POSITIVE) - set(NON_NEGATIVE)
+    assert rest == {"tank_pressure", "cavitation_pressure", "air_release_pressure",
+                    "relief_pressure"}
+
+
+@pytest.mark.parametrize(("changes", "name", "value", "why"), [
+    ({"rod_diameter": 0.063}, "rod_diameter", "0.063 m",
+     "must be smaller than piston_diameter = 0.063 m"),
+    ({"tank_pressure": 21e6, "relief_pressure": 30e6}, "tank_pressure", "21000000.0 Pa",
+     "must be below supply_pressure"),
+    ({"cavitation_pressure": PAPER_RIG.tank_pressure}, "cavitation_pressure",
+     f"{PAPER_RIG.tank_pressure!r} Pa", "must be below tank_pressure"),
+    ({"air_release_pressure": PAPER_RIG.cavitation_pressure}, "air_release_pressure",
+     f"{PAPER_RIG.cavitation_pressure!r} Pa", "must be above cavitation_pressure"),
+    ({"cavitated_bulk_modulus_ratio": 1.5}, "cavitated_bulk_modulus_ratio", "1.5 1",
+     "must not exceed 1"),
+    ({"relief_pressure": PAPER_RIG.supply_pressure}, "relief_pressure",
+     f"{PAPER_RIG.supply_pressure!r} Pa", "must be above supply_pressure"),
+    ({"stroke": 101.0}, "stroke", "101.0 m", "is implausibly long"),
+])
+def test_cross_checks_name_field_value_and_unit(changes, name, value, why):
+    with pytest.raises(ValueError) as err:
+        PAPER_RIG.replace(**changes)
+    msg = str(err.value)
+    assert msg.startswith(f"parameter {name!r} = {value} ") and why in msg
 
 
 @settings(max_examples=40, deadline=None)
@@ -76,9 +135,12 @@ def test_toml_round_trip_is_lossless(tmp_path):
     assert (RigParameters.load_toml(path).to_vector() == changed.to_vector()).all()
 
 
-def test_toml_unknown_key_is_an_error():
-    with pytest.raises(ValueError, match="bulk_modulos"):
+def test_toml_unknown_key_is_an_error_naming_key_and_value():
+    with pytest.raises(ValueError) as err:
         RigParameters.from_toml("[rig]\nbulk_modulos = 1e9\n")
+    msg = str(err.value)
+    assert "unknown parameter(s) bulk_modulos = 1000000000.0" in msg
+    assert "did you mean 'bulk_modulus'" in msg
 
 
 def test_toml_invalid_value_names_field_and_file(tmp_path):
