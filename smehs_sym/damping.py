@@ -883,19 +883,28 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
         f"agree to {worst:.2g} (largest relative difference of omega, zeta over K_a)."
     )
     if base is not None:
+        d9 = relative_difference(base.omega_eq15, base.omega_dae)
         out.append(
             f"Eq. (9) gives omega_h = {base.omega_eq15:.4g} rad/s; the reduced model gives "
-            f"{base.omega_dae:.4g} rad/s "
-            f"({_pct(relative_difference(base.omega_eq15, base.omega_dae))}; (9) omits the "
-            f"b*K_c/A1^2 term)."
+            f"{base.omega_dae:.4g} rad/s ({_pct(d9)}): eq. (9) "
+            + (f"holds within {DISAGREEMENT:.0%}" if abs(d9) <= DISAGREEMENT
+               else f"does not hold (beyond {DISAGREEMENT:.0%})")
+            + " (it omits the b*K_c/A1^2 term of the closed form)."
         )
         b0 = study.without_friction[rows.index(base)]
+        d10 = relative_difference(base.zeta_eq16, base.zeta_dae)
+        d10_b0 = relative_difference(study.zeta_eq10_without_friction, b0[1])
+        holds, holds_b0 = abs(d10) <= DISAGREEMENT, abs(d10_b0) <= DISAGREEMENT
+        verdict = ("holds with the model's friction and under assumption 1 (b = 0)"
+                   if holds and holds_b0 else
+                   "holds only under assumption 1 (b = 0)" if holds_b0 else
+                   "holds with the model's friction but not with b = 0" if holds else
+                   "does not hold, with or without friction")
         out.append(
             f"Eq. (10) gives zeta_h = {base.zeta_eq16:.4g}; the reduced model gives "
-            f"{base.zeta_dae:.4g} ({_pct(relative_difference(base.zeta_eq16, base.zeta_dae))})"
-            f": eq. (10) holds only under assumption 1 (b = 0), where the model gives "
-            f"{b0[1]:.4g} against eq. (10)'s {study.zeta_eq10_without_friction:.4g} "
-            f"({_pct(relative_difference(study.zeta_eq10_without_friction, b0[1]))})."
+            f"{base.zeta_dae:.4g} ({_pct(d10)}); with b = 0 the model gives {b0[1]:.4g} "
+            f"against eq. (10)'s {study.zeta_eq10_without_friction:.4g} ({_pct(d10_b0)}): "
+            f"eq. (10) {verdict} (agreement within {DISAGREEMENT:.0%})."
         )
     with_ads = [r for r in rows if r.ka != 0.0]
     if base is not None and with_ads:
@@ -903,22 +912,30 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
         ratio_w = big.omega_dae / base.omega_dae
         sqrt_w = math.sqrt(m / (m + big.added_mass))
         printed_w = m / (m + big.added_mass)
+        d_sqrt = relative_difference(sqrt_w, ratio_w)
+        d_printed = relative_difference(printed_w, ratio_w)
+
+        def fits(d: float) -> str:
+            return "holds" if abs(d) <= DISAGREEMENT else "does not hold"
+
         out.append(
-            f"omega_h3/omega_h follows sqrt(m/(m+m_a)) to "
-            f"{abs(relative_difference(ratio_w, sqrt_w)):.2g} (relative), not the printed "
-            f"m/(m+K_a) of eq. (15), which is off by "
-            f"{_pct(relative_difference(printed_w, ratio_w))} at K_a = {big.ka:.4g} "
-            f"{KA_UNIT} (m_a = {big.added_mass:.4g} kg)."
+            f"At K_a = {big.ka:.4g} {KA_UNIT} (m_a = {big.added_mass:.4g} kg) the model's "
+            f"omega_h3/omega_h = {ratio_w:.6g}: sqrt(m/(m+m_a)) = {sqrt_w:.6g} "
+            f"({_pct(d_sqrt)}, {fits(d_sqrt)}); the printed m/(m+K_a) of eq. (15) = "
+            f"{printed_w:.6g} ({_pct(d_printed)}, {fits(d_printed)}; agreement within "
+            f"{DISAGREEMENT:.0%})."
         )
         b0, b0_base = study.without_friction[rows.index(big)], study.without_friction[
             rows.index(base)]
         ratio_z0 = b0[1] / b0_base[1]
         sqrt_z = math.sqrt((m + big.added_mass) / m)
+        d_sqrt_z = relative_difference(sqrt_z, ratio_z0)
+        d16 = relative_difference((m + big.added_mass) / m, ratio_z0)
         out.append(
             f"With b = 0, zeta_h3/zeta_h = {ratio_z0:.6g} at m_a = {big.added_mass:.4g} kg; "
-            f"sqrt((m+m_a)/m) = {sqrt_z:.6g} (relative difference "
-            f"{abs(relative_difference(ratio_z0, sqrt_z)):.2g}), the printed (m+K_a)/m of "
-            f"eq. (16) = {(m + big.added_mass) / m:.6g}."
+            f"sqrt((m+m_a)/m) = {sqrt_z:.6g} ({_pct(d_sqrt_z)}, {fits(d_sqrt_z)}); the "
+            f"printed (m+K_a)/m of eq. (16) = {(m + big.added_mass) / m:.6g} "
+            f"({_pct(d16)}, {fits(d16)})."
         )
         ratio_z = big.zeta_dae / base.zeta_dae
         out.append(
@@ -930,11 +947,15 @@ def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple
             + (": the ideal ADS acts as an added mass; it does not make oscillations die "
                "out faster." if big.decay_dae <= base.decay_dae * (1 + 1e-9) else ".")
         )
+        d13 = relative_difference(big.omega_eq13, big.omega_dae)
+        d14 = relative_difference(big.zeta_eq14, big.zeta_dae)
         out.append(
             f"Eq. (13) read literally (omega_h3 on both sides) gives "
-            f"{big.omega_eq13:.4g} at m_a = {big.added_mass:.4g} kg, a fourth root and not "
-            f"a frequency; eq. (14) as printed gives {big.zeta_eq14:.3g}, dimensionally "
-            f"not a damping ratio."
+            f"{big.omega_eq13:.4g} at m_a = {big.added_mass:.4g} kg against the model's "
+            f"{big.omega_dae:.4g} rad/s ({_pct(d13)}, {fits(d13)}); eq. (14) as printed "
+            f"gives {big.zeta_eq14:.3g} against {big.zeta_dae:.3g} ({_pct(d14)}, "
+            f"{fits(d14)}). (Read literally, (13) yields a fourth root, not a frequency, "
+            "and (14) is not dimensionless: misprints, see the README.)"
         )
         bw_hz = study.pressure_bandwidth / (2 * math.pi)
         unstable = [r for r in rows if not r.full_stable]

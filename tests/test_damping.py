@@ -173,6 +173,13 @@ def test_conclusions_are_computed_from_the_numbers(study):
     other = dm.conclusions(no_friction)
     assert other != text
     assert any("higher damping ratio" in s for s in other)
+    # The verdicts follow the numbers: with the rig's friction eq. (10) fails and holds
+    # only for b = 0; on a frictionless rig both comparisons agree.
+    assert any("eq. (10) holds only under assumption 1 (b = 0)" in s for s in text)
+    assert any("eq. (10) holds with the model's friction and under assumption 1" in s
+               for s in other)
+    assert any("eq. (9) holds within 1%" in s for s in text)
+    assert any("of eq. (15) = " in s and "does not hold" in s for s in text)
 
 
 def test_stroke_minimum_positions(paper_rig):
