@@ -408,8 +408,11 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
         " *",
         " * Bad measurements (NaN, +-Inf, out of range) are handled by the controller",
         " * itself (its step Function holds the last good value and sets its fault",
-        " * flag). Parameters are only checked for finiteness here; validate gains with",
-        " * the Python toolkit (DiscreteController.validator) before flashing them. As a",
+        f" * flag). {P}_set_params() checks that every parameter is finite and has the",
+        " * sign the controller needs (masses, areas, gains, ... positive); the limits",
+        " * that depend on Ts (TD, observer, spool model stability) are checked by the",
+        " * Python toolkit (DiscreteController.validator): validate there before flashing",
+        " * a new parameter set. As a",
         f" * second line of defence {P}_step() checks every result: if the CasADi step",
         " * returned an error or a non-finite or out-of-range value, the state is held,",
         f" * the safe command {U}_SAFE_U1/{U}_SAFE_U2 (both valves closed) is output and",
@@ -448,7 +451,8 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
         f"#define {U}_STATUS_OK 0",
         f"#define {U}_STATUS_FALLBACK 1 /* step result unusable: safe command, state held */",
         f"#define {U}_ERROR_NULL (-1) /* a required pointer is NULL */",
-        f"#define {U}_ERROR_PARAMETER (-2) /* a parameter is not finite */",
+        f"#define {U}_ERROR_PARAMETER (-2) /* a parameter is not finite, or not positive "
+        "(non-negative) where the controller needs it */",
         f"#define {U}_ERROR_NOT_INITIALISED (-3) /* {P}_init() has not succeeded */",
         f"#define {U}_ERROR_INIT (-4) /* init Function failed or gave a non-finite state */",
         "",
@@ -518,9 +522,50 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
     return "\n".join(lines) + "\n"
 
 
+def sign_constraints(controller: DiscreteController) -> dict[int, str]:
+    """Entries of ``pc`` the controller's own validator requires positive or non-negative.
+
+    Found by asking the validator (the one source of the rules), every other entry at
+    its default: an entry with a non-negative default whose negative values (just below 0
+    and at minus the default) are rejected is "positive" if 0 is rejected too, else
+    "non-negative". (An entry whose bound is another entry, such as the air-release
+    pressure above the cavitation pressure, is not a sign rule and is left out.) Returns
+    ``{index: "positive" | "non-negative"}``; empty without a validator. The C API's
+    ``P_set_params`` checks these signs (the stability limits that depend on Ts stay
+    the Python validator's).
+    """
+    validator = controller.validator
+    if validator is None:
+        return {}
+
+    def rejects(k: int, value: float) -> bool:
+        pc = np.array(controller.parameters, dtype=float)
+        pc[k] = value
+        try:
+            validator(pc)
+        except ValueError:
+            return True
+        return False
+
+    found: dict[int, str] = {}
+    for k, default in enumerate(controller.parameters):
+        if default < 0.0:
+            continue
+        size = max(float(default), 1.0)
+        below = (-1e-9 * size, -size)  # just below 0, and far below
+        if all(rejects(k, v) for v in below):
+            found[k] = "positive" if rejects(k, 0.0) else "non-negative"
+    return found
+
+
 def _api_source_text(gen: dict, controller: DiscreteController) -> str:
     P = gen["prefix"]
     U = P.upper()
+    signs = sign_constraints(controller)
+    sign_checks = "".join(
+        f"\n  if (!(pc[{k}] {'>' if kind == 'positive' else '>='} P_REAL(0))) "
+        f"return {U}_ERROR_PARAMETER; /* {gen['parameter_fields'][k]} must be {kind} */"
+        for k, kind in sorted(signs.items()))
     fault = [k for k, n in enumerate(controller.diagnostic_names) if "fault" in n.lower()]
     defaults = ",\n".join(
         f"  {_real_literal(v)} /* {n} */"
@@ -558,7 +603,7 @@ int {P}_set_params({P}_state_t* s, const {P}_params_t* params) {{
   int k;
   if (!s || !params) return {U}_ERROR_NULL;
 {copy_params.replace("s->pc", "pc")}
-  if (!{P}_all_finite(pc, {U}_N_PC)) return {U}_ERROR_PARAMETER;
+  if (!{P}_all_finite(pc, {U}_N_PC)) return {U}_ERROR_PARAMETER;{sign_checks}
   for (k = 0; k < {U}_N_PC; ++k) s->pc[k] = pc[k];
   return {U}_STATUS_OK;
 }}

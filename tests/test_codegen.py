@@ -135,10 +135,10 @@ class CApi:
         values = np.asarray(values, dtype=float).ravel()
         return (self.real * max(1, values.size))(*values)
 
-    def init(self, y0, r0) -> int:
-        """Status of ``P_init`` with the default parameters."""
-        return self._init(self.state, ctypes.byref(self.params), self._arr(y0),
-                          self._arr(r0))
+    def init(self, y0, r0, params: np.ndarray | None = None) -> int:
+        """Status of ``P_init`` with the default parameters, or with ``params``."""
+        chosen = ctypes.byref(self.params) if params is None else self._arr(params)
+        return self._init(self.state, chosen, self._arr(y0), self._arr(r0))
 
     def step(self, y, r) -> tuple[int, np.ndarray, np.ndarray]:
         """(status, u, diag) of one ``P_step``."""
@@ -471,6 +471,42 @@ def test_c_api_bad_measurements_give_finite_limited_commands(double_library, gen
             assert np.all(np.isfinite(api.xc))
     status, u, _ = api.step(recorded_inputs.y[0], [np.nan, np.inf])  # bad references
     assert status in (0, 1) and np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
+
+
+def test_sign_constraints_come_from_the_validator(shipped_controller):
+    signs = cg.sign_constraints(shipped_controller)
+    names = shipped_controller.parameter_names
+    kind = {names[k]: v for k, v in signs.items()}
+    # Independent expectations (physics and the gains' definitions).
+    for positive in ("moving_mass", "bulk_modulus", "piston_diameter", "k1", "eta_i2",
+                     "td_speed", "meter_in_valve_natural_frequency"):
+        assert kind[positive] == "positive", positive
+    for non_negative in ("coupling_12", "ads_gain", "viscous_friction", "coulomb_friction",
+                         "cross_port_leakage"):
+        assert kind[non_negative] == "non-negative", non_negative
+    for free in ("tank_pressure", "cavitation_pressure", "air_release_pressure"):
+        assert free not in kind, free  # bounded by other entries, not by a sign
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_c_api_rejects_a_parameter_of_the_wrong_sign(double_library, generated,
+                                                     recorded_inputs, shipped_controller):
+    api = CApi(double_library, generated["double"])
+    names = shipped_controller.parameter_names
+    y0, r0 = recorded_inputs.y[0], recorded_inputs.r[0]
+    base = np.array(shipped_controller.parameters, dtype=float)
+    assert api.init(y0, r0, base) == 0
+    for name, value, status in (("moving_mass", 0.0, -2), ("moving_mass", -300.0, -2),
+                                ("k1", 0.0, -2), ("coupling_12", 0.0, 0),
+                                ("coupling_12", -1.0, -2), ("ads_gain", -1.0, -2),
+                                ("tank_pressure", -1e4, 0)):
+        pc = base.copy()
+        pc[names.index(name)] = value
+        assert api.init(y0, r0, pc) == status, (name, value)
+        if status == 0:
+            code, u, _ = api.step(y0, r0)
+            assert code == 0 and np.all(np.isfinite(u))
 
 
 # --- Builds with the codegen/ Makefile and CMake ------------------------------------------

@@ -135,6 +135,7 @@ def pressure_regulator(
                                       td_exponent, zones["spool_rate"], disc)
     e_o3 = spools.v_v2 - alpha_o2
     free, d2 = spool_command_split(spools.x_v2, spools.v_v2, 2, P)
-    u2 = (-g["k_o3"] * e_o3 - g["coupling_o23"] * e_o2 + alpha_o2_rate - free) / d2
+    u2 = ((-g["k_o3"] * e_o3 - g["coupling_o23"] * e_o2 + alpha_o2_rate - free)
+          / ca.fmax(d2, 1e-9))  # d2 = K_s2·ω_v2² > 0; guarded for any pc
     diag = {"e_o1": e_o1, "alpha_o1": alpha_o1, "alpha_o2": alpha_o2, "d1": d1}
     return u2, diag

@@ -144,7 +144,7 @@ def _smc_law(
     e_rate = v_hat - v_d
     e_acc = a_hat - a_d
     s = e_acc + 2 * lam * e_rate + lam**2 * e
-    sat = ca.fmin(ca.fmax(s / g["smc_boundary_layer"], -1), 1)
+    sat = ca.fmin(ca.fmax(s / ca.fmax(g["smc_boundary_layer"], 1e-30), -1), 1)
     jerk = j_d - 2 * lam * e_acc - lam**2 * e_rate - g["smc_switching_gain"] * sat
     dfdp1 = ca.fmax(jac[1, P1_INDEX], 1e-12)
     wanted_dp1 = (jerk - jac[1, P2_INDEX] * rates[3] - jac[1, 1] * a_hat
@@ -152,7 +152,7 @@ def _smc_law(
     base, gain_supply, gain_tank = spool_flow_split(x_hat, p_nom, P1_INDEX, X_V1_INDEX)
     floor = 1e-3 * ca.fmax(gain_supply, gain_tank) + 1.0
     u1_raw, _c3 = invert_flow_split(wanted_dp1, base, gain_supply, gain_tank, floor)
-    u1_raw = u1_raw / P.meter_in_valve_gain
+    u1_raw = u1_raw / ca.fmax(P.meter_in_valve_gain, 1e-9)  # K_s1 > 0; guarded for any pc
 
     commands, p_d, loop_diag = finish_position_loop(ctx, sym, front, u1_raw, theta_o1, disc,
                                                     meter_out)

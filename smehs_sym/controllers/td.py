@@ -44,7 +44,8 @@ TD_SCALINGS = ("r2", "r")
 def fal(error: ca.SX, exponent: ca.SX, linear_zone: ca.SX) -> ca.SX:
     """Power law sign(e)·δ·(|e|/δ)^α with a unit-slope linear zone |e| ≤ δ."""
     magnitude = ca.fabs(error)
-    ratio = ca.fmax(magnitude, linear_zone) / linear_zone  # ≥ 1, no 0^α
+    zone = ca.fmax(linear_zone, 1e-30)  # δ > 0 (validated); guarded for any pc
+    ratio = ca.fmax(magnitude, zone) / zone  # ≥ 1, no 0^α
     return ca.if_else(magnitude <= linear_zone, error,
                       ca.sign(error) * linear_zone * ratio**exponent)
 
