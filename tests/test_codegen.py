@@ -35,6 +35,7 @@ PREFIX = "smehs"
 DOUBLE_RTOL = 1e-12
 """Generated C (double) vs the CasADi Function, relative to the entry's scale."""
 FLOAT_U_ATOL = 2e-3
+FLOAT_STATE_RTOL = 1e-3  # next controller state vs double, scaled per entry
 """Float C vs the CasADi (double) Function on the recorded run: commands, absolute
 (u is normalised to [-1, 1]); measured maximum about 1e-4 (see test output)."""
 TARGET_VS_HOST_RTOL = 1e-4
@@ -381,6 +382,37 @@ def test_c_api_float_replay_is_within_the_float_tolerance(float_library, generat
     err = float(np.max(np.abs(u - casadi_reference[0])))
     print(f"float build vs CasADi double: max |du| = {err:.3g} over {len(u)} samples")
     assert err <= FLOAT_U_ATOL
+
+
+@needs_gcc
+@pytest.mark.toolchain
+def test_c_api_float_step_on_random_inputs_is_within_the_float_tolerance(
+        float_library, generated, shipped_controller, damping_run):
+    # One float P_step from 400 random controller states and measurements (the state
+    # written into the state struct, whose first member it is) against the CasADi
+    # double step from the same state: commands and next state, scaled per entry.
+    c = shipped_controller
+    api = CApi(float_library, generated["float"])
+    xc_rnd, y_rnd, r_rnd = random_inputs(c, damping_run.controller_states[:-1], 400, seed=2)
+    assert api.init(y_rnd[0], r_rnd[0]) == 0
+    held = (api.real * generated["float"].n_states).from_buffer(api.state)
+    got_u, got_x = [], []
+    for xc, y, r in zip(xc_rnd, y_rnd, r_rnd):
+        held[:] = [float(v) for v in xc]
+        status, u, _ = api.step(y, r)
+        assert status == 0
+        got_u.append(u)
+        got_x.append(api.xc)
+    n = len(y_rnd)
+    ref_u, ref_x, _ = c.step.map(n)(xc_rnd.T, y_rnd.T, r_rnd.T,
+                                     np.tile(c.parameters[:, None], n))
+    err_u = float(np.max(np.abs(np.array(got_u) - np.array(ref_u).T)))
+    inside = float(np.mean(np.abs(np.array(ref_u)) < 1.0))
+    print(f"float step on random inputs: max |du| = {err_u:.3g}, {inside:.0%} of the "
+          "commands inside (-1, 1)")
+    assert inside > 0.2  # not only saturated commands
+    assert err_u <= FLOAT_U_ATOL
+    assert_close_scaled(np.array(got_x), np.array(ref_x).T, FLOAT_STATE_RTOL, "xc_next")
 
 
 @needs_gcc
