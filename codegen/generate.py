@@ -1,8 +1,8 @@
 """Generate the firmware C code of the paper's damping-experiment controller.
 
     python codegen/generate.py --out DIR [--precision double|float] [--params FILE.toml]
-                               [--prefix NAME] [--ads-gain K_A] [--no-report]
-                               [--no-recording]
+                               [--prefix NAME] [--ads-gain K_A] [--td-substeps N]
+                               [--spool-model-substeps N] [--no-report] [--no-recording]
 
 Writes DIR (see ``smehs_sym/codegen.py``) atomically: into a temporary sibling first,
 renamed into place only when everything succeeded. Unless ``--no-recording``, DIR also
@@ -53,6 +53,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--prefix", default="smehs", help="C prefix of all symbols and files")
     parser.add_argument("--ads-gain", type=float, default=None, metavar="K_A",
                         help="ADS gain K_a, Pa*s^2/m (default: added mass = moving mass)")
+    parser.add_argument("--td-substeps", type=int, default=None, metavar="N",
+                        help="substeps of every tracking differentiator per sample "
+                             "(default: the controller's, 4; fewer = cheaper step)")
+    parser.add_argument("--spool-model-substeps", type=int, default=None, metavar="N",
+                        help="RK4 substeps of the controller's spool models per sample "
+                             "(default: the controller's, 4; fewer = cheaper step)")
     parser.add_argument("--no-report", action="store_true",
                         help="skip compiling for the size report")
     parser.add_argument("--no-recording", action="store_true",
@@ -66,7 +72,16 @@ def main(argv: list[str] | None = None) -> int:
                                           and args.ads_gain >= 0):
         raise codegen.CodegenError(
             f"--ads-gain = {args.ads_gain!r} Pa*s^2/m must be finite and not negative")
-    controller = codegen.default_controller(nominal, args.ads_gain)
+    discretisation = {}
+    for option, value in (("td_substeps", args.td_substeps),
+                          ("spool_model_substeps", args.spool_model_substeps)):
+        if value is None:
+            continue
+        if value < 1:
+            raise codegen.CodegenError(
+                f"--{option.replace('_', '-')} = {value} must be a positive integer")
+        discretisation[option] = value
+    controller = codegen.default_controller(nominal, args.ads_gain, **discretisation)
     recording = None if args.no_recording else record_damping_inputs(controller, nominal)
     gen = codegen.generate_c(controller, args.out, prefix=args.prefix,
                              precision=args.precision, plant_params=nominal,

@@ -1332,15 +1332,18 @@ def default_ads_gain(nominal: RigParameters = PAPER_RIG) -> float:
 
 
 def default_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | None = None,
-                       sample_time: float = 1e-3) -> DiscreteController:
+                       sample_time: float = 1e-3, **discretisation: int
+                       ) -> DiscreteController:
     """The paper's damping-experiment controller (§5.3): BSTDNDO, p2 regulated, ADS on.
 
-    Built by :func:`smehs_sym.experiments.build_controllers` (``"damping_with_ads"``).
+    Built by :func:`smehs_sym.experiments.build_controllers` (``"damping_with_ads"``);
+    ``discretisation`` (``td_substeps``, ``spool_model_substeps``) overrides the
+    controller's defaults, e.g. for a cheaper step on a small target.
     """
     from smehs_sym.experiments import build_controllers
 
     gain = default_ads_gain(nominal) if ads_gain is None else float(ads_gain)
-    return build_controllers(nominal, sample_time, gain)["damping_with_ads"]
+    return build_controllers(nominal, sample_time, gain, **discretisation)["damping_with_ads"]
 
 
 def size_report(gen: GeneratedCode, build_dir: str | Path,

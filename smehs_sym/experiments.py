@@ -142,21 +142,26 @@ class PaperExperiments:
     settings: ExperimentSettings
 
 
-def build_controllers(nominal: RigParameters, sample_time: float, ads_gain: float
-                      ) -> dict[str, DiscreteController]:
-    """The four controllers of the two experiments, built on the nominal model."""
+def build_controllers(nominal: RigParameters, sample_time: float, ads_gain: float,
+                      **discretisation: int) -> dict[str, DiscreteController]:
+    """The four controllers of the two experiments, built on the nominal model.
+
+    ``discretisation`` (``td_substeps``, ``spool_model_substeps``) is passed to every
+    controller; by default each controller's own defaults apply.
+    """
     from smehs_sym.controllers.bstdndo import bstdndo_controller
     from smehs_sym.controllers.smc import smc_controller
 
+    d = discretisation
     return {
         "tracking_bstdndo": bstdndo_controller(nominal, sample_time=sample_time,
-                                               meter_out="full_open"),
+                                               meter_out="full_open", **d),
         "tracking_smc": smc_controller(nominal, sample_time=sample_time,
-                                       meter_out="full_open"),
+                                       meter_out="full_open", **d),
         "damping_without_ads": bstdndo_controller(nominal, sample_time=sample_time,
-                                                  meter_out="regulate", ads_gain=0.0),
+                                                  meter_out="regulate", ads_gain=0.0, **d),
         "damping_with_ads": bstdndo_controller(nominal, sample_time=sample_time,
-                                               meter_out="regulate", ads_gain=ads_gain),
+                                               meter_out="regulate", ads_gain=ads_gain, **d),
     }
 
 

@@ -251,6 +251,8 @@ def run_generate(*args: str) -> subprocess.CompletedProcess:
     (["--prefix", "9lives"], "prefix '9lives' is not a C identifier"),
     (["--params", "BAD"], "parameter 'stroke' = -1.0 m must be positive"),
     (["--ads-gain", "nan"], "--ads-gain"),
+    (["--td-substeps", "0"], "--td-substeps = 0 must be a positive integer"),
+    (["--spool-model-substeps", "-2"], "--spool-model-substeps = -2 must be a positive"),
 ])
 def test_generate_cli_errors_name_the_problem(tmp_path, args, message):
     bad_params = tmp_path / "bad.toml"
@@ -260,6 +262,20 @@ def test_generate_cli_errors_name_the_problem(tmp_path, args, message):
     assert done.returncode == 2
     assert message in done.stderr and done.stderr.startswith("error: ")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_generate_cli_builds_a_leaner_controller_on_request(tmp_path):
+    # Fewer TD and spool-model substeps: a smaller step Function, same interface.
+    full = cg.default_controller()
+    lean = cg.default_controller(td_substeps=1, spool_model_substeps=1)
+    assert lean.step.n_instructions() < 0.6 * full.step.n_instructions()
+    assert lean.parameter_names == full.parameter_names
+    assert lean.diagnostic_names == full.diagnostic_names
+    done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
+                        "--td-substeps", "1", "--spool-model-substeps", "1")
+    assert done.returncode == 0, done.stderr
+    gen = cg.GeneratedCode.load(tmp_path / "out")
+    assert gen.n_states == len(lean.state_names)
 
 
 def test_float_literals_get_a_suffix_and_comments_do_not():
