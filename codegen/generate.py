@@ -2,7 +2,8 @@
 
     python codegen/generate.py --out DIR [--precision double|float] [--params FILE.toml]
                                [--prefix NAME] [--ads-gain K_A] [--td-substeps N]
-                               [--spool-model-substeps N] [--no-report] [--no-recording]
+                               [--spool-model-substeps N] [--set NAME=VALUE ...]
+                               [--no-report] [--no-recording]
 
 Writes DIR (see ``smehs_sym/codegen.py``) atomically: into a temporary sibling first,
 renamed into place only when everything succeeded. Unless ``--no-recording``, DIR also
@@ -42,6 +43,26 @@ def record_damping_inputs(controller, nominal: RigParameters) -> codegen.InputSe
     return codegen.InputSequence(y=y, r=run.references[:-1])
 
 
+def with_settings(controller, settings: list[str]):
+    """``controller`` with the ``NAME=VALUE`` entries of ``settings`` in its ``pc``."""
+    if not settings:
+        return controller
+    pc = np.array(controller.parameters, dtype=float)
+    for item in settings:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or name not in controller.parameter_names:
+            raise codegen.CodegenError(
+                f"--set {item!r}: expected NAME=VALUE with NAME one of the controller's "
+                f"parameters ({', '.join(controller.parameter_names[:8])}, ...)")
+        try:
+            value = float(text)
+        except ValueError:
+            raise codegen.CodegenError(f"--set {item!r}: {text!r} is not a number") from None
+        pc[controller.parameter_names.index(name)] = value
+    return controller.with_parameters(pc)  # the validator names a bad value and its unit
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -59,6 +80,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spool-model-substeps", type=int, default=None, metavar="N",
                         help="RK4 substeps of the controller's spool models per sample "
                              "(default: the controller's, 4; fewer = cheaper step)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="set a controller parameter by name (repeatable), e.g. the "
+                             "experiments' tuned --set k4=80 --set k5=10; checked by the "
+                             "controller's validator")
     parser.add_argument("--no-report", action="store_true",
                         help="skip compiling for the size report")
     parser.add_argument("--no-recording", action="store_true",
@@ -82,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"--{option.replace('_', '-')} = {value} must be a positive integer")
         discretisation[option] = value
     controller = codegen.default_controller(nominal, args.ads_gain, **discretisation)
+    controller = with_settings(controller, args.set)
     recording = None if args.no_recording else record_damping_inputs(controller, nominal)
     gen = codegen.generate_c(controller, args.out, prefix=args.prefix,
                              precision=args.precision, plant_params=nominal,

@@ -253,6 +253,9 @@ def run_generate(*args: str) -> subprocess.CompletedProcess:
     (["--ads-gain", "nan"], "--ads-gain"),
     (["--td-substeps", "0"], "--td-substeps = 0 must be a positive integer"),
     (["--spool-model-substeps", "-2"], "--spool-model-substeps = -2 must be a positive"),
+    (["--set", "k9=1"], "--set 'k9=1': expected NAME=VALUE with NAME one of"),
+    (["--set", "k4=fast"], "--set 'k4=fast': 'fast' is not a number"),
+    (["--set", "k4=-3"], "'k4' = -3.0"),
 ])
 def test_generate_cli_errors_name_the_problem(tmp_path, args, message):
     bad_params = tmp_path / "bad.toml"
@@ -276,6 +279,14 @@ def test_generate_cli_builds_a_leaner_controller_on_request(tmp_path):
     assert done.returncode == 0, done.stderr
     gen = cg.GeneratedCode.load(tmp_path / "out")
     assert gen.n_states == len(lean.state_names)
+
+
+def test_generate_cli_sets_parameters_by_name(tmp_path):
+    done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
+                        "--set", "k4=80", "--set", "k5=10")
+    assert done.returncode == 0, done.stderr
+    api = (tmp_path / "out" / f"{PREFIX}.c").read_text(encoding="utf-8")
+    assert "P_REAL(80.0) /* k4 */" in api and "P_REAL(10.0) /* k5 */" in api  # defaults
 
 
 def test_float_literals_get_a_suffix_and_comments_do_not():
