@@ -405,6 +405,9 @@ def build_sections(settings: ReportSettings, progress: Progress) -> list[Section
     """Compute every section of the report (the slow part)."""
     progress("operating point")
     op = solve_operating_point(PAPER_POSITION, 0.0, PAPER_LOAD, PAPER_P2, settings.params)
+    progress(f"operating point: x_L = {op.position * 1e3:.4g} mm, v_L = {op.velocity:g} m/s,"
+             f" f_L = {op.load_force / 1e3:.4g} kN -> p1 = {op.p1 / 1e6:.6g} MPa, p2 = "
+             f"{op.p2 / 1e6:.6g} MPa, u1 = {op.u1:.4g}, u2 = {op.u2:.4g}")
     sections = [section_model(settings, op)]
     for title, anchor, what, builder in PARTS:
         progress(f"{what} ...")

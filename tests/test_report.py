@@ -55,6 +55,16 @@ def built(tmp_path_factory) -> Path:
     return out
 
 
+def test_the_operating_point_is_printed_as_the_report_starts(monkeypatch) -> None:
+    op = report.solve_operating_point(report.PAPER_POSITION, 0.0, report.PAPER_LOAD,
+                                      report.PAPER_P2, PAPER_RIG)
+    lines: list[str] = []
+    monkeypatch.setattr(report, "PARTS", ())  # only the model section
+    report.build_sections(report.ReportSettings(PAPER_RIG, "test", True), lines.append)
+    line = next(x for x in lines if x.startswith("operating point:"))
+    assert f"p1 = {op.p1 / 1e6:.6g} MPa" in line and "f_L = 50 kN" in line
+
+
 def test_every_section_is_in_both_documents(built) -> None:
     md = (built / "index.md").read_text(encoding="utf-8")
     page = (built / "index.html").read_text(encoding="utf-8")
