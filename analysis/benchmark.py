@@ -576,11 +576,10 @@ def case_simulation(settings: Settings, report: Report) -> None:
     first_rk4_wall = time.perf_counter() - t0
     first["idas"] = run("idas")
     first["rk4"] = run("rk4")
-    compile_wall = {}
-    for solver in ("cvodes", "idas"):
-        t0 = time.perf_counter()
-        first[f"{solver}_compiled"] = run(solver, compiled=True)
-        compile_wall[solver] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    first["cvodes_compiled"] = run("cvodes", compiled=True)
+    first_cvodes_compiled_wall = time.perf_counter() - t0
+    first["idas_compiled"] = run("idas", compiled=True)
 
     # --- the baseline, checked against CVODES before timing ---------------------
     time_grid, refs_k, load = scenario.sample(ts, controller.reference_names)
@@ -761,7 +760,7 @@ def case_simulation(settings: Settings, report: Report) -> None:
         key="sim.cvodes_compiled.compile",
         title="one-off cost of the compiled CVODES mode: gcc of the controller step "
               "(cached on disk) and jit of the integrator's DAE Functions (first call "
-              f"in all {compile_wall['cvodes']:.2f} s)",
+              f"in all {first_cvodes_compiled_wall:.2f} s)",
         unit="s", value=tim.compile))
 
 

@@ -82,8 +82,9 @@ def main(argv: list[str] | None = None) -> int:
                              "(default: the controller's, 4; fewer = cheaper step)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="set a controller parameter by name (repeatable), e.g. the "
-                             "experiments' tuned --set k4=80 --set k5=10; checked by the "
-                             "controller's validator")
+                             "gains analysis/paper_experiments.py reports as tuned "
+                             "(--set k4=... --set k5=...); checked by the controller's "
+                             "validator")
     parser.add_argument("--no-report", action="store_true",
                         help="skip compiling for the size report")
     parser.add_argument("--no-recording", action="store_true",

@@ -349,7 +349,7 @@ class RigParameters:
             hints = "; ".join(f"did you mean {c[0]!r} for {k!r}?" for k, c in close.items()
                               if c)
             raise ValueError(
-                f"unknown parameter(s) {given} (no unit: not a field of RigParameters)"
+                f"unknown parameter(s) {given}: not a field of RigParameters"
                 + (f"; {hints}" if hints else "") + f"; known parameters: {sorted(known)}"
             )
         base = base or cls()

@@ -547,8 +547,9 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     compiled : bool
         RK4: generate C for the whole horizon, compile with gcc (cached), run it.
         CVODES/IDAS: compile the controller step (cached) and the integrator's DAE
-        right-hand side and Jacobian (CasADi ``jit``, about 0.5 s per new integrator);
-        the integrator itself stays SUNDIALS. Needs gcc (or cc) on PATH.
+        right-hand side and Jacobian (CasADi ``jit``, once per process and tolerance
+        set; the cost is in ``result.timing.compile``); the integrator itself stays
+        SUNDIALS and the trajectory is the same. Needs gcc (or cc) on PATH.
     max_num_steps : int
         CVODES/IDAS: most internal steps within one sample before giving up.
     step : ca.Function, optional

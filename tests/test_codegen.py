@@ -277,8 +277,13 @@ def test_generate_cli_builds_a_leaner_controller_on_request(tmp_path):
     done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
                         "--td-substeps", "1", "--spool-model-substeps", "1")
     assert done.returncode == 0, done.stderr
-    gen = cg.GeneratedCode.load(tmp_path / "out")
-    assert gen.n_states == len(lean.state_names)
+    # The CLI exported exactly the lean controller, not the default one.
+    cg.generate_c(lean, tmp_path / "lean")
+    cg.generate_c(full, tmp_path / "full")
+    ctrl = f"{PREFIX}_ctrl.c"
+    cli_code = (tmp_path / "out" / ctrl).read_text(encoding="utf-8")
+    assert cli_code == (tmp_path / "lean" / ctrl).read_text(encoding="utf-8")
+    assert cli_code != (tmp_path / "full" / ctrl).read_text(encoding="utf-8")
 
 
 def test_generate_cli_sets_parameters_by_name(tmp_path):
