@@ -243,8 +243,11 @@ def figure_gains(analysis: LocusAnalysis) -> Figure | None:
             ax.set_ylim(*ylim)
             ax.set_title(f"varying {sw.gain_name}: {sub}", fontsize=9)
             ax.legend(fontsize=7, loc="upper left")
-        fig.colorbar(sc, ax=axes[:, col], label=f"log2({sw.gain_name} / paper value)",
-                     shrink=0.6)
+    # One colour bar for every column (same colour map and limits), below the axes so
+    # that it never sits between the columns' titles.
+    names = ", ".join(sw.gain_name for sw in analysis.gain_sweeps)
+    fig.colorbar(sc, ax=axes, location="bottom", shrink=0.5, pad=0.02, aspect=40,
+                 label=f"log2(gain / paper value), gain = {names}")
     return fig
 
 
