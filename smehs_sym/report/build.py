@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from matplotlib.figure import Figure
@@ -24,12 +24,12 @@ from smehs_sym.linear.linearize import ka_from_added_mass
 from smehs_sym.paper import damping_study as ds
 from smehs_sym.paper import monte_carlo as mc
 from smehs_sym.paper import sensitivity as sens
-from smehs_sym.paper.bode_study import bode_study
+from smehs_sym.paper.bode_study import bode_study, frequency_grid
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.directions_study import run_directions_study
 from smehs_sym.paper.experiments import damping_controller, run_paper_experiments
-from smehs_sym.paper.locus_study import locus_study
+from smehs_sym.paper.locus_study import gain_factors, ka_values, locus_study, position_values
 from smehs_sym.paper.scenarios import tracking_scenario
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import RigParameters
@@ -40,6 +40,7 @@ from smehs_sym.report import (
     energy_narrative,
     experiment_narrative,
     experiments,
+    findings,
     locus,
     narrative,
 )
@@ -50,6 +51,7 @@ from smehs_sym.report.document import (
     REPORT_MARKER,
     Block,
     FigureBlock,
+    Finding,
     Preformatted,
     Section,
     Text,
@@ -97,7 +99,7 @@ def _operating_point_table(op: OperatingPoint) -> Table:
 
 def section_model(settings: ReportSettings, op: OperatingPoint) -> Section:
     """Parameters (with sources), signals and the operating point."""
-    return Section("Model, parameters and operating point", "model", [
+    return Section("Appendix: model, parameters and operating point", "model", [
         Text(f"Parameters: {settings.rig_source}. Every value carries its unit and the "
              "source it comes from (paper Table 1, or a documented default)."),
         _parameters_table(settings.rig),
@@ -181,7 +183,9 @@ def part_damping(settings: ReportSettings, op: OperatingPoint,
     sweep = dmap.bandwidth_sweep(bandwidths, [k for k in ka if k != 0.0][-2:] or ka,
                                     study.operating_point)
     sentences = narrative.conclusions(study, stroke)
+    headline = findings.damping_finding(study)
     return [
+        *([Finding("damping", headline, "locus_ka")] if headline else []),
         Text("The hydraulic mode at the paper's operating point by every route: the "
              "paper's formulas as printed and as read, the sympy closed form, the "
              "python-control reduced model, the ideal-ADS DAE and the full model with a "
@@ -234,6 +238,11 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
         blocks.append(Table("mismatch", "Plant/model mismatch: the tuned controllers on a "
                             "rig that differs from their model", experiments.MISMATCH_COLUMNS,
                             tuple(tuple(r) for r in experiments.mismatch_rows(data))))
+    for topic, sentence, fig in (
+            ("load drop", findings.load_drop_finding(data), "experiment_damping"),
+            ("tracking", findings.tracking_finding(data), "experiment_tracking")):
+        if sentence:
+            blocks.append(Finding(topic, sentence, fig))
     blocks += [Text(e) for e in experiment_narrative.explain(data)]
     for name, (title, runs, step_time, alone) in figures.items():
         blocks.append(FigureBlock(name, captions[name], experiments.time_history_figure(
@@ -285,7 +294,9 @@ def part_energy(settings: ReportSettings, op: OperatingPoint,
         study = pareto_study(DEFAULT_CONTROLLERS,
                              [m / rig.annulus_area for m in ENERGY_ADDED_MASSES],
                              ENERGY_P2_SETS, rig=rig)
+    headline = findings.energy_finding(study)
     return [
+        *([Finding("energy", headline, "energy_pareto")] if headline else []),
         Text("Every run's power terms come from the model's own flows and pressures "
              "(plant().power: q*dp of each metering edge, leakage, relief, rod power, "
              "compression-energy rate) and are integrated along the simulator's RK4 "
@@ -319,7 +330,9 @@ def _monte_carlo_blocks(settings: ReportSettings, data, progress: Progress) -> l
     study = mc.run_monte_carlo(mc_settings, workers=workers,
                                parameters=mc.parameters_from_experiments(data))
     nominal = {r.metric: (r.ours_proposed, r.ours_baseline) for r in data.rows}
+    headline = findings.monte_carlo_finding(study, nominal)
     return [
+        *([Finding("Monte-Carlo", headline)] if headline else []),
         Text(f"Monte-Carlo (smehs_sym.paper.monte_carlo): the controllers above, with "
              f"their gains, on {runs} rigs drawn from the documented ranges, with sensor "
              "noise and lag, valve threshold and hysteresis and a 10 ms load release "
@@ -404,18 +417,93 @@ PARTS: tuple[tuple[str, str, str, Callable[..., list[Block]]], ...] = (
 )
 
 
+def _fast_bode(settings: ReportSettings) -> tuple[str, tuple[str, ...]]:
+    """The fast Bode grid against the default one: the plant's peak compliance on both."""
+    def peaks(fast: bool) -> list[float]:
+        analysis = bode_study(settings.rig, fast=fast, loop_builder=lambda op, f: ())
+        return [row[-1] for row in bode.compliance_table(analysis).rows]
+    diff = max(abs(a / b - 1.0) for a, b in zip(peaks(True), peaks(False)))
+    return (f"{frequency_grid(True).size} instead of {frequency_grid(False).size} frequency "
+            f"points; the plant's peak compliance differs by up to {100 * diff:.2g} % from "
+            "the default grid's (computed); the loop margins are not compared", ())
+
+
+def _fast_locus(settings: ReportSettings) -> tuple[str, tuple[str, ...]]:
+    rig = settings.rig
+    return (f"{ka_values(rig, True).size} instead of {ka_values(rig, False).size} K_a "
+            f"values, {position_values(rig, True).size} instead of "
+            f"{position_values(rig, False).size} positions and loads, "
+            f"{gain_factors(True).size} instead of {gain_factors(False).size} gain factors: "
+            "coarser loci, not comparable point by point", ())
+
+
+#: What the fast settings change, by section anchor: ``settings -> (label, names of the
+#: figures and tables that do not change)``; shown on every other figure and table.
+FAST_NOTES: dict[str, Callable[[ReportSettings], tuple[str, tuple[str, ...]]]] = {
+    "damping": lambda s: ("the p2-loop bandwidth sweep at fewer bandwidths",
+                          ("damping_vs_ka", "damping_vs_stroke", "paper_equations_check")),
+    "bode": _fast_bode,
+    "root-locus": _fast_locus,
+    "experiments": lambda s: ("RK4 instead of CVODES, a 2 s tracking run, the builders' "
+                              "gains untuned, no mismatch rows, 2 Monte-Carlo rigs: not "
+                              "comparable with the default report", ()),
+    "sensitivity": lambda s: ("a 2 x 2 grid, interpreted plant: not comparable with the "
+                              "default report", ()),
+    "directions": lambda s: ("BSTDNDO and cascade only", ()),
+    "energy": lambda s: ("BSTDNDO at two K_a values, one p2, the load drop only: not "
+                         "comparable with the default report", ()),
+}
+
+
+def _fast_labelled(blocks: list[Block], label: str, unchanged: tuple[str, ...]
+                   ) -> list[Block]:
+    """``blocks`` with the fast-mode label on each figure and table that it changes."""
+    tag = f"fast mode: {label}"
+    out: list[Block] = [Text(f"Fast mode (--fast): {label}.")]
+    for b in blocks:
+        if isinstance(b, FigureBlock) and b.name not in unchanged:
+            b = replace(b, caption=f"{b.caption} [{tag}]")
+        elif isinstance(b, Table) and b.name not in unchanged:
+            b = replace(b, notes=(*b.notes, tag))
+        elif isinstance(b, Finding):
+            b = replace(b, text=f"{b.text} [fast mode]")
+        out.append(b)
+    return out
+
+
+COMPARISON_TABLES = ("paper_comparison",)
+"""Tables moved from their section into the comparison with the paper, right after the
+summary."""
+
+
 def build_sections(settings: ReportSettings, progress: Progress) -> list[Section]:
-    """Compute every section of the report (the slow part)."""
+    """Compute every section of the report (the slow part).
+
+    The comparison with the paper comes first, then the computed parts (:data:`PARTS`),
+    then the model, parameters and operating point as an appendix; with the fast
+    settings every figure and table they change is labelled (:data:`FAST_NOTES`).
+    """
     progress("operating point")
     op = PAPER_POINT.solve(settings.rig)
     progress(f"operating point: x_L = {op.position * 1e3:.4g} mm, v_L = {op.velocity:g} m/s,"
              f" f_L = {op.load_force / 1e3:.4g} kN -> p1 = {op.p1 / 1e6:.6g} MPa, p2 = "
              f"{op.p2 / 1e6:.6g} MPa, u1 = {op.u1:.4g}, u2 = {op.u2:.4g}")
-    sections = [section_model(settings, op)]
+    parts = []
     for title, anchor, what, builder in PARTS:
         progress(f"{what} ...")
-        sections.append(Section(title, anchor, builder(settings, op, progress)))
-    return sections
+        blocks = builder(settings, op, progress)
+        if settings.fast and anchor in FAST_NOTES:
+            blocks = _fast_labelled(blocks, *FAST_NOTES[anchor](settings))
+        parts.append(Section(title, anchor, blocks))
+    lead = Section("The paper's results and ours", "paper-comparison", [])
+    for sec in parts:
+        moved = [b for b in sec.blocks if isinstance(b, Table) and b.name in COMPARISON_TABLES]
+        if moved:
+            sec.blocks[:] = [b for b in sec.blocks if not any(b is m for m in moved)]
+            lead.blocks += [Text(f"From the section '{sec.title}' (how the runs were "
+                                 "made, the figures and every controller are there)."),
+                            *moved]
+    return ([lead] if lead.blocks else []) + parts + [section_model(settings, op)]
 
 
 def build_report(out: Path, settings: ReportSettings, progress: Progress) -> None:
@@ -432,4 +520,4 @@ def build_report(out: Path, settings: ReportSettings, progress: Progress) -> Non
         mode = ("fast settings (fewer points, shorter runs: for tests)" if settings.fast
                 else "default settings")
         head = [generated_line(mode), f"Parameters: {settings.rig_source}."]
-        write_report(sections, head, tmp)
+        write_report(sections, head, tmp, order=findings.TOPICS)

@@ -9,6 +9,7 @@ import base64
 import datetime as _dt
 import html
 import io
+import math
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,7 +52,36 @@ class Unavailable:
     reason: str
 
 
-Block = Text | Preformatted | Table | FigureBlock | Unavailable
+@dataclass(frozen=True)
+class Finding:
+    """A key finding: one generated sentence, listed in the summary at the top of the
+    report with a link to the section that holds it (and to ``figure``, if given); it
+    is not repeated in the section's body.
+
+    Attributes
+    ----------
+    topic : str
+        What it is about (:data:`smehs_sym.report.findings.TOPICS` orders the summary).
+    text : str
+        The sentence, generated from the numbers.
+    figure : str or None
+        Name of the figure of the section that shows it.
+    """
+
+    topic: str
+    text: str
+    figure: str | None = None
+
+
+Block = Text | Preformatted | Table | FigureBlock | Unavailable | Finding
+
+SUMMARY_ANCHOR = "summary"
+"""HTML id (and Markdown anchor) of the summary of key findings at the top."""
+
+WIDE_TABLE = 8
+"""Tables with more columns than this are shown to :data:`WIDE_DIGITS` significant
+digits (the CSV keeps full precision) and scroll inside their container."""
+WIDE_DIGITS = 4
 
 
 @dataclass
@@ -105,10 +135,51 @@ def generated_line(mode: str) -> str:
     return f"Generated {stamp} from smehs-sym commit {commit}, {mode}."
 
 
-def write_report(sections: list[Section], head: list[str], folder: Path) -> None:
+def _findings(sections: list[Section], order: tuple[str, ...]
+              ) -> list[tuple[Finding, Section]]:
+    found = [(b, sec) for sec in sections for b in sec.blocks if isinstance(b, Finding)]
+    return sorted(found, key=lambda fs: order.index(fs[0].topic) if fs[0].topic in order
+                  else len(order))
+
+
+def _summary(sections: list[Section], order: tuple[str, ...], md: list[str],
+             body: list[str]) -> None:
+    found = _findings(sections, order)
+    number = {id(sec): k for k, sec in enumerate(sections, start=1)}
+    md += [f'<a id="{SUMMARY_ANCHOR}"></a>', "", "## Key findings", ""]
+    body.append(f'<section id="{SUMMARY_ANCHOR}" class="summary"><h2>Key findings</h2><ul>')
+    if not found:
+        md += ["No study of this report gave a key finding.", ""]
+        body.append("<li>No study of this report gave a key finding.</li>")
+    for f, sec in found:
+        where = f"section {number[id(sec)]}"
+        fig_md = f", [figure](#fig-{f.figure})" if f.figure else ""
+        fig_html = f', <a href="#fig-{f.figure}">figure</a>' if f.figure else ""
+        md.append(f"- {_md_escape(f.text)} ([{where}](#{sec.anchor}){fig_md})")
+        body.append(f'<li>{html.escape(f.text)} (<a href="#{sec.anchor}">{where}</a>'
+                    f"{fig_html})</li>")
+    md.append("")
+    body.append("</ul></section>")
+
+
+def write_report(sections: list[Section], head: list[str], folder: Path,
+                 order: tuple[str, ...] = ()) -> None:
     """Write index.md, index.html, figures/ and tables/ into ``folder`` (must exist).
 
-    ``head`` are the lines under the title (what the report was made from).
+    The page opens with the title, ``head``, the key findings (every :class:`Finding`
+    of the sections, sorted by ``order`` of their topics, each linked to its section)
+    and the contents; then the sections.
+
+    Parameters
+    ----------
+    sections : list of Section
+        The sections, in the order written.
+    head : list of str
+        The lines under the title (what the report was made from).
+    folder : Path
+        The (staging) folder to write into.
+    order : tuple of str
+        Topics of the findings in the order the summary lists them (others last).
     """
     (folder / "figures").mkdir()
     (folder / "tables").mkdir()
@@ -117,11 +188,13 @@ def write_report(sections: list[Section], head: list[str], folder: Path) -> None
         encoding="utf-8")
     md: list[str] = ["# smehs-sym analysis report", ""]
     body: list[str] = []
-    md += [*head, "", "## Contents", ""]
+    md += [*head, ""]
+    body.append("<h1>smehs-sym analysis report</h1>")
+    body += [f'<p class="head">{html.escape(h)}</p>' for h in head]
+    _summary(sections, order, md, body)
+    md += ["## Contents", ""]
     md += [f"{k}. [{s.title}](#{s.anchor})" for k, s in enumerate(sections, start=1)]
     md.append("")
-    body.append("<h1>smehs-sym analysis report</h1>")
-    body += [f"<p>{html.escape(h)}</p>" for h in head]
     body.append("<h2>Contents</h2><ol>")
     body += [f'<li><a href="#{s.anchor}">{html.escape(s.title)}</a></li>' for s in sections]
     body.append("</ol>")
@@ -135,8 +208,15 @@ def write_report(sections: list[Section], head: list[str], folder: Path) -> None
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
         "<title>smehs-sym analysis report</title><style>"
         "body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em;"
-        "line-height:1.4}table{border-collapse:collapse;margin:1em 0;font-size:90%}"
+        "line-height:1.4}h1{margin:.2em 0}p.head{margin:.2em 0;font-size:90%;color:#444}"
+        ".summary{border:1px solid #9ab;background:#f4f8fb;padding:.1em 1em;margin:.6em 0}"
+        ".summary h2{margin:.4em 0}.summary ul{margin:.3em 0;padding-left:1.2em}"
+        ".summary li{margin:.25em 0}"
+        ".table-scroll{max-width:100%;overflow-x:auto;margin:1em 0}"
+        "table{border-collapse:collapse;font-size:90%}"
+        "caption{text-align:left;caption-side:top;padding:.2em 0}"
         "td,th{border:1px solid #bbb;padding:2px 6px;text-align:left}"
+        "table.wide{font-size:80%}table.wide th{min-width:5em}"
         "th{background:#eee}pre{background:#f6f6f6;padding:.5em;overflow-x:auto}"
         "figure{margin:1em 0}img{max-width:100%}figcaption{font-size:90%;color:#333}"
         ".unavailable{border-left:4px solid #c60;padding:.3em .8em;background:#fff4e6}"
@@ -157,17 +237,23 @@ def _write_block(block: Block, folder: Path, md: list[str], body: list[str]) -> 
         if csv_path.exists():
             raise ValueError(f"two tables of the report are named {block.name!r}")
         csv_path.write_text(block.format("csv"), encoding="utf-8")
+        wide = len(block.columns) > WIDE_TABLE
+        shown = _rounded(block) if wide else block
         md += [f"**{_md_escape(block.caption)}** ([CSV](tables/{block.name}.csv))", "",
-               block.markdown_grid(), ""]
+               shown.markdown_grid(), ""]
         rows = "".join(
             "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
-            for row in block.text_rows()
+            for row in shown.text_rows()
         )
         heads = "".join(f"<th>{html.escape(h)}</th>" for h in block.header)
+        cls = ' class="wide"' if wide else ""
+        digits = (f"; shown to {WIDE_DIGITS} significant digits, the CSV has them all"
+                  if wide else "")
         body.append(
-            f"<table><caption>{html.escape(block.caption)} "
-            f'(<a href="tables/{block.name}.csv">CSV</a>)</caption>'
-            f"<thead><tr>{heads}</tr></thead><tbody>{rows}</tbody></table>"
+            f'<div class="table-scroll"><table id="table-{block.name}"'
+            f"{cls}><caption>{html.escape(block.caption)} "
+            f'(<a href="tables/{block.name}.csv">CSV</a>{digits})</caption>'
+            f"<thead><tr>{heads}</tr></thead><tbody>{rows}</tbody></table></div>"
         )
     elif isinstance(block, FigureBlock):
         png = _png_bytes(block.figure)
@@ -184,6 +270,8 @@ def _write_block(block: Block, folder: Path, md: list[str], body: list[str]) -> 
             f"<figcaption>{html.escape(block.caption)} "
             f'(<a href="figures/{block.name}.svg">SVG</a>)</figcaption></figure>'
         )
+    elif isinstance(block, Finding):
+        pass  # listed in the summary at the top (see _summary)
     elif isinstance(block, Unavailable):
         md += [f"> **Not available: {_md_escape(block.what)}.** {_md_escape(block.reason)}", ""]
         body.append(
@@ -192,6 +280,16 @@ def _write_block(block: Block, folder: Path, md: list[str], body: list[str]) -> 
         )
     else:  # pragma: no cover - a programming error
         raise TypeError(f"unknown report block {block!r}")
+
+
+def _rounded(table: Table) -> Table:
+    """The table with its floats rounded to :data:`WIDE_DIGITS` significant digits."""
+    def cell(v: object) -> object:
+        if isinstance(v, float) and math.isfinite(v) and v != 0.0:
+            return float(f"{v:.{WIDE_DIGITS}g}")
+        return v
+    return Table(table.name, table.title, table.columns,
+                 tuple(tuple(cell(c) for c in row) for row in table.rows), table.notes)
 
 
 REPORT_MARKER = ".smehs-sym-report"
