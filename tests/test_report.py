@@ -18,14 +18,14 @@ from smehs_sym.cli import report as report_cli
 from smehs_sym.cli.common import run_cli
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report import build, document
+from smehs_sym.report import build, document, findings
 
 pytestmark = pytest.mark.slow  # builds a whole report
 
 ANALYSIS = Path(__file__).resolve().parent.parent / "analysis"
 
 EXPECTED_SECTIONS = (
-    "Model, parameters and operating point",
+    "The paper's results and ours",
     "Damping and natural frequency of the hydraulic mode",
     "Bode diagrams and loop margins",
     "Root loci",
@@ -33,6 +33,7 @@ EXPECTED_SECTIONS = (
     "Both directions of motion",
     "The energy cost of active damping",
     "Code generation",
+    "Appendix: model, parameters and operating point",
 )
 EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "bode_loop",
                     "bode_closed_loop_compliance", "locus_ka",
@@ -80,6 +81,42 @@ def test_every_section_is_in_both_documents(built) -> None:
     # parameters with sources and the operating point
     assert "paper Table 1 (63 mm)" in md and "17.72" in md
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
+
+
+def test_the_report_opens_with_its_findings_then_the_paper_comparison(built) -> None:
+    md = (built / "index.md").read_text(encoding="utf-8").splitlines()
+    page = (built / "index.html").read_text(encoding="utf-8")
+    # the summary comes before the contents, within the first lines of the Markdown
+    start = md.index("## Key findings")
+    assert start < 10 and start < md.index("## Contents")
+    items = [x for x in md[start:md.index("## Contents")] if x.startswith("- ")]
+    # one sentence per topic, in TOPICS order, each linked to its section
+    topics = ["damping", "load drop", "tracking", "energy", "Monte-Carlo"]
+    assert list(findings.TOPICS) == topics and len(items) == len(topics)
+    for item, word in zip(items, ("omega_h", "Load drop", "Tracking", "Energy cost",
+                                  "Monte-Carlo")):
+        assert word in item and "](#" in item and item.rstrip().endswith(")")
+        assert ("[fast mode]" in item) == (word != "omega_h")  # damping: not changed
+    # the sections in the order of EXPECTED_SECTIONS: comparison first, parameters last
+    heads = re.findall(r'<h2 id="([^"]+)">', page)
+    assert heads[0] == "paper-comparison" and heads[-1] == "model"
+    assert page.index('id="table-paper_comparison"') < page.index('<h2 id="damping">')
+    assert page.index('id="table-parameters"') > page.index('<h2 id="codegen">')
+    # with --fast every section that it changes says so, with the computed Bode figure
+    assert re.search(r"peak compliance differs by up to [0-9.]+ % from the default", page)
+    assert page.count("Fast mode (--fast):") == len(build.FAST_NOTES)
+
+
+def test_the_whole_report_reads_well_in_chromium(built, tmp_path) -> None:
+    from browser import check_page, chromium_driver
+
+    driver = chromium_driver()
+    try:
+        check = check_page(driver, built / "index.html", tmp_path / "top.png")
+    finally:
+        driver.quit()
+    assert check.problems() == []
+    assert len(check.images) == len(list((built / "figures").glob("*.png")))
 
 
 def test_figures_are_written_and_embedded_as_valid_pngs(built) -> None:

@@ -124,6 +124,18 @@ def test_the_energy_sentence_compares_no_ads_with_the_largest_gain() -> None:
     assert findings.energy_finding(stub(points=tuple(pts[:1]))) is None
 
 
+def test_the_monte_carlo_sentence_says_where_no_rig_gave_a_number(monkeypatch) -> None:
+    rows = [["max tracking error: BSTDNDO < SMC", "", "", "", "95%", 40],
+            ["max overshoot: with ADS < without (BSTDNDO)", "", "", "", "nan", 0]]
+    monkeypatch.setattr(findings, "claim_rows", lambda study, nominal: rows)
+    s = findings.monte_carlo_finding(stub(settings=stub(runs=40)))
+    assert s == ("Monte-Carlo over 40 uncertain rigs with the rig effects: max tracking "
+                 "error: BSTDNDO < SMC holds on 95% of 40 rigs; no rig gave both numbers "
+                 "for max overshoot: with ADS < without (BSTDNDO).")
+    monkeypatch.setattr(findings, "claim_rows", lambda study, nominal: [])
+    assert findings.monte_carlo_finding(stub(settings=stub(runs=40))) is None
+
+
 def _part(blocks):
     return lambda settings, op, progress: list(blocks)
 
@@ -132,7 +144,8 @@ def test_the_comparison_leads_and_the_parameters_close_the_report(monkeypatch) -
     fig = build.Figure()
     comparison = Table("paper_comparison", "ours and the paper's", ("a",), ((1.0,),))
     monkeypatch.setattr(build, "PARTS", (
-        ("Damping", "damping", "d", _part([document.Text("d")])),
+        ("Damping", "damping", "d", _part([document.Text("d"),
+                                           document.Finding("damping", "Damped.")])),
         ("Experiments", "experiments", "e", _part([
             document.Text("e"), comparison, document.FigureBlock("exp", "Runs.", fig),
             document.Finding("tracking", "Tracked.")])),
@@ -155,6 +168,8 @@ def test_the_comparison_leads_and_the_parameters_close_the_report(monkeypatch) -
     assert next(b for b in exp if isinstance(b, document.Finding)).text.endswith(
         "[fast mode]")
     assert fast[0].blocks[-1].notes[-1].startswith("fast mode: RK4")
+    # the damping table and its finding do not change with --fast: no label
+    assert next(b for b in fast[1].blocks if isinstance(b, document.Finding)).text == "Damped."
 
 
 def test_the_fast_bode_label_states_the_computed_compliance_difference() -> None:

@@ -438,10 +438,12 @@ def _fast_locus(settings: ReportSettings) -> tuple[str, tuple[str, ...]]:
 
 
 #: What the fast settings change, by section anchor: ``settings -> (label, names of the
-#: figures and tables that do not change)``; shown on every other figure and table.
+#: figures and tables, and topics of the findings, that do not change)``; shown on every
+#: other figure, table and finding of the section.
 FAST_NOTES: dict[str, Callable[[ReportSettings], tuple[str, tuple[str, ...]]]] = {
     "damping": lambda s: ("the p2-loop bandwidth sweep at fewer bandwidths",
-                          ("damping_vs_ka", "damping_vs_stroke", "paper_equations_check")),
+                          ("damping_vs_ka", "damping_vs_stroke", "paper_equations_check",
+                           "damping")),
     "bode": _fast_bode,
     "root-locus": _fast_locus,
     "experiments": lambda s: ("RK4 instead of CVODES, a 2 s tracking run, the builders' "
@@ -465,7 +467,7 @@ def _fast_labelled(blocks: list[Block], label: str, unchanged: tuple[str, ...]
             b = replace(b, caption=f"{b.caption} [{tag}]")
         elif isinstance(b, Table) and b.name not in unchanged:
             b = replace(b, notes=(*b.notes, tag))
-        elif isinstance(b, Finding):
+        elif isinstance(b, Finding) and b.topic not in unchanged:
             b = replace(b, text=f"{b.text} [fast mode]")
         out.append(b)
     return out

@@ -212,9 +212,9 @@ def write_report(sections: list[Section], head: list[str], folder: Path,
         ".summary{border:1px solid #9ab;background:#f4f8fb;padding:.1em 1em;margin:.6em 0}"
         ".summary h2{margin:.4em 0}.summary ul{margin:.3em 0;padding-left:1.2em}"
         ".summary li{margin:.25em 0}"
-        ".table-scroll{max-width:100%;overflow-x:auto;margin:1em 0}"
-        "table{border-collapse:collapse;font-size:90%}"
-        "caption{text-align:left;caption-side:top;padding:.2em 0}"
+        "p.caption{font-size:90%;margin:1em 0 .2em}"
+        ".table-scroll{max-width:100%;overflow-x:auto;margin:0 0 1em}"
+        "table{border-collapse:collapse;font-size:90%}td.long{min-width:20em}"
         "td,th{border:1px solid #bbb;padding:2px 6px;text-align:left}"
         "table.wide{font-size:80%}table.wide th{min-width:5em}"
         "th{background:#eee}pre{background:#f6f6f6;padding:.5em;overflow-x:auto}"
@@ -241,18 +241,18 @@ def _write_block(block: Block, folder: Path, md: list[str], body: list[str]) -> 
         shown = _rounded(block) if wide else block
         md += [f"**{_md_escape(block.caption)}** ([CSV](tables/{block.name}.csv))", "",
                shown.markdown_grid(), ""]
-        rows = "".join(
-            "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
-            for row in shown.text_rows()
-        )
+        rows = "".join("<tr>" + "".join(_td(c) for c in row) + "</tr>"
+                       for row in shown.text_rows())
         heads = "".join(f"<th>{html.escape(h)}</th>" for h in block.header)
         cls = ' class="wide"' if wide else ""
         digits = (f"; shown to {WIDE_DIGITS} significant digits, the CSV has them all"
                   if wide else "")
+        # The caption sits above the scrolling box (it wraps at the page's width, not
+        # the table's) and the box scrolls sideways when the table is wider than the page.
         body.append(
-            f'<div class="table-scroll"><table id="table-{block.name}"'
-            f"{cls}><caption>{html.escape(block.caption)} "
-            f'(<a href="tables/{block.name}.csv">CSV</a>{digits})</caption>'
+            f'<p class="caption">{html.escape(block.caption)} '
+            f'(<a href="tables/{block.name}.csv">CSV</a>{digits})</p>'
+            f'<div class="table-scroll"><table id="table-{block.name}"{cls}>'
             f"<thead><tr>{heads}</tr></thead><tbody>{rows}</tbody></table></div>"
         )
     elif isinstance(block, FigureBlock):
@@ -280,6 +280,16 @@ def _write_block(block: Block, folder: Path, md: list[str], body: list[str]) -> 
         )
     else:  # pragma: no cover - a programming error
         raise TypeError(f"unknown report block {block!r}")
+
+
+LONG_CELL = 30
+"""Cells of more characters than this (words, not numbers) get a minimum width, so that
+a table squeezed into the page does not fold them into a tall narrow column."""
+
+
+def _td(cell: str) -> str:
+    cls = ' class="long"' if len(cell) > LONG_CELL else ""
+    return f"<td{cls}>{html.escape(cell)}</td>"
 
 
 def _rounded(table: Table) -> Table:

@@ -184,6 +184,10 @@ def monte_carlo_finding(study: MonteCarloStudy,
     rows = claim_rows(study, nominal)
     if not rows:
         return None
+    held = [f"{claim} holds on {share} of {total} rigs"
+            for claim, _p, _n, _mc, share, total in rows if total]
+    none = [claim for claim, *_rest, total in rows if not total]
+    if none:
+        held.append(f"no rig gave both numbers for {', '.join(none)}")
     return (f"Monte-Carlo over {study.settings.runs} uncertain rigs with the rig effects: "
-            + "; ".join(f"{claim} holds on {share} of {total} rigs"
-                        for claim, _p, _n, _mc, share, total in rows) + ".")
+            + "; ".join(held) + ".")
