@@ -9,6 +9,8 @@ import math
 import re
 from types import SimpleNamespace
 
+import numpy as np
+
 from smehs_sym.plant.params import PAPER_RIG
 from smehs_sym.report import build, document, findings
 from smehs_sym.report.table import Table
@@ -177,3 +179,31 @@ def test_the_fast_bode_label_states_the_computed_compliance_difference() -> None
     m = re.search(r"differs by up to ([0-9.e+-]+) %", label)
     assert m and 0.0 <= float(m.group(1)) < 100.0 and unchanged == ()
     assert label.startswith("150 instead of 500 frequency points")
+
+
+def test_the_gain_locus_colour_bar_overlaps_no_title_or_axes() -> None:
+    # Three gain sweeps of stand-in poles (z-plane, Ts = 1 ms), drawn, then every title's
+    # and every axes' box compared with the colour bar's.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from smehs_sym.report import locus
+
+    values = 2.0 ** np.linspace(-2.0, 2.0, 5)
+    poles = np.exp(1e-3 * np.array([[complex(-20.0 * v, 35.0), complex(-400.0, 500.0 * v)]
+                                    for v in values]))
+    sweeps = tuple(stub(gain_name=g, paper_value=1.0, left_out=(),
+                        locus=stub(poles=poles, values=values, sample_time=1e-3))
+                   for g in ("k1", "k2", "k3"))
+    fig = locus.figure_gains(stub(gain_sweeps=sweeps))
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    axes = [a for a in fig.axes if a.get_label() != "<colorbar>"]
+    bars = [a for a in fig.axes if a.get_label() == "<colorbar>"]
+    assert len(axes) == 6 and len(bars) >= 1
+    for bar in (b.get_tightbbox(renderer) for b in bars):
+        for ax in axes:
+            assert not bar.overlaps(ax.title.get_window_extent(renderer)), ax.get_title()
+            assert not bar.overlaps(ax.get_tightbbox(renderer)), ax.get_title()
+    # and no two columns' titles overlap each other
+    titles = [ax.title.get_window_extent(renderer) for ax in axes]
+    assert not any(a.overlaps(b) for k, a in enumerate(titles) for b in titles[k + 1:])

@@ -211,7 +211,7 @@ def write_report(sections: list[Section], head: list[str], folder: Path,
         "line-height:1.4}h1{margin:.2em 0}p.head{margin:.2em 0;font-size:90%;color:#444}"
         ".summary{border:1px solid #9ab;background:#f4f8fb;padding:.1em 1em;margin:.6em 0}"
         ".summary h2{margin:.4em 0}.summary ul{margin:.3em 0;padding-left:1.2em}"
-        ".summary li{margin:.25em 0}"
+        ".summary li{margin:.25em 0;font-size:95%}"
         "p.caption{font-size:90%;margin:1em 0 .2em}"
         ".table-scroll{max-width:100%;overflow-x:auto;margin:0 0 1em}"
         "table{border-collapse:collapse;font-size:90%}td.long{min-width:20em}"
