@@ -84,3 +84,11 @@ def test_the_checks_find_what_is_wrong(driver, tmp_path) -> None:
     assert "boom" in joined
     assert "table table-wide overflows" in joined
     assert "the summary ends below the fold" in joined
+
+
+def test_without_chromium_the_browser_tests_skip(monkeypatch, tmp_path) -> None:
+    import browser
+
+    monkeypatch.setattr(browser, "CHROMEDRIVER", tmp_path / "no-chromedriver")
+    with pytest.raises(pytest.skip.Exception, match="chromium-driver are not installed"):
+        browser.chromium_driver()
