@@ -29,7 +29,13 @@ from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.directions_study import run_directions_study
 from smehs_sym.paper.experiments import damping_controller, run_paper_experiments
-from smehs_sym.paper.locus_study import gain_factors, ka_values, locus_study, position_values
+from smehs_sym.paper.locus_study import (
+    gain_factors,
+    ka_values,
+    load_values,
+    locus_study,
+    position_values,
+)
 from smehs_sym.paper.scenarios import tracking_scenario
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import RigParameters
@@ -64,6 +70,19 @@ from smehs_sym.report.table import Table
 
 Progress = Callable[[str], None]
 """Told what the report is computing (one line each); prints nothing by itself."""
+
+
+FAST_TRACKING = 2.0
+"""Duration of the fast settings' tracking runs, s."""
+FAST_MC_RUNS = 2
+"""At most this many Monte-Carlo rigs with the fast settings."""
+FAST_DIRECTIONS = ("bstdndo", "cascade")
+"""Controllers of the fast settings' directions study."""
+FAST_ENERGY_MASSES = (0.0, 100.0)
+"""K_a grid of the fast settings' energy study, as added masses, kg."""
+FAST_SENSITIVITY = {"bulk_moduli": (0.35e9, 0.7e9), "dead_volumes": (2e-4, 1e-3),
+                    "release_times": (0.0, 0.01)}
+"""Grid of the fast settings' rig-sensitivity study (Pa, m^3, s)."""
 
 
 @dataclass(frozen=True)
@@ -206,7 +225,7 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
     if settings.fast:
         data = run_paper_experiments(settings.rig, solver="rk4", compiled=True,
                                      tune_budget=0, mismatch=False,
-                                     tracking=tracking_scenario(duration=2.0))
+                                     tracking=tracking_scenario(duration=FAST_TRACKING))
     else:
         progress("experiments: tuning every controller, then both experiments and the "
                  "mismatch rows")
@@ -255,7 +274,7 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
 def part_directions(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
     """Both directions of motion (smehs_sym.paper.directions_study)."""
-    names = ("bstdndo", "cascade") if settings.fast else tuple(CONTROLLERS)
+    names = FAST_DIRECTIONS if settings.fast else tuple(CONTROLLERS)
     study = run_directions_study(settings.rig, controllers=names)
     return [
         Text("Retracting, the roles swap (the paper's Fig. 3): the rod side meters in, the "
@@ -286,7 +305,7 @@ def part_energy(settings: ReportSettings, op: OperatingPoint,
     rig = settings.rig
     if settings.fast:
         study = pareto_study({"BSTDNDO": DEFAULT_CONTROLLERS["BSTDNDO"]},
-                             [m / rig.annulus_area for m in (0.0, 100.0)], (op.p2,),
+                             [m / rig.annulus_area for m in FAST_ENERGY_MASSES], (op.p2,),
                              ("damping",), rig=rig, error_estimate=False)
     else:
         progress(f"energy: {len(DEFAULT_CONTROLLERS) * 2 * len(ENERGY_P2_SETS)} x "
@@ -319,11 +338,11 @@ def part_energy(settings: ReportSettings, op: OperatingPoint,
 
 def _monte_carlo_blocks(settings: ReportSettings, data, progress: Progress) -> list[Block]:
     """The same controllers (same gains) on uncertain rigs with the rig effects on."""
-    runs = min(settings.mc_runs, 2) if settings.fast else settings.mc_runs
+    runs = min(settings.mc_runs, FAST_MC_RUNS) if settings.fast else settings.mc_runs
     mc_settings = mc.MonteCarloSettings(
         runs=runs, nominal=settings.rig, controllers=data.settings.controllers,
         ads_gain=data.settings.ads_gain, compiled=not settings.fast,
-        tracking=tracking_scenario(duration=2.0) if settings.fast else None)
+        tracking=tracking_scenario(duration=FAST_TRACKING) if settings.fast else None)
     workers = 1 if settings.fast else settings.workers
     progress(f"experiments: Monte-Carlo, {runs} rigs x {len(mc_settings.controllers)} "
              f"controllers x 3 runs on {workers} worker(s)")
@@ -352,9 +371,7 @@ def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
                      progress: Progress) -> list[Block]:
     """Which rig gives the paper's numbers: the drop versus beta_e and dead volume."""
     if settings.fast:
-        s = sens.rig_sensitivity(settings.rig, bulk_moduli=(0.35e9, 0.7e9),
-                                 dead_volumes=(2e-4, 1e-3), release_times=(0.0, 0.01),
-                                 compiled=False)
+        s = sens.rig_sensitivity(settings.rig, **FAST_SENSITIVITY, compiled=False)
     else:
         s = sens.rig_sensitivity(settings.rig)
     return [
@@ -432,7 +449,8 @@ def _fast_locus(settings: ReportSettings) -> tuple[str, tuple[str, ...]]:
     rig = settings.rig
     return (f"{ka_values(rig, True).size} instead of {ka_values(rig, False).size} K_a "
             f"values, {position_values(rig, True).size} instead of "
-            f"{position_values(rig, False).size} positions and loads, "
+            f"{position_values(rig, False).size} positions, {load_values(rig, True).size} "
+            f"instead of {load_values(rig, False).size} loads, "
             f"{gain_factors(True).size} instead of {gain_factors(False).size} gain factors: "
             "coarser loci, not comparable point by point", ())
 
@@ -446,14 +464,17 @@ FAST_NOTES: dict[str, Callable[[ReportSettings], tuple[str, tuple[str, ...]]]] =
                            "damping")),
     "bode": _fast_bode,
     "root-locus": _fast_locus,
-    "experiments": lambda s: ("RK4 instead of CVODES, a 2 s tracking run, the builders' "
-                              "gains untuned, no mismatch rows, 2 Monte-Carlo rigs: not "
+    "experiments": lambda s: (f"RK4 instead of CVODES, a {FAST_TRACKING:g} s tracking run, "
+                              "the builders' gains untuned, no mismatch rows, "
+                              f"{min(s.mc_runs, FAST_MC_RUNS)} Monte-Carlo rigs: not "
                               "comparable with the default report", ()),
-    "sensitivity": lambda s: ("a 2 x 2 grid, interpreted plant: not comparable with the "
-                              "default report", ()),
-    "directions": lambda s: ("BSTDNDO and cascade only", ()),
-    "energy": lambda s: ("BSTDNDO at two K_a values, one p2, the load drop only: not "
-                         "comparable with the default report", ()),
+    "sensitivity": lambda s: (f"a {len(FAST_SENSITIVITY['bulk_moduli'])} x "
+                              f"{len(FAST_SENSITIVITY['dead_volumes'])} grid, interpreted "
+                              "plant: not comparable with the default report", ()),
+    "directions": lambda s: (", ".join(CONTROLLERS[n].label for n in FAST_DIRECTIONS)
+                             + " only", ()),
+    "energy": lambda s: (f"BSTDNDO at {len(FAST_ENERGY_MASSES)} K_a values, one p2, the "
+                         "load drop only: not comparable with the default report", ()),
 }
 
 
