@@ -130,12 +130,18 @@ def test_the_monte_carlo_sentence_says_where_no_rig_gave_a_number(monkeypatch) -
     rows = [["max tracking error: BSTDNDO < SMC", "", "", "", "95%", 40],
             ["max overshoot: with ADS < without (BSTDNDO)", "", "", "", "nan", 0]]
     monkeypatch.setattr(findings, "claim_rows", lambda study, nominal: rows)
-    s = findings.monte_carlo_finding(stub(settings=stub(runs=40)))
-    assert s == ("Monte-Carlo over 40 uncertain rigs with the rig effects: max tracking "
-                 "error: BSTDNDO < SMC holds on 95% of 40 rigs; no rig gave both numbers "
-                 "for max overshoot: with ADS < without (BSTDNDO).")
+    failed = {"bstdndo": [(0, "bstdndo", "tracking", "unstable: ...")] * 7, "smc": []}
+    study = stub(settings=stub(runs=4, controllers=("bstdndo", "smc")),
+                 rows=[{"controller": c} for c in ("bstdndo", "smc") for _ in range(4)],
+                 failures=lambda name: failed[name])
+    n = 4 * len(findings.VARIANTS)
+    assert findings.monte_carlo_finding(study) == (
+        "Monte-Carlo over 4 uncertain rigs with the rig effects: max tracking "
+        "error: BSTDNDO < SMC holds on 95% of 40 rigs; no rig gave both numbers "
+        "for max overshoot: with ADS < without (BSTDNDO); runs that gave a number: "
+        f"BSTDNDO {n - 7} of {n}, SMC {n} of {n}.")
     monkeypatch.setattr(findings, "claim_rows", lambda study, nominal: [])
-    assert findings.monte_carlo_finding(stub(settings=stub(runs=40))) is None
+    assert findings.monte_carlo_finding(study) is None
 
 
 def _part(blocks):

@@ -12,9 +12,10 @@ import math
 from smehs_sym.energy.pareto import ParetoStudy
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.paper.constants import PAPER_RESULTS
+from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.damping_study import DampingStudy
 from smehs_sym.paper.experiments import ControllerOutcome, PaperExperiments
-from smehs_sym.paper.monte_carlo import MonteCarloStudy
+from smehs_sym.paper.monte_carlo import VARIANTS, MonteCarloStudy
 from smehs_sym.report.monte_carlo import claim_rows
 
 TOPICS = ("damping", "load drop", "tracking", "energy", "Monte-Carlo")
@@ -167,7 +168,8 @@ def energy_finding(study: ParetoStudy) -> str | None:
 
 def monte_carlo_finding(study: MonteCarloStudy,
                         nominal: dict[str, tuple[float, float]] | None = None) -> str | None:
-    """On how many uncertain rigs each of the paper's claims holds.
+    """On how many uncertain rigs each of the paper's claims holds, and how many runs of
+    each controller gave a number at all.
 
     Parameters
     ----------
@@ -189,5 +191,9 @@ def monte_carlo_finding(study: MonteCarloStudy,
     none = [claim for claim, *_rest, total in rows if not total]
     if none:
         held.append(f"no rig gave both numbers for {', '.join(none)}")
+    runs = []
+    for name in study.settings.controllers:
+        n = sum(1 for r in study.rows if r["controller"] == name) * len(VARIANTS)
+        runs.append(f"{CONTROLLERS[name].label} {n - len(study.failures(name))} of {n}")
     return (f"Monte-Carlo over {study.settings.runs} uncertain rigs with the rig effects: "
-            + "; ".join(held) + ".")
+            + "; ".join(held) + "; runs that gave a number: " + ", ".join(runs) + ".")
