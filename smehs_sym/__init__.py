@@ -6,7 +6,8 @@ cylinder to control position, a second meters it out to hold the back-pressure.
 Each subpackage is one layer and imports only the layers before it: ``plant``
 (parameters, the symbolic model, operating points), ``linear`` (linearisation, modes,
 damping maps, frequency responses, loci), ``controllers``, ``loop`` (the plant step,
-closed-loop simulation, the sampled-loop analyses, tuning), then ``paper``, ``codegen``,
+closed-loop simulation, the sampled-loop analyses, tuning), then ``paper``,
+``identification`` (rig parameters fitted to logs), ``codegen``,
 ``energy`` (energy accounts, supply models, the Pareto study over K_a) and
 ``report``, then ``benchmarks`` and ``cli`` (the ``smehs-sym`` command).
 ``smehs_sym.atomic`` writes files and folders for all of them.

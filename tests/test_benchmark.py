@@ -98,7 +98,7 @@ EXPECTED_FIGURES = {
     "sim.cvodes", "sim.cvodes_compiled", "sim.idas", "sim.idas_compiled", "sim.rk4_compiled",
     "sim.rk4_compiled.realtime",
     "damping.map", "step.c_vs_python", "step.instructions.double", "mem.damping_map",
-    "mem.montecarlo", "mc.parallel",
+    "mem.montecarlo", "mc.parallel", "ident.fit4",
 }
 
 

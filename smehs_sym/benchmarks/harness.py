@@ -153,20 +153,22 @@ class Settings:
     montecarlo_runs: int
     montecarlo_horizon: float
     extras: bool                # profiles, float build, second routes, idle reference
+    ident_duration: float = 3.0  # s of 1 kHz data of the identification case
 
     @staticmethod
     def full() -> Settings:
         return Settings(quick=False, sim_horizon=3.0, sim_repeats=5, baseline_sim_repeats=3,
                         damping_points=10_000, damping_repeats=5,
                         baseline_damping_points=10_000, step_samples=3000, step_repeats=5,
-                        montecarlo_runs=100, montecarlo_horizon=3.0, extras=True)
+                        montecarlo_runs=100, montecarlo_horizon=3.0, extras=True,
+                        ident_duration=3.0)
 
     @staticmethod
     def quick_settings() -> Settings:
         return Settings(quick=True, sim_horizon=0.15, sim_repeats=2, baseline_sim_repeats=1,
                         damping_points=400, damping_repeats=2, baseline_damping_points=400,
                         step_samples=300, step_repeats=2, montecarlo_runs=3,
-                        montecarlo_horizon=0.15, extras=False)
+                        montecarlo_horizon=0.15, extras=False, ident_duration=0.3)
 
 
 def _peak_rss_mib_self() -> float:

@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 from smehs_sym.benchmarks.controller_step import case_controller_step
 from smehs_sym.benchmarks.damping import case_damping
 from smehs_sym.benchmarks.harness import Report, Settings
+from smehs_sym.benchmarks.identification import case_identification
 from smehs_sym.benchmarks.memory import case_memory
 from smehs_sym.benchmarks.monte_carlo import case_monte_carlo
 from smehs_sym.benchmarks.simulation import case_simulation
@@ -18,6 +19,7 @@ CASES: dict[str, Callable[[Settings, Report], None]] = {
     "simulation": case_simulation, "damping": case_damping,
     "controller_step": case_controller_step, "memory": case_memory,
     "montecarlo": case_monte_carlo,
+    "identification": case_identification,
 }
 """The cases in the order they run (the simulation case measures numbers for the
 controller step's notes)."""

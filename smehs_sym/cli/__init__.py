@@ -1,7 +1,7 @@
 """The ``smehs-sym`` command: one subcommand per task, each a module of this package.
 
     smehs-sym summary | damping | bode | locus | experiments | montecarlo | directions |
-              energy | report | codegen | bench
+              energy | identify | report | codegen | bench
               [options; see smehs-sym SUBCOMMAND --help]
 
 Every subcommand's ``main(argv)`` parses its arguments, calls the library and prints;
@@ -31,6 +31,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
                "energy cost of active damping: balances, supplies, Pareto over K_a"),
     "montecarlo": ("smehs_sym.cli.montecarlo:main",
                    "the experiments on N uncertain rigs with sensor noise (issue 12)"),
+    "identify": ("smehs_sym.cli.identify:main",
+                 "fit rig parameters to logs, with confidence; suggest an experiment"),
     "report": ("smehs_sym.cli.report:main", "the whole analysis report (make report)"),
     "codegen": ("smehs_sym.cli.codegen:main", "firmware C code of a controller"),
     "bench": ("smehs_sym.cli.bench:main", "the benchmark against plain numpy/scipy (make bench)"),
