@@ -24,14 +24,30 @@ TARGET_S = 60.0
 
 
 def benchmark_rig():
-    """The rig the log comes from (the start guess is the paper rig)."""
+    """The rig the log comes from (the start guess is the paper rig).
+
+    Returns
+    -------
+    RigParameters
+        The paper rig with bulk modulus 900 MPa, viscous friction 3000 N·s/m, the
+        meter-in rated flow −10 % and the meter-out rated flow +10 %.
+    """
     return PAPER_RIG.replace(bulk_modulus=900e6, viscous_friction=3000.0,
                              meter_in_rated_flow=0.9 * PAPER_RIG.meter_in_rated_flow,
                              meter_out_rated_flow=1.1 * PAPER_RIG.meter_out_rated_flow)
 
 
 def case_identification(settings: Settings, report: Report) -> None:
-    """Time one 4-parameter fit (build + solve + confidence analysis)."""
+    """Time one 4-parameter fit (build + solve + confidence analysis).
+
+    Parameters
+    ----------
+    settings : Settings
+        The run's settings (``ident_duration``: seconds of 1 kHz data; ``quick``:
+        no target).
+    report : Report
+        Gets the figure ``ident.fit4`` (wall time, s) and a note on the intervals.
+    """
     duration = settings.ident_duration
     exp = suggest_experiment(FIT, PAPER_RIG, ExcitationDesign(duration=duration))
     rig = benchmark_rig()

@@ -103,7 +103,23 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
+    """Command-line entry point.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``smehs-sym identify`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 1 when the fit did not converge (nothing written).
+
+    Raises
+    ------
+    ValueError
+        A bad option or log; ``smehs-sym`` prints it as one line and exits with 2.
+    """
     args = _parser().parse_args(argv)
     start = load_rig(args.params)
     if args.suggest:

@@ -49,7 +49,22 @@ either way) is named as weakly determined, whatever its eigenvalue."""
 def sensitivities(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(N+1, 8, n_θ + 8)``: ∂s_k/∂(θ, s_0) along the fitted trajectory.
 
-    ``a`` is ``(N, 8, 8)``, ``b`` ``(N, 8, n_θ)``, in scaled states.
+    The recursion Z_0 = [0, I], Z_k+1 = A_k·Z_k + [B_k, 0] of the module docstring.
+
+    Parameters
+    ----------
+    a : np.ndarray
+        ``(N, 8, 8)`` A_k = ∂s_k+1/∂s_k of each sample, in scaled states
+        (dimensionless).
+    b : np.ndarray
+        ``(N, 8, n_θ)`` B_k = ∂s_k+1/∂θ of each sample, scaled state per ln-unit of
+        the parameter.
+
+    Returns
+    -------
+    np.ndarray
+        ``(N+1, 8, n_θ + 8)`` Z_k: sensitivities of the scaled state at every sample
+        instant to θ (first n_θ columns) and to the scaled initial state s_0 (last 8).
     """
     n, nx, nt = b.shape
     z = np.zeros((n + 1, nx, nt + nx))
@@ -65,6 +80,22 @@ def residual_jacobian(z: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
     ``rows`` is ``(n_signals, 8)``: for each weighted signal, weight × scale at the state
     it measures (the rows of W·C·diag(scale)). Residual order: sample-major.
+
+    Parameters
+    ----------
+    z : np.ndarray
+        ``(N+1, 8, n_θ + 8)`` sensitivities of the scaled states
+        (:func:`sensitivities`).
+    rows : np.ndarray
+        ``(n_signals, 8)`` weight (1/unit) × state scale (unit) of each weighted
+        signal at the state it measures, zero elsewhere
+        (:func:`~smehs_sym.identification.sensitivity.weight_rows`).
+
+    Returns
+    -------
+    np.ndarray
+        ``((N+1)·n_signals, n_θ + 8)`` Jacobian of the dimensionless weighted
+        residuals; rows ordered sample by sample, signals within a sample.
     """
     j = -np.einsum("ij,kjc->kic", rows, z)
     return j.reshape(-1, z.shape[2])
@@ -83,6 +114,7 @@ class Direction:
     eigenvalue : float
         Its eigenvalue of the scaled JᵀJ (largest eigenvalue: ``eigenvalue_max``).
     eigenvalue_max : float
+        The largest eigenvalue of the same scaled JᵀJ (of the same fit).
     half_width : float
         95 % half-width of a move along the direction, in ln units of its leading
         parameter (the others move with it by their weights).
@@ -100,7 +132,19 @@ class Direction:
 
     def describe(self, threshold: float = 0.05) -> str:
         """E.g. ``dead_volume_cap +1 % with bulk_modulus +0.98 %``: largest weight first,
-        weights below ``threshold`` left out."""
+        weights below ``threshold`` left out.
+
+        Parameters
+        ----------
+        threshold : float
+            Smallest |weight| shown (weights are relative to the leading one, 1).
+
+        Returns
+        -------
+        str
+            The combination in words: the leading parameter's +1 % and the
+            accompanying changes of the others, in %.
+        """
         ranked = sorted(self.weights, key=lambda nw: -abs(nw[1]))
         parts = [f"{name} {w:+.2g} %" for name, w in ranked if abs(w) >= threshold]
         return parts[0] + (" with " + ", ".join(parts[1:]) if parts[1:] else "")
@@ -148,7 +192,15 @@ class Uncertainty:
         return np.sqrt(np.diag(self.log_covariance))
 
     def weak_directions(self) -> tuple[Direction, ...]:
-        """The directions the data cannot separate or determine (see the module)."""
+        """The directions the data cannot separate or determine (see the module).
+
+        Returns
+        -------
+        tuple of Direction
+            The directions with λ_max/λ above :data:`SEPARATION_LIMIT` or a half-width
+            above :data:`WEAK_HALF_WIDTH` (ln units), least determined first; empty if
+            every combination is determined.
+        """
         return tuple(d for d in self.directions
                      if d.separation > SEPARATION_LIMIT or d.half_width > WEAK_HALF_WIDTH)
 
@@ -170,6 +222,18 @@ def analyse(names: Sequence[str], j_theta: np.ndarray, j_nuisance: np.ndarray,
         any data (s² = 1: the noise levels are taken as right).
     confidence : float
         Level of the intervals (the Student-t quantile).
+
+    Returns
+    -------
+    Uncertainty
+        s², degrees of freedom, quantile, information, covariance and correlation of
+        ln p, condition number and eigen-directions of the scaled information.
+
+    Raises
+    ------
+    ValueError
+        Fewer weighted residuals than estimated quantities plus one (no degree of
+        freedom left).
     """
     names = tuple(names)
     n_res, n_theta = j_theta.shape

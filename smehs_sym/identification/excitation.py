@@ -114,6 +114,7 @@ class SuggestedExperiment:
     Attributes
     ----------
     design : ExcitationDesign
+        The knobs the experiment was designed with.
     scenario : Scenario
         The references x_d, p2_set and the load, as the simulator runs them.
     controller : DiscreteController
@@ -121,12 +122,16 @@ class SuggestedExperiment:
     simulation : SimulationResult
         The run on the start parameters (``to_csv`` exports it).
     fit : tuple of str
+        The parameters the experiment is to identify.
     start : RigParameters
+        The start guess: the controller's model and the simulated plant.
     noise : dict
-        Noise levels of the prediction (m, Pa, Pa).
+        Noise levels of the prediction: x_L (m), p1 (Pa), p2 (Pa).
     predicted : Uncertainty
         Predicted confidence of a fit of ``fit`` (s² = 1).
     warnings : tuple of str
+        One sentence each: pressures below the air-release pressure, combinations the
+        experiment would not determine.
     """
 
     design: ExcitationDesign
@@ -145,13 +150,48 @@ class SuggestedExperiment:
         return self.predicted.log_standard_errors
 
     def signal_range(self, name: str) -> tuple[float, float]:
-        """Smallest and largest value of a state or command of the run."""
+        """Smallest and largest value of a state or command of the run.
+
+        Parameters
+        ----------
+        name : str
+            A signal of the simulation (``SimulationResult.signal``), e.g. ``x_L``,
+            ``p1``, ``u1``.
+
+        Returns
+        -------
+        tuple of float
+            (min, max) over the run, in the signal's SI unit.
+        """
         v = self.simulation.signal(name)
         return float(np.min(v)), float(np.max(v))
 
 
 def reference_scenario(design: ExcitationDesign, rig: RigParameters) -> Scenario:
-    """The experiment's scenario: multisine-velocity position reference, p2_set, load."""
+    """The experiment's scenario: multisine-velocity position reference, p2_set, load.
+
+    The position reference is centre + the integral of the multisine velocity, faded in
+    over :data:`FADE_IN` and shrunk if needed to 80 % of the room between the centre and
+    the nearer stroke end minus the margin.
+
+    Parameters
+    ----------
+    design : ExcitationDesign
+        The knobs (duration, sample time, band, peak velocity, p2_set, load, ...).
+    rig : RigParameters
+        The rig whose stroke (m) bounds the reference.
+
+    Returns
+    -------
+    Scenario
+        References ``x_d`` (piecewise linear on the sample grid, m) and ``p2_set``
+        (constant, Pa), the constant load (N) and the initial p2 = p2_set.
+
+    Raises
+    ------
+    ValueError
+        A centre that leaves no room inside the stroke minus the margin.
+    """
     ts = design.sample_time
     n = round(design.duration / ts)
     t = np.arange(n + 1) * ts
@@ -198,9 +238,16 @@ def suggest_experiment(fit: Sequence[str], rig: RigParameters = PAPER_RIG,
     rig : RigParameters
         The start guess: the controller's model and the simulated plant.
     design : ExcitationDesign
+        The knobs of the experiment (defaults: 3 s at 1 kHz, 0.5-5 Hz, 0.05 m/s).
     noise : mapping, optional
-        Sensor noise levels of the prediction (default
+        Sensor noise levels of the prediction: x_L (m), p1, p2 (Pa) (default
         :data:`~smehs_sym.identification.request.DEFAULT_NOISE`).
+
+    Returns
+    -------
+    SuggestedExperiment
+        The scenario, the controller, its simulated run on ``rig``, the predicted
+        confidence and the warnings.
 
     Raises
     ------
@@ -226,7 +273,29 @@ def suggest_experiment(fit: Sequence[str], rig: RigParameters = PAPER_RIG,
 
 def predict(run: SimulationResult, fit: tuple[str, ...], rig: RigParameters,
             noise: dict[str, float], signals: Sequence[int] = (0, 1, 2)) -> Uncertainty:
-    """Predicted confidence of a fit of ``fit`` from the logged part of ``run``."""
+    """Predicted confidence of a fit of ``fit`` from the logged part of ``run``.
+
+    The Jacobian is taken along the run's own trajectory at θ = 0 (the run is on
+    ``rig``), with the initial state estimated and s² = 1.
+
+    Parameters
+    ----------
+    run : SimulationResult
+        The simulated experiment (its states, commands and load force).
+    fit : tuple of str
+        The :class:`RigParameters` fields a fit would estimate.
+    rig : RigParameters
+        The parameters of the run (where the sensitivities are evaluated).
+    noise : dict of str to float
+        Noise levels of x_L (m), p1, p2 (Pa): the weights are 1/noise.
+    signals : sequence of int
+        Indices into (x_L, p1, p2) of the signals a fit would weight (default all).
+
+    Returns
+    -------
+    Uncertainty
+        The predicted covariance analysis of ln p.
+    """
     held = np.column_stack([run.commands, run.load_force])
     m = substeps_for(run.sample_time, None)
     weights = 1.0 / np.array([noise[n] for n in MEASURED])
@@ -265,7 +334,25 @@ def run_on(experiment: SuggestedExperiment, rig: RigParameters,
     """The experiment run on another rig (same controller, same references), with
     Gaussian sensor noise of ``noise`` levels (default :data:`DEFAULT_NOISE`) added to
     x_L, p1, p2 if ``seed`` is given: a synthetic log. The controller sees the
-    noise-free signals; the other states stay noise-free (a fit does not read them)."""
+    noise-free signals; the other states stay noise-free (a fit does not read them).
+
+    Parameters
+    ----------
+    experiment : SuggestedExperiment
+        The experiment (its controller and scenario are reused).
+    rig : RigParameters
+        The plant it is run on (e.g. a "true" rig that differs from the start guess).
+    noise : mapping, optional
+        Noise standard deviations of x_L (m), p1, p2 (Pa) (default
+        :data:`DEFAULT_NOISE`); used only with ``seed``.
+    seed : int, optional
+        Seed of the Gaussian sensor noise; None: no noise.
+
+    Returns
+    -------
+    SimulationResult
+        The run (RK4), with noisy x_L, p1, p2 if ``seed`` is given.
+    """
     run = simulate(experiment.controller, experiment.scenario, rig, solver="rk4")
     if seed is None:
         return run

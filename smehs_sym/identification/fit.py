@@ -97,12 +97,17 @@ def identify(logs: Sequence[RigLog | str | Path], fit: Sequence[str],
     Returns
     -------
     IdentificationResult
+        The estimates with standard errors and intervals, the covariance and
+        correlation, s², the weak combinations, residuals, the fitted response of
+        each log, the solver's statistics, warnings and notes.
 
     Raises
     ------
     ValueError
         A bad request (unknown or non-positive parameter, bad noise level, signal,
         substeps or bound), naming the field and value; a bad log (LogError).
+    IdentificationError
+        The solve ended where the trajectory or its sensitivities are not finite.
     """
     fit = check_fit(fit, start)
     sigma = check_noise(noise)

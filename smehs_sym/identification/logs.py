@@ -32,6 +32,7 @@ from smehs_sym.plant.params import RigParameters
 MEASURED: tuple[str, ...] = ("x_L", "p1", "p2")
 """The measured signals, in the order of the plant's ``measure(x)``."""
 MEASURED_UNITS: tuple[str, ...] = ("m", "Pa", "Pa")
+"""The SI units of :data:`MEASURED`."""
 
 REQUIRED_UNITS: dict[str, str] = {"time": "s", "u1": "1", "u2": "1", "x_L": "m",
                                   "p1": "Pa", "p2": "Pa"}
@@ -140,6 +141,12 @@ def read_log(path: str | Path, rig: RigParameters | None = None) -> RigLog:
     rig : RigParameters, optional
         If given, positions are checked against its stroke.
 
+    Returns
+    -------
+    RigLog
+        The checked log, named by ``path``; the held signals of the last row (which
+        the simulator leaves empty) are dropped.
+
     Raises
     ------
     LogError
@@ -216,8 +223,28 @@ def make_log(name: str, time: np.ndarray, commands: np.ndarray,
     """A checked :class:`RigLog` from arrays (``time``, ``measurements``: N+1 rows;
     ``commands``, ``load_force``: N rows).
 
-    ``rows`` are the file line numbers of the samples, for messages (default: the
-    sample index).
+    Parameters
+    ----------
+    name : str
+        Where the data came from (file path or a label), used in messages.
+    time : np.ndarray
+        ``(N+1,)`` sample instants, s; increasing, constant interval.
+    commands : np.ndarray
+        ``(N, 2)`` valve commands u1, u2, normalised to [−1, 1] (1).
+    load_force : np.ndarray or None
+        ``(N,)`` load force held over each interval, N; None: no load column (0 N).
+    measurements : np.ndarray
+        ``(N+1, 3)`` measured x_L (m), p1 (Pa gauge), p2 (Pa gauge).
+    rig : RigParameters, optional
+        If given, positions are checked against its stroke (m).
+    rows : list of int, optional
+        The file line numbers of the samples, for messages (default: the sample
+        index).
+
+    Returns
+    -------
+    RigLog
+        The checked log, its sample time the median interval.
 
     Raises
     ------
@@ -289,7 +316,26 @@ def make_log(name: str, time: np.ndarray, commands: np.ndarray,
 
 def log_from_simulation(result: SimulationResult, name: str | None = None) -> RigLog:
     """The measured part of a simulated run as a :class:`RigLog` (what a rig would log:
-    time, u1, u2, f_L, x_L, p1, p2; the unmeasured states are dropped)."""
+    time, u1, u2, f_L, x_L, p1, p2; the unmeasured states are dropped).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of the simulator (its states may carry added sensor noise, as from
+        :func:`~smehs_sym.identification.excitation.run_on`).
+    name : str, optional
+        Name of the log (default ``"<controller> on <scenario>"``).
+
+    Returns
+    -------
+    RigLog
+        The checked log, with the run's load force as f_L.
+
+    Raises
+    ------
+    LogError
+        As :func:`make_log` (e.g. fewer than :data:`MINIMUM_SAMPLES` intervals).
+    """
     idx = [result.state_names.index(n) for n in MEASURED]
     return make_log(name or f"{result.controller_name} on {result.scenario_name}",
                     result.time, result.commands, result.load_force, result.states[:, idx])

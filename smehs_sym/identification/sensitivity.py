@@ -26,7 +26,21 @@ from smehs_sym.loop.plant_step import STATE_SCALE
 @dataclass(frozen=True)
 class Trajectory:
     """One experiment's trajectory: ``(N+1, 8)`` plant states (SI), ``(N, 3)`` held
-    u1, u2, f_L, its sample time (s) and RK4 substeps."""
+    u1, u2, f_L, its sample time (s) and RK4 substeps.
+
+    Attributes
+    ----------
+    states : np.ndarray
+        ``(N+1, 8)`` plant states at the sample instants, SI units (x_L m, v_L m/s,
+        p1, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1, v_v2 1/s).
+    held : np.ndarray
+        ``(N, 3)`` inputs held over each sample interval: u1, u2 (normalised, 1) and
+        f_L (N).
+    sample_time : float
+        Sample interval Ts, s.
+    substeps : int
+        RK4 steps per sample the Jacobians are taken of.
+    """
 
     states: np.ndarray
     held: np.ndarray
@@ -36,7 +50,22 @@ class Trajectory:
 
 def weight_rows(weights: np.ndarray, signals: Sequence[int]) -> np.ndarray:
     """``(n_signals, 8)``: the rows of W·C·diag(scale) for the weighted signals
-    (``weights`` = 1/noise of x_L, p1, p2; ``signals`` indices into them)."""
+    (``weights`` = 1/noise of x_L, p1, p2; ``signals`` indices into them).
+
+    Parameters
+    ----------
+    weights : np.ndarray
+        ``(3,)`` 1/noise of x_L (1/m), p1 and p2 (1/Pa).
+    signals : sequence of int
+        Indices into (x_L, p1, p2) of the signals that enter the fit.
+
+    Returns
+    -------
+    np.ndarray
+        ``(len(signals), 8)``: in row i, weight × state scale (dimensionless) at the
+        state signal i measures, zeros elsewhere; maps scaled states to weighted
+        measurements.
+    """
     rows = np.zeros((len(signals), N_STATES))
     for i, j in enumerate(signals):
         c = MEASURED_STATE_INDEX[j]
@@ -47,7 +76,29 @@ def weight_rows(weights: np.ndarray, signals: Sequence[int]) -> np.ndarray:
 def jacobians(trajectories: Sequence[Trajectory], fit: tuple[str, ...], theta: np.ndarray,
               p_start: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(J_θ, J_x0)`` of the weighted residuals of all experiments (rows sample-major,
-    experiment after experiment; J_x0 block-diagonal, 8 columns per experiment)."""
+    experiment after experiment; J_x0 block-diagonal, 8 columns per experiment).
+
+    Parameters
+    ----------
+    trajectories : sequence of Trajectory
+        The experiments' trajectories the Jacobians are evaluated along.
+    fit : tuple of str
+        The fitted :class:`~smehs_sym.plant.params.RigParameters` fields.
+    theta : np.ndarray
+        ``(n_fit,)`` θ = ln(p/p_start) at which to evaluate (zeros: at the start).
+    p_start : np.ndarray
+        The full plant parameter vector p_start (``RigParameters.to_vector()``, SI).
+    rows : np.ndarray
+        ``(n_signals, 8)`` the weighted measurement rows (:func:`weight_rows`).
+
+    Returns
+    -------
+    j_theta : np.ndarray
+        ``(n_res, n_fit)`` ∂r/∂θ of the dimensionless weighted residuals.
+    j_x0 : np.ndarray
+        ``(n_res, 8·n_experiments)`` ∂r/∂s_0 with respect to each experiment's scaled
+        initial state (block-diagonal).
+    """
     j_theta, blocks = [], []
     for tr in trajectories:
         n = tr.held.shape[0]

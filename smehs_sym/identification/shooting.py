@@ -51,7 +51,20 @@ def node_bounds(rig: RigParameters) -> tuple[np.ndarray, np.ndarray]:
     impossible for ``rig`` (the rod more than 10 % of the stroke outside it, faster than
     10 m/s; a pressure 1 MPa below cavitation or 10 MPa above relief; a spool beyond
     twice its travel or faster than 1e4 1/s). They are never active at a sane fit; they
-    keep iterates that the data do not hold (an unweighted pressure) from running away."""
+    keep iterates that the data do not hold (an unweighted pressure) from running away.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The start guess: its stroke (m), cavitation and relief pressures (Pa) set the
+        bounds.
+
+    Returns
+    -------
+    lower, upper : np.ndarray
+        ``(8,)`` each: bounds of the node states divided by
+        :data:`~smehs_sym.loop.plant_step.STATE_SCALE` (dimensionless).
+    """
     lo = np.array([-0.1 * rig.stroke, -10.0, rig.cavitation_pressure - 1e6,
                    rig.cavitation_pressure - 1e6, -2.0, -1e4, -2.0, -1e4])
     hi = np.array([1.1 * rig.stroke, 10.0, rig.relief_pressure + 1e7,
@@ -82,7 +95,23 @@ class SampleFunctions:
 
     def dense_blocks(self, a_nz: np.ndarray, b_nz: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray]:
-        """``(N, 8, 8)`` A and ``(N, 8, n_fit)`` B from mapped nonzeros (columns)."""
+        """``(N, 8, 8)`` A and ``(N, 8, n_fit)`` B from mapped nonzeros (columns).
+
+        Parameters
+        ----------
+        a_nz : np.ndarray
+            ``(nnz(A), N)`` nonzeros of A = ∂s_next/∂s, one column per sample, in the
+            order of :attr:`a_sparsity` (``step_jacobian.map(N)``'s ``a_nz``).
+        b_nz : np.ndarray
+            ``(nnz(B), N)`` nonzeros of B = ∂s_next/∂θ, likewise.
+
+        Returns
+        -------
+        a : np.ndarray
+            ``(N, 8, 8)`` dense A_k (scaled states, dimensionless).
+        b : np.ndarray
+            ``(N, 8, n_fit)`` dense B_k (scaled state per ln-unit of the parameter).
+        """
         n = a_nz.shape[1]
         a = np.zeros((n, N_STATES, N_STATES))
         ra, ca_ = self.a_sparsity.get_triplet()
@@ -94,7 +123,24 @@ class SampleFunctions:
 
 
 def full_parameters(theta: ca.SX, p: ca.SX, fit: Sequence[str]) -> ca.SX:
-    """The plant's parameter vector with the fitted entries p_j·exp(θ_j)."""
+    """The plant's parameter vector with the fitted entries p_j·exp(θ_j).
+
+    Parameters
+    ----------
+    theta : ca.SX
+        ``(n_fit,)`` symbolic log-parameters θ_j = ln(p_j/p_j,start).
+    p : ca.SX
+        The full parameter vector at the start guess, in the order of
+        ``RigParameters.field_names()`` (SI units).
+    fit : sequence of str
+        The fitted fields, in the order of ``theta``.
+
+    Returns
+    -------
+    ca.SX
+        The parameter vector the plant is evaluated at: ``p`` with each fitted entry
+        multiplied by exp(θ_j).
+    """
     names = RigParameters.field_names()
     entries = [p[k] for k in range(len(names))]
     for j, name in enumerate(fit):
@@ -106,7 +152,23 @@ def full_parameters(theta: ca.SX, p: ca.SX, fit: Sequence[str]) -> ca.SX:
 @functools.cache
 def sample_functions(sample_time: float, substeps: int, fit: tuple[str, ...]
                      ) -> SampleFunctions:
-    """The :class:`SampleFunctions` of one sample time, substep count and fit (cached)."""
+    """The :class:`SampleFunctions` of one sample time, substep count and fit (cached).
+
+    Parameters
+    ----------
+    sample_time : float
+        Sample interval Ts over which the inputs are held, s.
+    substeps : int
+        RK4 steps per sample (step h = Ts/substeps).
+    fit : tuple of str
+        The fitted :class:`RigParameters` fields (the θ inputs, in order).
+
+    Returns
+    -------
+    SampleFunctions
+        The one-sample step and its Jacobians in scaled states (built once per
+        argument triple, then taken from the cache).
+    """
     s = ca.SX.sym("s", N_STATES)
     u = ca.SX.sym("u", N_HELD)
     theta = ca.SX.sym("theta", len(fit))
@@ -128,42 +190,102 @@ def sample_functions(sample_time: float, substeps: int, fit: tuple[str, ...]
 
 @dataclass(frozen=True)
 class Layout:
-    """Where each experiment's nodes, constraints and data sit in the NLP vectors."""
+    """Where each experiment's nodes, constraints and data sit in the NLP vectors.
+
+    The decision vector is θ (n_fit) followed by each experiment's (N+1)·8 scaled node
+    states, sample-major; the constraints are each experiment's N·8 continuity
+    conditions; the NLP parameter vector is the full start parameter vector, the three
+    weights, then each experiment's held inputs (N·3) and measurements ((N+1)·3).
+    Hashable: it is the cache key of the solver, with the settings.
+
+    Attributes
+    ----------
+    fit : tuple of str
+        The fitted :class:`RigParameters` fields.
+    samples : tuple of int
+        Sample intervals N of each experiment.
+    sample_times : tuple of float
+        Sample interval Ts of each experiment, s.
+    substeps : tuple of int
+        RK4 steps per sample of each experiment.
+    signals : tuple of int
+        Indices into (x_L, p1, p2) of the weighted signals.
+    """
 
     fit: tuple[str, ...]
     samples: tuple[int, ...]
     sample_times: tuple[float, ...]
     substeps: tuple[int, ...]
     signals: tuple[int, ...]
-    """Indices into (x_L, p1, p2) of the weighted signals."""
 
     @property
     def n_fit(self) -> int:
+        """Number of fitted parameters (the first entries of the decision vector)."""
         return len(self.fit)
 
     def node_offset(self, e: int) -> int:
-        """Index of experiment e's first node entry in the decision vector."""
+        """Index of experiment e's first node entry in the decision vector.
+
+        Parameters
+        ----------
+        e : int
+            Experiment index, 0 … n_experiments (n_experiments gives the length of the
+            decision vector).
+
+        Returns
+        -------
+        int
+            n_fit plus 8·(N+1) for each earlier experiment.
+        """
         return self.n_fit + sum(N_STATES * (n + 1) for n in self.samples[:e])
 
     def constraint_offset(self, e: int) -> int:
+        """Index of experiment e's first continuity constraint.
+
+        Parameters
+        ----------
+        e : int
+            Experiment index, 0 … n_experiments (n_experiments gives the number of
+            constraints).
+
+        Returns
+        -------
+        int
+            8·N summed over the earlier experiments.
+        """
         return sum(N_STATES * n for n in self.samples[:e])
 
     @property
     def n_variables(self) -> int:
+        """Length of the decision vector: n_fit + 8·Σ(N+1)."""
         return self.node_offset(len(self.samples))
 
     @property
     def n_constraints(self) -> int:
+        """Number of continuity constraints: 8·ΣN."""
         return self.constraint_offset(len(self.samples))
 
     def data_offset(self, e: int) -> int:
         """Index of experiment e's data in the NLP parameter vector (after the full
-        start parameter vector and the three weights)."""
+        start parameter vector and the three weights).
+
+        Parameters
+        ----------
+        e : int
+            Experiment index, 0 … n_experiments (n_experiments gives the length of the
+            parameter vector).
+
+        Returns
+        -------
+        int
+            Where the experiment's held inputs start; its measurements follow them.
+        """
         base = len(RigParameters.field_names()) + len(MEASURED)
         return base + sum(N_HELD * n + len(MEASURED) * (n + 1) for n in self.samples[:e])
 
     @property
     def n_parameters(self) -> int:
+        """Length of the NLP parameter vector (:func:`parameter_vector`)."""
         return self.data_offset(len(self.samples))
 
 
@@ -181,20 +303,50 @@ class IpoptSettings:
     law has a kink (|x_v|), the dual infeasibility cannot vanish there, and the
     iterates cycle at the minimum; along a direction the data do not determine the
     damped steps creep on and on.
+
+    Attributes
+    ----------
+    max_iter : int
+        Largest number of Ipopt iterations (``ipopt.max_iter``).
+    max_wall_time : float
+        Wall-clock limit of one solve, s (``ipopt.max_wall_time``).
+    tol : float
+        Ipopt's convergence tolerance on the scaled NLP error (``ipopt.tol``).
+    damping : float
+        Levenberg–Marquardt term added to the θ block of the Gauss–Newton Hessian
+        (1/ln-unit²): it changes the steps, not the solution; without it a direction the
+        data do not determine has no curvature and Ipopt's steps along it are unbounded.
+    acceptable_obj_change_tol : float
+        Relative change of the objective per iteration below which an iterate counts
+        as acceptable (``ipopt.acceptable_obj_change_tol``).
+    acceptable_constr_viol_tol : float
+        Largest continuity-constraint violation of an acceptable iterate, scaled
+        states (``ipopt.acceptable_constr_viol_tol``).
+    acceptable_iter : int
+        Acceptable iterations in a row after which Ipopt stops
+        (``ipopt.acceptable_iter``).
     """
 
     max_iter: int = 100
     max_wall_time: float = 300.0
     tol: float = 1e-8
     damping: float = 1.0
-    """Levenberg–Marquardt term added to the θ block of the Gauss–Newton Hessian
-    (1/ln-unit²): it changes the steps, not the solution; without it a direction the
-    data do not determine has no curvature and Ipopt's steps along it are unbounded."""
     acceptable_obj_change_tol: float = 1e-6
     acceptable_constr_viol_tol: float = 1e-6
     acceptable_iter: int = 3
 
     def options(self) -> dict:
+        """The options of ``casadi.nlpsol`` for Ipopt (without the Hessian and Jacobian
+        callbacks).
+
+        Returns
+        -------
+        dict
+            The ``ipopt.*`` settings above, with ``acceptable_tol`` and
+            ``acceptable_dual_inf_tol`` disabled (1e20: only the objective change and
+            constraint violation decide acceptability), MUMPS as linear solver and
+            Ipopt's output silenced.
+        """
         return {"ipopt.max_iter": self.max_iter, "ipopt.max_wall_time": self.max_wall_time,
                 "ipopt.tol": self.tol, "ipopt.acceptable_tol": 1e20,
                 "ipopt.acceptable_dual_inf_tol": 1e20,
@@ -207,7 +359,16 @@ class IpoptSettings:
 
 @dataclass(frozen=True)
 class ShootingSolver:
-    """An Ipopt solver of the identification NLP and the layout of its vectors."""
+    """An Ipopt solver of the identification NLP and the layout of its vectors.
+
+    Attributes
+    ----------
+    solver : ca.Function
+        The ``casadi.nlpsol`` Ipopt solver: called with ``x0``, ``p``
+        (:func:`parameter_vector`), ``lbx``, ``ubx``, ``lbg = ubg = 0``.
+    layout : Layout
+        Where nodes, constraints and data sit in its vectors.
+    """
 
     solver: ca.Function
     layout: Layout
@@ -218,7 +379,21 @@ _SOLVER_CACHE_SIZE = 4
 
 
 def shooting_solver(layout: Layout, settings: IpoptSettings) -> ShootingSolver:
-    """The Ipopt solver for problems of this layout (built once, then reused)."""
+    """The Ipopt solver for problems of this layout (built once, then reused).
+
+    Parameters
+    ----------
+    layout : Layout
+        The shape of the problem (fit, samples, sample times, substeps, signals).
+    settings : IpoptSettings
+        Bounds and tolerances of the solve.
+
+    Returns
+    -------
+    ShootingSolver
+        The solver, from a small LRU cache (four entries) keyed on ``layout`` and
+        ``settings``, or newly built.
+    """
     key = (layout, settings)
     hit = _SOLVERS.get(key)
     if hit is not None:
@@ -301,7 +476,25 @@ def _build(layout: Layout, settings: IpoptSettings) -> ca.Function:
 def parameter_vector(layout: Layout, start: RigParameters, weights: np.ndarray,
                      experiments: Sequence[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
     """The NLP parameter vector: start parameters, weights 1/σ (1/unit), then per
-    experiment its held inputs ``(N, 3)`` and measurements ``(N+1, 3)``."""
+    experiment its held inputs ``(N, 3)`` and measurements ``(N+1, 3)``.
+
+    Parameters
+    ----------
+    layout : Layout
+        The problem's layout (the sample counts N of the experiments).
+    start : RigParameters
+        The start guess p_start (SI units).
+    weights : np.ndarray
+        ``(3,)`` 1/noise of x_L (1/m), p1 and p2 (1/Pa).
+    experiments : sequence of (np.ndarray, np.ndarray)
+        Per experiment: held inputs ``(N, 3)`` u1 (1), u2 (1), f_L (N), and
+        measurements ``(N+1, 3)`` x_L (m), p1 (Pa), p2 (Pa).
+
+    Returns
+    -------
+    np.ndarray
+        ``(layout.n_parameters,)`` the vector, row-major per block.
+    """
     parts = [start.to_vector(), np.asarray(weights, float)]
     for (u, y), n in zip(experiments, layout.samples):
         parts += [np.asarray(u, float).reshape(n, N_HELD).ravel(),

@@ -34,13 +34,38 @@ SPOOL_PREROLL = 20e-3
 
 
 def held_inputs(log: RigLog) -> np.ndarray:
-    """``(N, 3)`` u1, u2, f_L."""
+    """``(N, 3)`` u1, u2, f_L.
+
+    Parameters
+    ----------
+    log : RigLog
+        The log.
+
+    Returns
+    -------
+    np.ndarray
+        ``(N, 3)`` the inputs held over each sample interval: valve commands u1, u2
+        (normalised, 1) and load force f_L (N; zeros if the log has none).
+    """
     return np.column_stack([log.commands, log.load_force])
 
 
 def rod_velocity(position: np.ndarray, sample_time: float) -> np.ndarray:
     """Slope of a straight line fitted to x_L over ±:data:`VELOCITY_WINDOW`, m/s
-    (central differences at the ends)."""
+    (central differences at the ends).
+
+    Parameters
+    ----------
+    position : np.ndarray
+        ``(N+1,)`` measured rod position x_L at the sample instants, m.
+    sample_time : float
+        Sample interval Ts, s.
+
+    Returns
+    -------
+    np.ndarray
+        ``(N+1,)`` rod velocity estimate, m/s (the start of the v_L nodes).
+    """
     v = np.gradient(position, sample_time)
     w = max(1, round(VELOCITY_WINDOW / sample_time))
     if position.size > 2 * w + 1:
@@ -67,7 +92,26 @@ def _spool_tracker(sample_time: float, substeps: int, fit: tuple[str, ...], n: i
 
 def initial_nodes(log: RigLog, substeps: int, fit: tuple[str, ...], p: np.ndarray
                   ) -> np.ndarray:
-    """``(N+1, 8)`` scaled start of the shooting nodes (see the module)."""
+    """``(N+1, 8)`` scaled start of the shooting nodes (see the module).
+
+    Parameters
+    ----------
+    log : RigLog
+        The log whose nodes are started.
+    substeps : int
+        RK4 steps per sample of the spool tracking.
+    fit : tuple of str
+        The fitted fields (the spool step is the fit's, with θ = 0).
+    p : np.ndarray
+        The full plant parameter vector at the start guess (SI units).
+
+    Returns
+    -------
+    np.ndarray
+        ``(N+1, 8)`` node start values divided by
+        :data:`~smehs_sym.loop.plant_step.STATE_SCALE`: logged x_L, p1, p2, the
+        fitted-line rod velocity, and the tracked spool positions and velocities.
+    """
     n = log.samples
     x = log.measurements
     hyd = np.column_stack([x[:, 0], rod_velocity(x[:, 0], log.sample_time), x[:, 1],
@@ -86,7 +130,25 @@ def initial_nodes(log: RigLog, substeps: int, fit: tuple[str, ...], p: np.ndarra
 def simulate_log(log: RigLog, initial_state: np.ndarray, rig: RigParameters,
                  substeps: int) -> np.ndarray:
     """``(N+1, 8)`` plant states (SI) under the log's held inputs from
-    ``initial_state``, single shooting with :func:`~smehs_sym.loop.plant_step.rk4_step`."""
+    ``initial_state``, single shooting with :func:`~smehs_sym.loop.plant_step.rk4_step`.
+
+    Parameters
+    ----------
+    log : RigLog
+        The log whose commands and load are applied (zero-order hold).
+    initial_state : np.ndarray
+        ``(8,)`` plant state at the first sample, SI units.
+    rig : RigParameters
+        The plant parameters of the run.
+    substeps : int
+        RK4 steps per sample.
+
+    Returns
+    -------
+    np.ndarray
+        ``(N+1, 8)`` plant states at the sample instants, SI, the first row
+        ``initial_state``.
+    """
     step = rk4_step_function(log.sample_time, substeps)
     inputs = np.zeros((log.samples, len(INPUTS)))
     inputs[:, :N_HELD] = held_inputs(log)
@@ -99,7 +161,25 @@ def simulate_log(log: RigLog, initial_state: np.ndarray, rig: RigParameters,
 def integration_error(log: RigLog, initial_state: np.ndarray, rig: RigParameters,
                       substeps: int) -> np.ndarray:
     """``(3,)`` largest |Δ| of x_L, p1, p2 over the log between ``substeps`` and twice as
-    many RK4 steps per sample (SI units)."""
+    many RK4 steps per sample (SI units).
+
+    Parameters
+    ----------
+    log : RigLog
+        The log whose held inputs drive both runs.
+    initial_state : np.ndarray
+        ``(8,)`` plant state at the first sample, SI units.
+    rig : RigParameters
+        The plant parameters of both runs (the fitted ones).
+    substeps : int
+        RK4 steps per sample of the coarse run; the fine run has twice as many.
+
+    Returns
+    -------
+    np.ndarray
+        ``(3,)`` largest |coarse − fine| of x_L (m), p1 (Pa), p2 (Pa) over the log
+        (inf where a run is not finite).
+    """
     idx = list(MEASURED_STATE_INDEX)
     coarse = simulate_log(log, initial_state, rig, substeps)[:, idx]
     fine = simulate_log(log, initial_state, rig, 2 * substeps)[:, idx]

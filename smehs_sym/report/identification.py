@@ -25,7 +25,20 @@ FORMATS = ("text", "json", "markdown")
 
 
 def parameter_table(result: IdentificationResult) -> Table:
-    """Fitted values, standard errors and intervals."""
+    """Fitted values, standard errors and intervals.
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+
+    Returns
+    -------
+    Table
+        ``identified_parameters``: one row per fitted parameter with its unit, start,
+        fitted value, standard error and interval bounds (in the parameter's SI unit),
+        relative SE (%) and whether it is at the search bound.
+    """
     pct = f"{result.confidence:.0%}"
     rows = tuple((p.name, p.unit, p.start, p.value, p.standard_error, p.lower, p.upper,
                   100 * p.relative_standard_error, p.at_bound) for p in result.parameters)
@@ -43,7 +56,19 @@ def parameter_table(result: IdentificationResult) -> Table:
 
 
 def correlation_table(result: IdentificationResult) -> Table:
-    """The correlation matrix of the estimates."""
+    """The correlation matrix of the estimates.
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+
+    Returns
+    -------
+    Table
+        ``identified_correlation``: one row and one column per fitted parameter
+        (dimensionless, unit diagonal).
+    """
     names = result.names
     return Table("identified_correlation", "Correlation of the estimates",
                  (Column("name", "parameter"),) + tuple(Column(n, n) for n in names),
@@ -52,7 +77,19 @@ def correlation_table(result: IdentificationResult) -> Table:
 
 
 def residual_table(result: IdentificationResult) -> Table:
-    """Residual RMS per signal against its noise level."""
+    """Residual RMS per signal against its noise level.
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+
+    Returns
+    -------
+    Table
+        ``identified_residuals``: x_L, p1, p2 with unit, noise level and residual RMS
+        (in the signal's unit), their ratio and whether the signal was weighted.
+    """
     return Table(
         "identified_residuals", "Residuals (measured - fitted) over all logs",
         (Column("signal", "signal"), Column("unit", "unit"), Column("noise", "noise level"),
@@ -65,7 +102,21 @@ def residual_table(result: IdentificationResult) -> Table:
 
 
 def direction_table(directions: Sequence[Direction], confidence: float) -> Table:
-    """The eigen-directions of the scaled J'J, least determined first."""
+    """The eigen-directions of the scaled J'J, least determined first.
+
+    Parameters
+    ----------
+    directions : sequence of Direction
+        The directions to list (all of a fit, or only its weak ones).
+    confidence : float
+        Level of the intervals, in (0, 1); names the half-width column.
+
+    Returns
+    -------
+    Table
+        ``identified_directions``: λ_max/λ, the half-width of the leading parameter
+        as a percentage change, and the combination in words.
+    """
     return Table(
         "identified_directions",
         "Parameter combinations, least determined first (eigenvectors of the scaled J'J)",
@@ -108,7 +159,26 @@ def _weak_lines(weak: Sequence[Direction]) -> list[str]:
 
 def format_result(result: IdentificationResult, fmt: str = "text") -> str:
     """The result as ``text``, ``json`` or ``markdown`` (the text and Markdown show the
-    weak combinations; JSON has every direction)."""
+    weak combinations; JSON has every direction).
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+    fmt : str
+        One of :data:`FORMATS`.
+
+    Returns
+    -------
+    str
+        The header (solver, s², cond), warnings, the tables and the notes; for
+        ``json`` the document of :func:`to_dict`. Ends with a newline.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``fmt``.
+    """
     tables = [parameter_table(result), correlation_table(result), residual_table(result)]
     if fmt == "json":
         tables.append(direction_table(result.directions, result.confidence))
@@ -132,7 +202,22 @@ def format_result(result: IdentificationResult, fmt: str = "text") -> str:
 
 
 def to_dict(result: IdentificationResult, tables: Sequence[Table]) -> dict:
-    """JSON-ready data of the result."""
+    """JSON-ready data of the result.
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+    tables : sequence of Table
+        The tables to include (``as_json``) under ``"tables"``.
+
+    Returns
+    -------
+    dict
+        Estimates, confidence, s², degrees of freedom, condition, correlation and ln-p
+        covariance, directions, residuals, experiments, solver statistics (times in
+        s), warnings, notes and tables; non-finite numbers as text.
+    """
     s = result.solver
     return {
         "parameters": [{"name": p.name, "unit": p.unit, "start": p.start, "value": p.value,
@@ -176,7 +261,27 @@ def _num(v: float) -> float | str:
 
 
 def format_suggestion(exp: SuggestedExperiment, fmt: str = "text") -> str:
-    """A suggested experiment and its predicted confidence."""
+    """A suggested experiment and its predicted confidence.
+
+    Parameters
+    ----------
+    exp : SuggestedExperiment
+        The experiment (:func:`~smehs_sym.identification.excitation.suggest_experiment`).
+    fmt : str
+        One of :data:`FORMATS`.
+
+    Returns
+    -------
+    str
+        The scenario, the controller, warnings, the predicted relative standard errors
+        and 95 % half-widths (%), the signal ranges of the run (SI units) and any weak
+        combinations. Ends with a newline.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``fmt``.
+    """
     unc = exp.predicted
     rows = tuple((n, 100 * float(se), 100 * (math.exp(unc.quantile * float(se)) - 1))
                  for n, se in zip(exp.fit, unc.log_standard_errors))
@@ -220,7 +325,21 @@ _SIGNALS = (("x_L", 1e3, "mm", 1e6, "um"), ("p1", 1e-6, "MPa", 1e-3, "kPa"),
 
 def fit_figure(result: IdentificationResult, max_logs: int = 4) -> Figure:
     """Measured and fitted x_L, p1, p2 and their residuals, one column per log (the
-    first ``max_logs``)."""
+    first ``max_logs``).
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+    max_logs : int
+        Most logs shown (one column each).
+
+    Returns
+    -------
+    Figure
+        Six rows per column: x_L (mm), p1, p2 (MPa), each above its residual (µm, kPa)
+        with a ±2 noise-level band.
+    """
     shown = result.experiments[:max_logs]
     fig = Figure(figsize=(5.5 * len(shown) + 1, 11), layout="constrained")
     axes = np.asarray(fig.subplots(6, len(shown), sharex="col", squeeze=False))
@@ -248,7 +367,20 @@ def fit_figure(result: IdentificationResult, max_logs: int = 4) -> Figure:
 
 
 def write_fit_plot(result: IdentificationResult, path: str | Path) -> Path:
-    """:func:`fit_figure` as a PNG at ``path``, written atomically."""
+    """:func:`fit_figure` as a PNG at ``path``, written atomically.
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+    path : str or Path
+        The PNG file (replaced whole, or left as it was if writing fails).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     with replacing_file(path) as tmp:
         fit_figure(result).savefig(tmp, dpi=100)
