@@ -24,6 +24,17 @@ def replacing_file(path: str | Path) -> Iterator[Path]:
     When the block succeeds the temporary file replaces ``path`` (``os.replace``: a
     reader sees the old file or the new one, never part of one); when it fails the
     temporary file is removed and ``path`` is as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write (its folder must exist).
+
+    Yields
+    ------
+    Path
+        The temporary file ``.<name>.<random>.tmp<suffix>`` in the same folder (same
+        file system, so the final rename is atomic); the block writes it.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp{path.suffix}")
@@ -36,7 +47,17 @@ def replacing_file(path: str | Path) -> Iterator[Path]:
 
 
 def write_text(path: str | Path, text: str, encoding: str = "utf-8") -> None:
-    """Write ``text`` to ``path`` atomically (:func:`replacing_file`)."""
+    """Write ``text`` to ``path`` atomically (:func:`replacing_file`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write or replace.
+    text : str
+        Its whole content.
+    encoding : str
+        Text encoding of the file.
+    """
     with replacing_file(path) as tmp:
         tmp.write_text(text, encoding=encoding)
 
@@ -52,6 +73,24 @@ def replacing_folder(out: str | Path, *, marker: str, owner: str,
     must not exist, be an empty folder, or hold the file ``marker`` (an earlier output
     of the same ``owner``, e.g. "a smehs-sym report"); anything else is refused, never
     replaced.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output folder to create or replace (missing parents are created).
+    marker : str
+        Name of the file by which an earlier output of ``owner`` is recognised; the
+        block must write it into the staging folder for a later run to replace it.
+    owner : str
+        Who writes such folders, for the refusal message (e.g. "a smehs-sym report").
+    error : type of Exception
+        The exception raised on a refusal or a folder that cannot be written (e.g. a
+        ``ValueError`` subclass for a command-line error, exit status 2).
+
+    Yields
+    ------
+    Path
+        The empty staging folder ``.<name>.partial-*`` next to ``out``.
 
     Raises
     ------

@@ -72,7 +72,17 @@ GRID_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class Phase:
-    """A window [start, end] of a run, s (on the sample grid)."""
+    """A window [start, end] of a run, s (on the sample grid).
+
+    Attributes
+    ----------
+    name : str
+        The label of the phase in tables (e.g. ``0-1 s, f_L = 50 kN``).
+    start : float
+        Start of the window, s; a sample instant of the run, >= 0.
+    end : float
+        End of the window, s; a later sample instant, at most the run's end.
+    """
 
     name: str
     start: float
@@ -181,7 +191,23 @@ class PhaseEnergy:
         return abs(self.residual) / self.supply if self.supply > 0 else math.nan
 
     def supply_energy(self, name: str) -> SupplyEnergy:
-        """The account of supply model ``name``."""
+        """The account of supply model ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A supply model's name (``constant`` or ``load-sensing``).
+
+        Returns
+        -------
+        SupplyEnergy
+            That model's energies over this phase.
+
+        Raises
+        ------
+        ValueError
+            The account has no model of that name.
+        """
         for s in self.supplies:
             if s.name == name:
                 return s
@@ -204,7 +230,7 @@ class EnergyAccount:
     phases : tuple of PhaseEnergy
         The phases asked for (default: split at the load steps).
     total : PhaseEnergy
-        The whole run.
+        The whole run (phase ``whole run``, from 0 to the last accounted sample).
     integration_error : float
         Largest change of any term, relative to its phase's supply energy, with twice
         the substeps (nan when not estimated).
@@ -223,7 +249,23 @@ class EnergyAccount:
     reintegration_defect: float
 
     def phase(self, name: str) -> PhaseEnergy:
-        """The phase called ``name``."""
+        """The phase called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The :attr:`Phase.name` of one of :attr:`phases`.
+
+        Returns
+        -------
+        PhaseEnergy
+            Its account.
+
+        Raises
+        ------
+        ValueError
+            No phase of that name.
+        """
         for ph in self.phases:
             if ph.phase.name == name:
                 return ph
@@ -252,6 +294,33 @@ def interval_function(supply_types: tuple[type, ...], sample_time: float, subste
     the POWER terms in J, then per supply type its hydraulic output (J) and ∫p_pump dt
     (Pa·s). ``theta`` holds the supply models' parameters in order. Compiled with gcc
     (cached by its C code) unless ``compiled`` is False.
+
+    Parameters
+    ----------
+    supply_types : tuple of type
+        The supply model classes whose pump integrals are carried
+        (:class:`~smehs_sym.energy.supply.ConstantPressureSupply`,
+        :class:`~smehs_sym.energy.supply.LoadSensingSupply`), in the order of
+        ``theta`` and of the extra ``energy`` entries.
+    sample_time : float
+        Length of the interval with ``u`` held, s.
+    substeps : int
+        RK4 steps per interval (>= 1).
+    compiled : bool
+        Compile with gcc; False keeps CasADi's virtual machine.
+
+    Returns
+    -------
+    ca.Function
+        ``interval(x, u, p, theta) -> (x_end, energy)``: x (8 states, SI), u (the 6
+        plant inputs), p (the rig's parameter vector), theta (the supplies'
+        parameters); x_end the state after the interval, energy the integrals above.
+        Cached per argument tuple.
+
+    Raises
+    ------
+    ValueError
+        ``substeps`` not a positive integer.
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} must be a positive integer")
@@ -361,6 +430,15 @@ def energy_of_run(result: SimulationResult, *, supplies: Sequence[Supply] = DEFA
     Returns
     -------
     EnergyAccount
+        Per phase and over the whole run: every power term integrated (J), the stored
+        energy changes by the states' route, the supply models' energies, with the
+        balance residual, the quadrature error estimate and the re-integration defect.
+
+    Raises
+    ------
+    ValueError
+        Two supply models of one type, a bad supply parameter, a run without a sample
+        interval, or a phase off the sample grid or outside the run.
     """
     names = [s.name for s in supplies]
     if len(set(map(type, supplies))) != len(supplies):
@@ -460,7 +538,31 @@ class PowerSnapshot:
 
 def power_at(state: np.ndarray, inputs: np.ndarray, rig: RigParameters,
              supplies: Sequence[Supply] = DEFAULT_SUPPLIES) -> PowerSnapshot:
-    """The power terms at ``state`` with ``inputs`` (e.g. an operating point's)."""
+    """The power terms at ``state`` with ``inputs`` (e.g. an operating point's).
+
+    Parameters
+    ----------
+    state : np.ndarray
+        ``(8,)`` plant state (x_L m, v_L m/s, p1, p2 Pa, spool positions 1 and
+        velocities 1/s).
+    inputs : np.ndarray
+        ``(6,)`` plant inputs u1, u2 (1), f_L (N), Δ1, Δ2 (Pa/s), Δ3 (N).
+    rig : RigParameters
+        The plant parameters.
+    supplies : sequence of supply models
+        The supply models whose pump is evaluated (each validated on ``rig``).
+
+    Returns
+    -------
+    PowerSnapshot
+        Every power term (W), every edge flow (m³/s) and each supply's pump output,
+        drive input (W) and pressure (Pa).
+
+    Raises
+    ------
+    ValueError
+        A bad supply parameter.
+    """
     f = plant()
     pv = rig.to_vector()
     x = ca.DM(np.asarray(state, float))

@@ -76,7 +76,14 @@ class DutyCycle:
         return math.pi * (self.top - self.bottom) / (2 * self.move)
 
     def load_steps(self) -> tuple[tuple[float, float], ...]:
-        """``(time of the step, end of its hold)`` of every load step, s."""
+        """``(time of the step, end of its hold)`` of every load step, s.
+
+        Returns
+        -------
+        tuple of (float, float)
+            Two per cycle, in time order: the drop to ``low_load`` at the top and the
+            rise to ``high_load`` at the bottom, each with the end of its hold, s.
+        """
         out = []
         for c in range(self.cycles):
             t0 = c * self.period
@@ -98,7 +105,24 @@ def _check(cycle: DutyCycle) -> None:
 
 
 def duty_cycle_scenario(cycle: DutyCycle = DutyCycle()) -> Scenario:  # noqa: B008
-    """The duty cycle as a :class:`~smehs_sym.loop.scenarios.Scenario` (see the module)."""
+    """The duty cycle as a :class:`~smehs_sym.loop.scenarios.Scenario` (see the module).
+
+    Parameters
+    ----------
+    cycle : DutyCycle
+        The cycle's parameters.
+
+    Returns
+    -------
+    Scenario
+        ``x_d`` piecewise linear through the raised-cosine strokes (m), ``p2_set``
+        constant (Pa), the stepped load (N), ``cycles·period`` seconds long.
+
+    Raises
+    ------
+    ValueError
+        A non-positive cycle count or duration, or ``bottom`` not below ``top``.
+    """
     _check(cycle)
     n = max(2, round(cycle.move / cycle.breakpoint_step))
     s = np.linspace(0.0, 1.0, n + 1)
@@ -166,7 +190,22 @@ def cycle_capacity(cycle: DutyCycle = DutyCycle(),  # noqa: B008
                    rig: RigParameters = PAPER_RIG) -> tuple[StrokeCapacity, ...]:
     """Both strokes' steady operating points at peak speed, mid-way between the holds.
 
+    Parameters
+    ----------
+    cycle : DutyCycle
+        The cycle (positions, peak speed, loads, p2_set).
+    rig : RigParameters
+        The rig whose valves must deliver it.
+
+    Returns
+    -------
+    tuple of StrokeCapacity
+        The extend stroke (at ``high_load``) and the retract stroke (at ``low_load``).
+
     Raises
+    ------
+    ValueError
+        A bad cycle (as :func:`duty_cycle_scenario`).
     ------
     OperatingPointError
         If a valve cannot deliver the stroke (the cycle exceeds its capacity).

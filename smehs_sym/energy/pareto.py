@@ -49,12 +49,39 @@ ControllerFactory = Callable[[RigParameters, float], DiscreteController]
 
 
 def bstdndo_factory(nominal: RigParameters, ads_gain: float) -> DiscreteController:
-    """BSTDNDO, p2 regulated, ADS gain ``ads_gain`` (Pa·s²/m), default gains."""
+    """BSTDNDO, p2 regulated, ADS gain ``ads_gain`` (Pa·s²/m), default gains.
+
+    Parameters
+    ----------
+    nominal : RigParameters
+        The controller's model of the rig.
+    ads_gain : float
+        ADS gain K_a, Pa·s²/m (0: no active damping).
+
+    Returns
+    -------
+    DiscreteController
+        BSTDNDO with valve 2 regulating p2, at the default sample time and gains.
+    """
     return bstdndo_controller(nominal, meter_out="regulate", ads_gain=ads_gain)
 
 
 def smc_factory(nominal: RigParameters, ads_gain: float) -> DiscreteController:
-    """The SMC baseline, p2 regulated, ADS gain ``ads_gain`` (Pa·s²/m), default gains."""
+    """The SMC baseline, p2 regulated, ADS gain ``ads_gain`` (Pa·s²/m), default gains.
+
+    Parameters
+    ----------
+    nominal : RigParameters
+        The controller's model of the rig.
+    ads_gain : float
+        ADS gain K_a, Pa·s²/m (0: no active damping).
+
+    Returns
+    -------
+    DiscreteController
+        The sliding-mode baseline with valve 2 regulating p2, default sample time and
+        gains.
+    """
     return smc_controller(nominal, meter_out="regulate", ads_gain=ads_gain)
 
 
@@ -91,7 +118,28 @@ class StudyScenario:
 
 def study_scenario(name: str, p2_set: float, cycle: DutyCycle = DutyCycle()  # noqa: B008
                    ) -> StudyScenario:
-    """The scenario ``name`` at set-point ``p2_set`` (Pa)."""
+    """The scenario ``name`` at set-point ``p2_set`` (Pa).
+
+    Parameters
+    ----------
+    name : str
+        ``damping`` (the §5.3 run, one cycle) or ``duty_cycle``.
+    p2_set : float
+        Meter-out pressure set-point, Pa.
+    cycle : DutyCycle
+        The duty cycle of ``duty_cycle`` (its own ``p2_set`` is replaced); unused for
+        ``damping``.
+
+    Returns
+    -------
+    StudyScenario
+        The scenario, its load steps with their judging windows and its cycles.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``name``.
+    """
     if name == "damping":
         sc = damping_scenario(p2_set=p2_set)
         return StudyScenario(name, sc, ((DAMPING_LOAD_STEP_TIME, sc.duration),),
@@ -189,7 +237,22 @@ class ParetoStudy:
 
     def select(self, controller: str | None = None, scenario: str | None = None,
                p2_set: float | None = None) -> tuple[ParetoPoint, ...]:
-        """The points matching every criterion given."""
+        """The points matching every criterion given.
+
+        Parameters
+        ----------
+        controller : str, optional
+            Controller name (a key of the factories); None: any.
+        scenario : str, optional
+            Scenario name; None: any.
+        p2_set : float, optional
+            p2 set-point, Pa (compared exactly); None: any.
+
+        Returns
+        -------
+        tuple of ParetoPoint
+            In the study's order.
+        """
         return tuple(p for p in self.points
                      if (controller is None or p.controller == controller)
                      and (scenario is None or p.scenario == scenario)
@@ -199,7 +262,30 @@ class ParetoStudy:
               metric: str = "oscillation_duration") -> tuple[ParetoPoint, ...]:
         """The non-dominated points of (controller, scenario) in (input energy per cycle
         of ``supply``, ``metric``), ``metric`` one of ``oscillation_duration``,
-        ``max_overshoot``; failed runs excluded; sorted by energy."""
+        ``max_overshoot``; failed runs excluded; sorted by energy.
+
+        Parameters
+        ----------
+        controller : str
+            Controller name.
+        scenario : str
+            Scenario name.
+        supply : str
+            Supply model name whose drive input energy per cycle (J) is the cost.
+        metric : str
+            ``oscillation_duration`` (s) or ``max_overshoot`` (m).
+
+        Returns
+        -------
+        tuple of ParetoPoint
+            The non-dominated points over every p2 set-point and K_a, by increasing
+            input energy.
+
+        Raises
+        ------
+        ValueError
+            An unknown ``metric``.
+        """
         if metric not in ("oscillation_duration", "max_overshoot"):
             raise ValueError(f"metric {metric!r} must be 'oscillation_duration' or "
                              "'max_overshoot'")

@@ -83,28 +83,95 @@ class ConstantPressureSupply:
     theta_names = ("pump_flow",)
 
     def validate(self, rig: RigParameters) -> None:
-        """Raise ValueError naming the field, value and unit of a bad parameter."""
+        """Raise ValueError naming the field, value and unit of a bad parameter.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig the supply feeds (unused: the pump flow and efficiency are checked
+            on their own).
+
+        Raises
+        ------
+        ValueError
+            ``pump_flow`` given and not a positive finite number (m³/s), or
+            ``efficiency`` outside (0, 1].
+        """
         if self.pump_flow is not None:
             _check("constant-pressure supply", "pump_flow", self.pump_flow, "m^3/s")
         _check("constant-pressure supply", "efficiency", self.efficiency, "1", high=1.0,
                high_inclusive=True)
 
     def resolved_flow(self, rig: RigParameters) -> float:
-        """Q_pump on ``rig``, m³/s."""
+        """Q_pump on ``rig``, m³/s.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig; its meter-in rated flow is the default pump flow.
+
+        Returns
+        -------
+        float
+            ``pump_flow``, or the rig's ``meter_in_rated_flow`` when it is None, m³/s.
+        """
         return rig.meter_in_rated_flow if self.pump_flow is None else float(self.pump_flow)
 
     def theta(self, rig: RigParameters) -> tuple[float, ...]:
-        """The numeric parameters of :meth:`pump_power`."""
+        """The numeric parameters of :meth:`pump_power`.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig (resolves a default pump flow).
+
+        Returns
+        -------
+        tuple of float
+            ``(Q_pump,)``, m³/s (the order of :attr:`theta_names`).
+        """
         return (self.resolved_flow(rig),)
 
     @staticmethod
     def pump_power(x: ca.SX, q_supply: ca.SX, P: SymbolicParameters, theta: ca.SX
                    ) -> tuple[ca.SX, ca.SX]:
-        """``(pump hydraulic output (p_s − p_0)·Q_pump in W, pump pressure in Pa)``."""
+        """``(pump hydraulic output (p_s − p_0)·Q_pump in W, pump pressure in Pa)``.
+
+        Parameters
+        ----------
+        x : ca.SX
+            The plant state (unused: a fixed pump does not depend on it).
+        q_supply : ca.SX
+            Flow the valves draw from supply, m³/s (unused: the pump delivers Q_pump
+            whatever they draw, the excess over relief).
+        P : SymbolicParameters
+            The rig's parameters (p_s and p_0, Pa).
+        theta : ca.SX
+            ``(Q_pump,)``, m³/s (:meth:`theta`).
+
+        Returns
+        -------
+        power : ca.SX
+            Hydraulic output of the pump, W.
+        pressure : ca.SX
+            Pump pressure p_s, Pa (gauge).
+        """
         return (P.supply_pressure - P.tank_pressure) * theta[0], P.supply_pressure
 
     def describe(self, rig: RigParameters) -> str:
-        """One line: the model and its parameters."""
+        """One line: the model and its parameters.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig (its p_s and the default pump flow).
+
+        Returns
+        -------
+        str
+            E.g. ``constant pressure: fixed pump 63 L/min at p_s = ... bar with relief,
+            efficiency 0.9``.
+        """
         return (f"constant pressure: fixed pump {self.resolved_flow(rig) * 6e4:.4g} L/min at "
                 f"p_s = {rig.supply_pressure / 1e5:.4g} bar with relief, efficiency "
                 f"{self.efficiency:g}")
@@ -132,20 +199,62 @@ class LoadSensingSupply:
     theta_names = ("margin",)
 
     def validate(self, rig: RigParameters) -> None:
-        """Raise ValueError naming the field, value and unit of a bad parameter."""
+        """Raise ValueError naming the field, value and unit of a bad parameter.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig the supply feeds: the margin must lie below its p_s − p_0.
+
+        Raises
+        ------
+        ValueError
+            ``margin`` not in (0, p_s − p_0) Pa, or ``efficiency`` outside (0, 1].
+        """
         span = rig.supply_pressure - rig.tank_pressure
         _check("load-sensing supply", "margin", self.margin, "Pa", high=span)
         _check("load-sensing supply", "efficiency", self.efficiency, "1", high=1.0,
                high_inclusive=True)
 
     def theta(self, rig: RigParameters) -> tuple[float, ...]:
-        """The numeric parameters of :meth:`pump_power`."""
+        """The numeric parameters of :meth:`pump_power`.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig (unused: the margin does not depend on it).
+
+        Returns
+        -------
+        tuple of float
+            ``(Δp_LS,)``, Pa (the order of :attr:`theta_names`).
+        """
         return (float(self.margin),)
 
     @staticmethod
     def pump_power(x: ca.SX, q_supply: ca.SX, P: SymbolicParameters, theta: ca.SX
                    ) -> tuple[ca.SX, ca.SX]:
-        """``(pump hydraulic output (p_pump − p_0)·q_supply in W, p_pump in Pa)``."""
+        """``(pump hydraulic output (p_pump − p_0)·q_supply in W, p_pump in Pa)``.
+
+        Parameters
+        ----------
+        x : ca.SX
+            The plant state (8): the spool positions say which chambers are fed, their
+            pressures p1, p2 (Pa) what the pump senses.
+        q_supply : ca.SX
+            Flow the valves draw from supply, m³/s (the pump delivers exactly this).
+        P : SymbolicParameters
+            The rig's parameters (p_s and p_0, Pa).
+        theta : ca.SX
+            ``(Δp_LS,)``, Pa (:meth:`theta`).
+
+        Returns
+        -------
+        power : ca.SX
+            Hydraulic output of the pump, W.
+        pressure : ca.SX
+            Pump pressure min(p_s, highest fed chamber pressure + Δp_LS), Pa (gauge).
+        """
         p0 = P.tank_pressure
         fed = [ca.if_else(x[STATES.index(f"x_v{i}")] > 0, x[STATES.index(f"p{i}")], p0)
                for i in (1, 2)]
@@ -154,7 +263,19 @@ class LoadSensingSupply:
         return (p_pump - p0) * q_supply, p_pump
 
     def describe(self, rig: RigParameters) -> str:
-        """One line: the model and its parameters."""
+        """One line: the model and its parameters.
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig (unused: the description holds only the model's own parameters).
+
+        Returns
+        -------
+        str
+            E.g. ``load sensing: p_pump = min(p_s, highest fed chamber + 20 bar), flow
+            on demand, efficiency 0.9``.
+        """
         return (f"load sensing: p_pump = min(p_s, highest fed chamber + "
                 f"{self.margin / 1e5:.4g} bar), flow on demand, efficiency "
                 f"{self.efficiency:g}")
@@ -172,7 +293,21 @@ DEFAULT_SUPPLIES: tuple[Supply, ...] = (ConstantPressureSupply(), LoadSensingSup
 
 def parameter_table(supply: Supply, rig: RigParameters) -> tuple[tuple[str, object, str,
                                                                       str], ...]:
-    """``(field, value, unit, source)`` of a supply's parameters (None resolved)."""
+    """``(field, value, unit, source)`` of a supply's parameters (None resolved).
+
+    Parameters
+    ----------
+    supply : ConstantPressureSupply or LoadSensingSupply
+        The supply model.
+    rig : RigParameters
+        The rig that resolves a default (None) pump flow.
+
+    Returns
+    -------
+    tuple of (str, object, str, str)
+        Per dataclass field: its name, value (in the unit), SI unit and where the value
+        comes from.
+    """
     rows = []
     for f in fields(supply):
         value = getattr(supply, f.name)

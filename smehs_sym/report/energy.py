@@ -21,7 +21,24 @@ from smehs_sym.report.table import Column, Table
 
 
 def pareto_table(study: ParetoStudy, supplies: Sequence[str] | None = None) -> Table:
-    """One row per run: K_a, p2, damping metrics, energy per cycle per supply model."""
+    """One row per run: K_a, p2, damping metrics, energy per cycle per supply model.
+
+    Parameters
+    ----------
+    study : ParetoStudy
+        The study.
+    supplies : sequence of str, optional
+        Supply model names whose input energy and front flag get columns (default:
+        every model of the study).
+
+    Returns
+    -------
+    Table
+        ``energy_pareto``: controller, scenario, p2 set-point (Pa), K_a (Pa·s²/m) and
+        m_a (kg), oscillation duration (s), max overshoot (m), settled, energies per
+        cycle (J), per supply the input energy and whether the run is on its front,
+        the balance residual and the failure.
+    """
     names = [n for n, _ in study.supplies] if supplies is None else list(supplies)
     cols = [Column("controller", "controller"), Column("scenario", "scenario"),
             Column("p2_set", "p2 set-point", "Pa"), Column("ka", "K_a", KA_UNIT),
@@ -66,7 +83,20 @@ def pareto_table(study: ParetoStudy, supplies: Sequence[str] | None = None) -> T
 
 
 def balance_table(study: ParetoStudy) -> Table:
-    """Each run's energy balance over the whole run (J)."""
+    """Each run's energy balance over the whole run (J).
+
+    Parameters
+    ----------
+    study : ParetoStudy
+        The study (failed runs, which have no account, are left out).
+
+    Returns
+    -------
+    Table
+        ``energy_balance``: supply, losses by kind, work, stored energy changes and
+        the residual (J), the residual relative to the supply and the quadrature error
+        estimate (1).
+    """
     cols = (Column("controller", "controller"), Column("scenario", "scenario"),
             Column("p2_set", "p2 set-point", "Pa"), Column("added_mass", "m_a", "kg"),
             Column("supply", "supply (drawn at p_s)", "J"),
@@ -98,7 +128,21 @@ def balance_table(study: ParetoStudy) -> Table:
 
 
 def supply_table(supplies: Sequence[Supply], rig: RigParameters) -> Table:
-    """The supply models' parameters with units and sources."""
+    """The supply models' parameters with units and sources.
+
+    Parameters
+    ----------
+    supplies : sequence of supply models
+        The models to list.
+    rig : RigParameters
+        The rig (its p_s, and the default pump flow of a constant-pressure supply).
+
+    Returns
+    -------
+    Table
+        ``energy_supplies``: one row per model and parameter, with value, SI unit and
+        source.
+    """
     rows = [(s.name, name, value, unit, source) for s in supplies
             for name, value, unit, source in parameter_table(s, rig)]
     return Table("energy_supplies", "Supply models of the energy account",
@@ -116,6 +160,17 @@ def pareto_figure(study: ParetoStudy) -> Figure:
     Rows: scenarios. Columns: duration vs load-sensing input, overshoot vs load-sensing
     input, duration vs constant-pressure input. One line per controller and p2
     set-point through the K_a grid, labelled by m_a (kg) at each point.
+
+    Parameters
+    ----------
+    study : ParetoStudy
+        The study (failed runs left out; a run that does not settle is marked x).
+
+    Returns
+    -------
+    Figure
+        One row of three panels per scenario; energies in kJ per cycle, durations in s,
+        overshoots in mm.
     """
     scenarios = list(dict.fromkeys(p.scenario for p in study.points))
     supplies = [n for n, _ in study.supplies]

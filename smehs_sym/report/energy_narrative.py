@@ -13,7 +13,20 @@ def _rel(value: float, base: float) -> str:
 
 
 def energy_conclusions(study: ParetoStudy) -> tuple[str, ...]:
-    """Sentences on the energy cost of ADS, computed from the Pareto study's numbers."""
+    """Sentences on the energy cost of ADS, computed from the Pareto study's numbers.
+
+    Parameters
+    ----------
+    study : ParetoStudy
+        The study.
+
+    Returns
+    -------
+    tuple of str
+        One sentence each: how well the balance closes, failed runs, per controller,
+        scenario and p2 what K_a buys in damping and costs in energy, the load-sensing
+        fronts, the effect of p2, and what a constant-pressure supply makes of it.
+    """
     out: list[str] = []
     supplies = [n for n, _ in study.supplies]
     ls = "load-sensing" if "load-sensing" in supplies else None
