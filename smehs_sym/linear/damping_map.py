@@ -102,6 +102,27 @@ class DampingMap:
 
 
 def as_axis(name: str, values, unit: str) -> np.ndarray:
+    """A grid axis as a 1-D float array; raise unless non-empty and finite.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message (e.g. ``positions``).
+    values : float or sequence of float
+        The values (a scalar is an axis of one).
+    unit : str
+        Their unit, for the message.
+
+    Returns
+    -------
+    np.ndarray
+        The values, 1-D float.
+
+    Raises
+    ------
+    ValueError
+        Empty or more than 1-D, or a value that is not finite (naming it and its unit).
+    """
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
         raise ValueError(f"{name} must be a non-empty 1-D sequence of numbers in {unit}")
@@ -130,6 +151,31 @@ def damping_map(
     them) are solved by one batched call, :func:`solve_operating_points`; the
     closed-loop Jacobians of all grid points are one call of a CasADi ``map`` of the
     exact Jacobian Function, and the eigen-decompositions one batched numpy call.
+
+    Parameters
+    ----------
+    ka_values : sequence of float
+        ADS gains K_a, Pa·s²/m (each with positive effective mass m + K_a·A2).
+    positions : sequence of float
+        Rod positions x_L of the operating points, m.
+    loads : sequence of float
+        Load forces f_L, N.
+    velocities : sequence of float
+        Rod velocities v_L, m/s.
+    rig : RigParameters
+        The plant.
+    p2 : float
+        Meter-out pressure of every operating point (the set-point), Pa.
+    route : str
+        One of :data:`ROUTES`: ``ideal`` (ADS a), ``pressure_loop`` (b), ``full`` (c).
+    pressure_bandwidth : float, optional
+        ω_p of the p2 regulator, rad/s: required for routes b and c, refused for a.
+
+    Returns
+    -------
+    DampingMap
+        ω (rad/s), ζ, σ (1/s), oscillatory and stable flags of the hydraulic mode,
+        arrays of shape (len(ka_values), len(positions), len(loads), len(velocities)).
 
     Raises
     ------
@@ -187,6 +233,36 @@ def damping_map_per_point(
 
     One :class:`LinearModel`, one python-control ``StateSpace`` and one ``damp`` per grid
     point: the slow route the vectorised map is checked and timed against.
+
+    Parameters
+    ----------
+    ka_values : sequence of float
+        ADS gains K_a, Pa·s²/m (each with positive effective mass m + K_a·A2).
+    positions : sequence of float
+        Rod positions x_L of the operating points, m.
+    loads : sequence of float
+        Load forces f_L, N.
+    velocities : sequence of float
+        Rod velocities v_L, m/s.
+    rig : RigParameters
+        The plant.
+    p2 : float
+        Meter-out pressure of every operating point (the set-point), Pa.
+    route : str
+        One of :data:`ROUTES`: ``ideal`` (ADS a), ``pressure_loop`` (b), ``full`` (c).
+    pressure_bandwidth : float, optional
+        ω_p of the p2 regulator, rad/s: required for routes b and c, refused for a.
+
+    Returns
+    -------
+    DampingMap
+        ω (rad/s), ζ, σ (1/s), oscillatory and stable flags of the hydraulic mode,
+        arrays of shape (len(ka_values), len(positions), len(loads), len(velocities)).
+
+    Raises
+    ------
+    ValueError
+        As :func:`damping_map`.
     """
     ka, pos, load, vel = _grid(route, ka_values, positions, loads, velocities)
     shape = (ka.size, pos.size, load.size, vel.size)
@@ -229,14 +305,17 @@ class BandwidthRow:
     Attributes
     ----------
     bandwidth, ka, added_mass : float
-        rad/s, Pa·s²/m, kg.
+        Pressure-loop bandwidth ω_p (rad/s), ADS gain K_a (Pa·s²/m) and its added mass
+        m_a = K_a·A2 (kg).
     omega_loop, zeta_loop, decay_loop : float
-        Route (b): p2 loop without valve dynamics.
+        Route (b): p2 loop without valve dynamics; hydraulic mode ω (rad/s), ζ (1),
+        σ (1/s).
     omega_full, zeta_full, decay_full : float
-        Route (c): full model with valve dynamics.
+        Route (c): full model with valve dynamics; ω (rad/s), ζ (1), σ (1/s).
     full_stable : bool
+        Whether route (c) is stable (no pole in the right half plane).
     omega_ideal, zeta_ideal : float
-        Route (a), the limit ω_p → ∞ of (b).
+        Route (a), the limit ω_p → ∞ of (b): ω (rad/s), ζ (1).
     """
 
     bandwidth: float
@@ -256,7 +335,27 @@ class BandwidthRow:
 def bandwidth_sweep(
     bandwidths: Sequence[float], ka_values: Sequence[float], op: OperatingPoint,
 ) -> tuple[BandwidthRow, ...]:
-    """Routes (b) and (c) against (a) over the pressure-loop bandwidth ω_p."""
+    """Routes (b) and (c) against (a) over the pressure-loop bandwidth ω_p.
+
+    Parameters
+    ----------
+    bandwidths : sequence of float
+        Pressure-loop bandwidths ω_p, rad/s (each above chamber 2's open-loop pole).
+    ka_values : sequence of float
+        ADS gains K_a, Pa·s²/m.
+    op : OperatingPoint
+        The operating point all models are linearised at.
+
+    Returns
+    -------
+    tuple of BandwidthRow
+        One per (K_a, ω_p), K_a-major.
+
+    Raises
+    ------
+    ValueError
+        A bad axis, gain or bandwidth.
+    """
     rows = []
     for ka in as_axis("ka_values", ka_values, KA_UNIT):
         ideal = analyze_damping(linearize.ideal_ads_model(op, ka=float(ka))).hydraulic

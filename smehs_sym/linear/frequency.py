@@ -85,6 +85,24 @@ def check_frequencies(omega: np.ndarray, sample_time: float = 0.0) -> np.ndarray
 
     For a sampled system (``sample_time`` > 0) the frequencies must lie below the Nyquist
     frequency π/Ts.
+
+    Parameters
+    ----------
+    omega : array_like
+        Angular frequencies, rad/s.
+    sample_time : float
+        Ts of the system, s (0 for continuous time: no Nyquist bound).
+
+    Returns
+    -------
+    np.ndarray
+        The frequencies, flattened, rad/s.
+
+    Raises
+    ------
+    ValueError
+        Empty, non-finite, non-positive or not strictly increasing frequencies, or one
+        at or above π/Ts.
     """
     w = np.asarray(omega, dtype=float).ravel()
     if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w <= 0):
@@ -127,6 +145,14 @@ def frequency_response(
     Returns
     -------
     FrequencyResponse
+        Magnitude (``output_unit/input_unit``) and unwrapped phase (deg) at ``omega``,
+        with the system's sample time.
+
+    Raises
+    ------
+    ValueError
+        Bad frequencies (:func:`check_frequencies`), or a label that is not an input
+        or output of ``sys``.
     """
     dt = float(sys.dt) if control.isdtime(sys, strict=True) else 0.0
     w = check_frequencies(omega, dt)
@@ -189,6 +215,22 @@ def closed_loop_bandwidth(sys: control.LTI, max_omega: float | None = None,
 
     Works for sampled systems (searched below π/Ts). nan if the DC gain is zero or not
     finite; inf if the gain does not drop within the searched range.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        A SISO closed-loop channel, continuous or sampled.
+    max_omega : float, optional
+        Top of the search, rad/s (default 0.999·π/Ts for a sampled system, 1e6 rad/s
+        otherwise); the search spans 6 decades below it.
+    drop_db : float
+        Level relative to the DC gain, dB (negative: −3 dB is the usual bandwidth).
+
+    Returns
+    -------
+    float
+        The frequency, rad/s, located on a 600-point log grid and refined by root
+        finding (nan or inf as above).
     """
     dt = float(sys.dt) if control.isdtime(sys, strict=True) else 0.0
     top = max_omega if max_omega is not None else (0.999 * math.pi / dt if dt else 1e6)
@@ -244,6 +286,18 @@ def loop_margins(loop: control.LTI, closed_channel: control.LTI | None = None,
     closed_loop : control.LTI, optional
         The closed loop whose poles decide ``closed_loop_stable`` (default: the
         feedback of ``loop``).
+
+    Returns
+    -------
+    LoopMargins
+        Gain margin (factor), phase margin (deg), stability margin, their crossover
+        frequencies (rad/s), the bandwidth of ``closed_channel`` (rad/s, nan if not
+        given) and closed-loop stability.
+
+    Raises
+    ------
+    ValueError
+        ``loop`` is not SISO.
     """
     if loop.ninputs != 1 or loop.noutputs != 1:
         raise ValueError(f"loop transfer must be SISO, got {loop.noutputs}x{loop.ninputs}")
@@ -301,6 +355,18 @@ def resonance_peak(fr: FrequencyResponse) -> tuple[float, float]:
 
     The low-frequency rise of a channel with a (near-)integrator is not a resonance;
     (nan, nan) if the magnitude has no interior maximum on the grid.
+
+    Parameters
+    ----------
+    fr : FrequencyResponse
+        Bode data of one channel.
+
+    Returns
+    -------
+    frequency : float
+        Frequency of the peak on the response's grid, Hz.
+    magnitude : float
+        |G| there, in the response's :attr:`~FrequencyResponse.unit`.
     """
     m = fr.magnitude
     k = np.nonzero((m[1:-1] > m[:-2]) & (m[1:-1] >= m[2:]))[0] + 1

@@ -99,17 +99,50 @@ class ValveCoefficients:
 
 
 def added_mass(ka: float, rig: RigParameters) -> float:
-    """Paper's K_a (a mass added to m, eqs. 13–16) for an SI gain ``ka``: m_a = K_a·A2, kg."""
+    """Paper's K_a (a mass added to m, eqs. 13–16) for an SI gain ``ka``: m_a = K_a·A2, kg.
+
+    Parameters
+    ----------
+    ka : float
+        ADS gain K_a, Pa·s²/m.
+    rig : RigParameters
+        Gives the annulus area A2, m².
+
+    Returns
+    -------
+    float
+        The added mass m_a = K_a·A2, kg.
+    """
     return float(ka) * rig.annulus_area
 
 
 def ka_from_added_mass(mass: float, rig: RigParameters) -> float:
-    """SI gain K_a = m_a / A2 (Pa·s²/m) for the paper's K_a given as a mass ``mass`` (kg)."""
+    """SI gain K_a = m_a / A2 (Pa·s²/m) for the paper's K_a given as a mass ``mass`` (kg).
+
+    Parameters
+    ----------
+    mass : float
+        The added mass m_a, kg.
+    rig : RigParameters
+        Gives the annulus area A2, m².
+
+    Returns
+    -------
+    float
+        K_a = m_a / A2, Pa·s²/m (not validated: see :func:`check_ka`).
+    """
     return float(mass) / rig.annulus_area
 
 
 def check_ka(ka: float, rig: RigParameters) -> float:
     """Validate an ADS gain: finite, and the effective mass m + K_a·A2 positive.
+
+    Parameters
+    ----------
+    ka : float
+        ADS gain K_a, Pa·s²/m (negative values are allowed while m + K_a·A2 > 0).
+    rig : RigParameters
+        Gives the moving mass m (kg) and the annulus area A2 (m²).
 
     Returns
     -------
@@ -173,7 +206,23 @@ def resolve_ka(rig: RigParameters, ka: float | None = None,
 
 
 def check_bandwidth(bandwidth: float) -> float:
-    """Validate a pressure-loop bandwidth ω_p (rad/s): positive and finite."""
+    """Validate a pressure-loop bandwidth ω_p (rad/s): positive and finite.
+
+    Parameters
+    ----------
+    bandwidth : float
+        Closed-loop bandwidth ω_p of the p2 regulator, rad/s.
+
+    Returns
+    -------
+    float
+        ``bandwidth`` as a float.
+
+    Raises
+    ------
+    ValueError
+        Not a real number, or not positive and finite (naming ``pressure_bandwidth``).
+    """
     if isinstance(bandwidth, bool) or not isinstance(
         bandwidth, (int, float, np.floating, np.integer)
     ):
@@ -198,7 +247,15 @@ _AT_OP = {"x_op": len(STATES), "u_op": len(INPUTS), "ka": 1}
 
 @functools.cache
 def plant_jacobian_function() -> ca.Function:
-    """``(x, u, p) -> (A, B, C, D)``: exact Jacobians of the plant's ode and measure."""
+    """``(x, u, p) -> (A, B, C, D)``: exact Jacobians of the plant's ode and measure.
+
+    Returns
+    -------
+    ca.Function
+        Of x (8 states, SI), u (6 inputs), p (the rig's parameter vector): A = ∂ẋ/∂x
+        (8×8), B = ∂ẋ/∂u (8×6), C = ∂y/∂x (3×8), D = ∂y/∂u (3×6), SI units. Built once
+        per process.
+    """
     f = plant()
     x, u, p = _symbols(x=len(STATES), u=len(INPUTS), p=_N_P)
     xdot = f.ode(x, u, p)
@@ -241,6 +298,12 @@ def ideal_ads_dae() -> ca.Function:
     xr = (x_L, v_L, p1), z = p2 (algebraic), w = (x_v1, p2_set, f_L); x_op, u_op fix the
     meter-out spool and the valve commands (which do not enter these rows).
     ``alg = p2 − p2_set − K_a·ẍ_L(xr, p2)`` is eq. (11) as an exact relation.
+
+    Returns
+    -------
+    ca.Function
+        ``ode`` = d(x_L, v_L, p1)/dt (m/s, m/s², Pa/s) and ``alg`` (Pa), with ka in
+        Pa·s²/m and p the rig's parameter vector. Built once per process.
     """
     f = plant()
     xr, z, w, x_op, u_op, ka, p = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
@@ -260,6 +323,13 @@ def ideal_ads_jacobian_function() -> ca.Function:
 
     A = F_x − F_z·G_z⁻¹·G_x, B = F_w − F_z·G_z⁻¹·G_w from the DAE's exact Jacobians;
     G_z = ∂alg/∂p2 = (m + K_a·A2)/m is the index-1 condition (effective mass ratio).
+
+    Returns
+    -------
+    ca.Function
+        Of the operating point's state x_op (8) and inputs u_op (6), ka (Pa·s²/m) and
+        p: A (3×3, states x_L, v_L, p1), B (3×3, inputs x_v1, p2_set, f_L) and G_z
+        (1×1, dimensionless), SI units. Built once per process.
     """
     dae = ideal_ads_dae()
     xr, z, w, x_op, u_op, ka, p = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
@@ -282,7 +352,15 @@ def ideal_ads_jacobian_function() -> ca.Function:
 
 @functools.cache
 def pressure_loop_jacobian_function() -> ca.Function:
-    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2)."""
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2).
+
+    Returns
+    -------
+    ca.Function
+        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+        ω_p (rad/s) and p: A (4×4) and B (4×3, inputs x_v1, p2_set, f_L), SI units.
+        Built once per process.
+    """
     f = plant()
     # w = (x_v1, p2_set, f_L)
     xr, w, x_op, u_op, ka, kp, p = _symbols(xr=4, w=3, **_AT_OP, kp=1, p=_N_P)
@@ -303,7 +381,15 @@ def pressure_loop_jacobian_function() -> ca.Function:
 
 @functools.cache
 def full_ads_jacobian_function() -> ca.Function:
-    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (c), the full 8 states."""
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (c), the full 8 states.
+
+    Returns
+    -------
+    ca.Function
+        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+        ω_p (rad/s) and p: A (8×8) and B (8×3, inputs u1, p2_set, f_L), SI units.
+        Built once per process.
+    """
     f = plant()
     # w = (u1, p2_set, f_L)
     x, w, x_op, u_op, ka, kp, p = _symbols(x=len(STATES), w=3, **_AT_OP, kp=1, p=_N_P)
@@ -345,7 +431,18 @@ def _units(info, names: tuple[str, ...]) -> tuple[str, ...]:
 
 
 def valve_coefficients(op: OperatingPoint) -> ValveCoefficients:
-    """K_q and K_c of both valves at ``op`` (exact Jacobian of the model's orifice law)."""
+    """K_q and K_c of both valves at ``op`` (exact Jacobian of the model's orifice law).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point (its state, inputs and rig).
+
+    Returns
+    -------
+    ValveCoefficients
+        K_q1, K_q2 in m³/s per unit spool opening and K_c1, K_c2 in m³/(s·Pa).
+    """
     kq1, kq2, kc1, kc2 = (
         float(v) for v in _valve_jacobian_function()(op.state, op.inputs, op.rig.to_vector())
     )
@@ -416,6 +513,17 @@ def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
     the columns of x_v1 and p2 (states of the plant, inputs here) and of f_L. The
     spool dynamics are removed (x_v1 is an input) and p2 is held by valve 2.
     Outputs (x_L, p1, a_L).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+
+    Returns
+    -------
+    LinearModel
+        States (x_L, v_L, p1), inputs (x_v1 [1], p2 [Pa], f_L [N]), outputs
+        (x_L [m], p1 [Pa], a_L [m/s²]).
     """
     a, b, _, _ = _jacobians(op)
     rows = [_IX["x_L"], _IX["v_L"], _IX["p1"]]
@@ -430,6 +538,17 @@ def two_chamber_model(op: OperatingPoint) -> LinearModel:
 
     Valve 2 at a fixed opening (no pressure regulation); its flow-pressure coefficient
     acts. Outputs (x_L, p1, p2, a_L).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+
+    Returns
+    -------
+    LinearModel
+        States (x_L, v_L, p1, p2), inputs (x_v1 [1], x_v2 [1], f_L [N]), outputs
+        (x_L [m], p1 [Pa], p2 [Pa], a_L [m/s²]).
     """
     a, b, _, _ = _jacobians(op)
     rows = [_IX["x_L"], _IX["v_L"], _IX["p1"], _IX["p2"]]
@@ -518,10 +637,25 @@ def reduced_model_with_ads(op: OperatingPoint, *, ka: float | None = None,
 def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     """Spool gain K_p (1/Pa) of the p2 regulator with closed-loop bandwidth ω_p (rad/s).
 
+    K_p = (ω_p + a_pp)/a_pv from the plant's Jacobian at ``op`` (see the module).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+    bandwidth : float
+        Closed-loop bandwidth ω_p of the regulator (piston held, ideal valve), rad/s.
+
+    Returns
+    -------
+    float
+        K_p, normalised spool opening per Pa of p2 error (1/Pa), > 0.
+
     Raises
     ------
     ValueError
-        If ω_p is not above the open-loop pole of chamber 2 (K_p would be ≤ 0).
+        If ω_p is not positive and finite or not above the open-loop pole of
+        chamber 2 (K_p would be ≤ 0), or valve 2 has no flow gain at ``op``.
     """
     bandwidth = check_bandwidth(bandwidth)
     a = _jacobians(op)[0]

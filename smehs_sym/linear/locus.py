@@ -47,11 +47,23 @@ class PoleLocus:
 
     def natural_frequency(self) -> np.ndarray:
         """ω_n = |s| of every pole, rad/s (z-plane poles mapped by s = ln z/Ts; nan at
-        z = 0)."""
+        z = 0).
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n, m) like :attr:`poles`, rad/s.
+        """
         return np.abs(self._s_plane())
 
     def damping_ratio(self) -> np.ndarray:
-        """ζ = −Re s/|s| of every pole (1 for a pole at s = 0, nan at z = 0)."""
+        """ζ = −Re s/|s| of every pole (1 for a pole at s = 0, nan at z = 0).
+
+        Returns
+        -------
+        np.ndarray
+            Shape (n, m) like :attr:`poles`, dimensionless.
+        """
         s = self._s_plane()
         mag = np.abs(s)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -75,6 +87,23 @@ def track_branches(pole_sets: list[np.ndarray]) -> np.ndarray:
 
     Each set is matched to the previous one by the assignment that minimises the total
     distance (Hungarian algorithm). All sets must have the same number of poles.
+
+    Parameters
+    ----------
+    pole_sets : list of np.ndarray
+        The poles at each parameter value, in any order within a set (rad/s in the
+        s-plane, or z-plane poles).
+
+    Returns
+    -------
+    np.ndarray
+        Complex, shape (n_sets, m): the first set sorted, each later one permuted to
+        follow it (distances relative to max(|p|, 1)).
+
+    Raises
+    ------
+    ValueError
+        No sets, or sets of different sizes.
     """
     if not pole_sets:
         raise ValueError("no pole sets to track")
@@ -118,6 +147,17 @@ def parameter_locus(
         Parameter values.
     parameter_name, parameter_unit : str
         Name and unit of the parameter (for labels and error messages).
+
+    Returns
+    -------
+    PoleLocus
+        The tracked poles at every value (z-plane if ``system_at`` returns a sampled
+        system; a bare matrix is taken as continuous time).
+
+    Raises
+    ------
+    ValueError
+        Non-finite values, a returned matrix that is not square, or non-finite poles.
     """
     v = _check_values(values, parameter_name, parameter_unit)
     sets = []
@@ -148,6 +188,27 @@ def gain_locus(
     """Root locus of ``loop``: the roots of 1 + k·G = 0 for every gain k.
 
     Computed by python-control's :func:`control.root_locus_map`.
+
+    Parameters
+    ----------
+    loop : control.LTI
+        The SISO loop transfer G, continuous or sampled.
+    gains : array_like
+        The loop gains k, finite (in ``parameter_unit``).
+    parameter_name : str
+        Name of the gain, for labels and messages.
+    parameter_unit : str
+        Its unit (the reciprocal of G's).
+
+    Returns
+    -------
+    PoleLocus
+        The closed-loop poles at every gain, branches tracked.
+
+    Raises
+    ------
+    ValueError
+        Non-finite gains, or a loop that is not SISO.
     """
     k = _check_values(gains, parameter_name, parameter_unit)
     if loop.ninputs != 1 or loop.noutputs != 1:
@@ -163,6 +224,22 @@ def locus_distance(a: PoleLocus, b: PoleLocus) -> float:
 
     At every value the poles are matched by optimal assignment; the distance of a pair
     is |p_a − p_b| / max(|p_a|, 1). Raises if the values or pole counts differ.
+
+    Parameters
+    ----------
+    a, b : PoleLocus
+        Two loci at the same parameter values (e.g. from :func:`parameter_locus` and
+        :func:`gain_locus`).
+
+    Returns
+    -------
+    float
+        The largest relative distance, dimensionless (0: identical loci).
+
+    Raises
+    ------
+    ValueError
+        Different parameter values or pole counts.
     """
     if a.values.shape != b.values.shape or not np.allclose(a.values, b.values, rtol=1e-12):
         raise ValueError("the two loci are not computed at the same parameter values")

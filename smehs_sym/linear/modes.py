@@ -93,6 +93,17 @@ def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
         Shape (N, n, n) (or (n, n) for one model).
     states : sequence of str
         Names of the n states; must contain :data:`HYDRAULIC_STATES`.
+
+    Returns
+    -------
+    ModeArrays
+        Shape (N,) arrays: ω (rad/s), ζ, decay rate (1/s), pole, whether oscillatory,
+        participation and stability of each matrix's hydraulic mode.
+
+    Raises
+    ------
+    ValueError
+        The states lack p1 or v_L, or a matrix has non-finite entries.
     """
     a = np.asarray(a, dtype=float)
     if a.ndim == 2:
@@ -140,7 +151,21 @@ def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
 
 @dataclass(frozen=True)
 class Mode:
-    """One mode: pole, natural frequency (rad/s), damping ratio, decay rate (1/s)."""
+    """One mode: pole, natural frequency (rad/s), damping ratio, decay rate (1/s).
+
+    Attributes
+    ----------
+    pole : complex
+        The pole, rad/s (upper one of a complex pair; the slower of a real pair).
+    natural_frequency : float
+        ω = |λ| of a complex pair (√(λ1·λ2) of a real pair), rad/s.
+    damping_ratio : float
+        ζ = −Re λ/|λ| (of the quadratic factor for a real pair), 1.
+    decay_rate : float
+        σ = ζ·ω, 1/s: the envelope decays as e^(−σt).
+    oscillatory : bool
+        Whether the mode is a complex pair.
+    """
 
     pole: complex
     natural_frequency: float
@@ -162,6 +187,7 @@ class DampingAnalysis:
     participation : np.ndarray
         (n_states, n_poles) participation factors, poles in the order of ``poles``.
     states : tuple of str
+        The model's state names (rows of ``participation``).
     hydraulic : Mode
         The hydraulic mode (ω, ζ from ``damp`` for a complex pair).
     stable : bool
@@ -258,7 +284,25 @@ def analyse(model: LinearModel | control.StateSpace) -> DampingAnalysis:
 
 
 def least_damped_pair(analysis: DampingAnalysis) -> tuple[float, float]:
-    """(ω, ζ) of the complex pole with the smallest damping ratio (any mode)."""
+    """(ω, ζ) of the complex pole with the smallest damping ratio (any mode).
+
+    Parameters
+    ----------
+    analysis : DampingAnalysis
+        The damping analysis of a model.
+
+    Returns
+    -------
+    omega : float
+        Natural frequency of that pole, rad/s.
+    zeta : float
+        Its damping ratio, 1.
+
+    Raises
+    ------
+    ValueError
+        The model has no complex pole.
+    """
     poles = analysis.poles
     scale = np.max(np.abs(poles))
     pair = np.abs(poles.imag) > 1e-9 * scale
@@ -269,7 +313,18 @@ def least_damped_pair(analysis: DampingAnalysis) -> tuple[float, float]:
 
 
 def lightly_damped_pair(poles: np.ndarray) -> np.ndarray:
-    """The complex pole pair of smallest damping ratio (the hydraulic mode)."""
+    """The complex pole pair of smallest damping ratio (the hydraulic mode).
+
+    Parameters
+    ----------
+    poles : np.ndarray
+        Continuous-time poles, rad/s.
+
+    Returns
+    -------
+    np.ndarray
+        ``[p, conj(p)]`` with Im p > 0, or an empty array if no pole is complex.
+    """
     poles = np.asarray(poles, dtype=complex)
     cplx = poles[poles.imag > 1e-9]
     if cplx.size == 0:
