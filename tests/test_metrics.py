@@ -131,3 +131,44 @@ def test_load_step_judged_up_to_an_end_time():
     assert held.max_overshoot == pytest.approx(5e-3)
     with pytest.raises(ValueError, match="end = 0.5 s"):
         load_step_metrics(_result(t, e), 1.0, end=0.5)
+
+
+def _with_commands(t: np.ndarray, u1: np.ndarray) -> SimulationResult:
+    from dataclasses import replace
+
+    res = _result(t, np.zeros(t.size))
+    states = res.states.copy()
+    states[:, 2], states[:, 3] = 10e6, 2.5e6
+    commands = np.zeros((t.size - 1, 2))
+    commands[:, 0] = u1
+    return replace(res, states=states, commands=commands)
+
+
+def test_verdict_tells_a_limit_cycle_from_noise_chatter_and_growth():
+    # The same 0.3 peak-to-peak command swing, above the 0.2 limit in all three cases: a
+    # 25 Hz limit cycle (autocorrelation back to ~1 after 40 ms) is unstable; white noise
+    # of the same swing (autocorrelation ~0 after lag 0) is chattering, stable; a growing
+    # aperiodic swing (x2 per quarter window) is unstable.
+    from smehs_sym.loop.metrics import PERIODIC_CORRELATION, loop_verdict, periodicity
+
+    t = np.arange(3001) * 1e-3
+    tk = t[:-1]
+    cycle = 0.15 * np.sin(2 * np.pi * 25 * tk)
+    noise = np.random.default_rng(0).uniform(-0.15, 0.15, tk.size)
+    growing = noise * np.exp(np.maximum(tk - 2.0, 0.0) * 4 * np.log(2.0))
+    assert periodicity(cycle[-1000:]) > 0.9
+    assert abs(periodicity(noise[-1000:])) < 0.2 < PERIODIC_CORRELATION
+
+    limit_cycle = loop_verdict(_with_commands(t, cycle))
+    assert not limit_cycle.stable and "oscillating" in limit_cycle.reason
+    assert not limit_cycle.chattering and limit_cycle.periodicity > 0.9
+
+    chatter = loop_verdict(_with_commands(t, noise))
+    assert chatter.stable and chatter.chattering and chatter.reason == ""
+    assert chatter.command_swing > 0.2 and "sensor noise" in chatter.note
+
+    grows = loop_verdict(_with_commands(t, growing))
+    assert not grows.stable and not grows.chattering
+
+    quiet = loop_verdict(_with_commands(t, 0.1 * noise))
+    assert quiet.stable and not quiet.chattering and quiet.note == ""

@@ -265,14 +265,54 @@ def command_excursion(result: SimulationResult, start: float, command: str = "u1
 
 SUSTAINED_PRESSURE_SWING = 0.5e6
 """A high-passed p1 or p2 swinging more than this (peak-to-peak, Pa) in a run's last
-second means a sustained oscillation (a limit cycle or a growing mode), not a settled or
-tracking loop (whose pressures follow the slow reference within a few kPa)."""
+second, periodically or growing, means a sustained oscillation (a limit cycle or a growing
+mode), not a settled or tracking loop (whose pressures follow the slow reference within a
+few kPa)."""
 SUSTAINED_COMMAND_SWING = 0.2
 """The same for the high-passed commands u1, u2 (normalised)."""
 OSCILLATION_HIGH_PASS = 0.05
 """Length of the centred moving average removed before measuring the swings, s: keeps
 oscillations faster than ~20 Hz (the hydraulic and valve modes) and drops the motion
 that follows the reference."""
+PERIODIC_CORRELATION = 0.5
+"""A swing counts as an oscillation when its normalised autocorrelation comes back above
+this after its first zero crossing (a limit cycle returns to ~1 one period later); a
+swing that does not is broadband activity: sensor noise passed to the commands
+("chattering"), which wears valves but is no loss of stability. Measured on the §5.3 drop
+with the realistic rig (``RigEffects()``): BSTDNDO's u1 returns to 0.09–0.13 (noise), a
+limit-cycling loop to 0.8–1."""
+GROWTH_FACTOR = 2.0
+"""A swing whose last quarter of the window is this many times its first quarter is a
+growing mode, periodic or not."""
+
+
+def periodicity(signal: np.ndarray) -> float:
+    """How periodic a zero-mean-ish signal is: the largest normalised autocorrelation after
+    its first zero crossing, up to half its length.
+
+    Parameters
+    ----------
+    signal : numpy.ndarray
+        Samples at a constant rate (any unit).
+
+    Returns
+    -------
+    float
+        In [−1, 1]: near 1 for a sustained oscillation, near 0 for broadband noise; 0 for a
+        signal without a zero crossing in its first half or of zero variance.
+    """
+    x = np.asarray(signal, dtype=float) - float(np.mean(signal))
+    n = x.size
+    if n < 8 or not np.any(x):
+        return 0.0
+    spectrum = np.fft.rfft(x, 2 * n)
+    correlation = np.fft.irfft(spectrum * np.conj(spectrum))[:n]
+    correlation = correlation / correlation[0]
+    half = correlation[: n // 2]
+    negative = np.flatnonzero(half <= 0.0)
+    if negative.size == 0:
+        return 0.0
+    return float(np.max(half[negative[0]:]))
 
 
 @dataclass(frozen=True)
@@ -282,24 +322,51 @@ class LoopVerdict:
     Attributes
     ----------
     stable : bool
-        False if the pressures or commands still oscillate at the end of the run.
+        False if the pressures or commands still oscillate (periodically, or growing) at
+        the end of the run.
     pressure_swing, command_swing : float
         High-passed peak-to-peak over the run's last second, Pa and normalised.
     reason : str
         A sentence when ``stable`` is False, else ''.
+    periodicity : float
+        :func:`periodicity` of the signal whose swing is largest against its limit.
+    chattering : bool
+        The swings exceed their limits but are aperiodic and not growing: sensor noise
+        driven through the controller (``stable`` stays True; :attr:`note` says it).
+    note : str
+        A sentence when ``chattering``, else ''.
     """
 
     stable: bool
     pressure_swing: float
     command_swing: float
     reason: str
+    periodicity: float = 0.0
+    chattering: bool = False
+    note: str = ""
 
 
 def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
-    """Sustained oscillation at the end of a run (:data:`SUSTAINED_PRESSURE_SWING`,
-    :data:`SUSTAINED_COMMAND_SWING`), from the high-passed signals of its last
-    ``window`` seconds: a loop that limit-cycles or diverges is reported as such, never
-    as a tracking or overshoot number."""
+    """Sustained oscillation at the end of a run, from the high-passed signals of its last
+    ``window`` seconds.
+
+    A swing above its limit (:data:`SUSTAINED_PRESSURE_SWING`,
+    :data:`SUSTAINED_COMMAND_SWING`) that is periodic (:data:`PERIODIC_CORRELATION`) or
+    growing (:data:`GROWTH_FACTOR`) is a loop that limit-cycles or diverges, reported as
+    such, never as a tracking or overshoot number; one that is neither is chattering
+    (noise through the controller), reported in :attr:`LoopVerdict.note`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    window : float, optional
+        Length of the judged tail, s (at most half the run).
+
+    Returns
+    -------
+    LoopVerdict
+    """
     t = result.time
     window = min(window, 0.5 * float(t[-1]))
     n = max(3, int(round(OSCILLATION_HIGH_PASS / result.sample_time)) | 1)
@@ -311,18 +378,39 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
         smooth = np.convolve(signal, kernel, mode="same")
         return (signal - smooth)[n:-n] if signal.size > 2 * n + 2 else signal - smooth
 
+    def swing(x: np.ndarray) -> float:
+        return float(np.ptp(x)) if np.all(np.isfinite(x)) else math.inf
+
+    def growing(x: np.ndarray) -> bool:
+        if not np.all(np.isfinite(x)):
+            return True
+        q = x.size // 4
+        return q >= 4 and swing(x[-q:]) > GROWTH_FACTOR * max(swing(x[:q]), 1e-300)
+
     tail = t >= t[-1] - window - n * result.sample_time
-    pressures = [high_passed(result.signal(name)[tail]) for name in ("p1", "p2")]
-    commands = [high_passed(result.signal(name)[tail[:-1]]) for name in ("u1", "u2")]
-    p_swing = max(float(np.ptp(p)) if np.all(np.isfinite(p)) else math.inf
-                  for p in pressures)
-    u_swing = max(float(np.ptp(u)) if np.all(np.isfinite(u)) else math.inf
-                  for u in commands)
-    stable = p_swing <= SUSTAINED_PRESSURE_SWING and u_swing <= SUSTAINED_COMMAND_SWING
-    reason = "" if stable else (
-        f"still oscillating at the end of the run (high-passed p-p over the last "
-        f"{window:g} s: pressure {p_swing / 1e6:.3g} MPa, command {u_swing:.3g})")
-    return LoopVerdict(stable, p_swing, u_swing, reason)
+    signals = {name: high_passed(result.signal(name)[tail]) for name in ("p1", "p2")}
+    signals.update({name: high_passed(result.signal(name)[tail[:-1]])
+                    for name in ("u1", "u2")})
+    limits = {"p1": SUSTAINED_PRESSURE_SWING, "p2": SUSTAINED_PRESSURE_SWING,
+              "u1": SUSTAINED_COMMAND_SWING, "u2": SUSTAINED_COMMAND_SWING}
+    p_swing = max(swing(signals["p1"]), swing(signals["p2"]))
+    u_swing = max(swing(signals["u1"]), swing(signals["u2"]))
+    over = [name for name in signals if swing(signals[name]) > limits[name]]
+    worst = max(signals, key=lambda name: swing(signals[name]) / limits[name])
+    worst_periodicity = (periodicity(signals[worst]) if np.all(np.isfinite(signals[worst]))
+                         else 1.0)
+    oscillating = [name for name in over if growing(signals[name]) or
+                   periodicity(signals[name]) >= PERIODIC_CORRELATION]
+    stable = not oscillating
+    swings = (f"high-passed p-p over the last {window:g} s: pressure {p_swing / 1e6:.3g} MPa, "
+              f"command {u_swing:.3g}")
+    reason = "" if stable else f"still oscillating at the end of the run ({swings})"
+    chattering = stable and bool(over)
+    note = "" if not chattering else (
+        f"commands chatter at the end of the run ({swings}; aperiodic, autocorrelation "
+        f"{worst_periodicity:.2f} < {PERIODIC_CORRELATION:g}): sensor noise through the "
+        "controller, not an oscillation")
+    return LoopVerdict(stable, p_swing, u_swing, reason, worst_periodicity, chattering, note)
 
 
 @dataclass(frozen=True)

@@ -78,7 +78,10 @@ METRICS: tuple[tuple[str, str, str, float], ...] = (
 """Every metric of both experiments: (key, label, unit of the summary, scale from SI).
 The last three are the verdict's high-passed command peak-to-peak over the run's last
 second, of every run that ran to its end (stable or not): with sensor noise the commands
-jitter, and this shows how close to the verdict's limit (0.2) that jitter is."""
+jitter, and this shows how close to the verdict's limit (0.2) that jitter is. A swing above
+the limit fails the verdict only if it is periodic or growing; an aperiodic one is
+noise-driven chattering, kept as a number and flagged in the ``<variant>.chattering``
+column."""
 
 DEFAULT_RUNS = 200
 DEFAULT_BATCH = 5
@@ -197,7 +200,8 @@ def _controllers(name: str, nominal: RigParameters, ts: float, ads_gain: float,
 def _swings(variant: str, outcome) -> dict:
     v = outcome.run.verdict
     return {f"{variant}.command_swing": None if v is None else v.command_swing,
-            f"{variant}.pressure_swing": None if v is None else v.pressure_swing}
+            f"{variant}.pressure_swing": None if v is None else v.pressure_swing,
+            f"{variant}.chattering": None if v is None else v.chattering}
 
 
 def _metric_values(variant: str, outcome) -> dict:
@@ -222,7 +226,7 @@ def _metric_values(variant: str, outcome) -> dict:
 
 def _empty(variant: str) -> dict:
     keys = [k for k, *_ in METRICS if k.startswith(variant + ".")]
-    keys.append(f"{variant}.pressure_swing")
+    keys += [f"{variant}.pressure_swing", f"{variant}.chattering"]
     if variant != "tracking":
         keys.append(f"{variant}.settled")
     return dict.fromkeys(keys)

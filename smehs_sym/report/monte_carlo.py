@@ -10,7 +10,13 @@ from collections.abc import Sequence
 
 from smehs_sym.paper.constants import PAPER_RESULTS
 from smehs_sym.paper.controllers import CONTROLLERS
-from smehs_sym.paper.monte_carlo import METRICS, MonteCarloStudy, rows_csv, summary_dict
+from smehs_sym.paper.monte_carlo import (
+    METRICS,
+    VARIANTS,
+    MonteCarloStudy,
+    rows_csv,
+    summary_dict,
+)
 from smehs_sym.report.table import Table
 
 SUMMARY_COLUMNS = ("controller", "metric", "unit", "numbers", "no number", "median",
@@ -76,12 +82,21 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
 def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     """Failures counted by controller, run and status, and the first few named."""
     fails = study.failures()
+    chatter = Counter((r["controller"], v) for r in study.rows for v in VARIANTS
+                      if r.get(f"{v}.chattering"))
+    chatter_line = ([f"chattering (commands swing above the verdict's 0.2 at the end, "
+                     f"aperiodic: sensor noise through the controller; the runs keep their "
+                     f"numbers): {sum(chatter.values())} of {len(study.rows) * 3} runs ("
+                     + "; ".join(f"{CONTROLLERS[c].label} {v}: {n}"
+                                 for (c, v), n in sorted(chatter.items())) + ")"]
+                    if chatter else [])
     if not fails:
-        return [f"failures: none of the {len(study.rows) * 3} runs"]
+        return [f"failures: none of the {len(study.rows) * 3} runs", *chatter_line]
     counts = Counter((c, v, why.split(":")[0]) for _, c, v, why in fails)
     lines = [f"failures: {len(fails)} of {len(study.rows) * 3} runs gave no number ("
              + "; ".join(f"{CONTROLLERS[c].label} {v} {status}: {n}"
-                         for (c, v, status), n in sorted(counts.items())) + ")"]
+                         for (c, v, status), n in sorted(counts.items())) + ")",
+             *chatter_line]
     for i, c, v, why in fails[:limit]:
         lines.append(f"  rig {i}, {CONTROLLERS[c].label}, {v}: {why}")
     if len(fails) > limit:
