@@ -23,6 +23,10 @@ quadratic factor: ω² = c0/c2, ζ = c1/(2√(c0·c2)), decay rate σ = ζ·ω =
 The paper's printed equations (8)–(10), (12)–(16) are transcribed in
 :func:`paper_claims` exactly as printed (typesetting errors included) and compared with
 the derivation in :func:`check_paper_claims`.
+
+This is the extending case (Fig. 2 of the paper: the cap side meters in, p2 damps).
+Retraction, where the roles swap (Fig. 3), is derived beside it from its own equations
+in :mod:`smehs_sym.paper.derivation_retract`.
 """
 
 from __future__ import annotations
@@ -181,13 +185,14 @@ def _mode(det: sp.Expr) -> ModeClosedForm:
     return ModeClosedForm(det, (c2, c1, c0), omega, zeta, decay)
 
 
-def _mode_with_ads(det: sp.Expr) -> ModeClosedForm:
-    """:func:`_mode`, simplified with the effective mass m + K_a·A2 known positive."""
+def _mode_with_ads(det: sp.Expr, area: sp.Symbol = A_2) -> ModeClosedForm:
+    """:func:`_mode`, simplified with the effective mass m + K_a·area known positive
+    (area A2 extending, where p2 damps; A1 retracting, where p1 damps)."""
     m_eff = sp.Symbol("m_eff", positive=True)
-    mode = _mode(sp.expand(det.subs(K_a, (m_eff - m) / A_2)))
+    mode = _mode(sp.expand(det.subs(K_a, (m_eff - m) / area)))
 
     def back(e: sp.Expr) -> sp.Expr:
-        return sp.factor(sp.simplify(e)).subs(m_eff, m + A_2 * K_a)
+        return sp.factor(sp.simplify(e)).subs(m_eff, m + area * K_a)
 
     return ModeClosedForm(
         det, tuple(back(c) for c in mode.quadratic), back(mode.omega), back(mode.zeta),
