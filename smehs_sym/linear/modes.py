@@ -84,7 +84,8 @@ def participation_factors(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lam, part
 
 
-def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
+def hydraulic_modes(a: np.ndarray, states: Sequence[str],
+                    hydraulic_states: Sequence[str] = HYDRAULIC_STATES) -> ModeArrays:
     """Identify the hydraulic mode of each matrix of a batch (see the module text).
 
     Parameters
@@ -92,18 +93,27 @@ def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
     a : np.ndarray
         Shape (N, n, n) (or (n, n) for one model).
     states : sequence of str
-        Names of the n states; must contain :data:`HYDRAULIC_STATES`.
+        Names of the n states; must contain ``hydraulic_states``.
+    hydraulic_states : sequence of str
+        The states whose participation identifies the mode: the meter-in chamber's
+        pressure and v_L (default :data:`HYDRAULIC_STATES`, extending; ("p2", "v_L")
+        retracting, where the rod side meters in).
+
+    Returns
+    -------
+    ModeArrays
+        The hydraulic mode of each matrix.
     """
     a = np.asarray(a, dtype=float)
     if a.ndim == 2:
         a = a[None]
-    missing = [s for s in HYDRAULIC_STATES if s not in states]
+    missing = [s for s in hydraulic_states if s not in states]
     if missing:
         raise ValueError(f"states {tuple(states)} lack {missing} for the hydraulic mode")
     if not np.all(np.isfinite(a)):
         raise ValueError("state matrix contains non-finite entries")
     lam, part = participation_factors(a)
-    idx = [list(states).index(s) for s in HYDRAULIC_STATES]
+    idx = [list(states).index(s) for s in hydraulic_states]
     score = part[:, idx, :].sum(axis=1)  # (N, n_modes)
     n_batch = a.shape[0]
     rows = np.arange(n_batch)
@@ -193,7 +203,8 @@ def _state_matrix_and_names(model: LinearModel | control.StateSpace
                     f"{type(model).__name__}")
 
 
-def analyze_damping(model: LinearModel | control.StateSpace) -> DampingAnalysis:
+def analyze_damping(model: LinearModel | control.StateSpace, *,
+                    hydraulic_states: Sequence[str] = HYDRAULIC_STATES) -> DampingAnalysis:
     """Poles → ω, ζ per mode (python-control ``damp``) and the hydraulic mode.
 
     Parameters
@@ -203,6 +214,9 @@ def analyze_damping(model: LinearModel | control.StateSpace) -> DampingAnalysis:
         python-control ``StateSpace`` (e.g. ``model.state_space(scaled=True)``) whose
         state labels include ``p1`` and ``v_L`` (:data:`HYDRAULIC_STATES`). Scaling the
         states changes neither the poles nor the participation factors.
+    hydraulic_states : sequence of str
+        States that identify the hydraulic mode (:func:`hydraulic_modes`); ("p2",
+        "v_L") for the retracting models of :mod:`smehs_sym.linear.retract`.
 
     Returns
     -------
@@ -224,7 +238,7 @@ def analyze_damping(model: LinearModel | control.StateSpace) -> DampingAnalysis:
         # damp's ζ of a pole exactly at the origin (position integrator) is 0/0 = NaN:
         # undefined, and left so in ``damping_ratios``.
         wn, zeta, poles = control.damp(sys, doprint=False)
-    modes = hydraulic_modes(a, states)
+    modes = hydraulic_modes(a, states, hydraulic_states)
     lam, part = participation_factors(a[None])
     # Order the participation like damp's poles.
     order = [int(np.argmin(np.abs(lam[0] - p))) for p in poles]

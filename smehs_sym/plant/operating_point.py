@@ -398,6 +398,80 @@ def meter_out_pressure_range(position: float, velocity: float, load_force: float
                                  meter_out_for(rig.supply_pressure), floor)
 
 
+def solve_retracting_operating_point(position: float, velocity: float, load_force: float,
+                                     p1: float, rig: RigParameters = PAPER_RIG
+                                     ) -> OperatingPoint:
+    """A steady state in the retracting roles: p1 (cap side) is the meter-out pressure.
+
+    The model's acceleration is affine in p2, so the p2 that balances the load with the
+    given p1 follows from it; :func:`solve_operating_point` then solves the state at that
+    p2 (its p1 equals the given one to the solver's tolerance).
+
+    Parameters
+    ----------
+    position : float
+        Rod position x_L, m; inside the stroke (0, L).
+    velocity : float
+        Rod velocity, m/s; ≤ 0 (retracting, or holding in the retracting roles).
+    load_force : float
+        Load force f_L opposing extension, N (negative resists the retraction).
+    p1 : float
+        Meter-out (cap-side) pressure held by valve 1, Pa (gauge).
+    rig : RigParameters
+        Rig parameters.
+
+    Returns
+    -------
+    OperatingPoint
+
+    Raises
+    ------
+    OperatingPointError
+        If velocity > 0, p1 is outside [p_0, p_s), or the load needs a rod-side pressure
+        outside [p_0, p_s) at this p1 (naming the p1 range that would hold it).
+    """
+    position = _check_finite("position", position, "m")
+    velocity = _check_finite("velocity", velocity, "m/s")
+    load_force = _check_finite("load_force", load_force, "N")
+    p1 = _check_finite("p1", p1, "Pa")
+    if velocity > 0.0:
+        raise OperatingPointError(
+            f"velocity = {velocity!r} m/s is extending: a retracting operating point needs "
+            "velocity <= 0 (use solve_operating_point for extension)")
+    if not rig.tank_pressure <= p1 < rig.supply_pressure:
+        raise OperatingPointError(
+            f"p1 = {p1!r} Pa is outside [tank_pressure, supply_pressure) = "
+            f"[{rig.tank_pressure!r}, {rig.supply_pressure!r}) Pa")
+    if not 0.0 < position < rig.stroke:
+        raise OperatingPointError(
+            f"position = {position!r} m is outside the stroke (0, {rig.stroke!r}) m")
+    f, pv = plant(), rig.to_vector()
+    u = np.array([0.0, 0.0, load_force, 0.0, 0.0, 0.0])
+    acc = []
+    for p2 in (rig.tank_pressure, rig.supply_pressure):
+        x = np.array([position, velocity, p1, p2, 0.0, 0.0, 0.0, 0.0])
+        acc.append(float(f.ode(x, u, pv)[STATES.index("v_L")]))
+    span = rig.supply_pressure - rig.tank_pressure
+    p2 = rig.tank_pressure - acc[0] / (acc[1] - acc[0]) * span
+    if not rig.tank_pressure <= p2 < rig.supply_pressure:
+        hold = meter_out_pressure_range(position, velocity, load_force, False, rig,
+                                        floor=rig.tank_pressure)
+        lo = max(hold.minimum, rig.tank_pressure)
+        hi = min(hold.maximum, rig.supply_pressure)
+        fix = (f"p1 between {lo / 1e6:.4g} and {hi / 1e6:.4g} MPa would hold it" if lo < hi
+               else "no p1 within [tank, supply) holds it in the retracting roles")
+        raise OperatingPointError(
+            f"load_force = {load_force!r} N at p1 = {p1 / 1e6:.4g} MPa needs a rod-side "
+            f"pressure p2 = {p2 / 1e6:.4g} MPa outside [tank, supply) = "
+            f"[{rig.tank_pressure / 1e6:.4g}, {rig.supply_pressure / 1e6:.4g}) MPa; {fix}")
+    op = solve_operating_point(position, velocity, load_force, p2, rig)
+    if abs(op.p1 - p1) > 1e-6 * span:
+        raise OperatingPointError(
+            f"retracting operating point: solved p1 = {op.p1!r} Pa differs from the "
+            f"requested {p1!r} Pa")
+    return op
+
+
 def _static_cap_pressure(position: float, velocity: float, load_force: float, p2: float,
                          rig: RigParameters) -> float:
     """p1 at which the model's acceleration vanishes (it is affine in p1)."""
