@@ -74,3 +74,46 @@ def test_cli_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
     assert run_cli(damping_cli.main, argv) == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and "\n" not in err and err.startswith("error:")
+
+
+@pytest.fixture(scope="module")
+def retract_json():
+    out = io.StringIO()
+    import contextlib
+    with contextlib.redirect_stdout(out):
+        assert damping_cli.main(["--direction", "retract", "--format", "json",
+                                 "--added-mass", "0", "100"]) == 0
+    return json.loads(out.getvalue())
+
+
+def test_cli_retract_runs_and_differs_from_extend(retract_json, capsys):
+    assert damping_cli.main(["--format", "json", "--added-mass", "0", "100",
+                             "--bandwidths", "1000"]) == 0
+    extend = json.loads(capsys.readouterr().out)
+    rows = retract_json["tables"][0]["rows"]
+    assert retract_json["tables"][0]["name"] == "damping_vs_ka_retract"
+    assert [r["added_mass"] for r in rows] == pytest.approx([0.0, 100.0])  # K_a*A1
+    ext = extend["tables"][0]["rows"]
+    assert rows[0]["omega_dae"] != pytest.approx(ext[0]["omega_dae"], rel=0.05)
+    assert rows[0]["omega_dae"] < rows[0]["omega_extend"]  # A2 < A1 on the meter-in side
+    for r in rows:
+        assert r["omega_sympy"] == pytest.approx(r["omega_dae"], rel=1e-12)
+        assert r["omega_reduced"] == pytest.approx(r["omega_dae"], rel=1e-12)
+    forms = {r["label"]: r for r in retract_json["tables"][1]["rows"]}
+    assert all(r["holds"] for r in forms.values()) and forms["(9)"]["new"]
+    assert any("extending" in s and "A2^2/V2" in s for s in retract_json["conclusions"])
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--direction", "sideways"], "invalid choice: 'sideways'"),
+    (["--direction", "retract", "--velocity", "0.01"], "velocity <= 0"),
+    (["--direction", "retract", "--p2", "2e6"], "give --p1"),
+    (["--p1", "2e6"], "give --p2"),
+    (["--direction", "retract", "--load=-9e4"], "no p1 within"),
+])
+def test_cli_bad_direction_input_is_one_line_and_exit_2(capsys, argv, needle):
+    assert run_cli(damping_cli.main, argv) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert needle in err and "\n" not in err and err.startswith("error:")
+    assert captured.out == ""

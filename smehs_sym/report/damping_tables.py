@@ -3,7 +3,8 @@
 (1) the hydraulic mode versus K_a by every route, with a flag wherever a route differs
 from the ideal-ADS DAE by more than 1 %; (2) ω_h, ζ_h over the stroke; (3) ADS realised
 through p2 loops of several bandwidths; (4) the paper's equations as printed versus the
-derivation.
+derivation; while retracting, (1) with the extending closed form beside it and the
+retracting forms beside the paper's equations.
 """
 
 from __future__ import annotations
@@ -13,9 +14,12 @@ import io
 import json
 import math
 
+import sympy as sp
+
 from smehs_sym.linear.linearize import KA_UNIT
-from smehs_sym.paper import derivation
+from smehs_sym.paper import derivation, derivation_retract
 from smehs_sym.paper.damping_study import DampingStudy, StrokeStudy
+from smehs_sym.paper.retract_damping import RetractDampingStudy
 from smehs_sym.report.table import FORMATS, Column, Table
 
 _SHORT = {
@@ -141,3 +145,84 @@ def format_all(tables: list[Table], sentences: tuple[str, ...], fmt: str) -> str
                            "conclusions": list(sentences)}, indent=2)
     parts = [t.format(fmt).rstrip("\n") for t in tables] + [format_conclusions(sentences, fmt)]
     return "\n\n".join(parts)
+
+
+def retract_damping_table(study: RetractDampingStudy) -> Table:
+    """The retracting table: all routes per K_a, beside the extending closed form.
+
+    Parameters
+    ----------
+    study : RetractDampingStudy
+        From :func:`smehs_sym.paper.retract_damping.retract_damping_study`.
+
+    Returns
+    -------
+    Table
+    """
+    cols = (
+        Column("ka", "K_a", KA_UNIT), Column("added_mass", "m_a=K_a*A1", "kg"),
+        Column("omega_form", "w A2*sqrt(beta/(V2(m+m_a))) (new)", "rad/s"),
+        Column("zeta_form", "z K_c2/(2A2)*sqrt(beta(m+m_a)/V2) (new)", "1"),
+        Column("omega_sympy", "w sympy", "rad/s"), Column("zeta_sympy", "z sympy", "1"),
+        Column("omega_reduced", "w reduced (ctrl)", "rad/s"),
+        Column("zeta_reduced", "z reduced (ctrl)", "1"),
+        Column("omega_dae", "w ideal-ADS DAE", "rad/s"),
+        Column("zeta_dae", "z ideal-ADS DAE", "1"),
+        Column("decay_dae", "z*w ideal", "1/s"),
+        Column("omega_full", "w full+p1 loop", "rad/s"),
+        Column("zeta_full", "z full+p1 loop", "1"),
+        Column("decay_full", "z*w full", "1/s"),
+        Column("full_stable", "full stable", ""),
+        Column("omega_extend", "w extending, same K_a", "rad/s"),
+        Column("zeta_extend", "z extending, same K_a", "1"),
+        Column("flag", "differs from DAE by >1 % (relative)", ""),
+    )
+    rows = []
+    for r in study.rows:
+        flag = "; ".join(f"{_SHORT_RETRACT.get(k, k)} {100 * v:+.3g}%"
+                         for k, v in r.disagreements)
+        rows.append(tuple(getattr(r, c.key) for c in cols[:-1]) + (flag,))
+    op, ext, c = study.operating_point, study.extend_point, study.coefficients
+    notes = (
+        f"retracting point: x_L = {op.position:.4g} m, v = {op.velocity:.4g} m/s, "
+        f"f_L = {op.load_force:.4g} N, p1 = {op.p1:.4g} Pa (meter-out, held by valve 1), "
+        f"p2 = {op.p2:.6g} Pa (meter-in)",
+        f"K_c2 (valve 2, exact Jacobian) = {c.K_c2:.6g} m^3/(s*Pa); K_q2 = {c.K_q2:.6g} "
+        f"m^3/s; V2 = {c.V_2:.6g} m^3; b = {c.b:.6g} N*s/m",
+        f"ADS on p1: p1 = p1_set - K_a*a_L adds m_a = K_a*A1 (A1 = {c.A_1:.6g} m^2, "
+        f"{c.A_1 / c.A_2:.4g} times the K_a*A2 it adds extending)",
+        f"full model: p1 loop of bandwidth {study.pressure_bandwidth:.6g} rad/s on valve 1, "
+        "u2 held",
+        f"extending columns: sympy closed form at x_L = {ext.position:.4g} m, v = "
+        f"{ext.velocity:.4g} m/s, f_L = {ext.load_force:.4g} N, p2 = {ext.p2:.4g} Pa",
+        "the 'new' columns are the paper's eqs. (9)/(13), (10)/(14) with chamber 2's "
+        "A2, V2, K_c2: the paper prints extension only",
+    )
+    return Table("damping_vs_ka_retract",
+                 "Hydraulic mode versus K_a while retracting (routes side by side)", cols,
+                 tuple(rows), notes)
+
+
+_SHORT_RETRACT = {**_SHORT, "omega_form": "w new form", "zeta_form": "z new form"}
+
+
+def retract_forms_table() -> Table:
+    """The retracting closed forms beside the paper's (extending) equations.
+
+    Returns
+    -------
+    Table
+        Per eq. (9), (10), (13)–(16): the retracting form, whether it is new, whether it
+        equals the retracting sympy derivation, whether the paper's print does.
+    """
+    cols = (Column("label", "eq.", ""), Column("form", "retracting form (b = C_i = 0)", ""),
+            Column("new", "new (not in the paper)", ""),
+            Column("holds", "= sympy derivation", ""),
+            Column("printed", "paper's print holds", ""), Column("remark", "remark", ""))
+    rows = tuple((f.label, f"{sp.sstr(f.form.lhs)} = {sp.sstr(f.form.rhs)}", f.new,
+                  f.holds, f.holds_as_printed, f.remark)
+                 for f in derivation_retract.retract_forms())
+    return Table("retract_forms",
+                 "Retracting closed forms beside the paper's eqs. (9)-(16)", cols, rows,
+                 ("m_a = K_a*A1 (ADS on p1); K_c2 = -dq2/dp2 of valve 2, V2 the rod-side "
+                  "volume",))
