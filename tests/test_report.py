@@ -40,6 +40,7 @@ EXPECTED_FIGURES = ("bode_valve_to_position", "bode_compliance", "bode_loop",
                     "experiment_damping", "experiment_damping_controllers",
                     "directions_cycle", "energy_pareto")
 EXPECTED_TABLES = ("parameters", "operating_point", "damping_vs_ka", "damping_vs_stroke",
+                   "damping_vs_ka_retract", "retract_forms",
                    "compliance_resonance", "margins", "locus_ka", "locus_position",
                    "locus_load", "locus_gains", "paper_comparison", "controllers",
                    "directions", "energy_pareto", "energy_balance", "energy_supplies")

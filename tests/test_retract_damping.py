@@ -76,3 +76,16 @@ def test_impossible_retracting_points(paper_rig, args, needle):
 def test_bad_ka_names_the_retracting_effective_mass(op):
     with pytest.raises(ValueError, match=r"m \+ K_a\*A1"):
         lr.ideal_ads_retract_model(op, -op.rig.moving_mass / op.rig.piston_area * 1.01)
+
+
+def test_report_blocks_write_the_retract_tables(tmp_path, paper_rig):
+    from smehs_sym.report import build, document
+
+    settings = build.ReportSettings(paper_rig, "test", True)
+    blocks = build.retract_damping_blocks(settings, lambda _: None)
+    document.write_report([document.Section("Damping", "damping", blocks)], ["test"],
+                          tmp_path)
+    md = (tmp_path / "index.md").read_text(encoding="utf-8")
+    assert {p.stem for p in (tmp_path / "tables").glob("*.csv")} == {
+        "damping_vs_ka_retract", "retract_forms"}
+    assert "omega_h retracting is" in md and "A2^2/V2" in md

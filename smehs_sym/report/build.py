@@ -30,6 +30,7 @@ from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.directions_study import run_directions_study
 from smehs_sym.paper.experiments import damping_controller, run_paper_experiments
 from smehs_sym.paper.locus_study import locus_study
+from smehs_sym.paper.retract_damping import retract_damping_study
 from smehs_sym.paper.scenarios import tracking_scenario
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import RigParameters
@@ -57,6 +58,7 @@ from smehs_sym.report.document import (
     generated_line,
     write_report,
 )
+from smehs_sym.report.retract_narrative import retract_conclusions
 from smehs_sym.report.summary import format_operating_point, format_signals
 from smehs_sym.report.table import Table
 
@@ -192,6 +194,40 @@ def part_damping(settings: ReportSettings, op: OperatingPoint,
         damping_tables.claims_table(),
         Text("Conclusion (generated from the numbers above):"),
         *(Text("- " + c) for c in sentences),
+        *retract_damping_blocks(settings, progress),
+    ]
+
+
+def retract_damping_blocks(settings: ReportSettings, progress: Progress) -> list[Block]:
+    """The damping analysis while retracting, beside extension (smehs-sym damping
+    --direction retract), at the default retracting point and the extending table's K_a.
+
+    Parameters
+    ----------
+    settings : ReportSettings
+    progress : callable
+        Told what is computed.
+
+    Returns
+    -------
+    list of Block
+    """
+    progress("damping: retracting table")
+    rig = settings.rig
+    ka = [ka_from_added_mass(m, rig) for m in ds.DEFAULT_ADDED_MASSES]
+    study = retract_damping_study(ka, rig=rig)
+    return [
+        Text("Retracting, the roles swap (the paper's Fig. 3): the rod side meters in "
+             "through valve 2, valve 1 holds the meter-out pressure p1 and ADS acts on p1, "
+             "adding the mass K_a*A1. The same routes at a retracting operating point, with "
+             "the extending closed form at the same K_a beside them, and the retracting "
+             "closed forms beside the paper's equations, which are printed for extension "
+             "only (smehs_sym.paper.retract_damping, smehs-sym damping --direction "
+             "retract)."),
+        damping_tables.retract_damping_table(study),
+        damping_tables.retract_forms_table(),
+        Text("Both directions (generated from the numbers above):"),
+        *(Text("- " + c) for c in retract_conclusions(study)),
     ]
 
 
