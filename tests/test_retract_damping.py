@@ -89,3 +89,24 @@ def test_report_blocks_write_the_retract_tables(tmp_path, paper_rig):
     assert {p.stem for p in (tmp_path / "tables").glob("*.csv")} == {
         "damping_vs_ka_retract", "retract_forms"}
     assert "omega_h retracting is" in md and "A2^2/V2" in md
+
+
+def test_full_model_feedback_law_on_p1(op):
+    """u1 regulates p1: dv_v1/dt depends on p1 through K_p*(−1 − K_a*A1/m), with
+    p1_ref = p1_set − K_a*a_L; the rows that do not see u1 are the plant's."""
+    import numpy as np
+
+    from smehs_sym.linear.linearize import linearize_plant
+
+    bw, ka = 400.0, 3e4
+    kp = lr.pressure_loop_gain_retract(op, bw)
+    full = lr.full_ads_retract_model(op, ka=ka, bandwidth=bw)
+    open_loop = linearize_plant(op)
+    w1 = op.rig.meter_in_valve_natural_frequency
+    m, a1 = op.rig.moving_mass, op.rig.piston_area
+    want = w1**2 * kp * (-ka * (a1 / m) - 1)
+    assert full.A[5, 2] == pytest.approx(want, rel=1e-12)
+    rows = [k for k in range(8) if k != 5]
+    np.testing.assert_allclose(full.A[rows], open_loop.A[rows], rtol=0, atol=0)
+    with pytest.raises(ValueError, match="pressure_bandwidth"):
+        lr.pressure_loop_gain_retract(op, 1e-3)
