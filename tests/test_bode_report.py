@@ -102,13 +102,12 @@ def test_table_formats_round_trip() -> None:
     assert t.header == ("a [m]", "b", "c") and t.columns[0].unit == "m"
     rows = list(csv.reader(io.StringIO(t.format("csv"))))
     assert rows[0] == ["a [m]", "b", "c"]
-    assert float(rows[1][0]) == 1.5 and rows[2][0] == "inf" and rows[3][0] == "n/a"
+    assert float(rows[1][0]) == 1.5 and rows[2][0] == "inf" and rows[3][0] == "nan"
     data = json.loads(t.format("json"))
-    assert [(c["header"], c["unit"]) for c in data["columns"]] == [("a", "m"), ("b", ""),
-                                                                    ("c", "")]
-    keys = [c["key"] for c in data["columns"]]
-    assert [data["rows"][0][k] for k in keys] == [1.5, "x|y", True]
-    assert data["rows"][1][keys[0]] == "inf" and data["rows"][2][keys[0]] is None
+    assert [(c["name"], c["title"], c["unit"]) for c in data["columns"]] == [
+        ("a", "a", "m"), ("b", "b", ""), ("c", "c", "")]
+    assert data["rows"][0] == [1.5, "x|y", True]
+    assert data["rows"][1][0] == "inf" and data["rows"][2][0] is None
     grid = t.markdown_grid().splitlines()
     assert len(grid) == 5 and "x\\|y" in grid[2]
     assert t.format("markdown").startswith("**a table**")
@@ -135,9 +134,9 @@ def test_tables_and_figures_have_units_and_legends(analysis) -> None:
 
 def test_cli_prints_json_tables(capsys) -> None:
     assert study_cli.bode(["--format", "json", "--fast"]) == 0
-    out = capsys.readouterr().out
-    docs = [json.loads(chunk) for chunk in out.replace("}\n{", "}\n\x00{").split("\x00")]
-    assert [d["name"] for d in docs] == ["margins", "compliance_resonance"]
+    doc = json.loads(capsys.readouterr().out)  # one document
+    assert doc["schema"] == "smehs-sym/1" and doc["command"] == "smehs-sym bode"
+    assert [t["name"] for t in doc["tables"]] == ["margins", "compliance_resonance"]
 
 
 def test_cli_bad_parameter_file_is_one_clear_error(tmp_path, capsys) -> None:

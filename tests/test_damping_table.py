@@ -15,6 +15,7 @@ from smehs_sym.linear import damping_map as dmap
 from smehs_sym.paper import damping_study as ds
 from smehs_sym.report import damping_tables as dt
 from smehs_sym.report import narrative
+from smehs_sym.report.output import Document, render, table_records
 from smehs_sym.report.table import FORMATS
 
 
@@ -40,16 +41,20 @@ def test_table_rows_are_the_study_numbers(tables):
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_every_format(tables, fmt):
     tabs, sentences, _ = tables
+    if fmt in ("json", "csv"):  # the shared machine-readable formats
+        doc = Document("smehs-sym damping", {}, tabs, sentences)
+        if fmt == "json":
+            data = json.loads(render(doc, "json")[0])
+            (ka,) = [k for k, c in enumerate(data["tables"][0]["columns"]) if c["name"] == "ka"]
+            assert data["tables"][0]["rows"][1][ka] == 5e4
+            assert data["notes"] == list(sentences)
+        else:
+            rows = list(csv.reader(io.StringIO(tabs[0].format("csv"))))
+            assert rows[0][0] == "ka [Pa*s^2/m]" and len(rows) == 3
+        return
     out = dt.format_all(tabs, sentences, fmt)
     assert "nan" not in out.lower()
-    if fmt == "json":
-        doc = json.loads(out)
-        assert doc["tables"][0]["rows"][1]["ka"] == 5e4
-        assert doc["conclusions"] == list(sentences)
-    elif fmt == "csv":
-        rows = list(csv.reader(io.StringIO(tabs[0].format("csv"))))
-        assert rows[0][0] == "K_a [Pa*s^2/m]" and len(rows) == 3
-    elif fmt == "markdown":
+    if fmt == "markdown":
         assert "| K_a [Pa*s^2/m] |" in out and "**Conclusions**" in out
     else:
         assert "Hydraulic mode versus K_a" in out and "n/a" in out
@@ -59,7 +64,8 @@ def test_cli_json_defaults(capsys):
     assert damping_cli.main(["--format", "json", "--added-mass", "0", "100",
                     "--bandwidths", "1000"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    rows = doc["tables"][0]["rows"]
+    assert doc["schema"] == "smehs-sym/1" and doc["command"] == "smehs-sym damping"
+    rows = table_records(doc["tables"][0])
     assert [r["added_mass"] for r in rows] == pytest.approx([0.0, 100.0])
     assert rows[1]["omega_dae"] < rows[0]["omega_dae"]
 

@@ -3,7 +3,7 @@
 Usage: smehs-sym damping [--ka KA ...| --added-mass KG ...]
        [--position M] [--load N] [--velocity M/S] [--p2 PA]
        [--pressure-bandwidth RAD/S] [--bandwidths RAD/S ...] [--params FILE.toml]
-       [--format text|csv|json|markdown]
+       [--format text|csv|json|markdown] [--out DIR]
 
 Prints (1) the comparison of the paper's printed formulas, the sympy closed form, the
 python-control reduced model, the ideal-ADS DAE and the full model with a realised p2
@@ -19,6 +19,7 @@ import argparse
 import math
 
 from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.linear.damping_map import bandwidth_sweep
 from smehs_sym.linear.linearize import KA_UNIT, ka_from_added_mass
 from smehs_sym.paper.constants import PAPER_POINT
@@ -32,11 +33,11 @@ from smehs_sym.report.damping_tables import (
     bandwidth_table,
     claims_table,
     damping_table,
-    format_all,
+    readable,
     stroke_table,
 )
 from smehs_sym.report.narrative import conclusions
-from smehs_sym.report.table import FORMATS
+from smehs_sym.report.output import Document
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,9 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bandwidths", type=float, nargs="+", metavar="RAD/S",
                         default=[2 * math.pi * f for f in (10, 20, 50, 100, 1000)],
                         help="p2 loop bandwidths of the sweep table, rad/s")
-    parser.add_argument("--format", choices=FORMATS, default="text")
+    add_output_options(parser)
     add_params_option(parser)
     args = parser.parse_args(argv)
+    check_output(args, 4)
     rig = load_rig(args.params)
     if args.added_mass is not None:
         ka = [ka_from_added_mass(m, rig) for m in args.added_mass]
@@ -78,5 +80,6 @@ def main(argv: list[str] | None = None) -> int:
                             study.operating_point)
     tables = [damping_table(study), stroke_table(stroke), bandwidth_table(sweep),
               claims_table()]
-    print(format_all(tables, conclusions(study, stroke), args.format))
-    return 0
+    sentences = conclusions(study, stroke)
+    return emit(args, Document(parser.prog, parameters_of(args), tables, sentences),
+                readable(tables, sentences))

@@ -4,6 +4,7 @@ Usage: smehs-sym energy [--supply constant|load-sensing ...] [--ka KA ... | --ad
        [--p2 PA ...] [--controller BSTDNDO SMC] [--scenario damping duty_cycle]
        [--solver rk4|cvodes|idas] [--margin PA] [--efficiency 1] [--pump-flow M^3/S]
        [--no-error-estimate] [--params FILE.toml] [--format text|csv|json|markdown]
+       [--out DIR]
 
 Simulates every (controller, scenario, p2 set-point, K_a), integrates the model's power
 terms over each run (smehs_sym.energy) and prints (1) damping metrics against the input
@@ -18,6 +19,7 @@ import argparse
 import math
 
 from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.energy.pareto import (
     DEFAULT_ADDED_MASSES,
     DEFAULT_CONTROLLERS,
@@ -33,10 +35,10 @@ from smehs_sym.energy.supply import (
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.constants import PAPER_POINT
-from smehs_sym.report.damping_tables import format_all
+from smehs_sym.report.damping_tables import readable
 from smehs_sym.report.energy import balance_table, pareto_table, supply_table
 from smehs_sym.report.energy_narrative import energy_conclusions
-from smehs_sym.report.table import FORMATS
+from smehs_sym.report.output import Document
 
 
 class _Parser(argparse.ArgumentParser):
@@ -81,9 +83,10 @@ def main(argv: list[str] | None = None) -> int:
                          "(default: the meter-in valve's rated flow)")
     ap.add_argument("--no-error-estimate", action="store_true",
                     help="skip the quadrature error estimate (halves the accounting time)")
-    ap.add_argument("--format", choices=FORMATS, default="text")
+    add_output_options(ap)
     add_params_option(ap)
     args = ap.parse_args(argv)
+    check_output(args, 3)
     rig = load_rig(args.params)
     if args.added_mass is not None:
         _check_all("--added-mass", args.added_mass, "kg", lambda v: v >= 0, "finite and >= 0")
@@ -109,5 +112,6 @@ def main(argv: list[str] | None = None) -> int:
                          supplies=supplies, solver=args.solver,
                          error_estimate=not args.no_error_estimate)
     tables = [pareto_table(study), balance_table(study), supply_table(supplies, rig)]
-    print(format_all(tables, energy_conclusions(study), args.format))
-    return 0
+    sentences = energy_conclusions(study)
+    return emit(args, Document(ap.prog, parameters_of(args), tables, sentences),
+                readable(tables, sentences))

@@ -1,8 +1,8 @@
 """``smehs-sym bode`` and ``smehs-sym locus``: a study of the paper's operating point, its
 tables printed and, with ``--plot DIR``, its figures written (PNG and SVG).
 
-    smehs-sym bode|locus [--format text|csv|json|markdown] [--plot DIR] [--fast]
-                         [--params FILE.toml]
+    smehs-sym bode|locus [--format text|csv|json|markdown] [--out DIR] [--plot DIR]
+                         [--fast] [--params FILE.toml]
 
 ``bode``: valve command u1 → rod position x_L of the full plant; the dynamic compliance
 f_L → x_L without and with the ideal ADS; the paper-gain BSTDNDO loop broken at u1
@@ -23,12 +23,14 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.paper.bode_study import bode_study
 from smehs_sym.paper.locus_study import locus_study
 from smehs_sym.report import bode as bode_report
 from smehs_sym.report import locus as locus_report
 from smehs_sym.report.document import save_figures
-from smehs_sym.report.table import FORMATS, Table
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Table
 
 
 @dataclass(frozen=True)
@@ -59,19 +61,17 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     could not be computed, and write the figures if asked."""
     study = STUDIES[name]
     parser = argparse.ArgumentParser(prog=f"smehs-sym {name}", description=study.description)
-    parser.add_argument("--format", choices=FORMATS, default="text",
-                        help="format of the tables (default text)")
+    add_output_options(parser)
     parser.add_argument("--plot", metavar="DIR", default=None,
                         help="also write the figures (PNG and SVG) into DIR")
     parser.add_argument("--fast", action="store_true", help=study.fast_help)
     add_params_option(parser)
     args = parser.parse_args(argv)
+    check_output(args, 2)
     analysis = study.compute(load_rig(args.params), fast=args.fast)
-    for k, table in enumerate(study.tables(analysis)):
-        if k and args.format in ("text", "markdown"):
-            print()
-        print(table.format(args.format), end="")
     why = getattr(analysis, study.missing)
+    notes = (f"not available: {why}",) if why else ()
+    emit(args, Document(parser.prog, parameters_of(args), study.tables(analysis), notes))
     if why:
         print(f"(not available: {why})", file=sys.stderr)
     if args.plot:

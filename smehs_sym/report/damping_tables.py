@@ -8,15 +8,13 @@ derivation.
 
 from __future__ import annotations
 
-import csv
-import io
-import json
+import functools
 import math
 
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.paper import derivation
 from smehs_sym.paper.damping_study import DampingStudy, StrokeStudy
-from smehs_sym.report.table import FORMATS, Column, Table
+from smehs_sym.report.table import Column, Table
 
 _SHORT = {
     "omega_eq15": "w(9,15)", "omega_eq13": "w(13)", "omega_sympy": "w sympy",
@@ -119,25 +117,37 @@ def claims_table() -> Table:
 
 
 def format_conclusions(sentences: tuple[str, ...], fmt: str) -> str:
-    """The conclusions as a list in the given format."""
-    if fmt == "json":
-        return json.dumps({"conclusions": list(sentences)}, indent=2)
-    if fmt == "csv":
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["conclusion"])
-        w.writerows([s] for s in sentences)
-        return buf.getvalue().rstrip("\n")
+    """The conclusions as a list, as ``text`` or ``markdown``."""
     head = "**Conclusions**\n" if fmt == "markdown" else "Conclusions\n===========\n"
     return head + "\n".join(f"- {s}" for s in sentences)
 
 
+READABLE = ("text", "markdown")
+"""The formats of :func:`format_all`; JSON and CSV are :mod:`smehs_sym.report.output`'s."""
+
+
 def format_all(tables: list[Table], sentences: tuple[str, ...], fmt: str) -> str:
-    """All tables and the conclusions (json: one document)."""
-    if fmt not in FORMATS:
-        raise ValueError(f"format = {fmt!r} is not one of {FORMATS}")
-    if fmt == "json":
-        return json.dumps({"tables": [t.as_json() for t in tables],
-                           "conclusions": list(sentences)}, indent=2)
+    """All tables and the conclusions, as ``text`` or ``markdown``."""
+    if fmt not in READABLE:
+        raise ValueError(f"format = {fmt!r} is not one of {READABLE} (JSON and CSV: "
+                         "smehs_sym.report.output)")
     parts = [t.format(fmt).rstrip("\n") for t in tables] + [format_conclusions(sentences, fmt)]
-    return "\n\n".join(parts)
+    return "\n\n".join(parts) + "\n"
+
+
+def readable(tables: list[Table], sentences: tuple[str, ...]) -> dict:
+    """:func:`format_all` by format, for :func:`smehs_sym.cli.output.emit`.
+
+    Parameters
+    ----------
+    tables : list of Table
+        The tables.
+    sentences : tuple of str
+        The conclusions.
+
+    Returns
+    -------
+    dict
+        ``"text"`` and ``"markdown"`` to a function returning that text.
+    """
+    return {f: functools.partial(format_all, tables, sentences, f) for f in READABLE}

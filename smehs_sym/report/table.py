@@ -11,7 +11,6 @@ import io
 import json
 import math
 import re
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,12 +31,39 @@ class Column:
         """``header [unit]``, or the header alone for a column without a unit."""
         return f"{self.header} [{self.unit}]" if self.unit else self.header
 
+    @property
+    def csv_name(self) -> str:
+        """The CSV column name: ``key [unit]``, or the key alone without a unit."""
+        return f"{self.key} [{self.unit}]" if self.unit else self.key
+
     @staticmethod
     def parse(label: str) -> Column:
-        """The column of a label ``"header [unit]"`` (or ``"header"``), keyed by the label."""
+        """The column of a label ``"header [unit]"`` (or ``"header"``), keyed by the
+        header (lower case, ``_`` for anything not a letter or digit)."""
         m = re.fullmatch(r"(.*?) \[([^\[\]]*)\]", label)
         header, unit = (m.group(1), m.group(2)) if m else (label, "")
-        return Column(re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_"), header, unit)
+        return Column(_slug(header), header, unit)
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_") or "column"
+
+
+def _unique_keys(cols: tuple[Column, ...]) -> tuple[Column, ...]:
+    """The columns with unique keys: a repeated key gains its unit, then a number."""
+    seen: set[str] = set()
+    out = []
+    for c in cols:
+        key = c.key
+        if key in seen and c.unit:
+            key = f"{key}_{_slug(c.unit)}"
+        n = 2
+        base = key
+        while key in seen:
+            key, n = f"{base}_{n}", n + 1
+        seen.add(key)
+        out.append(c if key == c.key else Column(key, c.header, c.unit))
+    return tuple(out)
 
 
 def text_cell(value: object) -> str:
@@ -55,14 +81,19 @@ def text_cell(value: object) -> str:
     return str(value)
 
 
-def _csv_cell(value: object) -> str:
-    """A cell of the CSV: finite floats exactly (``repr``); a missing value as ``None``."""
-    if isinstance(value, float) and math.isfinite(value):
+def csv_cell(value: object) -> str:
+    """A cell of the CSV: floats exactly (``repr``, so ``nan``, ``inf``, ``-inf`` as
+    numpy and pandas read them), a missing value empty, booleans ``True``/``False``."""
+    if value is None:
+        return ""
+    if isinstance(value, float):
         return repr(value)
-    return "None" if value is None else text_cell(value)
+    return str(value)
 
 
-def _json_cell(value: object) -> object:
+def json_cell(value: object) -> object:
+    """A cell as JSON: a number, string, boolean or null; nan is null (a missing value),
+    an infinite float the string ``"inf"`` or ``"-inf"`` (JSON has no infinity)."""
     if isinstance(value, float) and not math.isfinite(value):
         return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
     return value
@@ -94,7 +125,8 @@ class Table:
     notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        cols = tuple(c if isinstance(c, Column) else Column.parse(c) for c in self.columns)
+        cols = _unique_keys(tuple(c if isinstance(c, Column) else Column.parse(c)
+                                  for c in self.columns))
         object.__setattr__(self, "columns", cols)
         for k, row in enumerate(self.rows):
             if len(row) != len(cols):
@@ -138,8 +170,8 @@ class Table:
         if fmt == "csv":
             buf = io.StringIO()
             w = csv.writer(buf, lineterminator="\n")
-            w.writerow(self.header)
-            w.writerows([_csv_cell(c) for c in row] for row in self.rows)
+            w.writerow([c.csv_name for c in self.columns])
+            w.writerows([csv_cell(c) for c in row] for row in self.rows)
             return buf.getvalue()
         if fmt == "json":
             return json.dumps(self.as_json(), indent=2) + "\n"
@@ -160,19 +192,18 @@ class Table:
         raise ValueError(f"unknown table format {fmt!r}; choose one of {FORMATS}")
 
     def as_json(self) -> dict:
-        """The table as JSON-ready data: columns with keys and units, rows by key."""
+        """The table as JSON-ready data, a table of the ``smehs-sym/1`` schema
+        (docs/outputs.md): name, title, columns (name, title, unit), rows as lists in
+        column order, notes."""
         return {
             "name": self.name, "title": self.title,
-            "columns": [{"key": c.key, "header": c.header, "unit": c.unit}
+            "columns": [{"name": c.key, "title": c.header, "unit": c.unit}
                         for c in self.columns],
-            "rows": [{c.key: _json_cell(v) for c, v in zip(self.columns, row)}
-                     for row in self.rows],
+            "rows": [[json_cell(v) for v in row] for row in self.rows],
             "notes": list(self.notes),
         }
 
-
-def format_tables(tables: Sequence[Table], fmt: str) -> str:
-    """Several tables in one format (JSON: one document with a list of tables)."""
-    if fmt == "json":
-        return json.dumps({"tables": [t.as_json() for t in tables]}, indent=2) + "\n"
-    return ("\n" if fmt in ("text", "markdown") else "").join(t.format(fmt) for t in tables)
+    def records(self) -> list[dict]:
+        """The rows as dictionaries keyed by column name (JSON-ready cells)."""
+        return [{c.key: json_cell(v) for c, v in zip(self.columns, row)}
+                for row in self.rows]

@@ -1,0 +1,125 @@
+"""``--format`` and ``--out`` of every command, and printing a result in the format asked.
+
+``--format json`` prints one document of the ``smehs-sym/1`` schema
+(:mod:`smehs_sym.report.output`, docs/outputs.md); ``--format csv`` prints the one table,
+or with ``--out DIR`` writes one file per table (``DIR/<table>.csv``); ``text`` and
+``markdown`` are for reading.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+from smehs_sym.report.output import Document, csv_needs_folder, render
+from smehs_sym.report.table import FORMATS
+
+
+def output_folder(text: str) -> Path:
+    """``--out DIR`` of the CSV tables: an existing folder or one whose parent exists
+    (checked before anything is computed).
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    Path
+        The folder.
+    """
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
+    if not path.exists() and not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: its parent folder does not exist")
+    return path
+
+
+def add_output_options(parser: argparse.ArgumentParser, *, out: bool = True) -> None:
+    """Add ``--format text|csv|json|markdown`` and (``out``) ``--out DIR``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    out : bool
+        Add ``--out DIR`` (False for a command with its own ``--out``).
+    """
+    parser.add_argument("--format", choices=FORMATS, default="text",
+                        help="text or markdown to read; json: one document of the "
+                             "smehs-sym/1 schema (docs/outputs.md); csv: one table, or "
+                             "with --out DIR one file per table")
+    if out:
+        parser.add_argument("--out", metavar="DIR", type=output_folder, default=None,
+                            help="with --format csv: write DIR/<table>.csv, one file per "
+                                 "table")
+
+
+def check_output(args: argparse.Namespace, tables: int) -> None:
+    """Refuse ``--format csv`` of several tables without ``--out`` before computing.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (``format``, ``out``).
+    tables : int
+        How many tables the command writes (at least).
+    """
+    out = getattr(args, "out", None)
+    if args.format == "csv" and tables > 1 and out is None:
+        raise ValueError(csv_needs_folder(tables))
+    if out is not None and args.format != "csv":
+        raise ValueError(f"--out {str(out)!r} is for --format csv (one file per table); "
+                         f"--format {args.format} prints to stdout")
+
+
+def parameters_of(args: argparse.Namespace, drop: tuple[str, ...] = ("format", "out")
+                  ) -> dict[str, object]:
+    """The parsed options as the ``parameters`` of a document (output options dropped).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    drop : tuple of str
+        Options that only choose the output.
+
+    Returns
+    -------
+    dict
+        Option name (``_`` for ``-``) to value.
+    """
+    return {k: v for k, v in vars(args).items() if k not in drop}
+
+
+def emit(args: argparse.Namespace, doc: Document,
+         readable: Mapping[str, Callable[[], str]] | None = None) -> int:
+    """Print ``doc`` in ``args.format`` (CSV files into ``args.out``); return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options (``format``, optional ``out``).
+    doc : Document
+        The result.
+    readable : mapping, optional
+        A command's own text or markdown, by format, instead of the tables one after
+        the other.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    if readable and args.format in readable:
+        text, paths = readable[args.format](), []
+    else:
+        text, paths = render(doc, args.format, getattr(args, "out", None))
+    sys.stdout.write(text)
+    for path in paths:
+        print(f"wrote {path}", file=sys.stderr)
+    return 0
