@@ -109,7 +109,9 @@ def quick_run() -> dict:
         [sys.executable, str(ROOT / "analysis" / "benchmark.py"), "--quick", "--format",
          "json"], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert done.returncode == 0, done.stderr[-3000:]
-    return json.loads(done.stdout)
+    doc = json.loads(done.stdout)  # one document of the shared schema
+    assert doc["schema"] == "smehs-sym/1" and doc["tables"][0]["name"] == "benchmark"
+    return doc["data"]
 
 
 def test_quick_run_reports_every_figure_with_a_number_or_a_reason(quick_run):

@@ -139,11 +139,13 @@ def test_the_directions_command_prints_one_parsable_document(capsys) -> None:
 
     from smehs_sym.cli import directions as cli
     from smehs_sym.cli.common import run_cli
+    from smehs_sym.report.output import table_records
 
     assert cli.main(["--controllers", "cascade", "--format", "json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    (row,) = doc["controllers"]
-    assert row["controller"] == "cascade" and row["role switches"] == 3
-    assert row["switches at rest"] == 0 and row["cycle"] == "ok"
+    assert doc["schema"] == "smehs-sym/1" and doc["command"] == "smehs-sym directions"
+    (row,) = table_records(doc["tables"][0])
+    assert row["controller"] == "cascade" and row["role_switches"] == 3
+    assert row["switches_at_rest"] == 0 and row["cycle"] == "ok"
     assert run_cli(cli.main, ["--controllers", "pid"]) == 2
     assert "--controllers" in capsys.readouterr().err

@@ -286,7 +286,7 @@ def _energy(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, check=False)
 
 
-def test_energy_command_outputs_parse() -> None:
+def test_energy_command_outputs_parse(tmp_path) -> None:
     from smehs_sym.cli.energy import main
 
     buf = io.StringIO()
@@ -300,10 +300,12 @@ def test_energy_command_outputs_parse() -> None:
     names = {t["name"] for t in data["tables"]}
     assert {"energy_balance", "energy_pareto"} <= names
     buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert main([*args, "--format", "csv", "--supply", "load-sensing"]) == 0
-    rows = list(csv.reader(io.StringIO(buf.getvalue())))
-    assert any(r and r[0] == "controller" for r in rows)
+    assert data["schema"] == "smehs-sym/1" and data["command"] == "smehs-sym energy"
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+        assert main([*args, "--format", "csv", "--supply", "load-sensing", "--out",
+                     str(tmp_path)]) == 0
+    rows = list(csv.reader(io.StringIO((tmp_path / "energy_balance.csv").read_text())))
+    assert rows[0][0] == "controller"
 
 
 @pytest.mark.parametrize("args, fragment", [

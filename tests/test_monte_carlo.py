@@ -163,6 +163,6 @@ def test_command_line_runs_a_tiny_study(tmp_path, capsys):
     assert run("montecarlo", ["--runs", "1", "--controllers", "cascade", "--no-progress",
                               "--no-compile", "--format", "json", "--out",
                               str(tmp_path)]) == 0
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)["data"]
     assert out["runs"] == 1 and out["controllers"] == ["cascade"]
     assert (tmp_path / "results.csv").is_file()

@@ -22,6 +22,7 @@ from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 from smehs_sym.plant.params import PAPER_RIG
 from smehs_sym.report import experiments as report_experiments
 from smehs_sym.report.experiment_narrative import explain
+from smehs_sym.report.output import table_records
 
 pytestmark = pytest.mark.slow  # simulates and tunes the paper's experiments
 
@@ -189,12 +190,14 @@ def test_formats_and_plots(fast_experiments, tmp_path):
     assert "The controllers side by side" in text and "cascade" in text
     csv_text = report_experiments.format_csv(data)
     lines = csv_text.strip().splitlines()
-    assert lines[0].startswith("controller,tracking max error [mm]") and len(lines) == 4
-    doc = json.loads(report_experiments.format_json(data))
-    assert doc["rows"][0]["metric"] == "max tracking error"
-    assert doc["settings"]["solver"] == "rk4"
-    assert [c["name"] for c in doc["controllers"]] == ["bstdndo", "smc", "cascade"]
-    assert doc["controllers"][0]["with_ads"]["plant_alone_first_swing_m"] > 0.004
+    assert lines[0].startswith("controller,tracking_max_error [mm]") and len(lines) == 4
+    doc = report_experiments.document(data, {}).as_json()
+    assert table_records(doc["tables"][0])[0]["metric"] == "max tracking error"
+    assert doc["notes"] == list(explain(data))
+    detail = doc["data"]
+    assert detail["settings"]["solver"] == "rk4"
+    assert [c["name"] for c in detail["controllers"]] == ["bstdndo", "smc", "cascade"]
+    assert detail["controllers"][0]["with_ads"]["plant_alone_first_swing_m"] > 0.004
     markdown = report_experiments.format_markdown(data)
     assert markdown.startswith("# Paper experiments") and "| controller |" in markdown
     paths = report_experiments.write_plots(data, tmp_path / "plots")
@@ -241,14 +244,15 @@ def test_cli_with_tuning_gives_every_controller_the_same_budget(capsys):
     code = experiments_cli.main(["--solver", "rk4", "--compiled", "--tune-budget", "3",
                                  "--no-mismatch", "--format", "json"])
     assert code == 0
-    doc = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)
+    explanation, doc = out["notes"], out["data"]
     assert [t["controller"] for t in doc["tuning"]] == ["bstdndo", "smc", "cascade"]
     assert [len(t["evaluations"]) for t in doc["tuning"]] == [3, 3, 3]
     for t in doc["tuning"]:  # every gain its design exposes to the experiment
         assert tuple(t["gains"]) == CONTROLLERS[t["controller"]].free_gains
     criterion = doc["settings"]["tune_criterion"]
     assert criterion["max_spectral_radius"] == 0.998 and criterion["hold_s"] == 1.0
-    sentence = next(s for s in doc["explanation"] if s.startswith("Tuning criterion"))
+    sentence = next(s for s in explanation if s.startswith("Tuning criterion"))
     assert "the same for every controller" in sentence and "|lambda| < 0.998" in sentence
     for t in doc["tuning"]:
         objectives = [e["objective_m"] for e in t["evaluations"]
@@ -283,11 +287,11 @@ def test_plant_params_simulate_another_rig_than_the_controllers_model(tmp_path, 
                                  "--plant-params", str(tmp_path / "soft.toml"),
                                  "--format", "json"])
     assert code == 0
-    soft = json.loads(capsys.readouterr().out)["controllers"][0]
+    soft = json.loads(capsys.readouterr().out)["data"]["controllers"][0]
     code = experiments_cli.main(["--controllers", "cascade", "--solver", "rk4",
                                  "--compiled", "--tune-budget", "0", "--no-mismatch",
                                  "--format", "json"])
-    nominal = json.loads(capsys.readouterr().out)["controllers"][0]
+    nominal = json.loads(capsys.readouterr().out)["data"]["controllers"][0]
     assert (soft["with_ads"]["plant_alone_first_swing_m"]
             > nominal["with_ads"]["plant_alone_first_swing_m"])  # a softer oil swings more
 

@@ -4,7 +4,9 @@ zero-order hold bookkeeping, failures with partial trajectories, bad input, CSV.
 from __future__ import annotations
 
 import csv
+import json
 
+import jsonschema
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -19,6 +21,7 @@ from smehs_sym.loop.simulate import (
 from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 from smehs_sym.plant.model import plant
 from smehs_sym.plant.params import PAPER_RIG
+from smehs_sym.report.output import load_schema
 
 pytestmark = pytest.mark.slow  # compiles and simulates closed loops with every solver
 
@@ -189,20 +192,39 @@ def test_bad_input_is_rejected(pi_position_controller):
 def test_csv_export(tmp_path, pi_position_controller):
     res = simulate(pi_position_controller, _short_step_scenario(0.02, 0.01), solver="rk4")
     path = tmp_path / "run.csv"
-    res.to_csv(path)
-    assert [p.name for p in tmp_path.iterdir()] == ["run.csv"]  # no temp file left
-    with path.open() as fh:
+    assert res.to_csv(path) == (path, tmp_path / "run.json")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.json"]  # no temp
+    with path.open(newline="") as fh:
         rows = list(csv.reader(fh))
-    assert rows[0][0].startswith("# pi on short")
-    header = rows[1]
-    assert header[:3] == ["time [s]", "x_L [m]", "v_L [m/s]"]
-    data = rows[2:]
+    header = rows[0]  # one plain header row: names only, the units in the side file
+    assert header[:3] == ["time", "x_L", "v_L"]
+    data = rows[1:]
     assert len(data) == 21
-    col = header.index("p1 [Pa]")
+    col = header.index("p1")
     assert np.allclose([float(r[col]) for r in data], res.signal("p1"), rtol=1e-15)
-    ucol = header.index("u1 [1]")
+    ucol = header.index("u1")
     assert data[-1][ucol] == ""  # nothing is held after the last sample
     assert float(data[3][ucol]) == res.commands[3, 0]
+    # numpy reads the names as they are, the floats exactly, the empty cells as nan
+    table = np.genfromtxt(path, delimiter=",", names=True)
+    assert table.dtype.names == tuple(header)
+    assert np.array_equal(table["time"], res.time)
+    assert np.array_equal(table["p1"], res.signal("p1"))
+    assert np.isnan(table["u1"][-1]) and np.array_equal(table["u1"][:-1], res.commands[:, 0])
+    # csv.DictReader: the same names as keys
+    with path.open(newline="") as fh:
+        records = list(csv.DictReader(fh))
+    assert [float(r["x_L"]) for r in records] == list(res.signal("x_L"))
+    # the side file: a document of the output schema, the units of every column
+    side = json.loads((tmp_path / "run.json").read_text(encoding="utf-8"))
+    jsonschema.validate(side, load_schema())
+    (t,) = side["tables"]
+    assert t["file"] == "run.csv" and t["rows"] == []
+    assert [c["name"] for c in t["columns"]] == header
+    units = {c["name"]: c["unit"] for c in t["columns"]}
+    assert units["time"] == "s" and units["p1"] == "Pa" and units["u1"] == "1"
+    assert side["parameters"]["controller"] == "pi" and side["parameters"]["complete"]
+    assert side["parameters"]["sample_time"] == res.sample_time
 
 
 def test_signal_lookup(pi_position_controller):

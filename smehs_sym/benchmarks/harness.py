@@ -31,6 +31,8 @@ import numpy as np
 from smehs_sym.paper.experiments import damping_controller
 from smehs_sym.paper.scenarios import damping_scenario
 from smehs_sym.plant.params import PAPER_RIG
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Table
 
 MIB = 1024.0 * 1024.0
 
@@ -287,18 +289,65 @@ def format_text(figures: Sequence[Figure], machine: dict, settings: Settings,
     return "\n".join(head + lines + body) + "\n"
 
 
-def format_json(figures: Sequence[Figure], machine: dict, settings: Settings,
-                notes: Sequence[str]) -> str:
-    """The results as JSON (figures, machine, settings, notes)."""
+def figures_table(figures: Sequence[Figure]) -> Table:
+    """The figures as a table (one row each; ``unit`` is the unit of value and
+    baseline).
+
+    Parameters
+    ----------
+    figures : sequence of Figure
+        The measured figures.
+
+    Returns
+    -------
+    Table
+        ``benchmark``.
+    """
+    cols = ("key", "title", "unit", "value", "spread low", "spread high", "baseline",
+            "baseline low", "baseline high", "baseline name", "ratio", "target", "met",
+            "note")
+
+    def span(s: tuple[float, float] | None) -> tuple[object, object]:
+        return (None, None) if s is None else (s[0], s[1])
+
+    rows = tuple((f.key, f.title, f.unit, f.value, *span(f.spread), f.baseline,
+                  *span(f.baseline_spread), f.baseline_name, f.ratio, f.target, f.met,
+                  f.note) for f in figures)
+    return Table("benchmark", "Toolkit against the alternative (medians; ratio = "
+                 "baseline / toolkit)", cols, rows)
+
+
+def document(figures: Sequence[Figure], machine: dict, settings: Settings,
+             notes: Sequence[str], parameters: dict) -> Document:
+    """The results as the output document of ``smehs-sym bench``.
+
+    Parameters
+    ----------
+    figures : sequence of Figure
+        The measured figures.
+    machine : dict
+        :func:`machine_description`.
+    settings : Settings
+        The run's settings.
+    notes : sequence of str
+        Notes collected while the cases ran.
+    parameters : dict
+        The command's options.
+
+    Returns
+    -------
+    Document
+        The :func:`figures_table`, the notes, and as data the machine, the settings
+        and every figure's fields (``available`` added).
+    """
     def fig(f: Figure) -> dict:
         d = dataclasses.asdict(f)
         d["available"] = f.available
         return d
 
-    return json.dumps({
-        "machine": machine, "settings": dataclasses.asdict(settings),
-        "figures": [fig(f) for f in figures], "notes": list(notes),
-    }, indent=2) + "\n"
+    return Document("smehs-sym bench", parameters, (figures_table(figures),), tuple(notes),
+                    {"machine": machine, "settings": dataclasses.asdict(settings),
+                     "figures": [fig(f) for f in figures]})
 
 
 @dataclass

@@ -1,6 +1,7 @@
 """How fast smehs-sym is against what a user would otherwise write, side by side.
 
-Usage: smehs-sym bench [--quick] [--format text|json] [--only CASE ...]  (make bench)
+Usage: smehs-sym bench [--quick] [--format text|csv|json|markdown] [--only CASE ...]
+       (make bench)
 
 Every figure is the median of repeated runs of the toolkit path and of a real
 alternative (:mod:`smehs_sym.benchmarks`), their ratio and the target of issue 7; each
@@ -17,12 +18,13 @@ from smehs_sym.benchmarks.harness import (
     NotAvailableError,
     Settings,
     _peak_rss_mib_self,
-    format_json,
+    document,
     format_text,
     machine_description,
 )
 from smehs_sym.benchmarks.memory import MEMORY_CASES
 from smehs_sym.benchmarks.suite import CASES, run_cases
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,12 +32,13 @@ def main(argv: list[str] | None = None) -> int:
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true",
                         help="shorter horizons and fewer points, for a smoke test")
-    parser.add_argument("--format", choices=("text", "json"), default="text")
+    add_output_options(parser)
     parser.add_argument("--only", action="append", choices=sorted(CASES) or None,
                         help="run only this case (repeatable)")
     parser.add_argument("--memory-case", choices=sorted(MEMORY_CASES) or None,
                         help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    check_output(args, 1)
     settings = Settings.quick_settings() if args.quick else Settings.full()
     if args.memory_case:
         try:
@@ -48,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     report = run_cases(settings, args.only)
     machine = machine_description()
-    out = (format_json if args.format == "json" else format_text)(
-        report.figures, machine, settings, report.notes)
-    sys.stdout.write(out)
-    return 0
+    doc = document(report.figures, machine, settings, report.notes,
+                   parameters_of(args, drop=("format", "out", "memory_case")))
+    return emit(args, doc, {"text": lambda: format_text(report.figures, machine, settings,
+                                                        report.notes)})

@@ -1,7 +1,7 @@
 """Both directions of motion: the extend–retract cycle and the load drop while retracting.
 
     smehs-sym directions [--controllers bstdndo,smc,cascade] [--params rig.toml]
-        [--ka K_A] [--solver rk4|cvodes|idas] [--format text|csv|json|markdown]
+        [--ka K_A] [--solver rk4|cvodes|idas] [--format text|csv|json|markdown] [--out DIR]
 
 Each controller with roles that follow the motion (``directions="both"``): where the
 roles switch in the cycle, continuity across the switches, meter-in cavitation, and the
@@ -11,14 +11,13 @@ retracting load drop without and with ADS on p1, next to the plant alone
 
 from __future__ import annotations
 
-import sys
-
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
 from smehs_sym.cli.experiments import _controllers
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.directions_study import run_directions_study
-from smehs_sym.report.directions import FORMATTERS
+from smehs_sym.report.directions import FORMATTERS, document
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,11 +29,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="ADS gain K_a, Pa*s^2/m (default: m_a = 100 kg)")
     ap.add_argument("--solver", choices=SOLVERS, default="rk4",
                     help="plant integrator (default rk4, compiled)")
-    ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")
+    add_output_options(ap)
     add_params_option(ap)
     args = ap.parse_args(argv)
+    check_output(args, 1)
     rig = load_rig(args.params)
     study = run_directions_study(rig, controllers=args.controllers, solver=args.solver,
                                  compiled=True, ads_gain=args.ka)
-    sys.stdout.write(FORMATTERS[args.format](study))
-    return 0
+    return emit(args, document(study, parameters_of(args)),
+                {f: (lambda f=f: FORMATTERS[f](study)) for f in FORMATTERS})

@@ -3,7 +3,8 @@
     smehs-sym experiments [--controllers bstdndo,smc,cascade] [--solver cvodes|idas|rk4]
         [--compiled] [--ts 1e-3] [--ka K_A] [--params rig.toml] [--plant-params FILE.toml]
         [--tune-budget N] [--band 1e-3] [--no-mismatch]
-        [--format text|csv|json|markdown] [--plot DIR] [--mc-runs N [--workers K]]
+        [--format text|csv|json|markdown] [--out DIR] [--plot DIR]
+        [--mc-runs N [--workers K]]
 
 §5.2 tracking (max tracking error) and §5.3 damping (50 kN → 0 at t = 1 s, with and
 without ADS: oscillation duration, max overshoot, next to the plant alone with its
@@ -22,14 +23,16 @@ distributions beside the nominal numbers and the paper's.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS, controller_specs
 from smehs_sym.paper.experiments import DEFAULT_TUNE_BUDGET, run_paper_experiments
-from smehs_sym.report.experiments import FORMATTERS, write_plots
+from smehs_sym.report.experiments import FORMATTERS, document, write_plots
 
 
 def _controllers(text: str) -> tuple[str, ...]:
@@ -73,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                          "(--params)")
     ap.add_argument("--no-mismatch", action="store_true",
                     help="skip the plant/model mismatch rows")
-    ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")
+    add_output_options(ap)
     ap.add_argument("--plot", metavar="DIR", type=_plot_folder, default=None,
                     help="write time-history PNGs into DIR")
     ap.add_argument("--mc-runs", type=int, default=0,
@@ -83,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="worker processes of the Monte-Carlo runs (default 1)")
     add_params_option(ap)
     args = ap.parse_args(argv)
+    check_output(args, 2)
     if args.mc_runs < 0 or args.workers < 1:
         raise ValueError(f"--mc-runs {args.mc_runs} must be >= 0 and --workers "
                          f"{args.workers} >= 1")
@@ -93,20 +97,20 @@ def main(argv: list[str] | None = None) -> int:
                                  sample_time=args.ts, ads_gain=args.ka,
                                  tune_budget=args.tune_budget, settling_band=args.band,
                                  mismatch=not args.no_mismatch)
-    text = FORMATTERS[args.format](data)
+    doc = document(data, parameters_of(args))
+    readable = {f: (lambda f=f: FORMATTERS[f](data)) for f in FORMATTERS}
     if args.mc_runs:
-        text = _with_monte_carlo(text, data, args)
-    sys.stdout.write(text)
+        doc, readable = _with_monte_carlo(doc, readable, data, args)
+    emit(args, doc, readable)
     if args.plot:
         for p in write_plots(data, args.plot):
             print(f"wrote {p}", file=sys.stderr)
     return 0
 
 
-def _with_monte_carlo(text: str, data, args) -> str:
-    """The output with the Monte-Carlo distributions of the same controllers added."""
-    import json
-
+def _with_monte_carlo(doc, readable, data, args):
+    """The document and readable texts with the Monte-Carlo distributions of the same
+    controllers added."""
     from smehs_sym.paper import monte_carlo as mc
     from smehs_sym.report import monte_carlo as mc_report
 
@@ -117,19 +121,17 @@ def _with_monte_carlo(text: str, data, args) -> str:
     study = mc.run_monte_carlo(settings, workers=args.workers,
                                parameters=mc.parameters_from_experiments(data))
     nominal = {r.metric: (r.ours_proposed, r.ours_baseline) for r in data.rows}
-    if args.format == "json":
-        doc = json.loads(text)
-        doc["monte_carlo"] = mc.summary_dict(study)
-        return json.dumps(doc, indent=2) + "\n"
-    if args.format == "csv":
-        return text  # the per-run table: smehs-sym montecarlo --format csv
+    doc = dataclasses.replace(
+        doc, tables=(*doc.tables, *mc_report.tables(study, nominal)),
+        data={**doc.data, "monte_carlo": mc.summary_dict(study)})
     claims = mc_report.claim_rows(study, nominal)
-    if args.format == "markdown":
-        lines = ["", "## Over uncertain rigs (Monte-Carlo)", "",
-                 *(f"- {x}" for x in mc_report.setting_lines(study)), "",
-                 *mc_report._markdown_table(mc_report.CLAIM_COLUMNS, claims)]
-    else:
-        lines = ["", "Over uncertain rigs (Monte-Carlo):", *mc_report.setting_lines(study),
-                 *mc_report._text_table(mc_report.CLAIM_COLUMNS, claims)]
-    lines += mc_report.failure_lines(study)
-    return text + "\n".join(lines) + "\n"
+    md = ["", "## Over uncertain rigs (Monte-Carlo)", "",
+          *(f"- {x}" for x in mc_report.setting_lines(study)), "",
+          *mc_report._markdown_table(mc_report.CLAIM_COLUMNS, claims)]
+    txt = ["", "Over uncertain rigs (Monte-Carlo):", *mc_report.setting_lines(study),
+           *mc_report._text_table(mc_report.CLAIM_COLUMNS, claims)]
+    extra = {"markdown": md, "text": txt}.get(args.format)
+    if extra is None:  # json, csv: the document alone
+        return doc, readable
+    text = readable[args.format]() + "\n".join(extra + mc_report.failure_lines(study)) + "\n"
+    return doc, {args.format: lambda: text}

@@ -10,7 +10,9 @@ Every controller is built on the nominal rig (``--params``) and run on each draw
 default ranges are issue 12's (β_e ±30 %, dead volumes ±30 %, K_v1, K_v2 ±20 %, b ×0.5–2,
 m ±10 %, Coulomb 0–500 N, K_c0 ×0.3–3, valve frequencies ±20 %); ``--range`` replaces
 or adds one (a factor on the nominal value unless ``:absolute``). ``--out DIR`` writes
-``results.csv`` (one row per rig and controller) and ``summary.json``, atomically.
+``results.csv`` (one row per rig and controller) and ``summary.json``, atomically, and
+with ``--format csv`` every table as ``DIR/<table>.csv``; ``--format json`` prints one
+document of the ``smehs-sym/1`` schema (docs/outputs.md).
 ``--scheduler tcp://HOST:8786`` runs the batches on an existing Dask cluster (joblib's
 Dask backend); otherwise ``--workers`` local processes. A progress bar goes to stderr.
 """
@@ -23,6 +25,7 @@ import sys
 from pathlib import Path
 
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.loop.monte_carlo import DEFAULT_RANGES, merge_ranges, parse_range
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.simulate import SOLVERS
@@ -34,7 +37,7 @@ from smehs_sym.paper.monte_carlo import (
     run_monte_carlo,
     write_results,
 )
-from smehs_sym.report.monte_carlo import FORMATTERS
+from smehs_sym.report.monte_carlo import FORMATTERS, document
 
 
 def _controllers(text: str) -> tuple[str, ...]:
@@ -129,8 +132,9 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--scheduler", metavar="ADDRESS", default=None,
                     help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
     ap.add_argument("--out", metavar="DIR", type=_out_folder, default=None,
-                    help="write DIR/results.csv and DIR/summary.json")
-    ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")
+                    help="write DIR/results.csv and DIR/summary.json (and with "
+                         "--format csv every table as DIR/<table>.csv)")
+    add_output_options(ap, out=False)
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_params_option(ap)
     return ap
@@ -139,6 +143,8 @@ def build_parser() -> OneLineParser:
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     args = build_parser().parse_args(argv)
+    if args.format == "csv" and args.out is None:
+        check_output(args, 3)
     if args.workers == 0 or args.workers < -1:
         raise ValueError(f"--workers {args.workers}: must be a positive integer or -1")
     if args.workers == -1 and args.scheduler is None:
@@ -169,8 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None:
         for path in write_results(study, args.out):
             print(f"wrote {path}", file=sys.stderr)
-    sys.stdout.write(FORMATTERS[args.format](study))
-    return 0
+    return emit(args, document(study, parameters_of(args, drop=("format",))),
+                {f: (lambda f=f: FORMATTERS[f](study)) for f in FORMATTERS})
 
 
 def tuned_parameters(settings: MonteCarloSettings, budget: int) -> dict:

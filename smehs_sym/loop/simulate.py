@@ -31,6 +31,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import functools
+import json
 import math
 import tempfile
 import time as _time
@@ -41,7 +42,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from smehs_sym.atomic import replacing_file
+from smehs_sym.atomic import replacing_file, write_text
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop import rig_effects as rfx
 from smehs_sym.loop.native import (
@@ -229,32 +230,64 @@ class SimulationResult:
         """
         return self.states / STATE_SCALE
 
-    def to_csv(self, path: str | Path) -> None:
-        """Write the trajectory as CSV, one row per sample, units in the header.
+    def csv_columns(self) -> tuple[tuple[str, str], ...]:
+        """The columns of :meth:`to_csv`: (name, SI unit) in file order.
 
-        Commands, load and diagnostics of row k act over [t_k, t_k+1); they are empty
-        in the last row. The file is written atomically (temp file, then rename).
+        Returns
+        -------
+        tuple of (str, str)
+            ``time``, the plant states, the commands ``u1``, ``u2`` and ``f_L``, the
+            references, the diagnostics and the controller states as ``xc_<name>``
+            (unit ``""`` where the controller does not give one).
+        """
+        units = dict(zip(STATES.names, STATES.units))
+        cols = [("time", "s"), *((n, units.get(n, "")) for n in self.state_names),
+                *((n, "1") for n in COMMAND_NAMES), ("f_L", "N"),
+                *((n, _reference_unit(n)) for n in self.reference_names),
+                *((n, "") for n in self.diagnostic_names),
+                *((f"xc_{n}", "") for n in self.controller_state_names)]
+        names = [n for n, _ in cols]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ValueError(f"to_csv: column names {repeated} repeat (a diagnostic named "
+                             "like a state or reference?)")
+        return tuple(cols)
+
+    def to_csv(self, path: str | Path) -> tuple[Path, Path]:
+        """Write the trajectory as CSV, one row per sample, and its metadata beside it.
+
+        The CSV has one plain header row (:meth:`csv_columns`' names, read as they are
+        by ``numpy.genfromtxt(names=True)``, ``csv.DictReader`` and pandas) and floats
+        at full precision (``repr``). Commands, load and diagnostics of row k act over
+        [t_k, t_k+1); they are empty in the last row. ``<path stem>.json`` holds the
+        metadata (controller, scenario, solver, sample time, completeness) and every
+        column's unit, as a document of the ``smehs-sym/1`` output schema
+        (docs/outputs.md) whose one table points at the CSV (``file``). Each file is
+        written atomically (temp file, then rename).
 
         Parameters
         ----------
         path : str or Path
             The CSV file to write.
+
+        Returns
+        -------
+        tuple of Path
+            The CSV file and the JSON side file.
         """
+        from smehs_sym.report.output import Document
+        from smehs_sym.report.table import Column, Table
+
         path = Path(path)
-        units = dict(zip(STATES.names, STATES.units))
-        header = ["time [s]"]
-        header += [f"{n} [{units.get(n, '')}]" for n in self.state_names]
-        header += [f"{n} [1]" for n in COMMAND_NAMES] + ["f_L [N]"]
-        header += [f"{n} [{_reference_unit(n)}]" for n in self.reference_names]
-        header += list(self.diagnostic_names)
-        header += [f"xc.{n}" for n in self.controller_state_names]
+        side = path.with_suffix(".json")
+        if side == path:
+            raise ValueError(f"to_csv: {str(path)!r} ends in .json, the name of its side "
+                             "file; give a .csv path")
+        cols = self.csv_columns()
         n = self.commands.shape[0]
         with replacing_file(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow([f"# {self.controller_name} on {self.scenario_name}, solver "
-                        f"{self.solver}, Ts = {self.sample_time!r} s, complete = "
-                        f"{self.complete}"])
-            w.writerow(header)
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow([name for name, _ in cols])
             for k in range(self.time.size):
                 held = (list(self.commands[k]) + [self.load_force[k]]
                         if k < n else [""] * 3)
@@ -264,6 +297,18 @@ class SimulationResult:
                        + list(self.references[k]) + diag
                        + list(self.controller_states[k]))
                 w.writerow([repr(float(v)) if v != "" else "" for v in row])
+        table = Table(path.stem, f"{self.controller_name} on {self.scenario_name}",
+                      tuple(Column(name, name, unit) for name, unit in cols), (),
+                      ("commands, load and diagnostics of row k act over [t_k, t_k+1); "
+                       "empty in the last row",))
+        doc = Document("SimulationResult.to_csv", {
+            "controller": self.controller_name, "scenario": self.scenario_name,
+            "solver": self.solver, "sample_time": self.sample_time,
+            "sample_time_unit": "s", "complete": self.complete,
+            "samples": int(self.time.size)}, (table,)).as_json()
+        doc["tables"][0]["file"] = path.name
+        write_text(side, json.dumps(doc, indent=2) + "\n")
+        return path, side
 
 
 def _reference_unit(name: str) -> str:

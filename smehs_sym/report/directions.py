@@ -3,9 +3,6 @@ sentences generated from its numbers, text, CSV, JSON, Markdown and a figure."""
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from collections.abc import Sequence
 
@@ -13,6 +10,8 @@ from matplotlib.figure import Figure
 
 from smehs_sym.paper.directions_study import DirectionsStudy
 from smehs_sym.paper.experiments import LoadStepOutcome
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Table
 
 COLUMNS = ("controller", "cycle", "role switches", "switches at rest",
            "max |e| near a switch [mm]", "largest pressure step near a switch [MPa]",
@@ -100,30 +99,36 @@ def format_markdown(study: DirectionsStudy) -> str:
     return "\n".join(lines) + "\n"
 
 
-def format_csv(study: DirectionsStudy) -> str:
-    """The table as CSV (full precision)."""
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(COLUMNS)
-    for r in rows(study):
-        w.writerow([repr(v) if isinstance(v, float) else v for v in r])
-    return buf.getvalue()
+def table(study: DirectionsStudy) -> Table:
+    """The table of :func:`rows` (labels ``header [unit]``; SI where no unit is given)."""
+    return Table("directions", "Both directions: the extend-retract cycle and the load drop "
+                 "while retracting", COLUMNS, tuple(tuple(r) for r in rows(study)))
 
 
-def format_json(study: DirectionsStudy) -> str:
-    """The table's rows as records, with the sentences (one JSON document)."""
-    def clean(v: object) -> object:
-        return None if isinstance(v, float) and not math.isfinite(v) else v
+def document(study: DirectionsStudy, parameters: dict) -> Document:
+    """The study as the output document of ``smehs-sym directions`` (JSON, CSV).
 
-    doc = {"settings": {"solver": study.solver, "ads_gain_Pa_s2_per_m": study.ads_gain,
-                        "cycle": study.cycle_description, "drop": study.drop_description},
-           "controllers": [dict(zip(COLUMNS, (clean(v) for v in r))) for r in rows(study)],
-           "explanation": list(sentences(study))}
-    return json.dumps(doc, indent=2) + "\n"
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The study.
+    parameters : dict
+        The command's options.
+
+    Returns
+    -------
+    Document
+        One table (``directions``), the sentences as notes, the settings as data.
+    """
+    return Document("smehs-sym directions", parameters, (table(study),), sentences(study),
+                    {"settings": {"solver": study.solver, "ads_gain": study.ads_gain,
+                                  "ads_gain_unit": "Pa*s^2/m",
+                                  "cycle": study.cycle_description,
+                                  "drop": study.drop_description}})
 
 
-FORMATTERS = {"text": format_text, "csv": format_csv, "json": format_json,
-              "markdown": format_markdown}
+FORMATTERS = {"text": format_text, "markdown": format_markdown}
+"""The readable formats; JSON and CSV: :func:`document`."""
 
 
 def cycle_figure(study: DirectionsStudy) -> Figure:

@@ -3,9 +3,6 @@ JSON, Markdown and time-history figures."""
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +18,8 @@ from smehs_sym.paper.experiments import (
     TrackingOutcome,
 )
 from smehs_sym.report.experiment_narrative import explain
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Table
 
 COLUMNS = ("metric", "unit", "paper proposed", "paper baseline", "paper change %",
            "ours proposed", "ours baseline", "ours change %", "proposed", "baseline", "note")
@@ -176,14 +175,45 @@ def format_markdown(data: PaperExperiments) -> str:
     return "\n".join(lines) + "\n"
 
 
+def tables(data: PaperExperiments) -> list[Table]:
+    """The paper comparison, the controllers side by side and (if run) the mismatch
+    cases, as tables (numbers unrounded; a run that is not a number says why)."""
+    out = [Table("paper_comparison", "The paper's results and ours (units per row)", COLUMNS,
+                 tuple(tuple(row_values(r)) for r in data.rows)),
+           Table("controllers", "The controllers side by side (same rig, same scenarios)",
+                 CONTROLLER_COLUMNS, tuple(tuple(r) for r in controller_rows(data)))]
+    if data.mismatch:
+        out.append(Table("mismatch", "Plant/model mismatch: the tuned controllers on a rig "
+                         "that differs from their model", MISMATCH_COLUMNS,
+                         tuple(tuple(r) for r in mismatch_rows(data))))
+    return out
+
+
 def format_csv(data: PaperExperiments) -> str:
     """The controllers side by side as CSV (one row per controller, full precision)."""
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(CONTROLLER_COLUMNS)
-    for row in controller_rows(data):
-        w.writerow([repr(v) if isinstance(v, float) else v for v in row])
-    return buf.getvalue()
+    return tables(data)[1].format("csv")
+
+
+def document(data: PaperExperiments, parameters: dict) -> Document:
+    """The experiments as the output document of ``smehs-sym experiments``.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        The experiments.
+    parameters : dict
+        The command's options.
+
+    Returns
+    -------
+    Document
+        The :func:`tables`, the generated explanation as notes and :func:`to_dict`'s
+        settings, controllers, mismatch and tuning as data (SI units).
+    """
+    detail = to_dict(data)
+    notes = tuple(detail.pop("explanation"))
+    detail.pop("rows")
+    return Document("smehs-sym experiments", parameters, tables(data), notes, detail)
 
 
 def _jsonable(v: object) -> object:
@@ -263,13 +293,8 @@ def to_dict(data: PaperExperiments) -> dict:
     }
 
 
-def format_json(data: PaperExperiments) -> str:
-    """:func:`to_dict` as indented JSON (one document)."""
-    return json.dumps(to_dict(data), indent=2) + "\n"
-
-
-FORMATTERS = {"text": format_text, "csv": format_csv, "json": format_json,
-              "markdown": format_markdown}
+FORMATTERS = {"text": format_text, "markdown": format_markdown}
+"""The readable formats; JSON and CSV: :func:`document`."""
 
 
 def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]],

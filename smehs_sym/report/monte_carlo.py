@@ -3,15 +3,16 @@ and Markdown, and its distributions next to the paper's numbers and the nominal 
 
 from __future__ import annotations
 
-import json
 import math
 from collections import Counter
 from collections.abc import Sequence
 
 from smehs_sym.paper.constants import PAPER_RESULTS
 from smehs_sym.paper.controllers import CONTROLLERS
-from smehs_sym.paper.monte_carlo import METRICS, MonteCarloStudy, rows_csv, summary_dict
-from smehs_sym.report.table import Table
+from smehs_sym.paper.monte_carlo import METRICS, MonteCarloStudy, row_columns, summary_dict
+from smehs_sym.plant.params import RigParameters
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Column, Table
 
 SUMMARY_COLUMNS = ("controller", "metric", "unit", "numbers", "no number", "median",
                    "p5", "p95", "worst")
@@ -166,18 +167,69 @@ def format_markdown(study: MonteCarloStudy) -> str:
     return "\n".join(lines) + "\n"
 
 
-def format_csv(study: MonteCarloStudy) -> str:
-    """The per-run table (SI units)."""
-    return rows_csv(study)
+FORMATTERS = {"text": format_text, "markdown": format_markdown}
+"""The readable formats; JSON and CSV: :func:`document`."""
+
+_SI = {"mm": "m", "ms": "s"}
 
 
-def format_json(study: MonteCarloStudy) -> str:
-    """The summary as JSON (SI units)."""
-    return json.dumps(summary_dict(study), indent=2) + "\n"
+def _run_unit(key: str) -> str:
+    """SI unit of a column of the per-run rows (:func:`row_columns`)."""
+    if key.startswith("rig."):
+        try:
+            return RigParameters.unit(key[4:])
+        except (KeyError, ValueError):
+            return ""
+    metric = {k: u for k, _label, u, _scale in METRICS}.get(key)
+    if metric is not None:
+        return _SI.get(metric, metric)
+    return "Pa" if key.endswith("_p2") else ""
 
 
-FORMATTERS = {"text": format_text, "csv": format_csv, "json": format_json,
-              "markdown": format_markdown}
+def runs_table(study: MonteCarloStudy) -> Table:
+    """The per-run rows (one per rig and controller, SI units, empty where no number).
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        The study.
+
+    Returns
+    -------
+    Table
+        ``montecarlo_runs``; column names are the row keys with ``.`` as ``_``.
+    """
+    keys = row_columns(study)
+    cols = tuple(Column(k.replace(".", "_"), k, _run_unit(k)) for k in keys)
+    return Table("montecarlo_runs", "Every run of the study (one row per rig and "
+                 "controller, SI units)", cols,
+                 tuple(tuple(r.get(k) for k in keys) for r in study.rows))
+
+
+def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym montecarlo",
+             nominal: dict | None = None) -> Document:
+    """The study as an output document: claims, summary and per-run tables, the
+    settings and failures as notes, :func:`summary_dict` as data.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        The study.
+    parameters : dict
+        The command's options.
+    command : str
+        The command that ran it.
+    nominal : dict, optional
+        The nominal numbers of the claims (metric to proposed, baseline).
+
+    Returns
+    -------
+    Document
+        The output document.
+    """
+    return Document(command, parameters, (*tables(study, nominal), runs_table(study)),
+                    (*setting_lines(study), *(x.strip() for x in failure_lines(study))),
+                    summary_dict(study))
 
 
 def tables(study: MonteCarloStudy, nominal: dict | None = None) -> list[Table]:

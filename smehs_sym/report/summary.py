@@ -6,6 +6,7 @@ from __future__ import annotations
 from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import RigParameters
+from smehs_sym.report.table import Table
 
 
 def format_parameters(rig: RigParameters) -> str:
@@ -41,3 +42,60 @@ def format_operating_point(op: OperatingPoint) -> str:
         f"  q1   = {op.q1 * 6e4:10.4f} L/min q2   = {op.q2 * 6e4:10.4f} L/min",
         f"  scaled residual of the steady-state equations: {op.residual:.1e}",
     ])
+
+
+def signals_table() -> Table:
+    """States, inputs and outputs of the model with units, as a table.
+
+    Returns
+    -------
+    Table
+        ``signals``: kind, name, unit, description.
+    """
+    rows = tuple((kind, n, u, d) for kind, info in (("state", STATES), ("input", INPUTS),
+                                                    ("output", OUTPUTS))
+                 for n, u, d in zip(info.names, info.units, info.descriptions))
+    return Table("signals", "Signals of the model", ("kind", "name", "unit", "description"),
+                 rows)
+
+
+def parameters_table(rig: RigParameters) -> Table:
+    """The rig's parameters with units and sources, and the derived areas, as a table.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+
+    Returns
+    -------
+    Table
+        ``parameters``: name, value (SI), unit, source.
+    """
+    rows = [(n, float(getattr(rig, n)), rig.unit(n), rig.source(n)) for n in rig.field_names()]
+    rows += [("piston_area", rig.piston_area, "m^2", "derived: pi/4*D^2"),
+             ("annulus_area", rig.annulus_area, "m^2", "derived: pi/4*(D^2-d^2)")]
+    return Table("parameters", "Rig parameters", ("name", "value", "unit", "source"),
+                 tuple(rows))
+
+
+def operating_point_table(op: OperatingPoint) -> Table:
+    """The operating point in SI units, one quantity per row.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The solved operating point.
+
+    Returns
+    -------
+    Table
+        ``operating_point``: quantity, value, unit.
+    """
+    rows = (("position", op.position, "m"), ("velocity", op.velocity, "m/s"),
+            ("load_force", op.load_force, "N"), ("p1", op.p1, "Pa"), ("p2", op.p2, "Pa"),
+            ("x_v1", op.x_v1, "1"), ("x_v2", op.x_v2, "1"), ("q1", op.q1, "m^3/s"),
+            ("q2", op.q2, "m^3/s"), ("residual", op.residual, "1"))
+    return Table("operating_point", "Operating point (steady state)",
+                 ("quantity", "value", "unit"), rows,
+                 ("residual: scaled residual of the steady-state equations",))
