@@ -100,7 +100,18 @@ def format_markdown(study: DirectionsStudy) -> str:
 
 
 def table(study: DirectionsStudy) -> Table:
-    """The table of :func:`rows` (labels ``header [unit]``; SI where no unit is given)."""
+    """The table of :func:`rows` (labels ``header [unit]``; SI where no unit is given).
+
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The study.
+
+    Returns
+    -------
+    Table
+        ``directions``, one row per controller.
+    """
     return Table("directions", "Both directions: the extend-retract cycle and the load drop "
                  "while retracting", COLUMNS, tuple(tuple(r) for r in rows(study)))
 

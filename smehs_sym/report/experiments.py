@@ -177,7 +177,18 @@ def format_markdown(data: PaperExperiments) -> str:
 
 def tables(data: PaperExperiments) -> list[Table]:
     """The paper comparison, the controllers side by side and (if run) the mismatch
-    cases, as tables (numbers unrounded; a run that is not a number says why)."""
+    cases, as tables (numbers unrounded; a run that is not a number says why).
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        The experiments.
+
+    Returns
+    -------
+    list of Table
+        ``paper_comparison``, ``controllers`` and, with mismatch runs, ``mismatch``.
+    """
     out = [Table("paper_comparison", "The paper's results and ours (units per row)", COLUMNS,
                  tuple(tuple(row_values(r)) for r in data.rows)),
            Table("controllers", "The controllers side by side (same rig, same scenarios)",

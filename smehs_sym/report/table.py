@@ -83,7 +83,18 @@ def text_cell(value: object) -> str:
 
 def csv_cell(value: object) -> str:
     """A cell of the CSV: floats exactly (``repr``, so ``nan``, ``inf``, ``-inf`` as
-    numpy and pandas read them), a missing value empty, booleans ``True``/``False``."""
+    numpy and pandas read them), a missing value empty, booleans ``True``/``False``.
+
+    Parameters
+    ----------
+    value : object
+        The cell (float, int, str, bool or None).
+
+    Returns
+    -------
+    str
+        The CSV text of the cell.
+    """
     if value is None:
         return ""
     if isinstance(value, float):
@@ -93,7 +104,18 @@ def csv_cell(value: object) -> str:
 
 def json_cell(value: object) -> object:
     """A cell as JSON: a number, string, boolean or null; nan is null (a missing value),
-    an infinite float the string ``"inf"`` or ``"-inf"`` (JSON has no infinity)."""
+    an infinite float the string ``"inf"`` or ``"-inf"`` (JSON has no infinity).
+
+    Parameters
+    ----------
+    value : object
+        The cell (float, int, str, bool or None).
+
+    Returns
+    -------
+    object
+        The JSON value of the cell.
+    """
     if isinstance(value, float) and not math.isfinite(value):
         return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
     return value
@@ -194,7 +216,13 @@ class Table:
     def as_json(self) -> dict:
         """The table as JSON-ready data, a table of the ``smehs-sym/1`` schema
         (docs/outputs.md): name, title, columns (name, title, unit), rows as lists in
-        column order, notes."""
+        column order, notes.
+
+        Returns
+        -------
+        dict
+            The table's JSON data.
+        """
         return {
             "name": self.name, "title": self.title,
             "columns": [{"name": c.key, "title": c.header, "unit": c.unit}
@@ -204,6 +232,12 @@ class Table:
         }
 
     def records(self) -> list[dict]:
-        """The rows as dictionaries keyed by column name (JSON-ready cells)."""
+        """The rows as dictionaries keyed by column name (JSON-ready cells).
+
+        Returns
+        -------
+        list of dict
+            One dictionary per row.
+        """
         return [{c.key: json_cell(v) for c, v in zip(self.columns, row)}
                 for row in self.rows]
