@@ -127,7 +127,9 @@ def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
                             "--format", "json"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    data = json.loads(captured.out)
+    doc = json.loads(captured.out)
+    assert doc["schema"] == "smehs-sym/1" and doc["command"] == "smehs-sym identify"
+    data = doc["data"]
     (p,) = data["parameters"]
     assert p["name"] == "bulk_modulus" and p["lower"] <= TRUE.bulk_modulus <= p["upper"]
     assert data["solver"]["success"] and data["weak_combinations"] == []
@@ -204,7 +206,7 @@ def _rewrite(src, dst, edit) -> None:
 
 
 def _cell(lines, line_no, column, value):
-    header = lines[1].split(",")
+    header = lines[0].split(",")  # to_csv: one plain header row, no comment line
     k = next(i for i, h in enumerate(header) if h.split(" [")[0] == column)
     cells = lines[line_no - 1].split(",")
     cells[k] = value
@@ -213,17 +215,16 @@ def _cell(lines, line_no, column, value):
 
 
 def _drop_column(lines, column):
-    header = lines[1].split(",")
+    header = lines[0].split(",")
     k = next(i for i, h in enumerate(header) if h.split(" [")[0] == column)
-    return [lines[0]] + [",".join(c for i, c in enumerate(ln.split(",")) if i != k)
-                         for ln in lines[1:]]
+    return [",".join(c for i, c in enumerate(ln.split(",")) if i != k) for ln in lines]
 
 
 def _scale_column(lines, column, factor):
-    header = lines[1].split(",")
+    header = lines[0].split(",")
     k = next(i for i, h in enumerate(header) if h.split(" [")[0] == column)
-    out = lines[:2]
-    for ln in lines[2:]:
+    out = lines[:1]
+    for ln in lines[1:]:
         cells = ln.split(",")
         cells[k] = repr(float(cells[k]) * factor)
         out.append(",".join(cells))
@@ -231,7 +232,7 @@ def _scale_column(lines, column, factor):
 
 
 BAD_LOGS = {
-    "missing column": (lambda ls: _drop_column(ls, "p2"), "column 'p2', row 2", "missing"),
+    "missing column": (lambda ls: _drop_column(ls, "p2"), "column 'p2', row 1", "missing"),
     "NaN row": (lambda ls: _cell(ls, 40, "p1", "nan"), "column 'p1', row 40", "finite"),
     "empty cell": (lambda ls: _cell(ls, 41, "u1", ""), "column 'u1', row 41", "empty"),
     "time not increasing": (lambda ls: _cell(ls, 50, "time", "0.0"),
@@ -240,8 +241,8 @@ BAD_LOGS = {
                               "column 'time', row 60", "constant"),
     "pressures in bar": (lambda ls: _scale_column(ls, "p1", 1e-5), "column 'p1', row",
                          "did you give bar"),
-    "wrong unit": (lambda ls: [ls[0], ls[1].replace("x_L [m]", "x_L [mm]")] + ls[2:],
-                   "column 'x_L', row 2", "[mm]"),
+    "wrong unit": (lambda ls: [ls[0].replace(",x_L,", ",x_L [mm],")] + ls[1:],
+                   "column 'x_L', row 1", "[mm]"),
     "position in mm": (lambda ls: _scale_column(ls, "x_L", 1e3), "column 'x_L', row",
                        "did you give mm"),
     "command in percent": (lambda ls: _cell(ls, 70, "u2", "35.0"), "column 'u2', row 70",
@@ -290,9 +291,9 @@ def test_a_log_without_f_L_is_read_with_zero_load_and_a_rig_log_may_fill_the_las
     # A rig logs a command in every row; the last row's command acts after the log.
     lines = path.read_text(encoding="utf-8").splitlines()
     last = lines[-1].split(",")
-    header = lines[1].split(",")
+    header = lines[0].split(",")
     for name in ("u1", "u2"):
-        last[next(i for i, h in enumerate(header) if h.startswith(name + " "))] = "0.1"
+        last[header.index(name)] = "0.1"
     path.write_text("\n".join(lines[:-1] + [",".join(last)]) + "\n", encoding="utf-8")
     filled = read_log(path)
     np.testing.assert_array_equal(filled.commands, log.commands)

@@ -34,8 +34,16 @@ FAST_ARGUMENTS: dict[str, list[str]] = {
                "--supply", "constant", "--no-error-estimate"],
     "montecarlo": ["--runs", "1", "--controllers", "cascade", "--no-progress"],
     "bench": ["--quick", "--only", "damping"],
+    "identify": ["--suggest", "{tmp}/experiment.csv", "--fit", "bulk_modulus",
+                 "--duration", "0.1"],
 }
-"""The quickest arguments of every subcommand that prints results."""
+"""The quickest arguments of every subcommand that prints results ({tmp}: a temporary
+folder)."""
+
+READABLE_ONLY_CSV_EXEMPT = {
+    "identify": "--out is the fitted TOML file; its four tables are in the JSON document",
+}
+"""Subcommands without --format csv, and why."""
 
 NO_FORMAT = {
     "report": "writes a folder (index.html, index.md, figures/, tables/*.csv)",
@@ -78,21 +86,24 @@ def test_every_analysis_script_is_a_subcommand() -> None:
 
 
 @pytest.mark.parametrize("name", sorted(FAST_ARGUMENTS))
-def test_every_subcommand_offers_every_format(name: str) -> None:
+def test_every_subcommand_offers_json_and_markdown(name: str) -> None:
     module, function = SUBCOMMANDS[name][0].split(":")
     main = getattr(importlib.import_module(module), function)
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf), pytest.raises(SystemExit) as done:
         main(["--help"])
     assert done.value.code == 0
-    assert "{text,csv,json,markdown}" in buf.getvalue(), name
+    formats = ("{text,json,markdown}" if name in READABLE_ONLY_CSV_EXEMPT
+               else "{text,csv,json,markdown}")
+    assert formats in buf.getvalue(), name
 
 
 @pytest.mark.parametrize("name", [
     pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
     for n in sorted(FAST_ARGUMENTS)])
-def test_json_is_one_document_of_the_schema(name: str) -> None:
-    code, out, err = _run(name, [*FAST_ARGUMENTS[name], "--format", "json"])
+def test_json_is_one_document_of_the_schema(name: str, tmp_path) -> None:
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in FAST_ARGUMENTS[name]]
+    code, out, err = _run(name, [*argv, "--format", "json"])
     assert code == 0, err
     _check_document(json.loads(out), name)  # json.loads: one document, nothing after it
 

@@ -2,6 +2,7 @@
 
     smehs-sym identify --log run.csv [--log more.csv ...] --fit NAME[,NAME...]
         [--params start.toml] [--out fitted.toml] [--format text|json|markdown]
+        (json: one smehs-sym/1 document, docs/outputs.md)
         [--plot fit.png] [--noise x_L=3e-6,p1=25e3,p2=25e3] [--signals x_L,p1,p2]
         [--substeps N] [--max-iter N] [--max-wall-time S]
     smehs-sym identify --suggest experiment.csv --fit NAME[,NAME...] [--params start.toml]
@@ -29,11 +30,18 @@ import argparse
 import sys
 
 from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.output import parameters_of
 from smehs_sym.identification.excitation import ExcitationDesign, run_on, suggest_experiment
 from smehs_sym.identification.fit import identify
 from smehs_sym.identification.logs import MEASURED
 from smehs_sym.identification.request import DEFAULT_NOISE
-from smehs_sym.report.identification import FORMATS, format_result, format_suggestion
+from smehs_sym.report.identification import (
+    FORMATS,
+    format_result,
+    format_suggestion,
+    result_document,
+    suggestion_document,
+)
 
 
 def _noise(text: str) -> dict[str, float]:
@@ -116,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     result = identify(args.log, args.fit, start, noise=args.noise, signals=args.signals,
                       substeps=args.substeps, max_iter=args.max_iter,
                       max_wall_time=args.max_wall_time)
-    sys.stdout.write(format_result(result, args.format))
+    sys.stdout.write(result_document(result, parameters_of(args, ("format",))).to_json()
+                     if args.format == "json" else format_result(result, args.format))
     if args.format != "text":
         for w in result.warnings:
             print(f"warning: {w}", file=sys.stderr)
@@ -148,12 +157,13 @@ def _suggest(args: argparse.Namespace, start) -> int:
     run = exp.simulation
     if args.simulate_on:
         run = run_on(exp, load_rig(args.simulate_on), noise=args.noise, seed=args.noise_seed)
-    sys.stdout.write(format_suggestion(exp, args.format))
+    sys.stdout.write(suggestion_document(exp, parameters_of(args, ("format",))).to_json()
+                     if args.format == "json" else format_suggestion(exp, args.format))
     if args.format != "text":
         for w in exp.warnings:
             print(f"warning: {w}", file=sys.stderr)
-    run.to_csv(args.suggest)
+    csv_path, side = run.to_csv(args.suggest)
     how = "" if args.simulate_on is None else f" (run on {args.simulate_on}" + (
         "" if args.noise_seed is None else f", sensor noise seed {args.noise_seed}") + ")"
-    print(f"wrote {args.suggest}{how}", file=sys.stderr)
+    print(f"wrote {csv_path}{how} and its units and metadata {side}", file=sys.stderr)
     return 0

@@ -4,7 +4,9 @@ A log is what a rig records at a constant sample rate: the valve commands u1, u2
 over each sample interval, zero-order hold), optionally the load force f_L, and the
 measured signals x_L, p1, p2 at the sample instants. The file format is the simulator's
 own (:meth:`smehs_sym.loop.simulate.SimulationResult.to_csv`): optional comment lines
-starting with ``#``, one header row of ``name [unit]`` labels, then one row per sample.
+starting with ``#``, one header row of names (``x_L``) or ``name [unit]`` labels, then
+one row per sample. A name without a unit is in SI, or in the unit the JSON side file
+``<stem>.json`` of ``to_csv`` gives it (docs/outputs.md).
 Only the columns ``time``, ``u1``, ``u2``, ``x_L``, ``p1``, ``p2`` and (if present)
 ``f_L`` are read; every other column (the simulator's unmeasured states, references,
 diagnostics) is ignored, so a fit never sees what a rig cannot measure.
@@ -19,6 +21,7 @@ positions that look like mm, commands outside [−1, 1].
 from __future__ import annotations
 
 import csv
+import json
 import math
 import re
 from dataclasses import dataclass
@@ -130,6 +133,20 @@ def _parse_label(label: str) -> tuple[str, str | None]:
     return m.group(1), m.group(2)
 
 
+def _side_units(path: Path) -> dict[str, str]:
+    """The column units of the JSON side file ``to_csv`` writes next to a CSV (none if
+    there is no side file or it does not describe this CSV)."""
+    side = path.with_suffix(".json")
+    if side == path or not side.is_file():
+        return {}
+    try:
+        doc = json.loads(side.read_text(encoding="utf-8"))
+        table = next(t for t in doc["tables"] if t.get("file") == path.name)
+        return {c["name"]: c["unit"] for c in table["columns"] if c["unit"]}
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError, StopIteration):
+        return {}
+
+
 def read_log(path: str | Path, rig: RigParameters | None = None) -> RigLog:
     """Read and check one log in the simulator's CSV format.
 
@@ -159,9 +176,12 @@ def read_log(path: str | Path, rig: RigParameters | None = None) -> RigLog:
         raise LogError(source, "no header row (expected labels such as 'time [s]', "
                                "'x_L [m]', 'p1 [Pa]', 'p2 [Pa]', 'u1 [1]', 'u2 [1]')")
     header = lines[header_at]
+    side = _side_units(path)
     columns: dict[str, int] = {}
     for k, label in enumerate(header):
         name, unit = _parse_label(label)
+        if unit is None:
+            unit = side.get(name)
         want = REQUIRED_UNITS.get(name, OPTIONAL_UNITS.get(name))
         if want is None:
             continue

@@ -3,7 +3,6 @@ and a figure of measured versus fitted signals with their residuals."""
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,6 +18,7 @@ from smehs_sym.identification.covariance import (
 )
 from smehs_sym.identification.excitation import SuggestedExperiment
 from smehs_sym.identification.result import IdentificationResult
+from smehs_sym.report.output import Document
 from smehs_sym.report.table import Column, Table, text_cell
 
 FORMATS = ("text", "json", "markdown")
@@ -111,8 +111,7 @@ def format_result(result: IdentificationResult, fmt: str = "text") -> str:
     weak combinations; JSON has every direction)."""
     tables = [parameter_table(result), correlation_table(result), residual_table(result)]
     if fmt == "json":
-        tables.append(direction_table(result.directions, result.confidence))
-        return json.dumps(to_dict(result, tables), indent=2) + "\n"
+        return result_document(result, {}).to_json()
     if result.weak:
         tables.append(direction_table(result.weak, result.confidence))
     if fmt not in FORMATS:
@@ -129,6 +128,31 @@ def format_result(result: IdentificationResult, fmt: str = "text") -> str:
     out = head + [""] + warn + ([""] if warn else [])
     out += [t.format("text") for t in tables] + notes
     return "\n".join(out) + "\n"
+
+
+def result_document(result: IdentificationResult, parameters: dict) -> Document:
+    """The fit as the output document of ``smehs-sym identify`` (docs/outputs.md).
+
+    Parameters
+    ----------
+    result : IdentificationResult
+        The fit.
+    parameters : dict
+        The command's options.
+
+    Returns
+    -------
+    Document
+        The parameter, correlation, residual and (every) direction tables, the
+        warnings and notes, and :func:`to_dict` (without its tables) as data.
+    """
+    tables = [parameter_table(result), correlation_table(result), residual_table(result),
+              direction_table(result.directions, result.confidence)]
+    detail = to_dict(result, ())
+    detail.pop("tables")
+    notes = (*(f"warning: {w}" for w in result.warnings),
+             *(f"note: {n}" for n in result.notes))
+    return Document("smehs-sym identify", parameters, tables, notes, detail)
 
 
 def to_dict(result: IdentificationResult, tables: Sequence[Table]) -> dict:
@@ -177,27 +201,12 @@ def _num(v: float) -> float | str:
 
 def format_suggestion(exp: SuggestedExperiment, fmt: str = "text") -> str:
     """A suggested experiment and its predicted confidence."""
-    unc = exp.predicted
-    rows = tuple((n, 100 * float(se), 100 * (math.exp(unc.quantile * float(se)) - 1))
-                 for n, se in zip(exp.fit, unc.log_standard_errors))
-    pred = Table("predicted_confidence",
-                 "Predicted confidence of a fit from this experiment (noise levels as given)",
-                 (Column("name", "parameter"), Column("rse", "relative SE", "%"),
-                  Column("half_width", "95 % half-width", "%")), rows,
-                 notes=(f"cond(J'J) = {unc.condition:.3g}",))
-    ranges = Table("experiment_ranges", "Signals of the suggested run (start parameters)",
-                   (Column("signal", "signal"), Column("min", "min"), Column("max", "max")),
-                   tuple((n, *exp.signal_range(n)) for n in ("x_L", "p1", "p2", "u1", "u2")))
-    weak = unc.weak_directions()
-    tables = [pred, ranges] + ([direction_table(weak, 0.95)] if weak else [])
+    tables = _suggestion_tables(exp)
     if fmt == "json":
-        return json.dumps({"scenario": exp.scenario.description,
-                           "controller": exp.controller.name,
-                           "noise": exp.noise, "condition": _num(unc.condition),
-                           "warnings": list(exp.warnings),
-                           "tables": [t.as_json() for t in tables]}, indent=2) + "\n"
+        return suggestion_document(exp, {}).to_json()
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}; choose one of {FORMATS}")
+    weak = exp.predicted.weak_directions()
     head = [f"Suggested identification experiment for {', '.join(exp.fit)}",
             exp.scenario.description,
             f"run in closed loop by {exp.controller.name} (built on the start parameters), "
@@ -210,6 +219,45 @@ def format_suggestion(exp: SuggestedExperiment, fmt: str = "text") -> str:
                          + [t.format("markdown") for t in tables]) + "\n"
     return "\n".join(head + [""] + warn + ([""] if warn else [])
                      + [t.format("text") for t in tables]) + "\n"
+
+
+def suggestion_document(exp: SuggestedExperiment, parameters: dict) -> Document:
+    """The suggested experiment as the output document of ``smehs-sym identify
+    --suggest`` (docs/outputs.md).
+
+    Parameters
+    ----------
+    exp : SuggestedExperiment
+        The suggestion.
+    parameters : dict
+        The command's options.
+
+    Returns
+    -------
+    Document
+        The predicted confidence, the signal ranges and any weak directions as tables,
+        the warnings as notes, the scenario, controller, noise and cond(J'J) as data.
+    """
+    return Document("smehs-sym identify", parameters, _suggestion_tables(exp),
+                    tuple(f"warning: {w}" for w in exp.warnings),
+                    {"scenario": exp.scenario.description, "controller": exp.controller.name,
+                     "noise": exp.noise, "condition": _num(exp.predicted.condition)})
+
+
+def _suggestion_tables(exp: SuggestedExperiment) -> list[Table]:
+    unc = exp.predicted
+    rows = tuple((n, 100 * float(se), 100 * (math.exp(unc.quantile * float(se)) - 1))
+                 for n, se in zip(exp.fit, unc.log_standard_errors))
+    pred = Table("predicted_confidence",
+                 "Predicted confidence of a fit from this experiment (noise levels as given)",
+                 (Column("name", "parameter"), Column("rse", "relative SE", "%"),
+                  Column("half_width", "95 % half-width", "%")), rows,
+                 notes=(f"cond(J'J) = {unc.condition:.3g}",))
+    ranges = Table("experiment_ranges", "Signals of the suggested run (start parameters)",
+                   (Column("signal", "signal"), Column("min", "min"), Column("max", "max")),
+                   tuple((n, *exp.signal_range(n)) for n in ("x_L", "p1", "p2", "u1", "u2")))
+    weak = unc.weak_directions()
+    return [pred, ranges] + ([direction_table(weak, 0.95)] if weak else [])
 
 
 # --- Figure ---------------------------------------------------------------------------
