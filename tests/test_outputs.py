@@ -35,7 +35,7 @@ FAST_ARGUMENTS: dict[str, list[str]] = {
     "montecarlo": ["--runs", "1", "--controllers", "cascade", "--no-progress"],
     "bench": ["--quick", "--only", "damping"],
     "identify": ["--suggest", "{tmp}/experiment.csv", "--fit", "bulk_modulus",
-                 "--duration", "0.1"],
+                 "--duration", "0.25"],
 }
 """The quickest arguments of every subcommand that prints results ({tmp}: a temporary
 folder)."""
@@ -51,8 +51,9 @@ NO_FORMAT = {
 }
 """Subcommands without --format, and what they write instead."""
 
-SLOW = {"experiments", "directions", "energy", "montecarlo", "bench", "locus"}
-"""Subcommands whose quickest run takes more than ~10 s here."""
+SLOW = {"damping", "directions", "experiments", "montecarlo"}
+"""Subcommands whose quickest run takes more than ~10 s here (experiments and montecarlo
+compile their runs: a few seconds with a warm compile cache, more without)."""
 
 
 def _run(name: str, argv: list[str]) -> tuple[int, str, str]:
