@@ -3,7 +3,7 @@
 Usage: smehs-sym damping [--direction extend|retract] [--ka KA ...| --added-mass KG ...]
        [--position M] [--load N] [--velocity M/S] [--p2 PA | --p1 PA]
        [--pressure-bandwidth RAD/S] [--bandwidths RAD/S ...] [--params FILE.toml]
-       [--format text|csv|json|markdown]
+       [--format text|csv|json|markdown] [--out DIR]
 
 Prints (1) the comparison of the paper's printed formulas, the sympy closed form, the
 python-control reduced model, the ideal-ADS DAE and the full model with a realised p2
@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 from smehs_sym.cli.common import ArgumentsError, OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.linear.damping_map import bandwidth_sweep
 from smehs_sym.linear.linearize import KA_UNIT, ka_from_added_mass
 from smehs_sym.linear.retract import ka_from_added_mass_retract
@@ -38,14 +39,14 @@ from smehs_sym.report.damping_tables import (
     bandwidth_table,
     claims_table,
     damping_table,
-    format_all,
+    readable,
     retract_damping_table,
     retract_forms_table,
     stroke_table,
 )
 from smehs_sym.report.narrative import conclusions
+from smehs_sym.report.output import Document
 from smehs_sym.report.retract_narrative import retract_conclusions
-from smehs_sym.report.table import FORMATS
 
 DIRECTIONS = ("extend", "retract")
 """Values of ``--direction``."""
@@ -102,11 +103,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bandwidths", type=float, nargs="+", metavar="RAD/S",
                         default=None,
                         help="p2 loop bandwidths of the sweep table, rad/s (extend only)")
-    parser.add_argument("--format", choices=FORMATS, default="text")
+    add_output_options(parser)
     add_params_option(parser)
     args = parser.parse_args(argv)
     if args.direction == "retract":
-        return _retract(args)
+        check_output(args, 2)
+        return _retract(args, parser.prog)
+    check_output(args, 4)
     if args.p1 is not None:
         raise ArgumentsError("--p1: the meter-out pressure extending is p2; give --p2, or "
                              "--direction retract")
@@ -128,11 +131,12 @@ def main(argv: list[str] | None = None) -> int:
                             study.operating_point)
     tables = [damping_table(study), stroke_table(stroke), bandwidth_table(sweep),
               claims_table()]
-    print(format_all(tables, conclusions(study, stroke), args.format))
-    return 0
+    sentences = conclusions(study, stroke)
+    return emit(args, Document(parser.prog, parameters_of(args), tables, sentences),
+                readable(tables, sentences))
 
 
-def _retract(args) -> int:
+def _retract(args, prog: str) -> int:
     """``--direction retract``: the retracting table, the forms, the comparison."""
     if args.p2 is not None:
         raise ArgumentsError("--p2: retracting, the meter-out pressure is p1; give --p1 "
@@ -156,5 +160,6 @@ def _retract(args) -> int:
         velocity, rig, p1=RETRACT_POINT.p1 if args.p1 is None else args.p1,
         pressure_bandwidth=args.pressure_bandwidth)
     tables = [retract_damping_table(study), retract_forms_table()]
-    print(format_all(tables, retract_conclusions(study), args.format))
-    return 0
+    sentences = retract_conclusions(study)
+    return emit(args, Document(prog, parameters_of(args), tables, sentences),
+                readable(tables, sentences))
