@@ -167,6 +167,7 @@ def bstdndo_controller(
     velocity_estimator: str = "ndo",
     structure: str = "exact",
     directions: str = "extend",
+    disturbance_rates: str = "held",
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -194,6 +195,12 @@ def bstdndo_controller(
         The paper's extending roles, or roles that follow the demanded motion (valve 2
         meters in and controls the position while retracting, valve 1 holds p1 at the
         third reference ``p1_set``), "exact" structure only.
+    disturbance_rates : {"held", "observed"}
+        "exact" structure: the derivatives α̇ hold the NDO estimates constant (default,
+        the paper's NDO) or feed forward their rate estimates θ̂'. "observed" cuts the
+        design's peak error after a load step by more than half but doubles the command
+        chatter under position noise (``docs/controllers.md``; the design's response:
+        :func:`~smehs_sym.controllers.design_response.design_load_response`).
 
     Returns
     -------
@@ -214,7 +221,7 @@ def bstdndo_controller(
     return build_position_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
-        spool_model_substeps, velocity_estimator, structure, directions)
+        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates)
 
 
 def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:

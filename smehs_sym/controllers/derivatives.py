@@ -14,8 +14,10 @@ with ṡ from the controller's nominal plant (``plant().ode`` at s, no load) and
 estimates: ẋ_L = v_L, v̇_L = f2(s) + θ_i2, ṗ1 = f3(s) + θ_i3, ṗ2 = f4(s) + θ_o1,
 ẋ_v = v_v (the spool models' velocities; their accelerations are not used), the
 reference's ẋ_d = v_d, v̇_d = a_d and ȧ_d = −r·a_d (the TD's own dynamics with its input
-at its output), and the disturbances held constant. Nested derivatives (α̇2 inside α3,
-α̇3 for the valve lead) follow by applying the same operator again.
+at its output), and the disturbances held constant (or, with
+``disturbance_rates="observed"``, changing at the observers' own rate estimates).
+Nested derivatives (α̇2 inside α3, α̇3 for the valve lead) follow by applying the same
+operator again.
 
 :class:`ModelSignals` holds the symbols, the rates and the values the controller
 substitutes at each sample; nothing of the model is re-typed.
@@ -33,6 +35,8 @@ from smehs_sym.plant.model import STATES
 SIGNALS: tuple[str, ...] = STATES.names + ("x_d", "v_d", "a_d", "theta_i2", "theta_i3",
                                            "theta_o1")
 """The signals s a virtual control may depend on, in the order of ``ModelSignals.vector``."""
+RATE_SIGNALS: tuple[str, ...] = ("theta_i2_rate", "theta_i3_rate", "theta_o1_rate")
+"""The disturbance rates, signals after :data:`SIGNALS` with ``disturbance_rates``."""
 
 
 @dataclass(frozen=True)
@@ -73,7 +77,8 @@ class ModelSignals:
         return ca.substitute(list(expressions), [self.vector], [self.values])
 
 
-def model_signals(p_nominal: ca.SX, td_speed: ca.SX, values: dict[str, ca.SX]
+def model_signals(p_nominal: ca.SX, td_speed: ca.SX, values: dict[str, ca.SX],
+                  disturbance_rates: tuple[ca.SX, ca.SX, ca.SX] | None = None
                   ) -> ModelSignals:
     """Build :class:`ModelSignals` for the nominal rig ``p_nominal``.
 
@@ -85,11 +90,24 @@ def model_signals(p_nominal: ca.SX, td_speed: ca.SX, values: dict[str, ca.SX]
         r of the reference TD, 1/s (for ȧ_d = −r·a_d).
     values : dict[str, ca.SX]
         The value of every entry of :data:`SIGNALS` at this sample.
+    disturbance_rates : tuple of (ca.SX, ca.SX), optional
+        Per disturbance θ_i2, θ_i3, θ_o1: (its rate estimate θ̂', m/s³ or Pa/s², and its
+        observer's gain η, 1/s). None (default) holds the disturbances constant, the
+        paper's NDO. Otherwise the rates become three more signals
+        :data:`RATE_SIGNALS` (the rates of θ), each changing as its observer does with
+        its input held, θ̂'' = −η·θ̂' (as ȧ_d = −r·a_d for the reference TD), so nested
+        derivatives carry them through (``disturbance_rates="observed"``).
+
+    Returns
+    -------
+    ModelSignals
+        The symbols, their rates along the model and this sample's values.
     """
     missing = [n for n in SIGNALS if n not in values]
     if missing:
         raise ValueError(f"model_signals: no value for {missing}")
-    symbols = {n: ca.SX.sym(n) for n in SIGNALS}
+    names = SIGNALS if disturbance_rates is None else SIGNALS + RATE_SIGNALS
+    symbols = {n: ca.SX.sym(n) for n in names}
     x = ca.vertcat(*(symbols[n] for n in STATES.names))
     f = nominal_rates(x, p_nominal)
     s = symbols
@@ -97,7 +115,14 @@ def model_signals(p_nominal: ca.SX, td_speed: ca.SX, values: dict[str, ca.SX]
         s["v_L"], f[1] + s["theta_i2"], f[2] + s["theta_i3"], f[3] + s["theta_o1"],
         s["v_v1"], 0, s["v_v2"], 0,
         s["v_d"], s["a_d"], -td_speed * s["a_d"],
-        0, 0, 0,
     )
-    vector = ca.vertcat(*(symbols[n] for n in SIGNALS))
-    return ModelSignals(symbols, vector, rates, ca.vertcat(*(values[n] for n in SIGNALS)))
+    values = dict(values)
+    if disturbance_rates is None:
+        rates = ca.vertcat(rates, 0, 0, 0)
+    else:
+        rates = ca.vertcat(rates, *(s[n] for n in RATE_SIGNALS),
+                           *(-eta * s[n] for n, (_r, eta) in zip(RATE_SIGNALS,
+                                                                 disturbance_rates)))
+        values.update((n, rate) for n, (rate, _eta) in zip(RATE_SIGNALS, disturbance_rates))
+    vector = ca.vertcat(*(symbols[n] for n in names))
+    return ModelSignals(symbols, vector, rates, ca.vertcat(*(values[n] for n in names)))

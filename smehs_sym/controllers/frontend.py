@@ -53,6 +53,7 @@ from smehs_sym.plant.model import SymbolicParameters
 
 VELOCITY_ESTIMATORS = ("ndo", "eso", "td")
 DIRECTIONS = ("extend", "both")
+DISTURBANCE_RATES = ("held", "observed")
 FAULT_COUNT_CAP = 1e6  # the consecutive-fault counter saturates here (stays finite)
 
 
@@ -85,6 +86,11 @@ class Discretisation:
         position, valve 2 holds p2) or ``"both"``: the roles follow the demanded
         direction of motion (retracting, valve 2 meters into the rod side and controls
         the position, valve 1 holds p1), see :func:`metering_roles`.
+    disturbance_rates : str
+        How the exact derivatives of the virtual controls treat the NDO estimates:
+        ``"held"`` (default, the paper's NDO: θ̂' = 0 between samples) or ``"observed"``
+        (each observer's own rate estimate θ̂' of :func:`estimate_rate` is fed forward;
+        see :mod:`smehs_sym.controllers.design_response` for what that changes).
     """
 
     sample_time: float = 1e-3
@@ -94,6 +100,7 @@ class Discretisation:
     spool_model_substeps: int = 4
     velocity_estimator: str = "ndo"
     directions: str = "extend"
+    disturbance_rates: str = "held"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
@@ -103,6 +110,9 @@ class Discretisation:
             raise ValueError(f"'ndo_method' = {self.ndo_method!r} must be one of {NDO_METHODS}")
         if self.directions not in DIRECTIONS:
             raise ValueError(f"'directions' = {self.directions!r} must be one of {DIRECTIONS}")
+        if self.disturbance_rates not in DISTURBANCE_RATES:
+            raise ValueError(f"'disturbance_rates' = {self.disturbance_rates!r} must be one "
+                             f"of {DISTURBANCE_RATES} (held: the paper's NDO, θ̂' = 0)")
         if self.velocity_estimator not in VELOCITY_ESTIMATORS:
             raise ValueError(f"'velocity_estimator' = {self.velocity_estimator!r} must be "
                              f"one of {VELOCITY_ESTIMATORS}")
@@ -129,11 +139,32 @@ def differentiate(
     return n1, n2
 
 
+def estimate_rate(new: ca.SX, previous: ca.SX, disc: Discretisation) -> ca.SX:
+    """The rate θ̂' of an observer's estimate over the last sample, (θ̂_k − θ̂_{k−1})/Ts.
+
+    For the NDO of eqs. (26)–(28) this is η·(θ − θ̂) averaged over the sample: what
+    the estimate itself does, available without knowing θ.
+
+    Parameters
+    ----------
+    new, previous : ca.SX
+        θ̂_k and θ̂_{k−1}, in the channel's unit.
+    disc : Discretisation
+        Gives Ts, s.
+
+    Returns
+    -------
+    ca.SX
+        θ̂', the channel's unit per second.
+    """
+    return (new - previous) / disc.sample_time
+
+
 def observe(
     ctx: LawContext, name: str, unit: str, measured: ca.SX, nominal_rate: ca.SX,
     gain: ca.SX, disc: Discretisation,
-) -> ca.SX:
-    """Run an NDO channel and return its estimate θ̂ at this sample.
+) -> tuple[ca.SX, ca.SX]:
+    """Run an NDO channel and return its estimate θ̂ and its rate θ̂' at this sample.
 
     States ``ndo_<name>`` (θ̂), ``ndo_<name>_signal`` and ``ndo_<name>_rate`` (the
     signal and the nominal rate of the previous sample). At start-up the plant is taken
@@ -148,7 +179,7 @@ def observe(
     ctx.set_next(f"ndo_{name}", new)
     ctx.set_next(f"ndo_{name}_signal", measured)
     ctx.set_next(f"ndo_{name}_rate", nominal_rate)
-    return new
+    return new, estimate_rate(new, estimate, disc)
 
 
 @dataclass
@@ -410,6 +441,8 @@ class RodMotion:
     theta_i2, theta_i3, theta_o1 : ca.SX
         The paper's NDO estimates, eqs. (26)–(28): of the acceleration (m/s²), of ṗ1 and
         of ṗ2 (Pa/s) not explained by the nominal model.
+    theta_rates : tuple[ca.SX, ca.SX, ca.SX]
+        Their rates over the last sample (:func:`estimate_rate`), m/s³, Pa/s².
     rates : ca.SX
         The nominal plant rates at the estimate x̂ (no load, no disturbance).
     x_hat : ca.SX
@@ -423,6 +456,7 @@ class RodMotion:
     theta_o1: ca.SX
     rates: ca.SX
     x_hat: ca.SX
+    theta_rates: tuple[ca.SX, ca.SX, ca.SX] = (ca.SX(0), ca.SX(0), ca.SX(0))
 
 
 def estimate_vector(inputs: Inputs, spools: SpoolModels, velocity: ca.SX) -> ca.SX:
@@ -434,7 +468,7 @@ def estimate_vector(inputs: Inputs, spools: SpoolModels, velocity: ca.SX) -> ca.
 def rod_motion_ndo(
     ctx: LawContext, inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX, eta: ca.SX,
     disc: Discretisation,
-) -> tuple[ca.SX, ca.SX]:
+) -> tuple[ca.SX, ca.SX, ca.SX]:
     """Rod velocity v̂ and the velocity-channel NDO θ̂_i2 (eq. 26), decoupled.
 
     The NDO's input is the acceleration of the measured position, the second difference
@@ -452,7 +486,7 @@ def rod_motion_ndo(
 
     Returns
     -------
-    (v̂, θ̂_i2) : m/s, m/s².
+    (v̂, θ̂_i2, θ̂_i2') : m/s, m/s², m/s³ (the last by :func:`estimate_rate`).
     """
     def nominal_acceleration(velocity: ca.SX) -> ca.SX:
         return nominal_rates(estimate_vector(inputs, spools, velocity), p_nominal)[1]
@@ -475,7 +509,7 @@ def rod_motion_ndo(
     ctx.set_next("obs_mean_velocity", v_mean)
     ctx.set_next("obs_acceleration", nominal_acceleration(v_hat))
     ctx.set_next("ndo_theta_i2", theta)
-    return v_hat, theta
+    return v_hat, theta, estimate_rate(theta, theta_prev, disc)
 
 
 def rod_motion(
@@ -490,8 +524,8 @@ def rod_motion(
     measured p1 and p2 with the nominal rates at x̂ (eqs. 27–28) in every case.
     """
     if disc.velocity_estimator == "ndo":
-        v_hat, theta_i2 = rod_motion_ndo(ctx, inputs, spools, p_nominal, fe["eta_i2"],
-                                         disc)
+        v_hat, theta_i2, rate_i2 = rod_motion_ndo(ctx, inputs, spools, p_nominal,
+                                                  fe["eta_i2"], disc)
         x_hat = estimate_vector(inputs, spools, v_hat)
         rates = nominal_rates(x_hat, p_nominal)
         a_hat = rates[1] + theta_i2
@@ -509,10 +543,14 @@ def rod_motion(
                                         z["velocity"], disc)
         x_hat = estimate_vector(inputs, spools, v_hat)
         rates = nominal_rates(x_hat, p_nominal)
-        theta_i2 = observe(ctx, "theta_i2", "m/s", v_hat, rates[1], fe["eta_i2"], disc)
-    theta_i3 = observe(ctx, "theta_i3", "Pa", inputs.p1, rates[2], fe["eta_i3"], disc)
-    theta_o1 = observe(ctx, "theta_o1", "Pa", inputs.p2, rates[3], fe["eta_o1"], disc)
-    return RodMotion(v_hat, a_hat, theta_i2, theta_i3, theta_o1, rates, x_hat)
+        theta_i2, rate_i2 = observe(ctx, "theta_i2", "m/s", v_hat, rates[1], fe["eta_i2"],
+                                    disc)
+    theta_i3, rate_i3 = observe(ctx, "theta_i3", "Pa", inputs.p1, rates[2], fe["eta_i3"],
+                                disc)
+    theta_o1, rate_o1 = observe(ctx, "theta_o1", "Pa", inputs.p2, rates[3], fe["eta_o1"],
+                                disc)
+    return RodMotion(v_hat, a_hat, theta_i2, theta_i3, theta_o1, rates, x_hat,
+                     (rate_i2, rate_i3, rate_o1))
 
 
 def zones(fe: dict[str, ca.SX]) -> dict[str, ca.SX]:

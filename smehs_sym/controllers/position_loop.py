@@ -118,6 +118,7 @@ def build_position_controller(
     velocity_estimator: str,
     structure: str = "exact",
     directions: str = "extend",
+    disturbance_rates: str = "held",
 ) -> DiscreteController:
     """Check the settings, declare ``pc`` and build the controller around ``law``.
 
@@ -142,6 +143,9 @@ def build_position_controller(
     directions : {"extend", "both"}
         The paper's extending roles only, or roles that follow the demanded motion
         (:func:`~smehs_sym.controllers.frontend.metering_roles`; needs ``"exact"``).
+    disturbance_rates : {"held", "observed"}
+        The exact derivatives hold the NDO estimates constant (default, the paper) or
+        use their rate estimates (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
 
     Returns
     -------
@@ -163,10 +167,14 @@ def build_position_controller(
         raise ValueError(f"'ads_gain' = {ads_gain!r} Pa*s^2/m is not finite")
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
-                          spool_model_substeps, velocity_estimator, directions)
+                          spool_model_substeps, velocity_estimator, directions,
+                          disturbance_rates)
     if directions == "both" and structure != "exact":
         raise ValueError("'directions' = 'both' needs structure = 'exact' (the paper's "
                          "literal law is written for extension only)")
+    if disturbance_rates == "observed" and structure != "exact":
+        raise ValueError("'disturbance_rates' = 'observed' needs structure = 'exact' (the "
+                         "paper's literal law takes its derivatives from TDs)")
     validate(gains, meter_out_gains, front_end, nominal, disc)
 
     b = ControllerBuilder(name, REFERENCE_NAMES if directions == "extend"
@@ -284,7 +292,11 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> F
                       ca.vertsplit(motion.x_hat)))
     values.update(x_d=inp.x_d, v_d=v_d, a_d=a_d, theta_i2=motion.theta_i2,
                   theta_i3=motion.theta_i3, theta_o1=motion.theta_o1)
-    signals = model_signals(sym.rig, r, values)
+    signals = model_signals(
+        sym.rig, r, values,
+        None if disc.disturbance_rates == "held" else tuple(
+            zip(motion.theta_rates, (sym.front_end[n] for n in ("eta_i2", "eta_i3",
+                                                                  "eta_o1")))))
     roles = metering_roles(ctx, inp, sym.front_end, disc)
     return FrontEndSignals(P, z, bounds, inp, spools, motion, v_d, a_d, jac, signals,
                            roles)
