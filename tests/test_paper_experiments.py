@@ -219,6 +219,18 @@ def test_explanation_is_generated_from_the_numbers(fast_experiments):
         line = next(s for s in text if s.startswith(f"{c.label}:"))
         assert f"{c.with_ads.metrics.max_overshoot * 1e3:.3g} mm" in line
         assert f"{c.with_ads.overshoot_ratio:.2f} x the plant alone" in line
+    # BSTDNDO's promise (the design's linear error dynamics) beside the rig, generated
+    b = data.outcome("bstdndo")
+    assert b.design is not None and data.outcome("smc").design is None
+    assert b.design.load_change == -50e3
+    design = next(s for s in text if s.startswith("As designed"))
+    assert f"{b.design.peak * 1e3:.3g} mm" in design
+    ratio = b.without_ads.metrics.max_overshoot / b.design.peak
+    assert f"{ratio:.2f} x the promise" in design
+    rows = report_experiments.controller_rows(data)
+    column = report_experiments.CONTROLLER_COLUMNS.index(
+        "as designed (linear error dynamics) [mm]")
+    assert rows[0][column] == pytest.approx(b.design.peak * 1e3) and rows[1][column] == ""
 
 
 def test_mismatch_rows_are_computed_and_the_loops_hold():

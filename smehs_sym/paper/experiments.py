@@ -12,7 +12,9 @@ controller and compared.
    (:func:`~smehs_sym.loop.metrics.load_step_metrics`), next to **what the plant alone
    does** (the same drop with both valves frozen at their pre-drop commands,
    :func:`~smehs_sym.loop.plant_alone.frozen_valve_response`), and how long u1 kept
-   pushing the rod the way it overshoots.
+   pushing the rod the way it overshoots; for BSTDNDO also **what its gains promise**
+   for the same load change, the design's linear error dynamics
+   (:func:`~smehs_sym.controllers.design_response.design_load_response`).
 3. **Mismatch** (optional): the tuned controllers on rigs that differ from their model
    (:data:`MISMATCH_CASES`), both experiments.
 
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.design_response import DesignResponse, design_load_response
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
 from smehs_sym.loop.metrics import (
     DEFAULT_SETTLING_BAND,
@@ -182,6 +185,10 @@ class ControllerOutcome:
         Slowest mode of the tracking loop at its mid-stroke fixed point, 1/s (NaN if no
         fixed point was found).
     tuning : TuningResult or None
+    design : DesignResponse or None
+        What the controller's gains promise for the scenario's load change (the
+        design's linear error dynamics, :func:`design_outcome`); None for a controller
+        without a backstepping design.
     """
 
     name: str
@@ -191,6 +198,7 @@ class ControllerOutcome:
     with_ads: LoadStepOutcome
     loop_decay_rate: float
     tuning: TuningResult | None
+    design: DesignResponse | None = None
 
 
 @dataclass(frozen=True)
@@ -313,6 +321,49 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
     return LoadStepOutcome(run, metrics, alone, excursion)
 
 
+def scenario_load_change(scenario: Scenario, step_time: float) -> float:
+    """The change of the scenario's load force at ``step_time``, N (after − before;
+    0 if it does not step then)."""
+    load = scenario.load_force
+    for k, t in enumerate(load.times[1:], start=1):
+        if t == step_time:
+            return float(load.values[k] - load.values[k - 1])
+    return 0.0
+
+
+def design_outcome(spec_name: str, controller: DiscreteController, scenario: Scenario,
+                   step_time: float) -> DesignResponse | None:
+    """What ``controller``'s gains promise for the load change of ``scenario`` at
+    ``step_time`` (BSTDNDO of the "exact" structure, built with the default
+    ``disturbance_rates="held"``); None for other controllers.
+
+    Parameters
+    ----------
+    spec_name : str
+        The controller's name in :data:`~smehs_sym.paper.controllers.CONTROLLERS`.
+    controller : DiscreteController
+        The controller of the run (its gains and nominal rig).
+    scenario : Scenario
+        The load-step scenario.
+    step_time : float
+        When the load changes, s.
+
+    Returns
+    -------
+    DesignResponse or None
+        The design's position error after the change.
+    """
+    if spec_name != "bstdndo":
+        return None
+    change = scenario_load_change(scenario, step_time)
+    if change == 0.0:
+        return None
+    try:
+        return design_load_response(controller, change)
+    except ValueError:
+        return None
+
+
 def _loop_decay_rate(controller: DiscreteController, scenario: Scenario,
                      rig: RigParameters) -> float:
     point, reference, load = mid_stroke_point(scenario, controller, rig)
@@ -398,7 +449,8 @@ def run_paper_experiments(
             with_ads=load_step_outcome(c["with_ads"], damping, rig, solver, compiled, step_time,
                                 settling_band),
             loop_decay_rate=_loop_decay_rate(c["tracking"], tracking, rig),
-            tuning=tuned))
+            tuning=tuned,
+            design=design_outcome(spec.name, c["without_ads"], damping, step_time)))
 
     rows_mismatch = []
     if mismatch:

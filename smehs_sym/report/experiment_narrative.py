@@ -28,6 +28,11 @@ DURATION_TARGET = 0.25
 """The design target of the oscillation duration (±1 mm), s."""
 EXCURSION_TARGET = 5e-3
 """The design target: u1 beyond ±0.5 towards the overshoot for at most this long, s."""
+LAG_SHARE = 0.02
+"""A lag (sampling, sensing, valve) is named as a reason for the gap between design and
+rig when it exceeds this share of the design's time to peak."""
+SAMPLING_SHARE = 0.1
+"""η_i2·Ts above which the sampling is named as a reason (the design is continuous)."""
 
 
 def _verdict(r: ComparisonRow) -> str:
@@ -148,10 +153,96 @@ def load_drop_sentences(data: PaperExperiments) -> list[str]:
                    and o.metrics.oscillation_duration <= DURATION_TARGET
                    and o.metrics.settled)
             verdicts.append(f"{label}: {'met' if met else 'not met'}")
+        sentence = design_sentence(data)
+        if sentence:
+            out.append(sentence)
         out.append(f"BSTDNDO's load-drop targets (overshoot <= {OVERSHOOT_TARGET_RATIO:g} x "
                    f"the plant alone, ±1 mm within {DURATION_TARGET:g} s): "
                    + "; ".join(verdicts) + ".")
     return out
+
+
+def _limited_time(result, start: float, window: float, signal: str, low: float,
+                  high: float) -> float:
+    """How long ``signal`` sat at (within 0.1 % of) ``low`` or ``high`` in
+    [start, start + window], s."""
+    if result is None or (signal not in result.diagnostic_names
+                          and signal not in ("u1", "u2")):
+        return 0.0
+    t = result.time[:-1]
+    v = result.signal(signal)[:t.size]
+    inside = (t >= start) & (t <= start + window)
+    margin = 1e-3 * (high - low)
+    hit = inside & ((v <= low + margin) | (v >= high - margin))
+    return float(np.count_nonzero(hit)) * result.sample_time
+
+
+def design_caveats(data: PaperExperiments, c: ControllerOutcome) -> list[str]:
+    """What separates the rig from the design's linear error dynamics, chosen from the
+    numbers: limits hit after the step, and the lags the design leaves out."""
+    d, o, s = c.design, c.without_ads, data.settings
+    window = 3 * d.time_of_peak
+    out = []
+    run = o.run.result
+    valve = _limited_time(run, s.step_time, window, "u1", -1.0, 1.0)
+    if valve > 0:
+        out.append(f"valve 1 saturated for {valve * 1e3:.0f} ms of the first "
+                   f"{window * 1e3:.0f} ms")
+    rig = s.nominal
+    pressure = _limited_time(run, s.step_time, window, "alpha2", rig.tank_pressure,
+                             rig.supply_pressure)
+    if pressure > 0:
+        out.append(f"the desired p1 (alpha2) sat at tank or supply pressure for "
+                   f"{pressure * 1e3:.0f} ms")
+    ts = s.sample_time
+    eta_ts = d.gain("eta_i2") * ts
+    if eta_ts > SAMPLING_SHARE:
+        out.append(f"sampling: eta_i2*Ts = {eta_ts:.2g} (the design is continuous)")
+    sensing = 1.5 * ts
+    if sensing > LAG_SHARE * d.time_of_peak:
+        out.append(f"sensor lag: the load is seen through the second difference of x_L, "
+                   f"about {sensing * 1e3:.2g} ms late against {d.time_of_peak * 1e3:.0f} "
+                   "ms to the design's peak")
+    lag = 1.0 / rig.meter_in_valve_natural_frequency
+    if lag > LAG_SHARE * d.time_of_peak:
+        out.append(f"valve 1's dynamics (1/omega_v = {lag * 1e3:.2g} ms, compensated to "
+                   "first order only; the design takes the valve as static)")
+    return out
+
+
+def design_sentence(data: PaperExperiments) -> str:
+    """What BSTDNDO's gains promise for the load drop, what the plant alone does, what
+    the sampled loop on the rig delivers (as a ratio of the promise), and why they
+    differ (:func:`design_caveats`)."""
+    c = next((c for c in data.controllers if c.design is not None), None)
+    if c is None:
+        return ""
+    d, o = c.design, c.without_ads
+    gains = ", ".join(f"{n} = {d.gain(n):.4g}" for n in ("k1", "k2", "k3", "eta_i2"))
+    text = (f"As designed (the linear error dynamics of its gains, {gains} 1/s, "
+            f"disturbance rates {d.disturbance_rates}), {c.label}'s error after the "
+            f"{abs(d.load_change) / 1e3:.3g} kN load change would peak at "
+            f"{d.peak * 1e3:.3g} mm {d.time_of_peak * 1e3:.0f} ms after it")
+    alone = _alone(c)
+    if math.isfinite(alone):
+        text += f"; the plant alone swings {alone * 1e3:.3g} mm"
+    if o.metrics is None:
+        return text + f"; the loop on the rig is {o.run.status} ({o.run.reason})."
+    ratio = o.metrics.max_overshoot / d.peak
+    text += (f"; the sampled loop on the rig (without ADS) overshoots "
+             f"{o.metrics.max_overshoot * 1e3:.3g} mm, {ratio:.2f} x the promise")
+    caveats = design_caveats(data, c)
+    if abs(ratio - 1.0) < 0.05:
+        return text + " (the design holds)" + (
+            f"; its assumptions are strained by {'; '.join(caveats)}." if caveats else ".")
+    if not caveats:
+        return text + "; none of the design's assumptions is visibly broken in this run."
+    size = "larger" if ratio > 1 else "smaller"
+    beyond = (" (with a valve at its limit the loop is no longer the linear design, and "
+              "the chambers' own stiffness bounds the error)"
+              if ratio < 1 and caveats[0].startswith("valve 1 saturated") else "")
+    return (text + f"; the rig's error is {size} than the design's{beyond}. What the "
+            f"design leaves out here: {'; '.join(caveats)}.")
 
 
 def failure_sentences(data: PaperExperiments) -> list[str]:

@@ -26,7 +26,7 @@ COLUMNS = ("metric", "unit", "paper proposed", "paper baseline", "paper change %
            "ours proposed", "ours baseline", "ours change %", "proposed", "baseline", "note")
 CONTROLLER_COLUMNS = (
     "controller", "tracking max error [mm]", "slowest loop mode [1/s]",
-    "plant alone first swing [mm]",
+    "plant alone first swing [mm]", "as designed (linear error dynamics) [mm]",
     "overshoot without ADS [mm]", "x plant alone", "duration without ADS [s]",
     "overshoot with ADS [mm]", "x plant alone (ADS)", "duration with ADS [s]",
     "u1 beyond 0.5 after the drop [ms]")
@@ -62,7 +62,8 @@ def controller_rows(data: PaperExperiments) -> list[list[object]]:
                       if o.plant_alone is not None), "")
         dwell = (c.without_ads.u1_excursion.longest * 1e3
                  if c.without_ads.u1_excursion is not None else "")
-        out.append([c.label, _tracking_value(c.tracking), c.loop_decay_rate, alone,
+        designed = c.design.peak * 1e3 if c.design is not None else ""
+        out.append([c.label, _tracking_value(c.tracking), c.loop_decay_rate, alone, designed,
                     *_overshoot(c.without_ads), *_overshoot(c.with_ads), dwell])
     return out
 
@@ -208,6 +209,15 @@ def _load_step_dict(o: LoadStepOutcome) -> dict:
     }
 
 
+def _design_dict(c) -> dict | None:
+    d = c.design
+    if d is None:
+        return None
+    return {"peak_m": d.peak, "time_of_peak_s": d.time_of_peak,
+            "settling_time_s": _jsonable(d.settling_time), "load_change_N": d.load_change,
+            "disturbance_rates": d.disturbance_rates, "gains": dict(d.gains)}
+
+
 def _tracking_dict(t: TrackingOutcome) -> dict:
     m = t.metrics
     return {"status": t.run.status, "reason": t.run.reason,
@@ -238,7 +248,8 @@ def to_dict(data: PaperExperiments) -> dict:
             {"name": c.name, "label": c.label, "tracking": _tracking_dict(c.tracking),
              "loop_decay_rate_per_s": _jsonable(c.loop_decay_rate),
              "without_ads": _load_step_dict(c.without_ads),
-             "with_ads": _load_step_dict(c.with_ads)} for c in data.controllers],
+             "with_ads": _load_step_dict(c.with_ads),
+             "design": _design_dict(c)} for c in data.controllers],
         "mismatch": [
             {"case": m.case, "description": m.description, "controller": m.controller,
              "tracking": _tracking_dict(m.tracking), "with_ads": _load_step_dict(m.with_ads)}
