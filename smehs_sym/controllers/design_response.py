@@ -114,7 +114,18 @@ class DesignResponse:
     release_time: float
 
     def gain(self, name: str) -> float:
-        """The value of ``name`` in :attr:`gains`."""
+        """The value of ``name`` in :attr:`gains`.
+
+        Parameters
+        ----------
+        name : str
+            A name of :attr:`gains` (e.g. ``"k1"``, ``"forcing"``).
+
+        Returns
+        -------
+        float
+            Its value, in its unit.
+        """
         return dict(self.gains)[name]
 
 

@@ -322,8 +322,20 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
 
 
 def scenario_load_change(scenario: Scenario, step_time: float) -> float:
-    """The change of the scenario's load force at ``step_time``, N (after − before;
-    0 if it does not step then)."""
+    """The change of the scenario's load force at ``step_time``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``load_force`` is read.
+    step_time : float
+        Time of the step, s.
+
+    Returns
+    -------
+    float
+        After − before, N (0 if the load does not step then).
+    """
     load = scenario.load_force
     for k, t in enumerate(load.times[1:], start=1):
         if t == step_time:

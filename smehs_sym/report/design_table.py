@@ -16,14 +16,36 @@ def _mm(value: float) -> str:
 
 
 def design_rows(study: DesignStudy) -> list[list[str]]:
-    """One row per drop and option: promise, rig, ratio, fast-valve rig, ratio."""
+    """One row per drop and option: promise, rig, ratio, fast-valve rig, ratio.
+
+    Parameters
+    ----------
+    study : DesignStudy
+        The measured study.
+
+    Returns
+    -------
+    list of list of str
+        Formatted cells, mm and ratios.
+    """
     return [[f"{r.drop / 1e3:g}", r.disturbance_rates, _mm(r.promise), _mm(r.sampled),
              f"{r.sampled / r.promise:.2f}", _mm(r.fast_valve),
              f"{r.fast_valve / r.promise:.2f}"] for r in study.rows]
 
 
 def cost_rows(study: DesignStudy) -> list[list[str]]:
-    """One row per option: chatter and the verdicts on the rig."""
+    """One row per option: chatter and the verdicts on the rig.
+
+    Parameters
+    ----------
+    study : DesignStudy
+        The measured study.
+
+    Returns
+    -------
+    list of list of str
+        Formatted cells.
+    """
     return [[c.disturbance_rates, f"{c.chatter_clean:.3g}", f"{c.chatter_rig:.3g}",
              c.tracking_status, _mm(c.tracking_error), f"{c.hold_chatter:.3g}",
              f"{c.hold_error * 1e6:.3g}"] for c in study.costs]
@@ -36,7 +58,18 @@ def _table(head: list[str], body: list[list[str]]) -> list[str]:
 
 def design_markdown(study: DesignStudy) -> str:
     """The two tables and the sentences drawn from them, between :data:`BEGIN` and
-    :data:`END` markers (for ``docs/controllers.md``)."""
+    :data:`END` markers (for ``docs/controllers.md``).
+
+    Parameters
+    ----------
+    study : DesignStudy
+        The measured study.
+
+    Returns
+    -------
+    str
+        Markdown, ending with a newline.
+    """
     head = ["drop [kN]", "disturbance_rates", "as designed [mm]", "rig, Ts 1 ms [mm]",
             "rig / design", f"valves x{FAST_VALVE_FACTOR:g}, Ts {FAST_SAMPLE_TIME * 1e3:g} "
             "ms [mm]", "fast / design"]

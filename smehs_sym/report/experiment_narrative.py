@@ -179,7 +179,21 @@ def _limited_time(result, start: float, window: float, signal: str, low: float,
 
 def design_caveats(data: PaperExperiments, c: ControllerOutcome) -> list[str]:
     """What separates the rig from the design's linear error dynamics, chosen from the
-    numbers: limits hit after the step, and the lags the design leaves out."""
+    numbers: limits hit after the step, and the lags the design leaves out.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        Gives the settings (Ts, nominal rig, step time).
+    c : ControllerOutcome
+        A controller with a ``design`` and its run without ADS.
+
+    Returns
+    -------
+    list of str
+        One clause per reason that applies (valve saturation, α2 at its limit,
+        sampling, sensor lag, valve dynamics).
+    """
     d, o, s = c.design, c.without_ads, data.settings
     window = 3 * d.time_of_peak
     out = []
@@ -213,7 +227,18 @@ def design_caveats(data: PaperExperiments, c: ControllerOutcome) -> list[str]:
 def design_sentence(data: PaperExperiments) -> str:
     """What BSTDNDO's gains promise for the load drop, what the plant alone does, what
     the sampled loop on the rig delivers (as a ratio of the promise), and why they
-    differ (:func:`design_caveats`)."""
+    differ (:func:`design_caveats`).
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        The experiments; the first controller with a ``design`` is described.
+
+    Returns
+    -------
+    str
+        One sentence ('' if no controller has a design).
+    """
     c = next((c for c in data.controllers if c.design is not None), None)
     if c is None:
         return ""
