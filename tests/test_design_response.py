@@ -158,3 +158,41 @@ def test_a_controller_without_the_design_is_refused() -> None:
         design_error_system({"k1": 1.0})
     with pytest.raises(ValueError, match="'disturbance_rates'"):
         bstdndo_controller(disturbance_rates="obs")
+
+
+def _study():
+    from smehs_sym.paper.design_study import DesignRow, DesignStudy, OptionCost
+
+    rows = (DesignRow(2e3, "held", 1.1e-3, 0.97e-3, 1.1e-3),
+            DesignRow(2e3, "observed", 0.42e-3, 0.47e-3, 0.47e-3))
+    costs = (OptionCost("held", 2e-4, 0.04, "ok", 2.8e-3, 0.07, 3e-6),
+             OptionCost("observed", 2e-4, 0.07, "unstable", 3.5e-3, 0.02, 5e-5))
+    return DesignStudy(rows, costs, 11.7e-3, 8.3e-3, 200.0, 500.0)
+
+
+def test_design_table_is_generated_from_the_study() -> None:
+    from smehs_sym.report.design_table import BEGIN, END, design_markdown
+
+    text = design_markdown(_study())
+    assert text.startswith(BEGIN) and text.rstrip().endswith(END)
+    assert "| 2 | held | 1.1 | 0.97 | 0.88 | 1.1 | 1.00 |" in text
+    assert "ok with 'held' and unstable with 'observed'" in text
+    assert "The default stays 'held'." in text
+    assert "11.7 mm at the paper's eta_i2 = 200 1/s" in text
+    assert "needs a faster valve" in text  # 12 % off against 0 %
+
+
+def test_design_script_refuses_a_file_without_the_block(tmp_path) -> None:
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    target = tmp_path / "doc.md"
+    target.write_text("# no markers\n")
+    run = subprocess.run([sys.executable, str(root / "analysis" / "design_response.py"),
+                          "--write", str(target)], capture_output=True, text=True,
+                         env={"PYTHONPATH": str(root)}, timeout=120)
+    assert run.returncode == 2
+    assert run.stderr.count("\n") == 1 and "no '<!-- BEGIN" in run.stderr
+    assert target.read_text() == "# no markers\n"
