@@ -84,7 +84,8 @@ def participation_factors(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lam, part
 
 
-def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
+def hydraulic_modes(a: np.ndarray, states: Sequence[str],
+                    hydraulic_states: Sequence[str] = HYDRAULIC_STATES) -> ModeArrays:
     """Identify the hydraulic mode of each matrix of a batch (see the module text).
 
     Parameters
@@ -92,18 +93,33 @@ def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
     a : np.ndarray
         Shape (N, n, n) (or (n, n) for one model).
     states : sequence of str
-        Names of the n states; must contain :data:`HYDRAULIC_STATES`.
+        Names of the n states; must contain ``hydraulic_states``.
+    hydraulic_states : sequence of str
+        The states whose participation identifies the mode: the meter-in chamber's
+        pressure and v_L (default :data:`HYDRAULIC_STATES`, extending; ("p2", "v_L")
+        retracting, where the rod side meters in).
+
+    Returns
+    -------
+    ModeArrays
+        Shape (N,) arrays: ω (rad/s), ζ, decay rate (1/s), pole, whether oscillatory,
+        participation and stability of each matrix's hydraulic mode.
+
+    Raises
+    ------
+    ValueError
+        The states lack ``hydraulic_states``, or a matrix has non-finite entries.
     """
     a = np.asarray(a, dtype=float)
     if a.ndim == 2:
         a = a[None]
-    missing = [s for s in HYDRAULIC_STATES if s not in states]
+    missing = [s for s in hydraulic_states if s not in states]
     if missing:
         raise ValueError(f"states {tuple(states)} lack {missing} for the hydraulic mode")
     if not np.all(np.isfinite(a)):
         raise ValueError("state matrix contains non-finite entries")
     lam, part = participation_factors(a)
-    idx = [list(states).index(s) for s in HYDRAULIC_STATES]
+    idx = [list(states).index(s) for s in hydraulic_states]
     score = part[:, idx, :].sum(axis=1)  # (N, n_modes)
     n_batch = a.shape[0]
     rows = np.arange(n_batch)
@@ -140,7 +156,21 @@ def hydraulic_modes(a: np.ndarray, states: Sequence[str]) -> ModeArrays:
 
 @dataclass(frozen=True)
 class Mode:
-    """One mode: pole, natural frequency (rad/s), damping ratio, decay rate (1/s)."""
+    """One mode: pole, natural frequency (rad/s), damping ratio, decay rate (1/s).
+
+    Attributes
+    ----------
+    pole : complex
+        The pole, rad/s (upper one of a complex pair; the slower of a real pair).
+    natural_frequency : float
+        ω = |λ| of a complex pair (√(λ1·λ2) of a real pair), rad/s.
+    damping_ratio : float
+        ζ = −Re λ/|λ| (of the quadratic factor for a real pair), 1.
+    decay_rate : float
+        σ = ζ·ω, 1/s: the envelope decays as e^(−σt).
+    oscillatory : bool
+        Whether the mode is a complex pair.
+    """
 
     pole: complex
     natural_frequency: float
@@ -162,6 +192,7 @@ class DampingAnalysis:
     participation : np.ndarray
         (n_states, n_poles) participation factors, poles in the order of ``poles``.
     states : tuple of str
+        The model's state names (rows of ``participation``).
     hydraulic : Mode
         The hydraulic mode (ω, ζ from ``damp`` for a complex pair).
     stable : bool
@@ -193,7 +224,8 @@ def _state_matrix_and_names(model: LinearModel | control.StateSpace
                     f"{type(model).__name__}")
 
 
-def analyze_damping(model: LinearModel | control.StateSpace) -> DampingAnalysis:
+def analyze_damping(model: LinearModel | control.StateSpace, *,
+                    hydraulic_states: Sequence[str] = HYDRAULIC_STATES) -> DampingAnalysis:
     """Poles → ω, ζ per mode (python-control ``damp``) and the hydraulic mode.
 
     Parameters
@@ -203,6 +235,9 @@ def analyze_damping(model: LinearModel | control.StateSpace) -> DampingAnalysis:
         python-control ``StateSpace`` (e.g. ``model.state_space(scaled=True)``) whose
         state labels include ``p1`` and ``v_L`` (:data:`HYDRAULIC_STATES`). Scaling the
         states changes neither the poles nor the participation factors.
+    hydraulic_states : sequence of str
+        States that identify the hydraulic mode (:func:`hydraulic_modes`); ("p2",
+        "v_L") for the retracting models of :mod:`smehs_sym.linear.retract`.
 
     Returns
     -------
@@ -224,7 +259,7 @@ def analyze_damping(model: LinearModel | control.StateSpace) -> DampingAnalysis:
         # damp's ζ of a pole exactly at the origin (position integrator) is 0/0 = NaN:
         # undefined, and left so in ``damping_ratios``.
         wn, zeta, poles = control.damp(sys, doprint=False)
-    modes = hydraulic_modes(a, states)
+    modes = hydraulic_modes(a, states, hydraulic_states)
     lam, part = participation_factors(a[None])
     # Order the participation like damp's poles.
     order = [int(np.argmin(np.abs(lam[0] - p))) for p in poles]
@@ -258,7 +293,25 @@ def analyse(model: LinearModel | control.StateSpace) -> DampingAnalysis:
 
 
 def least_damped_pair(analysis: DampingAnalysis) -> tuple[float, float]:
-    """(ω, ζ) of the complex pole with the smallest damping ratio (any mode)."""
+    """(ω, ζ) of the complex pole with the smallest damping ratio (any mode).
+
+    Parameters
+    ----------
+    analysis : DampingAnalysis
+        The damping analysis of a model.
+
+    Returns
+    -------
+    omega : float
+        Natural frequency of that pole, rad/s.
+    zeta : float
+        Its damping ratio, 1.
+
+    Raises
+    ------
+    ValueError
+        The model has no complex pole.
+    """
     poles = analysis.poles
     scale = np.max(np.abs(poles))
     pair = np.abs(poles.imag) > 1e-9 * scale
@@ -269,7 +322,18 @@ def least_damped_pair(analysis: DampingAnalysis) -> tuple[float, float]:
 
 
 def lightly_damped_pair(poles: np.ndarray) -> np.ndarray:
-    """The complex pole pair of smallest damping ratio (the hydraulic mode)."""
+    """The complex pole pair of smallest damping ratio (the hydraulic mode).
+
+    Parameters
+    ----------
+    poles : np.ndarray
+        Continuous-time poles, rad/s.
+
+    Returns
+    -------
+    np.ndarray
+        ``[p, conj(p)]`` with Im p > 0, or an empty array if no pole is complex.
+    """
     poles = np.asarray(poles, dtype=complex)
     cplx = poles[poles.imag > 1e-9]
     if cplx.size == 0:

@@ -3,9 +3,6 @@ JSON, Markdown and time-history figures."""
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,12 +18,14 @@ from smehs_sym.paper.experiments import (
     TrackingOutcome,
 )
 from smehs_sym.report.experiment_narrative import explain
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Table
 
 COLUMNS = ("metric", "unit", "paper proposed", "paper baseline", "paper change %",
            "ours proposed", "ours baseline", "ours change %", "proposed", "baseline", "note")
 CONTROLLER_COLUMNS = (
     "controller", "tracking max error [mm]", "slowest loop mode [1/s]",
-    "plant alone first swing [mm]",
+    "plant alone first swing [mm]", "as designed (linear error dynamics) [mm]",
     "overshoot without ADS [mm]", "x plant alone", "duration without ADS [s]",
     "overshoot with ADS [mm]", "x plant alone (ADS)", "duration with ADS [s]",
     "u1 beyond 0.5 after the drop [ms]")
@@ -62,7 +61,8 @@ def controller_rows(data: PaperExperiments) -> list[list[object]]:
                       if o.plant_alone is not None), "")
         dwell = (c.without_ads.u1_excursion.longest * 1e3
                  if c.without_ads.u1_excursion is not None else "")
-        out.append([c.label, _tracking_value(c.tracking), c.loop_decay_rate, alone,
+        designed = c.design.peak * 1e3 if c.design is not None else ""
+        out.append([c.label, _tracking_value(c.tracking), c.loop_decay_rate, alone, designed,
                     *_overshoot(c.without_ads), *_overshoot(c.with_ads), dwell])
     return out
 
@@ -176,14 +176,56 @@ def format_markdown(data: PaperExperiments) -> str:
     return "\n".join(lines) + "\n"
 
 
+def tables(data: PaperExperiments) -> list[Table]:
+    """The paper comparison, the controllers side by side and (if run) the mismatch
+    cases, as tables (numbers unrounded; a run that is not a number says why).
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        The experiments.
+
+    Returns
+    -------
+    list of Table
+        ``paper_comparison``, ``controllers`` and, with mismatch runs, ``mismatch``.
+    """
+    out = [Table("paper_comparison", "The paper's results and ours (units per row)", COLUMNS,
+                 tuple(tuple(row_values(r)) for r in data.rows)),
+           Table("controllers", "The controllers side by side (same rig, same scenarios)",
+                 CONTROLLER_COLUMNS, tuple(tuple(r) for r in controller_rows(data)))]
+    if data.mismatch:
+        out.append(Table("mismatch", "Plant/model mismatch: the tuned controllers on a rig "
+                         "that differs from their model", MISMATCH_COLUMNS,
+                         tuple(tuple(r) for r in mismatch_rows(data))))
+    return out
+
+
 def format_csv(data: PaperExperiments) -> str:
     """The controllers side by side as CSV (one row per controller, full precision)."""
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(CONTROLLER_COLUMNS)
-    for row in controller_rows(data):
-        w.writerow([repr(v) if isinstance(v, float) else v for v in row])
-    return buf.getvalue()
+    return tables(data)[1].format("csv")
+
+
+def document(data: PaperExperiments, parameters: dict) -> Document:
+    """The experiments as the output document of ``smehs-sym experiments``.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        The experiments.
+    parameters : dict
+        The command's options.
+
+    Returns
+    -------
+    Document
+        The :func:`tables`, the generated explanation as notes and :func:`to_dict`'s
+        settings, controllers, mismatch and tuning as data (SI units).
+    """
+    detail = to_dict(data)
+    notes = tuple(detail.pop("explanation"))
+    detail.pop("rows")
+    return Document("smehs-sym experiments", parameters, tables(data), notes, detail)
 
 
 def _jsonable(v: object) -> object:
@@ -206,6 +248,15 @@ def _load_step_dict(o: LoadStepOutcome) -> dict:
         "u1_beyond_level_s": (None if o.u1_excursion is None
                               else o.u1_excursion.longest),
     }
+
+
+def _design_dict(c) -> dict | None:
+    d = c.design
+    if d is None:
+        return None
+    return {"peak_m": d.peak, "time_of_peak_s": d.time_of_peak,
+            "settling_time_s": _jsonable(d.settling_time), "load_change_N": d.load_change,
+            "disturbance_rates": d.disturbance_rates, "gains": dict(d.gains)}
 
 
 def _tracking_dict(t: TrackingOutcome) -> dict:
@@ -238,7 +289,8 @@ def to_dict(data: PaperExperiments) -> dict:
             {"name": c.name, "label": c.label, "tracking": _tracking_dict(c.tracking),
              "loop_decay_rate_per_s": _jsonable(c.loop_decay_rate),
              "without_ads": _load_step_dict(c.without_ads),
-             "with_ads": _load_step_dict(c.with_ads)} for c in data.controllers],
+             "with_ads": _load_step_dict(c.with_ads),
+             "design": _design_dict(c)} for c in data.controllers],
         "mismatch": [
             {"case": m.case, "description": m.description, "controller": m.controller,
              "tracking": _tracking_dict(m.tracking), "with_ads": _load_step_dict(m.with_ads)}
@@ -263,13 +315,8 @@ def to_dict(data: PaperExperiments) -> dict:
     }
 
 
-def format_json(data: PaperExperiments) -> str:
-    """:func:`to_dict` as indented JSON (one document)."""
-    return json.dumps(to_dict(data), indent=2) + "\n"
-
-
-FORMATTERS = {"text": format_text, "csv": format_csv, "json": format_json,
-              "markdown": format_markdown}
+FORMATTERS = {"text": format_text, "markdown": format_markdown}
+"""The readable formats; JSON and CSV: :func:`document`."""
 
 
 def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]],

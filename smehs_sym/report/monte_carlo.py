@@ -3,15 +3,22 @@ and Markdown, and its distributions next to the paper's numbers and the nominal 
 
 from __future__ import annotations
 
-import json
 import math
 from collections import Counter
 from collections.abc import Sequence
 
 from smehs_sym.paper.constants import PAPER_RESULTS
 from smehs_sym.paper.controllers import CONTROLLERS
-from smehs_sym.paper.monte_carlo import METRICS, MonteCarloStudy, rows_csv, summary_dict
-from smehs_sym.report.table import Table
+from smehs_sym.paper.monte_carlo import (
+    METRICS,
+    VARIANTS,
+    MonteCarloStudy,
+    row_columns,
+    summary_dict,
+)
+from smehs_sym.plant.params import RigParameters
+from smehs_sym.report.output import Document
+from smehs_sym.report.table import Column, Table
 
 SUMMARY_COLUMNS = ("controller", "metric", "unit", "numbers", "no number", "median",
                    "p5", "p95", "worst")
@@ -76,12 +83,21 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
 def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     """Failures counted by controller, run and status, and the first few named."""
     fails = study.failures()
+    chatter = Counter((r["controller"], v) for r in study.rows for v in VARIANTS
+                      if r.get(f"{v}.chattering"))
+    chatter_line = ([f"chattering (commands swing above the verdict's 0.2 at the end, "
+                     f"aperiodic: sensor noise through the controller; the runs keep their "
+                     f"numbers): {sum(chatter.values())} of {len(study.rows) * 3} runs ("
+                     + "; ".join(f"{CONTROLLERS[c].label} {v}: {n}"
+                                 for (c, v), n in sorted(chatter.items())) + ")"]
+                    if chatter else [])
     if not fails:
-        return [f"failures: none of the {len(study.rows) * 3} runs"]
+        return [f"failures: none of the {len(study.rows) * 3} runs", *chatter_line]
     counts = Counter((c, v, why.split(":")[0]) for _, c, v, why in fails)
     lines = [f"failures: {len(fails)} of {len(study.rows) * 3} runs gave no number ("
              + "; ".join(f"{CONTROLLERS[c].label} {v} {status}: {n}"
-                         for (c, v, status), n in sorted(counts.items())) + ")"]
+                         for (c, v, status), n in sorted(counts.items())) + ")",
+             *chatter_line]
     for i, c, v, why in fails[:limit]:
         lines.append(f"  rig {i}, {CONTROLLERS[c].label}, {v}: {why}")
     if len(fails) > limit:
@@ -166,18 +182,69 @@ def format_markdown(study: MonteCarloStudy) -> str:
     return "\n".join(lines) + "\n"
 
 
-def format_csv(study: MonteCarloStudy) -> str:
-    """The per-run table (SI units)."""
-    return rows_csv(study)
+FORMATTERS = {"text": format_text, "markdown": format_markdown}
+"""The readable formats; JSON and CSV: :func:`document`."""
+
+_SI = {"mm": "m", "ms": "s"}
 
 
-def format_json(study: MonteCarloStudy) -> str:
-    """The summary as JSON (SI units)."""
-    return json.dumps(summary_dict(study), indent=2) + "\n"
+def _run_unit(key: str) -> str:
+    """SI unit of a column of the per-run rows (:func:`row_columns`)."""
+    if key.startswith("rig."):
+        try:
+            return RigParameters.unit(key[4:])
+        except (KeyError, ValueError):
+            return ""
+    metric = {k: u for k, _label, u, _scale in METRICS}.get(key)
+    if metric is not None:
+        return _SI.get(metric, metric)
+    return "Pa" if key.endswith("_p2") else ""
 
 
-FORMATTERS = {"text": format_text, "csv": format_csv, "json": format_json,
-              "markdown": format_markdown}
+def runs_table(study: MonteCarloStudy) -> Table:
+    """The per-run rows (one per rig and controller, SI units, empty where no number).
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        The study.
+
+    Returns
+    -------
+    Table
+        ``montecarlo_runs``; column names are the row keys with ``.`` as ``_``.
+    """
+    keys = row_columns(study)
+    cols = tuple(Column(k.replace(".", "_"), k, _run_unit(k)) for k in keys)
+    return Table("montecarlo_runs", "Every run of the study (one row per rig and "
+                 "controller, SI units)", cols,
+                 tuple(tuple(r.get(k) for k in keys) for r in study.rows))
+
+
+def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym montecarlo",
+             nominal: dict | None = None) -> Document:
+    """The study as an output document: claims, summary and per-run tables, the
+    settings and failures as notes, :func:`summary_dict` as data.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        The study.
+    parameters : dict
+        The command's options.
+    command : str
+        The command that ran it.
+    nominal : dict, optional
+        The nominal numbers of the claims (metric to proposed, baseline).
+
+    Returns
+    -------
+    Document
+        The output document.
+    """
+    return Document(command, parameters, (*tables(study, nominal), runs_table(study)),
+                    (*setting_lines(study), *(x.strip() for x in failure_lines(study))),
+                    summary_dict(study))
 
 
 def tables(study: MonteCarloStudy, nominal: dict | None = None) -> list[Table]:
