@@ -21,6 +21,11 @@ def main() -> int:
     parser.add_argument("--write", type=Path, help="Markdown file with the markers")
     args = parser.parse_args()
     if args.write is not None:
+        if not args.write.is_file():
+            print(f"error: --write {str(args.write)!r}: no such file (give the Markdown "
+                  "file that holds the generated block, e.g. docs/controllers.md)",
+                  file=sys.stderr)
+            return 2
         text = args.write.read_text()
         if BEGIN not in text or END not in text.split(BEGIN, 1)[-1]:
             print(f"error: {args.write}: no '{BEGIN}' ... '{END}' block to replace",

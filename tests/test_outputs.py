@@ -78,10 +78,20 @@ def test_every_subcommand_is_covered() -> None:
     assert set(FAST_ARGUMENTS) | set(NO_FORMAT) == set(SUBCOMMANDS)
 
 
+DOC_GENERATORS = {
+    "design_response.py": "regenerates the Markdown block of docs/controllers.md "
+                          "(tests/test_design_response.py)",
+}
+"""analysis/*.py scripts that write a generated part of the docs, not a command's
+output: Markdown by design, tested where their study is."""
+
+
 def test_every_analysis_script_is_a_subcommand() -> None:
     """analysis/*.py are wrappers of the subcommands, so the subcommands' tests are
     theirs; a script that is not one needs its own entry here."""
     for script in sorted((ROOT / "analysis").glob("*.py")):
+        if script.name in DOC_GENERATORS:
+            continue
         m = re.search(r'\brun\("([a-z]+)"\)', script.read_text(encoding="utf-8"))
         assert m and m.group(1) in SUBCOMMANDS, script.name
 
