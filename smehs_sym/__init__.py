@@ -15,6 +15,7 @@ The names a user starts from are importable from here (``docs/tutorial.py`` walk
 through them)::
 
     RigParameters, PAPER_RIG              rig parameters (SI), the paper's rig
+    allow_unusual                         accept values outside the plausible ranges
     solve_operating_point, OperatingPoint steady operating points
     plant_functions                       the symbolic plant's CasADi Functions
                                           (``smehs_sym.plant.model.plant``; the name
@@ -41,7 +42,7 @@ from smehs_sym.plant.operating_point import (
     OperatingPointError,
     solve_operating_point,
 )
-from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.plant.params import PAPER_RIG, RigParameters, allow_unusual
 
 _LAZY: dict[str, str] = {
     "plant_functions": "smehs_sym.plant.model:plant",
@@ -65,7 +66,7 @@ _LAZY: dict[str, str] = {
 
 __all__ = [
     "INPUTS", "OUTPUTS", "PAPER_RIG", "STATES", "OperatingPoint", "OperatingPointError",
-    "RigParameters", "solve_operating_point", *_LAZY,
+    "RigParameters", "allow_unusual", "solve_operating_point", *_LAZY,
 ]
 __version__ = "0.1.0"
 

@@ -91,7 +91,7 @@ def test_fields_are_all_accounted_for():
      "must not exceed 1"),
     ({"relief_pressure": PAPER_RIG.supply_pressure}, "relief_pressure",
      f"{PAPER_RIG.supply_pressure!r} Pa", "must be above supply_pressure"),
-    ({"stroke": 101.0}, "stroke", "101.0 m", "is implausibly long"),
+    ({"stroke": 101.0}, "stroke", "101.0 m", "is outside its plausible range"),
 ])
 def test_cross_checks_name_field_value_and_unit(changes, name, value, why):
     with pytest.raises(ValueError) as err:

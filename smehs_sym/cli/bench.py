@@ -23,11 +23,12 @@ from smehs_sym.benchmarks.harness import (
 )
 from smehs_sym.benchmarks.memory import MEMORY_CASES
 from smehs_sym.benchmarks.suite import CASES, run_cases
+from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="smehs-sym bench",
-                                     description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="smehs-sym bench",
+                           description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true",
                         help="shorter horizons and fewer points, for a smoke test")
     parser.add_argument("--format", choices=("text", "json"), default="text")
@@ -35,6 +36,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="run only this case (repeatable)")
     parser.add_argument("--memory-case", choices=sorted(MEMORY_CASES) or None,
                         help=argparse.SUPPRESS)
+    add_allow_unusual_option(parser)
     args = parser.parse_args(argv)
     settings = Settings.quick_settings() if args.quick else Settings.full()
     if args.memory_case:

@@ -30,7 +30,6 @@ Bad arguments give one clear line on stderr and exit status 2, and nothing is wr
 
 from __future__ import annotations
 
-import argparse
 import math
 import tempfile
 from pathlib import Path
@@ -38,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from smehs_sym import codegen
+from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option, load_rig, output_folder
 from smehs_sym.codegen import fmu
 from smehs_sym.codegen.exported import CONTROLLER_CHOICES, exported_controller
 from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS
@@ -95,9 +95,10 @@ def _print_fmu(written: fmu.GeneratedFmu) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="smehs-sym codegen",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    parser = OneLineParser(prog="smehs-sym codegen",
+                           description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True, metavar="DIR", type=output_folder,
+                        help="output folder")
     parser.add_argument("--fmu", default=None, metavar="controller|plant",
                         help="write an FMI 2.0 Co-Simulation FMU of the controller or of "
                              "the plant instead of the firmware C sources")
@@ -108,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="scalar type of the generated code: double or float")
     parser.add_argument("--params", metavar="FILE.toml", default=None,
                         help="rig parameters of the controller's model (default: paper rig)")
+    add_allow_unusual_option(parser)
     parser.add_argument("--prefix", default="smehs", help="C prefix of all symbols and files")
     parser.add_argument("--ads-gain", type=float, default=None, metavar="K_A",
                         help="ADS gain K_a, Pa*s^2/m (default: added mass = moving mass)")
@@ -152,8 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.plant_substeps < 1:
         raise codegen.CodegenError(
             f"--plant-substeps = {args.plant_substeps} must be a positive integer")
-    nominal = (RigParameters() if args.params is None
-               else RigParameters.load_toml(Path(args.params)))
+    nominal = load_rig(args.params, args.allow_unusual)
     if args.fmu == "plant":
         return _print_fmu(fmu.plant_fmu(args.out, rig=nominal, prefix=args.prefix,
                                         plant_substeps=args.plant_substeps))

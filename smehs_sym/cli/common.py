@@ -3,36 +3,137 @@
 from __future__ import annotations
 
 import argparse
+import contextvars
 import os
+import re
+import shutil
 import sys
+import tempfile
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.plant.params import (
+    PAPER_RIG,
+    RigParameters,
+    UnusualParameterWarning,
+    set_allow_unusual,
+)
 
 
-def load_rig(path: str | None) -> RigParameters:
-    """The paper rig, or the parameters of a TOML file (errors name the file and field)."""
+def load_rig(path: str | None, allow_unusual: bool = False) -> RigParameters:
+    """The paper rig, or the parameters of a TOML file (errors name the file and field).
+
+    With ``allow_unusual`` (``--allow-unusual``), values outside their plausible range
+    pass with one warning line each on stderr, and so do the rigs and gains the command
+    derives later in its run (:func:`run_cli` gives every run a context of its own).
+
+    Parameters
+    ----------
+    path : str or None
+        The TOML file, or None for the paper rig.
+    allow_unusual : bool
+        Accept values outside the plausible ranges with a warning.
+
+    Returns
+    -------
+    RigParameters
+        The rig.
+    """
+    if allow_unusual:
+        set_allow_unusual(True)
     if path is None:
         return PAPER_RIG
-    return RigParameters.load_toml(Path(path))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnusualParameterWarning)
+        rig = RigParameters.load_toml(Path(path))
+    for w in caught:
+        print(f"warning: {path}: {w.message} (accepted: --allow-unusual)", file=sys.stderr)
+    if caught:
+        warnings.simplefilter("ignore", UnusualParameterWarning)  # said once is enough
+    return rig
 
 
 def add_params_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--params FILE.toml``."""
+    """Add ``--params FILE.toml`` and ``--allow-unusual``."""
     parser.add_argument(
         "--params", metavar="FILE.toml", default=None,
         help="rig parameter file (TOML, [rig] table; default: the paper's rig)",
     )
+    add_allow_unusual_option(parser)
+
+
+def add_allow_unusual_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--allow-unusual`` (values outside the plausible ranges pass with a warning).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser to extend.
+    """
+    parser.add_argument(
+        "--allow-unusual", action="store_true",
+        help="accept parameters outside their plausible ranges (e.g. a 2 GPa "
+             "supply) with a warning instead of refusing them as a likely unit mistake",
+    )
+
+
+def output_folder(text: str) -> Path:
+    """An argparse ``type`` for an output folder (``--out``, ``--plot``), checked before
+    anything is computed (argparse names the option in the message).
+
+    The folder must be a folder or creatable, and writable: a probe folder is made and
+    removed in it (or in its nearest existing parent), so that ``/proc/nope`` or a
+    read-only place fails at once.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    Path
+        The folder (not created).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If it is not a folder or cannot be written.
+    """
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
+    probe_in = path
+    while not probe_in.exists():
+        probe_in = probe_in.parent
+    if not probe_in.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r}: {str(probe_in)!r} is not a folder")
+    try:
+        shutil.rmtree(tempfile.mkdtemp(prefix=".smehs_probe_", dir=probe_in))
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: cannot write in {str(probe_in)!r} ({exc.strerror or exc})") from None
+    return path
 
 
 class ArgumentsError(ValueError):
     """Bad command-line arguments (exit status 2, one line)."""
 
 
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|nan)$")
+"""What argparse takes for a negative number rather than an option: also scientific
+notation (``--load -50e3``, ``--ka -1e6``), which argparse's own pattern misses."""
+
+
 class OneLineParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line (raised as :class:`ArgumentsError`,
-    which :func:`run_cli` prints with exit status 2) instead of usage text and exit."""
+    which :func:`run_cli` prints with exit status 2) instead of usage text and exit, and
+    that reads negative numbers in scientific notation as values (``--load -50e3``)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):  # noqa: D102 - argparse's hook
         raise ArgumentsError(f"{self.prog}: {message}")
@@ -51,7 +152,8 @@ def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = No
     the traceback (``SMEHS_SYM_TRACEBACK=1``).
     """
     try:
-        return main(argv)
+        # A context of its own: --allow-unusual holds for this run only.
+        return contextvars.copy_context().run(main, argv)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -15,11 +15,10 @@ printed versus the derivation; (5) conclusions computed from the numbers.
 
 from __future__ import annotations
 
-import argparse
 import math
 
-from smehs_sym.cli.common import add_params_option, load_rig
-from smehs_sym.linear.damping_map import bandwidth_sweep
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.linear.damping_map import bandwidth_sweep, usable_bandwidths
 from smehs_sym.linear.linearize import KA_UNIT, ka_from_added_mass
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.damping_study import (
@@ -28,6 +27,7 @@ from smehs_sym.paper.damping_study import (
     damping_study,
     stroke_study,
 )
+from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.report.damping_tables import (
     bandwidth_table,
     claims_table,
@@ -40,8 +40,8 @@ from smehs_sym.report.table import FORMATS
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="smehs-sym damping",
-                                     description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="smehs-sym damping",
+                           description=__doc__.splitlines()[0])
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--ka", type=float, nargs="+", metavar="KA",
                        help=f"ADS gains K_a in {KA_UNIT} (default: added masses "
@@ -55,28 +55,74 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--velocity", type=float, default=0.0, help="rod velocity, m/s")
     parser.add_argument("--p2", type=float, default=PAPER_POINT.p2,
                         help="meter-out pressure, Pa")
-    parser.add_argument("--pressure-bandwidth", type=float,
-                        default=DEFAULT_PRESSURE_BANDWIDTH,
-                        help="p2 loop bandwidth of the full-model column, rad/s")
+    parser.add_argument("--pressure-bandwidth", type=float, default=None,
+                        help="p2 loop bandwidth of the full-model column, rad/s (default "
+                             f"{DEFAULT_PRESSURE_BANDWIDTH:.4g}, or twice chamber 2's "
+                             "open-loop pole where that is higher)")
     parser.add_argument("--bandwidths", type=float, nargs="+", metavar="RAD/S",
-                        default=[2 * math.pi * f for f in (10, 20, 50, 100, 1000)],
-                        help="p2 loop bandwidths of the sweep table, rad/s")
+                        default=None,
+                        help="p2 loop bandwidths of the sweep table, rad/s (default "
+                             f"{', '.join(f'{b:.4g}' for b in DEFAULT_BANDWIDTHS)}, those "
+                             "above chamber 2's open-loop pole)")
     parser.add_argument("--format", choices=FORMATS, default="text")
     add_params_option(parser)
     args = parser.parse_args(argv)
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     if args.added_mass is not None:
         ka = [ka_from_added_mass(m, rig) for m in args.added_mass]
     elif args.ka is not None:
         ka = list(args.ka)
     else:
         ka = [ka_from_added_mass(m, rig) for m in DEFAULT_ADDED_MASSES]
+    op = solve_operating_point(args.position, args.velocity, args.load, args.p2, rig)
+    bandwidth, bandwidths, notes = _default_bandwidths(args, op)
     study = damping_study(ka, args.position, args.load, args.velocity, rig,
-                          p2=args.p2, pressure_bandwidth=args.pressure_bandwidth)
+                          p2=args.p2, pressure_bandwidth=bandwidth)
     stroke = stroke_study(None, args.load, args.velocity, rig, p2=args.p2)
-    sweep = bandwidth_sweep(args.bandwidths, [k for k in ka if k != 0.0][-2:] or ka,
+    sweep = bandwidth_sweep(bandwidths, [k for k in ka if k != 0.0][-2:] or ka,
                             study.operating_point)
     tables = [damping_table(study), stroke_table(stroke), bandwidth_table(sweep),
               claims_table()]
-    print(format_all(tables, conclusions(study, stroke), args.format))
+    print(format_all(tables, conclusions(study, stroke) + notes, args.format))
     return 0
+
+
+DEFAULT_BANDWIDTHS = tuple(2 * math.pi * f for f in (10, 20, 50, 100, 1000))
+"""Default p2-loop bandwidths of the sweep table, rad/s (10 to 1000 Hz)."""
+
+
+def _default_bandwidths(args, op) -> tuple[float, list[float], tuple[str, ...]]:
+    """The p2-loop bandwidths to use: the user's as given (a bad one is an error), the
+    defaults only where a p2 loop can have them (above chamber 2's open-loop pole),
+    with a note for each default changed or skipped, so that a default never aborts."""
+    notes = []
+    bandwidth = args.pressure_bandwidth
+    for option, given in (("--pressure-bandwidth", [bandwidth] if bandwidth is not None else None),
+                          ("--bandwidths", args.bandwidths)):
+        low = usable_bandwidths(given or [], op)
+        if low.skipped:
+            raise ValueError(
+                f"{option} {low.skipped[0]!r} rad/s is not above chamber 2's open-loop "
+                f"pole ({low.pole:.4g} rad/s) at this operating point: a p2 loop cannot "
+                f"have it (give more than {low.pole:.4g} rad/s)")
+    if bandwidth is None:
+        usable = usable_bandwidths([DEFAULT_PRESSURE_BANDWIDTH], op)
+        bandwidth = DEFAULT_PRESSURE_BANDWIDTH if usable.kept else 2.0 * usable.pole
+        if not usable.kept:
+            notes.append(
+                f"Note: the default p2-loop bandwidth {DEFAULT_PRESSURE_BANDWIDTH:.4g} rad/s "
+                f"is not above chamber 2's open-loop pole ({usable.pole:.4g} rad/s) at this "
+                f"operating point; the full-model column uses {bandwidth:.4g} rad/s "
+                "(twice the pole) instead (--pressure-bandwidth to choose).")
+    if args.bandwidths is not None:
+        return bandwidth, list(args.bandwidths), tuple(notes)
+    usable = usable_bandwidths(DEFAULT_BANDWIDTHS, op)
+    bandwidths = list(usable.kept) or [2.0 * usable.pole]
+    if usable.skipped:
+        notes.append(
+            "Note: the bandwidth sweep skips the default entries "
+            f"{', '.join(f'{b:.4g}' for b in usable.skipped)} rad/s, not above chamber 2's "
+            f"open-loop pole ({usable.pole:.4g} rad/s) at this operating point"
+            + ("" if usable.kept else f"; it uses {bandwidths[0]:.4g} rad/s (twice the pole)")
+            + " (--bandwidths to choose).")
+    return bandwidth, bandwidths, tuple(notes)

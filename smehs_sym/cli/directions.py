@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")
     add_params_option(ap)
     args = ap.parse_args(argv)
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     study = run_directions_study(rig, controllers=args.controllers, solver=args.solver,
                                  compiled=True, ads_gain=args.ka)
     sys.stdout.write(FORMATTERS[args.format](study))

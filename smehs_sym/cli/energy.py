@@ -14,10 +14,9 @@ numbers. Definitions: docs/energy.md. Bad values: one line on stderr, exit statu
 
 from __future__ import annotations
 
-import argparse
 import math
 
-from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
 from smehs_sym.energy.pareto import (
     DEFAULT_ADDED_MASSES,
     DEFAULT_CONTROLLERS,
@@ -39,13 +38,6 @@ from smehs_sym.report.energy_narrative import energy_conclusions
 from smehs_sym.report.table import FORMATS
 
 
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (exit 2 by run_cli)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise ValueError(f"{self.prog}: {message}")
-
-
 def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> None:
     for v in values:
         if not (math.isfinite(v) and ok(v)):
@@ -54,7 +46,7 @@ def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> No
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
-    ap = _Parser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
     ap.add_argument("--supply", nargs="+", choices=("constant", "load-sensing"),
                     default=["constant", "load-sensing"],
                     help="supply models of the energy columns (default both)")
@@ -84,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--format", choices=FORMATS, default="text")
     add_params_option(ap)
     args = ap.parse_args(argv)
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     if args.added_mass is not None:
         _check_all("--added-mass", args.added_mass, "kg", lambda v: v >= 0, "finite and >= 0")
         ka = [m / rig.annulus_area for m in args.added_mass]

@@ -22,13 +22,15 @@ distributions beside the nominal numbers and the paper's.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
-from pathlib import Path
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
+from smehs_sym.loop.scenarios import divides, nearest_sample_times
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS, controller_specs
 from smehs_sym.paper.experiments import DEFAULT_TUNE_BUDGET, run_paper_experiments
+from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 from smehs_sym.report.experiments import FORMATTERS, write_plots
 
 
@@ -40,14 +42,34 @@ def _controllers(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _plot_folder(text: str) -> Path:
-    """--plot DIR: checked before anything is computed."""
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
-    if not path.exists() and not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r}: its parent folder does not exist")
-    return path
+def check_sample_time(ts: float) -> None:
+    """Raise ValueError naming ``--ts`` and the nearest valid values unless ``ts`` divides
+    the durations of both experiments into whole samples.
+
+    Parameters
+    ----------
+    ts : float
+        The controller sample time asked for, s.
+
+    Raises
+    ------
+    ValueError
+        Naming ``--ts`` and the nearest sample times that work.
+    """
+    durations = [tracking_scenario().duration, damping_scenario().duration]
+    if not (math.isfinite(ts) and ts > 0.0):
+        raise ValueError(f"--ts = {ts!r} s must be a positive sample time")
+    if ts > 0.1 or ts < 1e-6:
+        raise ValueError(f"--ts = {ts!r} s is outside 1e-6 to 0.1 s: did you give ms? "
+                         "(1 ms = 1e-3 s)")
+    if all(divides(d, ts) for d in durations):
+        return
+    below, above = nearest_sample_times(durations, ts)
+    nearest = " or ".join(f"--ts {t:g}" for t in (below, above) if t is not None)
+    raise ValueError(
+        f"--ts = {ts!r} s does not divide the experiments' durations "
+        f"({', '.join(f'{d:g} s' for d in durations)}) into whole samples; the nearest "
+        f"sample times that do: {nearest}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-mismatch", action="store_true",
                     help="skip the plant/model mismatch rows")
     ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")
-    ap.add_argument("--plot", metavar="DIR", type=_plot_folder, default=None,
+    ap.add_argument("--plot", metavar="DIR", type=output_folder, default=None,
                     help="write time-history PNGs into DIR")
     ap.add_argument("--mc-runs", type=int, default=0,
                     help="also run the controllers on N uncertain rigs with the rig "
@@ -86,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.mc_runs < 0 or args.workers < 1:
         raise ValueError(f"--mc-runs {args.mc_runs} must be >= 0 and --workers "
                          f"{args.workers} >= 1")
-    nominal = load_rig(args.params)
-    rig = load_rig(args.plant_params) if args.plant_params else nominal
+    check_sample_time(args.ts)
+    nominal = load_rig(args.params, args.allow_unusual)
+    rig = load_rig(args.plant_params, args.allow_unusual) if args.plant_params else nominal
     data = run_paper_experiments(rig, nominal=nominal, controllers=args.controllers,
                                  solver=args.solver, compiled=args.compiled,
                                  sample_time=args.ts, ads_gain=args.ka,

@@ -20,9 +20,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
-from pathlib import Path
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
 from smehs_sym.loop.monte_carlo import DEFAULT_RANGES, merge_ranges, parse_range
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.simulate import SOLVERS
@@ -70,13 +69,6 @@ def _non_negative(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"{value} must not be negative")
     return value
-
-
-def _out_folder(text: str) -> Path:
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
-    return path
 
 
 class ProgressBar:
@@ -128,7 +120,7 @@ def build_parser() -> OneLineParser:
                     help=f"rigs per task (default {DEFAULT_BATCH})")
     ap.add_argument("--scheduler", metavar="ADDRESS", default=None,
                     help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
-    ap.add_argument("--out", metavar="DIR", type=_out_folder, default=None,
+    ap.add_argument("--out", metavar="DIR", type=output_folder, default=None,
                     help="write DIR/results.csv and DIR/summary.json")
     ap.add_argument("--format", choices=tuple(FORMATTERS), default="text")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -144,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers == -1 and args.scheduler is None:
         raise ValueError("--workers -1 means all workers of a Dask cluster; give "
                          "--scheduler or a positive number")
-    nominal = load_rig(args.params)
+    nominal = load_rig(args.params, args.allow_unusual)
     settings = MonteCarloSettings(
         runs=args.runs, seed=args.seed, controllers=args.controllers,
         ranges=merge_ranges(DEFAULT_RANGES, args.ranges),

@@ -11,13 +11,12 @@ one. Progress of the slow parts goes to stderr.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 import traceback
 from pathlib import Path
 
-from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
 from smehs_sym.report.build import ReportSettings, build_report
 
 
@@ -34,9 +33,10 @@ class Progress:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="smehs-sym report",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="report", help="output folder (default: report)")
+    parser = OneLineParser(prog="smehs-sym report",
+                           description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="report", type=output_folder,
+                        help="output folder (default: report)")
     parser.add_argument("--fast", action="store_true",
                         help="fewer sweep points and shorter simulations (for tests)")
     parser.add_argument("--traceback", action="store_true",
@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.mc_runs < 0 or args.workers < 1:
         raise ValueError(f"--mc-runs {args.mc_runs} must be >= 0 and --workers "
                          f"{args.workers} >= 1")
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     source = (f"from {args.params}" if args.params else
               "the paper's rig (Table 1 with the documented defaults)")
     settings = ReportSettings(rig=rig, rig_source=source, fast=args.fast,

@@ -14,7 +14,6 @@ sampled loop as k1, k2, k3 vary; the paper's operating point and gains are marke
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -22,7 +21,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
 from smehs_sym.paper.bode_study import bode_study
 from smehs_sym.paper.locus_study import locus_study
 from smehs_sym.report import bode as bode_report
@@ -58,15 +57,15 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     """Parse the study options, compute the study, print its tables, say on stderr what
     could not be computed, and write the figures if asked."""
     study = STUDIES[name]
-    parser = argparse.ArgumentParser(prog=f"smehs-sym {name}", description=study.description)
+    parser = OneLineParser(prog=f"smehs-sym {name}", description=study.description)
     parser.add_argument("--format", choices=FORMATS, default="text",
                         help="format of the tables (default text)")
-    parser.add_argument("--plot", metavar="DIR", default=None,
+    parser.add_argument("--plot", metavar="DIR", default=None, type=output_folder,
                         help="also write the figures (PNG and SVG) into DIR")
     parser.add_argument("--fast", action="store_true", help=study.fast_help)
     add_params_option(parser)
     args = parser.parse_args(argv)
-    analysis = study.compute(load_rig(args.params), fast=args.fast)
+    analysis = study.compute(load_rig(args.params, args.allow_unusual), fast=args.fast)
     for k, table in enumerate(study.tables(analysis)):
         if k and args.format in ("text", "markdown"):
             print()

@@ -22,12 +22,57 @@ import numpy as np
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.nominal import is_finite
 from smehs_sym.plant.model import OUTPUTS
-from smehs_sym.plant.params import RigParameters
+from smehs_sym.plant.params import (
+    Plausible,
+    RigParameters,
+    plausibility_message,
+    report_implausible,
+)
+
+_MM = "did you give mm? (1 mm = 1e-3 m)"
+GAIN_RANGES: dict[str, Plausible] = {
+    "1/s": Plausible(0.0, 1e5, "", "did you give it per ms or in rad/ms?"),
+    "1/s^2": Plausible(0.0, 1e8, "", ""),
+    "1": Plausible(0.0, 100.0, "", "did you give a percentage? (a ratio, 1)"),
+    "Pa^2*s^2/m^2": Plausible(0.0, 1e6, "", ""),
+    "1/Pa^2": Plausible(0.0, 1e3, "", ""),
+    "m/s": Plausible(0.0, 1.0, "", "did you give mm/s? (1 mm/s = 1e-3 m/s)"),
+    "m/s^2": Plausible(0.0, 1e4, "", ""),
+    "m/s^3": Plausible(0.0, 1e7, "", ""),
+    "s": Plausible(0.0, 10.0, "", "did you give ms? (1 ms = 1e-3 s)"),
+    "m": Plausible(0.0, 0.1, "", _MM),
+    "Pa": Plausible(1e3, 5e7, "did you give bar or MPa? (1 bar = 1e5 Pa, 1 MPa = 1e6 Pa)",
+                    "did you give kPa? (Pa)"),
+    "samples": Plausible(1.0, 1e6, "", ""),
+}
+"""Plausible range of a controller gain by its unit (a field may give its own with
+``gain_field(..., plausible=...)``); outside it a gain is rejected naming field, value,
+unit and likely mistake, unless :func:`smehs_sym.plant.params.allow_unusual` is active."""
 
 
-def gain_field(default: float, unit: str, doc: str) -> float:
-    """Declare a gain of a frozen gains dataclass with its unit and meaning."""
-    return field(default=default, metadata={"unit": unit, "doc": doc})
+def gain_field(default: float, unit: str, doc: str,
+               plausible: Plausible | None = None) -> float:
+    """Declare a gain of a frozen gains dataclass with its unit, meaning and plausible
+    range.
+
+    Parameters
+    ----------
+    default : float
+        The default value, in ``unit``.
+    unit : str
+        The SI unit (a key of :data:`GAIN_RANGES` unless ``plausible`` is given).
+    doc : str
+        What the gain does.
+    plausible : Plausible, optional
+        Its plausible range (default: :data:`GAIN_RANGES` of its unit).
+
+    Returns
+    -------
+    float
+        A dataclass ``field`` carrying the metadata (typed as the value it defaults to).
+    """
+    rule = plausible if plausible is not None else GAIN_RANGES[unit]
+    return field(default=default, metadata={"unit": unit, "doc": doc, "plausible": rule})
 
 
 def short_repr(gains: object) -> str:
@@ -86,6 +131,33 @@ def check_finite_fields(gains: object) -> None:
             raise ValueError(f"gain {name!r} must be a real number in {unit}, got {value!r}")
         if not math.isfinite(value):
             raise ValueError(f"gain {name!r} = {value!r} {unit} is not finite")
+    check_plausible_gains(gains)
+
+
+def check_plausible_gains(gains: object) -> None:
+    """Check every gain against its plausible range (``gain_field`` metadata).
+
+    Parameters
+    ----------
+    gains : object
+        A gains dataclass declared with :func:`gain_field`.
+
+    Raises
+    ------
+    ValueError
+        For the first gain outside its range, naming field, value, unit and the likely
+        mistake (a warning instead under ``allow_unusual``).
+    """
+    for f in fields(gains):
+        rule = f.metadata.get("plausible")
+        if rule is None:
+            continue
+        value = float(getattr(gains, f.name))
+        if value <= 0.0:
+            continue  # signs: left to the gains' own checks ("must be positive")
+        message = plausibility_message("gain", f.name, value, f.metadata["unit"], rule)
+        if message is not None:
+            report_implausible(message)
 
 
 def require_positive(name: str, value: float, unit: str) -> None:

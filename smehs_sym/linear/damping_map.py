@@ -253,6 +253,45 @@ class BandwidthRow:
     zeta_ideal: float
 
 
+@dataclass(frozen=True)
+class UsableBandwidths:
+    """Pressure-loop bandwidths split at chamber 2's open-loop pole.
+
+    Attributes
+    ----------
+    kept, skipped : tuple of float
+        The bandwidths above the pole (a p2 loop can have them) and those at or below
+        it, rad/s.
+    pole : float
+        The open-loop pole of chamber 2 at the operating point, rad/s.
+    """
+
+    kept: tuple[float, ...]
+    skipped: tuple[float, ...]
+    pole: float
+
+
+def usable_bandwidths(bandwidths: Sequence[float], op: OperatingPoint) -> UsableBandwidths:
+    """Split ``bandwidths`` into those a p2 loop can have at ``op`` and the rest.
+
+    Parameters
+    ----------
+    bandwidths : sequence of float
+        Candidate ω_p, rad/s.
+    op : OperatingPoint
+        The operating point.
+
+    Returns
+    -------
+    UsableBandwidths
+        ``kept`` above chamber 2's open-loop pole, ``skipped`` the others.
+    """
+    pole = linearize.chamber2_pole(op)
+    kept = tuple(float(b) for b in bandwidths if b > pole)
+    skipped = tuple(float(b) for b in bandwidths if not b > pole)
+    return UsableBandwidths(kept, skipped, pole)
+
+
 def bandwidth_sweep(
     bandwidths: Sequence[float], ka_values: Sequence[float], op: OperatingPoint,
 ) -> tuple[BandwidthRow, ...]:

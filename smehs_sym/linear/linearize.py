@@ -515,6 +515,24 @@ def reduced_model_with_ads(op: OperatingPoint, *, ka: float | None = None,
     )
 
 
+def chamber2_pole(op: OperatingPoint) -> float:
+    """The open-loop pole of chamber 2, −∂ṗ2/∂p2 at the operating point, rad/s.
+
+    A p2 loop of bandwidth ω_p needs ω_p above it (:func:`pressure_loop_gain`).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point.
+
+    Returns
+    -------
+    float
+        The pole's magnitude, rad/s.
+    """
+    return float(-_jacobians(op)[0][_IX["p2"], _IX["p2"]])
+
+
 def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     """Spool gain K_p (1/Pa) of the p2 regulator with closed-loop bandwidth ω_p (rad/s).
 

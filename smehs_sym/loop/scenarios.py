@@ -19,7 +19,7 @@ The two experiments of the paper (§5.2, §5.3) are
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +29,51 @@ from smehs_sym.plant.params import RigParameters
 
 # Relative tolerance with which event times must sit on the sample grid.
 _GRID_TOLERANCE = 1e-9
+
+
+def divides(duration: float, sample_time: float) -> bool:
+    """Whether ``duration`` is a whole number (>= 1) of samples ``sample_time``.
+
+    Parameters
+    ----------
+    duration, sample_time : float
+        Seconds.
+
+    Returns
+    -------
+    bool
+        True if ``duration / sample_time`` is an integer to 1e-9 relative.
+    """
+    n = round(duration / sample_time)
+    return n >= 1 and abs(n * sample_time - duration) <= _GRID_TOLERANCE * duration
+
+
+def nearest_sample_times(durations: Sequence[float], sample_time: float
+                         ) -> tuple[float | None, float | None]:
+    """The sample times of three significant digits nearest to ``sample_time``, below
+    and above, that divide every one of ``durations`` into whole samples.
+
+    Parameters
+    ----------
+    durations : sequence of float
+        Run lengths, s.
+    sample_time : float
+        The sample time asked for, s (positive).
+
+    Returns
+    -------
+    tuple of (float or None, float or None)
+        The nearest such sample time below and above ``sample_time`` (None if there is
+        none within a factor of 10).
+    """
+    exponent = math.floor(math.log10(sample_time)) - 2
+    candidates = sorted({float(f"{m * 10.0**e:.3g}")
+                         for e in (exponent - 1, exponent, exponent + 1)
+                         for m in range(100, 1000)})
+    ok = [t for t in candidates if all(divides(d, t) for d in durations)]
+    below = [t for t in ok if sample_time / 10 <= t < sample_time]
+    above = [t for t in ok if sample_time < t <= sample_time * 10]
+    return (max(below) if below else None, min(above) if above else None)
 
 
 def _finite(owner: str, name: str, value: float, unit: str) -> float:
@@ -267,9 +312,13 @@ class Scenario:
         """
         n = round(self.duration / sample_time)
         if n < 1 or abs(n * sample_time - self.duration) > _GRID_TOLERANCE * self.duration:
+            below, above = nearest_sample_times([self.duration], sample_time)
+            nearest = " and ".join(f"{t:g} s" for t in (below, above) if t is not None)
             raise ValueError(
                 f"scenario {self.name!r}: duration = {self.duration!r} s is not a whole "
-                f"number of samples of Ts = {sample_time!r} s"
+                f"number of samples of Ts = {sample_time!r} s "
+                f"({self.duration / sample_time:.6g} samples); the nearest sample times "
+                f"that divide it are {nearest}"
             )
         return n
 

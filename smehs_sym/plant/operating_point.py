@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from smehs_sym.plant.model import INPUTS, STATES, SymbolicParameters, chamber_volumes, plant
-from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.plant.params import PAPER_RIG, RigParameters, report_implausible
 
 
 class OperatingPointError(ValueError):
@@ -138,6 +138,11 @@ def _solver() -> tuple[ca.Function, ca.Function]:
     return _SOLVER["solve"], _SOLVER["res"]
 
 
+P2_PLAUSIBLE_MARGIN = 1e4
+"""A meter-out pressure p2 less than this above tank pressure (but not at it) is taken
+for a unit mistake (2.5 for 2.5 MPa), Pa: refused unless ``allow_unusual``."""
+
+
 def solve_operating_point(
     position: float,
     velocity: float,
@@ -177,7 +182,13 @@ def solve_operating_point(
     if not 0.0 < position < rig.stroke:
         raise OperatingPointError(
             f"position = {position!r} m is outside the stroke (0, {rig.stroke!r}) m"
+            + (": did you give mm? (1 mm = 1e-3 m)" if position > 1.0 else "")
         )
+    if 0.0 < p2 - rig.tank_pressure < P2_PLAUSIBLE_MARGIN:
+        report_implausible(
+            f"p2 = {p2!r} Pa is within {P2_PLAUSIBLE_MARGIN:g} Pa of tank pressure "
+            f"({rig.tank_pressure!r} Pa): did you give MPa or bar? (1 MPa = 1e6 Pa, "
+            "1 bar = 1e5 Pa)")
     if not rig.tank_pressure <= p2 < rig.supply_pressure:
         raise OperatingPointError(
             f"p2 = {p2!r} Pa is outside [tank_pressure, supply_pressure) = "
