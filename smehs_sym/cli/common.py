@@ -13,6 +13,12 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+from smehs_sym.paper.constants import PAPER_POINT
+from smehs_sym.plant.operating_point import (
+    OperatingPoint,
+    OperatingPointError,
+    solve_operating_point,
+)
 from smehs_sym.plant.params import (
     PAPER_RIG,
     RigParameters,
@@ -52,6 +58,68 @@ def load_rig(path: str | None, allow_unusual: bool = False) -> RigParameters:
     if caught:
         warnings.simplefilter("ignore", UnusualParameterWarning)  # said once is enough
     return rig
+
+
+POINT_OPTIONS: tuple[tuple[str, str, str, str], ...] = (
+    ("--position", "position", "m", "rod position"),
+    ("--velocity", "velocity", "m/s", "rod velocity"),
+    ("--load", "load_force", "N", "load force opposing extension"),
+    ("--p2", "p2", "Pa", "meter-out pressure"),
+)
+"""The operating-point options: option, field of ``PAPER_POINT``, unit, meaning."""
+
+
+def add_point_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--position --velocity --load --p2`` (default: the paper's point).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser to extend.
+    """
+    for option, name, unit, meaning in POINT_OPTIONS:
+        parser.add_argument(option, type=float, default=None, dest=name,
+                            help=f"{meaning}, {unit} (default: the paper's, "
+                                 f"{getattr(PAPER_POINT, name):g} {unit})")
+
+
+def solve_point(args: argparse.Namespace, rig: RigParameters) -> OperatingPoint:
+    """The operating point of the ``add_point_options`` options on ``rig``.
+
+    A point that cannot exist is an error naming the defaults the user did not set
+    (the paper's 50 kN need more than a weaker rig's supply), so that the message says
+    which option to give.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments of a parser with :func:`add_point_options`.
+    rig : RigParameters
+        The rig.
+
+    Returns
+    -------
+    OperatingPoint
+        The steady state.
+
+    Raises
+    ------
+    OperatingPointError
+        If it cannot exist.
+    """
+    values = {name: (getattr(PAPER_POINT, name) if getattr(args, name) is None
+                     else getattr(args, name)) for _, name, _, _ in POINT_OPTIONS}
+    try:
+        return solve_operating_point(values["position"], values["velocity"],
+                                     values["load_force"], values["p2"], rig)
+    except OperatingPointError as exc:
+        defaults = [f"{option} {values[name]:g} {unit}"
+                    for option, name, unit, _ in POINT_OPTIONS if getattr(args, name) is None]
+        if not defaults:
+            raise
+        raise OperatingPointError(
+            f"{exc} (at the paper's defaults {', '.join(defaults)}: give the options "
+            "for this rig)") from None
 
 
 def add_params_option(parser: argparse.ArgumentParser) -> None:

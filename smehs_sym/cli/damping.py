@@ -17,17 +17,21 @@ from __future__ import annotations
 
 import math
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.common import (
+    OneLineParser,
+    add_params_option,
+    add_point_options,
+    load_rig,
+    solve_point,
+)
 from smehs_sym.linear.damping_map import bandwidth_sweep, usable_bandwidths
 from smehs_sym.linear.linearize import KA_UNIT, ka_from_added_mass
-from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.damping_study import (
     DEFAULT_ADDED_MASSES,
     DEFAULT_PRESSURE_BANDWIDTH,
     damping_study,
     stroke_study,
 )
-from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.report.damping_tables import (
     bandwidth_table,
     claims_table,
@@ -48,13 +52,7 @@ def main(argv: list[str] | None = None) -> int:
                             f"{', '.join(f'{m:g}' for m in DEFAULT_ADDED_MASSES)} kg)")
     group.add_argument("--added-mass", type=float, nargs="+", metavar="KG",
                        help="ADS gains as the paper's K_a, an added mass m_a in kg")
-    parser.add_argument("--position", type=float, default=PAPER_POINT.position,
-                        help="rod position, m (default: the paper's)")
-    parser.add_argument("--load", type=float, default=PAPER_POINT.load_force,
-                        help="load force, N")
-    parser.add_argument("--velocity", type=float, default=0.0, help="rod velocity, m/s")
-    parser.add_argument("--p2", type=float, default=PAPER_POINT.p2,
-                        help="meter-out pressure, Pa")
+    add_point_options(parser)
     parser.add_argument("--pressure-bandwidth", type=float, default=None,
                         help="p2 loop bandwidth of the full-model column, rad/s (default "
                              f"{DEFAULT_PRESSURE_BANDWIDTH:.4g}, or twice chamber 2's "
@@ -74,11 +72,11 @@ def main(argv: list[str] | None = None) -> int:
         ka = list(args.ka)
     else:
         ka = [ka_from_added_mass(m, rig) for m in DEFAULT_ADDED_MASSES]
-    op = solve_operating_point(args.position, args.velocity, args.load, args.p2, rig)
+    op = solve_point(args, rig)
     bandwidth, bandwidths, notes = _default_bandwidths(args, op)
-    study = damping_study(ka, args.position, args.load, args.velocity, rig,
-                          p2=args.p2, pressure_bandwidth=bandwidth)
-    stroke = stroke_study(None, args.load, args.velocity, rig, p2=args.p2)
+    study = damping_study(ka, op.position, op.load_force, op.velocity, rig,
+                          p2=op.p2, pressure_bandwidth=bandwidth)
+    stroke = stroke_study(None, op.load_force, op.velocity, rig, p2=op.p2)
     sweep = bandwidth_sweep(bandwidths, [k for k in ka if k != 0.0][-2:] or ka,
                             study.operating_point)
     tables = [damping_table(study), stroke_table(stroke), bandwidth_table(sweep),
