@@ -3,12 +3,19 @@
 #   cmake -S codegen -B build/cmake -DSMEHS_GEN=/abs/path/to/DIR && cmake --build build/cmake
 #
 # Targets: <prefix> (static firmware library: API + CasADi controller), <prefix>_plant
-# (plant model, software-in-the-loop), and on the host <prefix>_replay (CSV replay).
+# (plant model, software-in-the-loop), and on the host <prefix>_replay (CSV replay,
+# the generated folder's replay.c). Build type: Release unless -DCMAKE_BUILD_TYPE is given.
 # For a cross build pass a toolchain file (e.g. arm-none-eabi-gcc with
 # -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16); the library has no heap,
 # OS or stdio dependencies.
 cmake_minimum_required(VERSION 3.13)
 project(smehs_controller C)
+
+# An optimised build unless asked otherwise (-DCMAKE_BUILD_TYPE=Debug): CMake's own
+# default (no build type) compiles without optimisation, about twice the code size.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (default Release)" FORCE)
+endif()
 
 set(SMEHS_GEN "${CMAKE_CURRENT_SOURCE_DIR}/out/smehs" CACHE PATH
     "folder written by codegen/generate.py")
@@ -38,7 +45,7 @@ if(MATH_LIBRARY)
 endif()
 
 if(NOT CMAKE_CROSSCOMPILING)
-  add_executable(${SMEHS_PREFIX}_replay host/main.c)
+  add_executable(${SMEHS_PREFIX}_replay "${SMEHS_GEN}/replay.c")
   target_link_libraries(${SMEHS_PREFIX}_replay PRIVATE ${SMEHS_PREFIX})
   set_target_properties(${SMEHS_PREFIX}_replay PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 endif()

@@ -69,7 +69,7 @@ $(BUILD)/host/lib$(PREFIX)_plant.a: $(PLANT_OBJ)
 $(BUILD)/arm/lib$(PREFIX).a: $(ARM_OBJ)
 	$(ARM_AR) rcs $@ $^
 
-$(BUILD)/host/replay: $(HERE)/host/main.c $(BUILD)/host/lib$(PREFIX).a
+$(BUILD)/host/replay: $(GEN)/replay.c $(BUILD)/host/lib$(PREFIX).a
 	$(CC) $(WARN) $(OPT) $(INC) $< -L$(BUILD)/host -l$(PREFIX) -lm -o $@
 
 $(BUILD)/host/sil: $(HERE)/host/sil.c $(BUILD)/host/lib$(PREFIX).a \

@@ -82,6 +82,8 @@ def replacing_folder(out: str | Path, *, marker: str, owner: str,
     created = _make_parents(out.parent, error)
     try:
         staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+        # mkdtemp makes it 0700; the output is an ordinary folder (0777 & ~umask)
+        os.chmod(staging, 0o777 & ~_umask())
     except OSError as exc:
         _remove_folders(created)
         raise error(f"cannot write output folder {str(out)!r}: {exc.strerror or exc}"
@@ -93,6 +95,13 @@ def replacing_folder(out: str | Path, *, marker: str, owner: str,
         shutil.rmtree(staging, ignore_errors=True)
         _remove_folders(created)
         raise
+
+
+def _umask() -> int:
+    """The process's file-mode creation mask (read by setting and restoring it)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _make_parents(folder: Path, error: type[Exception]) -> list[Path]:

@@ -407,10 +407,11 @@ def test_manifest_and_header_document_the_interface(exports, name, precision):
     assert f"#define SMEHS_SAMPLE_TIME {c.sample_time!r} /* s */" in header
     assert "x_L [m], p1 [Pa gauge], p2 [Pa gauge]" in header
     assert "#define SMEHS_COMMAND_MIN (-1)" in header and "#define SMEHS_COMMAND_MAX (1)" in header
-    assert "smehs_real_t bulk_modulus; /* bulk_modulus, Pa */" in header
+    assert ("smehs_real_t bulk_modulus; /* [Pa] controller's rig model: Effective bulk "
+            "modulus beta_e, Pa */") in header
     assert len(c.parameter_units) == len(c.parameter_names)
     for name, unit in zip(c.parameter_names, c.parameter_units):  # gains with their units
-        assert f"smehs_real_t {name}; /* {name}, {unit} */" in header
+        assert f"smehs_real_t {name}; /* [{unit}] " in header
     assert f"#define SMEHS_DIAG_FAULT {c.diagnostic_names.index('fault')}" in header
     assert f"#define SMEHS_SZ_W {gen.work.sz_w}" in header
     assert gen.work == cg.WorkSizes.of(c.step).merged(cg.WorkSizes.of(c.init))

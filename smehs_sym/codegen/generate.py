@@ -158,8 +158,38 @@ def parameter_units(controller: DiscreteController) -> tuple[str, ...]:
     return tuple(RigParameters.unit(n) if n in rig else "" for n in controller.parameter_names)
 
 
+_ASCII = str.maketrans({"β": "beta", "ω": "omega", "ξ": "xi", "α": "alpha", "η": "eta",
+                        "Δ": "d", "∂": "d", "³": "^3", "²": "^2", "·": "*", "−": "-",
+                        "μ": "u", "≥": ">=", "≤": "<=", "×": "x", "…": "..."})
+
+
 def _comment(text: str) -> str:
-    return text.replace("*/", "* /")
+    """``text`` safe inside a C comment, in ASCII (every compiler's source set)."""
+    text = text.replace("*/", "* /").translate(_ASCII)
+    return text.encode("ascii", "replace").decode("ascii")
+
+
+def parameter_docs(controller: DiscreteController) -> tuple[str, ...]:
+    """What every entry of ``pc`` is: the controller's own
+    (``DiscreteController.parameter_docs``, from the gains' and the rig's metadata),
+    else the rig's meaning for entries named as a rig parameter and the name otherwise.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller.
+
+    Returns
+    -------
+    tuple of str
+        One text per entry of ``pc``.
+    """
+    if controller.parameter_docs:
+        return tuple(d or n for d, n in zip(controller.parameter_docs,
+                                            controller.parameter_names))
+    rig = RigParameters.field_names()
+    return tuple(RigParameters.meaning(n) if n in rig else n
+                 for n in controller.parameter_names)
 
 
 def _header_text(gen: dict, controller: DiscreteController) -> str:
@@ -174,9 +204,9 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
     indices += [f"#define {U}_DIAG_{n.upper()} {k}"
                 for k, n in enumerate(gen["diagnostic_fields"])]
     fields = []
-    for n, original, unit in zip(gen["parameter_fields"], controller.parameter_names,
-                                 parameter_units(controller)):
-        fields.append(f"  {P}_real_t {n}; /* {_comment(original)}{', ' + unit if unit else ''} */")
+    for n, unit, doc in zip(gen["parameter_fields"], parameter_units(controller),
+                            parameter_docs(controller)):
+        fields.append(f"  {P}_real_t {n}; /* [{_comment(unit or '?')}] {_comment(doc)} */")
     w = gen["work"]
     return render_template(
         "api.h.in", P=P, U=U, real=real, REAL=real.upper(), controller_name=controller.name,
@@ -186,6 +216,7 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
         n_parameters=gen["n_parameters"], safe_u1=repr(SAFE_COMMAND[0]),
         safe_u2=repr(SAFE_COMMAND[1]), sz_arg=w.sz_arg, sz_res=w.sz_res, sz_iw=w.sz_iw,
         sz_w=w.sz_w, indices="\n".join(indices), parameter_fields="\n".join(fields),
+        diag_names=",".join(gen["diagnostic_fields"]),
         state_fields=", ".join(gen["state_fields"]),
         diag_length=max(1, gen["n_diagnostics"]), arg_length=max(1, w.sz_arg),
         res_length=max(1, w.sz_res), iw_length=max(1, w.sz_iw), w_length=max(1, w.sz_w))
@@ -395,6 +426,10 @@ def generate_c(
                                             encoding="utf-8")
         (staging / "codegen.cmake").write_text(_build_fragment("codegen.cmake.in", gen),
                                                encoding="utf-8")
+        (staging / "replay.c").write_text(render_template("replay.c.in"), encoding="utf-8")
+        (staging / "compare.c").write_text(render_template("compare.c.in"), encoding="utf-8")
+        (staging / "Makefile").write_text(_build_fragment("Makefile.in", gen),
+                                          encoding="utf-8")
         if recording is not None:
             _write_recording(staging, controller, recording, prefix, precision)
     data = {k: v for k, v in gen.items()}
@@ -404,7 +439,7 @@ def generate_c(
 _ALIASED_TYPES = ("real_t", "int_t", "params_t", "state_t", "sizes_t")
 _ALIASED_FUNCTIONS = ("init", "reset", "set_params", "step", "work_sizes", "default_params")
 _ALIASED_MACROS = (
-    "SAMPLE_TIME", "N_Y", "N_U", "N_R", "N_DIAG", "N_XC", "N_PC", "COMMAND_MIN",
+    "DIAG_NAMES", "SAMPLE_TIME", "N_Y", "N_U", "N_R", "N_DIAG", "N_XC", "N_PC", "COMMAND_MIN",
     "COMMAND_MAX", "SAFE_U1", "SAFE_U2", "STATUS_OK", "STATUS_FALLBACK", "SZ_W",
 )
 
@@ -454,7 +489,14 @@ def _build_fragment(template: str, gen: dict) -> str:
                            controller_sources=" ".join(gen["controller_sources"]),
                            plant_sources=" ".join(gen["plant_sources"]),
                            warning_flags=" ".join(HOST_WARNING_FLAGS),
-                           optimisation=OPTIMISATION, arm_flags=" ".join(CORTEX_M4F_FLAGS))
+                           optimisation=OPTIMISATION, arm_flags=" ".join(CORTEX_M4F_FLAGS),
+                           rtol=f"{REPLAY_TOLERANCE[gen['precision']]:g}")
+
+
+REPLAY_TOLERANCE: dict[str, float] = {"double": 1e-9, "float": 5e-3}
+"""Tolerance of the exported folder's ``make check``: the largest difference between the
+C replay and ``expected_output.csv`` (the CasADi step in Python, double), relative to
+each column's largest magnitude, by precision."""
 
 
 # --- Input sequences for the C drivers -----------------------------------------------------

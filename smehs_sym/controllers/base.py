@@ -56,6 +56,9 @@ class DiscreteController:
     parameter_units : tuple[str, ...]
         SI unit of every entry of ``pc`` (``"1"`` for a ratio), empty when not known; the
         C header and the FMU's ``modelDescription.xml`` carry them.
+    parameter_docs : tuple[str, ...]
+        What every entry of ``pc`` is (from the gains' and the rig's field metadata),
+        empty when not known; the C header documents each field with it.
     """
 
     name: str
@@ -70,6 +73,7 @@ class DiscreteController:
     validator: Callable[[np.ndarray], None] | None = None
     state_units: tuple[str, ...] = ()
     parameter_units: tuple[str, ...] = ()
+    parameter_docs: tuple[str, ...] = ()
 
     def with_parameters(self, parameters: np.ndarray) -> DiscreteController:
         """The same Functions with another numeric parameter vector.

@@ -75,6 +75,16 @@ def gain_field(default: float, unit: str, doc: str,
     return field(default=default, metadata={"unit": unit, "doc": doc, "plausible": rule})
 
 
+def _rig_doc(name: str) -> str:
+    """What rig parameter ``name`` is, for the controller's model, from its metadata;
+    numerical regularisations are marked as such (not a rig property to tune)."""
+    source = RigParameters.source(name)
+    meaning = RigParameters.meaning(name)
+    if source.startswith("numerical"):
+        return f"model numerics (keep the default): {meaning}"
+    return f"controller's rig model: {meaning}"
+
+
 def short_repr(gains: object) -> str:
     """``Name(field=value, ...)`` of a gains dataclass, naming only the fields that
     differ from their defaults (``BstdndoGains()`` for the defaults).
@@ -242,7 +252,7 @@ class ControllerBuilder:
         self.reference_names = tuple(reference_names)
         self.y = ca.SX.sym("y", len(OUTPUTS))
         self.r = ca.SX.sym("r", len(self.reference_names))
-        self._params: list[tuple[str, float, str, ca.SX]] = []
+        self._params: list[tuple[str, float, str, ca.SX, str]] = []
         self._states: list[_State] = []
 
     def _find(self, name: str) -> _State:
@@ -252,22 +262,26 @@ class ControllerBuilder:
         raise ValueError(f"unknown controller state {name!r}")
 
     # --- parameters -----------------------------------------------------------------
-    def parameter(self, name: str, value: float, unit: str) -> ca.SX:
-        """A new scalar entry of ``pc`` with its numeric default."""
+    def parameter(self, name: str, value: float, unit: str, doc: str = "") -> ca.SX:
+        """A new scalar entry of ``pc`` with its numeric default, unit and meaning."""
         if any(p[0] == name for p in self._params):
             raise ValueError(f"duplicate parameter {name!r}")
         sym = ca.SX.sym(name)
-        self._params.append((name, float(value), unit, sym))
+        self._params.append((name, float(value), unit, sym, doc))
         return sym
 
     def gains(self, gains: object, prefix: str = "") -> dict[str, ca.SX]:
         """Entries of ``pc`` for every field of a gains dataclass, by field name."""
-        return {n: self.parameter(prefix + n, v, u) for n, v, u in gain_entries(gains)}
+        kind = type(gains).__name__
+        return {f.name: self.parameter(prefix + f.name, float(getattr(gains, f.name)),
+                                       f.metadata.get("unit", "1"),
+                                       f"{kind}: {f.metadata.get('doc', f.name)}")
+                for f in fields(gains)}
 
     def rig(self, nominal: RigParameters) -> ca.SX:
         """The controller's own copy of the rig parameters, in ``field_names()`` order."""
         values = nominal.to_vector()
-        syms = [self.parameter(n, v, RigParameters.unit(n))
+        syms = [self.parameter(n, v, RigParameters.unit(n), _rig_doc(n))
                 for n, v in zip(RigParameters.field_names(), values)]
         return ca.vertcat(*syms)
 
@@ -322,6 +336,7 @@ class ControllerBuilder:
             validator=validator,
             state_units=tuple(s.unit for s in self._states),
             parameter_units=self.parameter_units(),
+            parameter_docs=tuple(p[4] for p in self._params),
         )
 
     def parameter_units(self) -> tuple[str, ...]:

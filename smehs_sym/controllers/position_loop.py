@@ -174,7 +174,8 @@ def build_position_controller(
     g = b.gains(gains)
     # A controller with a meter-out regulator of its own (the cascade) has no mo_ block.
     mo = {} if meter_out_gains is None else b.gains(meter_out_gains, prefix="mo_")
-    k_a = b.parameter("ads_gain", ads_gain, "Pa*s^2/m")
+    k_a = b.parameter("ads_gain", ads_gain, "Pa*s^2/m",
+                      "ADS gain K_a: p2 set-point raised by K_a times the rod acceleration")
     fe = b.gains(front_end)
     p_nom = b.rig(nominal)
     symbols = LoopSymbols(g, mo, k_a, fe, p_nom)

@@ -15,10 +15,13 @@ The field order defines the symbolic parameter vector ``p`` of the CasADi model
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import contextvars
 import dataclasses
 import difflib
+import functools
+import inspect
 import math
 import re
 import tomllib
@@ -326,6 +329,24 @@ class RigParameters:
             The source (paper table, documented default, numerical choice).
         """
         return cls._field(name).metadata["source"]
+
+    @classmethod
+    def meaning(cls, name: str) -> str:
+        """What parameter ``name`` is: the first sentence of its attribute docstring.
+
+        Parameters
+        ----------
+        name : str
+            A field name.
+
+        Returns
+        -------
+        str
+            E.g. ``"Effective bulk modulus β_e, Pa"`` (the field name if the source is
+            not available).
+        """
+        cls._field(name)
+        return _attribute_docs().get(name, name)
 
     @classmethod
     def _field(cls, name: str) -> dataclasses.Field:
@@ -693,6 +714,24 @@ def check_plausible(rig: RigParameters) -> None:
                                        rig.unit(name), PLAUSIBLE_RANGES[name])
         if message is not None:
             report_implausible(message)
+
+
+@functools.cache
+def _attribute_docs() -> dict[str, str]:
+    """Field name -> first sentence of its attribute docstring in :class:`RigParameters`."""
+    try:
+        tree = ast.parse(inspect.getsource(RigParameters))
+    except (OSError, TypeError):
+        return {}
+    body = tree.body[0].body
+    docs = {}
+    for node, after in zip(body, body[1:]):
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+                and isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)):
+            text = " ".join(after.value.value.split())
+            docs[node.target.id] = re.split(r"\.\s+(?=[A-Z])", text)[0].rstrip(".")
+    return docs
 
 
 def _short_float(value: float) -> str:
