@@ -183,6 +183,15 @@ class SimulationResult:
     rig_record: rfx.RigRecord | None = None
 
     @property
+    def edge_warnings(self) -> tuple:
+        """The physical limits the run reached (end stop, relief, cavitation, supply
+        margin, a saturated command), which the controller's fault flag does not show:
+        :func:`smehs_sym.loop.edges.edge_warnings`; empty for a run inside every limit."""
+        from smehs_sym.loop.edges import edge_warnings
+
+        return edge_warnings(self)
+
+    @property
     def position_error(self) -> np.ndarray:
         """``(N+1,)`` tracking error x_L − x_d at the samples, m."""
         return self.signal("x_L") - self.signal("x_d")
