@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from pathlib import Path
 
 import pytest
 
@@ -151,3 +152,10 @@ def test_p2_in_mpa_is_one_clear_line_without_casadi_noise(capfd) -> None:
     assert run("summary", ["--p2", "2.5"]) == 2
     out, err = capfd.readouterr()
     assert err.count("\n") == 1 and "p2" in err and "CasADi" not in err + out
+
+
+def test_the_docs_example_is_the_real_message() -> None:
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "model.md").read_text()
+    with pytest.raises(ValueError) as err:
+        PAPER_RIG.replace(bulk_modulus=12000.0)
+    assert f"\n{err.value}\n" in docs
