@@ -80,3 +80,18 @@ def test_the_first_command_continues_the_operating_point(paper_run) -> None:
     assert x_v1 > 0.01
     assert paper_run.commands[0, 0] == pytest.approx(x_v1, rel=1e-6)
     assert np.all(np.abs(paper_run.commands[:5, 0] - x_v1) < 1e-6)
+
+
+def test_a_run_outcome_keeps_the_warnings_without_the_trajectory(controller) -> None:
+    from smehs_sym.paper.experiments import run_outcome
+
+    heavy = dataclasses.replace(damping_scenario(),
+                                load_force=PiecewiseConstant((0.0, 1.0), (59e3, 0.0)))
+    run = run_outcome(controller, heavy, PAPER_RIG, "rk4", False, keep=False)
+    assert run.result is None and [w.kind for w in run.edges] == ["supply_margin"]
+
+
+def test_a_command_held_open_by_design_is_not_a_saturation(paper_run) -> None:
+    commands = paper_run.commands.copy()
+    commands[:, 1] = -1.0  # valve 2 fully open on every sample (the tracking experiment)
+    assert dataclasses.replace(paper_run, commands=commands).edge_warnings == ()

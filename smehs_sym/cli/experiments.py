@@ -120,6 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.mc_runs:
         text = _with_monte_carlo(text, data, args)
     sys.stdout.write(text)
+    for label, experiment, warning in data.edge_warnings():
+        print(f"warning: {label}, {experiment}: {warning.message}", file=sys.stderr)
     if args.plot:
         for p in write_plots(data, args.plot):
             print(f"wrote {p}", file=sys.stderr)

@@ -118,10 +118,11 @@ def edge_warnings(result: SimulationResult) -> tuple[EdgeWarning, ...]:
                 start = k
             if run > longest:
                 longest, best_start = run, start
-        if longest >= SATURATION_SAMPLES:
+        if SATURATION_SAMPLES <= longest < len(held):  # held on every sample: by design
+            # (e.g. valve 2 fully open in the tracking experiment), not a saturation
             out.append(EdgeWarning(
                 "saturation", name, float(t[best_start]), float(longest),
                 f"{name} is held at its limit for {longest} samples "
-                f"({longest * result.sample_time * 1e3:.3g} ms from t = "
+                f"({longest * result.sample_time * 1e3:.4g} ms from t = "
                 f"{t[best_start]:.4g} s): the valve cannot do more, the loop is open"))
     return tuple(out)

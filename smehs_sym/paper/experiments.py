@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.loop.edges import EdgeWarning
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
 from smehs_sym.loop.metrics import (
     DEFAULT_SETTLING_BAND,
@@ -114,11 +115,16 @@ class RunOutcome:
         Whether the loop still oscillated at the end (None if the run failed).
     failure : str
         Why the run failed ('' if it ran to the end).
+    edges : tuple of EdgeWarning
+        The physical limits the run reached (``SimulationResult.edge_warnings``: end
+        stop, relief, cavitation, supply margin, a saturated command), kept when the
+        trajectory is not.
     """
 
     result: SimulationResult | None
     verdict: LoopVerdict | None
     failure: str = ""
+    edges: tuple[EdgeWarning, ...] = ()
 
     @property
     def status(self) -> str:
@@ -258,6 +264,21 @@ class PaperExperiments:
         raise KeyError(f"no controller {name!r} in this comparison; ran "
                        f"{[c.name for c in self.controllers]}")
 
+    def edge_warnings(self) -> tuple[tuple[str, str, EdgeWarning], ...]:
+        """Every physical limit a reported run reached.
+
+        Returns
+        -------
+        tuple of (str, str, EdgeWarning)
+            (controller label, experiment, warning) for every warning of the
+            tracking, without-ADS and with-ADS runs of every controller.
+        """
+        return tuple((c.label, experiment, w) for c in self.controllers
+                     for experiment, run in (("tracking", c.tracking.run),
+                                             ("without ADS", c.without_ads.run),
+                                             ("with ADS", c.with_ads.run))
+                     for w in run.edges)
+
     @property
     def tuning(self) -> tuple[TuningResult, ...]:
         """The tuning records of the controllers that were tuned."""
@@ -277,7 +298,7 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
         return RunOutcome(None, None, f"the simulation failed at t = {exc.time:.4g} s "
                                       f"({exc.solver_message})")
     verdict = loop_verdict(result)
-    return RunOutcome(result if keep else None, verdict)
+    return RunOutcome(result if keep else None, verdict, edges=result.edge_warnings)
 
 
 def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
