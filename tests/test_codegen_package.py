@@ -58,6 +58,9 @@ def test_every_header_field_has_a_unit_and_a_meaning(exported) -> None:
             assert unit == RigParameters.unit(original)
     assert header.isascii()
     assert "Ts is not one of" in header  # no field promised that does not exist
+    unused = [n for n, _, m in fields if m.endswith("(not used by this controller: no "
+                                                     "effect)")]
+    assert "k4" in unused and "k1" not in unused  # k4: the "paper" structure's only
     numerics = [n for n, _, m in fields if m.startswith("model numerics")]
     assert "pressure_limit_conductance" in numerics and "bulk_modulus" not in numerics
 

@@ -192,6 +192,31 @@ def parameter_docs(controller: DiscreteController) -> tuple[str, ...]:
                  for n in controller.parameter_names)
 
 
+def unused_parameters(controller: DiscreteController) -> frozenset[str]:
+    """Entries of ``pc`` that neither the step nor the init Function depends on (gains of
+    another controller structure, e.g. k4, k5 of the "paper" BSTDNDO in the "exact" one).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller.
+
+    Returns
+    -------
+    frozenset of str
+        Their names; the C header marks them, as setting them changes nothing.
+    """
+    step, init = controller.step, controller.init
+    sym = ca.SX.sym if step.is_a("SXFunction") else ca.MX.sym
+    args = [sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
+    pc = args[step.index_in("pc")]
+    init_args = [args[step.index_in("y")], args[step.index_in("r")], pc]
+    outs = [*step.call(args), *init.call(init_args)]
+    every = ca.vertcat(*[ca.vec(o) for o in outs])
+    return frozenset(n for k, n in enumerate(controller.parameter_names)
+                     if not ca.depends_on(every, pc[k]))
+
+
 def _header_text(gen: dict, controller: DiscreteController) -> str:
     """``P.h``: the firmware API (template ``api.h.in``)."""
     P = gen["prefix"]
@@ -204,9 +229,12 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
     indices += [f"#define {U}_DIAG_{n.upper()} {k}"
                 for k, n in enumerate(gen["diagnostic_fields"])]
     fields = []
-    for n, unit, doc in zip(gen["parameter_fields"], parameter_units(controller),
-                            parameter_docs(controller)):
-        fields.append(f"  {P}_real_t {n}; /* [{_comment(unit or '?')}] {_comment(doc)} */")
+    unused = unused_parameters(controller)
+    for n, original, unit, doc in zip(gen["parameter_fields"], controller.parameter_names,
+                                      parameter_units(controller), parameter_docs(controller)):
+        note = " (not used by this controller: no effect)" if original in unused else ""
+        fields.append(f"  {P}_real_t {n}; /* [{_comment(unit or '?')}] {_comment(doc)}"
+                      f"{note} */")
     w = gen["work"]
     return render_template(
         "api.h.in", P=P, U=U, real=real, REAL=real.upper(), controller_name=controller.name,
