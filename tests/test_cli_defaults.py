@@ -72,6 +72,16 @@ def test_the_paper_point_on_a_weak_rig_names_the_defaults(tmp_path, capsys) -> N
     assert run("summary", ["--params", str(path), "--load", "3e4"]) == 0
 
 
+@pytest.mark.parametrize("name", ["bode", "locus"])
+def test_a_study_at_the_paper_point_on_a_weak_rig_says_so_at_once(name, tmp_path,
+                                                                  capsys) -> None:
+    path = tmp_path / "weak.toml"
+    path.write_text("[rig]\nsupply_pressure = 12e6\nrelief_pressure = 14e6\n")
+    assert run(name, ["--fast", "--params", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"the {name} study runs at the paper's operating point" in err
+
+
 @pytest.mark.slow
 def test_damping_at_0_1_m_per_s_runs_with_the_note(capsys) -> None:
     assert run("damping", ["--velocity", "0.1", "--format", "json"]) == 0

@@ -23,7 +23,9 @@ from matplotlib.figure import Figure
 
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
 from smehs_sym.paper.bode_study import bode_study
+from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.locus_study import locus_study
+from smehs_sym.plant.operating_point import OperatingPointError, solve_operating_point
 from smehs_sym.report import bode as bode_report
 from smehs_sym.report import locus as locus_report
 from smehs_sym.report.document import save_figures
@@ -65,7 +67,16 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     parser.add_argument("--fast", action="store_true", help=study.fast_help)
     add_params_option(parser)
     args = parser.parse_args(argv)
-    analysis = study.compute(load_rig(args.params, args.allow_unusual), fast=args.fast)
+    rig = load_rig(args.params, args.allow_unusual)
+    try:  # the paper's point first: a rig that cannot hold it fails at once
+        solve_operating_point(PAPER_POINT.position, PAPER_POINT.velocity,
+                              PAPER_POINT.load_force, PAPER_POINT.p2, rig)
+        analysis = study.compute(rig, fast=args.fast)
+    except OperatingPointError as exc:
+        raise OperatingPointError(
+            f"{exc} (the {name} study runs at the paper's operating point, "
+            f"{PAPER_POINT.load_force:g} N at x_L = {PAPER_POINT.position:g} m with p2 = "
+            f"{PAPER_POINT.p2:g} Pa, which this rig cannot hold)") from None
     for k, table in enumerate(study.tables(analysis)):
         if k and args.format in ("text", "markdown"):
             print()
