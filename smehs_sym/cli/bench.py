@@ -24,12 +24,13 @@ from smehs_sym.benchmarks.harness import (
 )
 from smehs_sym.benchmarks.memory import MEMORY_CASES
 from smehs_sym.benchmarks.suite import CASES, run_cases
+from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="smehs-sym bench",
-                                     description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="smehs-sym bench",
+                           description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true",
                         help="shorter horizons and fewer points, for a smoke test")
     add_output_options(parser)
@@ -37,6 +38,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="run only this case (repeatable)")
     parser.add_argument("--memory-case", choices=sorted(MEMORY_CASES) or None,
                         help=argparse.SUPPRESS)
+    add_allow_unusual_option(parser)
     args = parser.parse_args(argv)
     check_output(args, 1)
     settings = Settings.quick_settings() if args.quick else Settings.full()

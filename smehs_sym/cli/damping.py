@@ -22,9 +22,16 @@ from __future__ import annotations
 
 import math
 
-from smehs_sym.cli.common import ArgumentsError, OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.common import (
+    ArgumentsError,
+    OneLineParser,
+    add_params_option,
+    add_point_options,
+    load_rig,
+    solve_point,
+)
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
-from smehs_sym.linear.damping_map import bandwidth_sweep
+from smehs_sym.linear.damping_map import bandwidth_sweep, usable_bandwidths
 from smehs_sym.linear.linearize import KA_UNIT, ka_from_added_mass
 from smehs_sym.linear.retract import ka_from_added_mass_retract
 from smehs_sym.paper.constants import PAPER_POINT
@@ -51,7 +58,8 @@ from smehs_sym.report.retract_narrative import retract_conclusions
 DIRECTIONS = ("extend", "retract")
 """Values of ``--direction``."""
 
-_DEFAULT_BANDWIDTHS = [2 * math.pi * f for f in (10, 20, 50, 100, 1000)]
+DEFAULT_BANDWIDTHS = tuple(2 * math.pi * f for f in (10, 20, 50, 100, 1000))
+"""Default p2-loop bandwidths of the sweep table, rad/s (10 to 1000 Hz)."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,29 +88,19 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument("--added-mass", type=float, nargs="+", metavar="KG",
                        help="ADS gains as the paper's K_a, an added mass m_a in kg "
                             "(K_a*A2 extending, K_a*A1 retracting)")
-    parser.add_argument("--position", type=float, default=PAPER_POINT.position,
-                        help="rod position, m (default: the paper's)")
-    parser.add_argument("--load", type=float, default=None,
-                        help=f"load force opposing extension, N (default "
-                             f"{PAPER_POINT.load_force:g} extending, "
-                             f"{RETRACT_POINT.load_force:g} retracting)")
-    parser.add_argument("--velocity", type=float, default=None,
-                        help=f"rod velocity, m/s (default 0 extending, "
-                             f"{RETRACT_POINT.velocity:g} retracting; <= 0 retracting)")
-    pressure = parser.add_mutually_exclusive_group()
-    pressure.add_argument("--p2", type=float, default=None,
-                          help=f"meter-out pressure extending, Pa (default "
-                               f"{PAPER_POINT.p2:g})")
-    pressure.add_argument("--p1", type=float, default=None,
-                          help=f"meter-out pressure retracting, Pa (default "
-                               f"{RETRACT_POINT.p1:g})")
-    parser.add_argument("--pressure-bandwidth", type=float,
-                        default=DEFAULT_PRESSURE_BANDWIDTH,
+    add_point_options(parser)
+    parser.add_argument("--p1", type=float, default=None,
+                        help=f"meter-out pressure retracting, Pa (default "
+                             f"{RETRACT_POINT.p1:g}; --direction retract only)")
+    parser.add_argument("--pressure-bandwidth", type=float, default=None,
                         help="meter-out pressure loop bandwidth of the full-model column, "
-                             "rad/s")
+                             f"rad/s (default {DEFAULT_PRESSURE_BANDWIDTH:.4g}; extending, "
+                             "twice chamber 2's open-loop pole where that is higher)")
     parser.add_argument("--bandwidths", type=float, nargs="+", metavar="RAD/S",
                         default=None,
-                        help="p2 loop bandwidths of the sweep table, rad/s (extend only)")
+                        help="p2 loop bandwidths of the sweep table, rad/s (extend only; "
+                             f"default {', '.join(f'{b:.4g}' for b in DEFAULT_BANDWIDTHS)}, "
+                             "those above chamber 2's open-loop pole)")
     add_output_options(parser)
     add_params_option(parser)
     args = parser.parse_args(argv)
@@ -113,26 +111,28 @@ def main(argv: list[str] | None = None) -> int:
     if args.p1 is not None:
         raise ArgumentsError("--p1: the meter-out pressure extending is p2; give --p2, or "
                              "--direction retract")
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     if args.added_mass is not None:
         ka = [ka_from_added_mass(m, rig) for m in args.added_mass]
     elif args.ka is not None:
         ka = list(args.ka)
     else:
         ka = [ka_from_added_mass(m, rig) for m in DEFAULT_ADDED_MASSES]
-    load = PAPER_POINT.load_force if args.load is None else args.load
-    velocity = 0.0 if args.velocity is None else args.velocity
-    p2 = PAPER_POINT.p2 if args.p2 is None else args.p2
-    bandwidths = _DEFAULT_BANDWIDTHS if args.bandwidths is None else args.bandwidths
-    study = damping_study(ka, args.position, load, velocity, rig,
-                          p2=p2, pressure_bandwidth=args.pressure_bandwidth)
-    stroke = stroke_study(None, load, velocity, rig, p2=p2)
+    op = solve_point(args, rig)
+    bandwidth, bandwidths, notes = _default_bandwidths(args, op)
+    study = damping_study(ka, op.position, op.load_force, op.velocity, rig,
+                          p2=op.p2, pressure_bandwidth=bandwidth)
+    stroke = stroke_study(None, op.load_force, op.velocity, rig, p2=op.p2)
     sweep = bandwidth_sweep(bandwidths, [k for k in ka if k != 0.0][-2:] or ka,
                             study.operating_point)
     tables = [damping_table(study), stroke_table(stroke), bandwidth_table(sweep),
               claims_table()]
-    sentences = conclusions(study, stroke)
-    return emit(args, Document(parser.prog, parameters_of(args), tables, sentences),
+    sentences = conclusions(study, stroke) + notes
+    used = {"position": op.position, "velocity": op.velocity, "load_force": op.load_force,
+            "p2": op.p2, "pressure_bandwidth": bandwidth, "bandwidths": list(bandwidths),
+            "ka": list(ka)}
+    return emit(args, Document(parser.prog, parameters_of(args, resolved=used), tables,
+                               sentences),
                 readable(tables, sentences))
 
 
@@ -148,18 +148,60 @@ def _retract(args, prog: str) -> int:
     if velocity > 0.0:
         raise ArgumentsError(f"--velocity = {velocity!r} m/s is extending: --direction "
                              "retract needs a velocity <= 0 m/s (x_L falls)")
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     if args.added_mass is not None:
         ka = [ka_from_added_mass_retract(m, rig) for m in args.added_mass]
     elif args.ka is not None:
         ka = list(args.ka)
     else:
         ka = [ka_from_added_mass(m, rig) for m in DEFAULT_ADDED_MASSES]
+    position = PAPER_POINT.position if args.position is None else args.position
     study = retract_damping_study(
-        ka, args.position, RETRACT_POINT.load_force if args.load is None else args.load,
+        ka, position, RETRACT_POINT.load_force if args.load_force is None else args.load_force,
         velocity, rig, p1=RETRACT_POINT.p1 if args.p1 is None else args.p1,
-        pressure_bandwidth=args.pressure_bandwidth)
+        pressure_bandwidth=(DEFAULT_PRESSURE_BANDWIDTH if args.pressure_bandwidth is None
+                            else args.pressure_bandwidth))
     tables = [retract_damping_table(study), retract_forms_table()]
     sentences = retract_conclusions(study)
-    return emit(args, Document(prog, parameters_of(args), tables, sentences),
+    op = study.operating_point
+    used = {"position": op.position, "velocity": op.velocity, "load_force": op.load_force,
+            "p1": op.p1, "pressure_bandwidth": study.pressure_bandwidth, "ka": list(ka)}
+    return emit(args, Document(prog, parameters_of(args, resolved=used), tables, sentences),
                 readable(tables, sentences))
+
+
+def _default_bandwidths(args, op) -> tuple[float, list[float], tuple[str, ...]]:
+    """The p2-loop bandwidths to use: the user's as given (a bad one is an error), the
+    defaults only where a p2 loop can have them (above chamber 2's open-loop pole),
+    with a note for each default changed or skipped, so that a default never aborts."""
+    notes = []
+    bandwidth = args.pressure_bandwidth
+    for option, given in (("--pressure-bandwidth", [bandwidth] if bandwidth is not None else None),
+                          ("--bandwidths", args.bandwidths)):
+        low = usable_bandwidths(given or [], op)
+        if low.skipped:
+            raise ValueError(
+                f"{option} {low.skipped[0]!r} rad/s is not above chamber 2's open-loop "
+                f"pole ({low.pole:.4g} rad/s) at this operating point: a p2 loop cannot "
+                f"have it (give more than {low.pole:.4g} rad/s)")
+    if bandwidth is None:
+        usable = usable_bandwidths([DEFAULT_PRESSURE_BANDWIDTH], op)
+        bandwidth = DEFAULT_PRESSURE_BANDWIDTH if usable.kept else 2.0 * usable.pole
+        if not usable.kept:
+            notes.append(
+                f"Note: the default p2-loop bandwidth {DEFAULT_PRESSURE_BANDWIDTH:.4g} rad/s "
+                f"is not above chamber 2's open-loop pole ({usable.pole:.4g} rad/s) at this "
+                f"operating point; the full-model column uses {bandwidth:.4g} rad/s "
+                "(twice the pole) instead (--pressure-bandwidth to choose).")
+    if args.bandwidths is not None:
+        return bandwidth, list(args.bandwidths), tuple(notes)
+    usable = usable_bandwidths(DEFAULT_BANDWIDTHS, op)
+    bandwidths = list(usable.kept) or [2.0 * usable.pole]
+    if usable.skipped:
+        notes.append(
+            "Note: the bandwidth sweep skips the default entries "
+            f"{', '.join(f'{b:.4g}' for b in usable.skipped)} rad/s, not above chamber 2's "
+            f"open-loop pole ({usable.pole:.4g} rad/s) at this operating point"
+            + ("" if usable.kept else f"; it uses {bandwidths[0]:.4g} rad/s (twice the pole)")
+            + " (--bandwidths to choose).")
+    return bandwidth, bandwidths, tuple(notes)

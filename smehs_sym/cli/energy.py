@@ -15,10 +15,9 @@ numbers. Definitions: docs/energy.md. Bad values: one line on stderr, exit statu
 
 from __future__ import annotations
 
-import argparse
 import math
 
-from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.energy.pareto import (
     DEFAULT_ADDED_MASSES,
@@ -41,13 +40,6 @@ from smehs_sym.report.energy_narrative import energy_conclusions
 from smehs_sym.report.output import Document
 
 
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (exit 2 by run_cli)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise ValueError(f"{self.prog}: {message}")
-
-
 def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> None:
     for v in values:
         if not (math.isfinite(v) and ok(v)):
@@ -56,7 +48,7 @@ def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> No
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
-    ap = _Parser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
     ap.add_argument("--supply", nargs="+", choices=("constant", "load-sensing"),
                     default=["constant", "load-sensing"],
                     help="supply models of the energy columns (default both)")
@@ -87,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     add_params_option(ap)
     args = ap.parse_args(argv)
     check_output(args, 3)
-    rig = load_rig(args.params)
+    rig = load_rig(args.params, args.allow_unusual)
     if args.added_mass is not None:
         _check_all("--added-mass", args.added_mass, "kg", lambda v: v >= 0, "finite and >= 0")
         ka = [m / rig.annulus_area for m in args.added_mass]

@@ -29,7 +29,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_file
 from smehs_sym.cli.output import parameters_of
 from smehs_sym.identification.excitation import ExcitationDesign, run_on, suggest_experiment
 from smehs_sym.identification.fit import identify
@@ -58,7 +58,7 @@ def _noise(text: str) -> dict[str, float]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="smehs-sym identify", description=__doc__.splitlines()[0],
         epilog="Logs: CSV in the simulator's format (time [s], u1 [1], u2 [1], x_L [m], "
                "p1 [Pa], p2 [Pa], optionally f_L [N]). Method, options, defaults and an "
@@ -68,9 +68,11 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--fit", required=True, metavar="NAME[,NAME...]",
                     help="RigParameters fields to fit, e.g. bulk_modulus,viscous_friction")
     add_params_option(ap)
-    ap.add_argument("--out", metavar="FILE.toml", help="write the fitted parameters (TOML)")
+    ap.add_argument("--out", metavar="FILE.toml", type=output_file,
+                    help="write the fitted parameters (TOML)")
     ap.add_argument("--format", choices=FORMATS, default="text")
-    ap.add_argument("--plot", metavar="FILE.png", help="measured vs fitted and residuals")
+    ap.add_argument("--plot", metavar="FILE.png", type=output_file,
+                    help="measured vs fitted and residuals")
     defaults = ",".join(f"{k}={v:g}" for k, v in DEFAULT_NOISE.items())
     ap.add_argument("--noise", type=_noise, default={}, metavar="NAME=SD,...",
                     help=f"sensor noise standard deviations, SI (default {defaults}); "
@@ -129,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         A bad option or log; ``smehs-sym`` prints it as one line and exits with 2.
     """
     args = _parser().parse_args(argv)
-    start = load_rig(args.params)
+    start = load_rig(args.params, args.allow_unusual)
     if args.suggest:
         return _suggest(args, start)
     if not args.log:

@@ -11,32 +11,10 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Mapping
-from pathlib import Path
 
+from smehs_sym.cli.common import output_folder
 from smehs_sym.report.output import Document, csv_needs_folder, render
 from smehs_sym.report.table import FORMATS
-
-
-def output_folder(text: str) -> Path:
-    """``--out DIR`` of the CSV tables: an existing folder or one whose parent exists
-    (checked before anything is computed).
-
-    Parameters
-    ----------
-    text : str
-        The option's value.
-
-    Returns
-    -------
-    Path
-        The folder.
-    """
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
-    if not path.exists() and not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r}: its parent folder does not exist")
-    return path
 
 
 def add_output_options(parser: argparse.ArgumentParser, *, out: bool = True) -> None:
@@ -77,9 +55,10 @@ def check_output(args: argparse.Namespace, tables: int) -> None:
                          f"--format {args.format} prints to stdout")
 
 
-def parameters_of(args: argparse.Namespace, drop: tuple[str, ...] = ("format", "out")
-                  ) -> dict[str, object]:
-    """The parsed options as the ``parameters`` of a document (output options dropped).
+def parameters_of(args: argparse.Namespace, drop: tuple[str, ...] = ("format", "out"),
+                  resolved: Mapping[str, object] | None = None) -> dict[str, object]:
+    """The parsed options as the ``parameters`` of a document (output options dropped),
+    with the defaults the command filled in (an option left unset is None in ``args``).
 
     Parameters
     ----------
@@ -87,13 +66,17 @@ def parameters_of(args: argparse.Namespace, drop: tuple[str, ...] = ("format", "
         The parsed options.
     drop : tuple of str
         Options that only choose the output.
+    resolved : mapping, optional
+        The values the command used for options left unset (or derived from them).
 
     Returns
     -------
     dict
         Option name (``_`` for ``-``) to value.
     """
-    return {k: v for k, v in vars(args).items() if k not in drop}
+    out = {k: v for k, v in vars(args).items() if k not in drop}
+    out.update(resolved or {})
+    return out
 
 
 def emit(args: argparse.Namespace, doc: Document,

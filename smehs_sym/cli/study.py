@@ -14,7 +14,6 @@ sampled loop as k1, k2, k3 vary; the paper's operating point and gains are marke
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -22,10 +21,12 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from smehs_sym.cli.common import add_params_option, load_rig
+from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.paper.bode_study import bode_study
+from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.locus_study import locus_study
+from smehs_sym.plant.operating_point import OperatingPointError, solve_operating_point
 from smehs_sym.report import bode as bode_report
 from smehs_sym.report import locus as locus_report
 from smehs_sym.report.document import save_figures
@@ -60,15 +61,24 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     """Parse the study options, compute the study, print its tables, say on stderr what
     could not be computed, and write the figures if asked."""
     study = STUDIES[name]
-    parser = argparse.ArgumentParser(prog=f"smehs-sym {name}", description=study.description)
+    parser = OneLineParser(prog=f"smehs-sym {name}", description=study.description)
     add_output_options(parser)
-    parser.add_argument("--plot", metavar="DIR", default=None,
+    parser.add_argument("--plot", metavar="DIR", default=None, type=output_folder,
                         help="also write the figures (PNG and SVG) into DIR")
     parser.add_argument("--fast", action="store_true", help=study.fast_help)
     add_params_option(parser)
     args = parser.parse_args(argv)
     check_output(args, 2)
-    analysis = study.compute(load_rig(args.params), fast=args.fast)
+    rig = load_rig(args.params, args.allow_unusual)
+    try:  # the paper's point first: a rig that cannot hold it fails at once
+        solve_operating_point(PAPER_POINT.position, PAPER_POINT.velocity,
+                              PAPER_POINT.load_force, PAPER_POINT.p2, rig)
+        analysis = study.compute(rig, fast=args.fast)
+    except OperatingPointError as exc:
+        raise OperatingPointError(
+            f"{exc} (the {name} study runs at the paper's operating point, "
+            f"{PAPER_POINT.load_force:g} N at x_L = {PAPER_POINT.position:g} m with p2 = "
+            f"{PAPER_POINT.p2:g} Pa, which this rig cannot hold)") from None
     why = getattr(analysis, study.missing)
     notes = (f"not available: {why}",) if why else ()
     emit(args, Document(parser.prog, parameters_of(args), study.tables(analysis), notes))

@@ -22,12 +22,67 @@ import numpy as np
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.nominal import is_finite
 from smehs_sym.plant.model import OUTPUTS
-from smehs_sym.plant.params import RigParameters
+from smehs_sym.plant.params import (
+    Plausible,
+    RigParameters,
+    plausibility_message,
+    report_implausible,
+)
+
+_MM = "did you give mm? (1 mm = 1e-3 m)"
+GAIN_RANGES: dict[str, Plausible] = {
+    "1/s": Plausible(0.0, 1e5, "", "did you give it per ms or in rad/ms?"),
+    "1/s^2": Plausible(0.0, 1e8, "", ""),
+    "1": Plausible(0.0, 100.0, "", "did you give a percentage? (a ratio, 1)"),
+    "Pa^2*s^2/m^2": Plausible(0.0, 1e6, "", ""),
+    "1/Pa^2": Plausible(0.0, 1e3, "", ""),
+    "m/s": Plausible(0.0, 1.0, "", "did you give mm/s? (1 mm/s = 1e-3 m/s)"),
+    "m/s^2": Plausible(0.0, 1e4, "", ""),
+    "m/s^3": Plausible(0.0, 1e7, "", ""),
+    "s": Plausible(0.0, 10.0, "", "did you give ms? (1 ms = 1e-3 s)"),
+    "m": Plausible(0.0, 0.1, "", _MM),
+    "Pa": Plausible(1e3, 5e7, "did you give bar or MPa? (1 bar = 1e5 Pa, 1 MPa = 1e6 Pa)",
+                    "did you give kPa? (Pa)"),
+    "samples": Plausible(1.0, 1e6, "", ""),
+}
+"""Plausible range of a controller gain by its unit (a field may give its own with
+``gain_field(..., plausible=...)``); outside it a gain is rejected naming field, value,
+unit and likely mistake, unless :func:`smehs_sym.plant.params.allow_unusual` is active."""
 
 
-def gain_field(default: float, unit: str, doc: str) -> float:
-    """Declare a gain of a frozen gains dataclass with its unit and meaning."""
-    return field(default=default, metadata={"unit": unit, "doc": doc})
+def gain_field(default: float, unit: str, doc: str,
+               plausible: Plausible | None = None) -> float:
+    """Declare a gain of a frozen gains dataclass with its unit, meaning and plausible
+    range.
+
+    Parameters
+    ----------
+    default : float
+        The default value, in ``unit``.
+    unit : str
+        The SI unit (a key of :data:`GAIN_RANGES` unless ``plausible`` is given).
+    doc : str
+        What the gain does.
+    plausible : Plausible, optional
+        Its plausible range (default: :data:`GAIN_RANGES` of its unit).
+
+    Returns
+    -------
+    float
+        A dataclass ``field`` carrying the metadata (typed as the value it defaults to).
+    """
+    rule = plausible if plausible is not None else GAIN_RANGES[unit]
+    return field(default=default, metadata={"unit": unit, "doc": doc, "plausible": rule})
+
+
+def _rig_doc(name: str) -> str:
+    """What rig parameter ``name`` is, for the controller's model, from its metadata;
+    numerical regularisations are marked as such (not a rig property to tune)."""
+    source = RigParameters.source(name)
+    meaning = RigParameters.meaning(name)
+    if source.startswith("numerical"):
+        return f"model numerics (keep the default): {meaning}"
+    return f"controller's rig model: {meaning}"
 
 
 def short_repr(gains: object) -> str:
@@ -86,6 +141,33 @@ def check_finite_fields(gains: object) -> None:
             raise ValueError(f"gain {name!r} must be a real number in {unit}, got {value!r}")
         if not math.isfinite(value):
             raise ValueError(f"gain {name!r} = {value!r} {unit} is not finite")
+    check_plausible_gains(gains)
+
+
+def check_plausible_gains(gains: object) -> None:
+    """Check every gain against its plausible range (``gain_field`` metadata).
+
+    Parameters
+    ----------
+    gains : object
+        A gains dataclass declared with :func:`gain_field`.
+
+    Raises
+    ------
+    ValueError
+        For the first gain outside its range, naming field, value, unit and the likely
+        mistake (a warning instead under ``allow_unusual``).
+    """
+    for f in fields(gains):
+        rule = f.metadata.get("plausible")
+        if rule is None:
+            continue
+        value = float(getattr(gains, f.name))
+        if value <= 0.0:
+            continue  # signs: left to the gains' own checks ("must be positive")
+        message = plausibility_message("gain", f.name, value, f.metadata["unit"], rule)
+        if message is not None:
+            report_implausible(message)
 
 
 def require_positive(name: str, value: float, unit: str) -> None:
@@ -170,7 +252,7 @@ class ControllerBuilder:
         self.reference_names = tuple(reference_names)
         self.y = ca.SX.sym("y", len(OUTPUTS))
         self.r = ca.SX.sym("r", len(self.reference_names))
-        self._params: list[tuple[str, float, str, ca.SX]] = []
+        self._params: list[tuple[str, float, str, ca.SX, str]] = []
         self._states: list[_State] = []
 
     def _find(self, name: str) -> _State:
@@ -180,22 +262,26 @@ class ControllerBuilder:
         raise ValueError(f"unknown controller state {name!r}")
 
     # --- parameters -----------------------------------------------------------------
-    def parameter(self, name: str, value: float, unit: str) -> ca.SX:
-        """A new scalar entry of ``pc`` with its numeric default."""
+    def parameter(self, name: str, value: float, unit: str, doc: str = "") -> ca.SX:
+        """A new scalar entry of ``pc`` with its numeric default, unit and meaning."""
         if any(p[0] == name for p in self._params):
             raise ValueError(f"duplicate parameter {name!r}")
         sym = ca.SX.sym(name)
-        self._params.append((name, float(value), unit, sym))
+        self._params.append((name, float(value), unit, sym, doc))
         return sym
 
     def gains(self, gains: object, prefix: str = "") -> dict[str, ca.SX]:
         """Entries of ``pc`` for every field of a gains dataclass, by field name."""
-        return {n: self.parameter(prefix + n, v, u) for n, v, u in gain_entries(gains)}
+        kind = type(gains).__name__
+        return {f.name: self.parameter(prefix + f.name, float(getattr(gains, f.name)),
+                                       f.metadata.get("unit", "1"),
+                                       f"{kind}: {f.metadata.get('doc', f.name)}")
+                for f in fields(gains)}
 
     def rig(self, nominal: RigParameters) -> ca.SX:
         """The controller's own copy of the rig parameters, in ``field_names()`` order."""
         values = nominal.to_vector()
-        syms = [self.parameter(n, v, RigParameters.unit(n))
+        syms = [self.parameter(n, v, RigParameters.unit(n), _rig_doc(n))
                 for n, v in zip(RigParameters.field_names(), values)]
         return ca.vertcat(*syms)
 
@@ -250,6 +336,7 @@ class ControllerBuilder:
             validator=validator,
             state_units=tuple(s.unit for s in self._states),
             parameter_units=self.parameter_units(),
+            parameter_docs=tuple(p[4] for p in self._params),
         )
 
     def parameter_units(self) -> tuple[str, ...]:
