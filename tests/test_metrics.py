@@ -170,5 +170,11 @@ def test_verdict_tells_a_limit_cycle_from_noise_chatter_and_growth():
     grows = loop_verdict(_with_commands(t, growing))
     assert not grows.stable and not grows.chattering
 
+    # A limit cycle with twice the noise's power is still recognised (return ~ S/(S+N)).
+    rng = np.random.default_rng(1)
+    buried = 0.1 * np.sin(2 * np.pi * 30 * tk) + rng.normal(0.0, 0.05, tk.size)
+    mixed = loop_verdict(_with_commands(t, buried))
+    assert mixed.command_swing > 0.2 and not mixed.stable, mixed
+
     quiet = loop_verdict(_with_commands(t, 0.1 * noise))
     assert quiet.stable and not quiet.chattering and quiet.note == ""

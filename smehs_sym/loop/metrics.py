@@ -278,9 +278,13 @@ PERIODIC_CORRELATION = 0.5
 """A swing counts as an oscillation when its normalised autocorrelation comes back above
 this after its first zero crossing (a limit cycle returns to ~1 one period later); a
 swing that does not is broadband activity: sensor noise passed to the commands
-("chattering"), which wears valves but is no loss of stability. Measured on the §5.3 drop
-with the realistic rig (``RigEffects()``): BSTDNDO's u1 returns to 0.09–0.13 (noise), a
-limit-cycling loop to 0.8–1."""
+("chattering"), which wears valves but is no loss of stability. For a sinusoid in white
+noise the return is about S/(S + N) (S, N the powers), so a limit cycle is recognised
+while its power is at least the noise's; a weaker one is reported as chattering (flagged,
+counted, never silent). Measured on the §5.3 drop and §5.2 tracking with the realistic
+rig (``RigEffects(seed=1)``, scratch probe of the verdict): BSTDNDO's commands return to
+0.1–0.2 and its pressures to 0.2–0.4 (a noise-driven resonance near 33 Hz that
+decorrelates); the cascade with ADS, which limit-cycles at 74 Hz, to 0.96–0.97."""
 GROWTH_FACTOR = 2.0
 """A swing whose last quarter of the window is this many times its first quarter is a
 growing mode, periodic or not."""
@@ -406,8 +410,10 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
               f"command {u_swing:.3g}")
     reason = "" if stable else f"still oscillating at the end of the run ({swings})"
     chattering = stable and bool(over)
+    which = " and ".join(sorted({"pressures" if name[0] == "p" else "commands"
+                                  for name in over}))
     note = "" if not chattering else (
-        f"commands chatter at the end of the run ({swings}; aperiodic, autocorrelation "
+        f"{which} chatter at the end of the run ({swings}; aperiodic, autocorrelation "
         f"{worst_periodicity:.2f} < {PERIODIC_CORRELATION:g}): sensor noise through the "
         "controller, not an oscillation")
     return LoopVerdict(stable, p_swing, u_swing, reason, worst_periodicity, chattering, note)

@@ -85,7 +85,7 @@ def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     fails = study.failures()
     chatter = Counter((r["controller"], v) for r in study.rows for v in VARIANTS
                       if r.get(f"{v}.chattering"))
-    chatter_line = ([f"chattering (commands swing above the verdict's 0.2 at the end, "
+    chatter_line = ([f"chattering (swings above the verdict's limits at the end, "
                      f"aperiodic: sensor noise through the controller; the runs keep their "
                      f"numbers): {sum(chatter.values())} of {len(study.rows) * 3} runs ("
                      + "; ".join(f"{CONTROLLERS[c].label} {v}: {n}"
