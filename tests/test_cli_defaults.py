@@ -86,4 +86,4 @@ def test_a_study_at_the_paper_point_on_a_weak_rig_says_so_at_once(name, tmp_path
 def test_damping_at_0_1_m_per_s_runs_with_the_note(capsys) -> None:
     assert run("damping", ["--velocity", "0.1", "--format", "json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert any("skips the default entries 62.83 rad/s" in c for c in doc["conclusions"])
+    assert any("skips the default entries 62.83 rad/s" in c for c in doc["notes"])
