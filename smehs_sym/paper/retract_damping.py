@@ -25,7 +25,7 @@ from smehs_sym.linear import linearize
 from smehs_sym.linear import retract as lr
 from smehs_sym.linear.damping_map import as_axis
 from smehs_sym.linear.linearize import KA_UNIT
-from smehs_sym.linear.modes import analyze_damping
+from smehs_sym.linear.modes import analyze_damping, least_damped_pair
 from smehs_sym.paper import derivation as dv
 from smehs_sym.paper import derivation_retract as dr
 from smehs_sym.paper.constants import PAPER_POINT
@@ -200,6 +200,10 @@ class RetractDampingRow:
         Full 8-state model, p1 regulated by valve 1 with bandwidth ω_p.
     full_stable : bool
         Every pole of the full closed loop in the closed left half plane.
+    omega_full_least, zeta_full_least : float
+        The least damped complex pair of the full closed loop, whichever mode it is
+        (rad/s, 1): where it is not the hydraulic mode it is the one that limits the loop
+        (at the default point a ~500 rad/s pair that turns unstable first).
     omega_extend, zeta_extend : float
         Extending sympy closed form at the same K_a (added mass K_a·A2) at the mirrored
         extending point.
@@ -223,6 +227,8 @@ class RetractDampingRow:
     zeta_full: float
     decay_full: float
     full_stable: bool
+    omega_full_least: float
+    zeta_full_least: float
     omega_extend: float
     zeta_extend: float
     disagreements: tuple[tuple[str, float], ...]
@@ -328,7 +334,9 @@ def retract_damping_study(
         flags = tuple((k, relative_difference(values[k], values[ref]))
                       for k, ref in _COMPARED
                       if abs(relative_difference(values[k], values[ref])) > DISAGREEMENT)
+        w_least, z_least = least_damped_pair(full)
         rows.append(RetractDampingRow(ka=ka, added_mass=m_a, full_stable=full.stable,
+                                      omega_full_least=w_least, zeta_full_least=z_least,
                                       omega_extend=w_e, zeta_extend=z_e,
                                       disagreements=flags, **values))
     v1, _ = chamber_volume_values(position, rig)

@@ -165,6 +165,8 @@ def retract_damping_table(study: RetractDampingStudy) -> Table:
         Column("zeta_full", "z full+p1 loop", "1"),
         Column("decay_full", "z*w full", "1/s"),
         Column("full_stable", "full stable", ""),
+        Column("omega_full_least", "w least-damped pair, full", "rad/s"),
+        Column("zeta_full_least", "z least-damped pair, full", "1"),
         Column("omega_extend", "w extending, same K_a", "rad/s"),
         Column("zeta_extend", "z extending, same K_a", "1"),
         Column("flag", "differs from DAE by >1 % (relative)", ""),

@@ -81,7 +81,13 @@ def retract_conclusions(study: RetractDampingStudy) -> tuple[str, ...]:
         out.append(
             f"Through a p1 loop of bandwidth {bw:.4g} rad/s on valve 1 (full model, valve "
             f"dynamics) the loop is unstable from K_a = {first.ka:.4g} {KA_UNIT} "
-            f"(m_a = {first.added_mass:.4g} kg) in this table.")
+            f"(m_a = {first.added_mass:.4g} kg) in this table: its least damped pair "
+            f"(omega = {first.omega_full_least:.4g} rad/s, zeta = "
+            f"{first.zeta_full_least:.3g}) is "
+            + ("the hydraulic mode." if abs(first.omega_full_least - first.omega_full)
+               <= 1e-9 * abs(first.omega_full) else
+               f"another mode, not the hydraulic one (zeta_full = {first.zeta_full:.3g} "
+               "there): the loop fails before the hydraulic mode loses its damping."))
     else:
         out.append(f"Through a p1 loop of bandwidth {bw:.4g} rad/s on valve 1 the full "
                    "model is stable at every K_a of the table.")
