@@ -117,7 +117,11 @@ class Direction:
         The largest eigenvalue of the same scaled JᵀJ (of the same fit).
     half_width : float
         95 % half-width of a move along the direction, in ln units of its leading
-        parameter (the others move with it by their weights).
+        parameter (the others move with it by their weights). It is the *conditional*
+        width t·√(s²/uᵀ(JᵀJ)u), the others held on the line: the marginal width of the
+        same combination, t·√(s²·uᵀ(JᵀJ)⁻¹u) scaled alike, can be larger (up to 1.8× in
+        the review's check) where the direction is not a principal axis of the
+        unscaled JᵀJ; the per-parameter intervals are marginal.
     """
 
     weights: tuple[tuple[str, float], ...]
