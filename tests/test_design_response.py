@@ -61,7 +61,12 @@ def test_held_sampled_loop_with_fast_valve_matches_the_design() -> None:
 def test_observed_sampled_loop_with_fast_valve_matches_the_design() -> None:
     # 'observed' steps alpha3 at the load step (the fed-forward rate jumps), so the
     # valve must be 100x faster (10x leaves about 10 %) for the static-valve design.
-    peak, design = _sampled_peak("observed", _fast_valves(100.0), 2e-5)
+    from smehs_sym import allow_unusual
+    from smehs_sym.plant.params import UnusualParameterWarning
+
+    # a 100x valve (8 kHz) is outside a real valve's range on purpose
+    with allow_unusual(), pytest.warns(UnusualParameterWarning):
+        peak, design = _sampled_peak("observed", _fast_valves(100.0), 2e-5)
     assert peak == pytest.approx(design.peak, rel=0.03)
 
 

@@ -203,7 +203,7 @@ def test_unwritable_output_folder_is_one_clear_error(tmp_path, capsys) -> None:
     blocker.write_text("not a folder")
     assert run_cli(report_cli.main, ["--out", str(blocker / "report"), "--fast"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1].startswith("error: cannot write output folder")
+    assert len(err) == 1 and "--out" in err[0] and "is not a folder" in err[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
     assert run_cli(report_cli.main, ["--out", str(blocker), "--fast"]) == 2
     assert "is not a folder" in capsys.readouterr().err

@@ -117,9 +117,9 @@ def test_cli_writes_figures_and_rejects_bad_input(tmp_path, capsys) -> None:
     assert run_cli(study_cli.locus, ["--params", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no_such_field" in err[0]
-    with pytest.raises(SystemExit) as exc:
-        study_cli.locus(["--no-such-option"])
-    assert exc.value.code == 2
+    assert run_cli(study_cli.locus, ["--no-such-option"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--no-such-option" in err[0]
 
 
 def test_gain_sweeps_pass_through_the_paper_gain_loop(analysis) -> None:
