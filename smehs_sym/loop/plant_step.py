@@ -87,3 +87,153 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> c
     p = ca.MX.sym("p", len(plant().parameter_names))
     return ca.Function("plant_step", [x, u, p], [rk4_step(x, u, p, sample_time, substeps)],
                        ["x", "u", "p"], ["x_next"])
+
+
+# --- State-dependent substeps ------------------------------------------------------------
+
+ADAPTIVE_LEVELS: tuple[int, int, int] = (1, 2, 16)
+"""RK4 substeps per sample of the adaptive step: a single step where the plant is smooth,
+two where the stage indicator flags the sample, sixteen where the indicator still flags
+it at half the step or a physical trigger fires."""
+
+ADAPTIVE_TOLERANCE = 1e-3
+"""Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`)."""
+
+ADAPTIVE_PRESSURE_MARGIN = 1e6
+"""Physical trigger: a chamber pressure below the air-release pressure plus this, Pa
+(the air-release/cavitation zone, where the pressure's eigenvalue is large or positive)."""
+
+ADAPTIVE_SPOOL_LIMIT = 0.99
+"""Physical trigger: a spool beyond this fraction of its travel (the soft travel stop)."""
+
+_AIR_RELEASE = "air_release_pressure"
+
+
+def _rk4_with_indicator(rhs, t, x, h):
+    k1 = rhs(t, x)
+    k2 = rhs(t + h / 2, x + h / 2 * k1)
+    k3 = rhs(t + h / 2, x + h / 2 * k2)
+    k4 = rhs(t + h, x + h * k3)
+    scale = np.concatenate([STATE_SCALE, np.full(x.numel() - len(STATES), 1e7)])
+    d = h * (k1 - k2 - k3 + k4) / ca.DM(scale)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), ca.mmax(ca.fabs(d))
+
+
+def _physical_trigger(x, air_release, margin: float, spool_limit: float):
+    """1 where a chamber is near air release or a spool near its stop, else 0 (SX)."""
+    return ca.logic_or(
+        ca.logic_or(x[2] < air_release + margin, x[3] < air_release + margin),
+        ca.logic_or(ca.fabs(x[4]) > spool_limit, ca.fabs(x[6]) > spool_limit))
+
+
+def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_index: int,
+                          sample_time: float, tolerance: float, pressure_margin: float,
+                          spool_limit: float) -> ca.Function:
+    """``name(x, a) -> (x_next, substeps)`` over one sample for ``x' = rhs(t, x, a)``
+    (t from the sample's start, s), RK4 with 1, 2 or 16 substeps chosen by the state
+    (see :func:`rk4_adaptive_step_function`); the plant's states come first in ``x``,
+    extra states are scaled by 1e7 (pressures) in the indicator.
+
+    Parameters
+    ----------
+    name : str
+        Name of the Function.
+    rhs : callable
+        ``rhs(t, x, a)`` on SX symbols, the state derivative.
+    n_x, n_args : int
+        Sizes of ``x`` and of the argument vector ``a``.
+    air_release_index : int
+        Where ``a`` holds the air-release pressure (Pa).
+    sample_time, tolerance, pressure_margin, spool_limit : float
+        As :func:`rk4_adaptive_step_function`.
+
+    Returns
+    -------
+    ca.Function
+        ``name(x, a) -> (x_next, substeps)``.
+    """
+    ts = float(sample_time)
+    x, a = ca.SX.sym("x", n_x), ca.SX.sym("a", n_args)
+    t = ca.SX.sym("t")
+    f = ca.Function("rhs", [t, x, a], [rhs(t, x, a)])
+
+    def r(tt, xx):
+        return f(tt, xx, a)
+
+    p_ar = a[air_release_index]
+
+    def trig(xx):
+        return _physical_trigger(xx, p_ar, pressure_margin, spool_limit)
+
+    x1, e1 = _rk4_with_indicator(r, 0.0, x, ts)
+    flag1 = ca.logic_or(e1 > tolerance, ca.logic_or(trig(x), trig(x1)))
+    one = ca.Function(f"{name}_single", [x, a], [x1, flag1])
+    xa, ea = _rk4_with_indicator(r, 0.0, x, ts / 2)
+    xb, eb = _rk4_with_indicator(r, ts / 2, xa, ts / 2)
+    flag2 = ca.logic_or(ca.fmax(ea, eb) > tolerance, ca.logic_or(trig(x), trig(xb)))
+    two = ca.Function(f"{name}_double", [x, a], [xb, flag2])
+    n_fine = ADAPTIVE_LEVELS[2]
+    h = ts / n_fine
+    t0 = ca.SX.sym("t0")
+    x_sub, _ = _rk4_with_indicator(lambda tt, xx: f(tt, xx, a), t0, x, h)
+    sub = ca.Function(f"{name}_substep", [t0, x, a], [x_sub])
+    xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
+    xf = xm
+    for j in range(n_fine):
+        xf = sub(j * h, xf, am)
+    fine = ca.Function(f"{name}_fine", [xm, am], [xf])
+    x2, f2 = two(xm, am)
+    escalated = ca.Function(
+        f"{name}_escalated", [xm, am],
+        [ca.if_else(f2, ca.vertcat(fine(xm, am), float(n_fine)),
+                    ca.vertcat(x2, float(ADAPTIVE_LEVELS[1])), True)])
+    x1m, f1 = one(xm, am)
+    out = ca.if_else(f1, escalated(xm, am), ca.vertcat(x1m, float(ADAPTIVE_LEVELS[0])),
+                     True)
+    return ca.Function(name, [xm, am], [out[:n_x], out[n_x]], ["x", "a"],
+                       ["x_next", "substeps"])
+
+
+@functools.cache
+def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_TOLERANCE,
+                               pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
+                               spool_limit: float = ADAPTIVE_SPOOL_LIMIT) -> ca.Function:
+    """``plant_step(x, u, p) -> (x_next, substeps)``: RK4 with substeps chosen by the state.
+
+    One RK4 step of length Ts first; if its stage indicator max_i |h (k1 − k2 − k3 +
+    k4)_i| / STATE_SCALE_i (for x' = λx it is |x| z³ (1 + z) / 4 with z = hλ: large near
+    RK4's stability limit or where the solution bends sharply within the step) exceeds
+    ``tolerance`` or a physical trigger fires at its start or end (a chamber pressure
+    below the air-release pressure plus ``pressure_margin``, a spool beyond
+    ``spool_limit``), the sample is redone with two steps of Ts/2; if either of those is
+    still flagged, with sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`). The branches are
+    CasADi conditionals (``if_else(..., short_circuit=True)``), so generated C evaluates
+    only the branch taken. ``substeps`` (1, 2 or 16) says which one ran.
+
+    Parameters
+    ----------
+    sample_time : float
+        Ts, s.
+    tolerance : float
+        Threshold of the stage indicator (scaled states).
+    pressure_margin : float
+        Trigger margin above the air-release pressure, Pa.
+    spool_limit : float
+        Trigger on |x_v| (fraction of the travel).
+
+    Returns
+    -------
+    ca.Function
+        ``plant_step(x, u, p) -> (x_next, substeps)``.
+    """
+    ode = plant().ode
+    nu = len(INPUTS)
+    npar = len(plant().parameter_names)
+    step = adaptive_rk4_function(
+        "plant_rk4_adaptive", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
+        nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
+        tolerance, pressure_margin, spool_limit)
+    x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
+    x_next, n = step(x, ca.vertcat(u, p))
+    return ca.Function("plant_step", [x, u, p], [x_next, n], ["x", "u", "p"],
+                       ["x_next", "substeps"])

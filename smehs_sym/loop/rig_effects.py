@@ -42,7 +42,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from smehs_sym.loop.plant_step import STATE_SCALE
+from smehs_sym.loop.plant_step import (
+    ADAPTIVE_PRESSURE_MARGIN,
+    ADAPTIVE_SPOOL_LIMIT,
+    ADAPTIVE_TOLERANCE,
+    STATE_SCALE,
+    adaptive_rk4_function,
+)
 from smehs_sym.loop.scenarios import PiecewiseConstant
 from smehs_sym.plant.model import INPUTS, plant
 
@@ -524,6 +530,17 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
         for j in range(substeps):
             xk = sub(j * h, xk, u, slope, p, tau)
         return ca.Function("rig_plant_step", [x, u, slope, p, tau], [xk])
+    if solver == "rk4_adaptive":
+        nu = len(INPUTS)
+        air = nu + 1 + plant().parameter_names.index("air_release_pressure")
+        adaptive = adaptive_rk4_function(
+            "rig_rk4_adaptive",
+            lambda t_, x_, a_: rhs(t_, x_, a_[:nu], a_[nu], a_[nu + 1:nu + 1 + npar],
+                                   a_[nu + 1 + npar]),
+            n_aug, nu + 2 + npar, air, ts, ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN,
+            ADAPTIVE_SPOOL_LIMIT)
+        return ca.Function("rig_plant_step", [x, u, slope, p, tau],
+                           [adaptive(x, ca.vertcat(u, slope, p, tau))[0]])
     opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps,
             "disable_internal_warnings": True}
     if compiled:

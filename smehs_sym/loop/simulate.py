@@ -13,6 +13,10 @@ so the whole run is a single CasADi call. Plant integrators:
 * ``"rk4"`` — fixed-step classical Runge–Kutta with ``substeps`` steps per sample on
   ``plant().ode`` (:mod:`smehs_sym.loop.plant_step`; fast mode for sweeps; optionally
   compiled to C with gcc).
+* ``"rk4_adaptive"`` — RK4 with 1, 2 or 16 substeps per sample chosen by the state
+  (:func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`: an indicator from the
+  RK4 stages and physical triggers at air release and the spool stops); the fastest
+  compiled mode, checked against CVODES through the §5.3 load drop.
 
 Both adaptive integrators work on scaled states (positions/0.1 m, pressures/1e7 Pa,
 spools/1, spool rates/100 s⁻¹; flows/1e-3 m³/s) so their absolute tolerance means the
@@ -52,14 +56,21 @@ from smehs_sym.loop.native import (
 from smehs_sym.loop.native import (
     cache_directory as cache_directory,  # re-exported: where compiled Functions live
 )
-from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS, STATE_SCALE, rk4_step_function
+from smehs_sym.loop.plant_step import (
+    DEFAULT_SUBSTEPS,
+    STATE_SCALE,
+    rk4_adaptive_step_function,
+    rk4_step_function,
+)
 from smehs_sym.loop.scenarios import REFERENCE_UNITS, Scenario, check_meter_out_set_points
 from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES, plant
 from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4")
+SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "rk4_adaptive")
 """Plant integrators of :func:`simulate`."""
+FIXED_STEP_SOLVERS: tuple[str, ...] = ("rk4", "rk4_adaptive")
+"""The fixed-step ones (compiled as a whole horizon to C with ``compiled=True``)."""
 
 DIVERGENCE_BOUND = 1e4
 """A state beyond this multiple of :data:`STATE_SCALE` (e.g. 1e11 Pa, 1 km) means the
@@ -290,6 +301,13 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     ts = float(sample_time)
     if solver == "rk4":
         return rk4_step_function(ts, substeps)
+    if solver == "rk4_adaptive":
+        adaptive = rk4_adaptive_step_function(ts)
+        xa = ca.MX.sym("x", len(STATES))
+        ua = ca.MX.sym("u", len(INPUTS))
+        pa = ca.MX.sym("p", len(plant().parameter_names))
+        return ca.Function("plant_step", [xa, ua, pa], [adaptive(xa, ua, pa)[0]],
+                           ["x", "u", "p"], ["x_next"])
     f = plant()
     x = ca.MX.sym("x", len(STATES))
     u = ca.MX.sym("u", len(INPUTS))
@@ -402,7 +420,8 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
     t0 = _time.perf_counter()
     compile_s = 0.0
     symbolic_step = step  # what the cache entry is checked against
-    if compiled and solver != "rk4":
+    fixed_step = solver in FIXED_STEP_SOLVERS
+    if compiled and not fixed_step:
         # CVODES/IDAS cannot be turned into C; compile what they evaluate: the
         # controller step (cached library) and the integrator's DAE Functions (jit).
         step, compile_s = compile_function(step)
@@ -420,12 +439,12 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         if structure.pressure_lag or structure.load_interpolated:
             aug = rfx.augmented_plant_step(structure, solver, float(sample_time), rtol, atol,
                                            substeps, max_num_steps,
-                                           compiled and solver != "rk4")
+                                           compiled and not fixed_step)
         sample = rfx.effects_sample_function(step, plant_step, structure, aug,
                                              float(sample_time))
     horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
     build = _time.perf_counter() - t0 - compile_s
-    if compiled and solver == "rk4":
+    if compiled and fixed_step:
         horizon, compile_s = compile_function(horizon)
     _HORIZON_CACHE[key] = (symbolic_step, sample, horizon)
     while len(_HORIZON_CACHE) > _HORIZON_CACHE_SIZE:
@@ -509,14 +528,14 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         References, load and duration; validated before anything is simulated.
     rig : RigParameters
         The simulated plant (the controller keeps its own nominal model in ``pc``).
-    solver : {"cvodes", "idas", "rk4"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
         Plant integrator between samples.
     rtol, atol : float
         CVODES/IDAS tolerances (atol on scaled states).
     substeps : int
-        RK4 steps per sample.
+        RK4 steps per sample (``"rk4"``; ``"rk4_adaptive"`` chooses its own).
     compiled : bool
-        RK4: generate C for the whole horizon, compile with gcc (cached), run it.
+        RK4 (both forms): generate C for the whole horizon, compile with gcc (cached), run it.
         CVODES/IDAS: compile the controller step (cached) and the integrator's DAE
         right-hand side and Jacobian (CasADi ``jit``, once per process and tolerance
         set; the cost is in ``result.timing.compile``); the integrator itself stays

@@ -1,0 +1,86 @@
+"""The state-dependent RK4 plant step (solver "rk4_adaptive"): its branches against the
+fixed-step RK4 it is made of, where it escalates, and its closed loop against CVODES
+through the §5.3 load drop with the experiments' default controller."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from smehs_sym.loop import plant_step as ps
+from smehs_sym.loop.simulate import STATE_SCALE, simulate
+from smehs_sym.paper.experiments import damping_controller
+from smehs_sym.paper.scenarios import damping_scenario
+from smehs_sym.plant.operating_point import solve_operating_point
+from smehs_sym.plant.params import PAPER_RIG
+
+TS = 1e-3
+
+
+def _inputs(u1: float, u2: float, load: float) -> np.ndarray:
+    return np.array([u1, u2, load, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def standstill():
+    return solve_operating_point(0.14, 0.0, 50e3, 2.5e6, PAPER_RIG)
+
+
+def _rk4(x, u, n):
+    return np.array(ps.rk4_step(x, u, PAPER_RIG.to_vector(), TS, n)).ravel()
+
+
+def test_branches_are_the_fixed_step_rk4(standstill):
+    """Route 2: forcing each branch gives exactly the RK4 of that many substeps."""
+    p = PAPER_RIG.to_vector()
+    x = standstill.state
+    u = _inputs(0.3, -0.4, 50e3)  # a command step from standstill: a sharp transient
+    never = ps.rk4_adaptive_step_function(TS, math.inf, -math.inf, math.inf)
+    always = ps.rk4_adaptive_step_function(TS, -1.0)
+    x1, n1 = never(x, u, p)
+    x16, n16 = always(x, u, p)
+    assert float(n1) == 1 and float(n16) == 16
+    assert np.allclose(np.array(x1).ravel(), _rk4(x, u, 1), rtol=1e-13, atol=1e-13)
+    assert np.allclose(np.array(x16).ravel(), _rk4(x, u, 16), rtol=1e-13, atol=1e-13)
+
+
+def test_escalates_on_a_transient_and_not_at_rest(standstill):
+    """At rest one step per sample; after a load drop with the meter-in valve open the
+    indicator (or a trigger) sends the sample to the finer levels."""
+    f = ps.rk4_adaptive_step_function(TS)
+    p = PAPER_RIG.to_vector()
+    x = standstill.state
+    _, n_rest = f(x, standstill.inputs, p)
+    assert float(n_rest) == 1
+    _, n_drop = f(x, _inputs(1.0, -1.0, 0.0), p)
+    assert float(n_drop) in (2, 16)
+    x_next, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
+    err = np.abs(np.array(x_next).ravel() - _rk4(x, _inputs(1.0, -1.0, 0.0), 64)) / STATE_SCALE
+    assert err.max() < 1e-3
+
+
+def test_trigger_near_air_release(standstill):
+    """A chamber within the pressure margin of air release forces sixteen substeps."""
+    f = ps.rk4_adaptive_step_function(TS)
+    x = standstill.state.copy()
+    x[2] = PAPER_RIG.air_release_pressure + 0.5 * ps.ADAPTIVE_PRESSURE_MARGIN
+    _, n = f(x, standstill.inputs, PAPER_RIG.to_vector())
+    assert float(n) == 16
+
+
+@pytest.mark.slow  # a 3 s CVODES run and the compile of the horizon (~15 s together)
+def test_closed_loop_matches_cvodes_through_the_load_drop():
+    """§5.3 (3 s, 50 kN → 0 at 1 s, BSTDNDO + ADS as the experiments build it), compiled
+    adaptive RK4 against CVODES (rtol = atol = 1e-10 on scaled states). Metrics: max
+    |x_L − x_L,ref| < 0.1 mm and max over samples and states of |x − x_ref| /
+    STATE_SCALE < 1e-3 (not divided by the largest scaled state)."""
+    controller = damping_controller(PAPER_RIG)
+    scenario = damping_scenario()
+    ref = simulate(controller, scenario, PAPER_RIG, solver="cvodes")
+    fast = simulate(controller, scenario, PAPER_RIG, solver="rk4_adaptive", compiled=True)
+    assert np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))) < 1e-4
+    assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 1e-3
+    # the drop really excited the loop (so the agreement is not trivial)
+    assert np.ptp(ref.signal("p1")[990:1100]) > 1e6
