@@ -38,11 +38,14 @@ def test_branches_are_the_fixed_step_rk4(standstill):
     x = standstill.state
     u = _inputs(0.3, -0.4, 50e3)  # a command step from standstill: a sharp transient
     never = ps.rk4_adaptive_step_function(TS, math.inf, -math.inf, math.inf)
-    always = ps.rk4_adaptive_step_function(TS, -1.0)
+    halves = ps.rk4_adaptive_step_function(TS, -1.0, -math.inf, math.inf, math.inf)
+    always = ps.rk4_adaptive_step_function(TS, -1.0, richardson_tolerance=-1.0)
     x1, n1 = never(x, u, p)
+    x2, n2 = halves(x, u, p)
     x16, n16 = always(x, u, p)
-    assert float(n1) == 1 and float(n16) == 16
+    assert (float(n1), float(n2), float(n16)) == (1, 2, 16)
     assert np.allclose(np.array(x1).ravel(), _rk4(x, u, 1), rtol=1e-13, atol=1e-13)
+    assert np.allclose(np.array(x2).ravel(), _rk4(x, u, 2), rtol=1e-13, atol=1e-13)
     assert np.allclose(np.array(x16).ravel(), _rk4(x, u, 16), rtol=1e-13, atol=1e-13)
 
 
@@ -84,3 +87,17 @@ def test_closed_loop_matches_cvodes_through_the_load_drop():
     assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 1e-3
     # the drop really excited the loop (so the agreement is not trivial)
     assert np.ptp(ref.signal("p1")[990:1100]) > 1e6
+
+
+def test_rig_effects_plant_takes_the_adaptive_step_too():
+    """With the rig effects (sensor lag, ramped load release) the augmented plant uses the
+    same adaptive step: over a short run with the drop it stays with fixed-step RK4-16
+    (same noise sequence; 1e-3 scaled, before the noisy loop parts the two)."""
+    from smehs_sym.loop.rig_effects import RigEffects
+
+    controller = damping_controller(PAPER_RIG)
+    scenario = damping_scenario(duration=0.04, hold=0.01, step_time=0.02)
+    runs = [simulate(controller, scenario, PAPER_RIG, solver=s, effects=RigEffects())
+            for s in ("rk4", "rk4_adaptive")]
+    err = np.abs(runs[0].states - runs[1].states) / STATE_SCALE
+    assert err[:30].max() < 1e-3

@@ -99,6 +99,10 @@ it at half the step or a physical trigger fires."""
 ADAPTIVE_TOLERANCE = 1e-3
 """Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`)."""
 
+ADAPTIVE_RICHARDSON_TOLERANCE = 1e-4
+"""Threshold of the Richardson estimate of the two half steps' error, max_i |x(Ts) −
+x(Ts/2, Ts/2)|_i / STATE_SCALE_i / 15 (scaled)."""
+
 ADAPTIVE_PRESSURE_MARGIN = 1e6
 """Physical trigger: a chamber pressure below the air-release pressure plus this, Pa
 (the air-release/cavitation zone, where the pressure's eigenvalue is large or positive)."""
@@ -109,13 +113,17 @@ ADAPTIVE_SPOOL_LIMIT = 0.99
 _AIR_RELEASE = "air_release_pressure"
 
 
+def _scale(n_x: int) -> np.ndarray:
+    """STATE_SCALE, then 1e7 (Pa) for extra states (the pressure sensors' lags)."""
+    return np.concatenate([STATE_SCALE, np.full(n_x - len(STATES), 1e7)])
+
+
 def _rk4_with_indicator(rhs, t, x, h):
     k1 = rhs(t, x)
     k2 = rhs(t + h / 2, x + h / 2 * k1)
     k3 = rhs(t + h / 2, x + h / 2 * k2)
     k4 = rhs(t + h, x + h * k3)
-    scale = np.concatenate([STATE_SCALE, np.full(x.numel() - len(STATES), 1e7)])
-    d = h * (k1 - k2 - k3 + k4) / ca.DM(scale)
+    d = h * (k1 - k2 - k3 + k4) / ca.DM(_scale(x.numel()))
     return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), ca.mmax(ca.fabs(d))
 
 
@@ -128,7 +136,9 @@ def _physical_trigger(x, air_release, margin: float, spool_limit: float):
 
 def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_index: int,
                           sample_time: float, tolerance: float, pressure_margin: float,
-                          spool_limit: float) -> ca.Function:
+                          spool_limit: float,
+                          richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE
+                          ) -> ca.Function:
     """``name(x, a) -> (x_next, substeps)`` over one sample for ``x' = rhs(t, x, a)``
     (t from the sample's start, s), RK4 with 1, 2 or 16 substeps chosen by the state
     (see :func:`rk4_adaptive_step_function`); the plant's states come first in ``x``,
@@ -144,7 +154,7 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
         Sizes of ``x`` and of the argument vector ``a``.
     air_release_index : int
         Where ``a`` holds the air-release pressure (Pa).
-    sample_time, tolerance, pressure_margin, spool_limit : float
+    sample_time, tolerance, pressure_margin, spool_limit, richardson_tolerance : float
         As :func:`rk4_adaptive_step_function`.
 
     Returns
@@ -168,28 +178,31 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
     x1, e1 = _rk4_with_indicator(r, 0.0, x, ts)
     flag1 = ca.logic_or(e1 > tolerance, ca.logic_or(trig(x), trig(x1)))
     one = ca.Function(f"{name}_single", [x, a], [x1, flag1])
-    xa, ea = _rk4_with_indicator(r, 0.0, x, ts / 2)
-    xb, eb = _rk4_with_indicator(r, ts / 2, xa, ts / 2)
-    flag2 = ca.logic_or(ca.fmax(ea, eb) > tolerance, ca.logic_or(trig(x), trig(xb)))
-    two = ca.Function(f"{name}_double", [x, a], [xb, flag2])
+    xa, _ = _rk4_with_indicator(r, 0.0, x, ts / 2)
+    xb, _ = _rk4_with_indicator(r, ts / 2, xa, ts / 2)
+    x_single = ca.SX.sym("x1", n_x)
+    # Richardson: the error of the two half steps is about |x(h) - x(h/2, h/2)| / 15
+    richardson = ca.mmax(ca.fabs(xb - x_single) / ca.DM(_scale(n_x))) / 15.0
+    flag2 = ca.logic_or(richardson > richardson_tolerance, ca.logic_or(trig(x), trig(xb)))
+    two = ca.Function(f"{name}_double", [x, a, x_single], [xb, flag2])
     n_fine = ADAPTIVE_LEVELS[2]
     h = ts / n_fine
     t0 = ca.SX.sym("t0")
     x_sub, _ = _rk4_with_indicator(lambda tt, xx: f(tt, xx, a), t0, x, h)
     sub = ca.Function(f"{name}_substep", [t0, x, a], [x_sub])
-    xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
+    xm, am, x1s = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("x1", n_x)
     xf = xm
     for j in range(n_fine):
         xf = sub(j * h, xf, am)
     fine = ca.Function(f"{name}_fine", [xm, am], [xf])
-    x2, f2 = two(xm, am)
+    x2, f2 = two(xm, am, x1s)
     escalated = ca.Function(
-        f"{name}_escalated", [xm, am],
+        f"{name}_escalated", [xm, am, x1s],
         [ca.if_else(f2, ca.vertcat(fine(xm, am), float(n_fine)),
                     ca.vertcat(x2, float(ADAPTIVE_LEVELS[1])), True)])
     x1m, f1 = one(xm, am)
-    out = ca.if_else(f1, escalated(xm, am), ca.vertcat(x1m, float(ADAPTIVE_LEVELS[0])),
-                     True)
+    out = ca.if_else(f1, escalated(xm, am, x1m),
+                     ca.vertcat(x1m, float(ADAPTIVE_LEVELS[0])), True)
     return ca.Function(name, [xm, am], [out[:n_x], out[n_x]], ["x", "a"],
                        ["x_next", "substeps"])
 
@@ -197,7 +210,9 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
 @functools.cache
 def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_TOLERANCE,
                                pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
-                               spool_limit: float = ADAPTIVE_SPOOL_LIMIT) -> ca.Function:
+                               spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
+                               richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE
+                               ) -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps)``: RK4 with substeps chosen by the state.
 
     One RK4 step of length Ts first; if its stage indicator max_i |h (k1 − k2 − k3 +
@@ -220,6 +235,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Trigger margin above the air-release pressure, Pa.
     spool_limit : float
         Trigger on |x_v| (fraction of the travel).
+    richardson_tolerance : float
+        Threshold of the two half steps' error estimate (scaled states).
 
     Returns
     -------
@@ -232,7 +249,7 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     step = adaptive_rk4_function(
         "plant_rk4_adaptive", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
         nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
-        tolerance, pressure_margin, spool_limit)
+        tolerance, pressure_margin, spool_limit, richardson_tolerance)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
     x_next, n = step(x, ca.vertcat(u, p))
     return ca.Function("plant_step", [x, u, p], [x_next, n], ["x", "u", "p"],
