@@ -213,6 +213,21 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 key="step.instructions.double", title=titles["step.instructions.double"][0],
                 unit="instructions", value=ipc, target="<= 2000 instructions",
                 met=bool(ipc <= 2000)))
+            _PROFILE.update(controller_instructions=ipc)
+            if "adaptive_evaluations" in _PROFILE and "rhs_instructions" in _PROFILE:
+                plant_i = _PROFILE["adaptive_evaluations"] * _PROFILE["rhs_instructions"]
+                per_sample = plant_i + ipc
+                kernel = _PROFILE.get("adaptive_kernel_per_sample")
+                rate = "" if kernel is None else (
+                    f"; the horizon call ran them at "
+                    f"{per_sample / (kernel * 1e9):.2g} instructions/ns, "
+                    f"{kernel * 1e6:.2f} us per sample")
+                report.notes.append(
+                    f"compiled adaptive RK4 mode, where the time goes: a sample is "
+                    f"{_PROFILE['adaptive_evaluations']:.2f} RHS x "
+                    f"{_PROFILE['rhs_instructions']:,.0f} = {plant_i:,.0f} (plant) + "
+                    f"{ipc:,.0f} (controller step) = {per_sample:,.0f} instructions "
+                    f"({100 * ipc / per_sample:.0f} % controller){rate}")
             if not settings.extras:
                 return
             if "rhs_instructions" in _PROFILE:

@@ -13,11 +13,12 @@ from smehs_sym.benchmarks.harness import Report, Settings
 from smehs_sym.benchmarks.memory import case_memory
 from smehs_sym.benchmarks.monte_carlo import case_monte_carlo
 from smehs_sym.benchmarks.simulation import case_simulation
+from smehs_sym.benchmarks.throughput import case_throughput
 
 CASES: dict[str, Callable[[Settings, Report], None]] = {
     "simulation": case_simulation, "damping": case_damping,
     "controller_step": case_controller_step, "memory": case_memory,
-    "montecarlo": case_monte_carlo,
+    "montecarlo": case_monte_carlo, "mc_throughput": case_throughput,
 }
 """The cases in the order they run (the simulation case measures numbers for the
 controller step's notes)."""

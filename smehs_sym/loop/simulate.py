@@ -57,6 +57,9 @@ from smehs_sym.loop.native import (
     cache_directory as cache_directory,  # re-exported: where compiled Functions live
 )
 from smehs_sym.loop.plant_step import (
+    ADAPTIVE_LEVELS as ADAPTIVE_LEVELS,  # re-exported with the solver
+)
+from smehs_sym.loop.plant_step import (
     DEFAULT_SUBSTEPS,
     STATE_SCALE,
     rk4_adaptive_step_function,
