@@ -96,7 +96,9 @@ def test_speedup_figure_ratio_and_target():
 
 EXPECTED_FIGURES = {
     "sim.cvodes", "sim.cvodes_compiled", "sim.idas", "sim.idas_compiled", "sim.rk4_compiled",
-    "sim.rk4_compiled.realtime",
+    "sim.rk4_compiled.realtime", "sim.rk4_adaptive_compiled.realtime",
+    "sim.rk4_adaptive_compiled.accuracy", "mc.runs_per_s.1", "mc.runs_per_s.2",
+    "mc.linearity", "damping.scaling", "mem.montecarlo_tenth",
     "damping.map", "step.c_vs_python", "step.instructions.double", "mem.damping_map",
     "mem.montecarlo", "mc.parallel",
 }

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from smehs_sym.benchmarks.harness import (
+    Figure,
     Report,
     Settings,
     Timing,
@@ -27,6 +28,9 @@ from smehs_sym.plant.params import PAPER_RIG
 DAMPING_OMEGA_RTOL = 1e-8
 """Largest allowed |ω_map − ω_loop| / ω_loop of the hydraulic mode."""
 
+DAMPING_LINEARITY = 1.5
+"""Time per point at the largest grid over the smallest, at most (linear cost)."""
+
 DAMPING_ZETA_ATOL = 1e-8
 """Largest allowed |ζ_map − ζ_loop| (damping ratios are of order 0.01–1)."""
 
@@ -34,8 +38,10 @@ DAMPING_ZETA_ATOL = 1e-8
 def damping_grid(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """K_a × position × load × velocity axes with ``points`` grid points in all
     (10 000: 10 K_a from 0 to an added mass of 400 kg, 25 positions 20–260 mm, 40 loads
-    0–55 kN, standstill; the quick grid is 4 × 10 × 10 × 1)."""
-    shapes = {10_000: (10, 25, 40), 400: (4, 10, 10)}
+    0–55 kN, standstill; the quick grid is 4 × 10 × 10 × 1; 100, 1 000 and 100 000
+    points for the cost-versus-size figure)."""
+    shapes = {100_000: (10, 50, 200), 10_000: (10, 25, 40), 1_000: (10, 10, 10),
+              400: (4, 10, 10), 100: (4, 5, 5)}
     if points not in shapes:
         raise ValueError(f"damping_points = {points!r}: grids exist for {sorted(shapes)}")
     n_ka, n_x, n_f = shapes[points]
@@ -101,6 +107,23 @@ def case_damping(settings: Settings, report: Report) -> None:
         "per point: linearize.ideal_ads_model + control.ss + control.damp "
         "(modes.analyze_damping) in a Python loop, each operating point solved by "
         "solve_operating_point once per (position, load) and reused over K_a", 50.0))
+    # Cost versus grid size: the map must stay linear in the number of points.
+    sizes = (100, 400) if settings.quick else (1_000, 10_000, 100_000)
+    cost = {}
+    for size in sizes:
+        g = damping_grid(size)
+        cost[size] = time_repeated(lambda g=g: damping_map(*g, PAPER_RIG, p2=PAPER_POINT.p2),
+                                   1 if size >= 100_000 else 2, warmup=0).median
+    per_point = {k: v / k for k, v in cost.items()}
+    growth = per_point[sizes[-1]] / per_point[sizes[0]]
+    per_point_loop = loop.median / omega.size
+    report.figures.append(Figure(
+        key="damping.scaling", title="damping map, time per point at the largest grid over "
+        "the smallest (" + ", ".join(f"{k:,} points: {v:.3g} s" for k, v in cost.items())
+        + f"); per point at {sizes[-1]:,}: {per_point[sizes[-1]] * 1e6:.3g} us against "
+        f"{per_point_loop * 1e6:.3g} us of the per-point python-control loop "
+        f"({per_point_loop / per_point[sizes[-1]]:.0f}x)", unit="x", value=growth,
+        target=f"<= {DAMPING_LINEARITY:g} (linear)", met=bool(growth <= DAMPING_LINEARITY)))
     # Where the time goes, on both sides.
 
     def solve_ops() -> None:

@@ -159,7 +159,7 @@ class Settings:
         return Settings(quick=False, sim_horizon=3.0, sim_repeats=5, baseline_sim_repeats=3,
                         damping_points=10_000, damping_repeats=5,
                         baseline_damping_points=10_000, step_samples=3000, step_repeats=5,
-                        montecarlo_runs=100, montecarlo_horizon=3.0, extras=True)
+                        montecarlo_runs=1000, montecarlo_horizon=3.0, extras=True)
 
     @staticmethod
     def quick_settings() -> Settings:

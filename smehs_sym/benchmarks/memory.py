@@ -1,13 +1,11 @@
-"""Case "memory": peak resident memory of the damping map and of a Monte-Carlo batch of
-compiled RK4 runs, each in a fresh interpreter."""
+"""Case "memory": peak resident memory of the damping map and of the streamed
+Monte-Carlo study (at N and N/10: streamed results do not grow with N), each in a fresh
+interpreter."""
 
 from __future__ import annotations
 
 import dataclasses
-import time
 from collections.abc import Callable
-
-import numpy as np
 
 from smehs_sym.benchmarks.damping import memory_damping_map
 from smehs_sym.benchmarks.harness import (
@@ -15,13 +13,10 @@ from smehs_sym.benchmarks.harness import (
     NotAvailableError,
     Report,
     Settings,
-    ads_controller,
-    ads_scenario,
     measure_peak_rss,
     not_available,
 )
-from smehs_sym.loop import simulate as sim
-from smehs_sym.plant.params import PAPER_RIG
+from smehs_sym.benchmarks.throughput import _spec, run_study
 
 MEMORY_LIMIT_MIB = 1024.0
 
@@ -38,33 +33,24 @@ def memory_idle(settings: Settings) -> dict:
 
 
 def memory_montecarlo(settings: Settings) -> dict:
-    """A Monte-Carlo batch of the fast mode: compiled RK4 runs of the ADS experiment on
-    plants with scattered bulk modulus, mass, friction and dead volumes; all results
-    are kept (as a sweep would)."""
-    controller = ads_controller()
-    scenario = ads_scenario(dataclasses.replace(settings,
-                                                sim_horizon=settings.montecarlo_horizon))
-    rng = np.random.default_rng(2020)
-    results = []
-    t0 = time.perf_counter()
-    for _ in range(settings.montecarlo_runs):
-        rig = PAPER_RIG.replace(
-            bulk_modulus=PAPER_RIG.bulk_modulus * rng.uniform(0.8, 1.2),
-            moving_mass=PAPER_RIG.moving_mass * rng.uniform(0.9, 1.1),
-            viscous_friction=PAPER_RIG.viscous_friction * rng.uniform(0.5, 1.5),
-            dead_volume_cap=PAPER_RIG.dead_volume_cap * rng.uniform(0.8, 1.2),
-            dead_volume_rod=PAPER_RIG.dead_volume_rod * rng.uniform(0.8, 1.2),
-        )
-        results.append(sim.simulate(controller, scenario, rig, solver="rk4",
-                                    compiled=True))
-    wall = time.perf_counter() - t0
-    worst = max(float(np.max(np.abs(r.position_error))) for r in results)
-    return {"runs": len(results), "horizon_s": scenario.duration, "wall_s": wall,
-            "max_abs_position_error_m": worst}
+    """The streamed Monte-Carlo study of case mc_throughput (§5.3 runs with rig effects,
+    compiled adaptive RK4) with ``settings.montecarlo_runs`` runs in this process: only
+    summary numbers are kept per run."""
+    wall, rows = run_study(_spec(settings, settings.montecarlo_runs), 1)
+    return {"runs": len(rows), "wall_s": wall,
+            "ok": sum(r[0] == "ok" for r in rows)}
+
+
+def memory_montecarlo_tenth(settings: Settings) -> dict:
+    """:func:`memory_montecarlo` with a tenth of the runs (peak RSS must not grow with N
+    when results are streamed)."""
+    return memory_montecarlo(dataclasses.replace(
+        settings, montecarlo_runs=max(1, settings.montecarlo_runs // 10)))
 
 
 MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {
     "damping_map": memory_damping_map, "idle": memory_idle, "montecarlo": memory_montecarlo,
+    "montecarlo_tenth": memory_montecarlo_tenth,
 }
 """What a fresh interpreter runs for a peak-RSS figure (``--memory-case NAME``)."""
 
@@ -80,9 +66,13 @@ def case_memory(settings: Settings, report: Report) -> None:
     cases = (
         ("mem.damping_map", "damping_map",
          f"peak RSS, damping map of {settings.damping_points:,} operating points"),
+        ("mem.montecarlo_tenth", "montecarlo_tenth",
+         f"peak RSS, {max(1, settings.montecarlo_runs // 10)}-run streamed Monte-Carlo "
+         "study (mc_throughput's runs, 1 process)"),
         ("mem.montecarlo", "montecarlo",
-         f"peak RSS, {settings.montecarlo_runs}-run Monte-Carlo batch of compiled RK4 "
-         f"runs ({settings.montecarlo_horizon:g} s each, all results kept)"),
+         f"peak RSS, {settings.montecarlo_runs}-run streamed Monte-Carlo study "
+         "(mc_throughput's runs: §5.3 with rig effects, adaptive RK4, summary numbers "
+         "kept; 1 process)"),
     )
     for key, case, title in cases:
         if idle is not None:
