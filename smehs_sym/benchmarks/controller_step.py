@@ -50,6 +50,7 @@ def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
     if shutil.which("gcc") is None:
         raise NotAvailableError("gcc is not on PATH")
     prefix = "bench"
+    work_dir.mkdir(parents=True, exist_ok=True)
     gen = codegen.generate_c(controller, work_dir / f"gen_{precision}", prefix=prefix,
                              precision=precision)
     seq = codegen.InputSequence(y=y, r=r)
@@ -59,8 +60,8 @@ def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
     driver.write_text(render_template("step_driver.c.in", package="smehs_sym.benchmarks",
                                       folder="drivers", P=prefix, U=prefix.upper()),
                       encoding="utf-8")
-    exe = work_dir / f"bench_driver_{precision}{optimisation.replace('-', '_')}"
-    codegen.run_tool([codegen.HOST.cc, *codegen.HOST_WARNING_FLAGS, optimisation,
+    exe = work_dir / f"bench_driver_{precision}{optimisation.replace('-', '_').replace(' ', '')}"
+    codegen.run_tool([codegen.HOST.cc, *codegen.HOST_WARNING_FLAGS, *optimisation.split(),
                       "-I", str(gen.directory), str(driver),
                       *[str(gen.path(s)) for s in gen.controller_sources],
                       "-o", str(exe), "-lm"])
@@ -164,6 +165,9 @@ def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
     return out
 
 
+LEAN_FLAGS = "-O2 -fno-math-errno"
+"""Flags of the full run's second build of the step: what compile flags alone give."""
+
 STEP_MATCH_ATOL = 1e-9
 """Largest allowed |u_C − u_Python| (commands are normalised to [−1, 1])."""
 
@@ -214,6 +218,16 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 unit="instructions", value=ipc, target="<= 2000 instructions",
                 met=bool(ipc <= 2000)))
             _PROFILE.update(controller_instructions=ipc)
+            if ipc > 2000:  # the target is missed: where the instructions go
+                try:
+                    parts = callgrind_breakdown(build, min(n, 1000))
+                    total = sum(parts.values())
+                    report.notes.append(
+                        "controller step, where the instructions go (callgrind, double, "
+                        "per step): " + "; ".join(f"{k} {v:,.0f} ({100 * v / total:.0f} %)"
+                                                  for k, v in parts.items()))
+                except (OSError, subprocess.SubprocessError, codegen.BuildError) as exc:
+                    report.notes.append(f"controller step: no callgrind breakdown: {exc}")
             if "adaptive_evaluations" in _PROFILE and "rhs_instructions" in _PROFILE:
                 plant_i = _PROFILE["adaptive_evaluations"] * _PROFILE["rhs_instructions"]
                 per_sample = plant_i + ipc
@@ -244,15 +258,13 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                     f"1 ms sample, about {2e3 * rate:,.0f} instructions at that rate: "
                     f"{per_sample / (2e3 * rate):.0f}x fewer than the model and controller "
                     "need")
-            try:
-                parts = callgrind_breakdown(build, min(n, 1000))
-                total = sum(parts.values())
-                report.notes.append(
-                    "controller step, where the instructions go (callgrind, double, per "
-                    "step): " + "; ".join(f"{k} {v:,.0f} ({100 * v / total:.0f} %)"
-                                          for k, v in parts.items()))
-            except (OSError, subprocess.SubprocessError, codegen.BuildError) as exc:
-                report.notes.append(f"controller step: no callgrind breakdown: {exc}")
+            flagged = build_c_driver(controller, y, r, work / "flags",
+                                     optimisation=LEAN_FLAGS)
+            report.notes.append(
+                f"controller step: with {LEAN_FLAGS} (errno not set by libm, so fmax/fmin "
+                "and the error paths need no calls; same results) the double step is "
+                f"{callgrind_instructions_per_step(flagged, min(n, 1000)):,.0f} "
+                f"instructions instead of {ipc:,.0f} with {codegen.OPTIMISATION}")
             theirs = codegen.count_instructions_per_step(build.gen, work / "cg")
             report.notes.append(
                 f"controller step: codegen.count_instructions_per_step (the codegen "

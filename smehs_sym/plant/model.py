@@ -357,6 +357,23 @@ def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters) -> c
     return spring - P.end_stop_damping * velocity * engaged
 
 
+SPOOL_STOP_WIDTH = 2e-4
+"""Onset of the spools' travel limit, in units of rated travel."""
+
+
+def spool_stop_penetration(spool: ca.SX) -> ca.SX:
+    """softplus((x_v − 1)/w) − softplus((−1 − x_v)/w), w = :data:`SPOOL_STOP_WIDTH`, with
+    one softplus: sign(x_v)·softplus((|x_v| − 1)/w).
+
+    The same number in double precision: the argument of the far stop is at most
+    −1/w = −5 000, where exp underflows to exactly 0 and that softplus is exactly 0;
+    (|x_v| − 1) equals both (x_v − 1) and −(−1 − x_v) bit for bit on its side. Half the
+    exp and log1p calls of the spool models (the controller's step evaluates them 32
+    times per sample).
+    """
+    return ca.sign(spool) * softplus((ca.fabs(spool) - 1) / SPOOL_STOP_WIDTH)
+
+
 def spool_acceleration(
     spool: ca.SX, spool_velocity: ca.SX, command: ca.SX, gain: ca.SX,
     natural_frequency: ca.SX, damping: ca.SX, P: SymbolicParameters
@@ -369,10 +386,7 @@ def spool_acceleration(
     """
     w2 = natural_frequency**2
     sat_u = ca.fmin(ca.fmax(command, -1), 1)
-    width = 2e-4  # onset of the travel limit, in units of rated travel
-    stop = P.spool_stop_frequency_ratio * w2 * width * (
-        softplus((spool - 1) / width) - softplus((-1 - spool) / width)
-    )
+    stop = P.spool_stop_frequency_ratio * w2 * SPOOL_STOP_WIDTH * spool_stop_penetration(spool)
     return w2 * (gain * sat_u - spool) - 2 * damping * natural_frequency * spool_velocity - stop
 
 
