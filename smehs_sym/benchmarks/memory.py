@@ -35,7 +35,18 @@ def memory_idle(settings: Settings) -> dict:
 def memory_montecarlo(settings: Settings) -> dict:
     """The streamed Monte-Carlo study of case mc_throughput (§5.3 runs with rig effects,
     compiled adaptive RK4) with ``settings.montecarlo_runs`` runs in this process: only
-    summary numbers are kept per run."""
+    summary numbers are kept per run.
+
+    Parameters
+    ----------
+    settings : Settings
+        The run's settings.
+
+    Returns
+    -------
+    dict
+        Runs, wall time (s) and runs that gave a number.
+    """
     wall, rows = run_study(_spec(settings, settings.montecarlo_runs), 1)
     return {"runs": len(rows), "wall_s": wall,
             "ok": sum(r[0] == "ok" for r in rows)}
@@ -43,7 +54,18 @@ def memory_montecarlo(settings: Settings) -> dict:
 
 def memory_montecarlo_tenth(settings: Settings) -> dict:
     """:func:`memory_montecarlo` with a tenth of the runs (peak RSS must not grow with N
-    when results are streamed)."""
+    when results are streamed).
+
+    Parameters
+    ----------
+    settings : Settings
+        The run's settings (``montecarlo_runs`` is divided by ten).
+
+    Returns
+    -------
+    dict
+        Runs, wall time (s) and runs that gave a number.
+    """
     return memory_montecarlo(dataclasses.replace(
         settings, montecarlo_runs=max(1, settings.montecarlo_runs // 10)))
 

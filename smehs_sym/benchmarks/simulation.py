@@ -143,7 +143,22 @@ def profile_compiled_rk4(ref, load: np.ndarray, kernel_per_sample: float) -> str
 
 def adaptive_levels(ref, load: np.ndarray, ts: float) -> str:
     """How many samples of the CVODES run the adaptive step takes at each level (its
-    step from every CVODES sample), and the plant RHS evaluations per sample."""
+    step from every CVODES sample), and the plant RHS evaluations per sample.
+
+    Parameters
+    ----------
+    ref : SimulationResult
+        The CVODES run.
+    load : np.ndarray
+        Its held load per sample, N.
+    ts : float
+        Sample time, s.
+
+    Returns
+    -------
+    str
+        The sentence for the notes.
+    """
     n = len(load)
     inputs = np.column_stack([ref.commands, load, np.zeros((n, 3))])
     step = sim.rk4_adaptive_step_function(ts).map(n)
@@ -159,7 +174,20 @@ def adaptive_levels(ref, load: np.ndarray, ts: float) -> str:
 
 def adaptive_profile(kernel_per_sample: float, levels: str) -> str:
     """Where a sample of the adaptive loop goes: the plant RHS evaluations and the
-    controller step, in instructions where the profiles measured them."""
+    controller step, in instructions where the profiles measured them.
+
+    Parameters
+    ----------
+    kernel_per_sample : float
+        Measured time of the horizon call per sample, s.
+    levels : str
+        The sentence of :func:`adaptive_levels`.
+
+    Returns
+    -------
+    str
+        The sentence for the notes.
+    """
     evals = harness._PROFILE.get("adaptive_evaluations")
     ipr = harness._PROFILE.get("rhs_instructions")
     ctrl = harness._PROFILE.get("controller_instructions")

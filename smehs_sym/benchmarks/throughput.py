@@ -31,13 +31,30 @@ THROUGHPUT_TARGET_WALL = 60.0
 LINEARITY_LIMIT = 1.25
 """Time per run at the largest N over the time per run at the smallest, at most."""
 SOLVER = "rk4_adaptive"
+FULL_SIZES: tuple[int, ...] = (100, 1000, THROUGHPUT_TARGET_RUNS)
+"""N of the full run's timed studies on 2 workers (the first also on 1 worker)."""
+QUICK_SIZES: tuple[int, ...] = (4, 8)
 BATCH = 25
 """Runs per joblib task."""
 
 
 @dataclasses.dataclass(frozen=True)
 class StudySpec:
-    """What a batch needs (data only; it travels to the workers)."""
+    """What a batch needs (data only; it travels to the workers).
+
+    Attributes
+    ----------
+    runs : int
+        N of the study (run i has rig i of ``draw_rigs(runs, seed)``).
+    seed : int
+        Seed of the draws.
+    duration, step_time, hold : float
+        The §5.3 scenario: length, time of the load drop, hold before the slope, s.
+    solver : str
+        Plant integrator.
+    compiled : bool
+        Compile the horizon to C.
+    """
 
     runs: int
     seed: int
@@ -124,8 +141,16 @@ def _spec(settings: Settings, runs: int) -> StudySpec:
 
 
 def case_throughput(settings: Settings, report: Report) -> None:
-    """Runs/s on 1 and 2 workers, the growth with N, the one-off compile apart."""
-    sizes = (4, 8) if settings.quick else (100, 1000, THROUGHPUT_TARGET_RUNS)
+    """Runs/s on 1 and 2 workers, the growth with N, the one-off compile apart.
+
+    Parameters
+    ----------
+    settings : Settings
+        Full or quick run.
+    report : Report
+        Receives the figures and notes.
+    """
+    sizes = QUICK_SIZES if settings.quick else FULL_SIZES
     t0 = time.perf_counter()
     damping_batch(_spec(settings, 1), [0])  # builds and compiles (cached on disk)
     compile_s = time.perf_counter() - t0

@@ -370,6 +370,17 @@ def spool_stop_penetration(spool: ca.SX) -> ca.SX:
     (|x_v| − 1) equals both (x_v − 1) and −(−1 − x_v) bit for bit on its side. Half the
     exp and log1p calls of the spool models (the controller's step evaluates them 32
     times per sample).
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel.
+
+    Returns
+    -------
+    ca.SX
+        The penetration into the travel stops, in units of w (positive beyond +1,
+        negative beyond −1).
     """
     return ca.sign(spool) * softplus((ca.fabs(spool) - 1) / SPOOL_STOP_WIDTH)
 
