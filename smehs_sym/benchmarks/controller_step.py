@@ -168,6 +168,9 @@ def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
 LEAN_FLAGS = "-O2 -fno-math-errno"
 """Flags of the full run's second build of the step: what compile flags alone give."""
 
+LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 1), (1, 1))
+"""(td_substeps, spool_model_substeps) of the leaner variants counted in the full run."""
+
 STEP_MATCH_ATOL = 1e-9
 """Largest allowed |u_C − u_Python| (commands are normalised to [−1, 1])."""
 
@@ -258,6 +261,19 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                     f"1 ms sample, about {2e3 * rate:,.0f} instructions at that rate: "
                     f"{per_sample / (2e3 * rate):.0f}x fewer than the model and controller "
                     "need")
+            from smehs_sym.paper.experiments import damping_controller
+
+            lean = []
+            for td, spool in LEAN_DISCRETISATIONS:
+                variant = damping_controller(PAPER_RIG, td_substeps=td,
+                                             spool_model_substeps=spool)
+                vb = build_c_driver(variant, y, r, work / f"lean_{td}_{spool}")
+                lean.append(f"td_substeps = {td}, spool_model_substeps = {spool}: "
+                            f"{callgrind_instructions_per_step(vb, min(n, 1000)):,.0f}")
+            report.notes.append(
+                "controller step, the discretisation's share (double, -O2; the default "
+                f"is 4 and 4: {ipc:,.0f}; these variants change the controller, their "
+                "effect on the experiments is not measured here): " + "; ".join(lean))
             flagged = build_c_driver(controller, y, r, work / "flags",
                                      optimisation=LEAN_FLAGS)
             report.notes.append(

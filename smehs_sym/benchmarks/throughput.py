@@ -18,9 +18,12 @@ import functools
 import math
 import time
 
+import numpy as np
+
 from smehs_sym.benchmarks.harness import Figure, Report, Settings, ads_controller
 from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
+from smehs_sym.loop.plant_step import ADAPTIVE_LEVELS, rk4_adaptive_step_function
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.paper.experiments import run_outcome
 from smehs_sym.paper.scenarios import damping_scenario
@@ -103,12 +106,52 @@ def damping_batch(spec: StudySpec, batch: list[int]) -> list[tuple[str, float, f
         except Exception as exc:  # noqa: BLE001 - recorded, the study goes on
             out.append((f"failed: {type(exc).__name__}", math.nan, math.nan))
             continue
-        if run.status != "ok" or run.result is None:
+        if run.result is None:
             out.append((run.status, math.nan, math.nan))
             continue
+        # the metrics of every run that ran to its end, "unstable" ones too (with sensor
+        # noise the verdict's tail limit is what most runs miss, see docs/rig_effects.md)
         m = load_step_metrics(run.result, spec.step_time)
-        out.append(("ok", float(m.max_overshoot), float(m.oscillation_duration)))
+        out.append((run.status, float(m.max_overshoot), float(m.oscillation_duration)))
     return out
+
+
+def noisy_levels(spec: StudySpec) -> str:
+    """The adaptive step's levels on the samples of run 0 of a study (its plant states,
+    valve inputs and the load at each sample's start replayed through
+    :func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+
+    Returns
+    -------
+    str
+        A sentence with the counts per level and the RHS evaluations per sample.
+    """
+    scenario = damping_scenario(duration=spec.duration, hold=spec.hold,
+                                step_time=spec.step_time)
+    d = _draws(spec.runs, spec.seed)[0]
+    run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
+                      keep=True, effects=RigEffects().with_seed(d.effects_seed))
+    res = run.result
+    if res is None or res.rig_record is None:
+        return "(run 0 gave no trajectory to profile)"
+    n = res.commands.shape[0]
+    rec = res.rig_record
+    inputs = np.column_stack([rec.valve_inputs[:n], rec.load_start[:n], np.zeros((n, 3))])
+    step = rk4_adaptive_step_function(res.sample_time).map(n)
+    _, levels = step(res.states[:-1].T, inputs.T, d.rig.to_vector())
+    levels = np.array(levels).ravel()
+    counts = {v: int(np.sum(levels == v)) for v in ADAPTIVE_LEVELS}
+    evals = (4 * levels.sum() + 4 * np.sum(levels > 1)) / n
+    return (f"Where it goes: with sensor noise the commands jump every sample; replaying "
+            f"run 0's samples through the adaptive plant step gives {counts} samples at "
+            f"1/2/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "
+            "§5.3 run: see the simulation profile), plus the controller step (see "
+            "step.instructions.double) and the rig effects per sample")
 
 
 def run_study(spec: StudySpec, workers: int) -> tuple[float, list]:
@@ -188,18 +231,16 @@ def case_throughput(settings: Settings, report: Report) -> None:
         + ")", unit="x", value=growth, target=f"<= {LINEARITY_LIMIT:g}",
         met=bool(growth <= LINEARITY_LIMIT)))
     rows = rows_at[big]
-    over = summarise([r[1] if r[0] == "ok" else None for r in rows])
+    over = summarise([None if math.isnan(r[1]) else r[1] for r in rows])
     statuses = sorted({r[0] for r in rows})
     counts = ", ".join(f"{sum(r[0] == st for r in rows)} {st}" for st in statuses)
     report.notes.append(
-        f"montecarlo throughput: {big} runs on 2 workers ({counts}); overshoot median "
+        f"montecarlo throughput: {big} runs on 2 workers (verdicts: {counts}); overshoot median "
         f"{over.median * 1e3:.3g} mm "
         f"(5-95 % {over.p5 * 1e3:.3g} .. {over.p95 * 1e3:.3g} mm); speed-up of 2 workers "
         f"over 1: {(serial_wall / serial_n) / per_run[big]:.2f}x")
-    if not settings.quick and rate2 < need:
+    if rate2 < need:
         report.notes.append(
             f"montecarlo throughput, why the target is missed: a run costs "
-            f"{2 * walls[big] / big * 1e3:.3g} ms of a core (simulate() of the rig-effects "
-            "loop; with sensor noise the commands jump every sample, so most samples "
-            "need the two-half-step level of the adaptive RK4, see the simulation "
-            f"profile); {need:.0f} runs/s on 2 cores needs {2e3 / need:.3g} ms per run")
+            f"{2 * walls[big] / big * 1e3:.3g} ms of a core; {need:.0f} runs/s on 2 cores "
+            f"needs {2e3 / need:.3g} ms per run. " + noisy_levels(_spec(settings, 1)))
