@@ -35,7 +35,15 @@ def _c_compiler() -> str:
     return compiler
 
 
-def compile_function(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)
+COMPILE_FLAGS: tuple[str, ...] = ("-O2", "-fno-semantic-interposition")
+"""Flags of the simulator's compiled Functions. In a shared library gcc may not inline
+an exported function (another library could interpose it), and CasADi's generated
+helpers (``casadi_fmax``, ``casadi_sign``, ``casadi_copy``, …) are exported:
+``-fno-semantic-interposition`` lets them be inlined (no change of the floating-point
+operations: outputs identical to the last bit; the benchmark measures the speed)."""
+
+
+def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
                      ) -> tuple[ca.Function, float]:
     """Generate C for ``fun``, compile it with gcc into a shared library and load it.
 
