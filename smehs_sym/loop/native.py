@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from smehs_sym.atomic import replacing_file
 
@@ -111,3 +112,45 @@ def _flush_native_stdout() -> None:
         ctypes.CDLL(None).fflush(None)
     except (OSError, AttributeError):
         pass
+
+
+def evaluate_dense(fun: ca.Function, args: tuple) -> list[np.ndarray]:
+    """``fun(*args)`` with numpy arrays in and out, through a CasADi ``FunctionBuffer``.
+
+    Converting large DM results to numpy element by element costs more than a compiled
+    horizon itself (about 30 ms for the §5.3 run's 3000 samples); the buffer lets
+    ``fun`` write straight into numpy arrays. Inputs and outputs must be dense (else the
+    ordinary call is used). Matrices are column-major, as CasADi stores them.
+
+    Parameters
+    ----------
+    fun : ca.Function
+        The Function.
+    args : tuple
+        Its inputs (numbers or arrays of its input sizes).
+
+    Returns
+    -------
+    list of np.ndarray
+        Its outputs, each of the output's (rows, columns).
+
+    Raises
+    ------
+    RuntimeError
+        If the evaluation fails (as the ordinary call would).
+    """
+    dense = all(fun.sparsity_in(i).is_dense() for i in range(fun.n_in())) and all(
+        fun.sparsity_out(i).is_dense() for i in range(fun.n_out()))
+    ins = [np.ascontiguousarray(np.asarray(a, float).ravel(order="F")) for a in args]
+    if not dense or any(a.size != fun.numel_in(i) for i, a in enumerate(ins)):
+        return [np.array(v) for v in fun(*args)]
+    buffer, trigger = fun.buffer()
+    outs = [np.empty(fun.numel_out(i)) for i in range(fun.n_out())]
+    for i, a in enumerate(ins):
+        buffer.set_arg(i, memoryview(a))
+    for i, o in enumerate(outs):
+        buffer.set_res(i, memoryview(o))
+    trigger()
+    if buffer.ret() != 0:
+        raise RuntimeError(f"evaluating {fun.name()} failed (return code {buffer.ret()})")
+    return [o.reshape(fun.size_out(i), order="F") for i, o in enumerate(outs)]

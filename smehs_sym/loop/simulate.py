@@ -52,6 +52,7 @@ from smehs_sym.loop.native import (
     _c_compiler,
     _native_output_discarded,
     compile_function,
+    evaluate_dense,
 )
 from smehs_sym.loop.native import (
     cache_directory as cache_directory,  # re-exported: where compiled Functions live
@@ -623,7 +624,7 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     t0 = _time.perf_counter()
     try:
         with _native_output_discarded():
-            xs, xcs, us, ds = horizon(x0, xc0, refs_k.T, exo_in, pc, p_in)
+            xs, xcs, us, ds = evaluate_dense(horizon, (x0, xc0, refs_k.T, exo_in, pc, p_in))
         failed = None
     except RuntimeError as exc:
         failed = exc
