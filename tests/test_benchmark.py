@@ -154,8 +154,9 @@ def test_text_format_has_one_row_per_figure(quick_run):
 
 # Regression ceiling of the deterministic instruction count (double build, callgrind,
 # host gcc -O2). The target is 2 000; the current controller needs several times
-# that (much of it in libm exp/log1p/pow, see docs/codegen.md "Cost per step"), so the target is reported
-# as missed by the benchmark and this ceiling only guards against further growth.
+# that (much of it in libm exp/log1p/pow, see docs/codegen.md "Cost per step"), so the
+# target is reported as missed by the benchmark and this ceiling only guards against
+# further growth.
 INSTRUCTION_CEILING = 30_000
 
 
