@@ -63,7 +63,7 @@ def frozen_valve_response(result: SimulationResult, step_time: float,
     duration : float
         How long to follow the plant, s (the first swing of the §5.3 drop is over in
         about 8 ms).
-    solver : {"cvodes", "idas", "rk4"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
         Integrator of the plant over each sample.
     """
     ts = result.sample_time
