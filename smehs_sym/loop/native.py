@@ -120,7 +120,8 @@ def evaluate_dense(fun: ca.Function, args: tuple) -> list[np.ndarray]:
     Converting large DM results to numpy element by element costs more than a compiled
     horizon itself (about 30 ms for the §5.3 run's 3000 samples); the buffer lets
     ``fun`` write straight into numpy arrays. Inputs and outputs must be dense (else the
-    ordinary call is used). Matrices are column-major, as CasADi stores them.
+    ordinary call is used). Matrices are column-major, as CasADi stores them; a column
+    given for a matrix input is repeated in every column, as the ordinary call does.
 
     Parameters
     ----------
@@ -141,7 +142,13 @@ def evaluate_dense(fun: ca.Function, args: tuple) -> list[np.ndarray]:
     """
     dense = all(fun.sparsity_in(i).is_dense() for i in range(fun.n_in())) and all(
         fun.sparsity_out(i).is_dense() for i in range(fun.n_out()))
-    ins = [np.ascontiguousarray(np.asarray(a, float).ravel(order="F")) for a in args]
+    ins = []
+    for i, a in enumerate(args):
+        flat = np.ascontiguousarray(np.asarray(a, float).ravel(order="F"))
+        rows, cols = fun.size_in(i)
+        if flat.size == rows and cols > 1:  # a column for every column (a mapped input)
+            flat = np.tile(flat, cols)
+        ins.append(flat)
     if not dense or any(a.size != fun.numel_in(i) for i, a in enumerate(ins)):
         return [np.array(v) for v in fun(*args)]
     buffer, trigger = fun.buffer()
