@@ -46,6 +46,16 @@ def test_branches_are_the_fixed_step_rk4(standstill):
     assert (float(n1), float(n2), float(n16)) == (1, 2, 16)
     assert np.allclose(np.array(x1).ravel(), _rk4(x, u, 1), rtol=1e-13, atol=1e-13)
     assert np.allclose(np.array(x2).ravel(), _rk4(x, u, 2), rtol=1e-13, atol=1e-13)
+    # four quarter steps: a Richardson tolerance between the levels' estimates
+    x4_ref = _rk4(x, u, 4)
+    est2 = np.max(np.abs(x2.full().ravel() - x1.full().ravel()) / STATE_SCALE) / 15
+    est4 = np.max(np.abs(x4_ref - x2.full().ravel()) / STATE_SCALE) / 15
+    assert est4 < est2
+    quarters = ps.rk4_adaptive_step_function(TS, -1.0, -math.inf, math.inf,
+                                             math.sqrt(est2 * est4))
+    x4, n4 = quarters(x, u, p)
+    assert float(n4) == 4
+    assert np.allclose(np.array(x4).ravel(), x4_ref, rtol=1e-13, atol=1e-13)
     assert np.allclose(np.array(x16).ravel(), _rk4(x, u, 16), rtol=1e-13, atol=1e-13)
 
 
@@ -58,7 +68,7 @@ def test_escalates_on_a_transient_and_not_at_rest(standstill):
     _, n_rest = f(x, standstill.inputs, p)
     assert float(n_rest) == 1
     _, n_drop = f(x, _inputs(1.0, -1.0, 0.0), p)
-    assert float(n_drop) in (2, 16)
+    assert float(n_drop) in (2, 4, 16)
     x_next, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
     err = np.abs(np.array(x_next).ravel() - _rk4(x, _inputs(1.0, -1.0, 0.0), 64)) / STATE_SCALE
     assert err.max() < 1e-3

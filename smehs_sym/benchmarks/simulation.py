@@ -167,7 +167,7 @@ def adaptive_levels(ref, load: np.ndarray, ts: float) -> str:
     counts = {int(v): int(np.sum(levels == v)) for v in sim.ADAPTIVE_LEVELS}
     evals = (4 * levels.sum() + 4 * np.sum(levels > 1)) / n
     harness._PROFILE.update(adaptive_evaluations=float(evals))
-    return (f"adaptive RK4 on the CVODES run's samples: {counts} samples at 1/2/16 "
+    return (f"adaptive RK4 on the CVODES run's samples: {counts} samples at 1/2/4/16 "
             f"substeps, {evals:.2f} RHS evaluations per sample on average (RK4-16: "
             f"{4 * sim.DEFAULT_SUBSTEPS})")
 
@@ -409,7 +409,7 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
                "VM, not compiled",
         "rk4_compiled": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), "
                         "compiled with gcc -O2",
-        "rk4_adaptive_compiled": "ADS experiment, RK4 with 1/2/16 substeps chosen by the "
+        "rk4_adaptive_compiled": "ADS experiment, RK4 with 1/2/4/16 substeps chosen by the "
                                  "state (simulate(solver='rk4_adaptive', compiled=True))",
     }
     # Target (a) is the CVODES sampled-data mode's, shown for both of its forms.

@@ -149,7 +149,7 @@ def noisy_levels(spec: StudySpec) -> str:
     evals = (4 * levels.sum() + 4 * np.sum(levels > 1)) / n
     return (f"Where it goes: with sensor noise the commands jump every sample; replaying "
             f"run 0's samples through the adaptive plant step gives {counts} samples at "
-            f"1/2/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "
+            f"1/2/4/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "
             "§5.3 run: see the simulation profile), plus the controller step (see "
             "step.instructions.double) and the rig effects per sample")
 

@@ -91,10 +91,11 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> c
 
 # --- State-dependent substeps ------------------------------------------------------------
 
-ADAPTIVE_LEVELS: tuple[int, int, int] = (1, 2, 16)
+ADAPTIVE_LEVELS: tuple[int, int, int, int] = (1, 2, 4, 16)
 """RK4 substeps per sample of the adaptive step: a single step where the plant is smooth,
-two where the stage indicator flags the sample, sixteen where the indicator still flags
-it at half the step or a physical trigger fires."""
+two where the stage indicator flags the sample, four where the Richardson estimate of
+the two half steps is too large, sixteen where that of the four quarter steps still is
+or a physical trigger fires."""
 
 ADAPTIVE_TOLERANCE = 1e-3
 """Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`)."""
@@ -140,7 +141,7 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                           richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE
                           ) -> ca.Function:
     """``name(x, a) -> (x_next, substeps)`` over one sample for ``x' = rhs(t, x, a)``
-    (t from the sample's start, s), RK4 with 1, 2 or 16 substeps chosen by the state
+    (t from the sample's start, s), RK4 with 1, 2, 4 or 16 substeps chosen by the state
     (see :func:`rk4_adaptive_step_function`); the plant's states come first in ``x``,
     extra states are scaled by 1e7 (pressures) in the indicator.
 
@@ -178,30 +179,43 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
     x1, e1 = _rk4_with_indicator(r, 0.0, x, ts)
     flag1 = ca.logic_or(e1 > tolerance, ca.logic_or(trig(x), trig(x1)))
     one = ca.Function(f"{name}_single", [x, a], [x1, flag1])
-    xa, _ = _rk4_with_indicator(r, 0.0, x, ts / 2)
-    xb, _ = _rk4_with_indicator(r, ts / 2, xa, ts / 2)
-    x_single = ca.SX.sym("x1", n_x)
-    # Richardson: the error of the two half steps is about |x(h) - x(h/2, h/2)| / 15
-    richardson = ca.mmax(ca.fabs(xb - x_single) / ca.DM(_scale(n_x))) / 15.0
-    flag2 = ca.logic_or(richardson > richardson_tolerance, ca.logic_or(trig(x), trig(xb)))
-    two = ca.Function(f"{name}_double", [x, a, x_single], [xb, flag2])
-    n_fine = ADAPTIVE_LEVELS[2]
+    scale = ca.DM(_scale(n_x))
+    x_coarse = ca.SX.sym("x_coarse", n_x)
+
+    def level(k: int):
+        """k steps of Ts/k from x; flagged if the Richardson estimate against the result
+        with k/2 steps (x_coarse), |x_k/2 − x_k| / 15, or a trigger says so."""
+        xk = x
+        for j in range(k):
+            xk, _ = _rk4_with_indicator(r, j * ts / k, xk, ts / k)
+        richardson = ca.mmax(ca.fabs(xk - x_coarse) / scale) / 15.0
+        flag = ca.logic_or(richardson > richardson_tolerance,
+                           ca.logic_or(trig(x), trig(xk)))
+        return ca.Function(f"{name}_{k}", [x, a, x_coarse], [xk, flag])
+
+    two, four = level(ADAPTIVE_LEVELS[1]), level(ADAPTIVE_LEVELS[2])
+    n_fine = ADAPTIVE_LEVELS[3]
     h = ts / n_fine
     t0 = ca.SX.sym("t0")
     x_sub, _ = _rk4_with_indicator(lambda tt, xx: f(tt, xx, a), t0, x, h)
     sub = ca.Function(f"{name}_substep", [t0, x, a], [x_sub])
-    xm, am, x1s = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("x1", n_x)
+    xm, am, xcm = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("xc", n_x)
     xf = xm
     for j in range(n_fine):
         xf = sub(j * h, xf, am)
     fine = ca.Function(f"{name}_fine", [xm, am], [xf])
-    x2, f2 = two(xm, am, x1s)
-    escalated = ca.Function(
-        f"{name}_escalated", [xm, am, x1s],
-        [ca.if_else(f2, ca.vertcat(fine(xm, am), float(n_fine)),
+    x4, f4 = four(xm, am, xcm)
+    escalated4 = ca.Function(
+        f"{name}_escalated4", [xm, am, xcm],
+        [ca.if_else(f4, ca.vertcat(fine(xm, am), float(n_fine)),
+                    ca.vertcat(x4, float(ADAPTIVE_LEVELS[2])), True)])
+    x2, f2 = two(xm, am, xcm)
+    escalated2 = ca.Function(
+        f"{name}_escalated2", [xm, am, xcm],
+        [ca.if_else(f2, escalated4(xm, am, x2),
                     ca.vertcat(x2, float(ADAPTIVE_LEVELS[1])), True)])
     x1m, f1 = one(xm, am)
-    out = ca.if_else(f1, escalated(xm, am, x1m),
+    out = ca.if_else(f1, escalated2(xm, am, x1m),
                      ca.vertcat(x1m, float(ADAPTIVE_LEVELS[0])), True)
     return ca.Function(name, [xm, am], [out[:n_x], out[n_x]], ["x", "a"],
                        ["x_next", "substeps"])
@@ -220,10 +234,12 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     RK4's stability limit or where the solution bends sharply within the step) exceeds
     ``tolerance`` or a physical trigger fires at its start or end (a chamber pressure
     below the air-release pressure plus ``pressure_margin``, a spool beyond
-    ``spool_limit``), the sample is redone with two steps of Ts/2; if either of those is
-    still flagged, with sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`). The branches are
-    CasADi conditionals (``if_else(..., short_circuit=True)``), so generated C evaluates
-    only the branch taken. ``substeps`` (1, 2 or 16) says which one ran.
+    ``spool_limit``), the sample is redone with two steps of Ts/2; if their Richardson
+    estimate |x(Ts) − x(Ts/2, Ts/2)| / 15 (scaled, max over states) exceeds
+    ``richardson_tolerance`` or a trigger fires, with four steps of Ts/4 (the same test
+    against the two half steps), and then with sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`).
+    The branches are CasADi conditionals (``if_else(..., short_circuit=True)``), so
+    generated C evaluates only the branch taken. ``substeps`` says which one ran.
 
     Parameters
     ----------
