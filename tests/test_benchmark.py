@@ -96,7 +96,9 @@ def test_speedup_figure_ratio_and_target():
 
 EXPECTED_FIGURES = {
     "sim.cvodes", "sim.cvodes_compiled", "sim.idas", "sim.idas_compiled", "sim.rk4_compiled",
-    "sim.rk4_compiled.realtime",
+    "sim.rk4_compiled.realtime", "sim.rk4_adaptive_compiled.realtime",
+    "sim.rk4_adaptive_compiled.accuracy", "mc.runs_per_s.1", "mc.runs_per_s.2",
+    "mc.linearity", "damping.scaling", "mem.montecarlo_tenth",
     "damping.map", "step.c_vs_python", "step.instructions.double", "mem.damping_map",
     "mem.montecarlo", "mc.parallel", "ident.fit4",
 }
@@ -153,9 +155,10 @@ def test_text_format_has_one_row_per_figure(quick_run):
 
 
 # Regression ceiling of the deterministic instruction count (double build, callgrind,
-# host gcc -O2). The target is 2 000; the current controller needs about 20 000
-# (two thirds in libm pow/exp/log1p, see docs/codegen.md "Cost per step"), so the target is reported
-# as missed by the benchmark and this ceiling only guards against further growth.
+# host gcc -O2). The target is 2 000; the current controller needs several times
+# that (much of it in libm exp/log1p/pow, see docs/codegen.md "Cost per step"), so the
+# target is reported as missed by the benchmark and this ceiling only guards against
+# further growth.
 INSTRUCTION_CEILING = 30_000
 
 

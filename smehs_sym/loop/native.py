@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from smehs_sym.atomic import replacing_file
 
@@ -35,7 +36,15 @@ def _c_compiler() -> str:
     return compiler
 
 
-def compile_function(fun: ca.Function, flags: tuple[str, ...] = ("-O2",)
+COMPILE_FLAGS: tuple[str, ...] = ("-O2", "-fno-semantic-interposition")
+"""Flags of the simulator's compiled Functions. In a shared library gcc may not inline
+an exported function (another library could interpose it), and CasADi's generated
+helpers (``casadi_fmax``, ``casadi_sign``, ``casadi_copy``, …) are exported:
+``-fno-semantic-interposition`` lets them be inlined (no change of the floating-point
+operations: outputs identical to the last bit; the benchmark measures the speed)."""
+
+
+def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
                      ) -> tuple[ca.Function, float]:
     """Generate C for ``fun``, compile it with gcc into a shared library and load it.
 
@@ -103,3 +112,52 @@ def _flush_native_stdout() -> None:
         ctypes.CDLL(None).fflush(None)
     except (OSError, AttributeError):
         pass
+
+
+def evaluate_dense(fun: ca.Function, args: tuple) -> list[np.ndarray]:
+    """``fun(*args)`` with numpy arrays in and out, through a CasADi ``FunctionBuffer``.
+
+    Converting large DM results to numpy element by element costs more than a compiled
+    horizon itself (about 30 ms for the §5.3 run's 3000 samples); the buffer lets
+    ``fun`` write straight into numpy arrays. Inputs and outputs must be dense (else the
+    ordinary call is used). Matrices are column-major, as CasADi stores them; a column
+    given for a matrix input is repeated in every column, as the ordinary call does.
+
+    Parameters
+    ----------
+    fun : ca.Function
+        The Function.
+    args : tuple
+        Its inputs (numbers or arrays of its input sizes).
+
+    Returns
+    -------
+    list of np.ndarray
+        Its outputs, each of the output's (rows, columns).
+
+    Raises
+    ------
+    RuntimeError
+        If the evaluation fails (as the ordinary call would).
+    """
+    dense = all(fun.sparsity_in(i).is_dense() for i in range(fun.n_in())) and all(
+        fun.sparsity_out(i).is_dense() for i in range(fun.n_out()))
+    ins = []
+    for i, a in enumerate(args):
+        flat = np.ascontiguousarray(np.asarray(a, float).ravel(order="F"))
+        rows, cols = fun.size_in(i)
+        if flat.size == rows and cols > 1:  # a column for every column (a mapped input)
+            flat = np.tile(flat, cols)
+        ins.append(flat)
+    if not dense or any(a.size != fun.numel_in(i) for i, a in enumerate(ins)):
+        return [np.array(v) for v in fun(*args)]
+    buffer, trigger = fun.buffer()
+    outs = [np.empty(fun.numel_out(i)) for i in range(fun.n_out())]
+    for i, a in enumerate(ins):
+        buffer.set_arg(i, memoryview(a))
+    for i, o in enumerate(outs):
+        buffer.set_res(i, memoryview(o))
+    trigger()
+    if buffer.ret() != 0:
+        raise RuntimeError(f"evaluating {fun.name()} failed (return code {buffer.ret()})")
+    return [o.reshape(fun.size_out(i), order="F") for i, o in enumerate(outs)]

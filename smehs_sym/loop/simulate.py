@@ -13,6 +13,10 @@ so the whole run is a single CasADi call. Plant integrators:
 * ``"rk4"`` — fixed-step classical Runge–Kutta with ``substeps`` steps per sample on
   ``plant().ode`` (:mod:`smehs_sym.loop.plant_step`; fast mode for sweeps; optionally
   compiled to C with gcc).
+* ``"rk4_adaptive"`` — RK4 with 1, 2, 4 or 16 substeps per sample chosen by the state
+  (:func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`: an indicator from the
+  RK4 stages and physical triggers at air release and the spool stops); the fastest
+  compiled mode, checked against CVODES through the §5.3 load drop.
 
 Both adaptive integrators work on scaled states (positions/0.1 m, pressures/1e7 Pa,
 spools/1, spool rates/100 s⁻¹; flows/1e-3 m³/s) so their absolute tolerance means the
@@ -49,18 +53,33 @@ from smehs_sym.loop.native import (
     _c_compiler,
     _native_output_discarded,
     compile_function,
+    evaluate_dense,
 )
 from smehs_sym.loop.native import (
     cache_directory as cache_directory,  # re-exported: where compiled Functions live
 )
-from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS, STATE_SCALE, rk4_step_function
+from smehs_sym.loop.plant_step import (
+    ADAPTIVE_LEVELS as ADAPTIVE_LEVELS,  # re-exported with the solver
+)
+from smehs_sym.loop.plant_step import (
+    DEFAULT_SUBSTEPS,
+    STATE_SCALE,
+    rk4_adaptive_step_function,
+    rk4_step_function,
+)
+from smehs_sym.loop.sample import (
+    _check_step_signature,
+    closed_loop_sample_function,
+)
 from smehs_sym.loop.scenarios import REFERENCE_UNITS, Scenario, check_meter_out_set_points
-from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES, plant
+from smehs_sym.plant.model import INPUTS, STATES, plant
 from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4")
+SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "rk4_adaptive")
 """Plant integrators of :func:`simulate`."""
+FIXED_STEP_SOLVERS: tuple[str, ...] = ("rk4", "rk4_adaptive")
+"""The fixed-step ones (compiled as a whole horizon to C with ``compiled=True``)."""
 
 DIVERGENCE_BOUND = 1e4
 """A state beyond this multiple of :data:`STATE_SCALE` (e.g. 1e11 Pa, 1 km) means the
@@ -344,6 +363,13 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     ts = float(sample_time)
     if solver == "rk4":
         return rk4_step_function(ts, substeps)
+    if solver == "rk4_adaptive":
+        adaptive = rk4_adaptive_step_function(ts)
+        xa = ca.MX.sym("x", len(STATES))
+        ua = ca.MX.sym("u", len(INPUTS))
+        pa = ca.MX.sym("p", len(plant().parameter_names))
+        return ca.Function("plant_step", [xa, ua, pa], [adaptive(xa, ua, pa)[0]],
+                           ["x", "u", "p"], ["x_next"])
     f = plant()
     x = ca.MX.sym("x", len(STATES))
     u = ca.MX.sym("u", len(INPUTS))
@@ -393,47 +419,6 @@ def _check_solver(solver: str) -> None:
         raise ValueError(f"solver = {solver!r} is not one of {SOLVERS}")
 
 
-def closed_loop_sample_function(step: ca.Function, plant_step: ca.Function) -> ca.Function:
-    """``sample(x, xc, r, f_L, pc, p) -> (x_next, xc_next, u, diag)``: one sample.
-
-    ``y = measure(x)``; ``(u, xc_next, diag) = step(xc, y, r, pc)``; the plant with
-    inputs (u1, u2, f_L, 0, 0, 0) is integrated over one sample by ``plant_step``.
-    """
-    _check_step_signature(step)
-    nxc, nr, npc = (step.size1_in(k) for k in range(4) if k != 1)
-    x = ca.MX.sym("x", len(STATES))
-    xc = ca.MX.sym("xc", nxc)
-    r = ca.MX.sym("r", nr)
-    f_load = ca.MX.sym("f_L")
-    pc = ca.MX.sym("pc", npc)
-    p = ca.MX.sym("p", len(plant().parameter_names))
-    y = plant().measure(x)
-    u, xc_next, diag = step(xc, y, r, pc)
-    inputs = ca.vertcat(u, f_load, ca.MX.zeros(len(INPUTS) - 3))
-    x_next = plant_step(x, inputs, p)
-    return ca.Function("closed_loop_sample", [x, xc, r, f_load, pc, p],
-                       [x_next, xc_next, u, diag],
-                       ["x", "xc", "r", "f_L", "pc", "p"], ["x_next", "xc_next", "u", "diag"])
-
-
-def _check_step_signature(step: ca.Function) -> None:
-    if step.n_in() != 4 or step.n_out() != 3:
-        raise ValueError(
-            f"controller step {step.name()!r} must be step(xc, y, r, pc) -> (u, xc_next, "
-            f"diag); it has {step.n_in()} inputs and {step.n_out()} outputs"
-        )
-    if step.size1_in(1) != len(OUTPUTS) or step.size_out(0) != (2, 1):
-        raise ValueError(
-            f"controller step {step.name()!r}: y must be {len(OUTPUTS)}x1 and u 2x1, got "
-            f"y {step.size_in(1)} and u {step.size_out(0)}"
-        )
-    if step.size_out(1) != step.size_in(0):
-        raise ValueError(
-            f"controller step {step.name()!r}: xc_next {step.size_out(1)} differs from "
-            f"xc {step.size_in(0)}"
-        )
-
-
 # --- Horizon Functions, cached -------------------------------------------------------
 
 _HORIZON_CACHE: OrderedDict[tuple, tuple[ca.Function, ca.Function, float]] = OrderedDict()
@@ -456,7 +441,8 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
     t0 = _time.perf_counter()
     compile_s = 0.0
     symbolic_step = step  # what the cache entry is checked against
-    if compiled and solver != "rk4":
+    fixed_step = solver in FIXED_STEP_SOLVERS
+    if compiled and not fixed_step:
         # CVODES/IDAS cannot be turned into C; compile what they evaluate: the
         # controller step (cached library) and the integrator's DAE Functions (jit).
         step, compile_s = compile_function(step)
@@ -474,12 +460,12 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         if structure.pressure_lag or structure.load_interpolated:
             aug = rfx.augmented_plant_step(structure, solver, float(sample_time), rtol, atol,
                                            substeps, max_num_steps,
-                                           compiled and solver != "rk4")
+                                           compiled and not fixed_step)
         sample = rfx.effects_sample_function(step, plant_step, structure, aug,
                                              float(sample_time))
     horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
     build = _time.perf_counter() - t0 - compile_s
-    if compiled and solver == "rk4":
+    if compiled and fixed_step:
         horizon, compile_s = compile_function(horizon)
     _HORIZON_CACHE[key] = (symbolic_step, sample, horizon)
     while len(_HORIZON_CACHE) > _HORIZON_CACHE_SIZE:
@@ -563,14 +549,14 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         References, load and duration; validated before anything is simulated.
     rig : RigParameters
         The simulated plant (the controller keeps its own nominal model in ``pc``).
-    solver : {"cvodes", "idas", "rk4"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
         Plant integrator between samples.
     rtol, atol : float
         CVODES/IDAS tolerances (atol on scaled states).
     substeps : int
-        RK4 steps per sample.
+        RK4 steps per sample (``"rk4"``; ``"rk4_adaptive"`` chooses its own).
     compiled : bool
-        RK4: generate C for the whole horizon, compile with gcc (cached), run it.
+        RK4 (both forms): generate C for the whole horizon, compile with gcc (cached), run it.
         CVODES/IDAS: compile the controller step (cached) and the integrator's DAE
         right-hand side and Jacobian (CasADi ``jit``, once per process and tolerance
         set; the cost is in ``result.timing.compile``); the integrator itself stays
@@ -655,7 +641,7 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     t0 = _time.perf_counter()
     try:
         with _native_output_discarded():
-            xs, xcs, us, ds = horizon(x0, xc0, refs_k.T, exo_in, pc, p_in)
+            xs, xcs, us, ds = evaluate_dense(horizon, (x0, xc0, refs_k.T, exo_in, pc, p_in))
         failed = None
     except RuntimeError as exc:
         failed = exc
