@@ -207,6 +207,32 @@ DEFAULT_PRESSURE_BANDWIDTH = 2 * math.pi * 50.0
 """Default ω_p of the realised pressure loop, rad/s (50 Hz)."""
 
 
+def disagreements(values: dict[str, float | None],
+                  compared: tuple[tuple[str, str], ...]) -> tuple[tuple[str, float], ...]:
+    """The routes that differ from their reference by more than :data:`DISAGREEMENT`.
+
+    Parameters
+    ----------
+    values : dict
+        Column name to value (None: the route does not apply, skipped).
+    compared : tuple of (str, str)
+        (column, reference column) pairs.
+
+    Returns
+    -------
+    tuple of (str, float)
+        (column, relative difference to its reference) beyond the threshold.
+    """
+    out = []
+    for key, ref in compared:
+        if values[key] is None:
+            continue
+        rel = relative_difference(values[key], values[ref])
+        if abs(rel) > DISAGREEMENT:
+            out.append((key, rel))
+    return tuple(out)
+
+
 def damping_study(
     ka_values: Sequence[float] | None = None, position: float = PAPER_POINT.position,
     load: float = PAPER_POINT.load_force, velocity: float = PAPER_POINT.velocity,
@@ -259,17 +285,11 @@ def damping_study(
             "omega_full": full.natural_frequency, "zeta_full": full.damping_ratio,
             "decay_full": full.decay_rate,
         }
-        flags = []
-        for key, ref in _COMPARED:
-            if values[key] is None:
-                continue
-            rel = relative_difference(values[key], values[ref])
-            if abs(rel) > DISAGREEMENT:
-                flags.append((key, rel))
+        flags = disagreements(values, _COMPARED)
         w_least, z_least = least_damped_pair(full_an)
         rows.append(DampingRow(ka=ka, added_mass=m_a, full_stable=full_an.stable,
                                omega_full_least=w_least, zeta_full_least=z_least,
-                               disagreements=tuple(flags), **values))
+                               disagreements=flags, **values))
     c0 = linear_coefficients(op_b0)
     z10_b0 = derivation.evaluate_paper_claims(
         K_c_value=c0.K_c, A_1_value=c0.A_1, beta_value=c0.beta_e, V_1_value=c0.V_1,

@@ -32,11 +32,10 @@ from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.damping_study import (
     DEFAULT_ADDED_MASSES,
     DEFAULT_PRESSURE_BANDWIDTH,
-    DISAGREEMENT,
     _friction_slope_function,
     chamber_volume_values,
     closed_form_mode,
-    relative_difference,
+    disagreements,
 )
 from smehs_sym.paper.scenarios import RETRACTING_DROP_LOAD
 from smehs_sym.plant.operating_point import (
@@ -331,9 +330,7 @@ def retract_damping_study(
             "zeta_full": full.hydraulic.damping_ratio,
             "decay_full": full.hydraulic.decay_rate,
         }
-        flags = tuple((k, relative_difference(values[k], values[ref]))
-                      for k, ref in _COMPARED
-                      if abs(relative_difference(values[k], values[ref])) > DISAGREEMENT)
+        flags = disagreements(values, _COMPARED)
         w_least, z_least = least_damped_pair(full)
         rows.append(RetractDampingRow(ka=ka, added_mass=m_a, full_stable=full.stable,
                                       omega_full_least=w_least, zeta_full_least=z_least,
