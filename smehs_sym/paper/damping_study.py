@@ -23,7 +23,12 @@ from scipy.optimize import minimize_scalar
 from smehs_sym.linear import linearize
 from smehs_sym.linear.damping_map import as_axis
 from smehs_sym.linear.linearize import KA_UNIT
-from smehs_sym.linear.modes import analyze_damping, hydraulic_modes, least_damped_pair
+from smehs_sym.linear.modes import (
+    Mode,
+    analyze_damping,
+    hydraulic_modes,
+    least_damped_pair,
+)
 from smehs_sym.paper import derivation
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.plant.model import SymbolicParameters, chamber_volumes, friction_force
@@ -207,6 +212,45 @@ DEFAULT_PRESSURE_BANDWIDTH = 2 * math.pi * 50.0
 """Default ω_p of the realised pressure loop, rad/s (50 Hz)."""
 
 
+def default_ka_values(rig: RigParameters = PAPER_RIG) -> list[float]:
+    """K_a of :data:`DEFAULT_ADDED_MASSES` for ``rig`` (m_a/A2, Pa·s²/m).
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The plant (its annulus area A2 converts the added masses).
+
+    Returns
+    -------
+    list of float
+        One K_a per default added mass, Pa·s²/m.
+    """
+    return [linearize.ka_from_added_mass(mm, rig) for mm in DEFAULT_ADDED_MASSES]
+
+
+def route_columns(reduced: Mode, dae: Mode, full: Mode) -> dict[str, float]:
+    """The model-route columns of a damping row, from the three hydraulic modes.
+
+    Parameters
+    ----------
+    reduced, dae, full : Mode
+        Hydraulic mode of the reduced python-control model, of the ideal-ADS DAE and of
+        the full model with a realised pressure loop.
+
+    Returns
+    -------
+    dict
+        ``omega_*`` (rad/s), ``zeta_*`` (1) and ``decay_*`` (1/s) columns by name.
+    """
+    return {
+        "omega_reduced": reduced.natural_frequency, "zeta_reduced": reduced.damping_ratio,
+        "omega_dae": dae.natural_frequency, "zeta_dae": dae.damping_ratio,
+        "decay_dae": dae.decay_rate,
+        "omega_full": full.natural_frequency, "zeta_full": full.damping_ratio,
+        "decay_full": full.decay_rate,
+    }
+
+
 def disagreements(values: dict[str, float | None],
                   compared: tuple[tuple[str, str], ...]) -> tuple[tuple[str, float], ...]:
     """The routes that differ from their reference by more than :data:`DISAGREEMENT`.
@@ -252,7 +296,7 @@ def damping_study(
         ω_p of the full-model p2 loop, rad/s.
     """
     if ka_values is None:
-        ka_values = [linearize.ka_from_added_mass(mm, rig) for mm in DEFAULT_ADDED_MASSES]
+        ka_values = default_ka_values(rig)
     ka_arr = as_axis("ka_values", ka_values, KA_UNIT)
     kas = [linearize.check_ka(float(k), rig) for k in ka_arr]
     bw = linearize.check_bandwidth(pressure_bandwidth)
@@ -279,11 +323,7 @@ def damping_study(
             "omega_eq15": printed.omega_h3_eq15, "zeta_eq16": printed.zeta_h3_eq16,
             "omega_eq13": printed.omega_h3_eq13, "zeta_eq14": printed.zeta_h3_eq14,
             "omega_sympy": w_s, "zeta_sympy": z_s, "decay_sympy": d_s,
-            "omega_reduced": red.natural_frequency, "zeta_reduced": red.damping_ratio,
-            "omega_dae": dae.natural_frequency, "zeta_dae": dae.damping_ratio,
-            "decay_dae": dae.decay_rate,
-            "omega_full": full.natural_frequency, "zeta_full": full.damping_ratio,
-            "decay_full": full.decay_rate,
+            **route_columns(red, dae, full),
         }
         flags = disagreements(values, _COMPARED)
         w_least, z_least = least_damped_pair(full_an)

@@ -30,12 +30,13 @@ from smehs_sym.paper import derivation as dv
 from smehs_sym.paper import derivation_retract as dr
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.damping_study import (
-    DEFAULT_ADDED_MASSES,
     DEFAULT_PRESSURE_BANDWIDTH,
     _friction_slope_function,
     chamber_volume_values,
     closed_form_mode,
+    default_ka_values,
     disagreements,
+    route_columns,
 )
 from smehs_sym.paper.scenarios import RETRACTING_DROP_LOAD
 from smehs_sym.plant.operating_point import (
@@ -298,7 +299,7 @@ def retract_damping_study(
         rod side cannot hold) or a bad K_a or bandwidth.
     """
     if ka_values is None:
-        ka_values = [linearize.ka_from_added_mass(mm, rig) for mm in DEFAULT_ADDED_MASSES]
+        ka_values = default_ka_values(rig)
     kas = [lr.check_ka_retract(float(k), rig) for k in as_axis("ka_values", ka_values,
                                                                   KA_UNIT)]
     bw = linearize.check_bandwidth(pressure_bandwidth)
@@ -322,13 +323,7 @@ def retract_damping_study(
         values = {
             "omega_form": float(w_fn(*form)), "zeta_form": float(z_fn(*form)),
             "omega_sympy": w_s, "zeta_sympy": z_s, "decay_sympy": d_s,
-            "omega_reduced": red.hydraulic.natural_frequency,
-            "zeta_reduced": red.hydraulic.damping_ratio,
-            "omega_dae": dae.hydraulic.natural_frequency,
-            "zeta_dae": dae.hydraulic.damping_ratio, "decay_dae": dae.hydraulic.decay_rate,
-            "omega_full": full.hydraulic.natural_frequency,
-            "zeta_full": full.hydraulic.damping_ratio,
-            "decay_full": full.hydraulic.decay_rate,
+            **route_columns(red.hydraulic, dae.hydraulic, full.hydraulic),
         }
         flags = disagreements(values, _COMPARED)
         w_least, z_least = least_damped_pair(full)
