@@ -28,6 +28,36 @@ _SHORT = {
 }
 
 
+def _route_columns(loop: str) -> tuple[Column, ...]:
+    """The sympy, reduced, DAE and full-model columns of a damping table; ``loop`` names
+    the regulated pressure of the full model ("p2" extending, "p1" retracting)."""
+    return (
+        Column("omega_sympy", "w sympy", "rad/s"), Column("zeta_sympy", "z sympy", "1"),
+        Column("omega_reduced", "w reduced (ctrl)", "rad/s"),
+        Column("zeta_reduced", "z reduced (ctrl)", "1"),
+        Column("omega_dae", "w ideal-ADS DAE", "rad/s"),
+        Column("zeta_dae", "z ideal-ADS DAE", "1"),
+        Column("decay_dae", "z*w ideal", "1/s"),
+        Column("omega_full", f"w full+{loop} loop", "rad/s"),
+        Column("zeta_full", f"z full+{loop} loop", "1"),
+        Column("decay_full", "z*w full", "1/s"),
+        Column("full_stable", "full stable", ""),
+        Column("omega_full_least", "w least-damped pair, full", "rad/s"),
+        Column("zeta_full_least", "z least-damped pair, full", "1"),
+    )
+
+
+def _flagged_rows(rows: tuple, cols: tuple[Column, ...],
+                  short: dict[str, str]) -> list[tuple]:
+    """Table rows: the values of every column but the last, then the disagreement flags
+    (``short`` names the columns; a column it lacks is named by its key)."""
+    out = []
+    for r in rows:
+        flag = "; ".join(f"{short.get(k, k)} {100 * v:+.3g}%" for k, v in r.disagreements)
+        out.append(tuple(getattr(r, c.key) for c in cols[:-1]) + (flag,))
+    return out
+
+
 def damping_table(study: DampingStudy) -> Table:
     """Table (1): all routes per K_a."""
     cols = (
@@ -36,24 +66,10 @@ def damping_table(study: DampingStudy) -> Table:
         Column("zeta_eq16", "z eq.(10)*(16)", "1"),
         Column("omega_eq13", "w eq.(13) as printed", "rad/s"),
         Column("zeta_eq14", "z eq.(14) as printed", "1"),
-        Column("omega_sympy", "w sympy", "rad/s"), Column("zeta_sympy", "z sympy", "1"),
-        Column("omega_reduced", "w reduced (ctrl)", "rad/s"),
-        Column("zeta_reduced", "z reduced (ctrl)", "1"),
-        Column("omega_dae", "w ideal-ADS DAE", "rad/s"),
-        Column("zeta_dae", "z ideal-ADS DAE", "1"),
-        Column("decay_dae", "z*w ideal", "1/s"),
-        Column("omega_full", "w full+p2 loop", "rad/s"),
-        Column("zeta_full", "z full+p2 loop", "1"),
-        Column("decay_full", "z*w full", "1/s"),
-        Column("full_stable", "full stable", ""),
-        Column("omega_full_least", "w least-damped pair, full", "rad/s"),
-        Column("zeta_full_least", "z least-damped pair, full", "1"),
+        *_route_columns("p2"),
         Column("flag", "differs from DAE by >1 % (relative)", ""),
     )
-    rows = []
-    for r in study.rows:
-        flag = "; ".join(f"{_SHORT[k]} {100 * v:+.3g}%" for k, v in r.disagreements)
-        rows.append(tuple(getattr(r, c.key) for c in cols[:-1]) + (flag,))
+    rows = _flagged_rows(study.rows, cols, _SHORT)
     op = study.operating_point
     c = study.coefficients
     notes = (
@@ -155,27 +171,12 @@ def retract_damping_table(study: RetractDampingStudy) -> Table:
         Column("ka", "K_a", KA_UNIT), Column("added_mass", "m_a=K_a*A1", "kg"),
         Column("omega_form", "w A2*sqrt(beta/(V2(m+m_a))) (new)", "rad/s"),
         Column("zeta_form", "z K_c2/(2A2)*sqrt(beta(m+m_a)/V2) (new)", "1"),
-        Column("omega_sympy", "w sympy", "rad/s"), Column("zeta_sympy", "z sympy", "1"),
-        Column("omega_reduced", "w reduced (ctrl)", "rad/s"),
-        Column("zeta_reduced", "z reduced (ctrl)", "1"),
-        Column("omega_dae", "w ideal-ADS DAE", "rad/s"),
-        Column("zeta_dae", "z ideal-ADS DAE", "1"),
-        Column("decay_dae", "z*w ideal", "1/s"),
-        Column("omega_full", "w full+p1 loop", "rad/s"),
-        Column("zeta_full", "z full+p1 loop", "1"),
-        Column("decay_full", "z*w full", "1/s"),
-        Column("full_stable", "full stable", ""),
-        Column("omega_full_least", "w least-damped pair, full", "rad/s"),
-        Column("zeta_full_least", "z least-damped pair, full", "1"),
+        *_route_columns("p1"),
         Column("omega_extend", "w extending, same K_a", "rad/s"),
         Column("zeta_extend", "z extending, same K_a", "1"),
         Column("flag", "differs from DAE by >1 % (relative)", ""),
     )
-    rows = []
-    for r in study.rows:
-        flag = "; ".join(f"{_SHORT_RETRACT.get(k, k)} {100 * v:+.3g}%"
-                         for k, v in r.disagreements)
-        rows.append(tuple(getattr(r, c.key) for c in cols[:-1]) + (flag,))
+    rows = _flagged_rows(study.rows, cols, _SHORT_RETRACT)
     op, ext, c = study.operating_point, study.extend_point, study.coefficients
     notes = (
         f"retracting point: x_L = {op.position:.4g} m, v = {op.velocity:.4g} m/s, "
