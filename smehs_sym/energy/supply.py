@@ -49,6 +49,17 @@ def _field(default: float | None, unit: str, source: str):
     return field(default=default, metadata={"unit": unit, "source": source})
 
 
+def _efficiency_field():
+    """The ``efficiency`` field of every supply (η, 1; a new Field per class)."""
+    return _field(DEFAULT_EFFICIENCY, "1", "assumption: axial-piston pump near its rated "
+                  "point (data sheets: 0.85-0.92)")
+
+
+def _check_efficiency(owner: str, value: float) -> None:
+    """Raise ValueError unless the pump efficiency ``value`` lies in (0, 1]."""
+    _check(owner, "efficiency", value, "1", high=1.0, high_inclusive=True)
+
+
 def _check(owner: str, name: str, value: float, unit: str, *, low: float = 0.0,
            high: float = math.inf, high_inclusive: bool = False) -> None:
     ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
@@ -75,9 +86,7 @@ class ConstantPressureSupply:
 
     pump_flow: float | None = _field(
         None, "m^3/s", "assumption: sized to the meter-in valve's rated flow (paper Table 1)")
-    efficiency: float = _field(
-        DEFAULT_EFFICIENCY, "1", "assumption: axial-piston pump near its rated point "
-        "(data sheets: 0.85-0.92)")
+    efficiency: float = _efficiency_field()
 
     name = "constant"
     theta_names = ("pump_flow",)
@@ -99,8 +108,7 @@ class ConstantPressureSupply:
         """
         if self.pump_flow is not None:
             _check("constant-pressure supply", "pump_flow", self.pump_flow, "m^3/s")
-        _check("constant-pressure supply", "efficiency", self.efficiency, "1", high=1.0,
-               high_inclusive=True)
+        _check_efficiency("constant-pressure supply", self.efficiency)
 
     def resolved_flow(self, rig: RigParameters) -> float:
         """Q_pump on ``rig``, m³/s.
@@ -191,9 +199,7 @@ class LoadSensingSupply:
 
     margin: float = _field(
         DEFAULT_MARGIN, "Pa", "assumption: typical LS pump setting 14-25 bar; 20 bar used")
-    efficiency: float = _field(
-        DEFAULT_EFFICIENCY, "1", "assumption: axial-piston pump near its rated point "
-        "(data sheets: 0.85-0.92)")
+    efficiency: float = _efficiency_field()
 
     name = "load-sensing"
     theta_names = ("margin",)
@@ -213,8 +219,7 @@ class LoadSensingSupply:
         """
         span = rig.supply_pressure - rig.tank_pressure
         _check("load-sensing supply", "margin", self.margin, "Pa", high=span)
-        _check("load-sensing supply", "efficiency", self.efficiency, "1", high=1.0,
-               high_inclusive=True)
+        _check_efficiency("load-sensing supply", self.efficiency)
 
     def theta(self, rig: RigParameters) -> tuple[float, ...]:
         """The numeric parameters of :meth:`pump_power`.
