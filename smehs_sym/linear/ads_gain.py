@@ -18,6 +18,32 @@ from smehs_sym.plant.params import RigParameters
 KA_UNIT = "Pa*s^2/m"
 """SI unit of the ADS gain K_a (pressure per acceleration; equal to kg/m²)."""
 
+def finite_ka(ka: float) -> float:
+    """``ka`` as a float, refused unless it is a finite real number (either direction).
+
+    Parameters
+    ----------
+    ka : float
+        ADS gain K_a, Pa·s²/m.
+
+    Returns
+    -------
+    float
+        ``ka`` as a float.
+
+    Raises
+    ------
+    ValueError
+        Naming ``ka``, its value and unit, for a non-number, a bool, NaN or ±inf.
+    """
+    if isinstance(ka, bool) or not isinstance(ka, (int, float, np.floating, np.integer)):
+        raise ValueError(f"ka = {ka!r} must be a real number in {KA_UNIT}")
+    ka = float(ka)
+    if not math.isfinite(ka):
+        raise ValueError(f"ka = {ka!r} {KA_UNIT} is not finite")
+    return ka
+
+
 def added_mass(ka: float, rig: RigParameters) -> float:
     """Paper's K_a (a mass added to m, eqs. 13–16) for an SI gain ``ka``: m_a = K_a·A2, kg.
 
@@ -74,11 +100,7 @@ def check_ka(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value and unit, and the effective mass it would give.
     """
-    if isinstance(ka, bool) or not isinstance(ka, (int, float, np.floating, np.integer)):
-        raise ValueError(f"ka = {ka!r} must be a real number in {KA_UNIT}")
-    ka = float(ka)
-    if not math.isfinite(ka):
-        raise ValueError(f"ka = {ka!r} {KA_UNIT} is not finite")
+    ka = finite_ka(ka)
     m_eff = rig.moving_mass + added_mass(ka, rig)
     ka_min = -rig.moving_mass / rig.annulus_area
     if m_eff <= 0.0:

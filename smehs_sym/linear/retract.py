@@ -29,12 +29,12 @@ Their hydraulic mode is identified by the participation of p2 and v_L
 from __future__ import annotations
 
 import functools
-import math
 
 import casadi as ca
 import control
 import numpy as np
 
+from smehs_sym.linear.ads_gain import finite_ka
 from smehs_sym.linear.linearize import (
     _IU,
     _IX,
@@ -110,11 +110,7 @@ def check_ka_retract(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value, unit and the effective mass it would give.
     """
-    if isinstance(ka, bool) or not isinstance(ka, (int, float, np.floating, np.integer)):
-        raise ValueError(f"ka = {ka!r} must be a real number in {KA_UNIT}")
-    ka = float(ka)
-    if not math.isfinite(ka):
-        raise ValueError(f"ka = {ka!r} {KA_UNIT} is not finite")
+    ka = finite_ka(ka)
     m_eff = rig.moving_mass + added_mass_retract(ka, rig)
     if m_eff <= 0.0:
         raise ValueError(
