@@ -18,24 +18,9 @@ from smehs_sym.plant.params import RigParameters
 KA_UNIT = "Pa*s^2/m"
 """SI unit of the ADS gain K_a (pressure per acceleration; equal to kg/m²)."""
 
-def finite_ka(ka: float) -> float:
-    """``ka`` as a float, refused unless it is a finite real number (either direction).
 
-    Parameters
-    ----------
-    ka : float
-        ADS gain K_a, Pa·s²/m.
-
-    Returns
-    -------
-    float
-        ``ka`` as a float.
-
-    Raises
-    ------
-    ValueError
-        Naming ``ka``, its value and unit, for a non-number, a bool, NaN or ±inf.
-    """
+def _finite_ka(ka: float) -> float:
+    """``ka`` (Pa·s²/m) as a float; ValueError naming it unless a finite real number."""
     if isinstance(ka, bool) or not isinstance(ka, (int, float, np.floating, np.integer)):
         raise ValueError(f"ka = {ka!r} must be a real number in {KA_UNIT}")
     ka = float(ka)
@@ -100,7 +85,7 @@ def check_ka(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value and unit, and the effective mass it would give.
     """
-    ka = finite_ka(ka)
+    ka = _finite_ka(ka)
     m_eff = rig.moving_mass + added_mass(ka, rig)
     ka_min = -rig.moving_mass / rig.annulus_area
     if m_eff <= 0.0:

@@ -34,7 +34,7 @@ import casadi as ca
 import control
 import numpy as np
 
-from smehs_sym.linear.ads_gain import finite_ka
+from smehs_sym.linear.ads_gain import _finite_ka
 from smehs_sym.linear.linearize import (
     _IU,
     _IX,
@@ -110,7 +110,7 @@ def check_ka_retract(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value, unit and the effective mass it would give.
     """
-    ka = finite_ka(ka)
+    ka = _finite_ka(ka)
     m_eff = rig.moving_mass + added_mass_retract(ka, rig)
     if m_eff <= 0.0:
         raise ValueError(
