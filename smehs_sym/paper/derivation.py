@@ -90,8 +90,44 @@ class ModeClosedForm:
     decay_rate: sp.Expr
 
 
+class _ClosedForms:
+    """What the extending and the retracting derivations share: their ``meter_in`` and
+    ``ads`` modes as numpy functions of :attr:`_COEFFICIENTS`, and their ``results()``
+    as plain text."""
+
+    _COEFFICIENTS: tuple[sp.Symbol, ...] = ()
+
+    def evaluator(self, which: str) -> Callable[..., tuple[float, float, float]]:
+        """Numeric (ω, ζ, σ) of ``which`` ∈ {"meter_in", "ads"} as a numpy function.
+
+        Parameters
+        ----------
+        which : str
+            "meter_in" (meter-out pressure held) or "ads" (meter-out pressure
+            P_set − K_a·s²·X).
+
+        Returns
+        -------
+        callable
+            ``f(*args) -> (ω rad/s, ζ, σ 1/s)``, arguments in the order of the
+            derivation's coefficients (:data:`COEFFICIENTS` extending,
+            ``RETRACT_COEFFICIENTS`` retracting; SI units); arrays broadcast.
+        """
+        mode = {"meter_in": self.meter_in, "ads": self.ads}[which]
+        return _lambdify(mode, self._COEFFICIENTS)
+
+    def as_text(self) -> str:
+        """All derived relations as plain text.
+
+        Returns
+        -------
+        str
+        """
+        return "\n".join(f"{label}:\n    {sp.sstr(expr)}" for label, expr in self.results())
+
+
 @dataclass(frozen=True)
-class Derivation:
+class Derivation(_ClosedForms):
     """The derived transfer functions and closed forms, without and with ADS.
 
     Attributes
@@ -123,14 +159,7 @@ class Derivation:
     decay_rate_ratio: sp.Expr
     omega_two_chamber: sp.Expr
 
-    def evaluator(self, which: str) -> Callable[..., tuple[float, float, float]]:
-        """Numeric (ω, ζ, σ) of ``which`` ∈ {"meter_in", "ads"} as a numpy function.
-
-        Arguments in the order of :data:`COEFFICIENTS` (SI units,
-        :data:`COEFFICIENT_UNITS`); arrays broadcast.
-        """
-        mode = {"meter_in": self.meter_in, "ads": self.ads}[which]
-        return _lambdify(mode)
+    _COEFFICIENTS = COEFFICIENTS
 
     def results(self) -> list[tuple[str, sp.Expr]]:
         """The derived relations as (label, expression) pairs, for printing."""
@@ -163,10 +192,6 @@ class Derivation:
         return "\n".join(
             f"% {label}\n\\[ {sp.latex(expr)} \\]" for label, expr in self.results()
         )
-
-    def as_text(self) -> str:
-        """All derived relations as plain text."""
-        return "\n".join(f"{label}:\n    {sp.sstr(expr)}" for label, expr in self.results())
 
 
 def _mode(det: sp.Expr) -> ModeClosedForm:
@@ -262,9 +287,9 @@ def _two_chamber_frequency() -> sp.Expr:
 
 
 @functools.cache
-def _lambdify(mode: ModeClosedForm) -> Callable[..., tuple[float, float, float]]:
-    fn = sp.lambdify(COEFFICIENTS, (mode.omega, mode.zeta, mode.decay_rate), "numpy")
-    return fn
+def _lambdify(mode: ModeClosedForm, coefficients: tuple[sp.Symbol, ...]
+              ) -> Callable[..., tuple[float, float, float]]:
+    return sp.lambdify(coefficients, (mode.omega, mode.zeta, mode.decay_rate), "numpy")
 
 
 # --- The paper's printed equations, transcribed as printed ----------------------------

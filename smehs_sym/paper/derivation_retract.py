@@ -29,7 +29,6 @@ K_q → K_q2, K_c → K_c2 — a second, symbolic route.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import sympy as sp
@@ -50,6 +49,7 @@ from smehs_sym.paper.derivation import (
     K_q,
     ModeClosedForm,
     X,
+    _ClosedForms,
     _identical,
     _mode,
     _mode_with_ads,
@@ -87,7 +87,7 @@ MIRROR = {A_1: A_2, A_2: A_1, V_1: V_2, K_q: K_q2, K_c: K_c2}
 
 
 @dataclass(frozen=True)
-class RetractDerivation:
+class RetractDerivation(_ClosedForms):
     """Transfer functions and closed forms of retraction, without and with ADS on p1.
 
     Attributes
@@ -114,23 +114,7 @@ class RetractDerivation:
     damping_ratio_ratio: sp.Expr
     decay_rate_ratio: sp.Expr
 
-    def evaluator(self, which: str) -> Callable[..., tuple[float, float, float]]:
-        """Numeric (ω, ζ, σ) of ``which`` ∈ {"meter_in", "ads"} as a numpy function.
-
-        Parameters
-        ----------
-        which : str
-            "meter_in" (p1 held) or "ads" (P1 = P1_set − K_a·s²·X).
-
-        Returns
-        -------
-        callable
-            ``f(*args) -> (ω rad/s, ζ, σ 1/s)``, arguments in the order of
-            :data:`RETRACT_COEFFICIENTS` (SI, :data:`RETRACT_COEFFICIENT_UNITS`);
-            arrays broadcast.
-        """
-        mode = {"meter_in": self.meter_in, "ads": self.ads}[which]
-        return _lambdify(mode)
+    _COEFFICIENTS = RETRACT_COEFFICIENTS
 
     def results(self) -> list[tuple[str, sp.Expr]]:
         """The derived relations as (label, expression) pairs, for printing.
@@ -155,15 +139,6 @@ class RetractDerivation:
             ("retract omega_h3/omega_h (m_a = K_a*A1)", self.frequency_ratio),
             ("retract zeta_h3/zeta_h (m_a = K_a*A1)", self.damping_ratio_ratio),
         ]
-
-    def as_text(self) -> str:
-        """All derived relations as plain text.
-
-        Returns
-        -------
-        str
-        """
-        return "\n".join(f"{label}:\n    {sp.sstr(expr)}" for label, expr in self.results())
 
 
 def _retract_equations() -> list[sp.Eq]:
@@ -198,12 +173,6 @@ def derive_retract() -> RetractDerivation:
         damping_ratio_ratio=sp.simplify((ap.zeta / mp.zeta).subs(to_mass)),
         decay_rate_ratio=sp.simplify((ap.decay_rate / mp.decay_rate).subs(to_mass)),
     )
-
-
-@functools.cache
-def _lambdify(mode: ModeClosedForm) -> Callable[..., tuple[float, float, float]]:
-    return sp.lambdify(RETRACT_COEFFICIENTS, (mode.omega, mode.zeta, mode.decay_rate),
-                       "numpy")
 
 
 def _monic(mode: ModeClosedForm) -> tuple[sp.Expr, sp.Expr]:
