@@ -146,6 +146,34 @@ def add_allow_unusual_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def controller_names(text: str) -> tuple[str, ...]:
+    """An argparse ``type`` for ``--controllers``: comma-separated controller names,
+    checked against :func:`smehs_sym.paper.controllers.controller_specs`.
+
+    Parameters
+    ----------
+    text : str
+        The option's value, e.g. ``"bstdndo,smc"`` (blanks and empty items ignored).
+
+    Returns
+    -------
+    tuple of str
+        The controllers' names, in the order given.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Naming an unknown controller (argparse names the option in the message).
+    """
+    from smehs_sym.paper.controllers import controller_specs  # heavy: only when parsed
+
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    try:
+        return tuple(s.name for s in controller_specs(names))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def output_folder(text: str) -> Path:
     """An argparse ``type`` for an output folder (``--out``, ``--plot``), checked before
     anything is computed (argparse names the option in the message).

@@ -11,8 +11,7 @@ retracting load drop without and with ADS on p1, next to the plant alone
 
 from __future__ import annotations
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
-from smehs_sym.cli.experiments import _controllers
+from smehs_sym.cli.common import OneLineParser, add_params_option, controller_names, load_rig
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS
@@ -23,7 +22,7 @@ from smehs_sym.report.directions import FORMATTERS, document
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     ap = OneLineParser(prog="smehs-sym directions", description=__doc__.splitlines()[0])
-    ap.add_argument("--controllers", type=_controllers, default=tuple(CONTROLLERS),
+    ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help=f"comma-separated controllers (default {','.join(CONTROLLERS)})")
     ap.add_argument("--ka", type=float, default=None,
                     help="ADS gain K_a, Pa*s^2/m (default: m_a = 100 kg)")

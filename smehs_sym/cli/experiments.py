@@ -22,27 +22,24 @@ distributions beside the nominal numbers and the paper's.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import sys
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
+from smehs_sym.cli.common import (
+    OneLineParser,
+    add_params_option,
+    controller_names,
+    load_rig,
+    output_folder,
+)
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.loop.scenarios import divides, nearest_sample_times
 from smehs_sym.loop.simulate import SOLVERS
-from smehs_sym.paper.controllers import CONTROLLERS, controller_specs
+from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.experiments import DEFAULT_TUNE_BUDGET, run_paper_experiments
 from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 from smehs_sym.report.experiments import FORMATTERS, document, write_plots
-
-
-def _controllers(text: str) -> tuple[str, ...]:
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    try:
-        return tuple(s.name for s in controller_specs(names))
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def check_sample_time(ts: float) -> None:
@@ -78,7 +75,7 @@ def check_sample_time(ts: float) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     ap = OneLineParser(prog="smehs-sym experiments", description=__doc__.splitlines()[0])
-    ap.add_argument("--controllers", type=_controllers, default=tuple(CONTROLLERS),
+    ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help="comma-separated controllers to compare "
                          f"(default {','.join(CONTROLLERS)})")
     ap.add_argument("--solver", choices=SOLVERS, default="cvodes",

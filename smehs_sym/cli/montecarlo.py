@@ -23,12 +23,18 @@ import argparse
 import contextlib
 import sys
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
+from smehs_sym.cli.common import (
+    OneLineParser,
+    add_params_option,
+    controller_names,
+    load_rig,
+    output_folder,
+)
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.loop.monte_carlo import DEFAULT_RANGES, merge_ranges, parse_range
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.simulate import SOLVERS
-from smehs_sym.paper.controllers import CONTROLLERS, controller_specs
+from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.monte_carlo import (
     DEFAULT_BATCH,
     DEFAULT_RUNS,
@@ -37,14 +43,6 @@ from smehs_sym.paper.monte_carlo import (
     write_results,
 )
 from smehs_sym.report.monte_carlo import FORMATTERS, document
-
-
-def _controllers(text: str) -> tuple[str, ...]:
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    try:
-        return tuple(s.name for s in controller_specs(names))
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _range(text: str):
@@ -105,7 +103,7 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--workers", type=int, default=1,
                     help="local worker processes (default 1: in this process; -1 with "
                          "--scheduler: all the cluster's workers)")
-    ap.add_argument("--controllers", type=_controllers, default=tuple(CONTROLLERS),
+    ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help=f"comma-separated (default {','.join(CONTROLLERS)})")
     ap.add_argument("--range", dest="ranges", type=_range, action="append", default=[],
                     metavar="FIELD=LOW:HIGH[:KIND]",
