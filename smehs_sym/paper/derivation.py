@@ -35,6 +35,7 @@ import functools
 import random
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import sympy as sp
 
@@ -90,12 +91,23 @@ class ModeClosedForm:
     decay_rate: sp.Expr
 
 
+@dataclass(frozen=True)
 class _ClosedForms:
-    """What the extending and the retracting derivations share: their ``meter_in`` and
-    ``ads`` modes as numpy functions of :attr:`_COEFFICIENTS`, and their ``results()``
-    as plain text."""
+    """What the extending and the retracting derivations share: their first fields
+    (documented by each), their ``meter_in`` and ``ads`` modes as numpy functions of
+    :attr:`_COEFFICIENTS`, and their ``results()`` as plain text."""
 
-    _COEFFICIENTS: tuple[sp.Symbol, ...] = ()
+    transfer_meter_in: dict[str, sp.Expr]
+    transfer_ads: dict[str, sp.Expr]
+    meter_in: ModeClosedForm
+    ads: ModeClosedForm
+    meter_in_paper: ModeClosedForm
+    ads_paper: ModeClosedForm
+    frequency_ratio: sp.Expr
+    damping_ratio_ratio: sp.Expr
+    decay_rate_ratio: sp.Expr
+
+    _COEFFICIENTS: ClassVar[tuple[sp.Symbol, ...]] = ()
 
     def evaluator(self, which: str) -> Callable[..., tuple[float, float, float]]:
         """Numeric (ω, ζ, σ) of ``which`` ∈ {"meter_in", "ads"} as a numpy function.
@@ -148,15 +160,6 @@ class Derivation(_ClosedForms):
         √(β(A1²/V1 + A2²/V2)/m), from the 4-state equations (symbols V_2).
     """
 
-    transfer_meter_in: dict[str, sp.Expr]
-    transfer_ads: dict[str, sp.Expr]
-    meter_in: ModeClosedForm
-    ads: ModeClosedForm
-    meter_in_paper: ModeClosedForm
-    ads_paper: ModeClosedForm
-    frequency_ratio: sp.Expr
-    damping_ratio_ratio: sp.Expr
-    decay_rate_ratio: sp.Expr
     omega_two_chamber: sp.Expr
 
     _COEFFICIENTS = COEFFICIENTS

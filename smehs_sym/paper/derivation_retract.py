@@ -104,16 +104,6 @@ class RetractDerivation(_ClosedForms):
         ω_h3/ω_h, ζ_h3/ζ_h, σ_h3/σ_h (b = C_i = 0) in m and m_a = K_a·A1.
     """
 
-    transfer_meter_in: dict[str, sp.Expr]
-    transfer_ads: dict[str, sp.Expr]
-    meter_in: ModeClosedForm
-    ads: ModeClosedForm
-    meter_in_paper: ModeClosedForm
-    ads_paper: ModeClosedForm
-    frequency_ratio: sp.Expr
-    damping_ratio_ratio: sp.Expr
-    decay_rate_ratio: sp.Expr
-
     _COEFFICIENTS = RETRACT_COEFFICIENTS
 
     def results(self) -> list[tuple[str, sp.Expr]]:
