@@ -11,6 +11,7 @@ a realised ADS over the pressure-loop bandwidth at one operating point.
 from __future__ import annotations
 
 import functools
+import inspect
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -224,6 +225,7 @@ def damping_map(
     )
 
 
+# Its Parameters and Returns are damping_map's, added by _with_grid_sections below.
 def damping_map_per_point(
     ka_values: Sequence[float], positions: Sequence[float], loads: Sequence[float],
     velocities: Sequence[float], rig: RigParameters = PAPER_RIG, *,
@@ -233,31 +235,6 @@ def damping_map_per_point(
 
     One :class:`LinearModel`, one python-control ``StateSpace`` and one ``damp`` per grid
     point: the slow route the vectorised map is checked and timed against.
-
-    Parameters
-    ----------
-    ka_values : sequence of float
-        ADS gains K_a, Pa·s²/m (each with positive effective mass m + K_a·A2).
-    positions : sequence of float
-        Rod positions x_L of the operating points, m.
-    loads : sequence of float
-        Load forces f_L, N.
-    velocities : sequence of float
-        Rod velocities v_L, m/s.
-    rig : RigParameters
-        The plant.
-    p2 : float
-        Meter-out pressure of every operating point (the set-point), Pa.
-    route : str
-        One of :data:`ROUTES`: ``ideal`` (ADS a), ``pressure_loop`` (b), ``full`` (c).
-    pressure_bandwidth : float, optional
-        ω_p of the p2 regulator, rad/s: required for routes b and c, refused for a.
-
-    Returns
-    -------
-    DampingMap
-        ω (rad/s), ζ, σ (1/s), oscillatory and stable flags of the hydraulic mode,
-        arrays of shape (len(ka_values), len(positions), len(loads), len(velocities)).
 
     Raises
     ------
@@ -296,6 +273,17 @@ def damping_map_per_point(
         pressure_bandwidth=None if route == "ideal" else float(pressure_bandwidth),
         p2=float(p2),
     )
+
+
+def _with_grid_sections(doc: str) -> str:
+    """``doc`` with :func:`damping_map`'s Parameters and Returns sections put before its
+    Raises section (the two functions take and return the same)."""
+    shared = inspect.cleandoc(damping_map.__doc__ or "")
+    sections = shared[shared.index("Parameters\n---"):shared.index("Raises\n---")]
+    return inspect.cleandoc(doc).replace("Raises\n---", sections + "Raises\n---", 1)
+
+
+damping_map_per_point.__doc__ = _with_grid_sections(damping_map_per_point.__doc__ or "")
 
 
 @dataclass(frozen=True)
