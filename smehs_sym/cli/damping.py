@@ -39,6 +39,7 @@ from smehs_sym.paper.damping_study import (
     DEFAULT_ADDED_MASSES,
     DEFAULT_PRESSURE_BANDWIDTH,
     damping_study,
+    default_ka_values,
     stroke_study,
 )
 from smehs_sym.paper.retract_damping import RETRACT_POINT, retract_damping_study
@@ -112,12 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         raise ArgumentsError("--p1: the meter-out pressure extending is p2; give --p2, or "
                              "--direction retract")
     rig = load_rig(args.params, args.allow_unusual)
-    if args.added_mass is not None:
-        ka = [ka_from_added_mass(m, rig) for m in args.added_mass]
-    elif args.ka is not None:
-        ka = list(args.ka)
-    else:
-        ka = [ka_from_added_mass(m, rig) for m in DEFAULT_ADDED_MASSES]
+    ka = _ka_values(args, rig, ka_from_added_mass)
     op = solve_point(args, rig)
     bandwidth, bandwidths, notes = _default_bandwidths(args, op)
     study = damping_study(ka, op.position, op.load_force, op.velocity, rig,
@@ -136,6 +132,16 @@ def main(argv: list[str] | None = None) -> int:
                 readable(tables, sentences))
 
 
+def _ka_values(args, rig, from_added_mass) -> list[float]:
+    """K_a (Pa*s^2/m) of ``--added-mass`` (converted by ``from_added_mass``, the
+    direction's area), else ``--ka``, else the study's default masses over A2."""
+    if args.added_mass is not None:
+        return [from_added_mass(m, rig) for m in args.added_mass]
+    if args.ka is not None:
+        return list(args.ka)
+    return default_ka_values(rig)
+
+
 def _retract(args, prog: str) -> int:
     """``--direction retract``: the retracting table, the forms, the comparison."""
     if args.p2 is not None:
@@ -149,12 +155,7 @@ def _retract(args, prog: str) -> int:
         raise ArgumentsError(f"--velocity = {velocity!r} m/s is extending: --direction "
                              "retract needs a velocity <= 0 m/s (x_L falls)")
     rig = load_rig(args.params, args.allow_unusual)
-    if args.added_mass is not None:
-        ka = [ka_from_added_mass_retract(m, rig) for m in args.added_mass]
-    elif args.ka is not None:
-        ka = list(args.ka)
-    else:
-        ka = [ka_from_added_mass(m, rig) for m in DEFAULT_ADDED_MASSES]
+    ka = _ka_values(args, rig, ka_from_added_mass_retract)
     position = PAPER_POINT.position if args.position is None else args.position
     study = retract_damping_study(
         ka, position, RETRACT_POINT.load_force if args.load_force is None else args.load_force,
