@@ -85,6 +85,16 @@ def _validate_fields(obj, positive: tuple[str, ...] = (),
                 positive=f.name in positive, non_negative=f.name in non_negative))
 
 
+def _set_pair(obj: object, name: str, meaning: str, unit: str) -> None:
+    """Replace the pair field ``name`` of the frozen ``obj`` by a tuple of two checked
+    finite numbers (ValueError naming the class, the field and ``meaning``)."""
+    owner, values = type(obj).__name__, getattr(obj, name)
+    if len(values) != 2:
+        raise ValueError(f"{owner}: {name} must be {meaning}, got {values!r}")
+    object.__setattr__(obj, name, tuple(
+        _check(owner, f"{name}[{k}]", v, unit) for k, v in enumerate(values)))
+
+
 @dataclass(frozen=True)
 class PressureSensors:
     """The two pressure transducers (p1, p2): lag, offset, noise, resolution."""
@@ -115,12 +125,7 @@ class PressureSensors:
         _validate_fields(self, positive=("full_scale",),
                          non_negative=("accuracy", "noise", "time_constant", "resolution"))
         if self.offsets is not None:
-            if len(self.offsets) != 2:
-                raise ValueError(f"PressureSensors: offsets must be (p1, p2) in Pa, got "
-                                 f"{self.offsets!r}")
-            object.__setattr__(self, "offsets", tuple(
-                _check("PressureSensors", f"offsets[{k}]", v, "Pa")
-                for k, v in enumerate(self.offsets)))
+            _set_pair(self, "offsets", "(p1, p2) in Pa", "Pa")
 
 
 @dataclass(frozen=True)
@@ -156,12 +161,7 @@ class ServoValves:
 
     def __post_init__(self) -> None:
         _validate_fields(self, non_negative=("threshold", "hysteresis"))
-        if len(self.null_shift) != 2:
-            raise ValueError(f"ServoValves: null_shift must be (u1, u2), got "
-                             f"{self.null_shift!r}")
-        object.__setattr__(self, "null_shift", tuple(
-            _check("ServoValves", f"null_shift[{k}]", v, "1")
-            for k, v in enumerate(self.null_shift)))
+        _set_pair(self, "null_shift", "(u1, u2)", "1")
 
 
 LOAD_RELEASE_KINDS = ("ramp", "first_order")
