@@ -56,6 +56,23 @@ def _table(head: list[str], body: list[list[str]]) -> list[str]:
             *("| " + " | ".join(row) + " |" for row in body)]
 
 
+def _default_reason(held, observed) -> str:
+    """Why the default is 'held', from the full-rig numbers ('' if they do not say so)."""
+    if held.tracking_status != "ok":
+        return ""
+    if observed.tracking_status != "ok":
+        return " The default stays 'held': 'observed' loses the tracking run."
+    worse = observed.tracking_error > held.tracking_error
+    busier = observed.chatter_rig > held.chatter_rig
+    if not (worse or busier):
+        return ""
+    parts = ([f"tracks worse ({observed.tracking_error * 1e3:.3g} vs "
+              f"{held.tracking_error * 1e3:.3g} mm)"] if worse else []) + (
+        [f"moves u1 {observed.chatter_rig / held.chatter_rig:.2g} x as much"]
+        if busier else [])
+    return f" The default stays 'held': on the full rig 'observed' {' and '.join(parts)}."
+
+
 def design_markdown(study: DesignStudy) -> str:
     """The two tables and the sentences drawn from them, between :data:`BEGIN` and
     :data:`END` markers (for ``docs/controllers.md``).
@@ -104,9 +121,7 @@ def design_markdown(study: DesignStudy) -> str:
             f"{ch.chatter_rig:.3g} vs {co.chatter_rig:.3g}); holding with position noise "
             f"only, 'observed' moves u1 less ({co.hold_chatter:.3g} vs "
             f"{ch.hold_chatter:.3g}) but lets the rod wander more ({co.hold_error * 1e6:.3g}"
-            f" vs {ch.hold_error * 1e6:.3g} um)." + (
-                " The default stays 'held'." if ch.tracking_status == "ok" != (
-                    co.tracking_status == "ok") else ""))
+            f" vs {ch.hold_error * 1e6:.3g} um)." + _default_reason(ch, co))
     lines.append(
         f"The §5.3 drop (50 kN, without ADS) overshoots {_mm(study.overshoot_paper_eta)} "
         f"mm at the paper's eta_i2 = {study.eta_paper:g} 1/s and "
