@@ -182,7 +182,7 @@ def test_design_table_is_generated_from_the_study() -> None:
     assert text.startswith(BEGIN) and text.rstrip().endswith(END)
     assert "| 2 | held | 1.1 | 0.97 | 0.88 | 1.1 | 1.00 |" in text
     assert "ok with 'held' and unstable with 'observed'" in text
-    assert "The default stays 'held'." in text
+    assert "The default stays 'held': 'observed' loses the tracking run." in text
     assert "11.7 mm at the paper's eta_i2 = 200 1/s" in text
     assert "needs a faster valve" in text  # 12 % off against 0 %
 
