@@ -281,10 +281,10 @@ swing that does not is broadband activity: sensor noise passed to the commands
 ("chattering"), which wears valves but is no loss of stability. For a sinusoid in white
 noise the return is about S/(S + N) (S, N the powers), so a limit cycle is recognised
 while its power is at least the noise's; a weaker one is reported as chattering (flagged,
-counted, never silent). Measured on the §5.3 drop and §5.2 tracking with the realistic
-rig (``RigEffects(seed=1)``, scratch probe of the verdict): BSTDNDO's commands return to
-0.1–0.2 and its pressures to 0.2–0.4 (a noise-driven resonance near 33 Hz that
-decorrelates); the cascade with ADS, which limit-cycles at 74 Hz, to 0.96–0.97."""
+counted, never silent). On the realistic rig (``RigEffects()``) the default BSTDNDO's
+tail swings are of the second kind and the cascade with ADS's of the first:
+``loop_verdict(simulate(..., effects=RigEffects(seed=1))).periodicity`` shows it, and
+the Monte-Carlo study counts both (docs/rig_effects.md)."""
 GROWTH_FACTOR = 2.0
 """A swing whose last quarter of the window is this many times its first quarter is a
 growing mode, periodic or not."""
