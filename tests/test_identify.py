@@ -19,6 +19,7 @@ import pytest
 from smehs_sym.cli import run
 from smehs_sym.controllers.bstdndo import bstdndo_controller
 from smehs_sym.identification.covariance import analyse
+from smehs_sym.identification.coverage import coverage_study
 from smehs_sym.identification.excitation import (
     ExcitationDesign,
     run_on,
@@ -397,21 +398,15 @@ def test_the_intervals_cover_the_truth_at_their_nominal_rate_over_20_repeats() -
     # no bias. (All four covered at once is expected in 0.95^4 = 81 % of the repeats, so
     # "every parameter in >= 19 of 20 repeats" is not what 95 % intervals promise.)
     exp = suggest_experiment(FIT4, PAPER_RIG, ExcitationDesign(duration=0.3))
-    clean = log_from_simulation(run_on(exp, TRUE))
-    z = []
-    for seed in range(20):
-        rng = np.random.default_rng(seed)
-        noisy = clean.measurements + rng.normal(size=clean.measurements.shape) * SIGMA
-        log = dataclasses.replace(clean, name=f"seed {seed}", measurements=noisy)
-        result = identify([log], FIT4, PAPER_RIG)
-        assert result.solver.success, (seed, result.solver.status)
-        z.append(_z_scores(result, TRUE))
-    z = np.array(z)
-    covered = int(np.sum(np.abs(z) <= 1.96))
-    per_parameter = np.sum(np.abs(z) <= 1.96, axis=0)
+    study = coverage_study(exp, TRUE, PAPER_RIG, FIT4, 20)
+    assert all(s in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+               for s in study.statuses), study.statuses
+    z, covered = study.z_scores, study.covered_total
+    # the reported intervals (Student-t) and |z| <= 1.96 agree at these sample sizes
+    assert np.array_equal(study.covered, np.abs(z) <= 1.96)
     print(f"\ncoverage of the 95 % intervals over 20 repeats: {covered} of 80; per "
-          f"parameter {dict(zip(FIT4, per_parameter.tolist()))} of 20; all four at once "
-          f"in {int(np.sum(np.all(np.abs(z) <= 1.96, axis=1)))} of 20; z mean "
+          f"parameter {dict(zip(FIT4, study.covered_per_parameter))} of 20; all four at "
+          f"once in {study.all_covered} of 20; z mean "
           f"{np.round(z.mean(axis=0), 2).tolist()}, sd {np.round(z.std(axis=0), 2).tolist()}")
     assert covered >= 70, covered
     assert 0.75 < np.std(z) < 1.3, np.std(z, axis=0)
