@@ -31,7 +31,17 @@ from smehs_sym.plant.params import RigParameters
 
 @dataclass(frozen=True)
 class SignalInfo:
-    """Names, units and descriptions of the entries of a signal vector."""
+    """Names, units and descriptions of the entries of a signal vector.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Entry names in vector order (e.g. ``"x_L"``, ``"p1"``).
+    units : tuple of str
+        SI unit of each entry, same order (``"1"`` for dimensionless).
+    descriptions : tuple of str
+        One-line description of each entry, same order.
+    """
 
     names: tuple[str, ...]
     units: tuple[str, ...]
@@ -41,7 +51,23 @@ class SignalInfo:
         return len(self.names)
 
     def index(self, name: str) -> int:
-        """Position of entry ``name``."""
+        """Position of entry ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of :attr:`names`.
+
+        Returns
+        -------
+        int
+            Zero-based index of ``name`` in the signal vector.
+
+        Raises
+        ------
+        ValueError
+            If ``name`` is not one of :attr:`names` (the message lists the known ones).
+        """
         try:
             return self.names.index(name)
         except ValueError:
@@ -207,7 +233,18 @@ class SymbolicParameters:
 
 
 def softplus(z: ca.SX) -> ca.SX:
-    """log(1 + e^z), evaluated without overflow."""
+    """log(1 + e^z), evaluated without overflow.
+
+    Parameters
+    ----------
+    z : ca.SX
+        Argument, dimensionless.
+
+    Returns
+    -------
+    ca.SX
+        max(z, 0) + log1p(exp(−|z|)), dimensionless, positive.
+    """
     return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))
 
 
@@ -217,6 +254,18 @@ def regularised_sqrt(dp: ca.SX, transition: ca.SX) -> ca.SX:
     Exactly the turbulent law of eqs. (1)–(3) for |Δp| ≥ Δp_t. Inside the band a cubic
     √Δp_t·(5/4·r − 1/4·r³), r = Δp/Δp_t, joins it with matching value and slope, so
     the function is odd, C¹, and has the finite slope 5/(4√Δp_t) at Δp = 0.
+
+    Parameters
+    ----------
+    dp : ca.SX
+        Pressure difference across the orifice Δp, Pa.
+    transition : ca.SX
+        Half-width Δp_t of the laminar band, Pa (positive).
+
+    Returns
+    -------
+    ca.SX
+        The regularised root φ(Δp), √Pa.
     """
     r = dp / transition
     laminar = ca.sqrt(transition) * (1.25 * r - 0.25 * r**3)
@@ -253,6 +302,23 @@ def orifice_flow(
     into the two lands uses x⁺ = (x + |x|)/2, x⁻ = (x − |x|)/2, so that at x_v = 0
     the derivative is the mean of the two lands' flow gains (a critically lapped valve
     has a kink there). Null leakage K_c0 is added as a laminar term.
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    coefficient : ca.SX
+        Valve flow coefficient K_v, m³/(s·√Pa) per unit opening
+        (:attr:`SymbolicParameters.meter_in_valve_coefficient` or the meter-out one).
+    P : SymbolicParameters
+        Rig parameters (supply and tank pressure, transition pressure, null leakage).
+
+    Returns
+    -------
+    ca.SX
+        Flow into the chamber, m³/s (negative when the chamber drains).
     """
     to_supply, to_tank, root_supply, root_tank, dp_supply, dp_tank = _orifice_terms(
         spool, pressure, P)
@@ -272,6 +338,22 @@ def orifice_paths(
     paths, K_c0/2·(p_s − p) from supply and K_c0/2·(p − p_0) to tank. Their balance
     supply land − tank land + null supply − null tank is :func:`orifice_flow` (to
     rounding): the same terms, summed in another order.
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    coefficient : ca.SX
+        Valve flow coefficient K_v, m³/(s·√Pa) per unit opening.
+    P : SymbolicParameters
+        Rig parameters.
+
+    Returns
+    -------
+    tuple of ca.SX
+        ``(supply land, tank land, null supply, null tank)`` flows, m³/s each.
     """
     to_supply, to_tank, root_supply, root_tank, dp_supply, dp_tank = _orifice_terms(
         spool, pressure, P)
@@ -292,6 +374,18 @@ def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
 
     Smooth (softplus) conductances that feed the chamber below the cavitation pressure
     and vent it above the relief pressure; negligible between the two.
+
+    Parameters
+    ----------
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    P : SymbolicParameters
+        Rig parameters (cavitation and relief pressures, limit width and conductance).
+
+    Returns
+    -------
+    ca.SX
+        Net flow into the chamber, m³/s (positive below p_cav, negative above p_relief).
     """
     scale, below, above = _limit_terms(pressure, P)
     return scale * (softplus(below) - softplus(above))
@@ -303,6 +397,18 @@ def pressure_limit_paths(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX,
     Both positive; their difference is :func:`pressure_limit_flow` (to rounding). For
     the energy account the anti-cavitation check valve draws from tank and the relief
     vents to tank, both at p_0.
+
+    Parameters
+    ----------
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    P : SymbolicParameters
+        Rig parameters.
+
+    Returns
+    -------
+    tuple of ca.SX
+        ``(anti-cavitation flow into the chamber, relief flow out of it)``, m³/s each.
     """
     scale, below, above = _limit_terms(pressure, P)
     return scale * softplus(below), scale * softplus(above)
@@ -317,6 +423,18 @@ def cavitation_softening(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
     than it is fed therefore forms a soft void near p_cav instead of reaching a
     negative absolute pressure, and the void is compressed away (reversibly) when the
     flow turns. Always positive, so the pressure can always rise again.
+
+    Parameters
+    ----------
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    P : SymbolicParameters
+        Rig parameters (cavitation and air-release pressures, cavitated modulus ratio).
+
+    Returns
+    -------
+    ca.SX
+        Ratio β_eff/β in [s_min, 1], dimensionless.
     """
     r = (pressure - P.cavitation_pressure) / (P.air_release_pressure - P.cavitation_pressure)
     r = ca.fmin(ca.fmax(r, 0), 1)
@@ -330,6 +448,18 @@ def chamber_volumes(position: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.S
     Eq. (19) and the physically right form of eq. (20): the paper's V_L2 uses A1 where
     the rod-side area A2 is meant. V02 is the dead volume at full extension, so the
     paper's V_L02 (volume at x_L = 0) equals V02 + A2·L.
+
+    Parameters
+    ----------
+    position : ca.SX
+        Rod extension x_L, m (0 retracted, L extended).
+    P : SymbolicParameters
+        Rig parameters (dead volumes, areas, stroke).
+
+    Returns
+    -------
+    tuple of ca.SX
+        ``(V1, V2)``: cap-side and rod-side chamber volumes, m³.
     """
     v1 = P.dead_volume_cap + P.piston_area * position
     v2 = P.dead_volume_rod + P.annulus_area * (P.stroke - position)
@@ -337,7 +467,23 @@ def chamber_volumes(position: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.S
 
 
 def friction_force(velocity: ca.SX, P: SymbolicParameters) -> ca.SX:
-    """Friction opposing motion: viscous b·v (eq. 21) + optional Coulomb/Stribeck, N."""
+    """Friction opposing motion: viscous b·v (eq. 21) + optional Coulomb/Stribeck, N.
+
+    The Coulomb and Stribeck terms switch sign through tanh(v/v_s), v_s the friction
+    smoothing velocity.
+
+    Parameters
+    ----------
+    velocity : ca.SX
+        Rod velocity v_L, m/s.
+    P : SymbolicParameters
+        Rig parameters (viscous, Coulomb and Stribeck friction, smoothing velocity).
+
+    Returns
+    -------
+    ca.SX
+        Friction force, N, with the sign of the velocity (it enters eq. 21 with a minus).
+    """
     direction = ca.tanh(velocity / P.friction_smoothing_velocity)
     stribeck = P.stribeck_excess * ca.exp(-((velocity / P.stribeck_velocity) ** 2))
     return P.viscous_friction * velocity + (P.coulomb_friction + stribeck) * direction
@@ -348,6 +494,21 @@ def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters) -> c
 
     Smooth spring–damper contacts: penetration measured by w·softplus(·/w), damping
     switched on by the logistic function of the same argument.
+
+    Parameters
+    ----------
+    position : ca.SX
+        Rod extension x_L, m.
+    velocity : ca.SX
+        Rod velocity v_L, m/s.
+    P : SymbolicParameters
+        Rig parameters (stroke, end-stop width, stiffness and damping).
+
+    Returns
+    -------
+    ca.SX
+        Contact force on the rod, N (positive in the extending direction, i.e. pushing
+        back from the retracted stop; negative at the extended stop).
     """
     w = P.end_stop_width
     below = (0 - position) / w
@@ -394,6 +555,28 @@ def spool_acceleration(
     ẍ_v = ω²(K_s·sat(u) − x_v) − 2ξω·ẋ_v − spool stop. The amplifier saturates the
     command to [−1, 1]; a stiff smooth stop holds the spool within its rated travel.
     The paper prints 2ξ·ẋ_v in (17)–(18); its own c7 = −2ω_vξ_v shows 2ξω is meant.
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel.
+    spool_velocity : ca.SX
+        Spool velocity ẋ_v, rated travel per second (1/s).
+    command : ca.SX
+        Valve command u, normalised (saturated to [−1, 1] here).
+    gain : ca.SX
+        Valve gain K_s, spool opening per unit command (dimensionless).
+    natural_frequency : ca.SX
+        Valve natural frequency ω_v, rad/s.
+    damping : ca.SX
+        Valve damping ratio ξ_v, dimensionless.
+    P : SymbolicParameters
+        Rig parameters (the spool stop frequency ratio).
+
+    Returns
+    -------
+    ca.SX
+        Spool acceleration ẍ_v, rated travel per second squared (1/s²).
     """
     w2 = natural_frequency**2
     sat_u = ca.fmin(ca.fmax(command, -1), 1)
@@ -419,6 +602,33 @@ def plant_equations(
     vectors ``edge_flows``, ``power`` and ``storage`` (:data:`STORAGE`). They use the
     orifice law's flows and the rates ``xdot`` of this call (in the DAE form: on the
     consistent manifold z = orifice flows).
+
+    Parameters
+    ----------
+    x : ca.SX
+        State vector, 8 entries in :data:`STATES` order and units (m, m/s, Pa, Pa, 1,
+        1/s, 1, 1/s).
+    u : ca.SX
+        Input vector, 6 entries in :data:`INPUTS` order (commands 1, load force N,
+        uncertainties Pa/s, Pa/s, N).
+    p : ca.SX
+        Parameter vector in :data:`PARAMETER_NAMES` order (``RigParameters.to_vector()``).
+    flows : ca.SX or None
+        Valve flows (q1, q2) into chambers 1 and 2, m³/s, to use in the chamber
+        equations instead of the orifice law; None uses the orifice law.
+
+    Returns
+    -------
+    dict of str to ca.SX
+        Named expressions: ``xdot`` (state rates, units of :data:`STATES` per second),
+        ``q1``, ``q2`` (m³/s), ``V1``, ``V2`` (m³), ``y`` (x_L m, p1 Pa, p2 Pa), the
+        :data:`EDGE_FLOWS` by name (m³/s), ``P_<name>`` power terms (W) and the vectors
+        ``edge_flows``, ``power``, ``storage``.
+
+    Raises
+    ------
+    ValueError
+        If ``p`` does not have one entry per rig parameter.
     """
     P = SymbolicParameters(p)
     x_l, v_l, p1, p2, xv1, vv1, xv2, vv2 = (x[k] for k in range(8))
@@ -529,6 +739,22 @@ class PlantFunctions:
     storage : ca.Function
         ``storage(x, p) -> s``: kinetic energy (J) and chamber compliances (m³/Pa)
         (:data:`STORAGE`).
+    states : SignalInfo
+        Names and units of the state vector x (:data:`STATES`).
+    inputs : SignalInfo
+        Names and units of the input vector u (:data:`INPUTS`).
+    outputs : SignalInfo
+        Names and units of the measurement y (:data:`OUTPUTS`).
+    algebraic : SignalInfo
+        Names and units of the DAE's algebraic variables z (:data:`ALGEBRAIC`).
+    edge_flow_info : SignalInfo
+        Names and units of the ``edge_flows`` output (:data:`EDGE_FLOWS`).
+    power_info : SignalInfo
+        Names and units of the ``power`` output (:data:`POWER`).
+    storage_info : SignalInfo
+        Names and units of the ``storage`` output (:data:`STORAGE`).
+    parameter_names : tuple of str
+        Rig parameter names in the order of the parameter vector p.
     """
 
     ode: ca.Function

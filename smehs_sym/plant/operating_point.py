@@ -387,6 +387,29 @@ def meter_out_pressure_range(position: float, velocity: float, load_force: float
     a linear function of the meter-out one, and it must lie in [floor, p_s]. For an
     overrunning load (one that pulls the way the rod moves) this gives the lowest
     meter-out set-point that keeps the rod under control.
+
+    Parameters
+    ----------
+    position : float
+        Rod position x_L, m.
+    velocity : float
+        Rod velocity v_L, m/s (positive extends).
+    load_force : float
+        Load force f_L opposing extension, N.
+    extending : bool
+        The roles: True makes p2 (rod side) the meter-out pressure, False makes p1
+        (cap side) the meter-out pressure.
+    rig : RigParameters
+        Rig parameters (its supply pressure is the upper bound of the meter-in pressure).
+    floor : float or None
+        Lowest meter-in pressure allowed, Pa gauge; None takes the rig's air-release
+        pressure.
+
+    Returns
+    -------
+    MeterOutPressureRange
+        The meter-out pressures, Pa, for which the meter-in pressure lies in
+        [floor, p_s].
     """
     f, pv = plant(), rig.to_vector()
     floor = rig.air_release_pressure if floor is None else float(floor)
@@ -542,6 +565,30 @@ def solve_operating_points(
     call. Any point that does not pass the checks of :func:`solve_operating_point`
     (range, feasibility, convergence, spool travel) is handed to it, so it raises the
     same :class:`OperatingPointError`, prefixed by the index of the point.
+
+    Parameters
+    ----------
+    positions : numpy.ndarray
+        Rod positions x_L, m; inside the stroke (0, L).
+    velocities : numpy.ndarray
+        Rod velocities v_L, m/s (positive extends).
+    load_forces : numpy.ndarray
+        Load forces f_L opposing extension, N.
+    p2 : numpy.ndarray or float
+        Rod-side (meter-out) pressures held by valve 2, Pa gauge; in [p_0, p_s).
+    rig : RigParameters
+        Rig parameters, shared by every point.
+
+    Returns
+    -------
+    list of OperatingPoint
+        One steady state per broadcast point, in order (empty for empty inputs).
+
+    Raises
+    ------
+    OperatingPointError
+        For the first point that :func:`solve_operating_point` rejects, its message
+        prefixed by ``point k:``.
     """
     x, v, f, p2v = (np.atleast_1d(np.asarray(a, dtype=float)).ravel() for a in
                     np.broadcast_arrays(positions, velocities, load_forces, p2))
