@@ -42,7 +42,28 @@ imported on demand, so that a quick subcommand does not load the plotting stack.
 
 
 def run(name: str, argv: Sequence[str] | None = None) -> int:
-    """Run subcommand ``name`` with ``argv`` (default: the process's arguments)."""
+    """Run subcommand ``name`` with ``argv`` (default: the process's arguments).
+
+    The subcommand's module is imported only now (:data:`SUBCOMMANDS`), and its
+    ``main`` runs under :func:`smehs_sym.cli.common.run_cli`.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SUBCOMMANDS`, e.g. ``"damping"``.
+    argv : sequence of str or None
+        The arguments after the subcommand; None lets the subcommand read ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 2 for bad input, 1 for any other failure.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not a subcommand (:func:`main` checks it first).
+    """
     module, function = SUBCOMMANDS[name][0].split(":")
     main_of = getattr(importlib.import_module(module), function)
     return run_cli(main_of, None if argv is None else list(argv))
@@ -57,7 +78,21 @@ def _usage() -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``smehs-sym`` console script."""
+    """Entry point of the ``smehs-sym`` console script.
+
+    Without arguments prints the list of subcommands (exit 2); ``-h``/``--help`` prints it
+    with exit 0; an unknown subcommand is one line on stderr (exit 2).
+
+    Parameters
+    ----------
+    argv : sequence of str or None
+        The subcommand and its arguments; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 2 for bad input, 1 for any other failure.
+    """
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
         print(_usage())

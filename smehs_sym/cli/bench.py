@@ -29,6 +29,27 @@ from smehs_sym.cli.output import add_output_options, check_output, emit, paramet
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``smehs-sym bench``: run the benchmark cases and print the figures.
+
+    With the hidden ``--memory-case NAME`` it runs one memory case in this process and
+    prints its result and peak RSS (MiB) as one JSON line (the parent measures memory
+    case by case that way).
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 3 when the memory case's alternative is not installed.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     parser = OneLineParser(prog="smehs-sym bench",
                            description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true",

@@ -48,14 +48,51 @@ from smehs_sym.plant.params import RigParameters
 
 
 def record_damping_inputs(controller, nominal: RigParameters) -> codegen.InputSequence:
-    """What the controller measures in the damping experiment (1.3 s, load step at 1 s)."""
+    """What the controller measures in the damping experiment (1.3 s, load step at 1 s).
+
+    The experiment is simulated with the rk4 plant on ``nominal``.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller to export (it closes the loop in the simulation).
+    nominal : RigParameters
+        The rig simulated.
+
+    Returns
+    -------
+    InputSequence
+        Per sample: the measurement y = (x_L m, p1 Pa, p2 Pa) and the references the
+        controller receives (the last sample dropped).
+    """
     run = simulate(controller, damping_scenario(duration=1.3), nominal, solver="rk4")
     y = np.array(plant().measure(run.states[:-1].T)).T
     return codegen.InputSequence(y=y, r=run.references[:-1])
 
 
 def with_settings(controller, settings: list[str]):
-    """``controller`` with the ``NAME=VALUE`` entries of ``settings`` in its ``pc``."""
+    """``controller`` with the ``NAME=VALUE`` entries of ``settings`` in its ``pc``.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller to change.
+    settings : list of str
+        ``--set`` values, ``"NAME=VALUE"`` with NAME one of
+        ``controller.parameter_names`` and VALUE in that parameter's unit.
+
+    Returns
+    -------
+    Controller
+        A copy with those parameters set (``controller`` itself when ``settings`` is empty).
+
+    Raises
+    ------
+    CodegenError
+        If an entry is not NAME=VALUE, names no parameter, or VALUE is not a number.
+    ValueError
+        If the controller's validator refuses a value (it names the value and unit).
+    """
     if not settings:
         return controller
     pc = np.array(controller.parameters, dtype=float)
@@ -94,7 +131,25 @@ def _print_fmu(written: fmu.GeneratedFmu) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0, or 1 when a generated controller object references malloc, calloc, free or
+        printf (the size report lists them).
+
+    Raises
+    ------
+    CodegenError
+        For a bad option value (``--fmu``, ``--controller``, ``--precision``,
+        ``--prefix``, substeps, ``--ads-gain``, ``--set``); a ValueError, so exit 2.
+    """
     parser = OneLineParser(prog="smehs-sym codegen",
                            description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, metavar="DIR", type=output_folder,

@@ -123,7 +123,13 @@ def solve_point(args: argparse.Namespace, rig: RigParameters) -> OperatingPoint:
 
 
 def add_params_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--params FILE.toml`` and ``--allow-unusual``."""
+    """Add ``--params FILE.toml`` and ``--allow-unusual``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser to extend.
+    """
     parser.add_argument(
         "--params", metavar="FILE.toml", default=None,
         help="rig parameter file (TOML, [rig] table; default: the paper's rig)",
@@ -263,6 +269,18 @@ class OneLineParser(argparse.ArgumentParser):
         self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):  # noqa: D102 - argparse's hook
+        """argparse's error hook: raise instead of printing usage and exiting.
+
+        Parameters
+        ----------
+        message : str
+            argparse's message.
+
+        Raises
+        ------
+        ArgumentsError
+            Always, with ``"<prog>: <message>"``.
+        """
         raise ArgumentsError(f"{self.prog}: {message}")
 
 
@@ -277,6 +295,23 @@ def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = No
     read or written) exits with 2; any other failure (a simulation or build error, a
     missing compiler) with 1, its type and message on one line and a hint how to see
     the traceback (``SMEHS_SYM_TRACEBACK=1``).
+
+    Parameters
+    ----------
+    main : callable
+        A subcommand's ``main(argv) -> int``.
+    argv : list of str or None
+        Its arguments; None lets it read ``sys.argv``.
+
+    Returns
+    -------
+    int
+        ``main``'s exit status, or 2 (bad input) or 1 (other failure).
+
+    Raises
+    ------
+    Exception
+        The original error, when ``SMEHS_SYM_TRACEBACK=1`` and it is not bad input.
     """
     try:
         # A context of its own: --allow-unusual holds for this run only.

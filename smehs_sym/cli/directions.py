@@ -20,7 +20,23 @@ from smehs_sym.report.directions import FORMATTERS, document
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
+    """``smehs-sym directions``: run the both-directions study and print it.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     ap = OneLineParser(prog="smehs-sym directions", description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help=f"comma-separated controllers (default {','.join(CONTROLLERS)})")

@@ -47,7 +47,23 @@ def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> No
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
+    """``smehs-sym energy``: the energy study of active damping, printed.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     ap = OneLineParser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
     ap.add_argument("--supply", nargs="+", choices=("constant", "load-sensing"),
                     default=["constant", "load-sensing"],

@@ -73,7 +73,23 @@ def check_sample_time(ts: float) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
+    """``smehs-sym experiments``: the paper's two experiments, simulated and printed.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     ap = OneLineParser(prog="smehs-sym experiments", description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help="comma-separated controllers to compare "

@@ -91,12 +91,19 @@ class ProgressBar:
         self._bar.update(done - self._bar.n)
 
     def close(self) -> None:
+        """Close the bar (if it was ever shown)."""
         if self._bar is not None:
             self._bar.close()
 
 
 def build_parser() -> OneLineParser:
-    """The argument parser (also used by the docs)."""
+    """The argument parser (also used by the docs).
+
+    Returns
+    -------
+    OneLineParser
+        The parser of ``smehs-sym montecarlo`` with all its options.
+    """
     ap = OneLineParser(prog="smehs-sym montecarlo", description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=_positive, default=DEFAULT_RUNS,
                     help=f"number of rigs (default {DEFAULT_RUNS})")
@@ -132,7 +139,25 @@ def build_parser() -> OneLineParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
+    """``smehs-sym montecarlo``: run the study, write ``--out`` and print the tables.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        If ``--workers`` is 0 or below −1, or −1 without ``--scheduler``.
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     args = build_parser().parse_args(argv)
     if args.format == "csv" and args.out is None:
         check_output(args, 3)
@@ -172,7 +197,21 @@ def main(argv: list[str] | None = None) -> int:
 
 def tuned_parameters(settings: MonteCarloSettings, budget: int) -> dict:
     """Every controller tuned on the nominal rig as ``smehs-sym experiments`` does; its
-    parameter vectors for the study."""
+    parameter vectors for the study.
+
+    Parameters
+    ----------
+    settings : MonteCarloSettings
+        The study's settings (nominal rig, controllers, sample time).
+    budget : int
+        Evaluations of the tuner per controller.
+
+    Returns
+    -------
+    dict
+        ``{controller name: {variant: parameter vector pc}}``
+        (:func:`smehs_sym.paper.monte_carlo.parameters_from_experiments`).
+    """
     from smehs_sym.paper.experiments import run_paper_experiments
     from smehs_sym.paper.monte_carlo import parameters_from_experiments
 

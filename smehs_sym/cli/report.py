@@ -33,6 +33,26 @@ class Progress:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``smehs-sym report``: build the analysis report into ``--out``.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0 (errors are raised and turned into the status by
+        :func:`smehs_sym.cli.common.run_cli`).
+
+    Raises
+    ------
+    ValueError
+        If ``--mc-runs`` is negative or ``--workers`` below 1, or the rig file is bad.
+    ArgumentsError
+        For bad options.
+    """
     parser = OneLineParser(prog="smehs-sym report",
                            description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="report", type=output_folder,

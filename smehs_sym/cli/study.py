@@ -36,7 +36,23 @@ from smehs_sym.report.table import Table
 
 @dataclass(frozen=True)
 class Study:
-    """A study tool: what it computes, shows and says is missing."""
+    """A study tool: what it computes, shows and says is missing.
+
+    Attributes
+    ----------
+    description : str
+        The command's description in ``--help``.
+    fast_help : str
+        Help text of its ``--fast`` option (what it makes smaller).
+    compute : callable
+        ``compute(rig, fast=...)`` -> the study's result.
+    tables : callable
+        Result -> the tables to print.
+    figures : callable
+        Result -> ``(name, title, Figure)`` triples for ``--plot``.
+    missing : str
+        Attribute of the result that says why a part could not be computed (or None).
+    """
 
     description: str
     fast_help: str
@@ -59,7 +75,27 @@ STUDIES: dict[str, Study] = {
 
 def run_study(name: str, argv: list[str] | None = None) -> int:
     """Parse the study options, compute the study, print its tables, say on stderr what
-    could not be computed, and write the figures if asked."""
+    could not be computed, and write the figures if asked.
+
+    Parameters
+    ----------
+    name : str
+        ``"bode"`` or ``"locus"`` (a key of :data:`STUDIES`).
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    OperatingPointError
+        If the rig cannot hold the paper's operating point (the message says so).
+    ArgumentsError
+        For bad options.
+    """
     study = STUDIES[name]
     parser = OneLineParser(prog=f"smehs-sym {name}", description=study.description)
     add_output_options(parser)
@@ -91,10 +127,42 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
 
 
 def bode(argv: list[str] | None = None) -> int:
-    """``smehs-sym bode``."""
+    """``smehs-sym bode``.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     return run_study("bode", argv)
 
 
 def locus(argv: list[str] | None = None) -> int:
-    """``smehs-sym locus``."""
+    """``smehs-sym locus``.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     return run_study("locus", argv)

@@ -19,6 +19,24 @@ from smehs_sym.report.output import Document
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``smehs-sym summary``: print the model's signals, the rig's parameters and one
+    operating point (``--position --velocity --load --p2``, default the paper's).
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     parser = OneLineParser(prog="smehs-sym summary",
                            description=__doc__.splitlines()[0])
     add_point_options(parser)
