@@ -87,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
 
     Raises
     ------
+    ValueError
+        If ``--mc-runs`` is negative, ``--workers`` below 1 or the sample time bad.
     ArgumentsError
         For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
     """
