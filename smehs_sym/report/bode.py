@@ -14,7 +14,19 @@ from smehs_sym.report.table import Table
 
 
 def margins_table(analysis: BodeAnalysis) -> Table:
-    """Gain/phase margins and bandwidths of the linearised closed loops."""
+    """Gain/phase margins and bandwidths of the linearised closed loops.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    Table
+        ``margins``: one row per loop; sample time ms, gain margin (1 and dB), phase and gain
+        crossovers Hz, phase margin deg, min |1+L|, bandwidth Hz, closed-loop stability.
+    """
     rows = []
     for lp in analysis.loops:
         m = lp.margins
@@ -36,7 +48,19 @@ def margins_table(analysis: BodeAnalysis) -> Table:
 
 
 def compliance_table(analysis: BodeAnalysis) -> Table:
-    """Resonance of the dynamic compliance f_L → x_L without and with ideal ADS."""
+    """Resonance of the dynamic compliance f_L → x_L without and with ideal ADS.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    Table
+        ``compliance_resonance``: per model, K_a (Pa·s²/m), added mass kg, peak
+        frequency Hz and peak compliance m/N.
+    """
     rig = analysis.operating_point.rig
     rows = []
     f0, m0 = resonance_peak(analysis.compliance)
@@ -55,7 +79,18 @@ def compliance_table(analysis: BodeAnalysis) -> Table:
 
 
 def tables(analysis: BodeAnalysis) -> list[Table]:
-    """Every table of the Bode study: the loop margins, the compliance resonance."""
+    """Every table of the Bode study: the loop margins, the compliance resonance.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    list of Table
+        ``[margins_table, compliance_table]``.
+    """
     return [margins_table(analysis), compliance_table(analysis)]
 
 
@@ -100,7 +135,18 @@ def _finish(fig: Figure, ax_m, ax_p, analysis: BodeAnalysis, ylabel: str, title:
 
 
 def figure_valve(analysis: BodeAnalysis) -> Figure:
-    """Bode diagram u1 → x_L."""
+    """Bode diagram u1 → x_L.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    Figure
+        Magnitude (m per unit command) and phase (deg) over frequency (Hz).
+    """
     fr = analysis.valve_to_position
     fig = Figure(figsize=(7.5, 6), layout="constrained")
     ax_m, ax_p = _bode_axes(fig)
@@ -111,7 +157,18 @@ def figure_valve(analysis: BodeAnalysis) -> Figure:
 
 
 def figure_compliance(analysis: BodeAnalysis) -> Figure:
-    """Bode diagram of the dynamic compliance f_L → x_L, without and with ideal ADS."""
+    """Bode diagram of the dynamic compliance f_L → x_L, without and with ideal ADS.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    Figure
+        Magnitude (m/N) and phase (deg) over frequency (Hz), one line per K_a.
+    """
     fig = Figure(figsize=(7.5, 6), layout="constrained")
     ax_m, ax_p = _bode_axes(fig)
     fr = analysis.compliance
@@ -127,7 +184,18 @@ def figure_compliance(analysis: BodeAnalysis) -> Figure:
 
 
 def figure_loop(analysis: BodeAnalysis) -> Figure | None:
-    """Bode diagram of the loop transfer at u1 and of the closed loop x_d → x_L."""
+    """Bode diagram of the loop transfer at u1 and of the closed loop x_d → x_L.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    Figure or None
+        The figure with the margins marked; None when the study has no loops.
+    """
     if not analysis.loops:
         return None
     fig = Figure(figsize=(7.5, 6), layout="constrained")
@@ -155,7 +223,18 @@ def figure_loop(analysis: BodeAnalysis) -> Figure | None:
 
 
 def figure_closed_loop_compliance(analysis: BodeAnalysis) -> Figure | None:
-    """Compliance f_L → x_L of the controlled rod, next to the open plant's."""
+    """Compliance f_L → x_L of the controlled rod, next to the open plant's.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    Figure or None
+        Magnitude (m/N) and phase (deg); None when no loop has a closed-loop compliance.
+    """
     loops = [lp for lp in analysis.loops if lp.compliance is not None]
     if not loops:
         return None
@@ -173,7 +252,19 @@ def figure_closed_loop_compliance(analysis: BodeAnalysis) -> Figure | None:
 
 
 def figures(analysis: BodeAnalysis) -> list[tuple[str, str, Figure]]:
-    """``(name, caption, figure)`` of every Bode figure."""
+    """``(name, caption, figure)`` of every Bode figure.
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    list of tuple
+        ``(file name without suffix, caption, Figure)``; the loop figures only when the
+        study has loops.
+    """
     out = [
         ("bode_valve_to_position", "Bode diagram of the linearised full plant, meter-in "
          "valve command u1 to rod position x_L (valve 2 held at its operating opening); "

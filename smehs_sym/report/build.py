@@ -89,7 +89,22 @@ FAST_SENSITIVITY = {"bulk_moduli": (0.35e9, 0.7e9), "dead_volumes": (2e-4, 1e-3)
 
 @dataclass(frozen=True)
 class ReportSettings:
-    """What the report is built for, and how thoroughly."""
+    """What the report is built for, and how thoroughly.
+
+    Attributes
+    ----------
+    rig : RigParameters
+        The rig every section is computed on.
+    rig_source : str
+        Where the rig comes from, for the report's text (a file name, or the paper's).
+    fast : bool
+        Fewer sweep points and shorter runs (:data:`FAST_NOTES` says what changes); for
+        tests.
+    mc_runs : int
+        Rigs of the Monte-Carlo part of the experiments section (0: none).
+    workers : int
+        Worker processes of the Monte-Carlo part (1 with ``fast``).
+    """
 
     rig: RigParameters
     rig_source: str
@@ -119,7 +134,20 @@ def _operating_point_table(op: OperatingPoint) -> Table:
 
 
 def section_model(settings: ReportSettings, op: OperatingPoint) -> Section:
-    """Parameters (with sources), signals and the operating point."""
+    """Parameters (with sources), signals and the operating point.
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and its source.
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+
+    Returns
+    -------
+    Section
+        The appendix section (anchor ``model``).
+    """
     return Section("Appendix: model, parameters and operating point", "model", [
         Text(f"Parameters: {settings.rig_source}. Every value carries its unit and the "
              "source it comes from (paper Table 1, or a documented default)."),
@@ -139,7 +167,23 @@ def _figure_blocks(figs: list[tuple[str, str, Figure]]) -> list[Block]:
 
 
 def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) -> list[Block]:
-    """Bode diagrams, compliance resonance and loop margins (smehs_sym.paper.bode_study)."""
+    """Bode diagrams, compliance resonance and loop margins (smehs_sym.paper.bode_study).
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        Text, the Bode figures, the compliance table and the margins table (or why the
+        loop could not be computed).
+    """
     analysis = bode_study(settings.rig, fast=settings.fast)
     blocks: list[Block] = [
         Text("Linearisations by exact CasADi Jacobians of the plant at the paper's "
@@ -168,7 +212,22 @@ def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) 
 
 def part_root_locus(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
-    """Pole loci along K_a, position, load and the gains (smehs_sym.paper.locus_study)."""
+    """Pole loci along K_a, position, load and the gains (smehs_sym.paper.locus_study).
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        Text, the locus figures and tables, and a line per gain value left out.
+    """
     analysis = locus_study(settings.rig, fast=settings.fast)
     blocks: list[Block] = [
         Text("K_a enters the ideal ADS, p2 = p2_set + K_a*a_L, as a loop gain: the closed "
@@ -192,7 +251,23 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
 
 def part_damping(settings: ReportSettings, op: OperatingPoint,
                  progress: Progress) -> list[Block]:
-    """Damping/natural-frequency tables and the generated conclusion."""
+    """Damping/natural-frequency tables and the generated conclusion.
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        The headline finding, the damping, stroke, bandwidth and claims tables, the
+        generated conclusions and the retracting blocks.
+    """
     rig = settings.rig
     ka = [ka_from_added_mass(m, rig) for m in ds.DEFAULT_ADDED_MASSES]
     study = ds.damping_study(ka, op.position, op.load_force, op.velocity, rig,
@@ -257,7 +332,24 @@ def retract_damping_blocks(settings: ReportSettings, progress: Progress) -> list
 def part_experiments(settings: ReportSettings, op: OperatingPoint,
                      progress: Progress) -> list[Block]:
     """The paper's two experiments for every controller against its numbers
-    (smehs_sym.paper.experiments)."""
+    (smehs_sym.paper.experiments).
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        Text, the comparison, controllers (and mismatch) tables, findings, the generated
+        explanations, the time-history figures and the Monte-Carlo blocks (if
+        ``settings.mc_runs`` > 0).
+    """
     if settings.fast:
         data = run_paper_experiments(settings.rig, solver="rk4", compiled=True,
                                      tune_budget=0, mismatch=False,
@@ -309,7 +401,22 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
 
 def part_directions(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
-    """Both directions of motion (smehs_sym.paper.directions_study)."""
+    """Both directions of motion (smehs_sym.paper.directions_study).
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        Text, the directions table, its sentences and the cycle figure.
+    """
     names = FAST_DIRECTIONS if settings.fast else tuple(CONTROLLERS)
     study = run_directions_study(settings.rig, controllers=names)
     return [
@@ -337,7 +444,23 @@ ENERGY_P2_SETS = (2.5e6, 4.0e6)
 def part_energy(settings: ReportSettings, op: OperatingPoint,
                 progress: Progress) -> list[Block]:
     """The energy cost of ADS: balances, supply models, Pareto over K_a and p2
-    (smehs_sym.energy)."""
+    (smehs_sym.energy).
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        The headline finding, text, the Pareto table and figure, the conclusions, the
+        balance and supply tables.
+    """
     rig = settings.rig
     if settings.fast:
         study = pareto_study({"BSTDNDO": DEFAULT_CONTROLLERS["BSTDNDO"]},
@@ -405,7 +528,22 @@ def _monte_carlo_blocks(settings: ReportSettings, data, progress: Progress) -> l
 
 def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
                      progress: Progress) -> list[Block]:
-    """Which rig gives the paper's numbers: the drop versus beta_e and dead volume."""
+    """Which rig gives the paper's numbers: the drop versus beta_e and dead volume.
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        Text, the sensitivity tables, the grid figure and its sentences.
+    """
     if settings.fast:
         s = sens.rig_sensitivity(settings.rig, **FAST_SENSITIVITY, compiled=False)
     else:
@@ -427,7 +565,24 @@ def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
 
 def part_codegen(settings: ReportSettings, op: OperatingPoint,
                  progress: Progress) -> list[Block]:
-    """Generated C code of the damping-experiment controller and its size report."""
+    """Generated C code of the damping-experiment controller and its size report.
+
+    The C code is written into a temporary folder, removed afterwards.
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    op : OperatingPoint
+        The paper's operating point solved on ``settings.rig``.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Block
+        Text and the size report (with ``fast``: the work-array sizes only, not compiled).
+    """
     controller = damping_controller(settings.rig)
     with tempfile.TemporaryDirectory(prefix="smehs_report_codegen_") as tmp:
         gen = codegen.generate_c(controller, Path(tmp) / "c", rig=settings.rig)
@@ -541,6 +696,23 @@ def build_sections(settings: ReportSettings, progress: Progress) -> list[Section
     The comparison with the paper comes first, then the computed parts (:data:`PARTS`),
     then the model, parameters and operating point as an appendix; with the fast
     settings every figure and table they change is labelled (:data:`FAST_NOTES`).
+
+    Parameters
+    ----------
+    settings : ReportSettings
+        The rig and how thoroughly.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Returns
+    -------
+    list of Section
+        The sections in reading order.
+
+    Raises
+    ------
+    OperatingPointError
+        If the rig cannot hold the paper's operating point.
     """
     progress("operating point")
     op = PAPER_POINT.solve(settings.rig)
@@ -572,6 +744,21 @@ def build_report(out: Path, settings: ReportSettings, progress: Progress) -> Non
     only when complete (:func:`smehs_sym.atomic.replacing_folder`): a failure leaves the
     previous report (or nothing), never a half-written one. A folder that is not a
     report (no :data:`~smehs_sym.report.document.REPORT_MARKER`) is never replaced.
+
+    Parameters
+    ----------
+    out : Path
+        The report folder (``index.html``, ``index.md``, ``figures/``, ``tables/``).
+    settings : ReportSettings
+        The rig and how thoroughly.
+    progress : callable
+        Told what is being computed (one line each).
+
+    Raises
+    ------
+    OSError
+        If ``out`` is not a folder, holds files that are not a report, or cannot be
+        written (before anything is computed).
     """
     with replacing_folder(out, marker=REPORT_MARKER, owner="a smehs-sym report") as tmp:
         sections = build_sections(settings, progress)

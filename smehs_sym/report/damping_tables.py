@@ -59,7 +59,21 @@ def _flagged_rows(rows: tuple, cols: tuple[Column, ...],
 
 
 def damping_table(study: DampingStudy) -> Table:
-    """Table (1): all routes per K_a."""
+    """Table (1): all routes per K_a.
+
+    Parameters
+    ----------
+    study : DampingStudy
+        The damping study at one operating point
+        (:func:`smehs_sym.paper.damping_study.damping_study`).
+
+    Returns
+    -------
+    Table
+        ``damping_vs_ka``: per K_a (Pa·s²/m) and added mass (kg), the natural frequencies
+        (rad/s), damping ratios (1) and decay rates (1/s) of every route, and a flag where
+        a route differs from the ideal-ADS DAE by more than 1 %.
+    """
     cols = (
         Column("ka", "K_a", KA_UNIT), Column("added_mass", "m_a=K_a*A2 (paper K_a)", "kg"),
         Column("omega_eq15", "w eq.(9)*(15)", "rad/s"),
@@ -88,7 +102,19 @@ def damping_table(study: DampingStudy) -> Table:
 
 
 def stroke_table(stroke: StrokeStudy) -> Table:
-    """Table (2): ω_h, ζ_h over the stroke."""
+    """Table (2): ω_h, ζ_h over the stroke.
+
+    Parameters
+    ----------
+    stroke : StrokeStudy
+        The stroke study (:func:`smehs_sym.paper.damping_study.stroke_study`).
+
+    Returns
+    -------
+    Table
+        ``damping_vs_stroke``: per position x_L (m), the chamber volumes (m³), natural
+        frequencies (rad/s) and damping ratios (1); the notes give the minima.
+    """
     cols = (
         Column("position", "x_L", "m"), Column("V1", "V1", "m^3"), Column("V2", "V2", "m^3"),
         Column("omega_single", "w single (p2 held)", "rad/s"),
@@ -109,7 +135,19 @@ def stroke_table(stroke: StrokeStudy) -> Table:
 
 
 def bandwidth_table(rows_in) -> Table:
-    """Table (3): ADS realised through a p2 loop of bandwidth ω_p."""
+    """Table (3): ADS realised through a p2 loop of bandwidth ω_p.
+
+    Parameters
+    ----------
+    rows_in : sequence of BandwidthRow
+        Rows of :func:`smehs_sym.linear.damping_map.bandwidth_sweep`.
+
+    Returns
+    -------
+    Table
+        ``ads_p2_loop_bandwidth``: per bandwidth ω_p (rad/s) and added mass (kg), the
+        frequencies (rad/s) and damping ratios (1) of routes (b), (c) and (a).
+    """
     cols = (
         Column("bandwidth", "w_p", "rad/s"), Column("added_mass", "m_a", "kg"),
         Column("omega_loop", "w loop (b)", "rad/s"), Column("zeta_loop", "z loop (b)", "1"),
@@ -125,7 +163,14 @@ def bandwidth_table(rows_in) -> Table:
 
 
 def claims_table() -> Table:
-    """Table (4): the paper's equations, as printed and as read, against the derivation."""
+    """Table (4): the paper's equations, as printed and as read, against the derivation.
+
+    Returns
+    -------
+    Table
+        ``paper_equations_check``: per equation label, whether it holds as printed and as
+        read, and the remark.
+    """
     remarks = {c.label: c.remark for c in derivation.paper_claims()}
     cols = (Column("label", "eq.", ""), Column("printed", "holds as printed", ""),
             Column("read", "holds as read", ""), Column("remark", "remark", ""))
@@ -137,7 +182,20 @@ def claims_table() -> Table:
 
 
 def format_conclusions(sentences: tuple[str, ...], fmt: str) -> str:
-    """The conclusions as a list, as ``text`` or ``markdown``."""
+    """The conclusions as a list, as ``text`` or ``markdown``.
+
+    Parameters
+    ----------
+    sentences : tuple of str
+        The generated conclusions.
+    fmt : str
+        ``"markdown"`` for a bold heading; anything else gives the text heading.
+
+    Returns
+    -------
+    str
+        A heading and one ``- sentence`` line per conclusion.
+    """
     head = "**Conclusions**\n" if fmt == "markdown" else "Conclusions\n===========\n"
     return head + "\n".join(f"- {s}" for s in sentences)
 
@@ -147,7 +205,27 @@ READABLE = ("text", "markdown")
 
 
 def format_all(tables: list[Table], sentences: tuple[str, ...], fmt: str) -> str:
-    """All tables and the conclusions, as ``text`` or ``markdown``."""
+    """All tables and the conclusions, as ``text`` or ``markdown``.
+
+    Parameters
+    ----------
+    tables : list of Table
+        The tables, in order.
+    sentences : tuple of str
+        The generated conclusions (last).
+    fmt : str
+        ``"text"`` or ``"markdown"`` (:data:`READABLE`).
+
+    Returns
+    -------
+    str
+        The tables and conclusions separated by blank lines, newline-terminated.
+
+    Raises
+    ------
+    ValueError
+        If ``fmt`` is not one of :data:`READABLE`.
+    """
     if fmt not in READABLE:
         raise ValueError(f"format = {fmt!r} is not one of {READABLE} (JSON and CSV: "
                          "smehs_sym.report.output)")

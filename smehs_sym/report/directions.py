@@ -30,7 +30,21 @@ def _drop(o: LoadStepOutcome) -> list[object]:
 
 
 def rows(study: DirectionsStudy) -> list[list[object]]:
-    """One row per controller, :data:`COLUMNS` order."""
+    """One row per controller, :data:`COLUMNS` order.
+
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The both-directions study
+        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+
+    Returns
+    -------
+    list of list
+        One row per controller in :data:`COLUMNS` order: role switches, errors mm,
+        pressure steps MPa, cavitation time ms, overshoots mm, ratios 1, durations s
+        (or the run's status where it failed).
+    """
     out = []
     for c in study.outcomes:
         m = c.switching
@@ -45,7 +59,20 @@ def rows(study: DirectionsStudy) -> list[list[object]]:
 
 
 def sentences(study: DirectionsStudy) -> tuple[str, ...]:
-    """What the numbers say."""
+    """What the numbers say.
+
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The both-directions study
+        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+
+    Returns
+    -------
+    tuple of str
+        A heading sentence with the settings, then per controller one sentence on the
+        cycle's role switches and one on the load drop without and with ADS.
+    """
     out = [f"Both directions ({study.cycle_description}; {study.drop_description}; "
            f"solver {study.solver}, K_a = {study.ads_gain:.4g} Pa*s^2/m on p1 while "
            "retracting):"]
@@ -81,7 +108,19 @@ def _cell(v: object) -> str:
 
 
 def format_text(study: DirectionsStudy) -> str:
-    """Table and sentences as plain text."""
+    """Table and sentences as plain text.
+
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The both-directions study
+        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+
+    Returns
+    -------
+    str
+        The aligned table and the sentences, newline-terminated.
+    """
     body = [[_cell(v) for v in r] for r in rows(study)]
     widths = [max(len(x) for x in col) for col in zip(COLUMNS, *body)]
     fmt = "  ".join(f"{{:<{w}}}" for w in widths)
@@ -91,7 +130,19 @@ def format_text(study: DirectionsStudy) -> str:
 
 
 def format_markdown(study: DirectionsStudy) -> str:
-    """Table and sentences as Markdown."""
+    """Table and sentences as Markdown.
+
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The both-directions study
+        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+
+    Returns
+    -------
+    str
+        A heading, the Markdown table and the sentences as a list.
+    """
     lines = ["# Both directions of motion", "", "| " + " | ".join(COLUMNS) + " |",
              "|" + "---|" * len(COLUMNS),
              *("| " + " | ".join(_cell(v) for v in r) + " |" for r in rows(study)), "",
@@ -143,7 +194,20 @@ FORMATTERS = {"text": format_text, "markdown": format_markdown}
 
 
 def cycle_figure(study: DirectionsStudy) -> Figure:
-    """Position, error, pressures and the roles of every controller over the cycle."""
+    """Position, error, pressures and the roles of every controller over the cycle.
+
+    Parameters
+    ----------
+    study : DirectionsStudy
+        The both-directions study
+        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+
+    Returns
+    -------
+    Figure
+        Four panels over time (s): position mm and load kN, error mm, pressures MPa,
+        the extending flag.
+    """
     runs: Sequence = [(c.label, c.cycle.result) for c in study.outcomes
                       if c.cycle.result is not None]
     fig = Figure(figsize=(8, 9), layout="constrained")

@@ -23,7 +23,17 @@ REPO = Path(__file__).resolve().parents[2]
 
 @dataclass(frozen=True)
 class FigureBlock:
-    """A figure: written as ``figures/<name>.png`` and ``.svg``, embedded in the HTML."""
+    """A figure: written as ``figures/<name>.png`` and ``.svg``, embedded in the HTML.
+
+    Attributes
+    ----------
+    name : str
+        File name without suffix, also the HTML anchor ``fig-<name>``.
+    caption : str
+        The caption under the figure.
+    figure : Figure
+        The matplotlib figure.
+    """
 
     name: str
     caption: str
@@ -32,21 +42,41 @@ class FigureBlock:
 
 @dataclass(frozen=True)
 class Text:
-    """A paragraph of plain text (markdown-safe, no markup)."""
+    """A paragraph of plain text (markdown-safe, no markup).
+
+    Attributes
+    ----------
+    text : str
+        The paragraph.
+    """
 
     text: str
 
 
 @dataclass(frozen=True)
 class Preformatted:
-    """A block of preformatted text (fixed width)."""
+    """A block of preformatted text (fixed width).
+
+    Attributes
+    ----------
+    text : str
+        The text, shown as is (newlines kept).
+    """
 
     text: str
 
 
 @dataclass(frozen=True)
 class Unavailable:
-    """A part that could not be produced, with the reason (never faked content)."""
+    """A part that could not be produced, with the reason (never faked content).
+
+    Attributes
+    ----------
+    what : str
+        The part that is missing.
+    reason : str
+        Why it could not be produced.
+    """
 
     what: str
     reason: str
@@ -86,7 +116,17 @@ WIDE_DIGITS = 4
 
 @dataclass
 class Section:
-    """A titled section of the report."""
+    """A titled section of the report.
+
+    Attributes
+    ----------
+    title : str
+        The heading.
+    anchor : str
+        The HTML id and Markdown anchor.
+    blocks : list of Block
+        The content, in order.
+    """
 
     title: str
     anchor: str
@@ -95,7 +135,20 @@ class Section:
 
 def save_figures(figures: list[tuple[str, str, Figure]], folder: Path) -> list[Path]:
     """Write ``(name, caption, figure)`` figures as ``name.png`` and ``name.svg`` into
-    ``folder`` (created if missing); returns the paths."""
+    ``folder`` (created if missing); returns the paths.
+
+    Parameters
+    ----------
+    figures : list of tuple
+        ``(name, caption, figure)`` triples (the caption is not written).
+    folder : Path
+        The folder to write into (created with its parents if missing).
+
+    Returns
+    -------
+    list of Path
+        The files written, ``name.png`` then ``name.svg`` per figure.
+    """
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, _caption, fig in figures:
@@ -123,7 +176,19 @@ def _md_escape(text: str) -> str:
 
 
 def generated_line(mode: str) -> str:
-    """"Generated <UTC time> from smehs-sym commit <commit>, <mode>."."""
+    """The line "Generated <UTC time> from smehs-sym commit <commit>, <mode>."
+
+    Parameters
+    ----------
+    mode : str
+        What settings the report was made with, e.g. 'default settings'.
+
+    Returns
+    -------
+    str
+        The line, with the UTC time to the minute and the short commit hash of the
+        checkout ('unknown' without git).
+    """
     try:
         commit = subprocess.run(
             ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True,

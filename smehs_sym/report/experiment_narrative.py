@@ -51,7 +51,19 @@ def _verdict(r: ComparisonRow) -> str:
 
 
 def row_sentence(r: ComparisonRow) -> str:
-    """One of the paper's rows: ours, the paper's, and the verdict."""
+    """One of the paper's rows: ours, the paper's, and the verdict.
+
+    Parameters
+    ----------
+    r : ComparisonRow
+        One row of the comparison with the paper (a metric, its unit, ours and the
+        paper's for the proposed and the baseline controller).
+
+    Returns
+    -------
+    str
+        The sentence, values in the row's unit and changes in %, with the verdict.
+    """
     return (f"{r.metric}: ours {r.ours_proposed:.3g} vs {r.ours_baseline:.3g} {r.unit} "
             f"({r.proposed_label} vs {r.baseline_label}, {r.ours_change_percent:+.1f} %), "
             f"paper {r.paper_proposed:g} vs {r.paper_baseline:g} {r.unit} "
@@ -59,7 +71,20 @@ def row_sentence(r: ComparisonRow) -> str:
 
 
 def tracking_sentence(data: PaperExperiments) -> str:
-    """Who tracks best in §5.2, by how much, and the loop speeds beside it."""
+    """Who tracks best in §5.2, by how much, and the loop speeds beside it.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        The best max tracking error (mm) against the others', the slowest loop mode's
+        decay rate per controller (1/s) and where the best one's error peaks; a sentence
+        saying no loop held if none did.
+    """
     good = [c for c in data.controllers if c.tracking.metrics is not None]
     if not good:
         return "Tracking (§5.2): no controller's loop held in this experiment."
@@ -107,7 +132,21 @@ def _alone(c: ControllerOutcome) -> float:
 
 
 def load_drop_sentences(data: PaperExperiments) -> list[str]:
-    """Each controller after the drop, next to what the plant alone does."""
+    """Each controller after the drop, next to what the plant alone does.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    list of str
+        The plant alone's first swing (mm), one sentence per controller (overshoot mm,
+        ratio to the plant alone, settling time s, without and with ADS), how long u1
+        stayed towards the overshoot (ms), and BSTDNDO's design sentence and target
+        verdicts.
+    """
     out = []
     alone = [_alone(c) for c in data.controllers if math.isfinite(_alone(c))]
     if alone:
@@ -271,7 +310,18 @@ def design_sentence(data: PaperExperiments) -> str:
 
 
 def failure_sentences(data: PaperExperiments) -> list[str]:
-    """Runs that are not reported as numbers, and why."""
+    """Runs that are not reported as numbers, and why.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    list of str
+        One sentence per run whose status is not ``ok`` (empty if all are).
+    """
     out = []
     for c in data.controllers:
         for label, run in (("tracking", c.tracking.run), ("damping without ADS",
@@ -283,7 +333,19 @@ def failure_sentences(data: PaperExperiments) -> list[str]:
 
 
 def mismatch_sentence(data: PaperExperiments) -> str:
-    """How the loops fare on rigs that differ from their model."""
+    """How the loops fare on rigs that differ from their model.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        Which loops failed on which mismatch case and the largest overshoot with ADS
+        (mm) per controller; empty without mismatch rows.
+    """
     if not data.mismatch:
         return ""
     bad = [m for m in data.mismatch
@@ -311,7 +373,19 @@ def mismatch_sentence(data: PaperExperiments) -> str:
 
 
 def ads_sentence(data: PaperExperiments) -> str:
-    """What ADS changes for BSTDNDO, with the reason where it changes little."""
+    """What ADS changes for BSTDNDO, with the reason where it changes little.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        The change in BSTDNDO's max overshoot with ADS (%), with the reason when it is
+        less than 0.5 %; empty when the comparison has no finite overshoot row.
+    """
     rows = {r.metric: r for r in data.rows}
     r = rows.get("max overshoot")
     if r is None or not math.isfinite(r.ours_change_percent):
@@ -327,7 +401,19 @@ def ads_sentence(data: PaperExperiments) -> str:
 
 
 def differ_sentence(data: PaperExperiments) -> str:
-    """Why our numbers may differ from the paper's."""
+    """Why our numbers may differ from the paper's.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        What the paper does not give and what this run assumed instead (reference
+        signals, K_a in Pa·s²/m, settling band in mm).
+    """
     s = data.settings
     return (
         "Why the numbers may differ from the paper's: it does not give its reference "
@@ -343,7 +429,20 @@ def differ_sentence(data: PaperExperiments) -> str:
 
 def tuning_criterion_sentence(tuning: tuple[TuningResult, ...]) -> str:
     """Which criterion the tuner applied and, per controller, how many of its evaluated
-    gain sets were rejected and by which check (counted from the tuning record)."""
+    gain sets were rejected and by which check (counted from the tuning record).
+
+    Parameters
+    ----------
+    tuning : tuple of TuningResult
+        The tuning records of the controllers (not empty; the first one's criterion
+        is named).
+
+    Returns
+    -------
+    str
+        The criterion and, per controller, the rejected gain sets of its evaluations
+        by check.
+    """
     criterion = tuning[0].criterion
     if criterion is None:
         head = ("Tuning criterion: tracking error alone (no admissibility check; a "
@@ -362,7 +461,19 @@ def tuning_criterion_sentence(tuning: tuple[TuningResult, ...]) -> str:
 
 
 def tuning_sentences(data: PaperExperiments) -> list[str]:
-    """The tuning criterion and the gains each controller ended with."""
+    """The tuning criterion and the gains each controller ended with.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    list of str
+        The criterion sentence and the gains each controller ended with (max error in
+        mm before and after); one sentence saying tuning was not run otherwise.
+    """
     tuning = data.tuning
     if not tuning:
         return ["Tuning: not run (default gains; give every controller the same tune "
@@ -377,7 +488,19 @@ def tuning_sentences(data: PaperExperiments) -> list[str]:
 
 
 def explain(data: PaperExperiments) -> tuple[str, ...]:
-    """All sentences of the experiments, in reading order."""
+    """All sentences of the experiments, in reading order.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    tuple of str
+        The non-empty sentences: the comparison rows, tracking, load drop, ADS,
+        failures, mismatch, why numbers differ, tuning.
+    """
     out = [row_sentence(r) for r in data.rows]
     out.append(tracking_sentence(data))
     out += load_drop_sentences(data)

@@ -34,7 +34,19 @@ MISMATCH_COLUMNS = ("case", "controller", "tracking max error [mm]",
 
 
 def row_values(r: ComparisonRow) -> list[object]:
-    """One row of the paper-comparison table, :data:`COLUMNS` order."""
+    """One row of the paper-comparison table, :data:`COLUMNS` order.
+
+    Parameters
+    ----------
+    r : ComparisonRow
+        One row of the comparison with the paper.
+
+    Returns
+    -------
+    list
+        Metric, unit, the paper's and our values (in the row's unit) and changes (%),
+        the controllers' labels and the note.
+    """
     return [r.metric, r.unit, r.paper_proposed, r.paper_baseline, r.paper_change_percent,
             r.ours_proposed, r.ours_baseline, r.ours_change_percent, r.proposed_label,
             r.baseline_label, r.note]
@@ -54,7 +66,19 @@ def _overshoot(o: LoadStepOutcome) -> tuple[object, object, object]:
 
 def controller_rows(data: PaperExperiments) -> list[list[object]]:
     """Every controller side by side, :data:`CONTROLLER_COLUMNS` order; a run that is not
-    a number says why in place of its value."""
+    a number says why in place of its value.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    list of list
+        One row per controller: errors and overshoots mm, decay rate 1/s, ratios 1,
+        durations s, u1 dwell ms (a status or reason string where a run failed).
+    """
     out = []
     for c in data.controllers:
         alone = next((o.plant_alone.first_swing * 1e3 for o in (c.without_ads, c.with_ads)
@@ -68,7 +92,19 @@ def controller_rows(data: PaperExperiments) -> list[list[object]]:
 
 
 def mismatch_rows(data: PaperExperiments) -> list[list[object]]:
-    """The mismatch cases, :data:`MISMATCH_COLUMNS` order."""
+    """The mismatch cases, :data:`MISMATCH_COLUMNS` order.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    list of list
+        One row per mismatch case and controller: tracking error and overshoot mm,
+        duration s, and ``ok`` or the failures' reasons.
+    """
     out = []
     for m in data.mismatch:
         over, _ratio, duration = _overshoot(m.with_ads)
@@ -140,7 +176,19 @@ def _tuning_lines(data: PaperExperiments) -> list[str]:
 
 
 def format_text(data: PaperExperiments) -> str:
-    """The tables, settings and the generated explanation, as plain text."""
+    """The tables, settings and the generated explanation, as plain text.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        Settings, the three tables, the explanation and the tuning lines,
+        newline-terminated.
+    """
     lines = ["Paper experiments (Lin et al. 2020, §5.2 and §5.3) — simulated",
              *_settings_lines(data), "", "The paper's results and ours:"]
     lines += _text_table(*_paper_table(data))
@@ -163,7 +211,18 @@ def _markdown_table(head: Sequence[str], body: Sequence[Sequence[object]]) -> li
 
 
 def format_markdown(data: PaperExperiments) -> str:
-    """The same content as :func:`format_text`, as Markdown."""
+    """The same content as :func:`format_text`, as Markdown.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        Headings, the settings as a list, the tables and the explanation as a list.
+    """
     lines = ["# Paper experiments (Lin et al. 2020, §5.2 and §5.3), simulated", "",
              *(f"- {line}" for line in _settings_lines(data)), "",
              "## The paper's results and ours", "", *_markdown_table(*_paper_table(data)),
@@ -202,7 +261,18 @@ def tables(data: PaperExperiments) -> list[Table]:
 
 
 def format_csv(data: PaperExperiments) -> str:
-    """The controllers side by side as CSV (one row per controller, full precision)."""
+    """The controllers side by side as CSV (one row per controller, full precision).
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    str
+        The ``controllers`` table as CSV.
+    """
     return tables(data)[1].format("csv")
 
 
@@ -267,7 +337,20 @@ def _tracking_dict(t: TrackingOutcome) -> dict:
 
 
 def to_dict(data: PaperExperiments) -> dict:
-    """Everything but the trajectories, as JSON-ready data."""
+    """Everything but the trajectories, as JSON-ready data.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    dict
+        ``settings``, ``rows``, ``controllers``, ``mismatch``, ``tuning`` and
+        ``explanation``; SI units, named in the keys (``_s``, ``_m``, ``_Pa``); non-finite
+        numbers as None.
+    """
     s = data.settings
     criterion = s.tune_criterion
     return {
@@ -325,7 +408,28 @@ def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]]
     """Position, error, pressures and commands of runs (from their data); with
     ``estimates``, also the disturbance observer's estimates (normalised); ``alone``
     adds plant-alone responses (:class:`~smehs_sym.loop.plant_alone.FrozenValveResponse`)
-    to the error panel."""
+    to the error panel.
+
+    Parameters
+    ----------
+    title : str
+        Title of the top panel.
+    runs : sequence of tuple
+        ``(label, SimulationResult)`` pairs; the first one's reference x_d is drawn.
+    step_time : float or None
+        Time of the load step, s, marked on every panel; None for none.
+    estimates : bool
+        Add a panel of the observer estimates ``theta_i2``, ``theta_i3``, each
+        scaled by its largest magnitude.
+    alone : sequence of tuple
+        ``(label, FrozenValveResponse)`` pairs drawn as errors against x_d.
+
+    Returns
+    -------
+    Figure
+        Panels over time (s): position mm, error mm, pressures MPa, commands 1 (and
+        the normalised estimates).
+    """
     fig = Figure(figsize=(8, 11.5 if estimates else 9), layout="constrained")
     axes = fig.subplots(5 if estimates else 4, 1, sharex=True)
     first = runs[0][1]
@@ -366,7 +470,19 @@ def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]]
 def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
     """``name -> (title, runs, step time, plant-alone responses)`` of the time
     histories: tracking of every controller, BSTDNDO's drop without and with ADS, and
-    every controller's drop with ADS."""
+    every controller's drop with ADS.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    dict
+        ``{name: (title, runs, step time s or None, plant-alone responses)}``; a
+        figure without any finished run is left out.
+    """
     def runs(outcomes, pick):
         return tuple((label, pick(c).run.result) for label, c in outcomes
                      if pick(c).run.result is not None)
@@ -392,7 +508,20 @@ def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
 
 def write_plots(data: PaperExperiments, directory: str | Path) -> list[Path]:
     """Time-history PNGs of the experiments (with the observers' estimates) into
-    ``directory``; returns the paths."""
+    ``directory``; returns the paths.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    directory : str or Path
+        Folder for the PNGs (created if missing; each file replaced atomically).
+
+    Returns
+    -------
+    list of Path
+        ``<name>.png`` per figure of :func:`experiment_figures`.
+    """
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     paths = []

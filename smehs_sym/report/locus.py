@@ -28,7 +28,19 @@ def _mode_rows(locus: PoleLocus, scale: float) -> list[tuple[float, float, float
 
 
 def ka_table(analysis: LocusAnalysis) -> Table:
-    """Hydraulic mode along K_a by both routes."""
+    """Hydraulic mode along K_a by both routes.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    Table
+        ``locus_ka``: per K_a (Pa·s²/m) and added mass (kg), the hydraulic mode's
+        natural frequency (Hz) and damping ratio (1) by both routes.
+    """
     rig = analysis.operating_point.rig
     par = _mode_rows(analysis.ka_parameter, 1.0)
     rl = _mode_rows(analysis.ka_root_locus, 1.0)
@@ -49,7 +61,19 @@ def ka_table(analysis: LocusAnalysis) -> Table:
 
 
 def position_table(analysis: LocusAnalysis) -> Table:
-    """Hydraulic mode of the full plant along the stroke."""
+    """Hydraulic mode of the full plant along the stroke.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    Table
+        ``locus_position``: per rod position (mm), the hydraulic mode's natural
+        frequency (Hz) and damping ratio (1); nan where no lightly damped pair exists.
+    """
     return Table(
         "locus_position",
         "Hydraulic mode of the full plant vs rod position (f_L = "
@@ -61,7 +85,19 @@ def position_table(analysis: LocusAnalysis) -> Table:
 
 
 def load_table(analysis: LocusAnalysis) -> Table:
-    """Hydraulic mode of the full plant along the load force."""
+    """Hydraulic mode of the full plant along the load force.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    Table
+        ``locus_load``: per load force (kN), natural frequency (Hz) and damping
+        ratio (1).
+    """
     return Table(
         "locus_load",
         f"Hydraulic mode of the full plant vs load force (x_L = {PAPER_POINT.position * 1e3:.0f} "
@@ -72,7 +108,20 @@ def load_table(analysis: LocusAnalysis) -> Table:
 
 
 def gains_table(analysis: LocusAnalysis) -> Table | None:
-    """Slowest and least damped closed-loop poles as each backstepping gain varies."""
+    """Slowest and least damped closed-loop poles as each backstepping gain varies.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    Table or None
+        ``locus_gains``: per gain and value (1/s, and its ratio to the paper's), the
+        largest pole radius |z| (1) and the least damped mode's frequency (Hz) and
+        damping ratio (1); None without gain sweeps.
+    """
     if not analysis.gain_sweeps:
         return None
     rows = []
@@ -99,7 +148,18 @@ def gains_table(analysis: LocusAnalysis) -> Table | None:
 
 
 def tables(analysis: LocusAnalysis) -> list[Table]:
-    """Every table of the root-locus report."""
+    """Every table of the root-locus report.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    list of Table
+        The K_a, position and load tables, and the gains table if there are sweeps.
+    """
     out = [ka_table(analysis), position_table(analysis), load_table(analysis)]
     g = gains_table(analysis)
     if g is not None:
@@ -153,7 +213,19 @@ def _point_text(op) -> str:
 
 
 def figure_ka(analysis: LocusAnalysis) -> Figure:
-    """K_a locus: parameter locus (lines) and python-control's root locus (markers)."""
+    """K_a locus: parameter locus (lines) and python-control's root locus (markers).
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    Figure
+        The s-plane (Re 1/s, Im rad/s) with both loci, K_a = 0 and the experiments'
+        K_a marked.
+    """
     rig = analysis.operating_point.rig
     fig = Figure(figsize=(7.5, 6), layout="constrained")
     ax = _s_plane_axes(fig, "Ideal ADS: hydraulic poles as K_a grows from 0 (reduced model, "
@@ -183,6 +255,26 @@ def figure_plant_locus(locus: PoleLocus, mark_value: float, scale: float, unit_l
     """Poles of the full plant along a parameter, coloured by its value.
 
     Left: all poles (valve modes included); right: the upper hydraulic branch enlarged.
+
+    Parameters
+    ----------
+    locus : PoleLocus
+        Poles of the full plant along one parameter (continuous time).
+    mark_value : float
+        The parameter value to mark (the paper's), in the locus's SI unit.
+    scale : float
+        Factor from the SI value to the colour bar's unit (1e3 for mm, 1e-3 for kN).
+    unit_label : str
+        Colour bar label, e.g. ``"x_L [mm]"``.
+    title : str
+        Start of both panels' titles.
+    mark_label : str
+        Legend label of the marked poles.
+
+    Returns
+    -------
+    Figure
+        Two s-plane panels (Re 1/s, Im rad/s) coloured by the parameter.
     """
     fig = Figure(figsize=(11, 5), layout="constrained")
     ax_all, ax_zoom = fig.subplots(1, 2)
@@ -216,6 +308,17 @@ def figure_gains(analysis: LocusAnalysis) -> Figure | None:
 
     Top row: every pole; bottom row: the slow and lightly damped region near the
     imaginary axis, where stability is decided.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    Figure or None
+        Two rows of s-plane panels per gain, coloured by log2(gain / paper value);
+        None without gain sweeps.
     """
     if not analysis.gain_sweeps:
         return None
@@ -252,7 +355,19 @@ def figure_gains(analysis: LocusAnalysis) -> Figure | None:
 
 
 def figures(analysis: LocusAnalysis) -> list[tuple[str, str, Figure]]:
-    """``(name, caption, figure)`` of every root-locus figure."""
+    """``(name, caption, figure)`` of every root-locus figure.
+
+    Parameters
+    ----------
+    analysis : LocusAnalysis
+        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+
+    Returns
+    -------
+    list of tuple
+        ``(file name without suffix, caption, Figure)``: K_a, position, load and (with
+        sweeps) gains.
+    """
     op = analysis.operating_point
     out = [
         ("locus_ka", "Poles of the ideal-ADS linearisation (reduced meter-in model, "

@@ -41,7 +41,19 @@ def _g(v: float, digits: int = 3) -> str:
 
 
 def summary_rows(study: MonteCarloStudy) -> list[list[object]]:
-    """Every controller and metric, :data:`SUMMARY_COLUMNS` order (display units)."""
+    """Every controller and metric, :data:`SUMMARY_COLUMNS` order (display units).
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+
+    Returns
+    -------
+    list of list
+        Per controller and metric: label, metric, display unit, count of numbers,
+        failures, median, 5th and 95th percentile and worst value (display units).
+    """
     out = []
     for name in study.settings.controllers:
         for key, label, unit, scale in METRICS:
@@ -63,7 +75,23 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
     """The paper's three claims over the rigs, :data:`CLAIM_COLUMNS` order: the paper's
     numbers, ours on the nominal rig (``nominal``: metric -> (proposed, baseline) in
     display units, if known), the distributions of both sides, and on how many of the
-    rigs (paired: the same rig and noise) the proposed side is the smaller."""
+    rigs (paired: the same rig and noise) the proposed side is the smaller.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    nominal : dict or None
+        ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
+        units (mm, s); None leaves that column empty.
+
+    Returns
+    -------
+    list of list
+        Per claim whose two controllers were run: the claim, the paper's numbers, ours
+        on the nominal rig, both distributions (median [p5, p95]), the paired fraction
+        in % and the number of paired rigs.
+    """
     paper = {p.metric: p for p in PAPER_RESULTS}
     names = set(study.settings.controllers)
     out = []
@@ -81,7 +109,22 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
 
 
 def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
-    """Failures counted by controller, run and status, and the first few named."""
+    """Failures counted by controller, run and status, and the first few named.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    limit : int
+        How many failed runs to name one by one.
+
+    Returns
+    -------
+    list of str
+        Counts of failed runs by controller, run and status (or that there were
+        none), the chattering count, and the first ``limit`` failures with their
+        reasons.
+    """
     fails = study.failures()
     chatter = Counter((r["controller"], v) for r in study.rows for v in VARIANTS
                       if r.get(f"{v}.chattering"))
@@ -106,7 +149,19 @@ def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
 
 
 def setting_lines(study: MonteCarloStudy) -> list[str]:
-    """How the study was run."""
+    """How the study was run.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+
+    Returns
+    -------
+    list of str
+        Runs, seed, controllers, solver, sample time (s), workers, wall time (s);
+        where the gains come from; the ranges; the rig effects; both scenarios.
+    """
     s = study.settings
     tracking, damping = s.scenarios()
     e = s.effects
@@ -160,7 +215,18 @@ def _markdown_table(head: Sequence[str], body: Sequence[Sequence[object]]) -> li
 
 
 def format_text(study: MonteCarloStudy) -> str:
-    """Settings, the paper's claims over the rigs, every metric's summary, failures."""
+    """Settings, the paper's claims over the rigs, every metric's summary, failures.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+
+    Returns
+    -------
+    str
+        The settings and the three parts as aligned text, newline-terminated.
+    """
     lines = ["Monte-Carlo study of the paper's experiments (issue 12)",
              *setting_lines(study), "", "The paper's claims over the rigs:"]
     lines += _text_table(CLAIM_COLUMNS, claim_rows(study))
@@ -172,7 +238,19 @@ def format_text(study: MonteCarloStudy) -> str:
 
 
 def format_markdown(study: MonteCarloStudy) -> str:
-    """The same as :func:`format_text`, as Markdown."""
+    """The same as :func:`format_text`, as Markdown.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+
+    Returns
+    -------
+    str
+        Headings, the settings as a list, the claims and metrics tables, the
+        failures as a list.
+    """
     lines = ["# Monte-Carlo study of the paper's experiments", "",
              *(f"- {line}" for line in setting_lines(study)), "",
              "## The paper's claims over the rigs", "",
@@ -248,7 +326,21 @@ def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym
 
 
 def tables(study: MonteCarloStudy, nominal: dict | None = None) -> list[Table]:
-    """The report's tables of a study."""
+    """The report's tables of a study.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    nominal : dict or None
+        ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
+        units (mm, s); None leaves that column empty.
+
+    Returns
+    -------
+    list of Table
+        ``montecarlo_claims`` and ``montecarlo_summary``.
+    """
     return [
         Table("montecarlo_claims", "The paper's claims over the Monte-Carlo rigs (paired: "
               "every controller on the same rig and noise)", CLAIM_COLUMNS,

@@ -23,7 +23,22 @@ def _pct(x: float) -> str:
 
 
 def conclusions(study: DampingStudy, stroke: StrokeStudy | None = None) -> tuple[str, ...]:
-    """Sentences stating which of the paper's relations hold, computed from the data."""
+    """Sentences stating which of the paper's relations hold, computed from the data.
+
+    Parameters
+    ----------
+    study : DampingStudy
+        The damping study (:func:`smehs_sym.paper.damping_study.damping_study`).
+    stroke : StrokeStudy or None
+        The stroke study; None leaves out the sentence on where ω_h is lowest.
+
+    Returns
+    -------
+    tuple of str
+        Sentences on K_c, the agreement of the exact routes, whether eqs. (9), (10),
+        (13)–(16) hold within the disagreement threshold, and (with ``stroke``) the
+        position of the lowest ω_h; numbers in SI units.
+    """
     rows = study.rows
     base = next((r for r in rows if r.ka == 0.0), None)
     out = []

@@ -27,7 +27,19 @@ def _row(p: SensitivityPoint) -> list[object]:
 
 
 def tables(s: RigSensitivity) -> list[Table]:
-    """The grid and the release sweep."""
+    """The grid and the release sweep.
+
+    Parameters
+    ----------
+    s : RigSensitivity
+        The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.
+
+    Returns
+    -------
+    list of Table
+        ``sensitivity_grid`` (bulk modulus GPa × dead volume L) and
+        ``sensitivity_release`` (release time ms), one row per point.
+    """
     return [
         Table("sensitivity_grid", "The 50 kN -> 0 drop versus bulk modulus and dead "
               "volume (BSTDNDO designed on each rig, load step)", COLUMNS,
@@ -39,7 +51,19 @@ def tables(s: RigSensitivity) -> list[Table]:
 
 def figure(s: RigSensitivity) -> Figure:
     """Plant-alone first swing and closed-loop overshoot (without ADS) over the grid,
-    with the paper's 15.2 mm as a contour."""
+    with the paper's 15.2 mm as a contour.
+
+    Parameters
+    ----------
+    s : RigSensitivity
+        The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.
+
+    Returns
+    -------
+    Figure
+        Two log-log maps over β_e (GPa) and dead volume (L), values in mm, the
+        documented rig marked.
+    """
     b = np.array(s.bulk_moduli) / 1e9
     v = np.array(s.dead_volumes) * 1e3
     target = paper_value("max overshoot", "baseline")
@@ -71,7 +95,18 @@ def figure(s: RigSensitivity) -> Figure:
 
 
 def sentences(s: RigSensitivity) -> list[str]:
-    """What the grid says about the paper's 15.2 mm (every number computed)."""
+    """What the grid says about the paper's 15.2 mm (every number computed).
+
+    Parameters
+    ----------
+    s : RigSensitivity
+        The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.
+
+    Returns
+    -------
+    list of str
+        The sentences, every number computed from ``s``.
+    """
     base = next((p for p in s.release if p.release_time == 0.0), None)
     target = paper_value("max overshoot", "baseline")
     out = []

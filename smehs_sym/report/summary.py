@@ -10,7 +10,19 @@ from smehs_sym.report.table import Table
 
 
 def format_parameters(rig: RigParameters) -> str:
-    """Parameter table: name, value, unit, source."""
+    """Parameter table: name, value, unit, source.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+
+    Returns
+    -------
+    str
+        One line per field (name, value, unit, source) under a header line, then the
+        derived areas A1 and A2, m².
+    """
     rows = [f"{'parameter':34s} {'value':>14s}  {'unit':12s} source"]
     for n in rig.field_names():
         rows.append(
@@ -23,7 +35,14 @@ def format_parameters(rig: RigParameters) -> str:
 
 
 def format_signals() -> str:
-    """States, inputs and outputs of the model with units."""
+    """States, inputs and outputs of the model with units.
+
+    Returns
+    -------
+    str
+        One block per signal vector (states x, inputs u, outputs y): name, unit and
+        description per line.
+    """
     out = []
     for title, info in (("states x", STATES), ("inputs u", INPUTS), ("outputs y", OUTPUTS)):
         out.append(f"{title}:")
@@ -33,7 +52,19 @@ def format_signals() -> str:
 
 
 def format_operating_point(op: OperatingPoint) -> str:
-    """Operating point as a small text table."""
+    """Operating point as a small text table.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The steady state.
+
+    Returns
+    -------
+    str
+        Lines with x_L and v in mm and mm/s, f_L in kN, p1, p2 in MPa, spool
+        openings (1), flows in L/min and the scaled residual.
+    """
     return "\n".join([
         f"operating point: x_L = {op.position * 1e3:.1f} mm, v = {op.velocity * 1e3:.1f} mm/s,"
         f" f_L = {op.load_force / 1e3:.1f} kN",

@@ -20,7 +20,17 @@ FORMATS = ("text", "csv", "json", "markdown")
 
 @dataclass(frozen=True)
 class Column:
-    """A column: its key (for JSON and :meth:`Table.column`), header and SI unit."""
+    """A column: its key (for JSON and :meth:`Table.column`), header and SI unit.
+
+    Attributes
+    ----------
+    key : str
+        Machine name (JSON ``name``, CSV ``key [unit]``), unique within a table.
+    header : str
+        Human-readable header.
+    unit : str
+        SI unit (``""`` for none; ``"1"`` for dimensionless).
+    """
 
     key: str
     header: str
@@ -39,7 +49,18 @@ class Column:
     @staticmethod
     def parse(label: str) -> Column:
         """The column of a label ``"header [unit]"`` (or ``"header"``), keyed by the
-        header (lower case, ``_`` for anything not a letter or digit)."""
+        header (lower case, ``_`` for anything not a letter or digit).
+
+        Parameters
+        ----------
+        label : str
+            ``"header [unit]"`` or ``"header"``.
+
+        Returns
+        -------
+        Column
+            Key from the header, the header, and the unit (``""`` without brackets).
+        """
         m = re.fullmatch(r"(.*?) \[([^\[\]]*)\]", label)
         header, unit = (m.group(1), m.group(2)) if m else (label, "")
         return Column(_slug(header), header, unit)
@@ -67,7 +88,18 @@ def _unique_keys(cols: tuple[Column, ...]) -> tuple[Column, ...]:
 
 
 def text_cell(value: object) -> str:
-    """A cell as text: numbers to 6 significant digits, yes/no, n/a for nan or None."""
+    """A cell as text: numbers to 6 significant digits, yes/no, n/a for nan or None.
+
+    Parameters
+    ----------
+    value : object
+        The cell (float, int, str, bool or None).
+
+    Returns
+    -------
+    str
+        Its text.
+    """
     if value is None:
         return "n/a"
     if isinstance(value, bool):
@@ -171,16 +203,44 @@ class Table:
         return self.title + (" (" + "; ".join(self.notes) + ")" if self.notes else "")
 
     def column(self, key: str) -> list:
-        """The cells of the column ``key``."""
+        """The cells of the column ``key``.
+
+        Parameters
+        ----------
+        key : str
+            A column's :attr:`Column.key`.
+
+        Returns
+        -------
+        list
+            The cells, one per row.
+
+        Raises
+        ------
+        ValueError
+            If no column has that key.
+        """
         k = [c.key for c in self.columns].index(key)
         return [r[k] for r in self.rows]
 
     def text_rows(self) -> list[list[str]]:
-        """Every cell formatted as text."""
+        """Every cell formatted as text.
+
+        Returns
+        -------
+        list of list of str
+            Per row, the :func:`text_cell` of every cell.
+        """
         return [[text_cell(c) for c in row] for row in self.rows]
 
     def markdown_grid(self) -> str:
-        """The header and rows as a Markdown table (no title, no notes)."""
+        """The header and rows as a Markdown table (no title, no notes).
+
+        Returns
+        -------
+        str
+            The Markdown grid, ``|`` in cells escaped, newline-terminated.
+        """
         lines = ["| " + " | ".join(self.header) + " |",
                  "|" + "|".join("---" for _ in self.columns) + "|"]
         lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |"
@@ -188,7 +248,24 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def format(self, fmt: str) -> str:
-        """The table as ``text``, ``csv``, ``json`` or ``markdown``."""
+        """The table as ``text``, ``csv``, ``json`` or ``markdown``.
+
+        Parameters
+        ----------
+        fmt : str
+            One of :data:`FORMATS`.
+
+        Returns
+        -------
+        str
+            The table; text and Markdown with title and notes, CSV with ``key [unit]``
+            column names and exact floats, JSON as :meth:`as_json`.
+
+        Raises
+        ------
+        ValueError
+            If ``fmt`` is not one of :data:`FORMATS`.
+        """
         if fmt == "csv":
             buf = io.StringIO()
             w = csv.writer(buf, lineterminator="\n")
