@@ -64,7 +64,25 @@ class LoopAnalysis:
 
 @dataclass(frozen=True)
 class BodeAnalysis:
-    """Everything the Bode report shows, as data."""
+    """Everything the Bode report shows, as data.
+
+    Attributes
+    ----------
+    operating_point : OperatingPoint
+        The paper's operating point solved on the rig.
+    valve_to_position : FrequencyResponse
+        u1 → x_L of the full plant, valve 2 held (m per unit command).
+    compliance : FrequencyResponse
+        f_L → x_L of the full plant, both valves held (m/N).
+    compliance_ads : tuple of (float, FrequencyResponse)
+        ``(K_a in Pa·s²/m, f_L → x_L with ideal ADS)`` per ADS gain (m/N).
+    hydraulic_poles : numpy.ndarray
+        The lightly damped pair of the full plant, rad/s (complex; empty if none).
+    loops : tuple of LoopAnalysis
+        The controller loops (empty when they could not be computed).
+    loop_unavailable : str or None
+        Why the loops could not be computed, or None.
+    """
 
     operating_point: OperatingPoint
     valve_to_position: FrequencyResponse
@@ -76,13 +94,37 @@ class BodeAnalysis:
 
 
 def frequency_grid(fast: bool = False) -> np.ndarray:
-    """Angular frequencies of the plant's Bode diagrams: 0.1 Hz … 1 kHz, rad/s."""
+    """Angular frequencies of the plant's Bode diagrams: 0.1 Hz … 1 kHz, rad/s.
+
+    Parameters
+    ----------
+    fast : bool
+        150 instead of 500 frequency points.
+
+    Returns
+    -------
+    numpy.ndarray
+        Log-spaced angular frequencies from 2π·0.1 to 2π·1000 rad/s.
+    """
     return 2 * math.pi * np.logspace(-1, 3, 150 if fast else 500)
 
 
 def ads_gains(rig: RigParameters,
               added_masses: Sequence[float] = ADDED_MASSES_KG) -> tuple[float, ...]:
-    """SI ADS gains K_a (Pa·s²/m) for the added masses ``added_masses`` (kg)."""
+    """SI ADS gains K_a (Pa·s²/m) for the added masses ``added_masses`` (kg).
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig; the paper's operating point is solved on it.
+    added_masses : sequence of float
+        Masses m_a = K_a·A2 the ADS should add, kg.
+
+    Returns
+    -------
+    tuple of float
+        K_a = m_a / A2 per mass, Pa·s²/m.
+    """
     return tuple(linearize.ka_from_added_mass(m, rig) for m in added_masses)
 
 
@@ -94,12 +136,23 @@ def bode_study(rig: RigParameters, *, fast: bool = False,
     Parameters
     ----------
     rig : RigParameters
+        The rig; the paper's operating point is solved on it.
     fast : bool
         Fewer frequency points.
     loop_builder : callable, optional
         ``(op, fast) -> loops`` for the controller loops; default
         :func:`controller_loops`. It raises ``LookupError`` with the reason when a
         controller has no equilibrium to linearise at.
+
+    Returns
+    -------
+    BodeAnalysis
+        The frequency responses, the hydraulic poles and the loops (or why not).
+
+    Raises
+    ------
+    OperatingPointError
+        If the rig cannot hold the paper's operating point.
     """
     op = PAPER_POINT.solve(rig)
     w = frequency_grid(fast)
@@ -129,7 +182,20 @@ SAMPLE_TIME = 1e-3
 
 
 def loop_frequency_grid(sample_time: float, fast: bool = False) -> np.ndarray:
-    """Angular frequencies of a sampled loop: 0.1 Hz … 0.99 of the Nyquist frequency."""
+    """Angular frequencies of a sampled loop: 0.1 Hz … 0.99 of the Nyquist frequency.
+
+    Parameters
+    ----------
+    sample_time : float
+        The loop's sample time Ts, s.
+    fast : bool
+        150 instead of 500 frequency points.
+
+    Returns
+    -------
+    numpy.ndarray
+        Log-spaced angular frequencies, rad/s, from 2π·0.1 to 0.99·π/Ts.
+    """
     top = 0.99 * math.pi / sample_time
     return np.logspace(math.log10(2 * math.pi * 0.1), math.log10(top), 150 if fast else 500)
 
@@ -138,6 +204,17 @@ def paper_controllers(rig: RigParameters) -> list[tuple[str, object]]:
     """The paper-gain BSTDNDO controllers analysed: without and with ADS.
 
     The ADS gain is the experiments' (:func:`~smehs_sym.paper.experiments.default_ads_gain`).
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig the controllers are designed on.
+
+    Returns
+    -------
+    list of tuple
+        ``(label, controller)``: paper-gain BSTDNDO at Ts = 1 ms regulating p2,
+        without ADS and with the experiments' K_a.
     """
     ka = default_ads_gain(rig)
     mass = linearize.added_mass(ka, rig)
@@ -151,6 +228,18 @@ def paper_controllers(rig: RigParameters) -> list[tuple[str, object]]:
 
 def controller_loops(op: OperatingPoint, fast: bool) -> list[LoopAnalysis]:
     """The BSTDNDO loops (meter-out pressure regulator, without and with ADS) at ``op``.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise plant and controllers at.
+    fast : bool
+        150 instead of 500 frequency points.
+
+    Returns
+    -------
+    list of LoopAnalysis
+        One per controller of :func:`paper_controllers`.
 
     Raises
     ------

@@ -12,7 +12,19 @@ from smehs_sym.plant.params import PAPER_RIG, RigParameters
 @dataclass(frozen=True)
 class OperatingConditions:
     """What defines a steady operating point: rod position (m), rod velocity (m/s), load
-    force (N) and meter-out pressure p2 (Pa, gauge); p1 and the valve commands follow."""
+    force (N) and meter-out pressure p2 (Pa, gauge); p1 and the valve commands follow.
+
+    Attributes
+    ----------
+    position : float
+        Rod position x_L, m.
+    velocity : float
+        Rod velocity v_L, m/s (positive extends).
+    load_force : float
+        Load force f_L opposing extension, N.
+    p2 : float
+        Meter-out (rod-side) pressure, Pa gauge.
+    """
 
     position: float
     velocity: float
@@ -20,7 +32,23 @@ class OperatingConditions:
     p2: float
 
     def solve(self, rig: RigParameters = PAPER_RIG) -> OperatingPoint:
-        """The operating point of ``rig`` at these conditions (:func:`solve_operating_point`)."""
+        """The operating point of ``rig`` at these conditions (:func:`solve_operating_point`).
+
+        Parameters
+        ----------
+        rig : RigParameters
+            The rig.
+
+        Returns
+        -------
+        OperatingPoint
+            The steady state (p1 in Pa, valve commands and openings, flows in m³/s).
+
+        Raises
+        ------
+        OperatingPointError
+            If ``rig`` cannot hold these conditions.
+        """
         return solve_operating_point(self.position, self.velocity, self.load_force, self.p2,
                                      rig)
 
@@ -37,13 +65,40 @@ no value of K_a, §5.3)."""
 
 
 def default_ads_gain(rig: RigParameters = PAPER_RIG) -> float:
-    """K_a in Pa·s²/m for the added mass :data:`DEFAULT_ADS_MASS`: K_a = m_a / A2."""
+    """K_a in Pa·s²/m for the added mass :data:`DEFAULT_ADS_MASS`: K_a = m_a / A2.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig (its annulus area A2, m²).
+
+    Returns
+    -------
+    float
+        K_a, Pa·s²/m.
+    """
     return DEFAULT_ADS_MASS / rig.annulus_area
 
 
 @dataclass(frozen=True)
 class PaperResult:
-    """A number the paper reports: proposed (BSTDNDO / with ADS) vs baseline."""
+    """A number the paper reports: proposed (BSTDNDO / with ADS) vs baseline.
+
+    Attributes
+    ----------
+    metric : str
+        What is measured, e.g. ``"max overshoot"``.
+    unit : str
+        The unit as printed (mm or s).
+    proposed : float
+        The proposed side's value (BSTDNDO, or with ADS), in ``unit``.
+    baseline : float
+        The baseline's value (SMC, or without ADS), in ``unit``.
+    change_percent : float
+        The change the paper prints, %.
+    where : str
+        Section and figures of the paper.
+    """
 
     metric: str
     unit: str

@@ -49,7 +49,24 @@ class ControllerSpec:
 
     def build(self, nominal: RigParameters, sample_time: float, meter_out: str,
               ads_gain: float = 0.0) -> DiscreteController:
-        """The controller on the nominal rig with valve 2 ``meter_out``."""
+        """The controller on the nominal rig with valve 2 ``meter_out``.
+
+        Parameters
+        ----------
+        nominal : RigParameters
+            The rig the controller's model is designed on.
+        sample_time : float
+            Controller sample time Ts, s.
+        meter_out : str
+            What valve 2 does: ``"regulate"`` (hold p2) or ``"full_open"``.
+        ads_gain : float
+            ADS gain K_a, Pa·s²/m (0: no active damping).
+
+        Returns
+        -------
+        DiscreteController
+            The builder's controller with its default gains.
+        """
         return self.builder(nominal, sample_time=sample_time, meter_out=meter_out,
                             ads_gain=ads_gain)
 
@@ -68,7 +85,23 @@ CONTROLLERS: dict[str, ControllerSpec] = {
 
 def controller_specs(names: tuple[str, ...] | list[str]) -> tuple[ControllerSpec, ...]:
     """The specs of ``names`` (each once, in the given order); raise ValueError for an
-    unknown one, naming the known."""
+    unknown one, naming the known.
+
+    Parameters
+    ----------
+    names : tuple or list of str
+        Controller names, keys of :data:`CONTROLLERS`.
+
+    Returns
+    -------
+    tuple of ControllerSpec
+        The specs, duplicates dropped, in the given order.
+
+    Raises
+    ------
+    ValueError
+        If a name is unknown or no name is given.
+    """
     out = []
     for name in names:
         if name not in CONTROLLERS:

@@ -47,6 +47,27 @@ class LinearCoefficients:
     model's chamber volumes; b: slope of the model's friction at the operating
     velocity (the viscous b when Coulomb friction is off); the rest from the rig.
     All SI (:data:`smehs_sym.paper.derivation.COEFFICIENT_UNITS`).
+
+    Attributes
+    ----------
+    K_q : float
+        Flow gain ∂q1/∂x_v1 of valve 1, m³/s per unit opening.
+    K_c : float
+        Flow-pressure coefficient −∂q1/∂p1 of valve 1, m³/(s·Pa).
+    C_i : float
+        Cross-port leakage coefficient, m³/(s·Pa).
+    A_1 : float
+        Piston (cap-side) area, m².
+    A_2 : float
+        Annulus (rod-side) area, m².
+    beta_e : float
+        Effective bulk modulus, Pa.
+    V_1 : float
+        Cap-side chamber volume at the operating point, m³.
+    m : float
+        Moving mass, kg.
+    b : float
+        Friction slope ∂F_f/∂v at the operating velocity, N·s/m.
     """
 
     K_q: float
@@ -60,7 +81,18 @@ class LinearCoefficients:
     b: float
 
     def arguments(self, ka: float | np.ndarray) -> tuple:
-        """Arguments in the order of :data:`smehs_sym.paper.derivation.COEFFICIENTS`."""
+        """Arguments in the order of :data:`smehs_sym.paper.derivation.COEFFICIENTS`.
+
+        Parameters
+        ----------
+        ka : float or numpy.ndarray
+            ADS gain K_a, Pa·s²/m (the last argument).
+
+        Returns
+        -------
+        tuple
+            ``(K_q, K_c, C_i, A_1, A_2, beta_e, V_1, m, b, ka)``.
+        """
         return (self.K_q, self.K_c, self.C_i, self.A_1, self.A_2, self.beta_e, self.V_1,
                 self.m, self.b, ka)
 
@@ -82,13 +114,37 @@ def _volume_function() -> ca.Function:
 
 
 def chamber_volume_values(position: float, rig: RigParameters) -> tuple[float, float]:
-    """(V1, V2) in m³ at ``position``, from the model's own volume equations."""
+    """(V1, V2) in m³ at ``position``, from the model's own volume equations.
+
+    Parameters
+    ----------
+    position : float
+        Rod position x_L, m.
+    rig : RigParameters
+        The rig.
+
+    Returns
+    -------
+    tuple of float
+        ``(V1, V2)``, m³.
+    """
     v1, v2 = _volume_function()(position, rig.to_vector())
     return float(v1), float(v2)
 
 
 def linear_coefficients(op: OperatingPoint) -> LinearCoefficients:
-    """The linearised coefficients of eqs. (4)–(7) at ``op``, from the CasADi model."""
+    """The linearised coefficients of eqs. (4)–(7) at ``op``, from the CasADi model.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+
+    Returns
+    -------
+    LinearCoefficients
+        The coefficients at ``op``, SI units.
+    """
     rig = op.rig
     vc = linearize.valve_coefficients(op)
     v1, _ = chamber_volume_values(op.position, rig)
@@ -101,7 +157,25 @@ def linear_coefficients(op: OperatingPoint) -> LinearCoefficients:
 
 
 def closed_form_mode(op: OperatingPoint, ka: float) -> tuple[float, float, float]:
-    """(ω, ζ, σ) of the sympy closed form (ideal ADS; ka = 0: eq. 8) at ``op``."""
+    """(ω, ζ, σ) of the sympy closed form (ideal ADS; ka = 0: eq. 8) at ``op``.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+    ka : float
+        ADS gain K_a, Pa·s²/m (0: no ADS).
+
+    Returns
+    -------
+    tuple of float
+        ``(ω rad/s, ζ 1, σ = ζω 1/s)`` of the hydraulic mode.
+
+    Raises
+    ------
+    ValueError
+        If ``ka`` is negative or not finite.
+    """
     ka = linearize.check_ka(ka, op.rig)
     fn = derivation.derive().evaluator("ads")
     w, z, d = fn(*linear_coefficients(op).arguments(ka))
@@ -174,7 +248,20 @@ _COMPARED = (
 
 
 def relative_difference(value: float, reference: float) -> float:
-    """(value − reference)/|reference|."""
+    """(value − reference)/|reference|.
+
+    Parameters
+    ----------
+    value : float
+        The value compared.
+    reference : float
+        The reference (non-zero).
+
+    Returns
+    -------
+    float
+        The signed relative difference, dimensionless.
+    """
     return (value - reference) / abs(reference)
 
 
@@ -292,8 +379,22 @@ def damping_study(
     position, load, velocity, p2 : float
         Operating point: m, N, m/s, Pa.
     rig : RigParameters
+        The rig (also, without friction, for the assumption-1 column).
     pressure_bandwidth : float
         ω_p of the full-model p2 loop, rad/s.
+
+    Returns
+    -------
+    DampingStudy
+        One :class:`DampingRow` per K_a, the operating point, the coefficients and the
+        frictionless columns.
+
+    Raises
+    ------
+    ValueError
+        For a negative or non-finite K_a or bandwidth, or an empty K_a axis.
+    OperatingPointError
+        If the rig cannot hold the operating point.
     """
     if ka_values is None:
         ka_values = default_ka_values(rig)
@@ -411,6 +512,32 @@ def stroke_study(
 
     ``positions`` default: 15 points from 2 % to 98 % of the stroke. The minima are
     refined by a bounded scalar search on the same linearisation within that range.
+
+    Parameters
+    ----------
+    positions : sequence of float, optional
+        Rod positions x_L, m.
+    load : float
+        Load force f_L, N.
+    velocity : float
+        Rod velocity, m/s.
+    rig : RigParameters
+        The rig.
+    p2 : float
+        Meter-out pressure, Pa gauge.
+
+    Returns
+    -------
+    StrokeStudy
+        One :class:`StrokeRow` per position, the minima of both ω (rad/s) and where they
+        are (m), the searched range and the conditions.
+
+    Raises
+    ------
+    ValueError
+        For an empty or non-finite ``positions``.
+    OperatingPointError
+        If a position cannot be held at these conditions.
     """
     if positions is None:
         positions = np.linspace(0.02, 0.98, 15) * rig.stroke

@@ -165,7 +165,14 @@ class Derivation(_ClosedForms):
     _COEFFICIENTS = COEFFICIENTS
 
     def results(self) -> list[tuple[str, sp.Expr]]:
-        """The derived relations as (label, expression) pairs, for printing."""
+        """The derived relations as (label, expression) pairs, for printing.
+
+        Returns
+        -------
+        list of tuple
+            ``(label, sympy expression)`` of the transfer functions (8), (12), the general
+            and the paper-assumption ω, ζ and decay rates, their ratios and the two-chamber ω.
+        """
         mi, ad = self.meter_in, self.ads
         mp, ap = self.meter_in_paper, self.ads_paper
         return [
@@ -191,7 +198,14 @@ class Derivation(_ClosedForms):
         ]
 
     def as_latex(self) -> str:
-        """All derived relations as LaTeX display equations."""
+        """All derived relations as LaTeX display equations.
+
+        Returns
+        -------
+        str
+            One ``% label`` comment line and one display equation per relation of
+            :meth:`results`.
+        """
         return "\n".join(
             f"% {label}\n\\[ {sp.latex(expr)} \\]" for label, expr in self.results()
         )
@@ -249,7 +263,14 @@ def _solve(eqs: list[sp.Eq], unknowns: list[sp.Symbol],
 
 @functools.cache
 def derive() -> Derivation:
-    """Derive eqs. (8)–(16) from the linearised equations (4)–(7), (11)."""
+    """Derive eqs. (8)–(16) from the linearised equations (4)–(7), (11).
+
+    Returns
+    -------
+    Derivation
+        The transfer functions, the closed-form modes (general and with b = C_i = 0)
+        and their ratios (cached: derived once per process).
+    """
     eqs = _meter_in_equations()
     tf_mi, det_mi = _solve(eqs, [X, P1, Q1], {"x_v1": Xv, "p2": P2, "f_L": F})
     eqs_ads = eqs + [sp.Eq(P2, P2set + K_a * s**2 * X)]  # (11)
@@ -335,6 +356,11 @@ def paper_claims() -> tuple[PaperClaim, ...]:
     """Eqs. (8), (9), (10), (12)–(16) exactly as printed in Lin et al. (2020), §2.
 
     K_a here is the paper's symbol (a mass, kg, since (13)–(16) add it to m).
+
+    Returns
+    -------
+    tuple of PaperClaim
+        The printed equations with their remarks and readings, in the paper's order.
     """
     den8 = s**2 * (1 / omega_h**2 + 2 * zeta_h / omega_h * s + 1)
     num8 = K_q1 / A_1 * x_v1 - 1 / A_printed**2 * (K_c1 + V_1 / beta_e * s) * (
@@ -379,13 +405,26 @@ def paper_claims() -> tuple[PaperClaim, ...]:
 
 
 def paper_claims_latex() -> str:
-    """The printed equations as LaTeX."""
+    """The printed equations as LaTeX.
+
+    Returns
+    -------
+    str
+        One ``% eq. (n)`` line and one display equation per printed equation.
+    """
     return "\n".join(f"% eq. {c.label}\n\\[ {sp.latex(c.equation)} \\]"
                      for c in paper_claims())
 
 
 def paper_claims_text() -> str:
-    """The printed equations as plain text, with the remarks."""
+    """The printed equations as plain text, with the remarks.
+
+    Returns
+    -------
+    str
+        One ``eq. (n): lhs = rhs`` line per equation, with a ``note:`` line for its
+        remark.
+    """
     lines = []
     for c in paper_claims():
         lines.append(f"eq. {c.label}: {sp.sstr(c.equation.lhs)} = {sp.sstr(c.equation.rhs)}")
@@ -424,6 +463,26 @@ def evaluate_paper_claims(*, K_c_value: float, A_1_value: float, beta_value: flo
     """Evaluate (9), (10), (13)–(16) exactly as printed.
 
     The paper's K_a is a mass (it is added to m): pass the added mass m_a = K_a·A2 in kg.
+
+    Parameters
+    ----------
+    K_c_value : float
+        Flow-pressure coefficient K_c of valve 1, m³/(s·Pa).
+    A_1_value : float
+        Piston area A1, m².
+    beta_value : float
+        Effective bulk modulus β_e, Pa.
+    V_1_value : float
+        Cap-side chamber volume V1, m³.
+    m_value : float
+        Moving mass m, kg.
+    added_mass_value : float
+        The paper's K_a read as the added mass m_a, kg (0: no ADS).
+
+    Returns
+    -------
+    PrintedValues
+        ω in rad/s and ζ (1) of each printed equation (eq. (14)'s ζ None at m_a = 0).
     """
     claims = {c.label: c.equation for c in paper_claims()}
     vals = {K_c: K_c_value, A_1: A_1_value, beta_e: beta_value, V_1: V_1_value,
@@ -500,7 +559,14 @@ def _rhs(eq: sp.Eq) -> sp.Expr:
 
 @functools.cache
 def check_paper_claims() -> tuple[ClaimCheck, ...]:
-    """Compare each printed equation, and its reading, with the derivation."""
+    """Compare each printed equation, and its reading, with the derivation.
+
+    Returns
+    -------
+    tuple of ClaimCheck
+        Per printed equation: whether it holds as printed and as read (symbolically,
+        under b = C_i = 0).
+    """
     d = derive()
     mp, ap = d.meter_in_paper, d.ads_paper
     m_pos = sp.Symbol("m_a", positive=True)  # the paper's ADS adds mass

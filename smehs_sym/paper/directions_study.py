@@ -60,7 +60,22 @@ class DirectionsOutcome:
 
 @dataclass(frozen=True)
 class DirectionsStudy:
-    """Every controller in both directions, and how it was run."""
+    """Every controller in both directions, and how it was run.
+
+    Attributes
+    ----------
+    outcomes : tuple of DirectionsOutcome
+        Per controller: the cycle run, its role-switch metrics and the retracting
+        load drop without and with ADS.
+    ads_gain : float
+        K_a of the runs with ADS, Pa·s²/m (acting on p1 while retracting).
+    solver : str
+        Plant integrator (``rk4``, ``cvodes`` or ``idas``).
+    cycle_description : str
+        What the extend–retract cycle does (from its scenario).
+    drop_description : str
+        What the retracting load drop does (from its scenario).
+    """
 
     outcomes: tuple[DirectionsOutcome, ...]
     ads_gain: float
@@ -78,6 +93,31 @@ def run_directions_study(rig: RigParameters = PAPER_RIG, *,
 
     The controllers are built on ``rig`` (their model is the plant) with their default
     gains and ``directions="both"``; ``ads_gain`` defaults to the experiments' K_a.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig, both the plant and the controllers' model.
+    controllers : tuple or list of str
+        Names of :data:`smehs_sym.paper.controllers.CONTROLLERS`.
+    solver : str
+        Plant integrator: ``rk4``, ``cvodes`` or ``idas``.
+    compiled : bool
+        Compile the runs to C (faster; needs a C compiler).
+    ads_gain : float or None
+        K_a, Pa·s²/m; None: :func:`smehs_sym.paper.constants.default_ads_gain`.
+    settling_band : float
+        Half-width of the band the oscillation duration is measured to, m.
+
+    Returns
+    -------
+    DirectionsStudy
+        The outcomes and the settings.
+
+    Raises
+    ------
+    ValueError
+        For an unknown controller name.
     """
     gain = default_ads_gain(rig) if ads_gain is None else float(ads_gain)
     cycle, drop = cycle_scenario(), retracting_damping_scenario()

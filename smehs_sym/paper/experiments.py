@@ -93,7 +93,26 @@ MISMATCH_CASES: tuple[tuple[str, str], ...] = (
 
 
 def mismatched_rig(case: str, rig: RigParameters) -> RigParameters:
-    """The simulated rig of mismatch ``case`` (:data:`MISMATCH_CASES`) around ``rig``."""
+    """The simulated rig of mismatch ``case`` (:data:`MISMATCH_CASES`) around ``rig``.
+
+    Parameters
+    ----------
+    case : str
+        A label of :data:`MISMATCH_CASES`.
+    rig : RigParameters
+        The controllers' model the case departs from.
+
+    Returns
+    -------
+    RigParameters
+        ``rig`` with the case's change (rated flows ×0.8, bulk modulus ×0.7, 300 N
+        Coulomb friction or mass ×1.1).
+
+    Raises
+    ------
+    ValueError
+        For an unknown case.
+    """
     if case == "K_v -20 %":
         return _rig_case(rig, meter_in_rated_flow=0.8, meter_out_rated_flow=0.8)
     if case == "beta_e -30 %":
@@ -144,7 +163,15 @@ class RunOutcome:
 
 @dataclass(frozen=True)
 class TrackingOutcome:
-    """The tracking experiment of one controller (metrics only for a good run)."""
+    """The tracking experiment of one controller (metrics only for a good run).
+
+    Attributes
+    ----------
+    run : RunOutcome
+        The run and its verdict.
+    metrics : TrackingMetrics or None
+        Max and RMS tracking error (m) and when; None unless the run is ``ok``.
+    """
 
     run: RunOutcome
     metrics: TrackingMetrics | None
@@ -209,7 +236,23 @@ class ControllerOutcome:
 
 @dataclass(frozen=True)
 class MismatchOutcome:
-    """One controller on a rig that differs from its model (trajectories not kept)."""
+    """One controller on a rig that differs from its model (trajectories not kept).
+
+    Attributes
+    ----------
+    case : str
+        The mismatch case's label (:data:`MISMATCH_CASES`).
+    description : str
+        What differs from the model.
+    controller : str
+        The controller's name.
+    label : str
+        Its label in tables.
+    tracking : TrackingOutcome
+        The tracking experiment on the mismatched rig.
+    with_ads : LoadStepOutcome
+        The damping experiment with ADS on the mismatched rig.
+    """
 
     case: str
     description: str
@@ -221,7 +264,28 @@ class MismatchOutcome:
 
 @dataclass(frozen=True)
 class ComparisonRow:
-    """One metric, the paper's numbers and ours side by side (ours are computed)."""
+    """One metric, the paper's numbers and ours side by side (ours are computed).
+
+    Attributes
+    ----------
+    metric : str
+        The paper's metric (:data:`smehs_sym.paper.constants.PAPER_RESULTS`).
+    unit : str
+        Unit of the four values, as the paper prints it (mm or s).
+    proposed_label, baseline_label : str
+        What the two sides are (``BSTDNDO``/``SMC``, ``with ADS``/``without ADS``).
+    paper_proposed, paper_baseline : float
+        The paper's numbers, in ``unit``.
+    paper_change_percent : float
+        The change the paper prints, %.
+    ours_proposed, ours_baseline : float
+        Ours, computed, in ``unit``.
+    ours_change_percent : float
+        Our change of the proposed side against the baseline, % (inf for a zero
+        baseline).
+    note : str
+        The settling band, or which run did not settle.
+    """
 
     metric: str
     unit: str
@@ -238,7 +302,33 @@ class ComparisonRow:
 
 @dataclass(frozen=True)
 class ExperimentSettings:
-    """How the experiments were run."""
+    """How the experiments were run.
+
+    Attributes
+    ----------
+    solver : str
+        Plant integrator of the reported runs.
+    sample_time : float
+        Controller sample time Ts, s.
+    ads_gain : float
+        K_a of the runs with ADS, Pa·s²/m.
+    settling_band : float
+        Band of the oscillation-duration metric, m.
+    tune_budget : int
+        Tuner evaluations per controller (0: default gains).
+    tune_criterion : AdmissibilityCriterion or None
+        Which gain sets the tuner could pick.
+    tracking_description, damping_description : str
+        What the two scenarios do.
+    rig : RigParameters
+        The simulated plant.
+    nominal : RigParameters
+        The controllers' model.
+    controllers : tuple of str
+        Names of the controllers compared.
+    step_time : float
+        Time of the damping experiment's load step, s.
+    """
 
     solver: str
     sample_time: float
@@ -257,7 +347,19 @@ class ExperimentSettings:
 @dataclass(frozen=True)
 class PaperExperiments:
     """Both experiments for every controller, the comparison with the paper, the
-    mismatch rows and the tuning record."""
+    mismatch rows and the tuning record.
+
+    Attributes
+    ----------
+    controllers : tuple of ControllerOutcome
+        Both experiments per controller.
+    rows : tuple of ComparisonRow
+        The paper's rows with ours (:func:`comparison_rows`).
+    mismatch : tuple of MismatchOutcome
+        The runs on mismatched rigs (empty unless asked for).
+    settings : ExperimentSettings
+        How the experiments were run.
+    """
 
     controllers: tuple[ControllerOutcome, ...]
     rows: tuple[ComparisonRow, ...]
@@ -265,7 +367,23 @@ class PaperExperiments:
     settings: ExperimentSettings
 
     def outcome(self, name: str) -> ControllerOutcome:
-        """The outcome of controller ``name``."""
+        """The outcome of controller ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A controller name, e.g. ``"bstdndo"``.
+
+        Returns
+        -------
+        ControllerOutcome
+            Its outcome.
+
+        Raises
+        ------
+        KeyError
+            If the controller was not run.
+        """
         for c in self.controllers:
             if c.name == name:
                 return c
@@ -298,7 +416,31 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
                 effects: RigEffects | None = None) -> RunOutcome:
     """Simulate and judge one run: a failed simulation or a loop still oscillating at
     the end is recorded with its reason (``keep=False`` drops the trajectory);
-    ``effects`` are the rig effects of the simulated rig (None: the ideal rig)."""
+    ``effects`` are the rig effects of the simulated rig (None: the ideal rig).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller closing the loop.
+    scenario : Scenario
+        Reference, load and duration of the run.
+    rig : RigParameters
+        The simulated plant.
+    solver : str
+        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+    compiled : bool
+        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    keep : bool
+        Keep the trajectory in the outcome (False saves memory in large studies).
+    effects : RigEffects or None
+        Sensor, valve and load-release effects of the simulated rig; None: ideal.
+
+    Returns
+    -------
+    RunOutcome
+        The result (unless ``keep`` is False), the loop verdict and the edge
+        warnings; on a simulation error only the failure text with its time (s).
+    """
     try:
         result = simulate(controller, scenario, rig, solver=solver, compiled=compiled,
                           effects=effects)
@@ -312,7 +454,30 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
 def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                      solver: str, compiled: bool, keep: bool = True,
                      effects: RigEffects | None = None) -> TrackingOutcome:
-    """One tracking run and its metrics (metrics only for a good run)."""
+    """One tracking run and its metrics (metrics only for a good run).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller closing the loop.
+    scenario : Scenario
+        Reference, load and duration of the run.
+    rig : RigParameters
+        The simulated plant.
+    solver : str
+        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+    compiled : bool
+        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    keep : bool
+        Keep the trajectory in the outcome (False saves memory in large studies).
+    effects : RigEffects or None
+        Sensor, valve and load-release effects of the simulated rig; None: ideal.
+
+    Returns
+    -------
+    TrackingOutcome
+        The run and its tracking metrics (None unless ``ok``).
+    """
     run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
     metrics = tracking_metrics(run.result) if run.status == "ok" else None
     if not keep:
@@ -325,7 +490,35 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
                       keep: bool = True, effects: RigEffects | None = None
                       ) -> LoadStepOutcome:
     """One load-step run: metrics, the plant alone beside it, and how long u1 pushed
-    the way the rod overshoots."""
+    the way the rod overshoots.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller closing the loop.
+    scenario : Scenario
+        Reference, load and duration of the run.
+    rig : RigParameters
+        The simulated plant.
+    solver : str
+        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+    compiled : bool
+        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    step_time : float
+        Time of the load step, s.
+    band : float
+        Band of the oscillation-duration metric, m.
+    keep : bool
+        Keep the trajectory in the outcome (False saves memory in large studies).
+    effects : RigEffects or None
+        Sensor, valve and load-release effects of the simulated rig; None: ideal.
+
+    Returns
+    -------
+    LoadStepOutcome
+        The run; overshoot and oscillation duration and the u1 excursion (only for
+        an ``ok`` run); the plant-alone response (whenever the run produced a trajectory).
+    """
     run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
     if run.result is None:
         return LoadStepOutcome(run, None, None, None)
@@ -446,6 +639,13 @@ def run_paper_experiments(
     mismatch : bool
         Also run the tuned controllers on the :data:`MISMATCH_CASES` rigs.
 
+    Returns
+    -------
+    PaperExperiments
+        Both experiments per controller, the comparison rows, the mismatch rows and
+        the settings (a run that failed or kept oscillating is recorded with its reason,
+        not raised).
+
     Raises
     ------
     ValueError
@@ -519,7 +719,19 @@ def _build(spec: ControllerSpec, nominal: RigParameters, sample_time: float,
 
 def comparison_rows(outcomes: tuple[ControllerOutcome, ...]) -> tuple[ComparisonRow, ...]:
     """The paper's three rows, ours computed, where the controllers they compare ran and
-    their loops held (tracking: BSTDNDO vs SMC; damping: BSTDNDO with vs without ADS)."""
+    their loops held (tracking: BSTDNDO vs SMC; damping: BSTDNDO with vs without ADS).
+
+    Parameters
+    ----------
+    outcomes : tuple of ControllerOutcome
+        The controllers' outcomes.
+
+    Returns
+    -------
+    tuple of ComparisonRow
+        Up to three rows: max tracking error (mm), oscillation duration (s) and max
+        overshoot (mm); a row is left out when its runs gave no number.
+    """
     paper = {p.metric: p for p in PAPER_RESULTS}
     by_name = {c.name: c for c in outcomes}
 
@@ -559,6 +771,27 @@ def damping_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | Non
     :func:`~smehs_sym.paper.constants.default_ads_gain` unless ``ads_gain`` is given;
     ``discretisation`` (``td_substeps``, ``spool_model_substeps``) overrides the
     controller's defaults, e.g. for a cheaper step on a small target.
+
+    Parameters
+    ----------
+    nominal : RigParameters
+        The rig the controller is designed on.
+    ads_gain : float or None
+        K_a, Pa·s²/m; None: :func:`smehs_sym.paper.constants.default_ads_gain`.
+    sample_time : float
+        Controller sample time Ts, s.
+    **discretisation : int
+        ``td_substeps``, ``spool_model_substeps``: substeps per sample.
+
+    Returns
+    -------
+    DiscreteController
+        The BSTDNDO controller with valve 2 regulating p2.
+
+    Raises
+    ------
+    ValueError
+        If the controller's validator refuses a value (e.g. a sample time too long).
     """
     from smehs_sym.controllers.bstdndo import bstdndo_controller
 

@@ -43,6 +43,17 @@ class GainSweep:
 
     ``left_out`` are the values at which the loop had no equilibrium (or the gain was
     refused by the controller's validation), with the reason.
+
+    Attributes
+    ----------
+    gain_name : str
+        The swept controller parameter (``k1``, ``k2`` or ``k3``).
+    paper_value : float
+        Its paper value, 1/s.
+    locus : PoleLocus
+        Closed-loop z-plane poles at the values that worked (unit 1/s, sampled).
+    left_out : tuple of (float, str)
+        ``(value in 1/s, reason)`` of the values left out.
     """
 
     gain_name: str
@@ -84,7 +95,20 @@ class LocusAnalysis:
 
 
 def ka_values(rig: RigParameters, fast: bool = False) -> np.ndarray:
-    """K_a (Pa·s²/m) from 0 to an added mass of MAX_ADDED_MASS_KG, denser near 0."""
+    """K_a (Pa·s²/m) from 0 to an added mass of MAX_ADDED_MASS_KG, denser near 0.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+    fast : bool
+        25 instead of 120 values.
+
+    Returns
+    -------
+    numpy.ndarray
+        K_a, Pa·s²/m, for added masses 1000·t² kg, t uniform in [0, 1].
+    """
     n = 25 if fast else 120
     masses = MAX_ADDED_MASS_KG * np.linspace(0.0, 1.0, n) ** 2
     return np.array([linearize.ka_from_added_mass(m, rig) for m in masses])
@@ -95,13 +119,37 @@ def ads_loop_gain_system(op: OperatingPoint) -> control.StateSpace:
 
     With p2 = p2_set + K_a·a_L fed back (ideal ADS, eq. 11), the closed loop's poles are
     the roots of 1 − K_a·A_L/P2 = 1 + K_a·G = 0: K_a enters as a loop gain.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+
+    Returns
+    -------
+    control.StateSpace
+        The SISO system p2 (Pa) → −a_L (m/s²).
     """
     red = linearize.reduced_meter_in_model(op).state_space()
     return -red[red.output_labels.index("a_L"), red.input_labels.index("p2")]
 
 
 def ka_loci(op: OperatingPoint, values: np.ndarray) -> tuple[PoleLocus, PoleLocus, float]:
-    """The K_a locus by both routes and their distance."""
+    """The K_a locus by both routes and their distance.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+    values : numpy.ndarray
+        K_a values, Pa·s²/m.
+
+    Returns
+    -------
+    tuple
+        ``(parameter locus, root locus, relative distance)`` (two PoleLocus and a
+        float).
+    """
     par = parameter_locus(lambda ka: linearize.ideal_ads_model(op, ka=ka).A, values,
                           "K_a", linearize.KA_UNIT)
     rl = gain_locus(ads_loop_gain_system(op), values, "K_a", linearize.KA_UNIT)
@@ -109,14 +157,40 @@ def ka_loci(op: OperatingPoint, values: np.ndarray) -> tuple[PoleLocus, PoleLocu
 
 
 def position_values(rig: RigParameters, fast: bool = False) -> np.ndarray:
-    """Rod positions 5 % … 95 % of the stroke, m (including the paper's 140 mm)."""
+    """Rod positions 5 % … 95 % of the stroke, m (including the paper's 140 mm).
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+    fast : bool
+        12 instead of 40 positions (plus the paper's).
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted unique positions, m.
+    """
     n = 12 if fast else 40
     v = np.linspace(0.05, 0.95, n) * rig.stroke
     return np.unique(np.append(v, PAPER_POINT.position))
 
 
 def load_values(rig: RigParameters, fast: bool = False) -> np.ndarray:
-    """Load forces from 0 to 95 % of what the supply can hold at p2 = 25 bar, N."""
+    """Load forces from 0 to 95 % of what the supply can hold at p2 = 25 bar, N.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+    fast : bool
+        12 instead of 40 loads (plus the paper's, if holdable).
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted load forces, N; f_max = p_s·A1 − 25 bar·A2.
+    """
     f_max = (rig.supply_pressure * rig.piston_area
              - PAPER_POINT.p2 * rig.annulus_area)
     n = 12 if fast else 40
@@ -127,7 +201,31 @@ def load_values(rig: RigParameters, fast: bool = False) -> np.ndarray:
 
 def plant_locus(rig: RigParameters, values: np.ndarray, name: str, unit: str,
                 op_at: Callable[[float], OperatingPoint]) -> PoleLocus:
-    """Poles of the full plant linearised at ``op_at(v)`` for every value."""
+    """Poles of the full plant linearised at ``op_at(v)`` for every value.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+    values : numpy.ndarray
+        The parameter's values, in ``unit``.
+    name : str
+        The parameter's name (e.g. ``"x_L"``).
+    unit : str
+        Its SI unit (e.g. ``"m"``).
+    op_at : callable
+        ``value -> OperatingPoint`` to linearise at.
+
+    Returns
+    -------
+    PoleLocus
+        Continuous-time poles (1/s) per value, branches tracked.
+
+    Raises
+    ------
+    OperatingPointError
+        If ``op_at`` cannot solve a value.
+    """
     return parameter_locus(lambda v: linearize.linearize_plant(op_at(v)).A, values, name, unit)
 
 
@@ -139,6 +237,26 @@ def locus_study(rig: RigParameters, *, fast: bool = False,
     ``gain_builder(op, fast)`` gives the backstepping-gain sweeps (default
     :func:`gain_sweeps`); it raises ``LookupError`` with the reason if the controller is
     not available.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig; the paper's operating point is solved on it.
+    fast : bool
+        Fewer points on every locus.
+    gain_builder : callable, optional
+        ``(op, fast) -> sweeps``; default :func:`gain_sweeps`.
+
+    Returns
+    -------
+    LocusAnalysis
+        The K_a loci by both routes and their distance, the position and load loci, the
+        gain sweeps (or why not).
+
+    Raises
+    ------
+    OperatingPointError
+        If the rig cannot hold the paper's operating point (or a point of the loci).
     """
     op = PAPER_POINT.solve(rig)
     par, rl, dist = ka_loci(op, ka_values(rig, fast))
@@ -161,7 +279,18 @@ SWEPT_GAINS: tuple[str, ...] = ("k1", "k2", "k3")
 
 
 def gain_factors(fast: bool = False) -> np.ndarray:
-    """Scale factors of a swept gain: 1/4 … 4, log-spaced, including 1."""
+    """Scale factors of a swept gain: 1/4 … 4, log-spaced, including 1.
+
+    Parameters
+    ----------
+    fast : bool
+        5 instead of 17 factors.
+
+    Returns
+    -------
+    numpy.ndarray
+        2^t for t evenly spaced in [−2, 2], dimensionless.
+    """
     return 2.0 ** np.linspace(-2.0, 2.0, 5 if fast else 17)
 
 
@@ -173,6 +302,18 @@ def gain_sweeps(op: OperatingPoint, fast: bool) -> list[GainSweep]:
     study; each
     gain is scaled with the others at the paper's values. The equilibrium found at the
     paper's gains is the starting point at the others.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The operating point to linearise at.
+    fast : bool
+        5 instead of 17 factors per gain.
+
+    Returns
+    -------
+    list of GainSweep
+        One per gain of :data:`SWEPT_GAINS` that gave at least one value.
 
     Raises
     ------

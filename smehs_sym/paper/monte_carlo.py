@@ -91,7 +91,37 @@ RK4, long enough that joblib's per-task overhead does not matter."""
 
 @dataclass(frozen=True)
 class MonteCarloSettings:
-    """What a study runs (data only; it travels to the workers)."""
+    """What a study runs (data only; it travels to the workers).
+
+    Attributes
+    ----------
+    runs : int
+        Number of rigs drawn.
+    seed : int
+        Seed of the draws (and of each rig's effects).
+    controllers : tuple of str
+        Names of :data:`smehs_sym.paper.controllers.CONTROLLERS`.
+    ranges : tuple of ParameterRange
+        The parameter ranges the rigs are drawn from.
+    effects : RigEffects
+        Sensor, valve and load-release effects (seeded per rig).
+    nominal : RigParameters
+        The rig the controllers are built (and tuned) on.
+    solver : str
+        Plant integrator.
+    compiled : bool
+        Compile the runs to C.
+    sample_time : float
+        Controller sample time Ts, s.
+    ads_gain : float or None
+        K_a of the with-ADS runs, Pa·s²/m; None: the experiments' default.
+    settling_band : float
+        Band of the oscillation-duration metric, m.
+    tracking : Scenario or None
+        The tracking scenario; None: the paper's §5.2.
+    damping : Scenario or None
+        The damping scenario; None: the paper's §5.3.
+    """
 
     runs: int = DEFAULT_RUNS
     seed: int = 0
@@ -108,11 +138,23 @@ class MonteCarloSettings:
     damping: Scenario | None = None
 
     def scenarios(self) -> tuple[Scenario, Scenario]:
-        """The tracking and damping scenarios (the paper's unless given)."""
+        """The tracking and damping scenarios (the paper's unless given).
+
+        Returns
+        -------
+        tuple of Scenario
+            ``(tracking, damping)``.
+        """
         return (self.tracking or tracking_scenario(), self.damping or damping_scenario())
 
     def gain(self) -> float:
-        """K_a of the with-ADS runs, Pa·s²/m."""
+        """K_a of the with-ADS runs, Pa·s²/m.
+
+        Returns
+        -------
+        float
+            K_a, Pa·s²/m.
+        """
         return default_ads_gain(self.nominal) if self.ads_gain is None else self.ads_gain
 
 
@@ -142,11 +184,35 @@ class MonteCarloStudy:
     parameters: dict | None = None
 
     def summary(self, controller: str, metric: str) -> Summary:
-        """``metric`` (:data:`METRICS` key) of ``controller`` over the rigs (SI)."""
+        """``metric`` (:data:`METRICS` key) of ``controller`` over the rigs (SI).
+
+        Parameters
+        ----------
+        controller : str
+            A controller name of the study.
+        metric : str
+            A key of :data:`METRICS`, e.g. ``"with_ads.overshoot"``.
+
+        Returns
+        -------
+        Summary
+            Count of numbers, failures, median, 5th/95th percentile and worst, SI units.
+        """
         return summarise([r[metric] for r in self.rows if r["controller"] == controller])
 
     def failures(self, controller: str | None = None) -> list[tuple[int, str, str, str]]:
-        """``(rig, controller, run, 'status: reason')`` of every run without a number."""
+        """``(rig, controller, run, 'status: reason')`` of every run without a number.
+
+        Parameters
+        ----------
+        controller : str or None
+            Only this controller's runs; None: all.
+
+        Returns
+        -------
+        list of tuple
+            ``(rig index, controller, variant, 'status: reason')``, in row order.
+        """
         out = []
         for r in self.rows:
             if controller is not None and r["controller"] != controller:
@@ -160,7 +226,20 @@ class MonteCarloStudy:
     def paired_fraction(self, metric_a: tuple[str, str], metric_b: tuple[str, str]
                         ) -> tuple[float, int]:
         """Fraction of rigs on which (controller, metric) ``a`` is smaller than ``b``,
-        over the rigs where both gave a number; and that number of rigs."""
+        over the rigs where both gave a number; and that number of rigs.
+
+        Parameters
+        ----------
+        metric_a : tuple of str
+            ``(controller, metric key)`` of the side expected smaller.
+        metric_b : tuple of str
+            ``(controller, metric key)`` it is compared with on the same rig.
+
+        Returns
+        -------
+        tuple
+            ``(fraction in [0, 1] or nan without a pair, number of paired rigs)``.
+        """
         by = {(r["rig"], r["controller"]): r for r in self.rows}
         wins = total = 0
         for d in self.draws:
@@ -235,7 +314,27 @@ def _empty(variant: str) -> dict:
 def run_one(settings: MonteCarloSettings, draw: RigDraw, name: str,
             parameters: tuple | None = None) -> dict:
     """Controller ``name`` on rig ``draw``: the three runs, one row. A run that raises
-    is recorded as failed with the error; it never stops the study."""
+    is recorded as failed with the error; it never stops the study.
+
+    Parameters
+    ----------
+    settings : MonteCarloSettings
+        The study's settings.
+    draw : RigDraw
+        The drawn rig, its index and effects seed.
+    name : str
+        The controller's name.
+    parameters : tuple or None
+        Parameter vectors of the three variants (:data:`VARIANTS` order); None:
+        the builder's defaults.
+
+    Returns
+    -------
+    dict
+        The row: rig index, controller, effects seed, drawn values (``rig.<field>``),
+        and per variant its status, reason and metrics in SI units (None where no
+        number).
+    """
     tracking, damping = settings.scenarios()
     events = damping.load_force.event_times()
     step_time = events[0] if events else 1.0
@@ -277,7 +376,27 @@ def tracking_start(scenario: Scenario, rig: RigParameters, sample_time: float) -
     With the valve fully open the rod side sits where the valve's drain balances its
     null leakage from supply; on a leakier valve (K_c0 ×3) that is above the default
     50 kPa, and no standstill exists there: a property of the start, not of the
-    controller. Raises the last OperatingPointError if none of the tries works."""
+    controller. Raises the last OperatingPointError if none of the tries works.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The tracking scenario (its ``initial_p2``, Pa, is the first try).
+    rig : RigParameters
+        The drawn rig.
+    sample_time : float
+        Controller sample time, s (unused by the search).
+
+    Returns
+    -------
+    Scenario
+        ``scenario`` itself, or a copy with the higher initial p2 that works.
+
+    Raises
+    ------
+    OperatingPointError
+        The last try's error, if no initial p2 holds a standstill.
+    """
     x_d0 = float(scenario.references["x_d"].evaluate(np.array(0.0)))
     load0 = float(scenario.load_force.values[0])
     error: OperatingPointError | None = None
@@ -304,7 +423,20 @@ class _Payload:
 
 
 def run_batch(payload: _Payload, batch: Sequence[int]) -> list[dict]:
-    """Every controller on the rigs ``batch`` (a worker's task; data in, data out)."""
+    """Every controller on the rigs ``batch`` (a worker's task; data in, data out).
+
+    Parameters
+    ----------
+    payload : _Payload
+        Settings, draws and frozen parameter vectors.
+    batch : sequence of int
+        Indices of the rigs of this task.
+
+    Returns
+    -------
+    list of dict
+        The rows of :func:`run_one`, per rig then per controller.
+    """
     rows = []
     for i in batch:
         for name in payload.settings.controllers:
@@ -323,6 +455,7 @@ def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
     Parameters
     ----------
     settings : MonteCarloSettings
+        What to run (rigs, seed, controllers, ranges, effects, solver).
     workers : int
         1: in this process; K > 1: K joblib workers (local processes by default, or the
         active ``joblib.parallel_config`` backend, e.g. Dask; -1: all its workers).
@@ -333,6 +466,12 @@ def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
         instead of the builders' defaults; variants :data:`VARIANTS`.
     progress : callable, optional
         ``progress(batches_done, batches_total)``.
+
+    Returns
+    -------
+    MonteCarloStudy
+        One row per rig and controller (failed or unstable runs recorded with their
+        reason, never raised), the draws and the wall time, s.
 
     Raises
     ------
@@ -356,7 +495,18 @@ def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
 
 def parameters_from_experiments(data: PaperExperiments) -> dict:
     """``{name: {variant: pc}}`` of the controllers of a :func:`run_paper_experiments`
-    run (with its tuned gains, if it tuned): the same controllers on uncertain rigs."""
+    run (with its tuned gains, if it tuned): the same controllers on uncertain rigs.
+
+    Parameters
+    ----------
+    data : PaperExperiments
+        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+
+    Returns
+    -------
+    dict
+        ``{controller name: {variant: parameter vector}}``, variants :data:`VARIANTS`.
+    """
     s = data.settings
     tuned = {t.controller_name: t for t in data.tuning}
     out = {}
@@ -371,7 +521,18 @@ def parameters_from_experiments(data: PaperExperiments) -> dict:
 
 
 def row_columns(study: MonteCarloStudy) -> list[str]:
-    """Column order of the per-run table."""
+    """Column order of the per-run table.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`run_monte_carlo`.
+
+    Returns
+    -------
+    list of str
+        Every key of the rows, in first-seen order.
+    """
     cols: list[str] = []
     for r in study.rows:
         for k in r:
@@ -381,7 +542,18 @@ def row_columns(study: MonteCarloStudy) -> list[str]:
 
 
 def rows_csv(study: MonteCarloStudy) -> str:
-    """The per-run table as CSV (SI units, full precision, empty where no number)."""
+    """The per-run table as CSV (SI units, full precision, empty where no number).
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`run_monte_carlo`.
+
+    Returns
+    -------
+    str
+        A header of :func:`row_columns` and one line per row; floats as ``repr``.
+    """
     buf = io.StringIO()
     cols = row_columns(study)
     w = csv.writer(buf)
@@ -393,7 +565,19 @@ def rows_csv(study: MonteCarloStudy) -> str:
 
 
 def summary_dict(study: MonteCarloStudy) -> dict:
-    """The summary (SI units) as JSON-ready data."""
+    """The summary (SI units) as JSON-ready data.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`run_monte_carlo`.
+
+    Returns
+    -------
+    dict
+        Settings (units in the keys), ranges, effects, every metric's summary per
+        controller (SI; non-finite as None) and the failures.
+    """
     s = study.settings
     tracking, damping = s.scenarios()
 
@@ -423,7 +607,20 @@ def summary_dict(study: MonteCarloStudy) -> dict:
 
 def write_results(study: MonteCarloStudy, folder: str | Path) -> tuple[Path, Path]:
     """``results.csv`` (per run) and ``summary.json`` into ``folder``, each written
-    atomically; returns their paths."""
+    atomically; returns their paths.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`run_monte_carlo`.
+    folder : str or Path
+        Output folder (created if missing).
+
+    Returns
+    -------
+    tuple of Path
+        ``(results.csv, summary.json)``.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = (folder / "results.csv", folder / "summary.json")

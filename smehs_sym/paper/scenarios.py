@@ -149,6 +149,16 @@ def cycle_scenario(load: float = CYCLE_LOAD) -> Scenario:
     retract to 140 mm against it (resistive, 30 mm/s); held until 12 s. The meter-out
     set-points (:data:`CYCLE_P1_SET`, :data:`CYCLE_P2_SET`) hold each phase's load; p2_set
     steps at 6.2 s, while the roles are the retracting ones and it is not in use.
+
+    Parameters
+    ----------
+    load : float
+        Magnitude of the load force, N (positive; reversed at 6 s).
+
+    Returns
+    -------
+    Scenario
+        The 12 s ``cycle`` scenario.
     """
     x = PiecewiseLinear((0.0, 0.5, 2.5, 3.0, 5.0, 6.5, 8.5, 9.0, 11.0, 12.0),
                         (0.14, 0.14, 0.20, 0.20, 0.08, 0.08, 0.20, 0.20, 0.14, 0.14))
@@ -182,6 +192,24 @@ def retracting_damping_scenario(duration: float = 3.0, start: float = 0.18,
     −30 kN with p2 at 15 MPa), then retract at 20 mm/s; the 30 kN that resists the
     retraction drops to 0 at t = 1 s. p1 set 25 bar (the meter-out pressure ADS raises
     while retracting).
+
+    Parameters
+    ----------
+    duration : float
+        Length of the run, s.
+    start : float
+        Held position x_d before the retraction, m.
+    hold : float
+        How long x_d is held at ``start``, s.
+    slope : float
+        Retraction speed, m/s (positive; x_d falls).
+    step_time : float
+        When the −30 kN load drops to 0, s.
+
+    Returns
+    -------
+    Scenario
+        The ``retracting_damping`` scenario (p2 set 15 MPa, p1 set 25 bar).
     """
     end = start - slope * max(duration - hold, 0.0)
     return Scenario(

@@ -39,7 +39,25 @@ MATCH_TOLERANCE = 0.2
 
 
 def paper_value(metric: str, which: str) -> float:
-    """The paper's ``proposed`` or ``baseline`` value of ``metric`` (its units)."""
+    """The paper's ``proposed`` or ``baseline`` value of ``metric`` (its units).
+
+    Parameters
+    ----------
+    metric : str
+        A metric of :data:`smehs_sym.paper.constants.PAPER_RESULTS`.
+    which : str
+        ``"proposed"``; anything else gives the baseline.
+
+    Returns
+    -------
+    float
+        The value in the paper's unit (mm or s).
+
+    Raises
+    ------
+    StopIteration
+        If the paper reports no such metric.
+    """
     p = next(p for p in PAPER_RESULTS if p.metric == metric)
     return p.proposed if which == "proposed" else p.baseline
 
@@ -79,7 +97,14 @@ class SensitivityPoint:
     status: str
 
     def matches(self) -> dict[str, bool]:
-        """Which of the paper's §5.3 numbers this rig reproduces within ±20 %."""
+        """Which of the paper's §5.3 numbers this rig reproduces within ±20 %.
+
+        Returns
+        -------
+        dict of str to bool
+            Per criterion (plant alone at least 0.8 × 15.2 mm, overshoot and duration
+            without and with ADS), whether it matches.
+        """
         def near(value: float, target: float) -> bool:
             return math.isfinite(value) and abs(value - target) <= MATCH_TOLERANCE * target
 
@@ -108,7 +133,29 @@ def _closed_chamber_frequency(rig: RigParameters, position: float) -> float:
 def drop_point(rig: RigParameters, *, release_time: float = 0.0, solver: str = "rk4",
                compiled: bool = True, duration: float = 3.0,
                band: float = DEFAULT_SETTLING_BAND) -> SensitivityPoint:
-    """The §5.3 drop on ``rig`` with BSTDNDO designed on ``rig`` (default gains)."""
+    """The §5.3 drop on ``rig`` with BSTDNDO designed on ``rig`` (default gains).
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig, both plant and the controller's model.
+    release_time : float
+        Ramp of the load's fall, s (0: a step, no rig effects).
+    solver : str
+        Plant integrator.
+    compiled : bool
+        Compile the runs to C.
+    duration : float
+        Length of the damping run, s.
+    band : float
+        Band of the oscillation-duration metric, m.
+
+    Returns
+    -------
+    SensitivityPoint
+        Plant-alone swing, overshoots (m) and durations (s) without and with ADS;
+        NaN and a status where a run gave no number.
+    """
     scenario = damping_scenario(duration=duration)
     step_time = DAMPING_LOAD_STEP_TIME
     effects = (None if release_time == 0.0 else RigEffects(
@@ -140,7 +187,21 @@ def drop_point(rig: RigParameters, *, release_time: float = 0.0, solver: str = "
 @dataclass(frozen=True)
 class RigSensitivity:
     """The grid (row-major: bulk moduli outer, dead volumes inner) and the release
-    sweep on the base rig."""
+    sweep on the base rig.
+
+    Attributes
+    ----------
+    bulk_moduli : tuple of float
+        β_e of the grid, Pa.
+    dead_volumes : tuple of float
+        Dead volume of each chamber on the grid, m³.
+    grid : tuple of SensitivityPoint
+        One point per (β_e, V0), bulk moduli outer.
+    release : tuple of SensitivityPoint
+        One point per release time on the base rig.
+    base : RigParameters
+        The rig the grid varies.
+    """
 
     bulk_moduli: tuple[float, ...]
     dead_volumes: tuple[float, ...]
@@ -149,7 +210,25 @@ class RigSensitivity:
     base: RigParameters
 
     def at(self, bulk_modulus: float, dead_volume: float) -> SensitivityPoint:
-        """The grid point of (β_e, V0)."""
+        """The grid point of (β_e, V0).
+
+        Parameters
+        ----------
+        bulk_modulus : float
+            β_e, Pa (exactly a grid value).
+        dead_volume : float
+            V0, m³ (exactly a grid value).
+
+        Returns
+        -------
+        SensitivityPoint
+            That grid point.
+
+        Raises
+        ------
+        KeyError
+            If the pair is not on the grid.
+        """
         for p in self.grid:
             if p.bulk_modulus == bulk_modulus and p.dead_volume == dead_volume:
                 return p
@@ -157,7 +236,23 @@ class RigSensitivity:
 
     def matching(self, criterion: str) -> list[SensitivityPoint]:
         """The grid points that match the paper by ``criterion``
-        (a key of :meth:`SensitivityPoint.matches`)."""
+        (a key of :meth:`SensitivityPoint.matches`).
+
+        Parameters
+        ----------
+        criterion : str
+            A key of :meth:`SensitivityPoint.matches`.
+
+        Returns
+        -------
+        list of SensitivityPoint
+            The matching grid points, in grid order.
+
+        Raises
+        ------
+        KeyError
+            For an unknown criterion.
+        """
         return [p for p in self.grid if p.matches()[criterion]]
 
 
@@ -167,7 +262,26 @@ def rig_sensitivity(base: RigParameters = PAPER_RIG,
                     release_times: Sequence[float] = DEFAULT_RELEASE_TIMES,
                     **kw) -> RigSensitivity:
     """:func:`drop_point` on the β_e × V0 grid (both dead volumes V0) and along the
-    release times on ``base``."""
+    release times on ``base``.
+
+    Parameters
+    ----------
+    base : RigParameters
+        The rig the grid varies.
+    bulk_moduli : sequence of float
+        β_e values, Pa.
+    dead_volumes : sequence of float
+        Dead volumes of each chamber, m³.
+    release_times : sequence of float
+        Load release ramps on ``base``, s.
+    **kw
+        Passed on to :func:`drop_point` (``solver``, ``compiled``, ``duration``, ``band``).
+
+    Returns
+    -------
+    RigSensitivity
+        The grid and the release sweep.
+    """
     grid = tuple(drop_point(dataclasses.replace(base, bulk_modulus=float(b),
                                                 dead_volume_cap=float(v),
                                                 dead_volume_rod=float(v)), **kw)
