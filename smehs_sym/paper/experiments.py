@@ -639,13 +639,6 @@ def run_paper_experiments(
     mismatch : bool
         Also run the tuned controllers on the :data:`MISMATCH_CASES` rigs.
 
-    Returns
-    -------
-    PaperExperiments
-        Both experiments per controller, the comparison rows, the mismatch rows and
-        the settings (a run that failed or kept oscillating is recorded with its reason,
-        not raised).
-
     Raises
     ------
     ValueError
@@ -780,8 +773,9 @@ def damping_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | Non
         K_a, Pa·s²/m; None: :func:`smehs_sym.paper.constants.default_ads_gain`.
     sample_time : float
         Controller sample time Ts, s.
-    **discretisation : int
-        ``td_substeps``, ``spool_model_substeps``: substeps per sample.
+    **discretisation
+        Discretisation options of the controller (``td_substeps``,
+        ``spool_model_substeps``: substeps per sample), overriding its defaults.
 
     Returns
     -------
