@@ -141,7 +141,21 @@ class NumpyPlant:
 
     # --- the model ----------------------------------------------------------------
     def rhs_and_jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """State derivative and its Jacobian d xdot / d x (8 x 8)."""
+        """State derivative and its Jacobian d xdot / d x (8 x 8).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
+            v_v2 1/s).
+        u : numpy.ndarray
+            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(xdot, J)``: state rates (units of x per second) and the 8 × 8 Jacobian.
+        """
         rig = self.rig
         xl, v, p1, p2, xv1, vv1, xv2, vv2 = (float(s) for s in x)
         u1, u2, fl, d1, d2, d3 = (float(s) for s in u)
@@ -193,29 +207,96 @@ class NumpyPlant:
         return f, J
 
     def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """State derivative xdot = f(x, u)."""
+        """State derivative xdot = f(x, u).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
+            v_v2 1/s).
+        u : numpy.ndarray
+            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
+
+        Returns
+        -------
+        numpy.ndarray
+            xdot, units of x per second.
+        """
         return self.rhs_and_jacobian(x, u)[0]
 
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Jacobian d xdot / d x."""
+        """Jacobian d xdot / d x.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
+            v_v2 1/s).
+        u : numpy.ndarray
+            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
+
+        Returns
+        -------
+        numpy.ndarray
+            The 8 × 8 Jacobian ∂ẋ/∂x.
+        """
         return self.rhs_and_jacobian(x, u)[1]
 
     def measure(self, x: np.ndarray) -> np.ndarray:
-        """Outputs y = (x_L, p1, p2)."""
+        """Outputs y = (x_L, p1, p2).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
+            v_v2 1/s).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(x_L m, p1 Pa, p2 Pa)``.
+        """
         return np.array([x[0], x[2], x[3]])
 
     def held_input_functions(
         self, u: np.ndarray
     ) -> tuple[Callable[[float, np.ndarray], np.ndarray],
                Callable[[float, np.ndarray], np.ndarray]]:
-        """``fun(t, x)`` and ``jac(t, x)`` for ``solve_ivp`` with the input held at ``u``."""
+        """``fun(t, x)`` and ``jac(t, x)`` for ``solve_ivp`` with the input held at ``u``.
+
+        Parameters
+        ----------
+        u : numpy.ndarray
+            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
+
+        Returns
+        -------
+        tuple of callable
+            ``(fun, jac)``, each ``(t, x) -> array``.
+        """
         u = np.array(u, dtype=float)
         return (lambda t, x: self.rhs(x, u)), (lambda t, x: self.jacobian(x, u))
 
 
 @dataclass(frozen=True)
 class SampledRun:
-    """A sampled-data closed-loop run of the baseline: states at the samples, commands."""
+    """A sampled-data closed-loop run of the baseline: states at the samples, commands.
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        Sample times, (N+1,), s.
+    states : numpy.ndarray
+        Plant state at the samples, (N+1, 8), SI units.
+    commands : numpy.ndarray
+        Valve commands held over each sample, (N, 2), normalised.
+    steps : int
+        BDF steps taken in all.
+    rhs_evaluations : int
+        Right-hand-side evaluations in all.
+    jacobian_evaluations : int
+        Jacobian evaluations in all.
+    """
 
     time: np.ndarray      # (N+1,) s
     states: np.ndarray    # (N+1, 8) plant state at t_k
@@ -243,6 +324,39 @@ def simulate_sampled_bdf(
     For each sample k: measure y_k, run the controller once (``controller_step(xc, y,
     r) -> (u, xc_next)``), then integrate the plant over [t_k, t_k + Ts] with the valve
     commands and the load held (zero-order hold), restarting BDF at each sample.
+
+    Parameters
+    ----------
+    plant : NumpyPlant
+        The hand-written plant.
+    controller_step : callable
+        ``(xc, y, r) -> (u, xc_next)``; ``u[:2]`` are the valve commands.
+    controller_state : numpy.ndarray
+        Initial controller state xc.
+    initial_state : numpy.ndarray
+        Initial plant state, 8 entries, SI units.
+    references : numpy.ndarray
+        References per sample (row k goes to the k-th controller call).
+    load_force : numpy.ndarray
+        Load force f_L per sample, N (its length is the number of samples).
+    sample_time : float
+        Sample time Ts, s.
+    rtol : float
+        Relative tolerance of ``solve_ivp``.
+    atol : float or numpy.ndarray
+        Absolute tolerance, in the states' units (per state if an array).
+    analytic_jacobian : bool
+        Give BDF the hand-written Jacobian (else finite differences).
+
+    Returns
+    -------
+    SampledRun
+        States at the samples, the commands and the integrator's work counts.
+
+    Raises
+    ------
+    RuntimeError
+        If ``solve_ivp`` fails in a sample (the message names it).
     """
     n = len(load_force)
     x = np.array(initial_state, dtype=float)
@@ -276,6 +390,33 @@ def one_sample_maps(
 
     Replays another simulator's samples one by one, so that the two integrations can be
     compared without the closed loop amplifying their differences.
+
+    Parameters
+    ----------
+    plant : NumpyPlant
+        The hand-written plant.
+    states : numpy.ndarray
+        The other simulator's states x_k, (N, 8) or longer.
+    commands : numpy.ndarray
+        Its valve commands u_k, (N, 2).
+    load_force : numpy.ndarray
+        Load force f_L per sample, N (its length is the number of samples).
+    sample_time : float
+        Sample time Ts, s.
+    rtol : float
+        Relative tolerance of ``solve_ivp``.
+    atol : float or numpy.ndarray
+        Absolute tolerance, in the states' units (per state if an array).
+
+    Returns
+    -------
+    numpy.ndarray
+        x_{k+1} from each x_k, (N, 8).
+
+    Raises
+    ------
+    RuntimeError
+        If ``solve_ivp`` fails in a sample.
     """
     out = np.empty((len(load_force), states.shape[1]))
     for k in range(len(load_force)):

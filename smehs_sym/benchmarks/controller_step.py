@@ -36,7 +36,17 @@ from smehs_sym.plant.params import PAPER_RIG
 
 @dataclass(frozen=True)
 class CBuild:
-    """The generated controller compiled with the benchmark's driver."""
+    """The generated controller compiled with the benchmark's driver.
+
+    Attributes
+    ----------
+    gen : GeneratedCode
+        The generated C package (:func:`smehs_sym.codegen.generate_c`).
+    executable : Path
+        The compiled driver.
+    sequence_length : int
+        Samples of the embedded input sequence.
+    """
 
     gen: object           # codegen.GeneratedCode
     executable: Path
@@ -46,7 +56,35 @@ class CBuild:
 def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
                    precision: str = "double", optimisation: str = codegen.OPTIMISATION
                    ) -> CBuild:
-    """Generate the controller's C (``smehs_sym.codegen``), compile it with the driver."""
+    """Generate the controller's C (``smehs_sym.codegen``), compile it with the driver.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its step Function and parameters pc).
+    y : numpy.ndarray
+        Measurements per sample, (N, 3): x_L m, p1 Pa, p2 Pa.
+    r : numpy.ndarray
+        References per sample, (N, n_r), in the controller's reference units.
+    work_dir : Path
+        Folder for the generated code and the executable (created if missing).
+    precision : str
+        Scalar type of the generated code, ``double`` or ``float``.
+    optimisation : str
+        Compiler optimisation flags, e.g. ``-O2``.
+
+    Returns
+    -------
+    CBuild
+        The build, with the recorded (y, r) embedded as ``bench_seq.h``.
+
+    Raises
+    ------
+    NotAvailableError
+        If gcc is not on PATH.
+    BuildError
+        If the compilation fails.
+    """
     if shutil.which("gcc") is None:
         raise NotAvailableError("gcc is not on PATH")
     prefix = "bench"
@@ -69,7 +107,25 @@ def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
 
 
 def c_commands(build: CBuild) -> np.ndarray:
-    """(N, 2) commands of P_step over the whole sequence (and fail if a step fell back)."""
+    """(N, 2) commands of P_step over the whole sequence (and fail if a step fell back).
+
+    Parameters
+    ----------
+    build : CBuild
+        The compiled driver (:func:`build_c_driver`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 2) valve commands u1, u2 (normalised) per recorded sample.
+
+    Raises
+    ------
+    BaselineMismatchError
+        If any step returned the safe fallback command.
+    subprocess.CalledProcessError
+        If the driver exits non-zero.
+    """
     out = subprocess.run([str(build.executable), str(build.sequence_length), "1", "dump"],
                          capture_output=True, text=True, check=True, timeout=120).stdout
     rows = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
@@ -81,7 +137,22 @@ def c_commands(build: CBuild) -> np.ndarray:
 
 
 def c_ns_per_step(build: CBuild, n_steps: int, repeats: int) -> Timing:
-    """Per-step wall time of P_step, s, measured inside the C driver (one run per repeat)."""
+    """Per-step wall time of P_step, s, measured inside the C driver (one run per repeat).
+
+    Parameters
+    ----------
+    build : CBuild
+        The compiled driver (:func:`build_c_driver`).
+    n_steps : int
+        Steps per timed run (the driver cycles through the sequence).
+    repeats : int
+        Timed runs inside the driver.
+
+    Returns
+    -------
+    Timing
+        Wall time per step of each run, s.
+    """
     out = subprocess.run([str(build.executable), str(n_steps), str(repeats)],
                          capture_output=True, text=True, check=True, timeout=300).stdout
     ns = [float(line.split()[1]) for line in out.splitlines() if line.startswith("ns_per")]
@@ -90,7 +161,25 @@ def c_ns_per_step(build: CBuild, n_steps: int, repeats: int) -> Timing:
 
 def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
     """Instructions per P_step by ``valgrind --tool=callgrind``: runs of n and 2n steps
-    over the recorded sequence, difference of the totals over n (removes start-up)."""
+    over the recorded sequence, difference of the totals over n (removes start-up).
+
+    Parameters
+    ----------
+    build : CBuild
+        The compiled driver (:func:`build_c_driver`).
+    n_steps : int
+        n of the n- and 2n-step runs.
+
+    Returns
+    -------
+    float
+        Instructions per P_step.
+
+    Raises
+    ------
+    NotAvailableError
+        If valgrind is not installed.
+    """
     if shutil.which("valgrind") is None:
         raise NotAvailableError("valgrind is not installed (make system-deps installs it)")
     return codegen.instructions_per_call(
@@ -126,7 +215,21 @@ def _callgrind_by_function(out_file: Path) -> dict[str, int]:
 
 def callgrind_breakdown(build: CBuild, n_steps: int) -> dict[str, float]:
     """Instructions per P_step by where they are spent (libm function or generated code),
-    from the difference of callgrind runs of n and 2n steps."""
+    from the difference of callgrind runs of n and 2n steps.
+
+    Parameters
+    ----------
+    build : CBuild
+        The compiled driver (:func:`build_c_driver`).
+    n_steps : int
+        n of the n- and 2n-step runs.
+
+    Returns
+    -------
+    dict of str to float
+        Instructions per step by where they are spent (libm function, generated code,
+        other), largest first; entries below 0.5 left out.
+    """
     runs = []
     for n in (n_steps, 2 * n_steps):
         out_file = build.executable.parent / f"callgrind.breakdown.{n}.out"
@@ -143,7 +246,21 @@ _RECORDING: dict[tuple, tuple] = {}
 
 def recorded_closed_loop(controller, settings: Settings) -> tuple[np.ndarray, np.ndarray,
                                                                   np.ndarray]:
-    """(y, r, u) of every sample of the ADS experiment (CVODES run), for replaying."""
+    """(y, r, u) of every sample of the ADS experiment (CVODES run), for replaying.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its step Function and parameters pc).
+    settings : Settings
+        Its ``sim_horizon`` (s) sets the run's length.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(y, r, u)`` per sample: measurements (x_L m, p1 Pa, p2 Pa), references and
+        the commands of the run (cached per controller and horizon).
+    """
     key = (id(controller), settings.sim_horizon)
     if key not in _RECORDING:
 
@@ -154,7 +271,22 @@ def recorded_closed_loop(controller, settings: Settings) -> tuple[np.ndarray, np
 
 
 def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """The baseline: the controller's CasADi step Function called from Python per sample."""
+    """The baseline: the controller's CasADi step Function called from Python per sample.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its step Function and parameters pc).
+    y : numpy.ndarray
+        Measurements per sample, (N, 3): x_L m, p1 Pa, p2 Pa.
+    r : numpy.ndarray
+        References per sample, (N, n_r), in the controller's reference units.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 2) valve commands per sample, normalised.
+    """
     step, pc = controller.step, controller.parameters
     xc = np.array(controller.init(y[0], r[0], pc)).ravel()
     out = np.empty((y.shape[0], 2))
@@ -176,7 +308,15 @@ STEP_MATCH_ATOL = 1e-9
 
 
 def case_controller_step(settings: Settings, report: Report) -> None:
-    """Controller step: generated C (host, -O2) vs CasADi from Python; instructions."""
+    """Controller step: generated C (host, -O2) vs CasADi from Python; instructions.
+
+    Parameters
+    ----------
+    settings : Settings
+        How many steps and repeats.
+    report : Report
+        Receives the figures and the same-answer notes.
+    """
     titles = {
         "step.c_vs_python": ("controller step, generated C (host gcc -O2, P_step) per "
                              "sample", "s"),

@@ -39,7 +39,23 @@ def damping_grid(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     """K_a × position × load × velocity axes with ``points`` grid points in all
     (10 000: 10 K_a from 0 to an added mass of 400 kg, 25 positions 20–260 mm, 40 loads
     0–55 kN, standstill; the quick grid is 4 × 10 × 10 × 1; 100, 1 000 and 100 000
-    points for the cost-versus-size figure)."""
+    points for the cost-versus-size figure).
+
+    Parameters
+    ----------
+    points : int
+        Grid points in all: 100, 400, 1 000, 10 000 or 100 000.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(K_a Pa·s²/m, positions m, loads N, velocities m/s)``.
+
+    Raises
+    ------
+    ValueError
+        For another number of points.
+    """
     shapes = {100_000: (10, 50, 200), 10_000: (10, 25, 40), 1_000: (10, 10, 10),
               400: (4, 10, 10), 100: (4, 5, 5)}
     if points not in shapes:
@@ -55,7 +71,25 @@ def damping_loop(ka: np.ndarray, positions: np.ndarray, loads: np.ndarray,
     """The baseline: per grid point, the linear model (``linearize.ideal_ads_model``),
     its python-control StateSpace and ``control.damp`` (``modes.analyze_damping``), in a
     Python loop; each operating point solved once per (position, load, velocity) and
-    reused over K_a (the toolkit's ``damping_map.damping_map_per_point`` is the same loop)."""
+    reused over K_a (the toolkit's ``damping_map.damping_map_per_point`` is the same loop).
+
+    Parameters
+    ----------
+    ka : numpy.ndarray
+        ADS gains K_a, Pa·s²/m.
+    positions : numpy.ndarray
+        Rod positions, m.
+    loads : numpy.ndarray
+        Load forces, N.
+    velocities : numpy.ndarray
+        Rod velocities, m/s.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(omega rad/s, zeta 1)`` of the hydraulic mode, shape (K_a, position, load,
+        velocity).
+    """
     shape = (ka.size, positions.size, loads.size, velocities.size)
     omega, zeta = np.empty(shape), np.empty(shape)
     for i, x in enumerate(positions):
@@ -70,7 +104,18 @@ def damping_loop(ka: np.ndarray, positions: np.ndarray, loads: np.ndarray,
 
 
 def memory_damping_map(settings: Settings) -> dict:
-    """The vectorised damping map of ``settings.damping_points`` points."""
+    """The vectorised damping map of ``settings.damping_points`` points.
+
+    Parameters
+    ----------
+    settings : Settings
+        Its ``damping_points`` sets the grid.
+
+    Returns
+    -------
+    dict
+        ``points``, ``wall_s`` (s) and ``min_zeta`` (1) of the map.
+    """
     t0 = time.perf_counter()
     dm = damping_map(*damping_grid(settings.damping_points), PAPER_RIG, p2=PAPER_POINT.p2)
     return {"points": int(dm.omega.size), "wall_s": time.perf_counter() - t0,
@@ -78,7 +123,15 @@ def memory_damping_map(settings: Settings) -> dict:
 
 
 def case_damping(settings: Settings, report: Report) -> None:
-    """Damping map of many operating points: CasADi map + batched eig vs a loop."""
+    """Damping map of many operating points: CasADi map + batched eig vs a loop.
+
+    Parameters
+    ----------
+    settings : Settings
+        How much work the case does (full or quick).
+    report : Report
+        Receives the figures and notes.
+    """
     title = (f"damping map of {settings.damping_points:,} operating points (K_a x position "
              "x load, ideal ADS), damping_map: batched operating points, CasADi "
              "map of the exact Jacobian, batched numpy eig")

@@ -47,21 +47,49 @@ class BaselineMismatchError(AssertionError):
 
 @dataclass(frozen=True)
 class Timing:
-    """Wall times of repeated runs, s."""
+    """Wall times of repeated runs, s.
+
+    Attributes
+    ----------
+    samples : tuple of float
+        Wall time of each timed run, s.
+    """
 
     samples: tuple[float, ...]
 
     @property
     def median(self) -> float:
+        """Median of the samples, s."""
         return float(np.median(self.samples))
 
     @property
     def spread(self) -> tuple[float, float]:
+        """``(fastest, slowest)`` of the samples, s."""
         return float(min(self.samples)), float(max(self.samples))
 
 
 def time_repeated(fn: Callable[[], object], repeats: int, warmup: int = 1) -> Timing:
-    """Run ``fn`` ``warmup`` times untimed, then ``repeats`` times timed (perf_counter)."""
+    """Run ``fn`` ``warmup`` times untimed, then ``repeats`` times timed (perf_counter).
+
+    Parameters
+    ----------
+    fn : callable
+        The work to time, called without arguments.
+    repeats : int
+        Timed calls (at least 1).
+    warmup : int
+        Untimed calls first (compilation, caches).
+
+    Returns
+    -------
+    Timing
+        One wall time per timed call, s.
+
+    Raises
+    ------
+    ValueError
+        If ``repeats`` < 1.
+    """
     if repeats < 1:
         raise ValueError(f"repeats = {repeats!r} must be at least 1")
     for _ in range(warmup):
@@ -81,6 +109,33 @@ class Figure:
     ``value`` is the toolkit's median (or a single measured quantity), ``baseline``
     the alternative's median in the same unit, ``ratio`` = baseline / value (a speed-up)
     where a baseline exists. ``met`` is None when there is no target or no number.
+
+    Attributes
+    ----------
+    key : str
+        Short identifier (first column of the outputs).
+    title : str
+        What is measured.
+    unit : str
+        Unit of ``value`` and ``baseline`` (``s``, ``instructions``, ``MiB``, ...).
+    value : float or None
+        The toolkit's median (or the measured quantity); None if not available.
+    spread : tuple of float or None
+        ``(min, max)`` of the toolkit's runs, ``unit``.
+    baseline : float or None
+        The alternative's median, ``unit``.
+    baseline_spread : tuple of float or None
+        ``(min, max)`` of the alternative's runs, ``unit``.
+    baseline_name : str
+        What the alternative is.
+    ratio : float or None
+        baseline / value (a speed-up for times).
+    target : str
+        The issue's target, e.g. ``>= 10x faster`` (empty: none).
+    met : bool or None
+        Whether the target is met; None without a target or a number.
+    note : str
+        How it was measured, or ``not available: <reason>``.
     """
 
     key: str
@@ -98,18 +153,62 @@ class Figure:
 
     @property
     def available(self) -> bool:
+        """Whether the figure has a number (``value`` is not None)."""
         return self.value is not None
 
 
 def not_available(key: str, title: str, unit: str, reason: str, target: str = "") -> Figure:
-    """A figure that could not be measured, with the reason."""
+    """A figure that could not be measured, with the reason.
+
+    Parameters
+    ----------
+    key : str
+        Short identifier.
+    title : str
+        What would have been measured.
+    unit : str
+        Its unit.
+    reason : str
+        Why it could not be measured.
+    target : str
+        The issue's target, if any.
+
+    Returns
+    -------
+    Figure
+        Without a value; ``note`` is ``not available: <reason>``.
+    """
     return Figure(key=key, title=title, unit=unit, target=target,
                   note=f"not available: {reason}")
 
 
 def speedup_figure(key: str, title: str, toolkit: Timing, baseline: Timing,
                    baseline_name: str, min_ratio: float | None, note: str = "") -> Figure:
-    """A timed toolkit path against a timed baseline; target is a minimum speed-up."""
+    """A timed toolkit path against a timed baseline; target is a minimum speed-up.
+
+    Parameters
+    ----------
+    key : str
+        Short identifier.
+    title : str
+        What is measured.
+    toolkit : Timing
+        Wall times of the toolkit path, s.
+    baseline : Timing
+        Wall times of the alternative, s.
+    baseline_name : str
+        What the alternative is.
+    min_ratio : float or None
+        The target speed-up (None: no target).
+    note : str
+        How it was measured.
+
+    Returns
+    -------
+    Figure
+        Medians in s, their spreads, ratio = baseline / toolkit and whether it meets
+        ``min_ratio``.
+    """
     ratio = baseline.median / toolkit.median
     return Figure(
         key=key, title=title, unit="s", value=toolkit.median, spread=toolkit.spread,
@@ -125,6 +224,30 @@ def check_close(what: str, got: np.ndarray, want: np.ndarray, scale: np.ndarray 
     """Raise :class:`BaselineMismatchError` unless |got − want| / scale ≤ rtol everywhere.
 
     Returns the largest scaled difference.
+
+    Parameters
+    ----------
+    what : str
+        What is compared (for the message).
+    got : numpy.ndarray
+        The baseline's answer.
+    want : numpy.ndarray
+        The toolkit's answer, same shape.
+    scale : numpy.ndarray or float
+        Typical magnitude per entry (e.g. 1e7 for pressures in Pa, 0.1 for
+        positions in m), broadcast against the difference.
+    rtol : float
+        Largest allowed scaled difference.
+
+    Returns
+    -------
+    float
+        The largest scaled difference |got − want| / scale (0 for empty arrays).
+
+    Raises
+    ------
+    BaselineMismatchError
+        If the shapes differ, a value is not finite, or the difference exceeds ``rtol``.
     """
     got, want = np.asarray(got, float), np.asarray(want, float)
     if got.shape != want.shape:
@@ -141,7 +264,37 @@ def check_close(what: str, got: np.ndarray, want: np.ndarray, scale: np.ndarray 
 
 @dataclass(frozen=True)
 class Settings:
-    """How much work each case does (full run or ``--quick``)."""
+    """How much work each case does (full run or ``--quick``).
+
+    Attributes
+    ----------
+    quick : bool
+        The ``--quick`` settings (not the issue's figures).
+    sim_horizon : float
+        Simulated time of the simulation cases, both sides, s.
+    sim_repeats : int
+        Timed runs of the toolkit's simulation.
+    baseline_sim_repeats : int
+        Timed runs of the baseline simulation.
+    damping_points : int
+        Operating points of the damping map.
+    damping_repeats : int
+        Timed runs of the damping map.
+    baseline_damping_points : int
+        Points of the baseline's per-point loop (timed, scaled per point).
+    step_samples : int
+        Controller steps per timing run.
+    step_repeats : int
+        Timed runs of the controller step.
+    montecarlo_runs : int
+        Rigs of the Monte-Carlo throughput case.
+    montecarlo_horizon : float
+        Simulated time of each Monte-Carlo run, s.
+    extras : bool
+        Also profiles, the float build, second routes and the idle reference.
+    ident_duration : float
+        Seconds of 1 kHz data of the identification case.
+    """
 
     quick: bool
     sim_horizon: float          # s simulated, both sides
@@ -159,6 +312,13 @@ class Settings:
 
     @staticmethod
     def full() -> Settings:
+        """The full run's settings (``smehs-sym bench``).
+
+        Returns
+        -------
+        Settings
+            The issue's settings (3 s horizons, 10 000 damping points, 1000 rigs).
+        """
         return Settings(quick=False, sim_horizon=3.0, sim_repeats=5, baseline_sim_repeats=3,
                         damping_points=10_000, damping_repeats=5,
                         baseline_damping_points=10_000, step_samples=3000, step_repeats=5,
@@ -167,6 +327,13 @@ class Settings:
 
     @staticmethod
     def quick_settings() -> Settings:
+        """The ``--quick`` settings: shorter horizons and fewer points.
+
+        Returns
+        -------
+        Settings
+            The smoke-test settings (0.15 s horizons, 400 points, 3 rigs, no extras).
+        """
         return Settings(quick=True, sim_horizon=0.15, sim_repeats=2, baseline_sim_repeats=1,
                         damping_points=400, damping_repeats=2, baseline_damping_points=400,
                         step_samples=300, step_repeats=2, montecarlo_runs=3,
@@ -186,7 +353,29 @@ def _peak_rss_mib_self() -> float:
 
 def measure_peak_rss(case: str, settings: Settings) -> dict:
     """Run memory case ``case`` in a fresh interpreter (``smehs-sym bench --memory-case``);
-    its peak RSS and what it did."""
+    its peak RSS and what it did.
+
+    Parameters
+    ----------
+    case : str
+        A key of :data:`smehs_sym.benchmarks.memory.MEMORY_CASES`.
+    settings : Settings
+        Only ``quick`` is passed on.
+
+    Returns
+    -------
+    dict
+        The case's JSON line: what it did and ``peak_rss_mib`` (VmHWM of the child, MiB).
+
+    Raises
+    ------
+    NotAvailableError
+        If the child exits 3 (a tool is missing).
+    RuntimeError
+        If the child fails otherwise.
+    subprocess.TimeoutExpired
+        If it runs longer than 30 minutes.
+    """
     cmd = [sys.executable, "-m", "smehs_sym.cli", "bench", "--memory-case", case]
     if settings.quick:
         cmd.append("--quick")
@@ -200,7 +389,14 @@ def measure_peak_rss(case: str, settings: Settings) -> dict:
 
 
 def machine_description() -> dict:
-    """CPU model, logical CPUs, memory, Python and key package versions."""
+    """CPU model, logical CPUs, memory, Python and key package versions.
+
+    Returns
+    -------
+    dict
+        ``date_utc``, ``cpu``, ``nproc``, ``memory_gib`` (None if unknown), ``python``,
+        ``numpy``, ``scipy``, ``casadi``, ``control`` versions and ``platform``.
+    """
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -244,7 +440,25 @@ def _fmt_value(value: float | None, unit: str) -> str:
 
 def format_text(figures: Sequence[Figure], machine: dict, settings: Settings,
                 notes: Sequence[str]) -> str:
-    """The results as an aligned plain-text table, followed by the notes."""
+    """The results as an aligned plain-text table, followed by the notes.
+
+    Parameters
+    ----------
+    figures : sequence of Figure
+        The measured figures.
+    machine : dict
+        :func:`machine_description`.
+    settings : Settings
+        The run's settings (quick or full).
+    notes : sequence of str
+        Checks and notes collected while the cases ran.
+
+    Returns
+    -------
+    str
+        A header with the machine, the table (times in s/ms/us/ns), what each figure
+        is with its spreads, and the notes.
+    """
     mode = "QUICK (shorter horizons/fewer points; not the issue's figures)" if \
         settings.quick else "full"
     head = [
@@ -354,7 +568,15 @@ def document(figures: Sequence[Figure], machine: dict, settings: Settings,
 
 @dataclass
 class Report:
-    """Figures and notes collected while the cases run."""
+    """Figures and notes collected while the cases run.
+
+    Attributes
+    ----------
+    figures : list of Figure
+        The figures, in the order measured.
+    notes : list of str
+        The same-answer checks and other notes.
+    """
 
     figures: list[Figure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
@@ -369,7 +591,18 @@ def ads_controller():
 
 
 def ads_scenario(settings: Settings):
-    """§5.3: 3 s (full) or a compressed 0.2 s run with the load step at 0.1 s (quick)."""
+    """§5.3: 3 s (full) or a compressed 0.2 s run with the load step at 0.1 s (quick).
+
+    Parameters
+    ----------
+    settings : Settings
+        ``quick`` and ``sim_horizon`` (s) are used.
+
+    Returns
+    -------
+    Scenario
+        The damping scenario.
+    """
     if settings.quick:
         return damping_scenario(duration=settings.sim_horizon, hold=0.02,
                                 step_time=round(settings.sim_horizon / 2, 3))

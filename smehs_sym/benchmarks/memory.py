@@ -22,7 +22,18 @@ MEMORY_LIMIT_MIB = 1024.0
 
 
 def memory_idle(settings: Settings) -> dict:
-    """The interpreter with smehs_sym, casadi, scipy and control imported (reference)."""
+    """The interpreter with smehs_sym, casadi, scipy and control imported (reference).
+
+    Parameters
+    ----------
+    settings : Settings
+        Unused (the same signature as every memory case).
+
+    Returns
+    -------
+    dict
+        ``{"what": "imports only"}``.
+    """
     import casadi  # noqa: F401
     import control  # noqa: F401
     import scipy.integrate  # noqa: F401
@@ -78,7 +89,15 @@ MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {
 
 
 def case_memory(settings: Settings, report: Report) -> None:
-    """Peak RSS of the damping map and of the Monte-Carlo batch, fresh interpreters."""
+    """Peak RSS of the damping map and of the Monte-Carlo batch, fresh interpreters.
+
+    Parameters
+    ----------
+    settings : Settings
+        How much work the case does (full or quick).
+    report : Report
+        Receives the figures and notes.
+    """
     idle = None
     if settings.extras:
         try:

@@ -26,7 +26,15 @@ def _settings(settings: Settings, runs: int) -> mc.MonteCarloSettings:
 
 def case_monte_carlo(settings: Settings, report: Report) -> None:
     """The study on 1 worker (``SERIAL_RUNS`` rigs) and on 2 (``FULL_RUNS``), after one
-    warm-up rig that compiles the horizons (their compile time is reported apart)."""
+    warm-up rig that compiles the horizons (their compile time is reported apart).
+
+    Parameters
+    ----------
+    settings : Settings
+        How much work the case does (full or quick).
+    report : Report
+        Receives the figures and notes.
+    """
     serial_runs, full_runs = (2, 2) if settings.quick else (SERIAL_RUNS, FULL_RUNS)
     t0 = time.perf_counter()
     mc.run_monte_carlo(_settings(settings, 1))  # compiles (cached on disk for workers)

@@ -49,7 +49,26 @@ RK4_MATCH_RTOL = 1e-3
 def profile_cvodes_samples(ref, load: np.ndarray, ts: float, baseline_per_step: float
                            ) -> str:
     """Where the CVODES mode's time goes: the simulator's own CVODES integrator (the
-    one inside ``plant_step_function``) on every sample of the run, with its statistics."""
+    one inside ``plant_step_function``) on every sample of the run, with its statistics.
+
+    Parameters
+    ----------
+    ref : SimulationResult
+        The CVODES run of the ADS experiment (its states, commands).
+    load : numpy.ndarray
+        Load force per sample, N.
+    ts : float
+        Sample time, s.
+    baseline_per_step : float
+        Wall time per BDF step of the scipy baseline, s.
+
+    Returns
+    -------
+    str
+        The profile note: wall time per sample (us), steps, RHS and Jacobian
+        evaluations, setups and failed steps per sample, cost per step against the
+        baseline's.
+    """
     outer = sim.plant_step_function("cvodes", ts)
     integ = next(outer.instruction_MX(k).which_function() for k in
                  range(outer.n_instructions()) if outer.instruction_id(k) == ca.OP_CALL)
@@ -85,7 +104,28 @@ def profile_cvodes_samples(ref, load: np.ndarray, ts: float, baseline_per_step: 
 def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> float:
     """Instructions per evaluation of the plant RHS (C of ``plant().ode`` as the code
     generator writes it, built like the generated controller) over the given states and
-    inputs, by callgrind (:func:`smehs_sym.codegen.instructions_per_call`)."""
+    inputs, by callgrind (:func:`smehs_sym.codegen.instructions_per_call`).
+
+    Parameters
+    ----------
+    states : numpy.ndarray
+        Plant states to evaluate at, (N, 8), SI units.
+    inputs : numpy.ndarray
+        Inputs at those states, (N, 6).
+    work : Path
+        Build folder (created if missing).
+
+    Returns
+    -------
+    float
+        Instructions per RHS evaluation (mean over up to 2000 states).
+
+    Raises
+    ------
+    NotAvailableError
+        If valgrind or gcc is missing, or the RHS needs larger work arrays than
+        the driver has.
+    """
     if shutil.which("valgrind") is None or shutil.which("gcc") is None:
         raise harness.NotAvailableError("valgrind or gcc missing")
     ode = plant().ode
@@ -121,7 +161,22 @@ def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> floa
 def profile_compiled_rk4(ref, load: np.ndarray, kernel_per_sample: float) -> str:
     """Where the compiled RK4 mode's time goes, in deterministic instruction counts: the
     plant RHS (callgrind of its CasADi C over the run's states) times the RK4
-    evaluations per sample; the controller step is counted in the step case."""
+    evaluations per sample; the controller step is counted in the step case.
+
+    Parameters
+    ----------
+    ref : SimulationResult
+        The CVODES run of the ADS experiment (its states, commands).
+    load : numpy.ndarray
+        Load force per sample, N.
+    kernel_per_sample : float
+        Wall time of the compiled horizon call per sample, s.
+
+    Returns
+    -------
+    str
+        The profile note (instructions per RHS and per sample).
+    """
     n = len(load)
     inputs = np.column_stack([ref.commands, load, np.zeros((n, 3))])
     evals = 4 * sim.DEFAULT_SUBSTEPS
@@ -210,7 +265,15 @@ def _rms(v: np.ndarray) -> float:
 
 
 def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
-    """Closed-loop ADS experiment: CVODES, IDAS, compiled RK4 against scipy BDF."""
+    """Closed-loop ADS experiment: CVODES, IDAS, compiled RK4 against scipy BDF.
+
+    Parameters
+    ----------
+    settings : Settings
+        How much work the case does (full or quick).
+    report : Report
+        Receives the figures and notes.
+    """
     controller = harness.ads_controller()
     scenario = harness.ads_scenario(settings)
     ts = controller.sample_time

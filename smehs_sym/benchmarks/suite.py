@@ -27,7 +27,20 @@ controller step's notes)."""
 
 
 def run_cases(settings: Settings, only: Sequence[str] | None = None) -> Report:
-    """Run the cases (all, or those named in ``only``) and collect their figures."""
+    """Run the cases (all, or those named in ``only``) and collect their figures.
+
+    Parameters
+    ----------
+    settings : Settings
+        How much work the case does (full or quick).
+    only : sequence of str or None
+        Names of :data:`CASES` to run; None or empty: all.
+
+    Returns
+    -------
+    Report
+        The figures and notes of the cases, in run order.
+    """
     report = Report()
     # A fresh compile cache for the whole run (shared with the memory subprocesses), so
     # that the reported compile time is a real one and nothing stale is reused.
