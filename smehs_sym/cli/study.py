@@ -49,7 +49,7 @@ class Study:
     tables : callable
         Result -> the tables to print.
     figures : callable
-        Result -> ``(name, title, Figure)`` triples for ``--plot``.
+        Result -> ``(name, caption, Figure)`` triples for ``--plot``.
     missing : str
         Attribute of the result that says why a part could not be computed (or None).
     """

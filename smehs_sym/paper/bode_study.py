@@ -116,7 +116,7 @@ def ads_gains(rig: RigParameters,
     Parameters
     ----------
     rig : RigParameters
-        The rig; the paper's operating point is solved on it.
+        The rig (its annulus area A2, m²).
     added_masses : sequence of float
         Masses m_a = K_a·A2 the ADS should add, kg.
 

@@ -348,8 +348,8 @@ def to_dict(data: PaperExperiments) -> dict:
     -------
     dict
         ``settings``, ``rows``, ``controllers``, ``mismatch``, ``tuning`` and
-        ``explanation``; SI units, named in the keys (``_s``, ``_m``, ``_Pa``); non-finite
-        numbers as None.
+        ``explanation``; SI units, named in the keys (``_s``, ``_m``, ``_Pa``); nan as
+        None, an infinity as the string ``"inf"`` or ``"-inf"``.
     """
     s = data.settings
     criterion = s.tune_criterion
