@@ -197,21 +197,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def tuned_parameters(settings: MonteCarloSettings, budget: int) -> dict:
     """Every controller tuned on the nominal rig as ``smehs-sym experiments`` does; its
-    parameter vectors for the study.
-
-    Parameters
-    ----------
-    settings : MonteCarloSettings
-        The study's settings (nominal rig, controllers, sample time).
-    budget : int
-        Evaluations of the tuner per controller.
-
-    Returns
-    -------
-    dict
-        ``{controller name: {variant: parameter vector pc}}``
-        (:func:`smehs_sym.paper.monte_carlo.parameters_from_experiments`).
-    """
+    parameter vectors for the study."""
     from smehs_sym.paper.experiments import run_paper_experiments
     from smehs_sym.paper.monte_carlo import parameters_from_experiments
 
