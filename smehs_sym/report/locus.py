@@ -317,8 +317,9 @@ def figure_gains(analysis: LocusAnalysis) -> Figure | None:
     Returns
     -------
     Figure or None
-        Two rows of s-plane panels per gain, coloured by log2(gain / paper value);
-        None without gain sweeps.
+        One column of s-plane panels (Re 1/s, Im rad/s) per gain, all poles above and
+        the slow poles below, coloured by log2(gain / paper value); None without gain
+        sweeps.
     """
     if not analysis.gain_sweeps:
         return None
