@@ -12,22 +12,30 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from smehs_sym.atomic import write_text
 from smehs_sym.codegen.fmu import DOC_BEGIN, DOC_END, documentation_tables
+from smehs_sym.generated_block import replace_block
 
 
 def update(path: str | Path) -> bool:
-    """Put the current tables into ``path``; returns whether the file changed."""
-    path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    if DOC_BEGIN not in text or DOC_END not in text:
-        raise ValueError(f"{path}: no {DOC_BEGIN!r} ... {DOC_END!r} markers")
-    head, rest = text.split(DOC_BEGIN, 1)
-    tail = rest.split(DOC_END, 1)[1]
-    new = head + documentation_tables() + tail
-    if new != text:
-        write_text(path, new)
-    return new != text
+    """Put the current tables into ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The Markdown file with the :data:`~smehs_sym.codegen.fmu.DOC_BEGIN` ...
+        ``DOC_END`` markers (``docs/fmu.md``).
+
+    Returns
+    -------
+    bool
+        Whether the file changed.
+
+    Raises
+    ------
+    ValueError
+        The file is missing or has no such markers.
+    """
+    return replace_block(path, DOC_BEGIN, DOC_END, documentation_tables())
 
 
 if __name__ == "__main__":

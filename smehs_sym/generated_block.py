@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from smehs_sym.atomic import replacing_file
+from smehs_sym.atomic import write_text
 
 
 def check_block(path: str | Path, begin: str, end: str) -> str:
@@ -37,13 +37,13 @@ def check_block(path: str | Path, begin: str, end: str) -> str:
     if not path.is_file():
         raise ValueError(f"{str(path)!r}: no such file (give the Markdown file that holds "
                          f"the generated block '{begin}')")
-    text = path.read_text()
+    text = path.read_text(encoding="utf-8")
     if begin not in text or end not in text.split(begin, 1)[-1]:
         raise ValueError(f"{path}: no '{begin}' ... '{end}' block to replace")
     return text
 
 
-def replace_block(path: str | Path, begin: str, end: str, block: str) -> None:
+def replace_block(path: str | Path, begin: str, end: str, block: str) -> bool:
     """Write ``block`` between the markers of ``path`` (atomically; markers kept).
 
     Parameters
@@ -57,6 +57,11 @@ def replace_block(path: str | Path, begin: str, end: str, block: str) -> None:
         starts with ``begin`` and ends with ``end`` if it carries the markers itself,
         else they are added).
 
+    Returns
+    -------
+    bool
+        Whether the file changed (it is not rewritten when it did not).
+
     Raises
     ------
     ValueError
@@ -68,5 +73,7 @@ def replace_block(path: str | Path, begin: str, end: str, block: str) -> None:
     body = block.rstrip("\n")
     if not body.startswith(begin):
         body = f"{begin}\n{body}\n{end}"
-    with replacing_file(Path(path)) as tmp:
-        Path(tmp).write_text(head + body + tail)
+    new = head + body + tail
+    if new != text:
+        write_text(path, new)
+    return new != text
