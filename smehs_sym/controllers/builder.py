@@ -128,13 +128,38 @@ def with_attributes_section(cls: type) -> type:
 
 
 def gain_entries(gains: object) -> list[tuple[str, float, str]]:
-    """``(name, value, unit)`` for every field of a gains dataclass, in field order."""
+    """``(name, value, unit)`` for every field of a gains dataclass, in field order.
+
+    Parameters
+    ----------
+    gains : object
+        A gains dataclass declared with :func:`gain_field`.
+
+    Returns
+    -------
+    list of (str, float, str)
+        Field name, its value (in its unit) and its unit (``"1"`` when the field gives none).
+    """
     return [(f.name, float(getattr(gains, f.name)), f.metadata.get("unit", "1"))
             for f in fields(gains)]
 
 
 def check_finite_fields(gains: object) -> None:
-    """Raise ValueError for a gain that is not a finite real number."""
+    """Raise ValueError for a gain that is not a finite real number.
+
+    Then checks every gain against its plausible range (:func:`check_plausible_gains`).
+
+    Parameters
+    ----------
+    gains : object
+        A gains dataclass declared with :func:`gain_field`.
+
+    Raises
+    ------
+    ValueError
+        For the first gain that is not a real number (a bool counts as none) or not
+        finite, naming field, value and unit; or one outside its plausible range.
+    """
     for name, _value, unit in gain_entries(gains):
         value = getattr(gains, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -171,19 +196,65 @@ def check_plausible_gains(gains: object) -> None:
 
 
 def require_positive(name: str, value: float, unit: str) -> None:
-    """Raise ValueError naming field, value and unit unless ``value > 0``."""
+    """Raise ValueError naming field, value and unit unless ``value > 0``.
+
+    Parameters
+    ----------
+    name : str
+        The field name, for the message.
+    value : float
+        Its value, in ``unit``.
+    unit : str
+        Its unit, for the message.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not greater than zero (nan included).
+    """
     if not value > 0.0:
         raise ValueError(f"{name!r} = {value!r} {unit} must be positive")
 
 
 def require_non_negative(name: str, value: float, unit: str) -> None:
-    """Raise ValueError naming field, value and unit unless ``value >= 0``."""
+    """Raise ValueError naming field, value and unit unless ``value >= 0``.
+
+    Parameters
+    ----------
+    name : str
+        The field name, for the message.
+    value : float
+        Its value, in ``unit``.
+    unit : str
+        Its unit, for the message.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is negative (or nan).
+    """
     if not value >= 0.0:
         raise ValueError(f"{name!r} = {value!r} {unit} must not be negative")
 
 
 def validate_sample_time(sample_time: float) -> float:
-    """Return Ts as float; raise ValueError if it is not a positive finite number."""
+    """Return Ts as float; raise ValueError if it is not a positive finite number.
+
+    Parameters
+    ----------
+    sample_time : float
+        The controller sample time Ts, s.
+
+    Returns
+    -------
+    float
+        Ts, s.
+
+    Raises
+    ------
+    ValueError
+        If Ts is not a real number (a bool counts as none), not finite or not positive.
+    """
     if isinstance(sample_time, bool) or not isinstance(sample_time, (int, float)):
         raise ValueError(f"'sample_time' must be a real number in s, got {sample_time!r}")
     if not (math.isfinite(sample_time) and sample_time > 0.0):
@@ -219,7 +290,28 @@ class LawContext:
         self.r = builder.r
 
     def state(self, name: str, unit: str, start: ca.SX | float) -> ca.SX:
-        """A scalar controller state: its symbol (step) or its start value (start)."""
+        """A scalar controller state: its symbol (step) or its start value (start).
+
+        Parameters
+        ----------
+        name : str
+            The state's name (unique within the controller).
+        unit : str
+            Its SI unit.
+        start : ca.SX or float
+            Its value at start-up, an expression of y0, r0 and pc (in ``unit``).
+
+        Returns
+        -------
+        ca.SX
+            A new symbol in step mode; ``start`` as SX in start mode.
+
+        Raises
+        ------
+        ValueError
+            In step mode for a duplicate name; in start mode for a state the step did not
+            declare.
+        """
         if self.mode == "step":
             if any(s.name == name for s in self._b._states):
                 raise ValueError(f"duplicate controller state {name!r}")
@@ -231,7 +323,20 @@ class LawContext:
         return entry.start
 
     def set_next(self, name: str, value: ca.SX) -> None:
-        """The value of state ``name`` at the next sample (step mode only)."""
+        """The value of state ``name`` at the next sample (step mode only).
+
+        Parameters
+        ----------
+        name : str
+            A state declared with :meth:`state`.
+        value : ca.SX
+            Its next value, in the state's unit.
+
+        Raises
+        ------
+        ValueError
+            In step mode, for a state that was not declared.
+        """
         if self.mode == "step":
             self._b._find(name).next = value
 
@@ -263,7 +368,29 @@ class ControllerBuilder:
 
     # --- parameters -----------------------------------------------------------------
     def parameter(self, name: str, value: float, unit: str, doc: str = "") -> ca.SX:
-        """A new scalar entry of ``pc`` with its numeric default, unit and meaning."""
+        """A new scalar entry of ``pc`` with its numeric default, unit and meaning.
+
+        Parameters
+        ----------
+        name : str
+            The entry's name (unique within the controller).
+        value : float
+            Its default, in ``unit``.
+        unit : str
+            Its SI unit.
+        doc : str
+            What it is (default empty).
+
+        Returns
+        -------
+        ca.SX
+            The entry's symbol.
+
+        Raises
+        ------
+        ValueError
+            For a duplicate name.
+        """
         if any(p[0] == name for p in self._params):
             raise ValueError(f"duplicate parameter {name!r}")
         sym = ca.SX.sym(name)
@@ -271,7 +398,20 @@ class ControllerBuilder:
         return sym
 
     def gains(self, gains: object, prefix: str = "") -> dict[str, ca.SX]:
-        """Entries of ``pc`` for every field of a gains dataclass, by field name."""
+        """Entries of ``pc`` for every field of a gains dataclass, by field name.
+
+        Parameters
+        ----------
+        gains : object
+            A gains dataclass declared with :func:`gain_field` (its values become the defaults).
+        prefix : str
+            Put before each field name to make the ``pc`` entry's name (default none).
+
+        Returns
+        -------
+        dict[str, ca.SX]
+            Field name (without the prefix) -> the entry's symbol.
+        """
         kind = type(gains).__name__
         return {f.name: self.parameter(prefix + f.name, float(getattr(gains, f.name)),
                                        f.metadata.get("unit", "1"),
@@ -279,7 +419,18 @@ class ControllerBuilder:
                 for f in fields(gains)}
 
     def rig(self, nominal: RigParameters) -> ca.SX:
-        """The controller's own copy of the rig parameters, in ``field_names()`` order."""
+        """The controller's own copy of the rig parameters, in ``field_names()`` order.
+
+        Parameters
+        ----------
+        nominal : RigParameters
+            The rig the controller's model assumes (its values become the defaults, SI units).
+
+        Returns
+        -------
+        ca.SX
+            A column of the entries' symbols, ``RigParameters.field_names()`` order.
+        """
         values = nominal.to_vector()
         syms = [self.parameter(n, v, RigParameters.unit(n), _rig_doc(n))
                 for n, v in zip(RigParameters.field_names(), values)]
@@ -294,8 +445,27 @@ class ControllerBuilder:
     ) -> DiscreteController:
         """Run ``law`` in step and start mode and make the controller Functions.
 
-        ``law(ctx) -> (commands, diagnostics)`` with commands = (u1, u2) and
-        diagnostics a dict name -> scalar expression.
+        Parameters
+        ----------
+        law : callable
+            ``law(ctx) -> (commands, diagnostics)`` with ``ctx`` a :class:`LawContext`,
+            commands = (u1, u2) the valve commands (SX column) and diagnostics a dict
+            name -> scalar expression.
+        sample_time : float
+            The sample time Ts, s.
+        validator : callable, optional
+            Called with a ``pc`` vector to reject bad parameters (raises ValueError).
+
+        Returns
+        -------
+        DiscreteController
+            Its ``step`` (xc, y, r, pc) -> (u, xc_next, diag) and ``init`` (y0, r0, pc) -> xc0,
+            with the names, units and defaults collected.
+
+        Raises
+        ------
+        ValueError
+            If a state has no next value or no start value.
         """
         commands, diagnostics = law(LawContext(self, "step"))
         law(LawContext(self, "start"))
@@ -340,5 +510,11 @@ class ControllerBuilder:
         )
 
     def parameter_units(self) -> tuple[str, ...]:
-        """Units of the entries of ``pc``."""
+        """Units of the entries of ``pc``.
+
+        Returns
+        -------
+        tuple of str
+            One SI unit per entry, ``pc`` order.
+        """
         return tuple(p[2] for p in self._params)

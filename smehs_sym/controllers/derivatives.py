@@ -65,15 +65,44 @@ class ModelSignals:
         return self.symbols[name]
 
     def plant_state(self) -> ca.SX:
-        """The symbols of the eight plant states, ``model.STATES`` order."""
+        """The symbols of the eight plant states, ``model.STATES`` order.
+
+        Returns
+        -------
+        ca.SX
+            An 8×1 column (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 m, v_v1 m/s, x_v2 m, v_v2 m/s).
+        """
         return ca.vertcat(*(self.symbols[n] for n in STATES.names))
 
     def ddt(self, expression: ca.SX) -> ca.SX:
-        """d/dt of an expression of the symbols along the nominal model."""
+        """d/dt of an expression of the symbols along the nominal model.
+
+        Parameters
+        ----------
+        expression : ca.SX
+            An expression of :attr:`symbols` (any shape).
+
+        Returns
+        -------
+        ca.SX
+            Its directional derivative (∂expression/∂s)·ṡ, of the same shape, in the
+            expression's unit per second.
+        """
         return ca.jtimes(expression, self.vector, self.rates)
 
     def evaluate(self, *expressions: ca.SX) -> list[ca.SX]:
-        """The expressions with the symbols replaced by this sample's values."""
+        """The expressions with the symbols replaced by this sample's values.
+
+        Parameters
+        ----------
+        *expressions : ca.SX
+            Expressions of :attr:`symbols`.
+
+        Returns
+        -------
+        list of ca.SX
+            One per expression, in the same order and units, as expressions of :attr:`values`.
+        """
         return ca.substitute(list(expressions), [self.vector], [self.values])
 
 

@@ -124,7 +124,30 @@ class MeterOutGains:
 
 def validate_meter_out(gains: MeterOutGains, td_exponent: float, disc: Discretisation,
                        supply: float, tank: float, structure: str = "exact") -> None:
-    """Raise ValueError for meter-out settings that cannot run at Ts."""
+    """Raise ValueError for meter-out settings that cannot run at Ts.
+
+    Parameters
+    ----------
+    gains : MeterOutGains
+        The regulator's gains and the ADS pressure margin.
+    td_exponent : float
+        The power α of the TDs' fal, dimensionless (checked for ``"paper"`` only).
+    disc : Discretisation
+        The sample time Ts (s), the TD substeps and the TD scaling.
+    supply : float
+        The supply pressure p_s, Pa.
+    tank : float
+        The tank pressure p_0, Pa.
+    structure : str
+        ``"exact"`` (default) or ``"paper"``; only ``"paper"`` runs a TD to check.
+
+    Raises
+    ------
+    ValueError
+        If the ``"paper"`` structure's TD is ill-posed or unstable at Ts
+        (:func:`~smehs_sym.controllers.td.validate_td`), or the pressure margin leaves no
+        range between tank and supply.
+    """
     if structure == "paper":
         validate_td("td_speed_o", gains.td_speed, td_exponent, disc.sample_time,
                     disc.td_substeps, disc.td_scaling)
@@ -136,14 +159,44 @@ def validate_meter_out(gains: MeterOutGains, td_exponent: float, disc: Discretis
 
 
 def set_point_bounds(g: dict[str, ca.SX], P: SymbolicParameters) -> tuple[ca.SX, ca.SX]:
-    """[p_0 + margin, p_s − margin], Pa: the range of p2 valve 2 can hold."""
+    """[p_0 + margin, p_s − margin], Pa: the range of p2 valve 2 can hold.
+
+    Parameters
+    ----------
+    g : dict[str, ca.SX]
+        The meter-out gain symbols by field name (``pressure_margin`` is used, Pa).
+    P : SymbolicParameters
+        The controller's rig parameters (supply and tank pressures, Pa).
+
+    Returns
+    -------
+    (low, high) : tuple of ca.SX
+        The lower and upper bound, Pa.
+    """
     return (P.tank_pressure + g["pressure_margin"], P.supply_pressure - g["pressure_margin"])
 
 
 def ads_reference(
     p2_set: ca.SX, acceleration: ca.SX, ads_gain: ca.SX, bounds: tuple[ca.SX, ca.SX]
 ) -> ca.SX:
-    """p_d = p2_set + K_a·â, limited to ``bounds`` (eq. 11 with H_af = K_a·s²)."""
+    """p_d = p2_set + K_a·â, limited to ``bounds`` (eq. 11 with H_af = K_a·s²).
+
+    Parameters
+    ----------
+    p2_set : ca.SX
+        The meter-out pressure set-point, Pa.
+    acceleration : ca.SX
+        The estimate â of the rod acceleration, m/s².
+    ads_gain : ca.SX
+        The ADS gain K_a, Pa·s²/m (0 disables ADS).
+    bounds : tuple of ca.SX
+        ``(low, high)``, Pa (:func:`set_point_bounds`).
+
+    Returns
+    -------
+    ca.SX
+        The pressure reference p_d, Pa.
+    """
     return clip(p2_set + ads_gain * acceleration, bounds[0], bounds[1])
 
 
@@ -152,7 +205,46 @@ def pressure_regulator(
     inputs: Inputs, spools: SpoolModels, x_hat: ca.SX, theta_o1: ca.SX, p_d: ca.SX,
     P: SymbolicParameters, p_nominal: ca.SX, disc: Discretisation,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
-    """Raw command u2 of the meter-out pressure regulator and its diagnostics."""
+    """Raw command u2 of the meter-out pressure regulator and its diagnostics.
+
+    The ``"paper"`` structure (module docstring): three backstepping steps on p2, the
+    spool position and its velocity, with TD-filtered derivatives.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The law's context (the TDs' states are declared on it).
+    g : dict[str, ca.SX]
+        The meter-out gain symbols by field name (:class:`MeterOutGains`).
+    td_exponent : ca.SX
+        The power α of the TDs' fal, dimensionless.
+    zones : dict[str, ca.SX]
+        The TD linear zones by quantity (``"pressure"`` Pa, ``"spool"`` 1,
+        ``"spool_rate"`` 1/s).
+    inputs : Inputs
+        This sample's checked measurements and references (p2, Pa).
+    spools : SpoolModels
+        The controller's spool estimates (x_v2 normalised, 1; v_v2, 1/s).
+    x_hat : ca.SX
+        The controller's estimate of the plant state, ``model.STATES`` order (SI units).
+    theta_o1 : ca.SX
+        The NDO's estimate of the lumped disturbance on ṗ2, Pa/s.
+    p_d : ca.SX
+        The pressure reference, Pa.
+    P : SymbolicParameters
+        The controller's rig parameters, by name.
+    p_nominal : ca.SX
+        The same parameters as the ``pc`` vector the nominal model takes.
+    disc : Discretisation
+        The sample time and the TD settings.
+
+    Returns
+    -------
+    (u2, diagnostics) : tuple
+        The raw meter-out valve command (normalised, 1; not yet limited) and a dict of
+        ``e_o1`` (Pa), ``alpha_o1`` (1), ``alpha_o2`` (1/s) and ``d1`` (Pa/s per unit
+        opening).
+    """
     _p_d_f, p_d_rate = differentiate(ctx, "p_d", "Pa", p_d, g["td_speed"], td_exponent,
                                      zones["pressure"], disc)
     e_o1 = inputs.p2 - p_d
@@ -180,13 +272,39 @@ def exact_pressure_regulator(
     bounds: tuple[ca.SX, ca.SX], P: SymbolicParameters, p_nominal: ca.SX,
     roles: MeteringRoles,
 ) -> tuple[ca.SX, ca.SX, dict[str, ca.SX]]:
-    """Raw meter-out command, p_d and diagnostics of the "exact" regulator (module
-    docstring), on the chamber that meters out in ``roles``.
+    """Raw meter-out command, p_d and diagnostics of the "exact" regulator.
 
+    The regulator of the module docstring, on the chamber that meters out in ``roles``.
     p_d = set-point + s·K_a·â with â = f2(s) + θ_i2 the controller's acceleration estimate
     and s = +1 on p2 (extending) or −1 on p1 (retracting: the cap side's pressure force
     is the damping force then, the added mass K_a·A1), written on the symbols of
     ``signals`` so that ṗ_d is its exact derivative.
+
+    Parameters
+    ----------
+    g : dict[str, ca.SX]
+        The meter-out gain symbols by field name (:class:`MeterOutGains`).
+    signals : ModelSignals
+        The signal symbols, their rates along the nominal model and this sample's values.
+    set_point : ca.SX
+        The meter-out chamber's pressure set-point, Pa.
+    ads_gain : ca.SX
+        The ADS gain K_a, Pa·s²/m.
+    bounds : tuple of ca.SX
+        ``(low, high)`` limits of p_d, Pa.
+    P : SymbolicParameters
+        The controller's rig parameters, by name.
+    p_nominal : ca.SX
+        The same parameters as the ``pc`` vector the nominal model takes.
+    roles : MeteringRoles
+        Which chamber meters out at this sample.
+
+    Returns
+    -------
+    (command, p_d, diagnostics) : tuple
+        The raw meter-out valve command (normalised, 1; not yet limited), the pressure
+        reference p_d (Pa) and a dict of ``e_o1`` (Pa), ``alpha_o1`` (the wanted opening,
+        1) and ``d1`` (Pa/s per unit opening), all at this sample's values.
     """
     s = signals
     x = s.plant_state()

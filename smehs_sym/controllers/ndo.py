@@ -45,6 +45,35 @@ def ndo_update(
     the lag solved exactly with the sample's mean rate (trapezoidal mean of f).
     ``"euler"``: θ̂_k = (1 − ηTs)·θ̂_{k−1} + ηTs·((x_k − x_{k−1})/Ts − f_{k−1}), which is
     forward Euler of eqs. (26)–(28) with σ eliminated (θ̂ = σ + η·x).
+
+    Parameters
+    ----------
+    previous_estimate : casadi.SX
+        θ̂_{k−1}, in the unit of ẋ (m/s² for a velocity channel, Pa/s for a pressure).
+    previous_measured : casadi.SX
+        The signal x_{k−1} (m/s or Pa).
+    previous_rate : casadi.SX
+        The nominal rate f_{k−1}, in the unit of ẋ.
+    measured : casadi.SX
+        The signal x_k, in the unit of x.
+    nominal_rate : casadi.SX
+        The nominal rate f_k, in the unit of ẋ.
+    gain : casadi.SX
+        The observer gain η, 1/s.
+    sample_time : float
+        The sample time Ts, s.
+    method : str
+        ``"exact"`` (default) or ``"euler"``.
+
+    Returns
+    -------
+    casadi.SX
+        θ̂_k, in the unit of ẋ.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is not one of :data:`NDO_METHODS`.
     """
     increment = (measured - previous_measured) / sample_time
     if method == "exact":
@@ -59,7 +88,27 @@ def ndo_update(
 
 
 def ndo_pole(gain: float, sample_time: float, method: str = "exact") -> float:
-    """The observer's discrete pole for η = ``gain`` at Ts (|pole| < 1 ⇔ stable)."""
+    """The observer's discrete pole for η = ``gain`` at Ts (|pole| < 1 ⇔ stable).
+
+    Parameters
+    ----------
+    gain : float
+        The observer gain η, 1/s.
+    sample_time : float
+        The sample time Ts, s.
+    method : str
+        ``"exact"`` (pole e^{−ηTs}) or ``"euler"`` (pole 1 − ηTs).
+
+    Returns
+    -------
+    float
+        The pole, dimensionless.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is not one of :data:`NDO_METHODS`.
+    """
     if method == "exact":
         return float(np.exp(-gain * sample_time))
     if method == "euler":
@@ -68,7 +117,24 @@ def ndo_pole(gain: float, sample_time: float, method: str = "exact") -> float:
 
 
 def validate_ndo(name: str, gain: float, sample_time: float, method: str) -> None:
-    """Raise ValueError if observer gain ``name`` = η is not positive or unstable at Ts."""
+    """Raise ValueError if observer gain ``name`` = η is not positive or unstable at Ts.
+
+    Parameters
+    ----------
+    name : str
+        The parameter name of the gain (it appears in the message).
+    gain : float
+        The observer gain η, 1/s.
+    sample_time : float
+        The sample time Ts, s.
+    method : str
+        ``"exact"`` or ``"euler"``.
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is unknown, η is not positive, or (Euler) η·Ts ≥ 2.
+    """
     if method not in NDO_METHODS:
         raise ValueError(f"'ndo_method' = {method!r} must be one of {NDO_METHODS}")
     if not gain > 0.0:

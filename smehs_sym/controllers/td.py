@@ -42,7 +42,22 @@ TD_SCALINGS = ("r2", "r")
 
 
 def fal(error: ca.SX, exponent: ca.SX, linear_zone: ca.SX) -> ca.SX:
-    """Power law sign(e)·δ·(|e|/δ)^α with a unit-slope linear zone |e| ≤ δ."""
+    """Power law sign(e)·δ·(|e|/δ)^α with a unit-slope linear zone |e| ≤ δ.
+
+    Parameters
+    ----------
+    error : casadi.SX
+        The tracking error e = x1 − v, in the unit of the signal (m or Pa).
+    exponent : casadi.SX
+        The power α, dimensionless, in (0, 1].
+    linear_zone : casadi.SX
+        The half-width δ of the linear zone, in the unit of the signal.
+
+    Returns
+    -------
+    casadi.SX
+        fal(e), in the unit of the signal: e inside the zone, the power law outside.
+    """
     magnitude = ca.fabs(error)
     zone = ca.fmax(linear_zone, 1e-30)  # δ > 0 (validated); guarded for any pc
     ratio = ca.fmax(magnitude, zone) / zone  # ≥ 1, no 0^α
@@ -51,7 +66,25 @@ def fal(error: ca.SX, exponent: ca.SX, linear_zone: ca.SX) -> ca.SX:
 
 
 def td_stiffness(speed: ca.SX | float, scaling: str) -> ca.SX | float:
-    """R in ẋ2 = −R·fal(e) − r·x2: r² for ``"r2"``, r for ``"r"``."""
+    """R in ẋ2 = −R·fal(e) − r·x2: r² for ``"r2"``, r for ``"r"``.
+
+    Parameters
+    ----------
+    speed : casadi.SX or float
+        The TD speed r, 1/s.
+    scaling : str
+        ``"r2"`` (R = r², default of the controllers) or ``"r"`` (R = r, as printed).
+
+    Returns
+    -------
+    casadi.SX or float
+        R, 1/s² for ``"r2"`` (1/s for ``"r"``).
+
+    Raises
+    ------
+    ValueError
+        If ``scaling`` is not one of :data:`TD_SCALINGS`.
+    """
     if scaling == "r2":
         return speed**2
     if scaling == "r":
@@ -72,9 +105,32 @@ def td_step(
 ) -> tuple[ca.SX, ca.SX]:
     """Advance the TD state (x1, x2) over one sample with the input held at ``signal``.
 
+    Parameters
+    ----------
+    position : casadi.SX
+        x1 at this sample, in the unit of the signal (m or Pa).
+    rate : casadi.SX
+        x2 at this sample, the signal's unit per second.
+    signal : casadi.SX
+        The input v, held over the sample, in its own unit.
+    speed : casadi.SX
+        The TD speed r, 1/s.
+    exponent : casadi.SX
+        The power α of :func:`fal`, dimensionless.
+    linear_zone : casadi.SX
+        The half-width δ of fal's linear zone, in the unit of the signal.
+    sample_time : float
+        The controller sample time Ts, s.
+    substeps : int
+        The number N of semi-implicit Euler substeps per sample (h = Ts/N).
+    scaling : str
+        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+
     Returns
     -------
-    (x1, x2) : the state at the next sample; x1 tracks the signal, x2 its derivative.
+    (x1, x2) : tuple of casadi.SX
+        The state at the next sample; x1 tracks the signal (its unit), x2 its derivative
+        (the signal's unit per second).
     """
     h = sample_time / substeps
     stiffness = td_stiffness(speed, scaling)
@@ -89,21 +145,82 @@ def td_acceleration(
     position: ca.SX, rate: ca.SX, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
     linear_zone: ca.SX, scaling: str = "r2",
 ) -> ca.SX:
-    """ẋ2 of the continuous TD at (x1, x2) for the input ``signal``: its estimate of the
-    signal's second derivative, −R·fal(x1 − v) − r·x2."""
+    """ẋ2 of the continuous TD at (x1, x2) for the input ``signal``.
+
+    Its estimate of the signal's second derivative, −R·fal(x1 − v) − r·x2.
+
+    Parameters
+    ----------
+    position : casadi.SX
+        x1, in the unit of the signal (m or Pa).
+    rate : casadi.SX
+        x2, the signal's unit per second.
+    signal : casadi.SX
+        The input v, in its own unit.
+    speed : casadi.SX
+        The TD speed r, 1/s.
+    exponent : casadi.SX
+        The power α of :func:`fal`, dimensionless.
+    linear_zone : casadi.SX
+        The half-width δ of fal's linear zone, in the unit of the signal.
+    scaling : str
+        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+
+    Returns
+    -------
+    casadi.SX
+        ẋ2, the signal's unit per second squared.
+    """
     stiffness = td_stiffness(speed, scaling)
     return -stiffness * fal(position - signal, exponent, linear_zone) - speed * rate
 
 
 def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling: str) -> float:
-    """``4 − (h²R + 2hr)`` with h = Ts/N; the discrete TD is stable iff this is > 0 and h·r < 2."""
+    """``4 − (h²R + 2hr)`` with h = Ts/N; the discrete TD is stable iff this is > 0 and h·r < 2.
+
+    Parameters
+    ----------
+    speed : float
+        The TD speed r, 1/s.
+    sample_time : float
+        The sample time Ts, s.
+    substeps : int
+        The number N of substeps per sample.
+    scaling : str
+        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+
+    Returns
+    -------
+    float
+        The margin, dimensionless (positive: inside the Jury bound).
+    """
     h = sample_time / substeps
     stiffness = float(td_stiffness(speed, scaling))
     return 4.0 - (h * h * stiffness + 2.0 * h * speed)
 
 
 def td_speed_limit(sample_time: float, substeps: int, scaling: str) -> float:
-    """Largest stable r (1/s) of the discretised TD for Ts and N substeps."""
+    """Largest stable r (1/s) of the discretised TD for Ts and N substeps.
+
+    Parameters
+    ----------
+    sample_time : float
+        The sample time Ts, s.
+    substeps : int
+        The number N of substeps per sample.
+    scaling : str
+        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+
+    Returns
+    -------
+    float
+        The supremum of the stable speeds r, 1/s (stable for r strictly below it).
+
+    Raises
+    ------
+    ValueError
+        If ``scaling`` is not one of :data:`TD_SCALINGS`.
+    """
     h = sample_time / substeps
     if scaling == "r2":
         return (math.sqrt(5.0) - 1.0) / h  # (hr)² + 2hr < 4
@@ -119,7 +236,26 @@ def validate_td(
 ) -> None:
     """Raise ValueError if the TD ``name`` is ill-posed or unstable at Ts.
 
-    ``name`` is the parameter name of the TD speed (it appears in the message).
+    Parameters
+    ----------
+    name : str
+        The parameter name of the TD speed (it appears in the message).
+    speed : float
+        The TD speed r, 1/s.
+    exponent : float
+        The power α of :func:`fal`, dimensionless.
+    sample_time : float
+        The controller sample time Ts, s.
+    substeps : int
+        The number N of substeps per sample.
+    scaling : str
+        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+
+    Raises
+    ------
+    ValueError
+        If ``scaling`` is unknown, ``substeps`` is not a positive integer, r is not
+        positive, α lies outside (0, 1], or r is not below :func:`td_speed_limit`.
     """
     if scaling not in TD_SCALINGS:
         raise ValueError(f"'td_scaling' = {scaling!r} must be one of {TD_SCALINGS}")
