@@ -270,6 +270,12 @@ def linearize_controller(
         default 1e-7 is a relative change per sample far below anything that moves the
         Jacobian, and above the rounding floor of observers that cancel terms of 1e7.
 
+    Returns
+    -------
+    ControllerLinearization
+        The discrete-time deviation model ``(y, r) -> u`` (dt = Ts, s), the equilibrium
+        (xc*, y*, r*, u*) in SI units and its scaled residuals.
+
     Raises
     ------
     ValueError
@@ -353,6 +359,12 @@ def sampled_loop(
         ``f_L`` and outputs including ``x_L``, ``p1``, ``p2``.
     ctrl_lin : ControllerLinearization
         From :func:`linearize_controller`, at the same operating point.
+
+    Returns
+    -------
+    SampledLoop
+        The loop broken at u1 (L(z), SISO) and the loop with all connections closed
+        (references and f_L in; x_L m, p1 Pa, p2 Pa, u1, u2 out), dt = Ts, s.
     """
     Ts = float(ctrl_lin.system.dt)
     pd = _zoh_plant(plant_ss, Ts)
@@ -388,6 +400,23 @@ def linearized_loop(op: OperatingPoint, ctrl: DiscreteController,
                     initial_state: np.ndarray | None = None
                     ) -> tuple[ControllerLinearization, SampledLoop]:
     """Linearise ``ctrl`` at the closed loop's equilibrium at ``op`` and close the loop.
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        A solved operating point of the plant (its position, m, and p2, Pa, become the
+        references x_d and p2_set; its steady commands u1, u2 the required command).
+    ctrl : DiscreteController
+        The controller (its numeric parameters are used).
+    initial_state : np.ndarray, optional
+        Start of the equilibrium search, ``ctrl.state_names`` order (e.g. the equilibrium
+        at neighbouring gains).
+
+    Returns
+    -------
+    (ControllerLinearization, SampledLoop)
+        The controller linearised at its equilibrium, and the sampled loop closed with
+        the ZOH plant linearisation at ``op``.
 
     Raises
     ------

@@ -119,7 +119,27 @@ def sampled_loop_map(
     controller: DiscreteController, rig: RigParameters, reference: tuple[float, float],
     load_force: float, substeps: int = 10,
 ) -> ca.Function:
-    """``F(z) -> (z_next, dz_next/dz)`` of the sampled loop, z = (x, xc)."""
+    """``F(z) -> (z_next, dz_next/dz)`` of the sampled loop, z = (x, xc).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its numeric ``parameters`` are used).
+    rig : RigParameters
+        Parameters of the simulated plant.
+    reference : tuple of float
+        The constant reference (x_d, p2_set), (m, Pa).
+    load_force : float
+        The constant load f_L, N.
+    substeps : int
+        RK4 substeps of the plant per sample (default 10).
+
+    Returns
+    -------
+    casadi.Function
+        ``z -> (z_next, jacobian)``: z the plant state (``model.STATES`` order, SI units)
+        then the controller state, and the exact Jacobian ∂z_next/∂z.
+    """
     measure = plant().measure
     x = ca.SX.sym("x", len(STATES))
     xc = ca.SX.sym("xc", len(controller.state_names))
@@ -142,6 +162,22 @@ def closed_loop_fixed_point(
     Steps solve (J − I)·δ = −(F(z) − z) in scaled coordinates (least squares where
     J − I is singular) and are halved until the scaled residual ‖(F(z) − z)/scale‖
     falls.
+
+    Parameters
+    ----------
+    loop : casadi.Function
+        ``z -> (z_next, jacobian)``, as :func:`sampled_loop_map` makes.
+    start : np.ndarray
+        The first iterate z, SI units.
+    scale : np.ndarray
+        The typical magnitude of each entry of z, in its unit (e.g. 1e7 for a pressure in
+        Pa, 0.1 for a position in m).
+
+    Returns
+    -------
+    (z, residual) : tuple of (np.ndarray, float)
+        The last iterate (SI units) and its largest scaled entry of F(z) − z,
+        dimensionless (at most ``FIXED_POINT_TOLERANCE`` when converged).
     """
     def residual(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         z_next, jac = loop(z)
@@ -219,6 +255,12 @@ def sampled_loop_eigenvalues(
         RK4 substeps of the plant per sample.
     equilibrium : {"closed_loop", "given"}
         Linearise at the loop's fixed point (default) or at the start point as given.
+
+    Returns
+    -------
+    LoopEigenvalues
+        The eigenvalues of the loop's Jacobian at the fixed point (largest modulus first),
+        the fixed point (x*, xc*), its scaled residual and which modes couple to the plant.
 
     Raises
     ------

@@ -79,7 +79,21 @@ class ParameterRange:
                              f"{RigParameters.unit(self.name)} must not be negative")
 
     def draw(self, nominal: float, u: float) -> float:
-        """The value for a uniform draw ``u`` in [0, 1)."""
+        """The value for a uniform draw ``u`` in [0, 1).
+
+        Parameters
+        ----------
+        nominal : float
+            The field's nominal value, in its unit (:meth:`RigParameters.unit`).
+        u : float
+            A uniform draw in [0, 1).
+
+        Returns
+        -------
+        float
+            The drawn value, in the field's unit: nominal × a uniform factor (``factor``),
+            nominal × a log-uniform factor (``log``), or a uniform value (``absolute``).
+        """
         if self.kind == "factor":
             return nominal * (self.low + (self.high - self.low) * u)
         if self.kind == "log":
@@ -88,7 +102,14 @@ class ParameterRange:
         return self.low + (self.high - self.low) * u
 
     def describe(self) -> str:
-        """E.g. ``bulk_modulus x0.7-1.3`` or ``coulomb_friction 0-500 N``."""
+        """E.g. ``bulk_modulus x0.7-1.3`` or ``coulomb_friction 0-500 N``.
+
+        Returns
+        -------
+        str
+            The field, its bounds (with the unit for ``absolute``) and ``(log-uniform)`` for
+            ``log``.
+        """
         if self.kind == "absolute":
             return f"{self.name} {self.low:g}-{self.high:g} {RigParameters.unit(self.name)}"
         how = " (log-uniform)" if self.kind == "log" else ""
@@ -120,8 +141,29 @@ DEFAULT_RANGES: tuple[ParameterRange, ...] = (
 
 def parse_range(text: str, defaults: Sequence[ParameterRange] = DEFAULT_RANGES
                 ) -> ParameterRange:
-    """``FIELD=LOW:HIGH[:KIND]`` (KIND factor|log|absolute; default: the kind of the
-    field's default range, else factor). Raises ValueError naming the field."""
+    """``FIELD=LOW:HIGH[:KIND]`` as a :class:`ParameterRange`.
+
+    KIND is factor, log or absolute; default: the kind of the field's default range, else
+    factor.
+
+    Parameters
+    ----------
+    text : str
+        The range as given on the command line.
+    defaults : sequence of ParameterRange
+        The ranges whose kinds are the defaults (default :data:`DEFAULT_RANGES`).
+
+    Returns
+    -------
+    ParameterRange
+        The range, its reason ``"given on the command line"``.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, for a malformed text, an unknown field, bounds that are not
+        numbers, or a range :class:`ParameterRange` rejects.
+    """
     name, sep, rest = text.partition("=")
     name = name.strip()
     parts = rest.split(":")
@@ -141,7 +183,20 @@ def parse_range(text: str, defaults: Sequence[ParameterRange] = DEFAULT_RANGES
 
 def merge_ranges(base: Sequence[ParameterRange], changes: Sequence[ParameterRange]
                  ) -> tuple[ParameterRange, ...]:
-    """``base`` with the ranges of the same fields replaced and new ones appended."""
+    """``base`` with the ranges of the same fields replaced and new ones appended.
+
+    Parameters
+    ----------
+    base : sequence of ParameterRange
+        The ranges to start from.
+    changes : sequence of ParameterRange
+        Ranges that replace those of the same field in ``base``, or are added.
+
+    Returns
+    -------
+    tuple of ParameterRange
+        One range per field, in ``base``'s order, new fields last.
+    """
     by_name = {r.name: r for r in base}
     for r in changes:
         by_name[r.name] = r
@@ -150,7 +205,20 @@ def merge_ranges(base: Sequence[ParameterRange], changes: Sequence[ParameterRang
 
 @dataclass(frozen=True)
 class RigDraw:
-    """Run i of a study: its rig, the drawn values and its rig-effects seed."""
+    """Run i of a study: its rig, the drawn values and its rig-effects seed.
+
+    Attributes
+    ----------
+    index : int
+        The run's index i, from 0.
+    rig : RigParameters
+        The nominal rig with the drawn values.
+    values : dict[str, float]
+        The drawn values by field name, each in the field's unit.
+    effects_seed : int
+        The seed of the run's rig effects (:mod:`smehs_sym.loop.rig_effects`), in
+        [0, 2³¹ − 1).
+    """
 
     index: int
     rig: RigParameters
@@ -162,8 +230,29 @@ def draw_rigs(n: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANG
               nominal: RigParameters = PAPER_RIG) -> tuple[RigDraw, ...]:
     """N rigs around ``nominal``; run i depends only on (seed, i, ranges).
 
-    A drawn rig that :class:`RigParameters` rejects raises ValueError naming the field
-    (e.g. a dead volume range that reaches zero)."""
+    Parameters
+    ----------
+    n : int
+        The number of runs (positive).
+    seed : int
+        The study's seed (non-negative), for ``numpy.random.SeedSequence``.
+    ranges : sequence of ParameterRange
+        The varied fields, each at most once (default :data:`DEFAULT_RANGES`).
+    nominal : RigParameters
+        The rig the ranges vary around (default the paper's rig).
+
+    Returns
+    -------
+    tuple of RigDraw
+        The n draws, in index order.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``n`` or ``seed``, a field named twice, or a drawn rig that
+        :class:`RigParameters` rejects (naming the field, e.g. a dead volume range that
+        reaches zero).
+    """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"runs = {n!r} must be a positive integer")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -184,7 +273,25 @@ def draw_rigs(n: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANG
 
 
 def batches(n: int, size: int) -> list[list[int]]:
-    """Run indices 0..n-1 in consecutive batches of ``size``."""
+    """Run indices 0..n-1 in consecutive batches of ``size``.
+
+    Parameters
+    ----------
+    n : int
+        The number of runs.
+    size : int
+        The largest batch (positive); the last batch may be shorter.
+
+    Returns
+    -------
+    list of list of int
+        The batches, in order.
+
+    Raises
+    ------
+    ValueError
+        If ``size`` is below 1.
+    """
     if size < 1:
         raise ValueError(f"batch size = {size!r} must be positive")
     return [list(range(k, min(k + size, n))) for k in range(0, n, size)]
@@ -198,7 +305,29 @@ def run_batches(function: Callable, payload: object, work: Sequence[Sequence[int
     ``workers`` = 1 runs in this process; otherwise joblib's active backend (default
     loky: ``workers`` fresh processes; ``joblib.parallel_config(backend="dask")`` with a
     ``dask.distributed.Client``: the cluster, ``workers`` = -1 for all its workers).
-    ``progress(done, total)`` is called after each batch (with the number of batches).
+
+    Parameters
+    ----------
+    function : callable
+        ``function(payload, batch) -> result``, picklable for ``workers`` ≠ 1.
+    payload : object
+        Data the function needs (picklable; compiled externals do not travel).
+    work : sequence of sequence of int
+        The batches of run indices (:func:`batches`).
+    workers : int
+        Processes (or cluster workers) to use: positive, or -1 for all (default 1).
+    progress : callable, optional
+        ``progress(done, total)``, called after each batch with the number of batches.
+
+    Returns
+    -------
+    list
+        The results, one per batch, in ``work``'s order.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is 0, below -1 or not an integer.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers == 0 \
             or workers < -1:
@@ -246,7 +375,19 @@ class Summary:
 
 
 def summarise(values: Sequence[float | None]) -> Summary:
-    """Summary of ``values``; None (or NaN) marks a run that gave no number."""
+    """Summary of ``values``; None (or NaN) marks a run that gave no number.
+
+    Parameters
+    ----------
+    values : sequence of float or None
+        One metric per run, in the metric's unit.
+
+    Returns
+    -------
+    Summary
+        The count of numbers, the failures, and median, 5th/95th percentiles, worst
+        (largest) and best of the numbers, in the metric's unit (NaN without numbers).
+    """
     good = np.array([v for v in values if v is not None and math.isfinite(v)], float)
     failures = len(values) - good.size
     if good.size == 0:

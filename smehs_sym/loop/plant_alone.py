@@ -65,6 +65,17 @@ def frozen_valve_response(result: SimulationResult, step_time: float,
         about 8 ms).
     solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
         Integrator of the plant over each sample.
+
+    Returns
+    -------
+    FrozenValveResponse
+        The frozen commands, the first swing of the excursion (m) and its time (s after
+        the step), and x_L (m) on the sample instants after the step (s).
+
+    Raises
+    ------
+    ValueError
+        If ``step_time`` is not a sample instant strictly inside the run.
     """
     ts = result.sample_time
     k = int(round(step_time / ts))

@@ -58,7 +58,17 @@ class SimulationError(RuntimeError):
 
 @dataclass(frozen=True)
 class Timing:
-    """Wall-clock seconds spent building Functions, compiling C, and running."""
+    """Wall-clock seconds spent building Functions, compiling C, and running.
+
+    Attributes
+    ----------
+    build : float
+        Building the CasADi Functions, s.
+    compile : float
+        Compiling them to C shared libraries, s (0 when cached or not compiled).
+    run : float
+        Running the horizon, s.
+    """
 
     build: float = 0.0
     compile: float = 0.0

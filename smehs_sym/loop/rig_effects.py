@@ -97,7 +97,24 @@ def _set_pair(obj: object, name: str, meaning: str, unit: str) -> None:
 
 @dataclass(frozen=True)
 class PressureSensors:
-    """The two pressure transducers (p1, p2): lag, offset, noise, resolution."""
+    """The two pressure transducers (p1, p2): lag, offset, noise, resolution.
+
+    Attributes
+    ----------
+    full_scale : float
+        Measuring range, Pa; offset and noise are fractions of it (default 25e6 Pa).
+    accuracy : float
+        Offset bound, fraction of full scale: each sensor's offset is drawn once per run
+        from U(−accuracy, accuracy)·FS unless ``offsets`` is given.
+    noise : float
+        Standard deviation of the white measurement noise, fraction of full scale.
+    time_constant : float
+        Time constant of the first-order lag, s (0: no lag).
+    resolution : float
+        Quantisation step of the converter, Pa (0: none).
+    offsets : tuple of float or None
+        Fixed offsets (p1, p2), Pa, instead of the drawn ones (None: drawn).
+    """
 
     full_scale: float = _f(PRESSURE_FULL_SCALE, "Pa",
                            "0-250 bar industrial transducer class (notes: sensors)")
@@ -130,7 +147,15 @@ class PressureSensors:
 
 @dataclass(frozen=True)
 class PositionSensor:
-    """The rod position sensor (magnetostrictive, SSI): resolution and noise."""
+    """The rod position sensor (magnetostrictive, SSI): resolution and noise.
+
+    Attributes
+    ----------
+    resolution : float
+        Quantisation step, m (0: none).
+    noise : float
+        Standard deviation of the white measurement noise, m.
+    """
 
     resolution: float = _f(2e-6, "m", "magnetostrictive SSI sensor class: resolution "
                                       "down to 2 um")
@@ -145,7 +170,19 @@ class PositionSensor:
 
 @dataclass(frozen=True)
 class ServoValves:
-    """Non-idealities of both servo valves on their held commands (normalised)."""
+    """Non-idealities of both servo valves on their held commands (normalised).
+
+    Attributes
+    ----------
+    threshold : float
+        Deadzone half-width d, fraction of the rated command: |u| ≤ d moves nothing,
+        beyond it u − sign(u)·d.
+    hysteresis : float
+        Full width of the hysteresis loop, fraction of the rated command (play operator of
+        half-width h = hysteresis/2).
+    null_shift : tuple of float
+        Offsets added to (u1, u2) before the other elements, fraction of the rated command.
+    """
 
     threshold: float = _f(0.001, "1 (of rated command)",
                           "data sheet class: threshold < 0.1 % of rated command "
@@ -169,7 +206,16 @@ LOAD_RELEASE_KINDS = ("ramp", "first_order")
 
 @dataclass(frozen=True)
 class LoadRelease:
-    """How every step of the scenario's load force happens in time."""
+    """How every step of the scenario's load force happens in time.
+
+    Attributes
+    ----------
+    kind : {"ramp", "first_order"}
+        ``"ramp"`` (linear over ``duration``) or ``"first_order"`` (time constant
+        ``duration``).
+    duration : float
+        Ramp duration or time constant, s (0: the step of the scenario).
+    """
 
     kind: str = _f("ramp", "", "ramp or first_order")
     """``"ramp"`` (linear over ``duration``) or ``"first_order"`` (time constant
@@ -186,7 +232,20 @@ class LoadRelease:
         _validate_fields(self, non_negative=("duration",))
 
     def profile(self, load: PiecewiseConstant, t: np.ndarray) -> np.ndarray:
-        """The load at times ``t`` (s), N: each step of ``load`` released this way."""
+        """The load at times ``t`` (s), N: each step of ``load`` released this way.
+
+        Parameters
+        ----------
+        load : PiecewiseConstant
+            The scenario's load force, N, with its steps.
+        t : np.ndarray
+            Times, s.
+
+        Returns
+        -------
+        np.ndarray
+            The released load at ``t`` (shape of ``t``), N.
+        """
         t = np.asarray(t, float)
         out = np.full(t.shape, load.values[0])
         for t_step, before, after in zip(load.times[1:], load.values[:-1],
@@ -205,7 +264,19 @@ class LoadRelease:
 
 @dataclass(frozen=True)
 class DeltaSignal:
-    """One uncertainty input Δ_i: constant + steps + coloured noise (held per sample)."""
+    """One uncertainty input Δ_i: constant + steps + coloured noise (held per sample).
+
+    Attributes
+    ----------
+    constant : float
+        Constant part, SI (Pa/s for Δ1, Δ2; N for Δ3).
+    steps : PiecewiseConstant or None
+        Piecewise-constant part (its value at t = 0 included), same unit; None: none.
+    noise_std : float
+        Stationary standard deviation of the coloured noise, same unit (0: none).
+    noise_correlation_time : float
+        Correlation time of the first-order (Ornstein-Uhlenbeck) noise, s (positive).
+    """
 
     constant: float = _f(0.0, "SI (Pa/s for Delta1, Delta2; N for Delta3)", "off")
     """Constant part."""
@@ -225,8 +296,23 @@ class DeltaSignal:
                              f"{type(self.steps).__name__}")
 
     def sample(self, t: np.ndarray, sample_time: float, normals: np.ndarray) -> np.ndarray:
-        """Values held over [t_k, t_(k+1)) for the sample instants ``t``; ``normals``
-        are standard normal draws, one per sample."""
+        """Values held over [t_k, t_(k+1)) for the sample instants ``t``.
+
+        Parameters
+        ----------
+        t : np.ndarray
+            The sample instants t_k, s.
+        sample_time : float
+            The sample time Ts, s (the steps are read half a sample in; the noise is
+            discretised exactly over Ts).
+        normals : np.ndarray
+            Standard normal draws, one per sample.
+
+        Returns
+        -------
+        np.ndarray
+            Δ_i held over each sample (shape of ``t``), in its SI unit.
+        """
         value = np.full(t.shape, self.constant)
         if self.steps is not None:
             value = value + self.steps.evaluate(t + 0.5 * sample_time)
@@ -247,6 +333,21 @@ class RigEffects:
 
     ``RigEffects()`` is the documented realistic rig; :meth:`off` switches everything
     off (the plain simulation, bit for bit); an element set to ``None`` is absent.
+
+    Attributes
+    ----------
+    pressure : PressureSensors or None
+        The pressure transducers (None: ideal).
+    position : PositionSensor or None
+        The rod position sensor (None: ideal).
+    valves : ServoValves or None
+        The servo valves' non-idealities (None: ideal).
+    load_release : LoadRelease or None
+        How the load steps happen (None: the scenario's held load).
+    uncertainty : tuple of three DeltaSignal or None
+        Δ1, Δ2 (Pa/s) and Δ3 (N) (None, the default: zero).
+    seed : int
+        Seed of every random sequence of a run (non-negative).
     """
 
     pressure: PressureSensors | None = _f(PressureSensors(), "", "see PressureSensors")
@@ -271,16 +372,44 @@ class RigEffects:
 
     @classmethod
     def off(cls, seed: int = 0) -> RigEffects:
-        """No effect at all: the plain simulation."""
+        """No effect at all: the plain simulation.
+
+        Parameters
+        ----------
+        seed : int
+            The seed kept (default 0; unused while everything is off).
+
+        Returns
+        -------
+        RigEffects
+            Every element None.
+        """
         return cls(pressure=None, position=None, valves=None, load_release=None,
                    uncertainty=None, seed=seed)
 
     def with_seed(self, seed: int) -> RigEffects:
-        """The same effects with another seed."""
+        """The same effects with another seed.
+
+        Parameters
+        ----------
+        seed : int
+            The new seed (non-negative).
+
+        Returns
+        -------
+        RigEffects
+            A copy with ``seed`` replaced.
+        """
         return dataclasses.replace(self, seed=seed)
 
     def structure(self) -> Structure:
-        """Which elements the sample Function needs (the numeric values are inputs)."""
+        """Which elements the sample Function needs (the numeric values are inputs).
+
+        Returns
+        -------
+        Structure
+            One flag per element; an element that is off or zero is not built in.
+        """
         p, x, v, lr = self.pressure, self.position, self.valves, self.load_release
         return Structure(
             pressure_lag=p is not None and p.time_constant > 0.0,
@@ -292,7 +421,15 @@ class RigEffects:
             load_interpolated=lr is not None and lr.duration > 0.0)
 
     def element_values(self) -> np.ndarray:
-        """The numeric inputs of the sample Function (:data:`ELEMENT_NAMES` order)."""
+        """The numeric inputs of the sample Function (:data:`ELEMENT_NAMES` order).
+
+        Returns
+        -------
+        np.ndarray
+            The pressure lag's time constant (s), the position (m) and p1, p2 (Pa)
+            resolutions, the two null shifts, the threshold and the play half-width (fractions
+            of the rated command); 0 for an element that is off.
+        """
         p, x, v = self.pressure, self.position, self.valves
         return np.array([
             p.time_constant if p is not None else 0.0,
@@ -307,7 +444,15 @@ class RigEffects:
 
     @staticmethod
     def describe() -> list[tuple[str, str, object, str, str]]:
-        """``(element, field, default, unit, source)`` of every documented default."""
+        """``(element, field, default, unit, source)`` of every documented default.
+
+        Returns
+        -------
+        list of tuple
+            One row per field of :class:`PressureSensors`, :class:`PositionSensor`,
+            :class:`ServoValves`, :class:`LoadRelease` and :class:`DeltaSignal`: class name,
+            field name, default, unit (text) and its source.
+        """
         rows = []
         for cls in (PressureSensors, PositionSensor, ServoValves, LoadRelease, DeltaSignal):
             for f in dataclasses.fields(cls):
@@ -327,7 +472,25 @@ EXOGENOUS_NAMES = ("f_L_start", "f_L_end", "Delta1", "Delta2", "Delta3", "e_x_L"
 
 @dataclass(frozen=True)
 class Structure:
-    """The elements built into an effects sample Function (a cache key)."""
+    """The elements built into an effects sample Function (a cache key).
+
+    Attributes
+    ----------
+    pressure_lag : bool
+        The pressure sensors' first-order lags (two more states).
+    pressure_quantised : bool
+        The pressure converters' resolution.
+    position_quantised : bool
+        The position sensor's resolution.
+    deadzone : bool
+        The valves' threshold.
+    play : bool
+        The valves' hysteresis (two more states).
+    null_shift : bool
+        The valves' null shift.
+    load_interpolated : bool
+        The load linearly interpolated within each sample (a finite release).
+    """
 
     pressure_lag: bool
     pressure_quantised: bool
@@ -390,7 +553,20 @@ class RigRecord:
 
 @dataclass(frozen=True)
 class Exogenous:
-    """The per-sample inputs of an effects run, drawn before it starts."""
+    """The per-sample inputs of an effects run, drawn before it starts.
+
+    Attributes
+    ----------
+    matrix : np.ndarray
+        ``(8, N)``, rows :data:`EXOGENOUS_NAMES`: the load at t_k and t_(k+1) (N), Δ1, Δ2
+        (Pa/s), Δ3 (N), and the measurement errors of x_L (m), p1, p2 (Pa).
+    offsets : np.ndarray
+        ``(3,)`` the sensor offsets of x_L (m), p1, p2 (Pa).
+    noise : np.ndarray
+        ``(N+1, 3)`` the white measurement noise of each channel (m, Pa, Pa).
+    final_error : np.ndarray
+        ``(3,)`` the measurement error (offset + noise) at t_N (m, Pa, Pa).
+    """
 
     matrix: np.ndarray  # (8, N): EXOGENOUS_NAMES rows
     offsets: np.ndarray  # (3,)
@@ -403,7 +579,25 @@ def exogenous_inputs(effects: RigEffects, scenario_load: PiecewiseConstant,
                      sample_time: float) -> Exogenous:
     """Draw the sequences of one run and lay out the per-sample input matrix.
 
-    ``held_load`` is the plain simulation's load (used when there is no release)."""
+    Parameters
+    ----------
+    effects : RigEffects
+        The rig effects (its ``seed`` seeds the offsets, the sensor noise and the Δ noise,
+        one child stream each).
+    scenario_load : PiecewiseConstant
+        The scenario's load force, N.
+    time : np.ndarray
+        ``(N+1,)`` sample instants, s.
+    held_load : np.ndarray
+        ``(N,)`` the plain simulation's load per sample, N (used when there is no release).
+    sample_time : float
+        The sample time Ts, s.
+
+    Returns
+    -------
+    Exogenous
+        The per-sample input matrix and the drawn offsets and noise.
+    """
     n = time.size - 1
     offsets_rng, noise_rng, delta_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(effects.seed).spawn(3))
@@ -455,7 +649,20 @@ def _measure(x_aug: ca.MX, error: ca.MX, elements: ca.MX, s: Structure) -> ca.MX
 
 
 def measurement_function(s: Structure) -> ca.Function:
-    """``measure(x_aug, error, elements) -> y`` (also used for the controller's init)."""
+    """``measure(x_aug, error, elements) -> y`` (also used for the controller's init).
+
+    Parameters
+    ----------
+    s : Structure
+        The elements built in.
+
+    Returns
+    -------
+    casadi.Function
+        ``(x_aug, error, elements) -> y``: the augmented state (plant states, then
+        :attr:`Structure.extra_states`), the measurement errors (m, Pa, Pa), the
+        :data:`ELEMENT_NAMES` values; y = (x_L m, p1 Pa, p2 Pa) as the controller reads it.
+    """
     n = 8 + len(s.extra_states)
     x = ca.MX.sym("x", n)
     e = ca.MX.sym("e", 3)
@@ -500,8 +707,37 @@ def _augmented_ode(s: Structure) -> ca.Function:
 def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: float,
                          atol: float, substeps: int, max_num_steps: int,
                          compiled: bool) -> ca.Function:
-    """``step(x_aug, u, slope, p, tau) -> x_aug_next`` over one sample: the plant with
-    an interpolated load and/or the pressure sensors' lags (built once per setting)."""
+    """``step(x_aug, u, slope, p, tau) -> x_aug_next`` over one sample.
+
+    The plant with an interpolated load and/or the pressure sensors' lags (built once per
+    setting).
+
+    Parameters
+    ----------
+    s : Structure
+        The elements built in (a sensor lag adds two states).
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+        The integrator over the sample.
+    sample_time : float
+        The sample time Ts, s.
+    rtol : float
+        Relative tolerance of CVODES/IDAS.
+    atol : float
+        Absolute tolerance of CVODES/IDAS on the scaled states, dimensionless.
+    substeps : int
+        Fixed RK4 substeps per sample (``"rk4"`` only).
+    max_num_steps : int
+        Largest number of CVODES/IDAS internal steps per sample.
+    compiled : bool
+        Compile the CVODES/IDAS right-hand side with gcc.
+
+    Returns
+    -------
+    casadi.Function
+        ``(x_aug, u, slope, p, tau) -> x_aug_next``: the plant states (SI units) and the
+        sensor states (Pa), the six plant inputs (the load at t_k), the load's slope over
+        the sample (N/s), the rig parameters and the sensors' time constant (s).
+    """
     from smehs_sym.loop import simulate as sim
 
     ts = float(sample_time)
@@ -582,8 +818,26 @@ def effects_sample_function(step: ca.Function, plain_plant_step: ca.Function,
     ``x`` = plant states and :attr:`Structure.extra_states`; ``w`` the per-sample inputs
     (:data:`EXOGENOUS_NAMES`); ``p`` = rig parameters followed by the element values
     (:data:`ELEMENT_NAMES`); ``diag`` = the controller's diagnostics followed by the
-    measurement y (3) and the valve inputs (2). ``aug_step`` is the plant step used
-    when the rig has a sensor lag or an interpolated load (else ``plain_plant_step``).
+    measurement y (3) and the valve inputs (2).
+
+    Parameters
+    ----------
+    step : casadi.Function
+        The controller's ``step(xc, y, r, pc) -> (u, xc_next, diag)``.
+    plain_plant_step : casadi.Function
+        ``(x, u, p) -> x_next``, the plant over one sample, used when ``aug_step`` is None.
+    s : Structure
+        The elements built in.
+    aug_step : casadi.Function or None
+        :func:`augmented_plant_step`, used when the rig has a sensor lag or an
+        interpolated load.
+    sample_time : float
+        The sample time Ts, s (for the load's slope).
+
+    Returns
+    -------
+    casadi.Function
+        The composed MX Function ``rig_closed_loop_sample``.
     """
     nxc, nr, npc = (step.size1_in(k) for k in range(4) if k != 1)
     npar = len(plant().parameter_names)
@@ -615,8 +869,25 @@ def effects_sample_function(step: ca.Function, plain_plant_step: ca.Function,
 
 def initial_extra_states(s: Structure, state: np.ndarray, commands: np.ndarray
                          ) -> np.ndarray:
-    """Rig states at the start: sensors at the true pressures, the play at the
-    operating point's spool commands (a start at rest)."""
+    """Rig states at the start: sensors at the true pressures, the play at the spool commands.
+
+    The play starts at the operating point's spool commands (a start at rest).
+
+    Parameters
+    ----------
+    s : Structure
+        The elements built in.
+    state : np.ndarray
+        The plant state at the start, ``model.STATES`` order (SI units).
+    commands : np.ndarray
+        ``(2,)`` the commands (u1, u2) that hold the spools where they are, normalised.
+
+    Returns
+    -------
+    np.ndarray
+        The extra states, :attr:`Structure.extra_states` order (Pa for the sensors,
+        normalised commands for the play); empty without either.
+    """
     parts = []
     if s.pressure_lag:
         parts.append(state[2:4])
@@ -627,8 +898,30 @@ def initial_extra_states(s: Structure, state: np.ndarray, commands: np.ndarray
 
 @dataclass(frozen=True)
 class RigRun:
-    """The inputs of one simulated run with rig effects (drawn and laid out before it
-    starts), and the split of its outputs into the plant's and the rig's."""
+    """The inputs of one simulated run with rig effects, and the split of its outputs.
+
+    Drawn and laid out before the run starts; the outputs are split into the plant's and
+    the rig's.
+
+    Attributes
+    ----------
+    effects : RigEffects
+        The run's rig effects.
+    structure : Structure
+        The elements built in.
+    exo : Exogenous
+        The per-sample inputs.
+    x0 : np.ndarray
+        The augmented start state: plant states then the extra states (SI units).
+    xc0 : np.ndarray
+        The controller's start state, from ``init`` at the measurement the rig gives.
+    p_in : np.ndarray
+        The rig parameters followed by the element values (:data:`ELEMENT_NAMES`).
+    held_load : np.ndarray
+        ``(N,)`` the load's mean over each sample, N (the equivalent held load).
+    n_diag : int
+        The number of the controller's own diagnostics.
+    """
 
     effects: RigEffects
     structure: Structure
@@ -642,6 +935,34 @@ class RigRun:
     @classmethod
     def prepare(cls, effects, structure, controller, scenario, rig, time, load, ic,
                 reference0) -> RigRun:
+        """Draw and lay out the inputs of one run and its start state.
+
+        Parameters
+        ----------
+        effects : RigEffects
+            The rig effects.
+        structure : Structure
+            ``effects.structure()``.
+        controller : DiscreteController
+            The controller (its ``init``, sample time and diagnostics).
+        scenario : Scenario
+            The run (its load force, N).
+        rig : RigParameters
+            The simulated rig (its valve gains turn the spool positions into commands).
+        time : np.ndarray
+            ``(N+1,)`` sample instants, s.
+        load : np.ndarray
+            ``(N,)`` the plain simulation's held load, N.
+        ic : InitialCondition
+            The plain run's start (plant state, SI units).
+        reference0 : np.ndarray
+            The references at t = 0, ``controller.reference_names`` order.
+
+        Returns
+        -------
+        RigRun
+            The run's inputs, with the controller started at the measurement the rig gives.
+        """
         exo = exogenous_inputs(effects, scenario.load_force, time, load,
                                    controller.sample_time)
         elements = effects.element_values()
@@ -658,7 +979,24 @@ class RigRun:
 
     def split(self, states: np.ndarray, diags: np.ndarray, n: int
               ) -> tuple[np.ndarray, np.ndarray, RigRecord]:
-        """Plant states, controller diagnostics and the rig's record of n samples."""
+        """Plant states, controller diagnostics and the rig's record of n samples.
+
+        Parameters
+        ----------
+        states : np.ndarray
+            ``(n+1, 8 + extra)`` the augmented states of the run.
+        diags : np.ndarray
+            ``(n, n_diag + 5)`` the sample Function's diagnostics: the controller's, then y
+            (3) and the valve inputs (2).
+        n : int
+            The number of samples run (fewer than N for a failed run).
+
+        Returns
+        -------
+        (states, diagnostics, record) : tuple
+            ``(n+1, 8)`` the plant states, ``(n, n_diag)`` the controller's diagnostics, and
+            the :class:`RigRecord`.
+        """
         measure = measurement_function(self.structure)
         last = np.array(measure(states[-1], self.exo.final_error if n == self.exo.matrix
                                 .shape[1] else self.exo.matrix[5:8, n],

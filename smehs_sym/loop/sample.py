@@ -14,6 +14,25 @@ def closed_loop_sample_function(step: ca.Function, plant_step: ca.Function) -> c
 
     ``y = measure(x)``; ``(u, xc_next, diag) = step(xc, y, r, pc)``; the plant with
     inputs (u1, u2, f_L, 0, 0, 0) is integrated over one sample by ``plant_step``.
+
+    Parameters
+    ----------
+    step : casadi.Function
+        A controller's ``step(xc, y, r, pc) -> (u, xc_next, diag)``.
+    plant_step : casadi.Function
+        ``(x, inputs, p) -> x_next``: the plant integrated over one sample with the inputs
+        held (``model.STATES``, ``model.INPUTS`` orders, SI units).
+
+    Returns
+    -------
+    casadi.Function
+        The composed MX Function, named ``closed_loop_sample``; x in ``model.STATES``
+        order, f_L in N, u the normalised valve commands (1), p the rig parameters.
+
+    Raises
+    ------
+    ValueError
+        If ``step`` does not have the controller step's signature and sizes.
     """
     _check_step_signature(step)
     nxc, nr, npc = (step.size1_in(k) for k in range(4) if k != 1)

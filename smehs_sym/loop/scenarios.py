@@ -114,7 +114,13 @@ def _breakpoints(owner: str, times: tuple[float, ...], values: tuple[float, ...]
 
 @dataclass(frozen=True)
 class Constant:
-    """A constant signal."""
+    """A constant signal.
+
+    Attributes
+    ----------
+    value : float
+        The value, in the signal's SI unit (m for ``x_d``, Pa for a pressure, N for a load).
+    """
 
     value: float
 
@@ -122,22 +128,59 @@ class Constant:
         object.__setattr__(self, "value", _finite("Constant", "value", self.value, "SI"))
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s)."""
+        """Values at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : np.ndarray
+            Times, s.
+
+        Returns
+        -------
+        np.ndarray
+            The signal at ``t`` (shape of ``t``), in its SI unit.
+        """
         return np.full(np.shape(t), self.value)
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration]."""
+        """Smallest and largest value on [0, duration].
+
+        Parameters
+        ----------
+        duration : float
+            The end of the interval, s.
+
+        Returns
+        -------
+        (low, high) : tuple of float
+            Both ``value``, in the signal's SI unit.
+        """
         return self.value, self.value
 
     def event_times(self) -> tuple[float, ...]:
-        """Times at which the signal jumps (none)."""
+        """Times at which the signal jumps (none).
+
+        Returns
+        -------
+        tuple of float
+            Empty.
+        """
         return ()
 
 
 @dataclass(frozen=True)
 class PiecewiseLinear:
-    """Linear interpolation between breakpoints, constant before the first and after
-    the last (a ramp/slope reference)."""
+    """Linear interpolation between breakpoints, constant before the first and after the last.
+
+    A ramp/slope reference.
+
+    Attributes
+    ----------
+    times : tuple of float
+        The breakpoints, s: non-negative, strictly increasing, at least one.
+    values : tuple of float
+        The signal at each breakpoint, in its SI unit (as many as ``times``).
+    """
 
     times: tuple[float, ...]
     values: tuple[float, ...]
@@ -148,26 +191,69 @@ class PiecewiseLinear:
         object.__setattr__(self, "values", values)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s)."""
+        """Values at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : np.ndarray
+            Times, s.
+
+        Returns
+        -------
+        np.ndarray
+            The interpolated signal at ``t`` (shape of ``t``), in its SI unit.
+        """
         return np.interp(t, self.times, self.values)
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration]."""
+        """Smallest and largest value on [0, duration].
+
+        Parameters
+        ----------
+        duration : float
+            The end of the interval, s.
+
+        Returns
+        -------
+        (low, high) : tuple of float
+            The extremes, in the signal's SI unit (attained at breakpoints or the ends).
+        """
         pts = [t for t in self.times if t <= duration] + [0.0, duration]
         v = self.evaluate(np.array(pts))
         return float(v.min()), float(v.max())
 
     def event_times(self) -> tuple[float, ...]:
-        """Times at which the signal jumps (none: it is continuous)."""
+        """Times at which the signal jumps (none: it is continuous).
+
+        Returns
+        -------
+        tuple of float
+            Empty.
+        """
         return ()
 
 
 @dataclass(frozen=True)
 class CosineSweep:
-    """``offset − amplitude·cos(2π·frequency·(t − start))`` for start ≤ t ≤ stop, held
-    constant before ``start`` and after ``stop`` (default: never stops): starts at rest
+    """``offset − amplitude·cos(2π·frequency·(t − start))`` for start ≤ t ≤ stop.
+
+    Held constant before ``start`` and after ``stop`` (default: never stops): starts at rest
     (zero slope), so a run can begin at a standstill operating point without a
-    start-up transient; stopping after whole periods ends at rest, too."""
+    start-up transient; stopping after whole periods ends at rest, too.
+
+    Attributes
+    ----------
+    offset : float
+        The mean value, in the signal's SI unit.
+    amplitude : float
+        The amplitude, in the signal's SI unit (the value at ``start`` is offset − amplitude).
+    frequency : float
+        The frequency, Hz (positive).
+    start : float
+        When the sweep begins, s (non-negative; default 0).
+    stop : float
+        When it ends and the value is held, s (not before ``start``; default infinity).
+    """
 
     offset: float
     amplitude: float
@@ -191,26 +277,63 @@ class CosineSweep:
         object.__setattr__(self, "stop", stop)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s)."""
+        """Values at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : np.ndarray
+            Times, s.
+
+        Returns
+        -------
+        np.ndarray
+            The signal at ``t`` (shape of ``t``), in its SI unit.
+        """
         tt = np.clip(np.asarray(t, float), self.start, self.stop)
         phase = 2 * np.pi * self.frequency * (tt - self.start)
         return self.offset - self.amplitude * np.cos(phase)
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration] (bounded by offset ± amplitude)."""
+        """Smallest and largest value on [0, duration] (bounded by offset ± amplitude).
+
+        Parameters
+        ----------
+        duration : float
+            The end of the interval, s.
+
+        Returns
+        -------
+        (low, high) : tuple of float
+            The extremes on a grid of 20001 instants, in the signal's SI unit, clipped to
+            offset ± |amplitude|.
+        """
         t = np.linspace(0.0, duration, 20001)
         v = self.evaluate(t)
         lo, hi = self.offset - abs(self.amplitude), self.offset + abs(self.amplitude)
         return float(max(lo, v.min())), float(min(hi, v.max()))
 
     def event_times(self) -> tuple[float, ...]:
-        """Times at which the signal jumps (none)."""
+        """Times at which the signal jumps (none).
+
+        Returns
+        -------
+        tuple of float
+            Empty.
+        """
         return ()
 
 
 @dataclass(frozen=True)
 class PiecewiseConstant:
-    """``values[i]`` on ``[times[i], times[i+1])``; ``times[0]`` must be 0 (load steps)."""
+    """``values[i]`` on ``[times[i], times[i+1])``; ``times[0]`` must be 0 (load steps).
+
+    Attributes
+    ----------
+    times : tuple of float
+        The step instants, s: strictly increasing, the first 0.
+    values : tuple of float
+        The value from each instant on, in the signal's SI unit (N for a load).
+    """
 
     times: tuple[float, ...]
     values: tuple[float, ...]
@@ -226,17 +349,45 @@ class PiecewiseConstant:
         object.__setattr__(self, "values", values)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s); right-continuous at the steps."""
+        """Values at times ``t`` (s); right-continuous at the steps.
+
+        Parameters
+        ----------
+        t : np.ndarray
+            Times, s.
+
+        Returns
+        -------
+        np.ndarray
+            The signal at ``t`` (shape of ``t``), in its SI unit.
+        """
         idx = np.searchsorted(self.times, np.asarray(t, float), side="right") - 1
         return np.asarray(self.values)[np.clip(idx, 0, None)]
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration]."""
+        """Smallest and largest value on [0, duration].
+
+        Parameters
+        ----------
+        duration : float
+            The end of the interval, s.
+
+        Returns
+        -------
+        (low, high) : tuple of float
+            The extremes of the values that start by ``duration``, in the signal's SI unit.
+        """
         v = [val for t, val in zip(self.times, self.values) if t <= duration]
         return min(v), max(v)
 
     def event_times(self) -> tuple[float, ...]:
-        """Times of the steps."""
+        """Times of the steps.
+
+        Returns
+        -------
+        tuple of float
+            ``times[1:]``, s.
+        """
         return self.times[1:]
 
 
@@ -421,9 +572,9 @@ class Scenario:
 
 def check_meter_out_set_points(scenario: Scenario, rig: RigParameters, sample_time: float,
                                switch_velocity: float) -> None:
-    """Refuse set-points that cannot hold the load, for a controller whose roles follow
-    the motion (references x_d, p2_set, p1_set).
+    """Refuse set-points that cannot hold the load, for a controller whose roles follow the motion.
 
+    The controller's references are x_d, p2_set, p1_set.
     Sample by sample, the roles are those the controller takes (extending while x_d
     rises faster than ``switch_velocity``, retracting while it falls faster, held in
     between), and the meter-out set-point of those roles (p2_set extending, p1_set
@@ -431,8 +582,24 @@ def check_meter_out_set_points(scenario: Scenario, rig: RigParameters, sample_ti
     :func:`~smehs_sym.plant.operating_point.meter_out_pressure_range` gives for that
     position, velocity and load: below it an overrunning load pulls the meter-in chamber
     below the air-release pressure and the rod runs away; above it the meter-in chamber
-    would need more than the supply. Raises ValueError naming the time, the roles, the
-    set-point and the pressure it needs.
+    would need more than the supply.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run (its references x_d, m, p2_set and p1_set, Pa, and its load, N).
+    rig : RigParameters
+        The simulated rig.
+    sample_time : float
+        The controller sample time Ts, s.
+    switch_velocity : float
+        The demanded velocity beyond which the roles switch, m/s (positive).
+
+    Raises
+    ------
+    ValueError
+        Naming the time, the roles, the set-point and the pressure it needs, at the first
+        sample whose set-point lies outside the range.
     """
     owner = f"scenario {scenario.name!r}"
     time, refs, load = scenario.sample(sample_time, ("x_d", "p2_set", "p1_set"))
