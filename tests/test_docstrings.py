@@ -168,7 +168,7 @@ def public_problems() -> list[str]:
     return problems
 
 
-PACKAGE_BACKLOG = 450
+PACKAGE_BACKLOG = 300
 """Violations left in the rest of the package (internal helpers, report and benchmark
 modules): a ratchet. It may only go down; ``python tests/test_docstrings.py`` lists
 them. (1262 on the docs branch; 1455 after merging the energy and both-directions
@@ -178,7 +178,9 @@ ratchet existed; 1940 with the identification modules, 1750 once they were
 documented, 1661 with the energy modules and atomic.py too, 1581 with smehs_sym.linear;
 1544 once the two derivations shared their evaluator and as_text; 759 with plant, cli,
 report, paper and benchmarks documented, 630 with controllers/{builder, derivatives,
-meter_out, ndo, td}, 450 with the loop modules but metrics, tuning, plant_step and simulate.)"""
+meter_out, ndo, td}, 450 with the loop modules (but metrics, tuning, plant_step,
+simulate), 300 with codegen/{fmu, fmu_table, spec, toolchain} and loop/native.py back as
+on main.)"""
 
 
 def test_the_public_api_has_numpydoc_docstrings() -> None:

@@ -133,7 +133,18 @@ class GeneratedFmu:
 
 @dataclass(frozen=True)
 class StartPoint:
-    """A rest state to start from: plant state, its inputs, the references there."""
+    """A rest state to start from: plant state, its inputs, the references there.
+
+    Attributes
+    ----------
+    state : np.ndarray
+        The plant state, ``model.STATES`` order (SI units).
+    inputs : np.ndarray
+        The plant inputs that hold it, ``model.INPUTS`` order (u1, u2 normalised; f_L N;
+        Δ1, Δ2 Pa/s; Δ3 N).
+    references : dict[str, float]
+        The references there by name (x_d m, p2_set Pa, ...).
+    """
 
     state: np.ndarray
     inputs: np.ndarray
@@ -141,8 +152,28 @@ class StartPoint:
 
 
 def damping_start(rig: RigParameters = PAPER_RIG, sample_time: float = 1e-3) -> StartPoint:
-    """The first sample of the damping experiment (§5.3): the standstill operating point
-    at x_d(0) with its load and p2, and the references there."""
+    """The first sample of the damping experiment (§5.3).
+
+    The standstill operating point at x_d(0) with its load and p2, and the references
+    there.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig (default the paper's).
+    sample_time : float
+        The sample time the scenario is sampled at, s (default 1e-3).
+
+    Returns
+    -------
+    StartPoint
+        The operating point's state and inputs and the references at t = 0.
+
+    Raises
+    ------
+    OperatingPointError
+        If the standstill point cannot exist on ``rig``.
+    """
     scenario = damping_scenario()
     names = tuple(scenario.references)
     _, refs, load = scenario.sample(sample_time, names)
@@ -155,7 +186,13 @@ def damping_start(rig: RigParameters = PAPER_RIG, sample_time: float = 1e-3) -> 
 
 @functools.cache
 def rig_descriptions() -> dict[str, str]:
-    """The attribute docstrings of :class:`RigParameters` (its fields' descriptions)."""
+    """The attribute docstrings of :class:`RigParameters` (its fields' descriptions).
+
+    Returns
+    -------
+    dict[str, str]
+        Field name -> its docstring, whitespace collapsed to single spaces.
+    """
     tree = ast.parse(inspect.getsource(RigParameters))
     body = tree.body[0].body  # type: ignore[attr-defined]
     out: dict[str, str] = {}
@@ -190,6 +227,26 @@ def controller_fmu_model(controller: DiscreteController, start: StartPoint,
     and every diagnostic; tunable parameters every entry of ``pc`` with its unit and the
     sign rule of the controller's validator (:func:`sign_constraints`). Start values of
     the inputs: the measurements and references at ``start``.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its numeric parameters become the parameters' start values).
+    start : StartPoint
+        The rest state whose measurement and references are the inputs' start values.
+    model_identifier : str
+        The FMU's model identifier (a C identifier).
+
+    Returns
+    -------
+    FmuModel
+        The table, step size Ts (s), fixed communication step.
+
+    Raises
+    ------
+    CodegenError
+        If the controller's Functions and names disagree, or ``start`` has no value for
+        one of its references.
     """
     _check_controller(controller)
     y0 = np.array(plant().measure(start.state)).ravel()
@@ -234,6 +291,30 @@ def plant_fmu_model(rig: RigParameters, start: StartPoint, sample_time: float,
     outputs every state (``STATES``, which include the measurements x_L, p1, p2); fixed
     parameters the initial state ``<state>_0`` and every rig parameter with
     :class:`RigParameters`' sign rules. Start values: ``start`` and ``rig``.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig (the parameters' start values).
+    start : StartPoint
+        The rest state (the inputs' and the initial state's start values).
+    sample_time : float
+        The default communication step, s (positive).
+    substeps : int
+        RK4 substeps per default step (positive); the longest substep is
+        ``sample_time/substeps``, s.
+    model_identifier : str
+        The FMU's model identifier (a C identifier).
+
+    Returns
+    -------
+    FmuModel
+        The table, variable communication step.
+
+    Raises
+    ------
+    CodegenError
+        If ``substeps`` is not a positive integer or ``sample_time`` not positive.
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise CodegenError(f"plant_substeps = {substeps!r} must be a positive integer")
@@ -441,7 +522,20 @@ def plant_fmu(out_dir: str | Path, *, rig: RigParameters = PAPER_RIG,
 
 
 def extract_sources(fmu: GeneratedFmu, folder: str | Path) -> Path:
-    """Unpack the FMU's ``sources/`` into ``folder``/sources; returns that folder."""
+    """Unpack the FMU's ``sources/`` into ``folder``/sources; returns that folder.
+
+    Parameters
+    ----------
+    fmu : GeneratedFmu
+        The written FMU.
+    folder : str or pathlib.Path
+        Where to unpack.
+
+    Returns
+    -------
+    pathlib.Path
+        ``folder/sources``.
+    """
     folder = Path(folder)
     with zipfile.ZipFile(fmu.path) as zf:
         for name in zf.namelist():
@@ -461,9 +555,28 @@ other check of the sanitizers stays on."""
 
 
 def build_fmu_fuzz(fmu: GeneratedFmu, build_dir: str | Path) -> Path:
-    """``codegen/host/fmu_fuzz.c`` linked with the FMU's own sources under ASan + UBSan
-    (:data:`FMU_FUZZ_SANITIZE_FLAGS`); run it as
-    ``fmu_fuzz <fmu.fuzz_table> N_CALLS SEED``."""
+    """``codegen/host/fmu_fuzz.c`` linked with the FMU's own sources under ASan + UBSan.
+
+    Built with :data:`FMU_FUZZ_SANITIZE_FLAGS`; run it as
+    ``fmu_fuzz <fmu.fuzz_table> N_CALLS SEED``.
+
+    Parameters
+    ----------
+    fmu : GeneratedFmu
+        The written FMU.
+    build_dir : str or pathlib.Path
+        Where the sources are unpacked and the executable goes.
+
+    Returns
+    -------
+    pathlib.Path
+        The executable, ``<model_identifier>_fuzz``.
+
+    Raises
+    ------
+    BuildError
+        If the build fails (or takes more than 300 s).
+    """
     build_dir = Path(build_dir)
     sources = extract_sources(fmu, build_dir)
     exe = build_dir / f"{fmu.model.model_identifier}_fuzz"
@@ -479,8 +592,16 @@ DOC_END = "<!-- END generated -->"
 
 
 def documentation_tables() -> str:
-    """The variable tables of the default FMUs (``bstdndo`` controller and plant on the
-    paper rig) for ``docs/fmu.md``, between :data:`DOC_BEGIN` and :data:`DOC_END`."""
+    """The variable tables of the default FMUs for ``docs/fmu.md``.
+
+    The ``bstdndo`` controller and the plant on the paper rig, between :data:`DOC_BEGIN`
+    and :data:`DOC_END`.
+
+    Returns
+    -------
+    str
+        Markdown: the markers, a heading and a table per FMU.
+    """
     from smehs_sym.codegen.exported import exported_controller
 
     start = damping_start(PAPER_RIG)

@@ -55,6 +55,17 @@ def si_exponents(unit: str) -> dict[str, int]:
     of ``N Pa kg m s rad 1 samples`` or a parenthesised expression, optionally raised to
     an integer power ``^n``.
 
+    Parameters
+    ----------
+    unit : str
+        The unit string, as the toolkit writes it.
+
+    Returns
+    -------
+    dict[str, int]
+        Exponent by base unit (:data:`BASE_UNITS` order), the zero ones left out
+        (``{}`` for a dimensionless unit).
+
     Raises
     ------
     CodegenError
@@ -147,7 +158,13 @@ class FmuVariable:
         return "calculated" if self.causality == "output" else "exact"
 
     def rule(self) -> str:
-        """The range as text, e.g. ``"> 0"``, ``"[-1, 1]"`` (empty: any finite value)."""
+        """The range as text, e.g. ``"> 0"``, ``"[-1, 1]"`` (empty: any finite value).
+
+        Returns
+        -------
+        str
+            ``"[lo, hi]"``, ``"> lo"``/``">= lo"`` or ``"<= hi"``, in the variable's unit.
+        """
         lo, hi = self.minimum, self.maximum
         if lo is not None and hi is not None:
             return f"[{lo:g}, {hi:g}]"
@@ -207,7 +224,19 @@ class FmuModel:
         self.blocks()
 
     def blocks(self) -> dict[str, tuple[int, int]]:
-        """``{block: (first value reference, count)}``; raises if a block is split."""
+        """``{block: (first value reference, count)}``; raises if a block is split.
+
+        Returns
+        -------
+        dict[str, tuple[int, int]]
+            Per block, in order of first use, its first value reference and its number of
+            variables.
+
+        Raises
+        ------
+        CodegenError
+            If a block's variables are not consecutive.
+        """
         out: dict[str, tuple[int, int]] = {}
         for k, v in enumerate(self.variables):
             if v.block in out:
@@ -220,11 +249,33 @@ class FmuModel:
         return out
 
     def units(self) -> tuple[str, ...]:
-        """The distinct units, in order of first use."""
+        """The distinct units, in order of first use.
+
+        Returns
+        -------
+        tuple of str
+            The non-empty unit strings.
+        """
         return tuple(dict.fromkeys(v.unit for v in self.variables if v.unit))
 
     def index(self, name: str) -> int:
-        """Value reference of variable ``name``."""
+        """Value reference of variable ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The variable's FMI name.
+
+        Returns
+        -------
+        int
+            Its value reference (its position in :attr:`variables`).
+
+        Raises
+        ------
+        KeyError
+            If no variable has that name.
+        """
         for k, v in enumerate(self.variables):
             if v.name == name:
                 return k
@@ -255,6 +306,22 @@ def model_description_xml(model: FmuModel, *, guid: str, source_files: Sequence[
     Outputs of the controller depend directly on its inputs (the command of a sample is
     computed from that sample's measurements, as in the simulator); outputs of the
     plant on none (they are its states).
+
+    Parameters
+    ----------
+    model : FmuModel
+        The FMU's variable table.
+    guid : str
+        The FMU's GUID.
+    source_files : sequence of str
+        The C files of ``sources/`` to list for source-code FMUs.
+    generation_tool : str
+        The ``generationTool`` attribute.
+
+    Returns
+    -------
+    str
+        The XML text, ending in a newline.
     """
     m = model
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
@@ -319,6 +386,18 @@ def c_table_header(model: FmuModel, guid: str) -> str:
     ``FMU_GUID``, ``FMU_STEP_SIZE`` and the static arrays ``fmu_start`` (0 for
     outputs), ``fmu_name``, ``fmu_causality``, ``fmu_variability``, ``fmu_min``,
     ``fmu_max`` and ``fmu_range`` (bit 1: minimum, 2: strict minimum, 4: maximum).
+
+    Parameters
+    ----------
+    model : FmuModel
+        The FMU's variable table.
+    guid : str
+        The FMU's GUID (the same as in its ``modelDescription.xml``).
+
+    Returns
+    -------
+    str
+        The header's C text.
     """
     m = model
     n = len(m.variables)
@@ -366,6 +445,18 @@ def fuzz_table_text(model: FmuModel, guid: str) -> str:
     Line 1: ``kind n_vars step_size max_substep guid``; then per variable
     ``causality variability range_bits minimum maximum start block`` (codes as in
     :func:`c_table_header`).
+
+    Parameters
+    ----------
+    model : FmuModel
+        The FMU's variable table.
+    guid : str
+        The FMU's GUID.
+
+    Returns
+    -------
+    str
+        The text, one line per variable after the first, ending in a newline.
     """
     m = model
     lines = [f"{m.kind} {len(m.variables)} {m.step_size!r} {m.max_substep or 0.0!r} {guid}"]
@@ -378,7 +469,19 @@ def fuzz_table_text(model: FmuModel, guid: str) -> str:
 
 
 def variable_table_markdown(model: FmuModel) -> str:
-    """The variables as a Markdown table (for ``docs/fmu.md`` and next to the FMU)."""
+    """The variables as a Markdown table (for ``docs/fmu.md`` and next to the FMU).
+
+    Parameters
+    ----------
+    model : FmuModel
+        The FMU's variable table.
+
+    Returns
+    -------
+    str
+        A header and one row per variable (value reference, name, causality,
+        variability, start, unit, range, description), ending in a newline.
+    """
     rows = ["| VR | name | causality | variability | start | unit | range | description |",
             "|---:|---|---|---|---:|---|---|---|"]
     for vr, v in enumerate(model.variables):

@@ -50,6 +50,16 @@ class CodegenError(ValueError):
 def validate_prefix(prefix: str) -> str:
     """Check that ``prefix`` is a usable C identifier prefix and return it.
 
+    Parameters
+    ----------
+    prefix : str
+        The prefix of every generated C name (``P`` in ``P_ctrl_step``).
+
+    Returns
+    -------
+    str
+        ``prefix`` unchanged.
+
     Raises
     ------
     CodegenError
@@ -75,7 +85,23 @@ def validate_prefix(prefix: str) -> str:
 
 
 def validate_precision(precision: str) -> str:
-    """Check that ``precision`` is ``'double'`` or ``'float'`` and return it."""
+    """Check that ``precision`` is ``'double'`` or ``'float'`` and return it.
+
+    Parameters
+    ----------
+    precision : str
+        The scalar type of the generated code.
+
+    Returns
+    -------
+    str
+        ``precision`` unchanged.
+
+    Raises
+    ------
+    CodegenError
+        If it is not one of :data:`PRECISIONS`.
+    """
     if precision not in PRECISIONS:
         raise CodegenError(
             f"precision {precision!r} is not supported; choose one of {PRECISIONS}"
@@ -84,7 +110,19 @@ def validate_precision(precision: str) -> str:
 
 
 def c_name(name: str) -> str:
-    """A signal/parameter name as a C identifier (non-identifier characters → ``_``)."""
+    """A signal/parameter name as a C identifier (non-identifier characters → ``_``).
+
+    Parameters
+    ----------
+    name : str
+        The name.
+
+    Returns
+    -------
+    str
+        The name with every character outside ``[A-Za-z0-9_]`` replaced by ``_``, ``_``
+        put before a leading digit (or an empty name), ``_`` appended to a C keyword.
+    """
     out = re.sub(r"[^A-Za-z0-9_]", "_", name)
     if not out or out[0].isdigit():
         out = "_" + out
@@ -108,7 +146,19 @@ def _c_names(names: Sequence[str], what: str) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class WorkSizes:
-    """Work-array lengths of a generated CasADi Function (entries, not bytes)."""
+    """Work-array lengths of a generated CasADi Function (entries, not bytes).
+
+    Attributes
+    ----------
+    sz_arg : int
+        Entries of the argument pointer array.
+    sz_res : int
+        Entries of the result pointer array.
+    sz_iw : int
+        Entries of the integer work array.
+    sz_w : int
+        Entries of the real work array.
+    """
 
     sz_arg: int
     sz_res: int
@@ -117,17 +167,54 @@ class WorkSizes:
 
     @staticmethod
     def of(function: ca.Function) -> WorkSizes:
-        """The work-array lengths CasADi reports for ``function``."""
+        """The work-array lengths CasADi reports for ``function``.
+
+        Parameters
+        ----------
+        function : casadi.Function
+            The Function.
+
+        Returns
+        -------
+        WorkSizes
+            Its ``sz_arg``, ``sz_res``, ``sz_iw`` and ``sz_w``.
+        """
         return WorkSizes(int(function.sz_arg()), int(function.sz_res()),
                          int(function.sz_iw()), int(function.sz_w()))
 
     def merged(self, other: WorkSizes) -> WorkSizes:
-        """Entry-wise maximum (one set of arrays serving both Functions)."""
+        """Entry-wise maximum (one set of arrays serving both Functions).
+
+        Parameters
+        ----------
+        other : WorkSizes
+            The other Function's lengths.
+
+        Returns
+        -------
+        WorkSizes
+            The larger of each length.
+        """
         return WorkSizes(max(self.sz_arg, other.sz_arg), max(self.sz_res, other.sz_res),
                          max(self.sz_iw, other.sz_iw), max(self.sz_w, other.sz_w))
 
     def bytes(self, real_size: int, int_size: int = 8, pointer_size: int = 8) -> int:
-        """Bytes of the four arrays for the given scalar, integer and pointer sizes."""
+        """Bytes of the four arrays for the given scalar, integer and pointer sizes.
+
+        Parameters
+        ----------
+        real_size : int
+            sizeof(casadi_real), bytes (8 for double, 4 for float).
+        int_size : int
+            sizeof(casadi_int), bytes (default 8).
+        pointer_size : int
+            sizeof a pointer, bytes (default 8).
+
+        Returns
+        -------
+        int
+            (sz_arg + sz_res)·pointer_size + sz_iw·int_size + sz_w·real_size, bytes.
+        """
         return ((self.sz_arg + self.sz_res) * pointer_size + self.sz_iw * int_size
                 + self.sz_w * real_size)
 
@@ -187,12 +274,39 @@ class GeneratedCode:
         return 8 if self.precision == "double" else 4
 
     def path(self, name: str) -> Path:
-        """Absolute path of a generated file."""
+        """Absolute path of a generated file.
+
+        Parameters
+        ----------
+        name : str
+            The file's name relative to the output folder.
+
+        Returns
+        -------
+        pathlib.Path
+            ``directory / name``.
+        """
         return self.directory / name
 
     @staticmethod
     def load(directory: str | Path) -> GeneratedCode:
-        """Read the manifest of a folder written by :func:`generate_c`."""
+        """Read the manifest of a folder written by :func:`generate_c`.
+
+        Parameters
+        ----------
+        directory : str or pathlib.Path
+            The generated folder (it holds ``manifest.json``).
+
+        Returns
+        -------
+        GeneratedCode
+            The manifest's data, ``directory`` set to the folder given.
+
+        Raises
+        ------
+        CodegenError
+            If the manifest cannot be read or parsed.
+        """
         directory = Path(directory)
         try:
             data = json.loads((directory / "manifest.json").read_text(encoding="utf-8"))
@@ -283,7 +397,15 @@ class InputSequence:
         return int(self.y.shape[0])
 
     def to_csv(self, path: str | Path, reference_names: Sequence[str]) -> None:
-        """Write ``x_L,p1,p2,<references>`` rows, full precision (``%.17g``)."""
+        """Write ``x_L,p1,p2,<references>`` rows, full precision (``%.17g``).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The CSV file to write (a header line, then one row per sample).
+        reference_names : sequence of str
+            The header names of the reference columns.
+        """
         header = ",".join(list(OUTPUTS.names) + list(reference_names))
         np.savetxt(path, np.hstack([self.y, self.r]), delimiter=",", header=header,
                    comments="", fmt="%.17g")
@@ -291,10 +413,30 @@ class InputSequence:
 
 def render_template(name: str, /, *, package: str = "smehs_sym.codegen",
                     folder: str = "templates", **values: object) -> str:
-    """The C template ``<folder>/<name>`` of ``package`` (package data) with its
-    ``${...}`` filled in from ``values``.
+    """The C template ``<folder>/<name>`` of ``package`` with its ``${...}`` filled in.
 
-    Raises ``KeyError`` naming a placeholder that ``values`` does not give.
+    The template is package data; the placeholders are filled from ``values``.
+
+    Parameters
+    ----------
+    name : str
+        The template's file name.
+    package : str
+        The package holding the templates (default ``smehs_sym.codegen``).
+    folder : str
+        Their folder inside the package (default ``templates``).
+    **values : object
+        The placeholders' values (each written with ``str``).
+
+    Returns
+    -------
+    str
+        The filled-in text.
+
+    Raises
+    ------
+    KeyError
+        Naming a placeholder that ``values`` does not give.
     """
     text = resources.files(package).joinpath(folder, name).read_text(encoding="utf-8")
     return Template(text).substitute({k: str(v) for k, v in values.items()})

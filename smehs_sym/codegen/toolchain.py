@@ -46,12 +46,28 @@ def parse_replay_output(text: str, precision: str, width: int
                         ) -> tuple[np.ndarray, np.ndarray]:
     """Status codes and (u, diag) rows from the hex output of ``replay_target.c``.
 
+    Parameters
+    ----------
+    text : str
+        The driver's output: a ``begin`` line, one line per sample (an 8-digit hex status,
+        then ``width`` IEEE-754 values in hex), an ``end`` line.
+    precision : str
+        ``"double"`` (16 hex digits a value) or ``"float"`` (8).
+    width : int
+        Values per line: the two commands and the diagnostics.
+
     Returns
     -------
     status : np.ndarray
         (N,) int status of every sample.
     values : np.ndarray
-        (N, width) floats decoded exactly from their IEEE-754 bits.
+        (N, width) floats decoded exactly from their IEEE-754 bits (commands normalised;
+        diagnostics in their own units).
+
+    Raises
+    ------
+    BuildError
+        If the markers are missing or a line is malformed.
     """
     precision = validate_precision(precision)
     digits, fmt = (8, ">f") if precision == "float" else (16, ">d")
@@ -71,7 +87,21 @@ def parse_replay_output(text: str, precision: str, width: int
 
 @dataclass(frozen=True)
 class Toolchain:
-    """A C compiler with its binutils and target flags."""
+    """A C compiler with its binutils and target flags.
+
+    Attributes
+    ----------
+    name : str
+        Its name in reports (``host``, ``cortex-m4f``).
+    cc : str
+        The C compiler's command.
+    size : str
+        Its ``size`` command.
+    nm : str
+        Its ``nm`` command.
+    flags : tuple of str
+        Target flags given to every compile (default none).
+    """
 
     name: str
     cc: str
@@ -80,7 +110,13 @@ class Toolchain:
     flags: tuple[str, ...] = ()
 
     def available(self) -> bool:
-        """Whether the compiler, ``size`` and ``nm`` are on PATH."""
+        """Whether the compiler, ``size`` and ``nm`` are on PATH.
+
+        Returns
+        -------
+        bool
+            True if all three are found.
+        """
         return all(shutil.which(t) for t in (self.cc, self.size, self.nm))
 
 
@@ -96,7 +132,30 @@ class BuildError(RuntimeError):
 
 def run_tool(cmd: Sequence[str], *, timeout: float = 120.0, cwd: Path | None = None,
              input_text: str | None = None) -> str:
-    """Run ``cmd``; return stdout, raise :class:`BuildError` with the output on failure."""
+    """Run ``cmd``; return stdout, raise :class:`BuildError` with the output on failure.
+
+    Parameters
+    ----------
+    cmd : sequence of str
+        The program and its arguments.
+    timeout : float
+        Longest the run may take, s (default 120).
+    cwd : pathlib.Path, optional
+        The working folder (default the current one).
+    input_text : str, optional
+        Text fed to its standard input.
+
+    Returns
+    -------
+    str
+        Its standard output.
+
+    Raises
+    ------
+    BuildError
+        If it cannot be started, times out or exits non-zero (the tail of its output is
+        quoted).
+    """
     try:
         done = subprocess.run(list(cmd), capture_output=True, text=True, timeout=timeout,
                               cwd=cwd, input=input_text, check=False)
@@ -115,6 +174,30 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
 
     Always with :data:`HOST_WARNING_FLAGS` (warnings are errors) and
     ``-fstack-usage``; objects and ``.su`` files go to ``build_dir``.
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    build_dir : str or pathlib.Path
+        Where the objects go (created if missing).
+    toolchain : Toolchain
+        The compiler and its target flags (default :data:`HOST`).
+    sources : sequence of str, optional
+        The files to compile, relative to the generated folder (default
+        ``gen.controller_sources``).
+    extra_flags : sequence of str
+        More flags (default the optimisation :data:`OPTIMISATION`).
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        The object files, one per source.
+
+    Raises
+    ------
+    BuildError
+        If a compile fails.
     """
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
@@ -131,7 +214,30 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
 def build_shared_library(gen: GeneratedCode, path: str | Path, *,
                          sources: Sequence[str] | None = None,
                          extra_flags: Sequence[str] = (OPTIMISATION,)) -> Path:
-    """Host shared library of generated sources (default: controller and plant)."""
+    """Host shared library of generated sources (default: controller and plant).
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    path : str or pathlib.Path
+        The library to write (its folder is created if missing).
+    sources : sequence of str, optional
+        The files to build, relative to the generated folder (default the controller's
+        and the plant's sources).
+    extra_flags : sequence of str
+        More flags (default the optimisation :data:`OPTIMISATION`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    BuildError
+        If the build fails.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     srcs = list(sources) if sources is not None else [
@@ -144,7 +250,17 @@ def build_shared_library(gen: GeneratedCode, path: str | Path, *,
 
 @dataclass(frozen=True)
 class SectionSizes:
-    """``size`` of a set of objects, bytes."""
+    """``size`` of a set of objects, bytes.
+
+    Attributes
+    ----------
+    text : int
+        Code and read-only data, bytes.
+    data : int
+        Initialised data, bytes.
+    bss : int
+        Zero-initialised data, bytes.
+    """
 
     text: int
     data: int
@@ -152,14 +268,50 @@ class SectionSizes:
 
 
 def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> SectionSizes:
-    """Sum of the ``.text``, ``.data`` and ``.bss`` of ``objects`` (``size -t``)."""
+    """Sum of the ``.text``, ``.data`` and ``.bss`` of ``objects`` (``size -t``).
+
+    Parameters
+    ----------
+    objects : sequence of pathlib.Path
+        Object files.
+    toolchain : Toolchain
+        Whose ``size`` to run (default :data:`HOST`).
+
+    Returns
+    -------
+    SectionSizes
+        The totals, bytes.
+
+    Raises
+    ------
+    BuildError
+        If ``size`` fails.
+    """
     out = run_tool([toolchain.size, "-t", *map(str, objects)])
     total = out.strip().splitlines()[-1].split()
     return SectionSizes(int(total[0]), int(total[1]), int(total[2]))
 
 
 def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> tuple[str, ...]:
-    """Symbols the objects reference but do not define (``nm -u``)."""
+    """Symbols the objects reference but do not define (``nm -u``).
+
+    Parameters
+    ----------
+    objects : sequence of pathlib.Path
+        Object files.
+    toolchain : Toolchain
+        Whose ``nm`` to run (default :data:`HOST`).
+
+    Returns
+    -------
+    tuple of str
+        The symbol names (version suffixes removed), sorted.
+
+    Raises
+    ------
+    BuildError
+        If ``nm`` fails.
+    """
     out = run_tool([toolchain.nm, "-u", *map(str, objects)])
     names = set()
     for line in out.splitlines():
@@ -171,13 +323,36 @@ def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> t
 
 def forbidden_references(objects: Sequence[Path], toolchain: Toolchain = HOST
                          ) -> tuple[str, ...]:
-    """Which of :data:`FORBIDDEN_SYMBOLS` the objects reference (should be none)."""
+    """Which of :data:`FORBIDDEN_SYMBOLS` the objects reference (should be none).
+
+    Parameters
+    ----------
+    objects : sequence of pathlib.Path
+        Object files.
+    toolchain : Toolchain
+        Whose ``nm`` to run (default :data:`HOST`).
+
+    Returns
+    -------
+    tuple of str
+        The forbidden symbols referenced, in :data:`FORBIDDEN_SYMBOLS` order.
+    """
     undefined = set(undefined_symbols(objects, toolchain))
     return tuple(s for s in FORBIDDEN_SYMBOLS if s in undefined)
 
 
 def stack_usage(objects: Sequence[Path]) -> dict[str, int]:
     """Static stack frame per function from the ``.su`` files next to ``objects``.
+
+    Parameters
+    ----------
+    objects : sequence of pathlib.Path
+        Object files compiled with ``-fstack-usage``.
+
+    Returns
+    -------
+    dict[str, int]
+        Function name -> its stack frame, bytes.
 
     Raises
     ------
@@ -197,7 +372,22 @@ def stack_usage(objects: Sequence[Path]) -> dict[str, int]:
 
 @dataclass(frozen=True)
 class TargetReport:
-    """Sizes of the controller library for one toolchain."""
+    """Sizes of the controller library for one toolchain.
+
+    Attributes
+    ----------
+    toolchain : str
+        The toolchain's name.
+    precision : str
+        The scalar type of the build (``double`` or ``float``).
+    sections : SectionSizes
+        Its ``.text``, ``.data`` and ``.bss``, bytes.
+    stack_bound : int
+        The sum of the static frames of every function, bytes (an upper bound of any
+        call chain).
+    forbidden : tuple of str
+        The heap and stdio functions it references (should be none).
+    """
 
     toolchain: str
     precision: str
@@ -208,7 +398,19 @@ class TargetReport:
 
 @dataclass(frozen=True)
 class SizeReport:
-    """The size report of a generated controller."""
+    """The size report of a generated controller.
+
+    Attributes
+    ----------
+    work_entries : WorkSizes
+        The work-array lengths, entries.
+    work_bytes : int
+        The work arrays on the host, bytes.
+    state_bytes_host : int
+        ``sizeof(P_state_t)`` on the host, bytes.
+    targets : tuple of TargetReport
+        One per toolchain measured (host, and Cortex-M4F if installed).
+    """
 
     work_entries: WorkSizes
     work_bytes: int
@@ -222,6 +424,25 @@ def measure_target(gen: GeneratedCode, build_dir: str | Path,
 
     ``stack_bound`` is the sum of the static frames of every function in the library:
     an upper bound of any call chain (no recursion, no function pointers).
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    build_dir : str or pathlib.Path
+        Where the objects go.
+    toolchain : Toolchain
+        The compiler and binutils to use.
+
+    Returns
+    -------
+    TargetReport
+        Section sizes and stack bound (bytes) and forbidden references.
+
+    Raises
+    ------
+    BuildError
+        If a compile or tool run fails, or a stack frame is unbounded.
     """
     objects = compile_objects(gen, build_dir, toolchain)
     frames = stack_usage(objects)
@@ -230,7 +451,26 @@ def measure_target(gen: GeneratedCode, build_dir: str | Path,
 
 
 def host_struct_sizes(gen: GeneratedCode, build_dir: str | Path) -> dict[str, int]:
-    """``P_work_sizes()`` of the generated code, compiled and run on the host."""
+    """``P_work_sizes()`` of the generated code, compiled and run on the host.
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    build_dir : str or pathlib.Path
+        Where the driver is written and built (created if missing).
+
+    Returns
+    -------
+    dict[str, int]
+        ``sz_arg``, ``sz_res``, ``sz_iw``, ``sz_w`` (entries) and ``work_bytes``,
+        ``state_bytes``, ``params_bytes`` (bytes).
+
+    Raises
+    ------
+    BuildError
+        If the build or the run fails.
+    """
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
     P = gen.prefix
@@ -250,8 +490,21 @@ CALLGRIND_TIMEOUT = 600.0
 
 def run_callgrind(argv: Sequence[str], out_file: str | Path, *,
                   timeout: float = CALLGRIND_TIMEOUT) -> int:
-    """Run ``argv`` under ``valgrind --tool=callgrind`` (output to ``out_file``); returns
-    the total instructions it executed.
+    """Run ``argv`` under ``valgrind --tool=callgrind`` (output to ``out_file``).
+
+    Parameters
+    ----------
+    argv : sequence of str
+        The program and its arguments.
+    out_file : str or pathlib.Path
+        Callgrind's output file.
+    timeout : float
+        Longest the run may take, s (default :data:`CALLGRIND_TIMEOUT`).
+
+    Returns
+    -------
+    int
+        The total instructions it executed.
 
     Raises
     ------
@@ -276,6 +529,25 @@ def instructions_per_call(command: Callable[[int], Sequence[str]], n: int,
 
     Runs ``command(n)`` and ``command(2n)`` and divides the difference of the totals by
     ``n``, which removes start-up and initialisation.
+
+    Parameters
+    ----------
+    command : callable
+        ``command(k) -> argv`` of a run that makes k calls.
+    n : int
+        Calls of the shorter run.
+    work_dir : str or pathlib.Path
+        Where callgrind's files go (created if missing).
+
+    Returns
+    -------
+    float
+        Instructions per call.
+
+    Raises
+    ------
+    BuildError
+        If a callgrind run fails.
     """
     work_dir = Path(work_dir)
     work_dir.mkdir(parents=True, exist_ok=True)
@@ -286,8 +558,31 @@ def instructions_per_call(command: Callable[[int], Sequence[str]], n: int,
 def count_instructions_per_step(gen: GeneratedCode, build_dir: str | Path, *,
                                 n_steps: int = 2000, optimisation: str = OPTIMISATION
                                 ) -> float:
-    """Instructions per ``P_step`` call of the timing driver ``codegen/host/bench.c`` on a
-    fixed input (:func:`instructions_per_call`)."""
+    """Instructions per ``P_step`` call of the timing driver ``codegen/host/bench.c``.
+
+    On a fixed input (:func:`instructions_per_call`).
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    build_dir : str or pathlib.Path
+        Where the driver is built and callgrind's files go.
+    n_steps : int
+        Calls of the shorter run (default 2000).
+    optimisation : str
+        The optimisation flag of the build (default :data:`OPTIMISATION`).
+
+    Returns
+    -------
+    float
+        Instructions per step.
+
+    Raises
+    ------
+    BuildError
+        If the build or a callgrind run fails.
+    """
     exe = build_bench_driver(gen, build_dir, optimisation=optimisation)
     return instructions_per_call(lambda n: [str(exe), str(n)], n_steps, build_dir)
 
@@ -299,7 +594,27 @@ harnesses stay in the checkout, next to the package."""
 
 def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
                        optimisation: str = OPTIMISATION) -> Path:
-    """Compile ``codegen/host/bench.c`` against the generated controller (host)."""
+    """Compile ``codegen/host/bench.c`` against the generated controller (host).
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    build_dir : str or pathlib.Path
+        Where the executable goes (created if missing).
+    optimisation : str
+        The optimisation flag (default :data:`OPTIMISATION`).
+
+    Returns
+    -------
+    pathlib.Path
+        The executable, ``<prefix>_bench``.
+
+    Raises
+    ------
+    BuildError
+        If the build fails.
+    """
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
     exe = build_dir / f"{gen.prefix}_bench"
@@ -315,6 +630,25 @@ def size_report(gen: GeneratedCode, build_dir: str | Path,
 
     ``float_gen`` is the float build of the same controller (``gen`` itself when it is
     float). Toolchains that are not installed are left out of ``targets``.
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder.
+    build_dir : str or pathlib.Path
+        Where the builds go (one subfolder per measurement).
+    float_gen : GeneratedCode, optional
+        The float build, for the Cortex-M4F.
+
+    Returns
+    -------
+    SizeReport
+        Work arrays, state size and per-toolchain sizes, bytes.
+
+    Raises
+    ------
+    BuildError
+        If a build or tool run fails.
     """
     build_dir = Path(build_dir)
     sizes = host_struct_sizes(gen, build_dir / "sizes")
@@ -327,7 +661,20 @@ def size_report(gen: GeneratedCode, build_dir: str | Path,
 
 
 def format_size_report(gen: GeneratedCode, report: SizeReport) -> str:
-    """The size report as text (for ``codegen/generate.py``)."""
+    """The size report as text (for ``codegen/generate.py``).
+
+    Parameters
+    ----------
+    gen : GeneratedCode
+        The generated folder the report is of.
+    report : SizeReport
+        Its measurements.
+
+    Returns
+    -------
+    str
+        Lines of text, sizes in bytes.
+    """
     w = report.work_entries
     lines = [
         f"generated {gen.controller_name} controller '{gen.prefix}' ({gen.precision}) "

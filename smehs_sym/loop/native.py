@@ -21,15 +21,8 @@ from smehs_sym.atomic import replacing_file
 
 
 def cache_directory() -> Path:
-    """Where compiled Functions are cached: ``$SMEHS_SYM_CACHE`` or ``<tmp>/smehs_sym_cache``.
-
-    The folder is created if it does not exist.
-
-    Returns
-    -------
-    pathlib.Path
-        The cache folder.
-    """
+    """Where compiled Functions are cached: ``$SMEHS_SYM_CACHE`` or
+    ``<tmp>/smehs_sym_cache``."""
     d = Path(os.environ.get("SMEHS_SYM_CACHE",
                             Path(tempfile.gettempdir()) / "smehs_sym_cache"))
     d.mkdir(parents=True, exist_ok=True)
@@ -56,26 +49,8 @@ def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
     """Generate C for ``fun``, compile it with gcc into a shared library and load it.
 
     The library is cached under :func:`cache_directory` by a hash of the C code and the
-    flags, so an identical Function is compiled only once.
-
-    Parameters
-    ----------
-    fun : casadi.Function
-        The Function to compile (SX or MX, code-generatable).
-    flags : tuple of str
-        Compiler flags (default :data:`COMPILE_FLAGS`); part of the cache key.
-
-    Returns
-    -------
-    (casadi.Function, float)
-        The loaded Function (``casadi.external``) and the seconds spent compiling (0 on a
-        cache hit).
-
-    Raises
-    ------
-    RuntimeError
-        If no C compiler (gcc or cc) is on PATH, or compiling fails (its stderr is
-        quoted).
+    flags, so an identical Function is compiled only once. Returns the loaded Function
+    (``casadi.external``) and the seconds spent compiling (0 on a cache hit).
     """
     compiler = _c_compiler()
     with tempfile.TemporaryDirectory() as tmp:
