@@ -70,7 +70,8 @@ class ModelSignals:
         Returns
         -------
         ca.SX
-            An 8×1 column (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 m, v_v1 m/s, x_v2 m, v_v2 m/s).
+            An 8×1 column (x_L m, v_L m/s, p1 Pa, p2 Pa, and the normalised spool
+            positions x_v1, x_v2 (1) and velocities v_v1, v_v2 (1/s)).
         """
         return ca.vertcat(*(self.symbols[n] for n in STATES.names))
 
