@@ -67,7 +67,7 @@ from smehs_sym.report.document import (
     write_report,
 )
 from smehs_sym.report.retract_narrative import retract_conclusions
-from smehs_sym.report.summary import format_operating_point, format_signals
+from smehs_sym.report.summary import format_operating_point, format_signals, parameter_source
 from smehs_sym.report.table import Table
 
 Progress = Callable[[str], None]
@@ -114,7 +114,7 @@ class ReportSettings:
 
 
 def _parameters_table(rig: RigParameters) -> Table:
-    rows = [(n, getattr(rig, n), rig.unit(n), rig.source(n))
+    rows = [(n, getattr(rig, n), rig.unit(n), parameter_source(rig, n))
             for n in rig.field_names()]
     rows.append(("A1 (derived)", rig.piston_area, "m^2", "pi/4*D^2"))
     rows.append(("A2 (derived)", rig.annulus_area, "m^2", "pi/4*(D^2-d^2)"))

@@ -5,8 +5,34 @@ from __future__ import annotations
 
 from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES
 from smehs_sym.plant.operating_point import OperatingPoint
-from smehs_sym.plant.params import RigParameters
+from smehs_sym.plant.params import PAPER_RIG, RigParameters
 from smehs_sym.report.table import Table
+
+
+def parameter_source(rig: RigParameters, name: str) -> str:
+    """Where the value of parameter ``name`` of ``rig`` comes from.
+
+    A value that differs from the paper's rig was set by the user (a rig file or
+    ``replace``), so its default's source would be wrong next to it.
+
+    Parameters
+    ----------
+    rig : RigParameters
+        The rig.
+    name : str
+        A field name.
+
+    Returns
+    -------
+    str
+        The default's source (:meth:`RigParameters.source`) when the value is the paper
+        rig's; otherwise ``"this rig (paper rig: VALUE UNIT, SOURCE)"``.
+    """
+    source = rig.source(name)
+    default = getattr(PAPER_RIG, name)
+    if getattr(rig, name) == default:
+        return source
+    return f"this rig (paper rig: {default:g} {rig.unit(name)}, {source})"
 
 
 def format_parameters(rig: RigParameters) -> str:
@@ -26,7 +52,7 @@ def format_parameters(rig: RigParameters) -> str:
     rows = [f"{'parameter':34s} {'value':>14s}  {'unit':12s} source"]
     for n in rig.field_names():
         rows.append(
-            f"{n:34s} {getattr(rig, n):14.6g}  {rig.unit(n):12s} {rig.source(n)}"
+            f"{n:34s} {getattr(rig, n):14.6g}  {rig.unit(n):12s} {parameter_source(rig, n)}"
         )
     rows.append(f"{'A1 (derived)':34s} {rig.piston_area:14.6g}  {'m^2':12s} pi/4*D^2")
     rows.append(f"{'A2 (derived)':34s} {rig.annulus_area:14.6g}  {'m^2':12s} "
@@ -103,7 +129,8 @@ def parameters_table(rig: RigParameters) -> Table:
     Table
         ``parameters``: name, value (SI), unit, source.
     """
-    rows = [(n, float(getattr(rig, n)), rig.unit(n), rig.source(n)) for n in rig.field_names()]
+    rows = [(n, float(getattr(rig, n)), rig.unit(n), parameter_source(rig, n))
+            for n in rig.field_names()]
     rows += [("piston_area", rig.piston_area, "m^2", "derived: pi/4*D^2"),
              ("annulus_area", rig.annulus_area, "m^2", "derived: pi/4*(D^2-d^2)")]
     return Table("parameters", "Rig parameters", ("name", "value", "unit", "source"),

@@ -1,0 +1,28 @@
+"""Defects a newcomer found driving the README's commands (the audit of the main tasks):
+each test pins one fix, on the command line where that is where it showed."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from smehs_sym.cli import run
+from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.report import summary
+
+
+def test_a_value_set_by_the_rig_file_is_not_credited_to_the_paper(tmp_path, capsys) -> None:
+    rig_file = tmp_path / "rig.toml"
+    rig_file.write_text("[rig]\nmoving_mass = 180.0\n")
+    assert run("summary", ["--params", str(rig_file)]) == 0
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()
+            if line.split()}
+    assert "this rig (paper rig: 100 kg" in rows["moving_mass"]
+    assert rows["stroke"].endswith(RigParameters.source("stroke"))  # untouched: its source
+
+
+def test_the_parameter_tables_give_the_same_source() -> None:
+    rig = replace(PAPER_RIG, bulk_modulus=1.0e9)
+    table = {row[0]: row[3] for row in summary.parameters_table(rig).rows}
+    assert table["bulk_modulus"] == summary.parameter_source(rig, "bulk_modulus")
+    assert table["bulk_modulus"].startswith("this rig (paper rig: 7e+08 Pa, default:")
+    assert table["stroke"] == RigParameters.source("stroke")
