@@ -26,3 +26,28 @@ def test_the_parameter_tables_give_the_same_source() -> None:
     assert table["bulk_modulus"] == summary.parameter_source(rig, "bulk_modulus")
     assert table["bulk_modulus"].startswith("this rig (paper rig: 7e+08 Pa, default:")
     assert table["stroke"] == RigParameters.source("stroke")
+
+
+def _fails_with(capsys, args: list[str]) -> str:
+    """Run ``smehs-sym experiments ARGS``; assert exit 2 and one line; return it."""
+    from smehs_sym.cli import main
+
+    try:
+        status = main(["experiments", *args])
+    except SystemExit as done:
+        status = done.code
+    err = capsys.readouterr().err.strip()
+    assert status == 2 and len(err.splitlines()) == 1, (status, err)
+    return err
+
+
+def test_a_settling_band_in_mm_is_caught_before_any_run(capsys) -> None:
+    assert "--band = 1 m" in _fails_with(capsys, ["--band", "1"])
+    assert "did you give mm?" in _fails_with(capsys, ["--band", "1"])
+    assert "did you give mm?" not in _fails_with(capsys, ["--band", "0"])
+
+
+def test_the_workers_message_names_only_the_bad_option(capsys) -> None:
+    err = _fails_with(capsys, ["--workers", "0"])
+    assert "--workers = 0" in err and "--mc-runs" not in err
+    assert "--mc-runs = -1" in _fails_with(capsys, ["--mc-runs", "-1"])

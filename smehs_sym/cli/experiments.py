@@ -88,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     Raises
     ------
     ValueError
-        If ``--mc-runs`` is negative, ``--workers`` below 1 or the sample time bad.
+        If ``--mc-runs`` is negative, ``--workers`` below 1, the sample time bad or the
+        settling band ``--band`` not within (0, stroke) m.
     ArgumentsError
         For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
     """
@@ -124,11 +125,13 @@ def main(argv: list[str] | None = None) -> int:
     add_params_option(ap)
     args = ap.parse_args(argv)
     check_output(args, 2)
-    if args.mc_runs < 0 or args.workers < 1:
-        raise ValueError(f"--mc-runs {args.mc_runs} must be >= 0 and --workers "
-                         f"{args.workers} >= 1")
+    if args.mc_runs < 0:
+        raise ValueError(f"--mc-runs = {args.mc_runs} rigs must be >= 0")
+    if args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} processes must be >= 1")
     check_sample_time(args.ts)
     nominal = load_rig(args.params, args.allow_unusual)
+    _check_band(args.band, nominal.stroke)
     rig = load_rig(args.plant_params, args.allow_unusual) if args.plant_params else nominal
     data = run_paper_experiments(rig, nominal=nominal, controllers=args.controllers,
                                  solver=args.solver, compiled=args.compiled,
@@ -175,3 +178,11 @@ def _with_monte_carlo(doc, readable, data, args):
         return doc, readable
     text = readable[args.format]() + "\n".join(extra + mc_report.failure_lines(study)) + "\n"
     return doc, {args.format: lambda: text}
+
+
+def _check_band(band: float, stroke: float) -> None:
+    """Raise ValueError unless the settling band ``band`` (m) is within (0, stroke)."""
+    if not 0.0 < band < stroke:
+        hint = ": did you give mm? (1 mm = 1e-3 m)" if band >= stroke else ""
+        raise ValueError(f"--band = {band:g} m must be positive and below the stroke "
+                         f"{stroke:g} m{hint}")
