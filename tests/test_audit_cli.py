@@ -51,3 +51,13 @@ def test_the_workers_message_names_only_the_bad_option(capsys) -> None:
     err = _fails_with(capsys, ["--workers", "0"])
     assert "--workers = 0" in err and "--mc-runs" not in err
     assert "--mc-runs = -1" in _fails_with(capsys, ["--mc-runs", "-1"])
+
+
+def test_a_rig_too_small_for_the_papers_load_says_what_the_experiments_need(
+        tmp_path, capsys) -> None:
+    rig_file = tmp_path / "small.toml"
+    rig_file.write_text("[rig]\npiston_diameter = 0.050\nrod_diameter = 0.028\n")
+    err = _fails_with(capsys, ["--params", str(rig_file), "--tune-budget", "0",
+                               "--no-mismatch", "--controllers", "bstdndo"])
+    assert "beyond what the supply can hold" in err
+    assert "the experiments hold the paper's load of 50 kN" in err

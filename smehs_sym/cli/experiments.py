@@ -38,7 +38,8 @@ from smehs_sym.loop.scenarios import divides, nearest_sample_times
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.experiments import DEFAULT_TUNE_BUDGET, run_paper_experiments
-from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
+from smehs_sym.paper.scenarios import TRACKING_LOAD, damping_scenario, tracking_scenario
+from smehs_sym.plant.operating_point import OperatingPointError
 from smehs_sym.report.experiments import FORMATTERS, document, write_plots
 
 
@@ -133,11 +134,17 @@ def main(argv: list[str] | None = None) -> int:
     nominal = load_rig(args.params, args.allow_unusual)
     _check_band(args.band, nominal.stroke)
     rig = load_rig(args.plant_params, args.allow_unusual) if args.plant_params else nominal
-    data = run_paper_experiments(rig, nominal=nominal, controllers=args.controllers,
-                                 solver=args.solver, compiled=args.compiled,
-                                 sample_time=args.ts, ads_gain=args.ka,
-                                 tune_budget=args.tune_budget, settling_band=args.band,
-                                 mismatch=not args.no_mismatch)
+    try:
+        data = run_paper_experiments(rig, nominal=nominal, controllers=args.controllers,
+                                     solver=args.solver, compiled=args.compiled,
+                                     sample_time=args.ts, ads_gain=args.ka,
+                                     tune_budget=args.tune_budget, settling_band=args.band,
+                                     mismatch=not args.no_mismatch)
+    except OperatingPointError as exc:
+        raise OperatingPointError(
+            f"{exc} (the experiments hold the paper's load of {TRACKING_LOAD / 1e3:g} kN, "
+            "§5.2/§5.3: this rig needs a larger bore or supply_pressure to run them)"
+        ) from None
     doc = document(data, parameters_of(args))
     readable = {f: (lambda f=f: FORMATTERS[f](data)) for f in FORMATTERS}
     if args.mc_runs:
