@@ -61,3 +61,18 @@ def test_a_rig_too_small_for_the_papers_load_says_what_the_experiments_need(
                                "--no-mismatch", "--controllers", "bstdndo"])
     assert "beyond what the supply can hold" in err
     assert "the experiments hold the paper's load of 50 kN" in err
+
+
+def test_the_suggested_runs_signal_ranges_carry_units() -> None:
+    from types import SimpleNamespace
+
+    from smehs_sym.report import identification
+
+    predicted = SimpleNamespace(log_standard_errors=(0.01,), quantile=1.96, condition=1.0,
+                                weak_directions=lambda: ())
+    exp = SimpleNamespace(fit=("bulk_modulus",), predicted=predicted,
+                          signal_range=lambda name: (0.0, 1.0))
+    ranges = {t.name: t for t in identification._suggestion_tables(exp)}["experiment_ranges"]
+    assert [c.key for c in ranges.columns][:2] == ["signal", "unit"]
+    assert {row[0]: row[1] for row in ranges.rows} == {
+        "x_L": "m", "p1": "Pa", "p2": "Pa", "u1": "1", "u2": "1"}

@@ -18,6 +18,7 @@ from smehs_sym.identification.covariance import (
 )
 from smehs_sym.identification.excitation import SuggestedExperiment
 from smehs_sym.identification.result import IdentificationResult
+from smehs_sym.plant.model import INPUTS, STATES
 from smehs_sym.report.output import Document
 from smehs_sym.report.table import Column, Table, text_cell
 
@@ -358,9 +359,12 @@ def _suggestion_tables(exp: SuggestedExperiment) -> list[Table]:
                  (Column("name", "parameter"), Column("rse", "relative SE", "%"),
                   Column("half_width", "95 % half-width", "%")), rows,
                  notes=(f"cond(J'J) = {unc.condition:.3g}",))
+    units = dict(zip(STATES.names + INPUTS.names, STATES.units + INPUTS.units))
     ranges = Table("experiment_ranges", "Signals of the suggested run (start parameters)",
-                   (Column("signal", "signal"), Column("min", "min"), Column("max", "max")),
-                   tuple((n, *exp.signal_range(n)) for n in ("x_L", "p1", "p2", "u1", "u2")))
+                   (Column("signal", "signal"), Column("unit", "unit"), Column("min", "min"),
+                    Column("max", "max")),
+                   tuple((n, units[n], *exp.signal_range(n))
+                         for n in ("x_L", "p1", "p2", "u1", "u2")))
     weak = unc.weak_directions()
     return [pred, ranges] + ([direction_table(weak, 0.95)] if weak else [])
 
