@@ -76,3 +76,33 @@ def test_the_suggested_runs_signal_ranges_carry_units() -> None:
     assert [c.key for c in ranges.columns][:2] == ["signal", "unit"]
     assert {row[0]: row[1] for row in ranges.rows} == {
         "x_L": "m", "p1": "Pa", "p2": "Pa", "u1": "1", "u2": "1"}
+
+
+def test_a_file_option_into_a_missing_folder_fails_before_the_run(tmp_path, capsys) -> None:
+    from smehs_sym.cli import main
+
+    target = tmp_path / "no_such_folder" / "experiment.csv"
+    for option in ("--suggest", "--out", "--plot"):
+        args = ["identify", option, str(target), "--fit", "bulk_modulus"]
+        try:
+            status = main(args)
+        except SystemExit as done:
+            status = done.code
+        captured = capsys.readouterr()
+        assert status == 2 and captured.out == "", option
+        assert f"argument {option}" in captured.err and "does not exist" in captured.err
+    assert not target.parent.exists()
+
+
+def test_a_missing_simulate_on_rig_fails_before_the_suggestion(tmp_path, capsys,
+                                                             monkeypatch) -> None:
+    from smehs_sym.cli import identify
+
+    def no_suggestion(*args, **kwargs):
+        raise AssertionError("the suggestion ran before the rig file was read")
+
+    monkeypatch.setattr(identify, "suggest_experiment", no_suggestion)
+    status = run("identify", ["--suggest", str(tmp_path / "x.csv"), "--fit", "bulk_modulus",
+                              "--simulate-on", str(tmp_path / "nope.toml")])
+    assert status == 2
+    assert "cannot read parameter file" in capsys.readouterr().err

@@ -223,8 +223,8 @@ def output_folder(text: str) -> Path:
 
 def output_file(text: str) -> Path:
     """An argparse ``type`` for an output file (``--out FILE.toml``, ``--plot FILE.png``),
-    checked before anything is computed: not a folder, and its folder writable
-    (:func:`output_folder`).
+    checked before anything is computed: not a folder, and its folder existing and
+    writable (:func:`output_folder`).
 
     Parameters
     ----------
@@ -239,13 +239,16 @@ def output_file(text: str) -> Path:
     Raises
     ------
     argparse.ArgumentTypeError
-        If it is a folder or its folder cannot be written.
+        If it is a folder or its folder does not exist or cannot be written.
     """
     if not text.strip():
         raise argparse.ArgumentTypeError("an empty path (give a file)")
     path = Path(text)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is a folder (give a file)")
+    if not path.parent.is_dir():  # the writers (smehs_sym.atomic) create no folders
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: its folder {str(path.parent)!r} does not exist (create it first)")
     output_folder(str(path.parent))
     return path
 

@@ -86,7 +86,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-wall-time", type=float, default=300.0, metavar="S",
                     help="Ipopt wall-clock limit, s (300)")
     ex = ap.add_argument_group("suggested experiment (--suggest)")
-    ex.add_argument("--suggest", metavar="FILE.csv",
+    ex.add_argument("--suggest", metavar="FILE.csv", type=output_file,
                     help="write an identification experiment for --fit instead of fitting")
     d = ExcitationDesign()
     ex.add_argument("--duration", type=float, default=d.duration, metavar="S",
@@ -171,10 +171,11 @@ def _suggest(args: argparse.Namespace, start) -> int:
         duration=args.duration, sample_time=args.ts, velocity=args.velocity,
         min_frequency=args.min_frequency, max_frequency=args.max_frequency,
         p2_set=args.p2_set, load=args.load, seed=args.seed)
+    truth = load_rig(args.simulate_on, args.allow_unusual) if args.simulate_on else None
     exp = suggest_experiment(args.fit, start, design, noise=args.noise)
     run = exp.simulation
-    if args.simulate_on:
-        run = run_on(exp, load_rig(args.simulate_on), noise=args.noise, seed=args.noise_seed)
+    if truth is not None:
+        run = run_on(exp, truth, noise=args.noise, seed=args.noise_seed)
     sys.stdout.write(suggestion_document(exp, parameters_of(args, ("format",))).to_json()
                      if args.format == "json" else format_suggestion(exp, args.format))
     if args.format != "text":
