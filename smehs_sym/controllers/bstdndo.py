@@ -168,6 +168,7 @@ def bstdndo_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    pressure_sensor_lag: float = 0.0,
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -201,6 +202,12 @@ def bstdndo_controller(
         design's peak error after a load step by more than half but doubles the command
         chatter under position noise (``docs/controllers.md``; the design's response:
         :func:`~smehs_sym.controllers.design_response.design_load_response`).
+    pressure_sensor_lag : float
+        Time constant τ of the pressure transducers' first-order lag, s, as the data
+        sheet gives it (default 0: the readings are taken as the pressures, today's
+        controller bit for bit). With τ > 0 the lag is undone with the controller's own
+        model before p1, p2 reach the NDOs and the steps
+        (:mod:`~smehs_sym.controllers.sensor_lag`); τ ≤ 10·Ts.
 
     Returns
     -------
@@ -221,7 +228,8 @@ def bstdndo_controller(
     return build_position_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
-        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates)
+        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates,
+        pressure_sensor_lag)
 
 
 def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:

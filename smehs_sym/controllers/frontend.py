@@ -48,6 +48,7 @@ from smehs_sym.controllers.nominal import (
     spool_flow_split,
     spool_model_step,
 )
+from smehs_sym.controllers.sensor_lag import validate_sensor_lag
 from smehs_sym.controllers.td import TD_SCALINGS, td_step
 from smehs_sym.plant.model import SymbolicParameters
 
@@ -91,6 +92,11 @@ class Discretisation:
         ``"held"`` (default, the paper's NDO: θ̂' = 0 between samples) or ``"observed"``
         (each observer's own rate estimate θ̂' of :func:`estimate_rate` is fed forward;
         see :mod:`smehs_sym.controllers.design_response` for what that changes).
+    pressure_sensor_lag : float
+        τ of the pressure transducers' first-order lag, s, from their data sheet (default
+        0: the readings are taken as the pressures, the controller as before, bit for
+        bit). With τ > 0 the position controllers undo the lag with their own model
+        (:mod:`smehs_sym.controllers.sensor_lag`) before anything reads p1, p2.
     """
 
     sample_time: float = 1e-3
@@ -101,9 +107,12 @@ class Discretisation:
     velocity_estimator: str = "ndo"
     directions: str = "extend"
     disturbance_rates: str = "held"
+    pressure_sensor_lag: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
+        object.__setattr__(self, "pressure_sensor_lag", validate_sensor_lag(
+            self.pressure_sensor_lag, self.sample_time))
         if self.td_scaling not in TD_SCALINGS:
             raise ValueError(f"'td_scaling' = {self.td_scaling!r} must be one of {TD_SCALINGS}")
         if self.ndo_method not in NDO_METHODS:

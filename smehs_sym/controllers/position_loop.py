@@ -21,6 +21,7 @@ Everything around that is the same and lives here once:
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 
@@ -56,6 +57,7 @@ from smehs_sym.controllers.meter_out import (
 )
 from smehs_sym.controllers.ndo import validate_ndo
 from smehs_sym.controllers.nominal import nominal_rate_jacobian
+from smehs_sym.controllers.sensor_lag import remember_pressure_slopes, undo_pressure_lag
 from smehs_sym.controllers.td import td_acceleration
 from smehs_sym.plant.model import SymbolicParameters
 from smehs_sym.plant.params import RigParameters
@@ -119,6 +121,7 @@ def build_position_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    pressure_sensor_lag: float = 0.0,
 ) -> DiscreteController:
     """Check the settings, declare ``pc`` and build the controller around ``law``.
 
@@ -146,6 +149,9 @@ def build_position_controller(
     disturbance_rates : {"held", "observed"}
         The exact derivatives hold the NDO estimates constant (default, the paper) or
         use their rate estimates (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    pressure_sensor_lag : float
+        τ of the pressure transducers, s (0: readings taken as pressures; see
+        :mod:`~smehs_sym.controllers.sensor_lag`).
 
     Returns
     -------
@@ -168,7 +174,7 @@ def build_position_controller(
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
                           spool_model_substeps, velocity_estimator, directions,
-                          disturbance_rates)
+                          disturbance_rates, pressure_sensor_lag)
     if directions == "both" and structure != "exact":
         raise ValueError("'directions' = 'both' needs structure = 'exact' (the paper's "
                          "literal law is written for extension only)")
@@ -283,8 +289,15 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> F
     bounds = set_point_bounds(sym.meter_out or sym.gains, P)
     inp = read_inputs(ctx, P, sym.front_end["fault_limit"], bounds,
                       sym.front_end["stroke_margin"])
+    tau = disc.pressure_sensor_lag
+    if tau > 0.0:  # the transducers' lag undone before anything reads p1, p2
+        p1_hat, p2_hat = undo_pressure_lag(ctx, (inp.p1, inp.p2), tau, disc.sample_time)
+        inp = dataclasses.replace(inp, p1=p1_hat, p2=p2_hat)
     spools = spool_models(ctx, inp, sym.rig, P)
     motion = rod_motion(ctx, inp, spools, sym.rig, sym.front_end, alpha, disc)
+    if tau > 0.0:
+        remember_pressure_slopes(ctx, (motion.rates[2] + motion.theta_i3,
+                                       motion.rates[3] + motion.theta_o1))
     r = sym.gains["td_speed"]
     xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, r, alpha, z["position"], disc)
     a_d = td_acceleration(xd_f, v_d, inp.x_d, r, alpha, z["position"], disc.td_scaling)
