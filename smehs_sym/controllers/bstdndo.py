@@ -243,7 +243,7 @@ def _exact_law(
     structure: str,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
     g, p_nom = sym.gains, sym.rig
-    front = read_front_end(ctx, sym, disc)
+    front = read_front_end(ctx, sym, disc, meter_out)
     P, s, roles = front.P, front.signals, front.roles
     pick = roles.pick
     x = s.plant_state()
@@ -299,7 +299,7 @@ def _paper_law(
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
     g, p_nom = sym.gains, sym.rig
     # Inputs, spool models, rod velocity and acceleration, NDOs, ẋ_d, the model at x̂.
-    front = read_front_end(ctx, sym, disc)
+    front = read_front_end(ctx, sym, disc, meter_out)
     P, z, inp, spools = front.P, front.zones, front.inputs, front.spools
     m = front.motion
     v_hat, x_hat, rates, jac = m.v_hat, m.x_hat, m.rates, front.jacobian

@@ -277,11 +277,16 @@ class FrontEndSignals:
         return self.motion.rates
 
 
-def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> FrontEndSignals:
+def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation,
+                   meter_out: str = "regulate") -> FrontEndSignals:
     """Inputs, spool models, rod motion, ẋ_d, ẍ_d (TD ``x_d``) and the model at x̂.
 
     Uses the controller gains ``td_exponent`` (α of every TD) and ``td_speed`` (the TD
-    on x_d).
+    on x_d). With ``disc.pressure_sensor_lag`` > 0 the readings' lag is undone first
+    (:mod:`~smehs_sym.controllers.sensor_lag`), for p2 only while valve 2 regulates
+    (``meter_out="regulate"``): held fully open to tank, p2 sits at tank pressure, its
+    lag costs nothing and undoing it only multiplies the reading noise (2.3× at
+    1.5 ms, Ts = 1 ms; on the rig with every effect it tripled the tracking error).
     """
     P = SymbolicParameters(sym.rig)
     z = zones(sym.front_end)
@@ -291,13 +296,15 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> F
                       sym.front_end["stroke_margin"])
     tau = disc.pressure_sensor_lag
     if tau > 0.0:  # the transducers' lag undone before anything reads p1, p2
-        p1_hat, p2_hat = undo_pressure_lag(ctx, (inp.p1, inp.p2), tau, disc.sample_time)
-        inp = dataclasses.replace(inp, p1=p1_hat, p2=p2_hat)
+        both = meter_out == "regulate"
+        p_hat = undo_pressure_lag(ctx, (inp.p1, inp.p2) if both else (inp.p1,), tau,
+                                  disc.sample_time)
+        inp = dataclasses.replace(inp, p1=p_hat[0], p2=p_hat[1] if both else inp.p2)
     spools = spool_models(ctx, inp, sym.rig, P)
     motion = rod_motion(ctx, inp, spools, sym.rig, sym.front_end, alpha, disc)
     if tau > 0.0:
         remember_pressure_slopes(ctx, (motion.rates[2] + motion.theta_i3,
-                                       motion.rates[3] + motion.theta_o1))
+                                       motion.rates[3] + motion.theta_o1)[:len(p_hat)])
     r = sym.gains["td_speed"]
     xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, r, alpha, z["position"], disc)
     a_d = td_acceleration(xd_f, v_d, inp.x_d, r, alpha, z["position"], disc.td_scaling)

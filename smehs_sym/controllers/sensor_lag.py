@@ -101,9 +101,10 @@ def validate_sensor_lag(time_constant: float, sample_time: float) -> float:
 PRESSURE_NAMES = ("p1", "p2")
 
 
-def undo_pressure_lag(ctx: LawContext, readings: tuple[ca.SX, ca.SX], time_constant: float,
-                      sample_time: float) -> tuple[ca.SX, ca.SX]:
-    """(p̂1, p̂2) from this sample's (checked) readings by (L).
+def undo_pressure_lag(ctx: LawContext, readings: tuple[ca.SX, ...], time_constant: float,
+                      sample_time: float) -> tuple[ca.SX, ...]:
+    """(p̂1, p̂2) — or p̂1 alone if one reading is given — from this sample's (checked)
+    readings by (L).
 
     States ``lag_<p>_reading`` (s_{k−1}) and ``lag_<p>_slope`` (the controller's ṗ
     estimate of the last sample, set by :func:`remember_pressure_slopes`); at start-up
@@ -115,11 +116,11 @@ def undo_pressure_lag(ctx: LawContext, readings: tuple[ca.SX, ca.SX], time_const
         slope = ctx.state(f"lag_{name}_slope", "Pa/s", start=0.0)
         ctx.set_next(f"lag_{name}_reading", reading)
         out.append(lag_inverse(reading, previous, slope, time_constant, sample_time))
-    return out[0], out[1]
+    return tuple(out)
 
 
-def remember_pressure_slopes(ctx: LawContext, slopes: tuple[ca.SX, ca.SX]) -> None:
-    """Store this sample's ṗ1, ṗ2 estimates (nominal rate + NDO estimate, Pa/s) for the
+def remember_pressure_slopes(ctx: LawContext, slopes: tuple[ca.SX, ...]) -> None:
+    """Store this sample's ṗ1 (and ṗ2) estimates (nominal rate + NDO estimate, Pa/s) for the
     next sample's :func:`undo_pressure_lag`."""
     for name, slope in zip(PRESSURE_NAMES, slopes):
         ctx.set_next(f"lag_{name}_slope", slope)

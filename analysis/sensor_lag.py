@@ -1,0 +1,55 @@
+"""What the pressure sensors' lag costs BSTDNDO, and what telling it the lag recovers.
+
+Usage: python analysis/sensor_lag.py [--runs N] [--workers K] [--write docs/controllers.md]
+
+Prints the tables of :func:`smehs_sym.paper.sensor_lag_study.sensor_lag_study` as
+Markdown (about 10 minutes with 20 rigs on one core); with ``--write FILE`` replaces the
+generated block of FILE (between the markers of :mod:`smehs_sym.report.sensor_lag_table`).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from smehs_sym.atomic import replacing_file
+from smehs_sym.paper.sensor_lag_study import sensor_lag_study
+from smehs_sym.report.sensor_lag_table import BEGIN, END, sensor_lag_markdown
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20, help="drawn rigs (default 20)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the drawn rigs")
+    parser.add_argument("--workers", type=int, default=1, help="joblib workers")
+    parser.add_argument("--write", type=Path, help="Markdown file with the markers")
+    args = parser.parse_args()
+    if args.runs < 1:
+        print(f"error: --runs = {args.runs}: give at least 1 drawn rig", file=sys.stderr)
+        return 2
+    if args.workers < 1:
+        print(f"error: --workers = {args.workers}: give at least 1", file=sys.stderr)
+        return 2
+    if args.write is not None:
+        if not args.write.is_file():
+            print(f"error: --write {str(args.write)!r}: no such file (give the Markdown "
+                  "file that holds the generated block, e.g. docs/controllers.md)",
+                  file=sys.stderr)
+            return 2
+        text = args.write.read_text()
+        if BEGIN not in text or END not in text.split(BEGIN, 1)[-1]:
+            print(f"error: {args.write}: no '{BEGIN}' ... '{END}' block to replace",
+                  file=sys.stderr)
+            return 2
+    block = sensor_lag_markdown(sensor_lag_study(args.runs, args.seed, args.workers))
+    if args.write is None:
+        sys.stdout.write(block)
+        return 0
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    with replacing_file(args.write) as tmp:
+        Path(tmp).write_text(head + block.rstrip("\n") + tail)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
