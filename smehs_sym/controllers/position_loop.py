@@ -287,6 +287,21 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation,
     (``meter_out="regulate"``): held fully open to tank, p2 sits at tank pressure, its
     lag costs nothing and undoing it only multiplies the reading noise (2.3× at
     1.5 ms, Ts = 1 ms; on the rig with every effect it tripled the tracking error).
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The step being built.
+    sym : LoopSymbols
+        The ``pc`` symbols.
+    disc : Discretisation
+        Structural choices (Ts, estimators, the sensors' lag).
+    meter_out : {"regulate", "full_open"}
+        What valve 2 does.
+
+    Returns
+    -------
+    FrontEndSignals
     """
     P = SymbolicParameters(sym.rig)
     z = zones(sym.front_end)

@@ -80,8 +80,25 @@ def noise_gain(time_constant: float, sample_time: float) -> float:
 
 
 def validate_sensor_lag(time_constant: float, sample_time: float) -> float:
-    """Return τ as float; raise ValueError naming the field, value and unit if it is
-    not a finite number in [0, :data:`MAX_LAG_RATIO`·Ts]."""
+    """τ checked: a finite number in [0, :data:`MAX_LAG_RATIO`·Ts].
+
+    Parameters
+    ----------
+    time_constant : float
+        The transducers' τ, s.
+    sample_time : float
+        Ts, s.
+
+    Returns
+    -------
+    float
+        τ, s.
+
+    Raises
+    ------
+    ValueError
+        Naming ``pressure_sensor_lag``, the value and the unit.
+    """
     if isinstance(time_constant, bool) or not isinstance(time_constant, (int, float)):
         raise ValueError("'pressure_sensor_lag' must be a real number in s (the "
                          f"transducer's time constant), got {time_constant!r}")
@@ -109,6 +126,20 @@ def undo_pressure_lag(ctx: LawContext, readings: tuple[ca.SX, ...], time_constan
     States ``lag_<p>_reading`` (s_{k−1}) and ``lag_<p>_slope`` (the controller's ṗ
     estimate of the last sample, set by :func:`remember_pressure_slopes`); at start-up
     the previous reading is this one and the slope 0, so p̂ = s (a start at rest).
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The step being built (declares the states).
+    readings : tuple[ca.SX, ...]
+        s_k of p1 (and p2), Pa.
+    time_constant, sample_time : float
+        τ and Ts, s.
+
+    Returns
+    -------
+    tuple[ca.SX, ...]
+        p̂ of each reading, Pa.
     """
     out = []
     for name, reading in zip(PRESSURE_NAMES, readings):
@@ -120,7 +151,15 @@ def undo_pressure_lag(ctx: LawContext, readings: tuple[ca.SX, ...], time_constan
 
 
 def remember_pressure_slopes(ctx: LawContext, slopes: tuple[ca.SX, ...]) -> None:
-    """Store this sample's ṗ1 (and ṗ2) estimates (nominal rate + NDO estimate, Pa/s) for the
-    next sample's :func:`undo_pressure_lag`."""
+    """Store this sample's ṗ1 (and ṗ2) estimates for the next sample's
+    :func:`undo_pressure_lag`.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The step being built.
+    slopes : tuple[ca.SX, ...]
+        Nominal rate plus NDO estimate of each compensated chamber, Pa/s.
+    """
     for name, slope in zip(PRESSURE_NAMES, slopes):
         ctx.set_next(f"lag_{name}_slope", slope)
