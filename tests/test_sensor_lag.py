@@ -145,3 +145,20 @@ def test_c_export_of_the_lag_aware_controller_equals_casadi(tmp_path):
         a, b = np.array(a).T, np.array(b).T
         scale = np.max(np.abs(b), axis=0, keepdims=True) + 1e-300
         assert np.max(np.abs(a - b) / (np.abs(b) + scale)) <= 1e-12
+
+
+@pytest.mark.slow
+def test_monte_carlo_tells_bstdndo_the_data_sheet_lag_and_nobody_else():
+    from smehs_sym.loop.rig_effects import RigEffects
+    from smehs_sym.paper import monte_carlo as mc
+    from smehs_sym.plant.params import PAPER_RIG
+
+    s = mc.MonteCarloSettings(runs=1)
+    assert s.sensor_lag() == RigEffects().pressure.time_constant
+    assert mc.MonteCarloSettings(runs=1, tell_sensor_lag=False).sensor_lag() == 0.0
+    assert mc.MonteCarloSettings(runs=1, effects=RigEffects.off()).sensor_lag() == 0.0
+    told = mc._controllers("bstdndo", PAPER_RIG, 1e-3, 0.0, None, s.sensor_lag())
+    assert "lag_p2_reading" in told["without_ads"].state_names
+    assert "lag_p2_reading" not in told["tracking"].state_names
+    cascade = mc._controllers("cascade", PAPER_RIG, 1e-3, 0.0, None, s.sensor_lag())
+    assert not any(n.startswith("lag_") for n in cascade["without_ads"].state_names)

@@ -40,23 +40,33 @@ class ControllerSpec:
         ``builder(nominal, sample_time=..., meter_out=..., ads_gain=...)``.
     free_gains : tuple[str, ...]
         The tuner's freedoms in the tracking experiment.
+    takes_sensor_lag : bool
+        Whether the builder has the ``pressure_sensor_lag`` option (the transducers'
+        data-sheet τ, undone in the controller); the others read the lagged pressures
+        as they are.
     """
 
     name: str
     label: str
     builder: Callable[..., DiscreteController]
     free_gains: tuple[str, ...]
+    takes_sensor_lag: bool = False
 
     def build(self, nominal: RigParameters, sample_time: float, meter_out: str,
-              ads_gain: float = 0.0) -> DiscreteController:
-        """The controller on the nominal rig with valve 2 ``meter_out``."""
+              ads_gain: float = 0.0, pressure_sensor_lag: float = 0.0
+              ) -> DiscreteController:
+        """The controller on the nominal rig with valve 2 ``meter_out``, told the
+        pressure sensors' τ = ``pressure_sensor_lag`` s if it takes it (0: ideal)."""
+        told = ({"pressure_sensor_lag": pressure_sensor_lag}
+                if self.takes_sensor_lag and pressure_sensor_lag > 0.0 else {})
         return self.builder(nominal, sample_time=sample_time, meter_out=meter_out,
-                            ads_gain=ads_gain)
+                            ads_gain=ads_gain, **told)
 
 
 CONTROLLERS: dict[str, ControllerSpec] = {
     "bstdndo": ControllerSpec("bstdndo", "BSTDNDO", bstdndo_controller,
-                              ("k1", "k2", "k3", "eta_i2", "eta_i3", "eta_o1", "td_speed")),
+                              ("k1", "k2", "k3", "eta_i2", "eta_i3", "eta_o1", "td_speed"),
+                              takes_sensor_lag=True),
     "smc": ControllerSpec("smc", "SMC", smc_controller,
                           ("smc_lambda", "smc_switching_gain", "smc_boundary_layer",
                            "td_speed", "eta_i2", "eta_o1")),

@@ -2,7 +2,9 @@
 
 :func:`run_monte_carlo` draws N rigs around the nominal one
 (:func:`smehs_sym.loop.monte_carlo.draw_rigs`, :data:`~smehs_sym.loop.monte_carlo.DEFAULT_RANGES`),
-and runs every controller, built (and optionally tuned) on the **nominal** rig, through
+and runs every controller, built (and optionally tuned) on the **nominal** rig and told
+the pressure transducers' data-sheet lag if it takes it (BSTDNDO's
+``pressure_sensor_lag``; ``MonteCarloSettings.tell_sensor_lag``), through
 §5.2 tracking and §5.3 damping without and with ADS on each of them, with
 :class:`~smehs_sym.loop.rig_effects.RigEffects` (sensor noise and lag, valve threshold
 and hysteresis, load release) seeded per rig: on rig i every controller meets the same
@@ -106,6 +108,14 @@ class MonteCarloSettings:
     settling_band: float = DEFAULT_SETTLING_BAND
     tracking: Scenario | None = None
     damping: Scenario | None = None
+    tell_sensor_lag: bool = True
+
+    def sensor_lag(self) -> float:
+        """τ the controllers that take it are told, s: the rig's pressure transducers'
+        time constant, as an engineer configures it from their data sheet (0 with
+        ``tell_sensor_lag=False`` or no pressure sensors in ``effects``)."""
+        p = self.effects.pressure
+        return p.time_constant if self.tell_sensor_lag and p is not None else 0.0
 
     def scenarios(self) -> tuple[Scenario, Scenario]:
         """The tracking and damping scenarios (the paper's unless given)."""
@@ -181,15 +191,16 @@ _CONTROLLER_CACHE: dict[tuple, dict[str, DiscreteController]] = {}
 
 
 def _controllers(name: str, nominal: RigParameters, ts: float, ads_gain: float,
-                 parameters: tuple | None) -> dict[str, DiscreteController]:
+                 parameters: tuple | None, sensor_lag: float = 0.0
+                 ) -> dict[str, DiscreteController]:
     """The three variants of controller ``name``, built once per process."""
-    key = (name, nominal, ts, ads_gain, parameters)
+    key = (name, nominal, ts, ads_gain, parameters, sensor_lag)
     hit = _CONTROLLER_CACHE.get(key)
     if hit is None:
         spec = CONTROLLERS[name]
-        hit = {"tracking": spec.build(nominal, ts, "full_open"),
-               "without_ads": spec.build(nominal, ts, "regulate", 0.0),
-               "with_ads": spec.build(nominal, ts, "regulate", ads_gain)}
+        hit = {"tracking": spec.build(nominal, ts, "full_open", 0.0, sensor_lag),
+               "without_ads": spec.build(nominal, ts, "regulate", 0.0, sensor_lag),
+               "with_ads": spec.build(nominal, ts, "regulate", ads_gain, sensor_lag)}
         if parameters is not None:
             hit = {v: c.with_parameters(np.array(p)) for (v, c), p in
                    zip(hit.items(), parameters)}
@@ -244,7 +255,7 @@ def run_one(settings: MonteCarloSettings, draw: RigDraw, name: str,
                  **{f"rig.{k}": v for k, v in draw.values.items()}}
     try:
         built = _controllers(name, settings.nominal, settings.sample_time, settings.gain(),
-                             parameters)
+                             parameters, settings.sensor_lag())
     except Exception as exc:  # noqa: BLE001 - recorded, the batch goes on
         for v in VARIANTS:
             row.update({f"{v}.status": "failed", f"{v}.reason": _reason(exc), **_empty(v)})
@@ -407,7 +418,8 @@ def summary_dict(study: MonteCarloStudy) -> dict:
         "workers": study.workers, "wall_time_s": study.wall_time,
         "ranges": [{"name": r.name, "low": r.low, "high": r.high, "kind": r.kind,
                     "reason": r.reason} for r in s.ranges],
-        "effects": repr(s.effects), "tracking": tracking.description,
+        "effects": repr(s.effects), "controllers_told_sensor_lag_s": s.sensor_lag(),
+        "tracking": tracking.description,
         "damping": damping.description,
         "tuned_parameters": study.parameters is not None,
         "metrics": {
