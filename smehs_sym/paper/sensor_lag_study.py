@@ -19,8 +19,9 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from smehs_sym.controllers.bstdndo import bstdndo_controller
+from smehs_sym.controllers.bstdndo import BstdndoGains, bstdndo_controller
 from smehs_sym.controllers.cascade import cascade_controller
+from smehs_sym.controllers.frontend import FrontEndGains
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
 from smehs_sym.loop.rig_effects import RigEffects
@@ -34,6 +35,10 @@ LAGS = (0.0, 0.5e-3, 1.0e-3, 1.5e-3)
 """Sensor time constants of the study, s (1.5 ms: the RigEffects default)."""
 CONTROLLERS = ("cascade", "bstdndo", "bstdndo_lag_aware")
 """The controllers of the study: the cascade, BSTDNDO as default, BSTDNDO told τ."""
+SLOW_PRESSURE_LOOP = {"k3": 100.0, "eta_i3": 100.0, "eta_o1": 100.0}
+"""The alternative to telling the lag: a pressure loop slowed for it (k3 from 230, the
+pressure-channel NDOs from 300 1/s; η_o1 = 100 1/s is the paper's), controller
+``bstdndo_slow_pressure``, on the nominal rig only."""
 NOMINAL_SEED = 1
 """Rig-effects seed of the nominal-rig runs."""
 PERFECT_RIG_LAG = 1.5e-3
@@ -105,6 +110,11 @@ class SensorLagStudy:
     runs, seed : int
         Drawn rigs and their seed.
     perfect : tuple[PerfectRigCheck, ...]
+    slow_pressure : tuple[LagCell, ...]
+        ``bstdndo_slow_pressure`` on the nominal rig at each lag.
+    without_release : LagCell
+        The lag-aware BSTDNDO on the nominal rig at the largest lag with every effect
+        but the finite load release (the load steps): what the release alone costs.
     """
 
     nominal: tuple[LagCell, ...]
@@ -112,6 +122,8 @@ class SensorLagStudy:
     runs: int
     seed: int
     perfect: tuple[PerfectRigCheck, ...]
+    slow_pressure: tuple[LagCell, ...]
+    without_release: LagCell
 
 
 def build(name: str, lag: float, meter_out: str, nominal: RigParameters = PAPER_RIG,
@@ -121,7 +133,8 @@ def build(name: str, lag: float, meter_out: str, nominal: RigParameters = PAPER_
     Parameters
     ----------
     name : str
-        One of :data:`CONTROLLERS`.
+        One of :data:`CONTROLLERS` or ``"bstdndo_slow_pressure"``
+        (:data:`SLOW_PRESSURE_LOOP`).
     lag : float
         The sensors' τ, s (only the lag-aware BSTDNDO is told it).
     meter_out : str
@@ -137,22 +150,30 @@ def build(name: str, lag: float, meter_out: str, nominal: RigParameters = PAPER_
     """
     if name == "cascade":
         return cascade_controller(nominal, meter_out=meter_out, ads_gain=ads_gain)
+    if name == "bstdndo_slow_pressure":
+        g = SLOW_PRESSURE_LOOP
+        return bstdndo_controller(
+            nominal, meter_out=meter_out, ads_gain=ads_gain,
+            gains=BstdndoGains(k3=g["k3"]),
+            front_end=FrontEndGains(eta_i3=g["eta_i3"], eta_o1=g["eta_o1"]))
     told = lag if name == "bstdndo_lag_aware" else 0.0
     return bstdndo_controller(nominal, meter_out=meter_out, ads_gain=ads_gain,
                               pressure_sensor_lag=told)
 
 
-def _effects(lag: float, seed: int) -> RigEffects:
+def _effects(lag: float, seed: int, release: bool = True) -> RigEffects:
     e = RigEffects(seed=seed)
-    return dataclasses.replace(e, pressure=dataclasses.replace(e.pressure,
-                                                               time_constant=lag))
+    e = dataclasses.replace(e, pressure=dataclasses.replace(e.pressure, time_constant=lag))
+    return e if release else dataclasses.replace(e, load_release=None)
 
 
 def _number(value) -> float:
     return math.nan if value is None else float(value)
 
 
-def one_rig(rig: RigParameters, effects_seed: int, lag: float) -> dict[str, dict]:
+def one_rig(rig: RigParameters, effects_seed: int, lag: float,
+            controllers: tuple[str, ...] = CONTROLLERS, release: bool = True
+            ) -> dict[str, dict]:
     """Every controller on one rig at one sensor lag: {controller: metrics in SI}.
 
     Parameters
@@ -163,6 +184,10 @@ def one_rig(rig: RigParameters, effects_seed: int, lag: float) -> dict[str, dict
         Seed of the rig effects.
     lag : float
         The sensors' τ, s.
+    controllers : tuple[str, ...]
+        Which of :data:`CONTROLLERS`.
+    release : bool
+        With the rig's finite load release (default) or a load that steps.
 
     Returns
     -------
@@ -172,9 +197,9 @@ def one_rig(rig: RigParameters, effects_seed: int, lag: float) -> dict[str, dict
     """
     damping, tracking = damping_scenario(), tracking_scenario()
     step_time = damping.load_force.event_times()[0]
-    effects = _effects(lag, effects_seed)
+    effects = _effects(lag, effects_seed, release)
     out = {}
-    for name in CONTROLLERS:
+    for name in controllers:
         drop = load_step_outcome(build(name, lag, "regulate"), damping, rig, "rk4", True,
                                  step_time, DEFAULT_SETTLING_BAND, keep=False,
                                  effects=effects)
@@ -198,12 +223,14 @@ def _rig_batch(payload: tuple, batch: list[int]) -> list[dict]:
             for lag in lags]
 
 
-def _cells(results: list[dict[str, dict]], lag: float) -> tuple[LagCell, ...]:
+def _cells(results: list[dict[str, dict]], lag: float,
+           controllers: tuple[str, ...] = CONTROLLERS) -> tuple[LagCell, ...]:
     cells = []
-    for name in CONTROLLERS:
+    for name in controllers:
         values = {k: summarise([r[name][k] for r in results])
                   for k in ("first_swing", "tracking_error", "u1_dwell")}
-        alone = summarise([r["bstdndo"]["plant_alone"] for r in results])
+        alone = summarise([r["bstdndo" if "bstdndo" in r else name]["plant_alone"]
+                           for r in results])
         failures = max(values["first_swing"].failures, values["tracking_error"].failures)
         cells.append(LagCell(lag, name, values["first_swing"].median,
                              values["tracking_error"].median, values["u1_dwell"].median,
@@ -263,4 +290,11 @@ def sensor_lag_study(runs: int = 20, seed: int = 0, workers: int = 1,
             for r in part]
     drawn = tuple(c for k, lag in enumerate(lags)
                   for c in _cells(flat[k::len(lags)], lag))
-    return SensorLagStudy(nominal, drawn, runs, seed, perfect_rig_check())
+    aware = ("bstdndo_lag_aware",)
+    stepped = _cells([one_rig(PAPER_RIG, NOMINAL_SEED, max(lags), aware, release=False)],
+                     max(lags), aware)[0]
+    slow = ("bstdndo_slow_pressure",)
+    slow_cells = tuple(_cells([one_rig(PAPER_RIG, NOMINAL_SEED, lag, slow)], lag, slow)[0]
+                       for lag in lags)
+    return SensorLagStudy(nominal, drawn, runs, seed, perfect_rig_check(), slow_cells,
+                          stepped)

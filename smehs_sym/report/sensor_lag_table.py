@@ -45,7 +45,7 @@ def lag_rows(cells: tuple[LagCell, ...]) -> list[list[str]]:
             c = by[name]
             row += [_mm(c.first_swing), _mm(c.tracking_error)]
         row += [_ms(by[n].u1_dwell) for n in ("bstdndo", "bstdndo_lag_aware")]
-        row.append(str(sum(by[n].failures for n in CONTROLLERS)))
+        row.append("/".join(str(by[n].failures) for n in CONTROLLERS))
         rows.append(row)
     return rows
 
@@ -62,7 +62,7 @@ def _sentence(cells: tuple[LagCell, ...], where: str) -> str:
     main, aware = by[(top, "bstdndo")], by[(top, "bstdndo_lag_aware")]
     casc = by[(top, "cascade")]
     return (f"{where}: at {top * 1e3:g} ms the default BSTDNDO swings {_mm(main.first_swing)}"
-            f" mm ({_mm(base)} mm with ideal-lag sensors), told the lag "
+            f" mm ({_mm(base)} mm with lag-free sensors), told the lag "
             f"{_mm(aware.first_swing)} mm ({aware.first_swing / main.first_swing:.2f} x), the "
             f"cascade {_mm(casc.first_swing)} mm, the plant alone {_mm(main.plant_alone)} mm.")
 
@@ -83,7 +83,8 @@ def sensor_lag_markdown(study: SensorLagStudy) -> str:
     head = ["sensor lag [ms]", "plant alone [mm]"]
     for name in CONTROLLERS:
         head += [f"{LABELS[name]}: first swing [mm]", f"{LABELS[name]}: tracking [mm]"]
-    head += ["u1 > 0.5 dwell, default [ms]", "u1 > 0.5 dwell, told [ms]", "runs without a number"]
+    head += ["u1 > 0.5 dwell, default [ms]", "u1 > 0.5 dwell, told [ms]",
+             "runs without a number (cascade/default/told)"]
     lines = [BEGIN, "", "Nominal rig, every rig effect (seed 1), the sensors' lag as given:", ""]
     lines += _table(head, lag_rows(study.nominal))
     lines += ["", f"{study.runs} drawn rigs (seed {study.seed}, default ranges; medians; the "
@@ -94,6 +95,32 @@ def sensor_lag_markdown(study: SensorLagStudy) -> str:
                 f"{p.duration:.3g}", _ms(p.u1_dwell)] for p in study.perfect]
     lines += _table(["controller", "ADS", "first swing / plant alone", "oscillation (±1 mm) [s]",
                      "u1 > 0.5 dwell [ms]"], perfect)
+    slow = {c.lag: c for c in study.slow_pressure}
+    told = {c.lag: c for c in study.nominal if c.controller == "bstdndo_lag_aware"}
+    lines += ["", "The alternative, a pressure loop slowed for the lag (k3 = 100 1/s, "
+              "η_i3 = η_o1 = 100 1/s; nominal rig):", ""]
+    lines += _table(["sensor lag [ms]", "slowed: first swing [mm]", "slowed: tracking [mm]",
+                     "told the lag: first swing [mm]", "told the lag: tracking [mm]"],
+                    [[f"{lag * 1e3:g}", _mm(slow[lag].first_swing),
+                      _mm(slow[lag].tracking_error), _mm(told[lag].first_swing),
+                      _mm(told[lag].tracking_error)] for lag in sorted(slow)])
+    top, low = max(slow), min(slow)
+    w = study.without_release
+    ours = told[w.lag].first_swing
+    cause = ("mostly the rig's finite load release" if w.first_swing < 0.8 * ours
+             else "not the load release")
     lines += ["", _sentence(study.nominal, "Nominal rig"),
-              _sentence(study.drawn, f"Median over {study.runs} rigs"), "", END, ""]
+              _sentence(study.drawn, f"Median over {study.runs} rigs"),
+              f"Slowing the pressure loop instead: at {top * 1e3:g} ms a first swing of "
+              f"{_mm(slow[top].first_swing)} mm (told the lag: {_mm(told[top].first_swing)})"
+              f" and a tracking error of {_mm(slow[top].tracking_error)} mm (told: "
+              f"{_mm(told[top].tracking_error)}); at {low * 1e3:g} ms "
+              f"{_mm(slow[low].first_swing)} and {_mm(slow[low].tracking_error)} mm against "
+              f"{_mm(told[low].first_swing)} and {_mm(told[low].tracking_error)}.",
+              f"What the told controller still leaves on the nominal rig is {cause}: with "
+              f"every effect but the release (the load steps) it swings "
+              f"{_mm(w.first_swing)} mm at {w.lag * 1e3:g} ms instead of {_mm(ours)} mm "
+              f"(plant alone {_mm(w.plant_alone)} mm), u1 beyond 0.5 for "
+              f"{_ms(w.u1_dwell)} ms.",
+              "", END, ""]
     return "\n".join(lines)
