@@ -81,6 +81,8 @@ def test_every_subcommand_is_covered() -> None:
 DOC_GENERATORS = {
     "design_response.py": "regenerates the Markdown block of docs/controllers.md "
                           "(tests/test_design_response.py)",
+    "sensor_lag.py": "regenerates the sensor-lag block of docs/controllers.md "
+                     "(tests/test_sensor_lag.py)",
 }
 """analysis/*.py scripts that write a generated part of the docs, not a command's
 output: Markdown by design, tested where their study is."""

@@ -162,3 +162,43 @@ def test_monte_carlo_tells_bstdndo_the_data_sheet_lag_and_nobody_else():
     assert "lag_p2_reading" not in told["tracking"].state_names
     cascade = mc._controllers("cascade", PAPER_RIG, 1e-3, 0.0, None, s.sensor_lag())
     assert not any(n.startswith("lag_") for n in cascade["without_ads"].state_names)
+
+
+def test_the_study_block_is_generated_from_the_numbers():
+    from smehs_sym.paper.sensor_lag_study import (
+        CONTROLLERS,
+        LagCell,
+        PerfectRigCheck,
+        SensorLagStudy,
+    )
+    from smehs_sym.report.sensor_lag_table import BEGIN, END, sensor_lag_markdown
+
+    def cells(name_swing):
+        return tuple(LagCell(lag, n, swing * (1 + 1e3 * lag), 1e-3, 8e-3, 4e-3, 0)
+                     for lag in (0.0, 1.5e-3) for n, swing in name_swing.items())
+
+    swings = dict(zip(CONTROLLERS, (3e-3, 8e-3, 7e-3)))
+    slow = tuple(LagCell(lag, "bstdndo_slow_pressure", 9e-3, 6e-3, 8e-3, 4e-3, 0)
+                 for lag in (0.0, 1.5e-3))
+    study = SensorLagStudy(cells(swings), cells(swings), 3, 0,
+                           (PerfectRigCheck("bstdndo", False, 1.45, 0.1, 8e-3),), slow,
+                           LagCell(1.5e-3, "bstdndo_lag_aware", 5e-3, 1e-3, 8e-3, 5e-3, 0))
+    text = sensor_lag_markdown(study)
+    assert text.startswith(BEGIN) and text.rstrip().endswith(END)
+    assert "| 1.5 | 4 | 7.5 | 1 | 20 | 1 | 17.5 | 1 | 8 | 8 | 0/0/0 |" in text
+    assert "told the lag 17.5 mm (0.88 x)" in text
+    assert "mostly the rig's finite load release" in text
+
+
+@pytest.mark.parametrize("args", [["--write", "/nonexistent/controllers.md"],
+                                  ["--runs", "0"]])
+def test_the_docs_generator_refuses_bad_arguments_in_one_line(args):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "analysis" / "sensor_lag.py"
+    done = subprocess.run([sys.executable, str(script), *args], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and args[0] in done.stderr
