@@ -285,8 +285,9 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation,
     on x_d). With ``disc.pressure_sensor_lag`` > 0 the readings' lag is undone first
     (:mod:`~smehs_sym.controllers.sensor_lag`), for p2 only while valve 2 regulates
     (``meter_out="regulate"``): held fully open to tank, p2 sits at tank pressure, its
-    lag costs nothing and undoing it only multiplies the reading noise (2.3× at
-    1.5 ms, Ts = 1 ms; on the rig with every effect it tripled the tracking error).
+    lag costs nothing and undoing it only multiplies the reading noise
+    (:func:`~smehs_sym.controllers.sensor_lag.noise_gain`, 2.3× at 1.5 ms and
+    Ts = 1 ms), which the tracking run would pay for.
 
     Parameters
     ----------
