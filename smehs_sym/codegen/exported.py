@@ -25,7 +25,7 @@ CONTROLLER_CHOICES: tuple[str, ...] = ("bstdndo", "smc", "cascade")
 
 def exported_controller(name: str = "bstdndo", nominal: RigParameters = PAPER_RIG,
                         ads_gain: float | None = None, sample_time: float = 1e-3,
-                        **discretisation: int) -> DiscreteController:
+                        **discretisation: int | str) -> DiscreteController:
     """The controller ``name`` as the damping experiment (§5.3) runs it.
 
     Parameters

@@ -148,7 +148,7 @@ def _validator(structure: str):
         validate_front_end(front_end, gains.td_exponent, disc)
         validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
                            nominal.tank_pressure, structure)
-        validate_spool_model(nominal, ts, disc.spool_model_substeps)
+        validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
     return validate
 
 
@@ -168,6 +168,7 @@ def bstdndo_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    spool_model: str = "rk4",
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -201,6 +202,9 @@ def bstdndo_controller(
         design's peak error after a load step by more than half but doubles the command
         chatter under position noise (``docs/controllers.md``; the design's response:
         :func:`~smehs_sym.controllers.design_response.design_load_response`).
+    spool_model : {"rk4", "exact"}
+        The controller's spool models: RK4 substeps (default) or one exact discrete
+        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
 
     Returns
     -------
@@ -221,7 +225,8 @@ def bstdndo_controller(
     return build_position_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
-        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates)
+        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates,
+        spool_model)
 
 
 def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:

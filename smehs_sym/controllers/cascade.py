@@ -94,7 +94,7 @@ def validate_cascade(gains: CascadeGains, _meter_out: None, front_end: FrontEndG
                 disc.td_scaling)
     validate_front_end(front_end, gains.td_exponent, disc)
     validate_valve_sampling(nominal, ts)
-    validate_spool_model(nominal, ts, disc.spool_model_substeps)
+    validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
     if not (nominal.tank_pressure + gains.pressure_margin
             < nominal.supply_pressure - gains.pressure_margin):
         raise ValueError(
@@ -116,6 +116,7 @@ def cascade_controller(
     spool_model_substeps: int = 4,
     velocity_estimator: str = "ndo",
     directions: str = "extend",
+    spool_model: str = "rk4",
 ) -> DiscreteController:
     """The cascade baseline as a :class:`DiscreteController`.
 
@@ -144,6 +145,9 @@ def cascade_controller(
         The paper's extending roles, or roles that follow the demanded motion (valve 2
         meters in and controls the position while retracting, valve 1 holds p1 at the
         third reference ``p1_set``).
+    spool_model : {"rk4", "exact"}
+        The controller's spool models: RK4 substeps (default) or one exact discrete
+        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
 
     Returns
     -------
@@ -159,7 +163,8 @@ def cascade_controller(
     return build_position_controller(
         "cascade", gains, validate_cascade, _cascade_law, nominal, sample_time, meter_out,
         ads_gain, None, front_end, td_scaling, ndo_method, td_substeps,
-        spool_model_substeps, velocity_estimator, "exact", directions)
+        spool_model_substeps, velocity_estimator, "exact", directions,
+        spool_model=spool_model)
 
 
 def _opening_for_rate(wanted: ca.SX, gain_supply: ca.SX, gain_tank: ca.SX) -> ca.SX:

@@ -45,7 +45,9 @@ from smehs_sym.controllers.nominal import (
     measurement_bounds,
     nominal_rates,
     sanitise,
+    SPOOL_MODELS,
     spool_flow_split,
+    spool_model_exact_step,
     spool_model_step,
 )
 from smehs_sym.controllers.td import TD_SCALINGS, td_step
@@ -91,6 +93,11 @@ class Discretisation:
         ``"held"`` (default, the paper's NDO: θ̂' = 0 between samples) or ``"observed"``
         (each observer's own rate estimate θ̂' of :func:`estimate_rate` is fed forward;
         see :mod:`smehs_sym.controllers.design_response` for what that changes).
+    spool_model : str
+        ``"rk4"`` (default): the spool models integrated by ``spool_model_substeps`` RK4
+        substeps; ``"exact"``: one exact discrete-time step of their linear part, the
+        travel stop a hard limit (:func:`~smehs_sym.controllers.nominal.spool_model_exact_step`;
+        ``spool_model_substeps`` is then not used).
     """
 
     sample_time: float = 1e-3
@@ -101,6 +108,7 @@ class Discretisation:
     velocity_estimator: str = "ndo"
     directions: str = "extend"
     disturbance_rates: str = "held"
+    spool_model: str = "rk4"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
@@ -113,6 +121,9 @@ class Discretisation:
         if self.disturbance_rates not in DISTURBANCE_RATES:
             raise ValueError(f"'disturbance_rates' = {self.disturbance_rates!r} must be one "
                              f"of {DISTURBANCE_RATES} (held: the paper's NDO, θ̂' = 0)")
+        if self.spool_model not in SPOOL_MODELS:
+            raise ValueError(f"'spool_model' = {self.spool_model!r} must be one of "
+                             f"{SPOOL_MODELS}")
         if self.velocity_estimator not in VELOCITY_ESTIMATORS:
             raise ValueError(f"'velocity_estimator' = {self.velocity_estimator!r} must be "
                              f"one of {VELOCITY_ESTIMATORS}")
@@ -371,8 +382,12 @@ def finish_commands(
     u1 = clip(u1, -1, 1)
     u2 = clip(u2, -1, 1)
     ts, n = disc.sample_time, disc.spool_model_substeps
-    x1, v1 = spool_model_step(spools.x_v1, spools.v_v1, u1, 1, P, ts, n)
-    x2, v2 = spool_model_step(spools.x_v2, spools.v_v2, u2, 2, P, ts, n)
+    if disc.spool_model == "exact":
+        x1, v1 = spool_model_exact_step(spools.x_v1, spools.v_v1, u1, 1, P, ts)
+        x2, v2 = spool_model_exact_step(spools.x_v2, spools.v_v2, u2, 2, P, ts)
+    else:
+        x1, v1 = spool_model_step(spools.x_v1, spools.v_v1, u1, 1, P, ts, n)
+        x2, v2 = spool_model_step(spools.x_v2, spools.v_v2, u2, 2, P, ts, n)
     ctx.set_next("model_x_v1", x1)
     ctx.set_next("model_v_v1", v1)
     ctx.set_next("model_x_v2", x2)

@@ -169,6 +169,86 @@ def spool_model_step(
     return x, v
 
 
+SPOOL_MODELS = ("rk4", "exact")
+"""Discretisations of the controller's spool models: RK4 substeps of the full model, or
+the exact discrete-time step of its linear part with the travel stop as a hard limit."""
+
+_EXPM_SQUARINGS = 4
+_EXPM_ORDER = 10
+
+
+def _expm_taylor(m: ca.SX) -> ca.SX:
+    """exp(m) by a Taylor polynomial of (m / 2^s) and s squarings (s = 4, order 10).
+
+    With ‖m‖ ≤ 3.4 (ω_v·Ts ≤ 1.4, ξ_v ≤ 1, validated) the scaled norm is below 0.22 and
+    the truncation error below 1e-15 relative, before the squarings double it s times.
+    """
+    scaled = m / 2**_EXPM_SQUARINGS
+    n = m.size1()
+    term = ca.SX.eye(n)
+    total = ca.SX.eye(n)
+    for k in range(1, _EXPM_ORDER + 1):
+        term = ca.mtimes(term, scaled) / k
+        total = total + term
+    for _ in range(_EXPM_SQUARINGS):
+        total = ca.mtimes(total, total)
+    return total
+
+
+def spool_model_exact_step(
+    spool: ca.SX, spool_rate: ca.SX, command: ca.SX, valve: int, P: SymbolicParameters,
+    sample_time: float,
+) -> tuple[ca.SX, ca.SX]:
+    """The controller's spool model over Ts, command held: the exact discrete-time step
+    of its linear part, the travel stop as a hard limit.
+
+    The matrices are the Jacobians of the plant's own spool equation
+    (:func:`~smehs_sym.plant.model.spool_acceleration`) at rest at null, where the stop
+    adds nothing (its softplus is e^−5000 = 0 there): ż = A·z + B·u with z = (x_v, ẋ_v),
+    discretised with a zero-order hold, [A_d B_d; 0 1] = exp([A B; 0 0]·Ts) (Taylor
+    series with scaling and squaring, :func:`_expm_taylor`). The command is already
+    clipped to [−1, 1] (the amplifier's saturation is the identity there). Beyond the
+    rated travel the spool is set back to ±1 and its outward velocity to 0 (an
+    inelastic stop, where the full model's stiff softplus stop lets it penetrate by
+    about the stop width, 2e-4). With the rig folded into constants
+    (:func:`smehs_sym.codegen.fold.fold_rig`) A_d and B_d are numbers and the step is six
+    multiply-adds and the limit, instead of the RK4 stages with their exp and log1p.
+
+    Parameters
+    ----------
+    spool, spool_rate : ca.SX
+        x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.
+    command : ca.SX
+        u held over the sample, in [−1, 1].
+    valve : {1, 2}
+        Meter-in (eq. 17) or meter-out (eq. 18) valve.
+    P : SymbolicParameters
+        The controller's rig model.
+    sample_time : float
+        Ts, s.
+
+    Returns
+    -------
+    (ca.SX, ca.SX)
+        x_v and ẋ_v at the next sample.
+    """
+    gain, omega, zeta = valve_constants(valve, P)
+    z = ca.SX.sym("z", 2)
+    u = ca.SX.sym("u")
+    rate = ca.vertcat(z[1], spool_acceleration(z[0], z[1], u, gain, omega, zeta, P))
+    rest = [z, u]
+    a = ca.substitute(ca.jacobian(rate, z), ca.vertcat(*rest), ca.SX.zeros(3))
+    b = ca.substitute(ca.jacobian(rate, u), ca.vertcat(*rest), ca.SX.zeros(3))
+    augmented = ca.vertcat(ca.horzcat(a, b), ca.SX.zeros(1, 3)) * sample_time
+    phi = _expm_taylor(augmented)
+    x = phi[0, 0] * spool + phi[0, 1] * spool_rate + phi[0, 2] * command
+    v = phi[1, 0] * spool + phi[1, 1] * spool_rate + phi[1, 2] * command
+    beyond = ca.fabs(x) > 1
+    outward = x * v > 0
+    return (ca.if_else(beyond, ca.sign(x), x),
+            ca.if_else(ca.logic_and(beyond, outward), 0, v))
+
+
 def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(K_s, ω_v, ξ_v) of valve 1 or 2."""
     if valve == 1:
@@ -214,14 +294,28 @@ def validate_valve_sampling(nominal: RigParameters, sample_time: float) -> None:
                 "beyond (docs/controllers.md, sample time)")
 
 
-def validate_spool_model(nominal: RigParameters, sample_time: float, substeps: int) -> None:
+def validate_spool_model(nominal: RigParameters, sample_time: float, substeps: int,
+                         method: str = "rk4") -> None:
     """Raise ValueError if RK4 with ``substeps`` cannot integrate the spool model at Ts.
 
     The bound uses the stiffest spool eigenvalue, ω_v·√(1 + stop ratio) (the travel
-    stop adds ``spool_stop_frequency_ratio``·ω_v² of stiffness).
+    stop adds ``spool_stop_frequency_ratio``·ω_v² of stiffness). The ``"exact"`` step
+    (:func:`spool_model_exact_step`) is stable for any Ts; it needs ξ_v ≤ 1 for the
+    accuracy of its matrix exponential (ω_v·Ts is bounded by
+    :func:`validate_valve_sampling`).
     """
     if not (isinstance(substeps, int) and substeps >= 1):
         raise ValueError(f"'spool_model_substeps' = {substeps!r} must be a positive integer")
+    if method not in SPOOL_MODELS:
+        raise ValueError(f"'spool_model' = {method!r} must be one of {SPOOL_MODELS}")
+    if method == "exact":
+        validate_valve_sampling(nominal, sample_time)
+        for name in ("meter_in_valve_damping", "meter_out_valve_damping"):
+            zeta = getattr(nominal, name)
+            if not 0.0 <= zeta <= 1.0:
+                raise ValueError(f"{name!r} = {zeta!r} (1) must lie in [0, 1] for "
+                                 "spool_model = 'exact' (use 'rk4' for an overdamped valve)")
+        return
     h = sample_time / substeps
     stiff = math.sqrt(1.0 + nominal.spool_stop_frequency_ratio)
     for name in ("meter_in_valve_natural_frequency", "meter_out_valve_natural_frequency"):

@@ -119,6 +119,7 @@ def build_position_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    spool_model: str = "rk4",
 ) -> DiscreteController:
     """Check the settings, declare ``pc`` and build the controller around ``law``.
 
@@ -146,6 +147,8 @@ def build_position_controller(
     disturbance_rates : {"held", "observed"}
         The exact derivatives hold the NDO estimates constant (default, the paper) or
         use their rate estimates (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    spool_model : {"rk4", "exact"}
+        Discretisation of the controller's spool models (same class).
 
     Returns
     -------
@@ -168,7 +171,7 @@ def build_position_controller(
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
                           spool_model_substeps, velocity_estimator, directions,
-                          disturbance_rates)
+                          disturbance_rates, spool_model)
     if directions == "both" and structure != "exact":
         raise ValueError("'directions' = 'both' needs structure = 'exact' (the paper's "
                          "literal law is written for extension only)")

@@ -91,7 +91,7 @@ def validate_smc(gains: SmcGains, meter_out_gains: MeterOutGains, front_end: Fro
     validate_valve_sampling(nominal, ts)
     validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
                        nominal.tank_pressure)
-    validate_spool_model(nominal, ts, disc.spool_model_substeps)
+    validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
 
 
 def smc_controller(
@@ -108,6 +108,7 @@ def smc_controller(
     spool_model_substeps: int = 4,
     velocity_estimator: str = "ndo",
     directions: str = "extend",
+    spool_model: str = "rk4",
 ) -> DiscreteController:
     """The sliding-mode baseline as a :class:`DiscreteController`.
 
@@ -137,6 +138,9 @@ def smc_controller(
         The paper's extending roles, or roles that follow the demanded motion (valve 2
         meters in and controls the position while retracting, valve 1 holds p1 at the
         third reference ``p1_set``).
+    spool_model : {"rk4", "exact"}
+        The controller's spool models: RK4 substeps (default) or one exact discrete
+        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
 
     Returns
     -------
@@ -152,7 +156,8 @@ def smc_controller(
     return build_position_controller(
         "smc", gains, validate_smc, _smc_law, nominal, sample_time, meter_out, ads_gain,
         meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
-        spool_model_substeps, velocity_estimator, "exact", directions)
+        spool_model_substeps, velocity_estimator, "exact", directions,
+        spool_model=spool_model)
 
 
 def _smc_law(

@@ -551,7 +551,7 @@ def comparison_rows(outcomes: tuple[ControllerOutcome, ...]) -> tuple[Comparison
 
 
 def damping_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | None = None,
-                       sample_time: float = 1e-3, **discretisation: int
+                       sample_time: float = 1e-3, **discretisation: int | str
                        ) -> DiscreteController:
     """The paper's damping-experiment controller (§5.3): BSTDNDO, p2 regulated, ADS on.
 

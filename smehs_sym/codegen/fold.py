@@ -1,0 +1,126 @@
+"""A controller with its rig model folded into the expressions as constants, for firmware.
+
+The controllers carry their own copy of the rig parameters in ``pc`` (their model of the
+plant), so that one Function serves every rig. On a target the rig does not change at
+run time: a firmware engineer retunes gains, limits and set-points, not the piston area.
+:func:`fold_rig` substitutes the numeric values of the rig entries (and of entries that
+the Functions do not depend on) into the step and init expressions *before* C is
+generated, so CasADi's SX arithmetic folds every operation on constants (the nominal
+model's areas, volumes, valve coefficients, the spool models' step matrices) and common
+subexpression elimination runs on what is left. The folded controller's ``pc`` holds only
+the entries that remain tunable; the numbers it computes are those of the original
+controller with ``pc`` at its values (the same operations, fewer of them: equal to
+rounding, see ``tests/test_fold.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+
+import casadi as ca
+import numpy as np
+
+from smehs_sym.codegen.spec import CodegenError
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.plant.params import RigParameters
+
+
+def rig_entries(controller: DiscreteController) -> tuple[str, ...]:
+    """Entries of ``pc`` that are the controller's copy of a rig parameter.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller.
+
+    Returns
+    -------
+    tuple of str
+        Their names, in ``pc`` order.
+    """
+    rig = set(RigParameters.field_names())
+    return tuple(n for n in controller.parameter_names if n in rig)
+
+
+def _used_entries(controller: DiscreteController) -> frozenset[str]:
+    from smehs_sym.codegen.generate import unused_parameters
+
+    return frozenset(controller.parameter_names) - unused_parameters(controller)
+
+
+def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
+             drop_unused: bool = True) -> DiscreteController:
+    """``controller`` with its rig entries (and unused entries) of ``pc`` as constants.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        A controller whose Functions are SX Functions (every controller of the toolkit).
+    keep : iterable of str
+        Rig entries to keep tunable at run time (e.g. ``"supply_pressure"``); every other
+        rig entry is folded at its value in ``controller.parameters``.
+    drop_unused : bool
+        Also fold the entries neither Function depends on (gains of another structure):
+        setting them would change nothing, so the firmware struct does not carry them.
+
+    Returns
+    -------
+    DiscreteController
+        Same name, states, references, diagnostics and sample time; ``pc`` is the kept
+        entries in their original order, with their units and meanings; its validator
+        checks the full vector (kept entries set, folded ones at their values).
+
+    Raises
+    ------
+    CodegenError
+        For a name in ``keep`` that is not a rig entry of ``pc``, or a controller whose
+        Functions are not SX Functions.
+    """
+    keep = tuple(keep)
+    rig = rig_entries(controller)
+    unknown = [k for k in keep if k not in rig]
+    if unknown:
+        raise CodegenError(f"fold_rig: keep = {unknown} are not rig entries of the "
+                           f"{controller.name} controller's pc (rig entries: "
+                           f"{', '.join(rig[:4])}, ...)")
+    step, init = controller.step, controller.init
+    if not (step.is_a("SXFunction") and init.is_a("SXFunction")):
+        raise CodegenError("fold_rig needs SX Functions (the toolkit's controllers are)")
+    used = _used_entries(controller) if drop_unused else frozenset(controller.parameter_names)
+    folded = frozenset(rig) - frozenset(keep) | (frozenset(controller.parameter_names) - used)
+    names = controller.parameter_names
+    kept = tuple(k for k, n in enumerate(names) if n not in folded)
+    symbols = {k: ca.SX.sym(names[k]) for k in kept}
+    pc_full = ca.vertcat(*[symbols[k] if k in symbols else ca.SX(float(v))
+                           for k, v in enumerate(controller.parameters)])
+    pc = ca.vertcat(*[symbols[k] for k in kept]) if kept else ca.SX(0, 1)
+    sym_in = [ca.SX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
+    i_pc = step.index_in("pc")
+    step_out = step.call([pc_full if i == i_pc else s for i, s in enumerate(sym_in)])
+    step_out = ca.cse(step_out)
+    step_args = [pc if i == i_pc else s for i, s in enumerate(sym_in)]
+    new_step = ca.Function(step.name(), step_args, step_out, list(step.name_in()),
+                           list(step.name_out()))
+    y0 = sym_in[step.index_in("y")]
+    r0 = sym_in[step.index_in("r")]
+    start = ca.cse(init.call([y0, r0, pc_full]))
+    new_init = ca.Function(init.name(), [y0, r0, pc], start, list(init.name_in()),
+                           list(init.name_out()))
+    full = np.array(controller.parameters, dtype=float)
+    validator = controller.validator
+
+    def validate(values: np.ndarray) -> None:
+        if validator is not None:
+            vector = full.copy()
+            vector[list(kept)] = np.asarray(values, dtype=float).ravel()
+            validator(vector)
+
+    def pick(entries: tuple[str, ...]) -> tuple[str, ...]:
+        return tuple(entries[k] for k in kept) if entries else ()
+
+    return dataclasses.replace(
+        controller, step=new_step, init=new_init, parameters=full[list(kept)],
+        parameter_names=pick(names), validator=validate,
+        parameter_units=pick(controller.parameter_units),
+        parameter_docs=pick(controller.parameter_docs))

@@ -1,0 +1,152 @@
+"""Leaner exports of the shipped controller, and what each does to the paper's experiments.
+
+A variant is a discretisation of the BSTDNDO (:class:`LeanVariant`: the spool models'
+scheme, the reference TD's substeps) and whether the rig is folded into the generated code
+(:func:`smehs_sym.codegen.fold.fold_rig`). Folding does not change the numbers the
+controller computes, the discretisation does: :func:`experiment_metrics` runs both
+experiments of the paper (the tracking experiment with valve 2 fully open, the §5.3 load
+drop with ADS) with a variant, for the table beside the default
+(``analysis/lean_step.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from smehs_sym.codegen.fold import fold_rig
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
+from smehs_sym.plant.params import PAPER_RIG, RigParameters
+
+
+@dataclass(frozen=True)
+class LeanVariant:
+    """One export of the shipped controller.
+
+    Attributes
+    ----------
+    name : str
+        Short label.
+    spool_model : str
+        ``"rk4"`` or ``"exact"`` (:class:`~smehs_sym.controllers.frontend.Discretisation`).
+    td_substeps : int
+        Substeps of the reference TD per sample.
+    folded : bool
+        Rig parameters folded into the code as constants.
+    """
+
+    name: str
+    spool_model: str = "rk4"
+    td_substeps: int = 4
+    folded: bool = False
+
+    @property
+    def discretisation(self) -> dict[str, int | str]:
+        """Keyword arguments of the controller factories for this variant."""
+        return {"spool_model": self.spool_model, "td_substeps": self.td_substeps}
+
+    def controller(self, nominal: RigParameters = PAPER_RIG) -> DiscreteController:
+        """The exported controller (BSTDNDO, p2 regulated, ADS) of this variant.
+
+        Parameters
+        ----------
+        nominal : RigParameters
+            The controller's model of the rig.
+
+        Returns
+        -------
+        DiscreteController
+            Folded when :attr:`folded`.
+        """
+        from smehs_sym.codegen.exported import exported_controller
+
+        c = exported_controller("bstdndo", nominal, **self.discretisation)
+        return fold_rig(c) if self.folded else c
+
+
+LEAN_VARIANTS: tuple[LeanVariant, ...] = (
+    LeanVariant("default"),
+    LeanVariant("folded", folded=True),
+    LeanVariant("exact spool", spool_model="exact"),
+    LeanVariant("exact spool, folded", spool_model="exact", folded=True),
+    LeanVariant("exact spool, TD 1 substep, folded", spool_model="exact", td_substeps=1,
+                folded=True),
+)
+"""The variants the benchmark counts and ``analysis/lean_step.py`` compares."""
+
+
+@dataclass(frozen=True)
+class ExperimentMetrics:
+    """Both experiments' figures of one discretisation (NaN where a run was not good).
+
+    Attributes
+    ----------
+    tracking_max_error, tracking_rms_error : float
+        Tracking experiment: largest and RMS |x_d − x_L|, m.
+    tracking_status, load_status : str
+        ``"ok"``, ``"unstable"`` or ``"failed"``.
+    overshoot : float
+        §5.3 load drop with ADS: largest overshoot after the drop (the first swing), m.
+    overshoot_ratio : float
+        That over the plant-alone first swing (valves frozen), 1.
+    oscillation_duration : float
+        Time after the drop until the error stays within the settling band, s.
+    u1_excursion : float
+        How long u1 stayed beyond the overshoot level the way the rod overshoots, s.
+    """
+
+    tracking_max_error: float
+    tracking_rms_error: float
+    tracking_status: str
+    overshoot: float
+    overshoot_ratio: float
+    oscillation_duration: float
+    u1_excursion: float
+    load_status: str
+
+
+def experiment_metrics(variant: LeanVariant, rig: RigParameters = PAPER_RIG,
+                       solver: str = "cvodes") -> ExperimentMetrics:
+    """Run the tracking experiment and the §5.3 load drop with ``variant``'s discretisation.
+
+    Parameters
+    ----------
+    variant : LeanVariant
+        The discretisation (folding is irrelevant: it does not change the numbers).
+    rig : RigParameters
+        Simulated plant and the controller's model of it.
+    solver : str
+        Plant integrator (:func:`~smehs_sym.loop.simulate.simulate`).
+
+    Returns
+    -------
+    ExperimentMetrics
+        The figures of both runs.
+    """
+    from smehs_sym.controllers.bstdndo import bstdndo_controller
+    from smehs_sym.paper.constants import default_ads_gain
+    from smehs_sym.paper.experiments import load_step_outcome, tracking_outcome
+    from smehs_sym.paper.scenarios import (
+        DAMPING_LOAD_STEP_TIME,
+        damping_scenario,
+        tracking_scenario,
+    )
+
+    disc = variant.discretisation
+    tracker = bstdndo_controller(rig, meter_out="full_open", **disc)
+    damper = bstdndo_controller(rig, meter_out="regulate", ads_gain=default_ads_gain(rig),
+                                **disc)
+    tr = tracking_outcome(tracker, tracking_scenario(), rig, solver, False, keep=False)
+    ld = load_step_outcome(damper, damping_scenario(), rig, solver, False,
+                           DAMPING_LOAD_STEP_TIME, DEFAULT_SETTLING_BAND, keep=False)
+    nan = math.nan
+    return ExperimentMetrics(
+        tracking_max_error=tr.metrics.max_abs_error if tr.metrics else nan,
+        tracking_rms_error=tr.metrics.rms_error if tr.metrics else nan,
+        tracking_status=tr.run.status,
+        overshoot=ld.metrics.max_overshoot if ld.metrics else nan,
+        overshoot_ratio=ld.overshoot_ratio,
+        oscillation_duration=ld.metrics.oscillation_duration if ld.metrics else nan,
+        u1_excursion=ld.u1_excursion.longest if ld.u1_excursion else nan,
+        load_status=ld.run.status)
