@@ -28,6 +28,7 @@ from smehs_sym.benchmarks.harness import (
     speedup_figure,
     time_repeated,
 )
+from smehs_sym.codegen.lean import LeanVariant
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.loop import simulate as sim
 from smehs_sym.plant.model import plant
@@ -171,6 +172,14 @@ LEAN_FLAGS = "-O2 -fno-math-errno"
 LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 1), (1, 1))
 """(td_substeps, spool_model_substeps) of the leaner variants counted in the full run."""
 
+FOLDED_VARIANTS: tuple[tuple[str, LeanVariant], ...] = (
+    ("step.instructions.folded", LeanVariant("folded", folded=True)),
+    ("step.instructions.lean", LeanVariant("exact spool, folded", spool_model="exact",
+                                           folded=True)),
+)
+"""The folded exports counted beside the default in every run (their effect on the
+experiments: ``analysis/lean_step.py``)."""
+
 STEP_MATCH_ATOL = 1e-9
 """Largest allowed |u_C − u_Python| (commands are normalised to [−1, 1])."""
 
@@ -182,6 +191,11 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                              "sample", "s"),
         "step.instructions.double": ("instructions per P_step, double build, callgrind, "
                                      "over the recorded ADS run", "instructions"),
+        "step.instructions.folded": ("instructions per P_step, double, the rig folded into "
+                                     "the code (fold_rig), same discretisation",
+                                     "instructions"),
+        "step.instructions.lean": ("instructions per P_step, double, rig folded and exact "
+                                   "spool-model step (spool_model='exact')", "instructions"),
         "step.instructions.float": ("instructions per P_step, float build, callgrind "
                                     "(host; for reference)", "instructions"),
     }
@@ -221,6 +235,19 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 unit="instructions", value=ipc, target="<= 2000 instructions",
                 met=bool(ipc <= 2000)))
             _PROFILE.update(controller_instructions=ipc)
+            for key, variant in FOLDED_VARIANTS:
+                folded = variant.controller()
+                fb = build_c_driver(folded, y, r, work / key)
+                e_f = check_close(f"generated C vs Python step loop ({variant.name})",
+                                  c_commands(fb), python_step_loop(folded, y, r), 1.0,
+                                  STEP_MATCH_ATOL)
+                count = callgrind_instructions_per_step(fb, min(n, 1000))
+                report.figures.append(Figure(
+                    key=key, title=titles[key][0] + f" (default {ipc:,.0f}; C = CasADi to "
+                    f"{e_f:.2g}; {len(folded.parameter_names)} of "
+                    f"{len(controller.parameter_names)} parameters left in the struct)",
+                    unit="instructions", value=count, target="<= 2000 instructions",
+                    met=bool(count <= 2000)))
             if ipc > 2000:  # the target is missed: where the instructions go
                 try:
                     parts = callgrind_breakdown(build, min(n, 1000))

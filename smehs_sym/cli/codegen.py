@@ -4,7 +4,8 @@ FMI 2.0 Co-Simulation FMU of a controller or of the plant.
     smehs-sym codegen --out DIR [--controller bstdndo|smc|cascade]
                                [--precision double|float] [--params FILE.toml]
                                [--prefix NAME] [--ads-gain K_A] [--td-substeps N]
-                               [--spool-model-substeps N] [--set NAME=VALUE ...]
+                               [--spool-model-substeps N] [--spool-model rk4|exact]
+                               [--fold-rig] [--set NAME=VALUE ...]
                                [--plant-substeps N] [--no-report] [--no-recording]
     smehs-sym codegen --fmu controller --out DIR [--controller ...] [controller options]
     smehs-sym codegen --fmu plant --out DIR [--params FILE.toml] [--plant-substeps N]
@@ -25,6 +26,11 @@ With ``--fmu`` DIR gets ``<prefix>_<controller>.fmu`` or ``<prefix>_plant.fmu``
 (:mod:`smehs_sym.codegen.fmu`; docs/fmu.md), built for linux64 with the host gcc, its
 variable table (``*_variables.md``) and ``fmu.json``; ``--params`` is then the
 controller's model of the rig, or the plant's default rig.
+With ``--fold-rig`` the controller's rig model is folded into the generated code as
+constants (:func:`smehs_sym.codegen.fold.fold_rig`, after ``--set``): the parameter
+struct keeps only what is tuned on the target (gains, limits, set-points), and the step
+is cheaper. ``--spool-model exact`` replaces the RK4 substeps of the controller's spool
+models by one exact discrete step of their linear part.
 Bad arguments give one clear line on stderr and exit status 2, and nothing is written.
 """
 
@@ -40,6 +46,8 @@ from smehs_sym import codegen
 from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option, load_rig, output_folder
 from smehs_sym.codegen import fmu
 from smehs_sym.codegen.exported import CONTROLLER_CHOICES, exported_controller
+from smehs_sym.codegen.fold import fold_rig
+from smehs_sym.controllers.nominal import SPOOL_MODELS
 from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS
 from smehs_sym.loop.simulate import simulate
 from smehs_sym.paper.scenarios import damping_scenario
@@ -76,7 +84,7 @@ def with_settings(controller, settings: list[str]):
 
 FMU_KINDS: tuple[str, ...] = ("controller", "plant")
 CONTROLLER_OPTIONS: tuple[str, ...] = ("controller", "ads_gain", "td_substeps",
-                                       "spool_model_substeps", "set")
+                                       "spool_model_substeps", "spool_model", "set")
 """Options that only the controller takes (refused with ``--fmu plant``)."""
 
 
@@ -119,6 +127,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spool-model-substeps", type=int, default=None, metavar="N",
                         help="RK4 substeps of the controller's spool models per sample "
                              "(default: the controller's, 4; fewer = cheaper step)")
+    parser.add_argument("--spool-model", default=None, metavar="rk4|exact",
+                        help="the controller's spool models: RK4 substeps (default) or one "
+                             "exact discrete step of their linear part (cheaper step)")
+    parser.add_argument("--fold-rig", action="store_true",
+                        help="fold the controller's rig model into the C code as constants: "
+                             "the parameter struct keeps only gains, limits and set-points")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="set a controller parameter by name (repeatable), e.g. the "
                              "gains analysis/paper_experiments.py reports as tuned "
@@ -141,6 +155,12 @@ def main(argv: list[str] | None = None) -> int:
         if given:
             raise codegen.CodegenError(f"{given[0]} applies to the controller, not to "
                                        "--fmu plant")
+    if args.fmu and args.fold_rig:
+        raise codegen.CodegenError("--fold-rig applies to the firmware C sources, not to "
+                                   f"--fmu {args.fmu} (the FMU keeps the rig parameters)")
+    if args.spool_model not in (None, *SPOOL_MODELS):
+        raise codegen.CodegenError(f"--spool-model {args.spool_model!r} is not one of "
+                                   f"{', '.join(SPOOL_MODELS)}")
     if args.controller is None:
         args.controller = CONTROLLER_CHOICES[0]
     if args.controller not in CONTROLLER_CHOICES:
@@ -171,9 +191,13 @@ def main(argv: list[str] | None = None) -> int:
             raise codegen.CodegenError(
                 f"--{option.replace('_', '-')} = {value} must be a positive integer")
         discretisation[option] = value
+    if args.spool_model is not None:
+        discretisation["spool_model"] = args.spool_model
     controller = exported_controller(args.controller, nominal, args.ads_gain,
                                      **discretisation)
     controller = with_settings(controller, args.set)
+    if args.fold_rig:
+        controller = fold_rig(controller)
     if args.fmu == "controller":
         return _print_fmu(fmu.controller_fmu(controller, args.out, prefix=args.prefix,
                                              rig=nominal))

@@ -43,7 +43,8 @@ def exported_controller(name: str = "bstdndo", nominal: RigParameters = PAPER_RI
     sample_time : float
         Ts, s.
     **discretisation : int
-        ``td_substeps``, ``spool_model_substeps`` (the controllers' defaults otherwise).
+        ``td_substeps``, ``spool_model_substeps``, ``spool_model`` (the controllers' defaults
+        otherwise).
 
     Raises
     ------

@@ -236,8 +236,19 @@ def _header_text(gen: dict, controller: DiscreteController) -> str:
         fields.append(f"  {P}_real_t {n}; /* [{_comment(unit or '?')}] {_comment(doc)}"
                       f"{note} */")
     w = gen["work"]
+    rig = set(RigParameters.field_names())
+    if rig & set(controller.parameter_names):
+        summary = ("the gains, the ADS gain, the\n * front end's settings and the controller's "
+                   "own model of the rig. Entries marked\n * \"model numerics\" are "
+                   "regularisations of the model's equations, not rig\n * properties: keep "
+                   "them.")
+    else:
+        summary = ("what is tuned on the target\n * (gains, the ADS gain, limits, the front "
+                   "end's settings). The controller's\n * model of the rig is folded into "
+                   "the code as constants (smehs_sym.codegen.fold).")
     return render_template(
         "api.h.in", P=P, U=U, real=real, REAL=real.upper(), controller_name=controller.name,
+        parameter_summary=summary,
         sample_time=repr(controller.sample_time), rate=f"{1.0 / controller.sample_time:g}",
         n_y=len(OUTPUTS), n_references=gen["n_references"],
         n_diagnostics=gen["n_diagnostics"], n_states=gen["n_states"],

@@ -38,6 +38,7 @@ from smehs_sym.controllers.builder import (
 )
 from smehs_sym.controllers.ndo import NDO_METHODS, ndo_update
 from smehs_sym.controllers.nominal import (
+    SPOOL_MODELS,
     clip,
     guard_finite,
     invert_flow_split,
@@ -45,7 +46,6 @@ from smehs_sym.controllers.nominal import (
     measurement_bounds,
     nominal_rates,
     sanitise,
-    SPOOL_MODELS,
     spool_flow_split,
     spool_model_exact_step,
     spool_model_step,

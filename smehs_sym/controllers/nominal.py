@@ -303,6 +303,17 @@ def validate_spool_model(nominal: RigParameters, sample_time: float, substeps: i
     (:func:`spool_model_exact_step`) is stable for any Ts; it needs ξ_v ≤ 1 for the
     accuracy of its matrix exponential (ω_v·Ts is bounded by
     :func:`validate_valve_sampling`).
+
+    Parameters
+    ----------
+    nominal : RigParameters
+        The controller's model of the rig.
+    sample_time : float
+        Ts, s.
+    substeps : int
+        RK4 substeps per sample (``"rk4"``).
+    method : {"rk4", "exact"}
+        The spool models' discretisation.
     """
     if not (isinstance(substeps, int) and substeps >= 1):
         raise ValueError(f"'spool_model_substeps' = {substeps!r} must be a positive integer")

@@ -1,0 +1,175 @@
+"""The folded export (rig parameters as constants) and the exact spool-model step."""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from smehs_sym import codegen as cg
+from smehs_sym.codegen.fold import fold_rig, rig_entries
+from smehs_sym.codegen.generate import unused_parameters
+from smehs_sym.controllers.nominal import spool_model_exact_step, spool_model_step
+from smehs_sym.paper.experiments import damping_controller
+from smehs_sym.plant.model import SymbolicParameters
+from smehs_sym.plant.params import PAPER_RIG, RigParameters
+
+STATE_RTOL = 1e-12
+"""Folded vs original step, relative to each entry's scale (same operations, fewer)."""
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return damping_controller()
+
+
+@pytest.fixture(scope="module")
+def folded(shipped):
+    return fold_rig(shipped)
+
+
+def _inputs(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Measurements around the §5.3 operating point, with a load-drop-like pressure swing."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 1e-3
+    x = 0.15 + 0.01 * np.sin(12 * t) + 1e-5 * rng.standard_normal(n)
+    p1 = 8e6 + 3e6 * np.tanh(20 * (t - 0.1)) + 2e4 * rng.standard_normal(n)
+    p2 = 2.5e6 + 1e6 * np.sin(30 * t) + 2e4 * rng.standard_normal(n)
+    y = np.column_stack([x, p1, p2])
+    r = np.column_stack([0.15 + 0.02 * np.sin(5 * t), np.full(n, 2.5e6)])
+    return y, r
+
+
+def _replay(controller, y, r):
+    pc = controller.parameters
+    xc = np.array(controller.init(y[0], r[0], pc)).ravel()
+    rows = []
+    for yk, rk in zip(y, r):
+        u, xc, d = controller.step(xc, yk, rk, pc)
+        xc = np.array(xc).ravel()
+        rows.append(np.concatenate([np.array(u).ravel(), xc, np.array(d).ravel()]))
+    return np.array(rows)
+
+
+def _worst_scaled(a: np.ndarray, b: np.ndarray) -> float:
+    scale = np.max(np.abs(b), axis=0, keepdims=True) + 1e-300
+    return float(np.max(np.abs(a - b) / (np.abs(b) + scale)))
+
+
+def test_folded_step_equals_the_original_on_a_replay(shipped, folded):
+    y, r = _inputs(300)
+    worst = _worst_scaled(_replay(folded, y, r), _replay(shipped, y, r))
+    assert worst <= STATE_RTOL, worst
+
+
+def test_folded_pc_keeps_only_the_tuned_entries_with_units(shipped, folded):
+    rig = set(RigParameters.field_names())
+    unused = unused_parameters(shipped)
+    expected = tuple(n for n in shipped.parameter_names if n not in rig and n not in unused)
+    assert folded.parameter_names == expected
+    assert not set(folded.parameter_names) & rig
+    assert len(folded.parameter_units) == len(expected) and all(folded.parameter_units)
+    assert all("model numerics" not in d for d in folded.parameter_docs)
+    assert folded.step.n_instructions() < shipped.step.n_instructions()
+    by_name = dict(zip(shipped.parameter_names, shipped.parameters))
+    assert [by_name[n] for n in folded.parameter_names] == list(folded.parameters)
+
+
+def test_folded_validator_checks_the_kept_entries(folded):
+    pc = folded.parameters.copy()
+    pc[folded.parameter_names.index("k1")] = -1.0
+    with pytest.raises(ValueError, match="k1"):
+        folded.with_parameters(pc)
+    folded.with_parameters(folded.parameters)  # the defaults pass
+
+
+def test_keep_leaves_a_rig_entry_tunable_and_unknown_names_are_refused(shipped):
+    kept = fold_rig(shipped, keep=("supply_pressure",))
+    assert "supply_pressure" in kept.parameter_names
+    assert "supply_pressure" in rig_entries(shipped)
+    with pytest.raises(cg.CodegenError, match="k1"):
+        fold_rig(shipped, keep=("k1",))
+
+
+def _spool_symbols():
+    p = ca.SX.sym("p", len(RigParameters.field_names()))
+    return p, SymbolicParameters(p)
+
+
+@pytest.mark.parametrize("valve", [1, 2])
+def test_exact_spool_step_equals_fine_rk4_inside_the_travel(valve):
+    """Two routes: the ZOH matrix exponential against RK4 with 256 substeps of the full
+    model (the stop is e^-5000 = 0 inside the travel)."""
+    p, P = _spool_symbols()
+    x, v, u = ca.SX.sym("x"), ca.SX.sym("v"), ca.SX.sym("u")
+    exact = ca.Function("e", [x, v, u, p], [*spool_model_exact_step(x, v, u, valve, P, 1e-3)])
+    fine = ca.Function("f", [x, v, u, p], [*spool_model_step(x, v, u, valve, P, 1e-3, 256)])
+    rig = PAPER_RIG.to_vector()
+    rng = np.random.default_rng(valve)
+    for _ in range(50):
+        x0, u0 = rng.uniform(-0.5, 0.5), rng.uniform(-0.6, 0.6)
+        v0 = rng.uniform(-50.0, 50.0)
+        a = np.array([float(e) for e in exact(x0, v0, u0, rig)])
+        b = np.array([float(e) for e in fine(x0, v0, u0, rig)])
+        assert abs(a[0] - b[0]) <= 1e-9 and abs(a[1] - b[1]) <= 1e-9 * 100, (a, b)
+
+
+def test_exact_spool_step_stops_at_the_travel_limit():
+    p, P = _spool_symbols()
+    x, v, u = ca.SX.sym("x"), ca.SX.sym("v"), ca.SX.sym("u")
+    exact = ca.Function("e", [x, v, u, p], [*spool_model_exact_step(x, v, u, 1, P, 1e-3)])
+    rig = PAPER_RIG.to_vector()
+    xn, vn = (float(e) for e in exact(0.99, 200.0, 1.0, rig))
+    assert xn == 1.0 and vn == 0.0
+    xn, vn = (float(e) for e in exact(-0.99, -200.0, -1.0, rig))
+    assert xn == -1.0 and vn == 0.0
+
+
+def test_exact_spool_option_builds_and_is_validated():
+    c = damping_controller(spool_model="exact")
+    assert c.step.n_instructions() < damping_controller().step.n_instructions()
+    with pytest.raises(ValueError, match="spool_model"):
+        damping_controller(spool_model="euler")
+    with pytest.raises(ValueError, match="meter_in_valve_damping"):
+        damping_controller(PAPER_RIG.replace(meter_in_valve_damping=1.5),
+                           spool_model="exact")
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
+def test_folded_c_step_equals_casadi(tmp_path, folded):
+    """The generated C (double) of the folded export against its CasADi step, 1e-12
+    scaled, commands and diagnostics over a replay; the header carries only kept fields."""
+    import ctypes
+
+    gen = cg.generate_c(folded, tmp_path / "gen", prefix="fold")
+    lib = cg.build_shared_library(gen, tmp_path / "libfold.so", sources=gen.controller_sources)
+    dll = ctypes.CDLL(str(lib))
+    sizes = (ctypes.c_long * 7)()
+    dll.fold_work_sizes(sizes)
+    state = ctypes.create_string_buffer(int(sizes[5]))
+    params = ctypes.c_char.in_dll(dll, "fold_default_params")
+    real = ctypes.c_double
+
+    def arr(v):
+        v = np.asarray(v, dtype=float).ravel()
+        return (real * max(1, v.size))(*v)
+
+    y, r = _inputs(200, seed=3)
+    assert dll.fold_init(state, ctypes.byref(params), arr(y[0]), arr(r[0])) == 0
+    n_d = len(folded.diagnostic_names)
+    rows = []
+    for yk, rk in zip(y, r):
+        u, d = (real * 2)(), (real * n_d)()
+        assert dll.fold_step(state, arr(yk), arr(rk), u, d) == 0
+        rows.append(np.concatenate([u[:], d[:]]))
+    ref = _replay(folded, y, r)
+    expected = np.concatenate([ref[:, :2], ref[:, 2 + len(folded.state_names):]], axis=1)
+    assert _worst_scaled(np.array(rows), expected) <= STATE_RTOL
+    header = gen.path("fold.h").read_text(encoding="utf-8")
+    assert "model numerics" not in header and "supply_pressure" not in header
+    for name in folded.parameter_names:
+        assert f"fold_real_t {name}; /* [" in header and f"{name}; /* [?]" not in header
+    assert math.isfinite(sum(folded.parameters))
