@@ -10,6 +10,7 @@ Cortex-M4F under QEMU.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import functools
 import os
 import re
@@ -25,6 +26,7 @@ import pytest
 from smehs_sym import codegen as cg
 from smehs_sym.codegen import generate as cg_generate
 from smehs_sym.codegen.exported import CONTROLLER_CHOICES, exported_controller
+from smehs_sym.codegen.fold import fold_rig
 from smehs_sym.codegen.generate import _post_process
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.simulate import compare_trajectories, simulate
@@ -70,7 +72,10 @@ needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None,
 
 # --- Fixtures ---------------------------------------------------------------------------
 
-CONTROLLERS = CONTROLLER_CHOICES
+FOLDED = "bstdndo_folded"
+"""The shipped controller with its rig folded into the code and the exact spool-model step
+(``--fold-rig --spool-model exact``, :mod:`smehs_sym.codegen.fold`): the lean export."""
+CONTROLLERS = (*CONTROLLER_CHOICES, FOLDED)
 """Every exportable controller: the CasADi-equality, QEMU and fuzz checks run for each;
 the other C checks (float, CMake, valgrind, SIL, callgrind) for the one that ships."""
 
@@ -87,6 +92,9 @@ class Export:
 
     @functools.cached_property
     def controller(self) -> DiscreteController:
+        if self.name == FOLDED:
+            c = fold_rig(exported_controller("bstdndo", spool_model="exact"))
+            return dataclasses.replace(c, name=FOLDED)
         return exported_controller(self.name)
 
     @functools.cached_property
@@ -364,7 +372,7 @@ def test_generate_cli_builds_a_leaner_controller_on_request(tmp_path):
     assert cli_code != (tmp_path / "full" / ctrl).read_text(encoding="utf-8")
 
 
-@pytest.mark.parametrize("name", CONTROLLERS[1:])
+@pytest.mark.parametrize("name", CONTROLLER_CHOICES[1:])
 def test_generate_cli_exports_the_chosen_controller(tmp_path, exports, name):
     done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
                         "--controller", name)
@@ -407,8 +415,11 @@ def test_manifest_and_header_document_the_interface(exports, name, precision):
     assert f"#define SMEHS_SAMPLE_TIME {c.sample_time!r} /* s */" in header
     assert "x_L [m], p1 [Pa gauge], p2 [Pa gauge]" in header
     assert "#define SMEHS_COMMAND_MIN (-1)" in header and "#define SMEHS_COMMAND_MAX (1)" in header
-    assert ("smehs_real_t bulk_modulus; /* [Pa] controller's rig model: Effective bulk "
-            "modulus beta_e, Pa */") in header
+    if name == FOLDED:  # the rig is in the code, not in the struct
+        assert "bulk_modulus" not in header and "folded into the code" in header
+    else:
+        assert ("smehs_real_t bulk_modulus; /* [Pa] controller's rig model: Effective bulk "
+                "modulus beta_e, Pa */") in header
     assert len(c.parameter_units) == len(c.parameter_names)
     for name, unit in zip(c.parameter_names, c.parameter_units):  # gains with their units
         assert f"smehs_real_t {name}; /* [{unit}] " in header
@@ -693,13 +704,16 @@ def test_sign_constraints_come_from_the_validator(exports, name):
     c = exports(name).controller
     signs = cg.sign_constraints(c)
     kind = {c.parameter_names[k]: v for k, v in signs.items()}
-    own_positive, own_non_negative = SIGN_EXPECTATIONS[name]
+    own_positive, own_non_negative = SIGN_EXPECTATIONS["bstdndo" if name == FOLDED else name]
+    present = set(c.parameter_names)  # the folded export has no rig entries
     for positive in ("moving_mass", "bulk_modulus", "piston_diameter", "eta_i2", "td_speed",
                      "meter_in_valve_natural_frequency", *own_positive):
-        assert kind[positive] == "positive", positive
+        assert positive not in present or kind[positive] == "positive", positive
     for non_negative in ("ads_gain", "viscous_friction", "coulomb_friction",
                          "cross_port_leakage", *own_non_negative):
-        assert kind[non_negative] == "non-negative", non_negative
+        assert non_negative not in present or kind[non_negative] == "non-negative", \
+            non_negative
+    assert {"eta_i2", "td_speed", "ads_gain"} <= set(kind)
     for free in ("tank_pressure", "cavitation_pressure", "air_release_pressure"):
         assert free not in kind, free  # bounded by other entries, not by a sign
     # The plant's own rules, by the same probe of RigParameters' validation.
@@ -722,6 +736,7 @@ def test_c_api_rejects_a_parameter_of_the_wrong_sign(exports, name):
     signs = cg.sign_constraints(ex.controller)
     cases = [("moving_mass", 0.0, -2), ("moving_mass", -300.0, -2), ("ads_gain", -1.0, -2),
              ("tank_pressure", -1e4, 0)]
+    cases = [case for case in cases if case[0] in names]  # no rig entries when folded
     for k, kind in signs.items():  # every rule, at 0 and below
         cases += [(names[k], 0.0, -2 if kind == "positive" else 0),
                   (names[k], -1.0 - abs(base[k]), -2)]

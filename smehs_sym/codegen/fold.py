@@ -16,7 +16,7 @@ rounding, see ``tests/test_fold.py``).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import casadi as ca
 import numpy as np
@@ -49,8 +49,41 @@ def _used_entries(controller: DiscreteController) -> frozenset[str]:
     return frozenset(controller.parameter_names) - unused_parameters(controller)
 
 
+def with_values(controller: DiscreteController, values: Mapping[str, float]
+                ) -> DiscreteController:
+    """``controller`` with entries of ``pc`` set by name, *without* its validator (for
+    the model simplifications of :func:`fold_rig`'s ``values``, e.g. a conductance of 0
+    that the rig's own validation refuses).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller.
+    values : mapping of str to float
+        Entry name -> value, in the entry's unit.
+
+    Returns
+    -------
+    DiscreteController
+        A copy with those entries of ``parameters`` replaced.
+
+    Raises
+    ------
+    CodegenError
+        For a name that is not an entry of ``pc``.
+    """
+    pc = np.array(controller.parameters, dtype=float)
+    for name, value in values.items():
+        if name not in controller.parameter_names:
+            raise CodegenError(f"{name!r} is not a parameter of the {controller.name} "
+                               "controller")
+        pc[controller.parameter_names.index(name)] = float(value)
+    return dataclasses.replace(controller, parameters=pc)
+
+
 def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
-             drop_unused: bool = True) -> DiscreteController:
+             drop_unused: bool = True, values: Mapping[str, float] | None = None
+             ) -> DiscreteController:
     """``controller`` with its rig entries (and unused entries) of ``pc`` as constants.
 
     Parameters
@@ -63,6 +96,10 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
     drop_unused : bool
         Also fold the entries neither Function depends on (gains of another structure):
         setting them would change nothing, so the firmware struct does not carry them.
+    values : mapping of str to float, optional
+        Rig entries folded at another value than the controller's (a simplification of
+        the controller's model, e.g. :data:`smehs_sym.codegen.lean.LIMIT_NUMERICS` at 0);
+        the validator still checks the controller's own values for them.
 
     Returns
     -------
@@ -78,11 +115,13 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
         Functions are not SX Functions.
     """
     keep = tuple(keep)
+    values = dict(values or {})
     rig = rig_entries(controller)
-    unknown = [k for k in keep if k not in rig]
+    unknown = [k for k in (*keep, *values) if k not in rig or k in keep and k in values]
     if unknown:
-        raise CodegenError(f"fold_rig: keep = {unknown} are not rig entries of the "
-                           f"{controller.name} controller's pc (rig entries: "
+        raise CodegenError(f"fold_rig: {unknown} are not rig entries of the "
+                           f"{controller.name} controller's pc, or are kept and given values "
+                           "(rig entries: "
                            f"{', '.join(rig[:4])}, ...)")
     step, init = controller.step, controller.init
     if not (step.is_a("SXFunction") and init.is_a("SXFunction")):
@@ -90,10 +129,11 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
     used = _used_entries(controller) if drop_unused else frozenset(controller.parameter_names)
     folded = frozenset(rig) - frozenset(keep) | (frozenset(controller.parameter_names) - used)
     names = controller.parameter_names
+    numeric = with_values(controller, values).parameters
     kept = tuple(k for k, n in enumerate(names) if n not in folded)
     symbols = {k: ca.SX.sym(names[k]) for k in kept}
     pc_full = ca.vertcat(*[symbols[k] if k in symbols else ca.SX(float(v))
-                           for k, v in enumerate(controller.parameters)])
+                           for k, v in enumerate(numeric)])
     pc = ca.vertcat(*[symbols[k] for k in kept]) if kept else ca.SX(0, 1)
     sym_in = [ca.SX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
     i_pc = step.index_in("pc")

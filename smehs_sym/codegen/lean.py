@@ -14,10 +14,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from smehs_sym.codegen.fold import fold_rig
+from smehs_sym.codegen.fold import fold_rig, with_values
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
+
+LIMIT_NUMERICS: dict[str, float] = {"pressure_limit_conductance": 0.0,
+                                    "end_stop_stiffness": 0.0, "end_stop_damping": 0.0}
+"""The controller's model without its pressure-limit paths (anti-cavitation, relief) and
+end-stop contacts: their softplus terms are exactly 0 within the rated pressures and the
+stroke (exp underflows), where the controller works; at 0 their 6 exp, 6 log1p and 2 tanh
+of the nominal model fold away (the rig's validation refuses 0, so this is a fold-time
+simplification, :func:`~smehs_sym.codegen.fold.fold_rig`'s ``values``)."""
 
 
 @dataclass(frozen=True)
@@ -34,12 +42,21 @@ class LeanVariant:
         Substeps of the reference TD per sample.
     folded : bool
         Rig parameters folded into the code as constants.
+    model_limits : bool
+        Keep the pressure limits and end stops in the controller's model (False:
+        :data:`LIMIT_NUMERICS`).
     """
 
     name: str
     spool_model: str = "rk4"
     td_substeps: int = 4
     folded: bool = False
+    model_limits: bool = True
+
+    @property
+    def model_values(self) -> dict[str, float]:
+        """Entries of the controller's rig model this variant changes."""
+        return {} if self.model_limits else dict(LIMIT_NUMERICS)
 
     @property
     def discretisation(self) -> dict[str, int | str]:
@@ -62,7 +79,9 @@ class LeanVariant:
         from smehs_sym.codegen.exported import exported_controller
 
         c = exported_controller("bstdndo", nominal, **self.discretisation)
-        return fold_rig(c) if self.folded else c
+        if self.folded:
+            return fold_rig(c, values=self.model_values)
+        return with_values(c, self.model_values)
 
 
 LEAN_VARIANTS: tuple[LeanVariant, ...] = (
@@ -72,6 +91,10 @@ LEAN_VARIANTS: tuple[LeanVariant, ...] = (
     LeanVariant("exact spool, folded", spool_model="exact", folded=True),
     LeanVariant("exact spool, TD 1 substep, folded", spool_model="exact", td_substeps=1,
                 folded=True),
+    LeanVariant("exact spool, no limits in the model, folded", spool_model="exact",
+                folded=True, model_limits=False),
+    LeanVariant("exact spool, TD 1 substep, no limits in the model, folded",
+                spool_model="exact", td_substeps=1, folded=True, model_limits=False),
 )
 """The variants the benchmark counts and ``analysis/lean_step.py`` compares."""
 
@@ -134,9 +157,11 @@ def experiment_metrics(variant: LeanVariant, rig: RigParameters = PAPER_RIG,
     )
 
     disc = variant.discretisation
-    tracker = bstdndo_controller(rig, meter_out="full_open", **disc)
-    damper = bstdndo_controller(rig, meter_out="regulate", ads_gain=default_ads_gain(rig),
-                                **disc)
+    tracker = with_values(bstdndo_controller(rig, meter_out="full_open", **disc),
+                          variant.model_values)
+    damper = with_values(bstdndo_controller(rig, meter_out="regulate",
+                                            ads_gain=default_ads_gain(rig), **disc),
+                         variant.model_values)
     tr = tracking_outcome(tracker, tracking_scenario(), rig, solver, False, keep=False)
     ld = load_step_outcome(damper, damping_scenario(), rig, solver, False,
                            DAMPING_LOAD_STEP_TIME, DEFAULT_SETTLING_BAND, keep=False)
