@@ -173,3 +173,49 @@ def test_folded_c_step_equals_casadi(tmp_path, folded):
     for name in folded.parameter_names:
         assert f"fold_real_t {name}; /* [" in header and f"{name}; /* [?]" not in header
     assert math.isfinite(sum(folded.parameters))
+
+
+def test_folded_closed_loop_equals_the_original(folded, shipped):
+    """Software in the loop in Python: the §5.3 run to past the load drop with the folded
+    controller and with the original, same states (the numbers are the same to rounding)."""
+    from smehs_sym.loop.simulate import simulate
+    from smehs_sym.paper.scenarios import damping_scenario
+
+    scenario = damping_scenario(duration=1.1)
+    a = simulate(folded, scenario, solver="rk4")
+    b = simulate(shipped, scenario, solver="rk4")
+    assert _worst_scaled(a.states, b.states) <= 1e-9
+    assert _worst_scaled(a.commands, b.commands) <= 1e-9
+
+
+def _count(function: ca.Function, op: int) -> int:
+    return sum(function.instruction_id(k) == op for k in range(function.n_instructions()))
+
+
+def test_limit_numerics_fold_away(shipped, folded):
+    from smehs_sym.codegen.lean import LIMIT_NUMERICS
+
+    exact = damping_controller(spool_model="exact")  # no spool-stop softplus left
+    lean, full = fold_rig(exact, values=LIMIT_NUMERICS), fold_rig(exact)
+    assert _count(lean.step, ca.OP_LOG1P) == 0 < _count(full.step, ca.OP_LOG1P)
+    assert _count(lean.step, ca.OP_EXP) < _count(full.step, ca.OP_EXP)
+    with pytest.raises(cg.CodegenError, match="k1"):
+        fold_rig(shipped, values={"k1": 0.0})
+
+
+def test_cli_folds_the_rig_on_request(tmp_path, capsys):
+    from smehs_sym.cli.codegen import main
+
+    assert main(["--out", str(tmp_path / "out"), "--no-report", "--no-recording",
+                 "--fold-rig", "--spool-model", "exact", "--set", "k1=60"]) == 0
+    gen = cg.GeneratedCode.load(tmp_path / "out")
+    header = gen.path("smehs.h").read_text(encoding="utf-8")
+    assert "bulk_modulus" not in header and "folded into the code" in header
+    assert gen.n_parameters == len(fold_rig(damping_controller()).parameter_names)
+    api = gen.path("smehs.c").read_text(encoding="utf-8")
+    assert "P_REAL(60.0)" in api or "60.0" in api  # --set applied before folding
+    for bad, message in ((["--spool-model", "euler"], "--spool-model"),
+                         (["--fold-rig", "--fmu", "controller"], "--fold-rig")):
+        with pytest.raises(cg.CodegenError, match=message):
+            main(["--out", str(tmp_path / "bad"), "--no-report", "--no-recording", *bad])
+    assert not (tmp_path / "bad").exists()

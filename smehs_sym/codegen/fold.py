@@ -51,9 +51,10 @@ def _used_entries(controller: DiscreteController) -> frozenset[str]:
 
 def with_values(controller: DiscreteController, values: Mapping[str, float]
                 ) -> DiscreteController:
-    """``controller`` with entries of ``pc`` set by name, *without* its validator (for
-    the model simplifications of :func:`fold_rig`'s ``values``, e.g. a conductance of 0
-    that the rig's own validation refuses).
+    """``controller`` with entries of ``pc`` set by name, which its validator does not
+    check (it sees the controller's own values for them): the model simplifications of
+    :func:`fold_rig`'s ``values``, e.g. a conductance of 0 that the rig's own validation
+    refuses.
 
     Parameters
     ----------
@@ -72,13 +73,25 @@ def with_values(controller: DiscreteController, values: Mapping[str, float]
     CodegenError
         For a name that is not an entry of ``pc``.
     """
-    pc = np.array(controller.parameters, dtype=float)
+    original = np.array(controller.parameters, dtype=float)
+    pc = original.copy()
     for name, value in values.items():
         if name not in controller.parameter_names:
             raise CodegenError(f"{name!r} is not a parameter of the {controller.name} "
                                "controller")
         pc[controller.parameter_names.index(name)] = float(value)
-    return dataclasses.replace(controller, parameters=pc)
+    if not values:
+        return controller
+    changed = [controller.parameter_names.index(n) for n in values]
+    validator = controller.validator
+
+    def validate(vector: np.ndarray) -> None:
+        if validator is not None:
+            checked = np.array(vector, dtype=float).ravel()
+            checked[changed] = original[changed]
+            validator(checked)
+
+    return dataclasses.replace(controller, parameters=pc, validator=validate)
 
 
 def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
