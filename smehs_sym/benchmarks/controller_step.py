@@ -28,7 +28,7 @@ from smehs_sym.benchmarks.harness import (
     speedup_figure,
     time_repeated,
 )
-from smehs_sym.codegen.lean import LeanVariant
+from smehs_sym.codegen.lean import LEAN_VARIANTS, LeanVariant
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.loop import simulate as sim
 from smehs_sym.plant.model import plant
@@ -176,6 +176,7 @@ FOLDED_VARIANTS: tuple[tuple[str, LeanVariant], ...] = (
     ("step.instructions.folded", LeanVariant("folded", folded=True)),
     ("step.instructions.lean", LeanVariant("exact spool, folded", spool_model="exact",
                                            folded=True)),
+    ("step.instructions.leanest", LEAN_VARIANTS[-1]),
 )
 """The folded exports counted beside the default in every run (their effect on the
 experiments: ``analysis/lean_step.py``)."""
@@ -196,6 +197,8 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                                      "instructions"),
         "step.instructions.lean": ("instructions per P_step, double, rig folded and exact "
                                    "spool-model step (spool_model='exact')", "instructions"),
+        "step.instructions.leanest": ("instructions per P_step, double, the leanest variant "
+                                      f"({LEAN_VARIANTS[-1].name})", "instructions"),
         "step.instructions.float": ("instructions per P_step, float build, callgrind "
                                     "(host; for reference)", "instructions"),
     }
@@ -299,8 +302,9 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                             f"{callgrind_instructions_per_step(vb, min(n, 1000)):,.0f}")
             report.notes.append(
                 "controller step, the discretisation's share (double, -O2; the default "
-                f"is 4 and 4: {ipc:,.0f}; these variants change the controller, their "
-                "effect on the experiments is not measured here): " + "; ".join(lean))
+                f"is 4 and 4: {ipc:,.0f}; these variants change the controller: their "
+                "effect on both experiments, and the folded variants', is measured by "
+                "python analysis/lean_step.py): " + "; ".join(lean))
             flagged = build_c_driver(controller, y, r, work / "flags",
                                      optimisation=LEAN_FLAGS)
             report.notes.append(

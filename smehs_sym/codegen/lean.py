@@ -45,6 +45,9 @@ class LeanVariant:
     model_limits : bool
         Keep the pressure limits and end stops in the controller's model (False:
         :data:`LIMIT_NUMERICS`).
+    ndo_method : str
+        ``"exact"`` (default; its poles e^(−η·Ts) are computed from the gains every
+        step, three exp) or ``"euler"`` (1 − η·Ts).
     """
 
     name: str
@@ -52,6 +55,7 @@ class LeanVariant:
     td_substeps: int = 4
     folded: bool = False
     model_limits: bool = True
+    ndo_method: str = "exact"
 
     @property
     def model_values(self) -> dict[str, float]:
@@ -61,7 +65,8 @@ class LeanVariant:
     @property
     def discretisation(self) -> dict[str, int | str]:
         """Keyword arguments of the controller factories for this variant."""
-        return {"spool_model": self.spool_model, "td_substeps": self.td_substeps}
+        return {"spool_model": self.spool_model, "td_substeps": self.td_substeps,
+                "ndo_method": self.ndo_method}
 
     def controller(self, nominal: RigParameters = PAPER_RIG) -> DiscreteController:
         """The exported controller (BSTDNDO, p2 regulated, ADS) of this variant.
@@ -95,6 +100,9 @@ LEAN_VARIANTS: tuple[LeanVariant, ...] = (
                 folded=True, model_limits=False),
     LeanVariant("exact spool, TD 1 substep, no limits in the model, folded",
                 spool_model="exact", td_substeps=1, folded=True, model_limits=False),
+    LeanVariant("exact spool, TD 1 substep, no limits in the model, Euler NDO, folded",
+                spool_model="exact", td_substeps=1, folded=True, model_limits=False,
+                ndo_method="euler"),
 )
 """The variants the benchmark counts and ``analysis/lean_step.py`` compares."""
 
