@@ -121,6 +121,7 @@ def build_position_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    spool_model: str = "rk4",
     pressure_sensor_lag: float = 0.0,
 ) -> DiscreteController:
     """Check the settings, declare ``pc`` and build the controller around ``law``.
@@ -149,6 +150,8 @@ def build_position_controller(
     disturbance_rates : {"held", "observed"}
         The exact derivatives hold the NDO estimates constant (default, the paper) or
         use their rate estimates (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    spool_model : {"rk4", "exact"}
+        Discretisation of the controller's spool models (same class).
     pressure_sensor_lag : float
         τ of the pressure transducers, s (0: readings taken as pressures; see
         :mod:`~smehs_sym.controllers.sensor_lag`).
@@ -174,7 +177,7 @@ def build_position_controller(
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
                           spool_model_substeps, velocity_estimator, directions,
-                          disturbance_rates, pressure_sensor_lag)
+                          disturbance_rates, spool_model, pressure_sensor_lag)
     if directions == "both" and structure != "exact":
         raise ValueError("'directions' = 'both' needs structure = 'exact' (the paper's "
                          "literal law is written for extension only)")
