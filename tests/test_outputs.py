@@ -83,6 +83,10 @@ DOC_GENERATORS = {
                           "(tests/test_design_response.py)",
     "sensor_lag.py": "regenerates the sensor-lag block of docs/controllers.md "
                      "(tests/test_sensor_lag.py)",
+    "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
+                            "(tests/test_identify_coverage.py, tests/test_identify.py)",
+    "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
+                    "(its variants are tested in tests/test_fold.py)",
 }
 """analysis/*.py scripts that write a generated part of the docs, not a command's
 output: Markdown by design, tested where their study is."""
