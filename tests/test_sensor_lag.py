@@ -164,6 +164,17 @@ def test_monte_carlo_tells_bstdndo_the_data_sheet_lag_and_nobody_else():
     assert not any(n.startswith("lag_") for n in cascade["without_ads"].state_names)
 
 
+
+def test_a_short_sample_time_caps_the_lag_told_instead_of_aborting():
+    # the default tell_sensor_lag must not make a short Ts refuse the run
+    from smehs_sym.controllers.bstdndo import bstdndo_controller
+    from smehs_sym.controllers.sensor_lag import MAX_LAG_RATIO
+    from smehs_sym.paper import monte_carlo as mc
+
+    s = mc.MonteCarloSettings(runs=1, sample_time=1e-4)
+    assert s.sensor_lag() == pytest.approx(MAX_LAG_RATIO * 1e-4)
+    bstdndo_controller(sample_time=1e-4, pressure_sensor_lag=s.sensor_lag())
+
 def test_the_study_block_is_generated_from_the_numbers():
     from smehs_sym.paper.sensor_lag_study import (
         CONTROLLERS,

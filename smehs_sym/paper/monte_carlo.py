@@ -31,6 +31,7 @@ import numpy as np
 
 from smehs_sym.atomic import replacing_file
 from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.sensor_lag import MAX_LAG_RATIO
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.loop.monte_carlo import (
     DEFAULT_RANGES,
@@ -141,11 +142,23 @@ class MonteCarloSettings:
     tell_sensor_lag: bool = True
 
     def sensor_lag(self) -> float:
-        """τ the controllers that take it are told, s: the rig's pressure transducers'
-        time constant, as an engineer configures it from their data sheet (0 with
-        ``tell_sensor_lag=False`` or no pressure sensors in ``effects``)."""
+        """τ the controllers that take it are told, s.
+
+        Returns
+        -------
+        float
+            The rig's pressure transducers' time constant, as an engineer configures
+            it from their data sheet, capped at
+            :data:`~smehs_sym.controllers.sensor_lag.MAX_LAG_RATIO`·Ts (the most the
+            controller's lag inverse accepts: a default must not abort a run with a
+            short Ts or a slow sensor, so a longer lag is compensated in part; the
+            value told is recorded in the summary); 0 with ``tell_sensor_lag=False``
+            or no pressure sensors in ``effects``.
+        """
         p = self.effects.pressure
-        return p.time_constant if self.tell_sensor_lag and p is not None else 0.0
+        if not self.tell_sensor_lag or p is None:
+            return 0.0
+        return min(p.time_constant, MAX_LAG_RATIO * self.sample_time)
 
     def scenarios(self) -> tuple[Scenario, Scenario]:
         """The tracking and damping scenarios (the paper's unless given).
