@@ -21,6 +21,7 @@ Everything around that is the same and lives here once:
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 
@@ -56,6 +57,7 @@ from smehs_sym.controllers.meter_out import (
 )
 from smehs_sym.controllers.ndo import validate_ndo
 from smehs_sym.controllers.nominal import nominal_rate_jacobian
+from smehs_sym.controllers.sensor_lag import remember_pressure_slopes, undo_pressure_lag
 from smehs_sym.controllers.td import td_acceleration
 from smehs_sym.plant.model import SymbolicParameters
 from smehs_sym.plant.params import RigParameters
@@ -119,6 +121,8 @@ def build_position_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    spool_model: str = "rk4",
+    pressure_sensor_lag: float = 0.0,
 ) -> DiscreteController:
     """Check the settings, declare ``pc`` and build the controller around ``law``.
 
@@ -146,6 +150,11 @@ def build_position_controller(
     disturbance_rates : {"held", "observed"}
         The exact derivatives hold the NDO estimates constant (default, the paper) or
         use their rate estimates (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    spool_model : {"rk4", "exact"}
+        Discretisation of the controller's spool models (same class).
+    pressure_sensor_lag : float
+        τ of the pressure transducers, s (0: readings taken as pressures; see
+        :mod:`~smehs_sym.controllers.sensor_lag`).
 
     Returns
     -------
@@ -168,7 +177,7 @@ def build_position_controller(
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
                           spool_model_substeps, velocity_estimator, directions,
-                          disturbance_rates)
+                          disturbance_rates, spool_model, pressure_sensor_lag)
     if directions == "both" and structure != "exact":
         raise ValueError("'directions' = 'both' needs structure = 'exact' (the paper's "
                          "literal law is written for extension only)")
@@ -271,11 +280,32 @@ class FrontEndSignals:
         return self.motion.rates
 
 
-def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> FrontEndSignals:
+def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation,
+                   meter_out: str = "regulate") -> FrontEndSignals:
     """Inputs, spool models, rod motion, ẋ_d, ẍ_d (TD ``x_d``) and the model at x̂.
 
     Uses the controller gains ``td_exponent`` (α of every TD) and ``td_speed`` (the TD
-    on x_d).
+    on x_d). With ``disc.pressure_sensor_lag`` > 0 the readings' lag is undone first
+    (:mod:`~smehs_sym.controllers.sensor_lag`), for p2 only while valve 2 regulates
+    (``meter_out="regulate"``): held fully open to tank, p2 sits at tank pressure, its
+    lag costs nothing and undoing it only multiplies the reading noise
+    (:func:`~smehs_sym.controllers.sensor_lag.noise_gain`, 2.3× at 1.5 ms and
+    Ts = 1 ms), which the tracking run would pay for.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The step being built.
+    sym : LoopSymbols
+        The ``pc`` symbols.
+    disc : Discretisation
+        Structural choices (Ts, estimators, the sensors' lag).
+    meter_out : {"regulate", "full_open"}
+        What valve 2 does.
+
+    Returns
+    -------
+    FrontEndSignals
     """
     P = SymbolicParameters(sym.rig)
     z = zones(sym.front_end)
@@ -283,8 +313,17 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation) -> F
     bounds = set_point_bounds(sym.meter_out or sym.gains, P)
     inp = read_inputs(ctx, P, sym.front_end["fault_limit"], bounds,
                       sym.front_end["stroke_margin"])
+    tau = disc.pressure_sensor_lag
+    if tau > 0.0:  # the transducers' lag undone before anything reads p1, p2
+        both = meter_out == "regulate"
+        p_hat = undo_pressure_lag(ctx, (inp.p1, inp.p2) if both else (inp.p1,), tau,
+                                  disc.sample_time)
+        inp = dataclasses.replace(inp, p1=p_hat[0], p2=p_hat[1] if both else inp.p2)
     spools = spool_models(ctx, inp, sym.rig, P)
     motion = rod_motion(ctx, inp, spools, sym.rig, sym.front_end, alpha, disc)
+    if tau > 0.0:
+        remember_pressure_slopes(ctx, (motion.rates[2] + motion.theta_i3,
+                                       motion.rates[3] + motion.theta_o1)[:len(p_hat)])
     r = sym.gains["td_speed"]
     xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, r, alpha, z["position"], disc)
     a_d = td_acceleration(xd_f, v_d, inp.x_d, r, alpha, z["position"], disc.td_scaling)
