@@ -106,3 +106,18 @@ def test_a_missing_simulate_on_rig_fails_before_the_suggestion(tmp_path, capsys,
                               "--simulate-on", str(tmp_path / "nope.toml")])
     assert status == 2
     assert "cannot read parameter file" in capsys.readouterr().err
+
+
+def test_an_unidentifiable_suggestion_prints_an_infinite_half_width() -> None:
+    """The docs' standstill example: ln-SE of ~1e3 overflowed math.exp (a crash)."""
+    import math
+    from types import SimpleNamespace
+
+    from smehs_sym.report import identification
+
+    predicted = SimpleNamespace(log_standard_errors=(2e3,), quantile=1.96, condition=1e7,
+                                weak_directions=lambda: ())
+    exp = SimpleNamespace(fit=("dead_volume_rod",), predicted=predicted,
+                          signal_range=lambda name: (0.0, 1.0))
+    pred = identification._suggestion_tables(exp)[0]
+    assert pred.rows[0][1] == 2e5 and math.isinf(pred.rows[0][2])

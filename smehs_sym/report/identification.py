@@ -352,7 +352,7 @@ def suggestion_document(exp: SuggestedExperiment, parameters: dict) -> Document:
 
 def _suggestion_tables(exp: SuggestedExperiment) -> list[Table]:
     unc = exp.predicted
-    rows = tuple((n, 100 * float(se), 100 * (math.exp(unc.quantile * float(se)) - 1))
+    rows = tuple((n, 100 * float(se), _half_width_percent(unc.quantile * float(se)))
                  for n, se in zip(exp.fit, unc.log_standard_errors))
     pred = Table("predicted_confidence",
                  "Predicted confidence of a fit from this experiment (noise levels as given)",
