@@ -121,3 +121,22 @@ def test_an_unidentifiable_suggestion_prints_an_infinite_half_width() -> None:
                           signal_range=lambda name: (0.0, 1.0))
     pred = identification._suggestion_tables(exp)[0]
     assert pred.rows[0][1] == 2e5 and math.isinf(pred.rows[0][2])
+
+
+def test_the_cavitation_warning_says_it_counts_the_limits_smoothing() -> None:
+    """-0.088 MPa was reported as 'reaches the cavitation pressure (-0.09 MPa)' bare."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from smehs_sym.loop.edges import edge_warnings
+
+    n = 50
+    signals = {"x_L": np.full(n, 0.1), "p1": np.full(n, 2e6),
+               "p2": np.r_[np.full(n - 5, 2e6), np.full(5, -0.0884e6)]}
+    result = SimpleNamespace(rig=PAPER_RIG, time=np.arange(n) * 1e-3, sample_time=1e-3,
+                             signal=signals.__getitem__, commands=np.zeros((n, 2)))
+    (warning,) = edge_warnings(result)
+    assert warning.kind == "cavitation" and warning.signal == "p2"
+    assert "(-0.09 MPa, to within the limit's smoothing of 0.05 MPa)" in warning.message
+    assert "(extreme -0.0884 MPa)" in warning.message

@@ -94,7 +94,9 @@ def edge_warnings(result: SimulationResult) -> tuple[EdgeWarning, ...]:
                 extreme = float(p.max() if kind == "relief" else p.min())
                 out.append(EdgeWarning(
                     kind, name, float(t[k]), extreme,
-                    f"{name} reaches the {kind} pressure ({limit / 1e6:.4g} MPa) from t = "
+                    f"{name} reaches the {kind} pressure ({limit / 1e6:.4g} MPa, to within "
+                    f"the limit's smoothing of "
+                    f"{LIMIT_WIDTHS * rig.pressure_limit_width / 1e6:.2g} MPa) from t = "
                     f"{t[k]:.4g} s (extreme {extreme / 1e6:.4g} MPa): {what}"))
         near = p > (1.0 - SUPPLY_MARGIN) * rig.supply_pressure
         if near.any() and not (p >= rig.relief_pressure
