@@ -178,3 +178,67 @@ def test_verdict_tells_a_limit_cycle_from_noise_chatter_and_growth():
 
     quiet = loop_verdict(_with_commands(t, 0.1 * noise))
     assert quiet.stable and not quiet.chattering and quiet.note == ""
+
+
+def _coloured(rng: np.random.Generator, size: int) -> np.ndarray:
+    """First-order low-passed white noise (pole 0.9) and a damped resonance (AR(2) with
+    poles of radius 0.89 near 90 Hz at 1 kHz): coloured, a broad hump, no line."""
+    from scipy.signal import lfilter
+
+    low = lfilter([1.0], [1.0, -0.9], rng.standard_normal(size))
+    hump = lfilter([1.0], [1.0, -1.6, 0.8], rng.standard_normal(size))
+    return low / low.std() + hump / hump.std()
+
+
+def test_spectral_line_finds_a_sinusoid_weaker_than_the_noise_and_no_line_in_noise():
+    from smehs_sym.loop.metrics import LINE_RATIO, spectral_line
+
+    rng = np.random.default_rng(12)
+    t = np.arange(1000) * 1e-3
+    found, noise_only, coloured_only = [], [], []
+    for _trial in range(40):
+        white = rng.standard_normal(t.size)  # power 1
+        f0 = rng.uniform(30.0, 450.0)
+        # power 0.3 of the noise's: amplitude sqrt(2*0.3)
+        sine = math.sqrt(0.6) * np.sin(2 * np.pi * f0 * t + rng.uniform(0, 2 * np.pi))
+        line = spectral_line(white + sine, 1e-3)
+        found.append(line.ratio)
+        assert abs(line.frequency - f0) <= line.resolution, (f0, line)
+        noise_only.append(spectral_line(white, 1e-3).ratio)
+        coloured = _coloured(rng, t.size)
+        coloured_only.append(spectral_line(coloured, 1e-3).ratio)
+        # the same line in coloured noise of the same power, above its low-frequency bulk
+        if f0 > 200.0:
+            assert spectral_line(coloured / coloured.std() + sine, 1e-3).ratio >= LINE_RATIO
+    assert min(found) >= LINE_RATIO > max(noise_only) and max(coloured_only) < LINE_RATIO
+    # the autocorrelation alone misses such a line (its return is about S/(S+N) = 0.23)
+    from smehs_sym.loop.metrics import PERIODIC_CORRELATION, periodicity
+
+    assert periodicity(white + sine) < PERIODIC_CORRELATION
+    # degenerate input: nothing to judge
+    assert spectral_line(np.ones(1000), 1e-3).ratio == 0.0
+    assert spectral_line(np.zeros(10), 1e-3).ratio == 0.0
+    with pytest.raises(ValueError, match="sample_time"):
+        spectral_line(white, 0.0)
+
+
+def test_verdict_sees_a_limit_cycle_weaker_than_the_noise():
+    from smehs_sym.loop.metrics import LINE_RATIO, loop_verdict
+
+    t = np.arange(3001) * 1e-3
+    tk = t[:-1]
+    rng = np.random.default_rng(3)
+    noise = rng.normal(0.0, 0.06, tk.size)  # p-p about 0.4: above the 0.2 limit
+    weak = math.sqrt(0.3 * 2) * 0.06 * np.sin(2 * np.pi * 74 * tk)  # 0.3 x the power
+    buried = loop_verdict(_with_commands(t, noise + weak))
+    assert not buried.stable and not buried.chattering, buried
+    assert buried.periodicity < 0.5  # the autocorrelation alone would call it chatter
+    assert "spectral line of u1 at" in buried.reason and buried.line_ratio >= LINE_RATIO
+    assert abs(buried.line_frequency - 74.0) < 4.0
+    chatter = loop_verdict(_with_commands(t, noise))
+    assert chatter.stable and chatter.chattering and chatter.line_ratio < LINE_RATIO
+    coloured = loop_verdict(_with_commands(t, 0.06 * _coloured(rng, tk.size)))
+    assert coloured.stable and coloured.chattering, coloured
+    grows = loop_verdict(_with_commands(
+        t, noise * np.exp(np.maximum(tk - 2.0, 0.0) * 4 * np.log(2.0))))
+    assert not grows.stable

@@ -285,6 +285,23 @@ counted, never silent). On the realistic rig (``RigEffects()``) the default BSTD
 tail swings are of the second kind and the cascade with ADS's of the first:
 ``loop_verdict(simulate(..., effects=RigEffects(seed=1))).periodicity`` shows it, and
 the Monte-Carlo study counts both (docs/rig_effects.md)."""
+LINE_RATIO = 8.0
+"""A swing also counts as an oscillation when its Welch spectrum has a narrow line this
+many times the local noise floor on *both* sides (:func:`spectral_line`): a limit cycle
+weaker than the noise, which the autocorrelation (:data:`PERIODIC_CORRELATION`) misses.
+Over a 1 s tail at 1 kHz (256-sample segments, 3.9 Hz bins, 6-7 averaged) the largest
+ratio of white noise stays a few times below this and a sinusoid of 0.3 times the noise's
+power in it lies above it; a broad hump of a coloured spectrum (a damped loop mode driven
+by noise) stays low because one side's floor rises with it (tests/test_metrics.py checks
+all three on seeded signals)."""
+LINE_MIN_FREQUENCY = 1.0 / OSCILLATION_HIGH_PASS
+"""Lines below this frequency (Hz) are not searched: the verdict's swings leave them out
+(the motion that follows the reference); with the floors' reach the lowest line judged
+over a 1 s tail at 1 kHz is at about 27 Hz."""
+LINE_GAP = 1
+"""Bins either side of a candidate line left out of its floor (the Hann window's leakage)."""
+LINE_SIDE = 6
+"""Bins on each side, after the gap, whose median is that side's noise floor."""
 GROWTH_FACTOR = 2.0
 """A swing whose last quarter of the window is this many times its first quarter is a
 growing mode, periodic or not."""
@@ -320,6 +337,76 @@ def periodicity(signal: np.ndarray) -> float:
 
 
 @dataclass(frozen=True)
+class SpectralLine:
+    """The strongest narrow line of a signal's spectrum against its local noise floor.
+
+    Attributes
+    ----------
+    frequency : float
+        Centre of the line's bin, Hz (NaN if no bin could be judged).
+    ratio : float
+        Power of the line's bin over the larger of the two side floors (0 if none).
+    resolution : float
+        Bin width of the Welch estimate, Hz.
+    """
+
+    frequency: float
+    ratio: float
+    resolution: float
+
+
+def spectral_line(signal: np.ndarray, sample_time: float,
+                  min_frequency: float = LINE_MIN_FREQUENCY) -> SpectralLine:
+    """The bin of the Welch power spectrum that stands highest above the noise on both
+    sides of it.
+
+    Welch's estimate (Hann window, segments of the largest power of two up to a third
+    of the signal, 50 % overlap, each segment's linear trend removed) is taken; for
+    every bin at or above ``min_frequency`` whose neighbours exist the floor on each
+    side is the median of
+    :data:`LINE_SIDE` bins beyond a gap of :data:`LINE_GAP`, and the ratio is the bin's
+    power over the larger floor. A sinusoid is a line (its power falls in one or two
+    bins); noise, white or coloured, is not, and a broad hump is not either (the floor
+    on one side rises with it).
+
+    Parameters
+    ----------
+    signal : numpy.ndarray
+        Samples at a constant rate (any unit), at least 64.
+    sample_time : float
+        Their spacing, s.
+    min_frequency : float, optional
+        Lowest frequency searched, Hz.
+
+    Returns
+    -------
+    SpectralLine
+        The best bin (ratio 0 and frequency NaN for a constant or too short signal).
+    """
+    from scipy.signal import welch
+
+    x = np.asarray(signal, dtype=float)
+    if not (math.isfinite(sample_time) and sample_time > 0.0):
+        raise ValueError(f"sample_time = {sample_time!r} s must be positive and finite")
+    if x.size < 64 or not np.all(np.isfinite(x)) or not np.any(x - x.mean()):
+        return SpectralLine(math.nan, 0.0, math.nan)
+    segment = 2 ** int(math.floor(math.log2(x.size / 3)))
+    frequency, power = welch(x, fs=1.0 / sample_time, window="hann", nperseg=segment,
+                             detrend="linear")
+    reach = LINE_GAP + LINE_SIDE
+    best, where = 0.0, math.nan
+    for i in range(reach, frequency.size - reach):
+        if frequency[i] < min_frequency:
+            continue
+        left = np.median(power[i - reach:i - LINE_GAP])
+        right = np.median(power[i + LINE_GAP + 1:i + reach + 1])
+        floor = max(left, right)
+        if floor > 0.0 and power[i] / floor > best:
+            best, where = float(power[i] / floor), float(frequency[i])
+    return SpectralLine(where, best, float(frequency[1] - frequency[0]))
+
+
+@dataclass(frozen=True)
 class LoopVerdict:
     """Whether a run's loop kept working to its end, and why not if it did not.
 
@@ -339,6 +426,11 @@ class LoopVerdict:
         driven through the controller (``stable`` stays True; :attr:`note` says it).
     note : str
         A sentence when ``chattering``, else ''.
+    line_frequency : float
+        :func:`spectral_line` of the signal whose swing is largest against its limit:
+        the line's frequency, Hz (NaN if none was judged).
+    line_ratio : float
+        Its power over the local noise floor (0 if none was judged).
     """
 
     stable: bool
@@ -348,6 +440,8 @@ class LoopVerdict:
     periodicity: float = 0.0
     chattering: bool = False
     note: str = ""
+    line_frequency: float = math.nan
+    line_ratio: float = 0.0
 
 
 def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
@@ -356,9 +450,11 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
 
     A swing above its limit (:data:`SUSTAINED_PRESSURE_SWING`,
     :data:`SUSTAINED_COMMAND_SWING`) that is periodic (:data:`PERIODIC_CORRELATION`) or
-    growing (:data:`GROWTH_FACTOR`) is a loop that limit-cycles or diverges, reported as
-    such, never as a tracking or overshoot number; one that is neither is chattering
-    (noise through the controller), reported in :attr:`LoopVerdict.note`.
+    growing (:data:`GROWTH_FACTOR`), or whose tail has a narrow spectral line
+    (:func:`spectral_line`, :data:`LINE_RATIO`: a limit cycle weaker than the noise) is a
+    loop that limit-cycles or diverges, reported as such, never as a tracking or
+    overshoot number; one that is none of these is chattering (noise through the
+    controller), reported in :attr:`LoopVerdict.note`.
 
     Parameters
     ----------
@@ -392,9 +488,9 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
         return q >= 4 and swing(x[-q:]) > GROWTH_FACTOR * max(swing(x[:q]), 1e-300)
 
     tail = t >= t[-1] - window - n * result.sample_time
-    signals = {name: high_passed(result.signal(name)[tail]) for name in ("p1", "p2")}
-    signals.update({name: high_passed(result.signal(name)[tail[:-1]])
-                    for name in ("u1", "u2")})
+    raw = {name: result.signal(name)[tail] for name in ("p1", "p2")}
+    raw.update({name: result.signal(name)[tail[:-1]] for name in ("u1", "u2")})
+    signals = {name: high_passed(x) for name, x in raw.items()}
     limits = {"p1": SUSTAINED_PRESSURE_SWING, "p2": SUSTAINED_PRESSURE_SWING,
               "u1": SUSTAINED_COMMAND_SWING, "u2": SUSTAINED_COMMAND_SWING}
     p_swing = max(swing(signals["p1"]), swing(signals["p2"]))
@@ -403,12 +499,31 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
     worst = max(signals, key=lambda name: swing(signals[name]) / limits[name])
     worst_periodicity = (periodicity(signals[worst]) if np.all(np.isfinite(signals[worst]))
                          else 1.0)
-    oscillating = [name for name in over if growing(signals[name]) or
-                   periodicity(signals[name]) >= PERIODIC_CORRELATION]
+    def line(name: str) -> SpectralLine:
+        # on the tail itself (each Welch segment detrended), not the high-passed signal,
+        # whose rising edge near 1/OSCILLATION_HIGH_PASS would shape a broad hump into a
+        # one-sided peak
+        x = raw[name][-round(window / result.sample_time):]
+        return (spectral_line(x, result.sample_time) if np.all(np.isfinite(x))
+                else SpectralLine(math.nan, 0.0, math.nan))
+
+    worst_line = line(worst)
+    periodic = [name for name in over if growing(signals[name]) or
+                periodicity(signals[name]) >= PERIODIC_CORRELATION]
+    # a limit cycle weaker than the noise: a narrow line well above the local floor
+    lines = {name: line(name) for name in over if name not in periodic}
+    by_line = [name for name, found in lines.items() if found.ratio >= LINE_RATIO]
+    oscillating = periodic + by_line
     stable = not oscillating
     swings = (f"high-passed p-p over the last {window:g} s: pressure {p_swing / 1e6:.3g} MPa, "
               f"command {u_swing:.3g}")
     reason = "" if stable else f"still oscillating at the end of the run ({swings})"
+    if by_line and not periodic:
+        strongest = max(by_line, key=lambda name: lines[name].ratio)
+        found = lines[strongest]
+        reason += (f"; weaker than the noise: a spectral line of {strongest} at "
+                   f"{found.frequency:.3g} Hz, {found.ratio:.3g} times the local floor "
+                   f"(limit {LINE_RATIO:g})")
     chattering = stable and bool(over)
     which = " and ".join(sorted({"pressures" if name[0] == "p" else "commands"
                                   for name in over}))
@@ -416,7 +531,8 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
         f"{which} chatter at the end of the run ({swings}; aperiodic, autocorrelation "
         f"{worst_periodicity:.2f} < {PERIODIC_CORRELATION:g}): sensor noise through the "
         "controller, not an oscillation")
-    return LoopVerdict(stable, p_swing, u_swing, reason, worst_periodicity, chattering, note)
+    return LoopVerdict(stable, p_swing, u_swing, reason, worst_periodicity, chattering, note,
+                       worst_line.frequency, worst_line.ratio)
 
 
 @dataclass(frozen=True)
