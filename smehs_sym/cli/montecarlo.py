@@ -2,6 +2,7 @@
 
     smehs-sym montecarlo [--runs 200] [--seed 0] [--workers 2] [--controllers a,b,c]
         [--range FIELD=LOW:HIGH[:factor|log|absolute]]... [--no-effects] [--tune-budget N]
+        [--tune-on perfect|realistic] [--tune-draws 3]
         [--solver rk4] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
         [--out DIR] [--format text|csv|json|markdown] [--no-progress]
 
@@ -13,6 +14,11 @@ or adds one (a factor on the nominal value unless ``:absolute``). ``--out DIR`` 
 ``results.csv`` (one row per rig and controller) and ``summary.json``, atomically, and
 with ``--format csv`` every table as ``DIR/<table>.csv``; ``--format json`` prints one
 document of the ``smehs-sym/1`` schema (docs/outputs.md).
+With ``--tune-budget N`` every controller is first tuned (the same budget for each) on
+the nominal rig: ``--tune-on realistic`` (default) with the study's rig effects on the
+nominal and ``--tune-draws − 1`` drawn rigs (``smehs_sym.paper.robust_tuning``; the same
+draws for every controller, not the study's rigs), ``--tune-on perfect`` on the perfect
+rig as ``smehs-sym experiments`` tunes.
 ``--scheduler tcp://HOST:8786`` runs the batches on an existing Dask cluster (joblib's
 Dask backend); otherwise ``--workers`` local processes. A progress bar goes to stderr.
 """
@@ -42,7 +48,12 @@ from smehs_sym.paper.monte_carlo import (
     run_monte_carlo,
     write_results,
 )
+from smehs_sym.paper.robust_tuning import DEFAULT_TUNE_DRAWS, TUNE_ON
 from smehs_sym.report.monte_carlo import FORMATTERS, document
+
+DEFAULT_TUNE_ON = "realistic"
+"""Where ``--tune-budget`` tunes unless told: the study runs on realistic rigs, and the
+perfect-rig tuner's gains limit-cycle there (docs/rig_effects.md)."""
 
 
 def _range(text: str):
@@ -114,6 +125,14 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--tune-budget", type=_non_negative, default=0,
                     help="tune every controller on the nominal rig first, with this many "
                          "evaluations (default 0: the builders' default gains)")
+    ap.add_argument("--tune-on", choices=TUNE_ON, default=DEFAULT_TUNE_ON,
+                    help="where the tuner evaluates: the realistic rig (the study's rig "
+                         "effects, nominal and drawn rigs) or the perfect one (default "
+                         f"{DEFAULT_TUNE_ON})")
+    ap.add_argument("--tune-draws", type=_positive, default=DEFAULT_TUNE_DRAWS,
+                    help="rigs of the realistic tuning objective (default "
+                         f"{DEFAULT_TUNE_DRAWS}: the nominal and {DEFAULT_TUNE_DRAWS - 1} "
+                         "drawn)")
     ap.add_argument("--solver", choices=SOLVERS, default="rk4",
                     help="plant integrator (default rk4)")
     ap.add_argument("--no-compile", action="store_true",
@@ -147,7 +166,8 @@ def main(argv: list[str] | None = None) -> int:
         ranges=merge_ranges(DEFAULT_RANGES, args.ranges),
         effects=RigEffects.off() if args.no_effects else RigEffects(), nominal=nominal,
         solver=args.solver, compiled=not args.no_compile)
-    parameters = tuned_parameters(settings, args.tune_budget) if args.tune_budget else None
+    parameters = (tuned_parameters(settings, args.tune_budget, args.tune_on,
+                                   args.tune_draws) if args.tune_budget else None)
     bar = ProgressBar(not args.no_progress)
     with contextlib.ExitStack() as stack:
         workers = args.workers
@@ -160,7 +180,8 @@ def main(argv: list[str] | None = None) -> int:
             workers = -1 if workers == 1 else workers
         try:
             study = run_monte_carlo(settings, workers=workers, batch_size=args.batch_size,
-                                    parameters=parameters, progress=bar)
+                                    parameters=parameters, progress=bar,
+                                    tuning=_tuning_label(args) if parameters else "")
         finally:
             bar.close()
     if args.out is not None:
@@ -170,13 +191,42 @@ def main(argv: list[str] | None = None) -> int:
                 {f: (lambda f=f: FORMATTERS[f](study)) for f in FORMATTERS})
 
 
-def tuned_parameters(settings: MonteCarloSettings, budget: int) -> dict:
-    """Every controller tuned on the nominal rig as ``smehs-sym experiments`` does; its
-    parameter vectors for the study."""
+def _tuning_label(args: argparse.Namespace) -> str:
+    where = (f"on the realistic rig: the nominal and {args.tune_draws - 1} drawn rig(s) "
+             "with the rig effects" if args.tune_on == "realistic" else
+             "on the perfect rig")
+    return f"--tune-on {args.tune_on}: {where}, {args.tune_budget} evaluations each"
+
+
+def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "perfect",
+                     draws: int = DEFAULT_TUNE_DRAWS) -> dict:
+    """Every controller tuned on the nominal rig, on the perfect rig as ``smehs-sym
+    experiments`` does or on the realistic one (``settings.effects`` on ``draws`` rigs
+    from ``settings.ranges``); its parameter vectors for the study.
+
+    Parameters
+    ----------
+    settings : MonteCarloSettings
+        The study (nominal rig, controllers, sample time, effects, ranges).
+    budget : int
+        Tuner evaluations per controller.
+    tune_on : {"perfect", "realistic"}
+        Where the tuner evaluates.
+    draws : int
+        Rigs of the realistic objective.
+
+    Returns
+    -------
+    dict
+        ``{controller: {variant: pc}}``.
+    """
     from smehs_sym.paper.experiments import run_paper_experiments
     from smehs_sym.paper.monte_carlo import parameters_from_experiments
 
     data = run_paper_experiments(settings.nominal, controllers=settings.controllers,
                                  solver="rk4", compiled=True, tune_budget=budget,
-                                 mismatch=False, sample_time=settings.sample_time)
+                                 mismatch=False, sample_time=settings.sample_time,
+                                 tune_on=tune_on, tune_draws=draws,
+                                 tune_effects=settings.effects,
+                                 tune_ranges=settings.ranges)
     return parameters_from_experiments(data)

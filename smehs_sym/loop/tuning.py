@@ -49,8 +49,33 @@ time response at the end of the stroke's motion, the second on the linearisation
 mid-stroke); both are evaluated for every successful run, and a set is admissible only
 if it passes both.
 
-Only gains that may be scaled by positive factors should be tuned (k1…k5, η, SMC gains);
-shape parameters with bounds (e.g. the TD exponent α ∈ (0, 1)) are not.
+**On the realistic rig** (``realistic=RealisticRig(...)``, issue 12): the perfect rig
+above (plant = the controller's model, exact measurements) rewards high gains that
+limit-cycle as soon as the sensors lag and are noisy. With a :class:`RealisticRig` every
+gain set is instead run on each of its draws (a rig and seeded
+:class:`~smehs_sym.loop.rig_effects.RigEffects`; the same draws, hence the same noise
+sequences, for every candidate and every controller: common random numbers), as the
+scenario with its hold, and
+
+* the objective is ``max_i (e_i + w·a_i)``: e_i the max tracking error up to the
+  scenario's end on draw i, m; a_i the command activity, the total variation of u1 and u2
+  per second (1/s, :func:`command_activity`), the largest of the draw's runs (the tuned
+  scenario up to its end, each companion over its whole run); w the
+  :attr:`RealisticRig.activity_weight` (m·s): noise-driven chattering is penalised
+  through it and counted (:attr:`TuningEvaluation.chattering`);
+* a set is rejected if on any draw the run fails or its
+  :func:`~smehs_sym.loop.metrics.loop_verdict` over the hold is unstable ("limit cycle":
+  periodic, growing, or a spectral line), and likewise for each companion run
+  (:attr:`RealisticRig.companions`: the same gains in another controller variant and
+  scenario, e.g. the §5.3 regulate loop, judged by its verdict and activity only); with
+  :attr:`RealisticRig.reject_chattering` a chattering verdict rejects too ("chattering";
+  off by default: the default gains of BSTDNDO's regulate loop already chatter on the
+  nominal realistic rig, so every set would be rejected);
+* the criterion's time-domain swing limits (set for a noiseless rig: sensor noise alone
+  exceeds them) are not applied; its eigenvalue check on the nominal model is.
+
+Draws are evaluated in order and a set's evaluation stops at its first rejection, so the
+cost of one evaluation is at most ``len(draws)·(1 + len(companions))`` simulations.
 """
 
 from __future__ import annotations
@@ -63,7 +88,8 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
-from smehs_sym.loop.metrics import tail_oscillation, tracking_metrics
+from smehs_sym.loop.metrics import loop_verdict, tail_oscillation, tracking_metrics
+from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.scenarios import (
     Constant,
     CosineSweep,
@@ -98,7 +124,109 @@ default comparison: ≤ 0.006; the limit-cycling SMC: 0.03)."""
 
 REJECTION_KINDS = ("run failed", "sustained oscillation", "locally unstable",
                    "no fixed point")
-"""Why a gain set can score +inf, in the order the checks run."""
+"""Why a gain set can score +inf on the perfect rig, in the order the checks run."""
+REALISTIC_REJECTION_KINDS = ("run failed", "limit cycle", "chattering", "locally unstable",
+                             "no fixed point")
+"""Why a gain set can score +inf on the realistic rig (:class:`RealisticRig`)."""
+DEFAULT_ACTIVITY_WEIGHT = 1e-5
+"""w of the realistic objective, m·s: 0.01 mm of tracking error per 1/s of command
+activity (an exchange rate, not a measurement: on the nominal realistic rig the default
+BSTDNDO's tracking commands vary by a few tens of 1/s, a limit-cycling one by hundreds,
+so the term matters between sets of similar error and never hides a large one)."""
+
+
+def command_activity(result: SimulationResult, end: float | None = None) -> float:
+    """Total variation of the commands per second: ``Σ_k (|Δu1_k| + |Δu2_k|) / T`` over
+    the samples up to ``end`` (default: the whole run), 1/s.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    end : float, optional
+        Last sample time counted, s.
+
+    Returns
+    -------
+    float
+        1/s (normalised command per second); a valve that is held still scores 0.
+    """
+    t = result.time[:-1]
+    end = float(t[-1]) if end is None else float(end)
+    keep = t <= end + 1e-12
+    u = np.stack([result.signal("u1")[keep], result.signal("u2")[keep]])
+    if u.shape[1] < 2:
+        return 0.0
+    span = float(t[keep][-1] - t[keep][0])
+    return float(np.abs(np.diff(u, axis=1)).sum() / span) if span > 0.0 else 0.0
+
+
+@dataclass(frozen=True)
+class TuningDraw:
+    """One rig of the realistic objective.
+
+    Attributes
+    ----------
+    rig : RigParameters
+        The simulated plant of this draw.
+    effects : RigEffects
+        Its sensor, valve and load effects, seeded (the same for every candidate).
+    initial_p2 : float or None
+        Start pressure of the tuned scenario on this rig, Pa (None: the scenario's), e.g.
+        where a leakier valve cannot hold the scenario's standstill.
+    label : str
+        How reports name the draw.
+    """
+
+    rig: RigParameters
+    effects: RigEffects
+    initial_p2: float | None = None
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class RealisticRig:
+    """The realistic objective of :func:`tune_gains` (see the module docstring).
+
+    Attributes
+    ----------
+    draws : tuple[TuningDraw, ...]
+        The rigs and their seeded effects, at least one.
+    companions : tuple[tuple[DiscreteController, Scenario], ...]
+        Further runs judged by their verdict only: each controller gets the candidate's
+        gains (by name) and runs its scenario on every draw.
+    activity_weight : float
+        w, m·s (≥ 0).
+    reject_chattering : bool
+        Whether a chattering verdict rejects a set (default False: only limit cycles do;
+        chattering is penalised through the activity and counted).
+    description : str
+        One phrase saying where the draws come from, for reports.
+    """
+
+    draws: tuple[TuningDraw, ...]
+    companions: tuple[tuple[DiscreteController, Scenario], ...] = ()
+    activity_weight: float = DEFAULT_ACTIVITY_WEIGHT
+    reject_chattering: bool = False
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.draws:
+            raise ValueError("RealisticRig.draws is empty: give at least one rig")
+        w = self.activity_weight
+        if not (isinstance(w, (int, float)) and math.isfinite(w) and w >= 0.0):
+            raise ValueError(f"activity_weight = {w!r} m*s must be finite and >= 0")
+
+    def describe(self) -> str:
+        """One sentence stating the objective and the rejections with their numbers."""
+        where = f" ({self.description})" if self.description else ""
+        extra = "".join(f"; {c.name} on {sc.name}" for c, sc in self.companions)
+        reject = "a limit cycle or chattering" if self.reject_chattering else "a limit cycle"
+        return (f"on the realistic rig: {len(self.draws)} draw(s){where} with their rig "
+                f"effects, the same for every candidate; objective max over the draws of "
+                f"the max tracking error + {self.activity_weight:g} m*s x command activity "
+                f"(1/s, largest of the draw's runs); rejected on {reject} by the loop "
+                f"verdict on any draw (runs: the tuned scenario with its hold{extra})")
 
 
 @dataclass(frozen=True)
@@ -177,6 +305,14 @@ class TuningEvaluation:
         Peak-to-peak in the tail (Pa; normalised), NaN if not evaluated.
     rejected_by : tuple[str, ...]
         The checks it failed, from :data:`REJECTION_KINDS` (empty: admissible).
+    command_activity : float
+        On the realistic rig: the largest command activity over the draws evaluated, 1/s
+        (NaN on the perfect rig).
+    draws_evaluated : int
+        On the realistic rig: how many draws were run before a rejection stopped the
+        evaluation (0 on the perfect rig).
+    chattering : int
+        On the realistic rig: how many of its runs the verdict called chattering.
     """
 
     gains: tuple[float, ...]
@@ -187,6 +323,9 @@ class TuningEvaluation:
     tail_pressure_swing: float = math.nan
     tail_command_swing: float = math.nan
     rejected_by: tuple[str, ...] = ()
+    command_activity: float = math.nan
+    draws_evaluated: int = 0
+    chattering: int = 0
 
     @property
     def admissible(self) -> bool:
@@ -216,6 +355,8 @@ class TuningResult:
         The search directions: each a gain, or a group of gains scaled together.
     criterion : AdmissibilityCriterion or None
         The admissibility criterion applied (None: tracking error only).
+    realistic : RealisticRig or None
+        The realistic objective, if the set was tuned on it (None: the perfect rig).
     """
 
     controller_name: str
@@ -231,6 +372,7 @@ class TuningResult:
     substeps: int
     freedoms: tuple[tuple[str, ...], ...] = ()
     criterion: AdmissibilityCriterion | None = None
+    realistic: RealisticRig | None = None
 
     @property
     def found_admissible(self) -> bool:
@@ -240,8 +382,9 @@ class TuningResult:
     def rejection_counts(self) -> dict[str, int]:
         """How many evaluated sets each check rejected (a set may fail several), by
         :data:`REJECTION_KINDS`, and ``"rejected"``: the sets rejected at all."""
+        kinds = REJECTION_KINDS if self.realistic is None else REALISTIC_REJECTION_KINDS
         counts = {kind: sum(kind in e.rejected_by for e in self.evaluations)
-                  for kind in REJECTION_KINDS}
+                  for kind in kinds}
         counts["rejected"] = sum(not e.admissible for e in self.evaluations)
         return counts
 
@@ -312,11 +455,15 @@ def mid_stroke_point(scenario: Scenario, controller: DiscreteController,
 
 
 def _tracking_run(controller: DiscreteController, scenario: Scenario,
-                  rig: RigParameters, substeps: int, compiled: bool
+                  rig: RigParameters, substeps: int, compiled: bool,
+                  effects: RigEffects | None = None
                   ) -> tuple[SimulationResult | None, str]:
     try:
-        return simulate(controller, scenario, rig, solver="rk4",
-                        substeps=substeps, compiled=compiled), ""
+        if effects is None:  # the call of the perfect rig, as it always was
+            return simulate(controller, scenario, rig, solver="rk4",
+                            substeps=substeps, compiled=compiled), ""
+        return simulate(controller, scenario, rig, solver="rk4", substeps=substeps,
+                        compiled=compiled, effects=effects), ""
     except SimulationError as exc:
         return None, f"simulation failed at t = {exc.time:.4g} s"
     except ValueError as exc:
@@ -336,13 +483,141 @@ def tracking_objective(controller: DiscreteController, scenario: Scenario,
     return value, ""
 
 
+def _radius_check(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
+                  criterion: AdmissibilityCriterion,
+                  linearisation: tuple[OperatingPoint, tuple[float, ...], float] | None
+                  ) -> tuple[float, str, str]:
+    """(|λ|, rejection kind or '', reason or '') of the eigenvalue check."""
+    point, reference, load = (mid_stroke_point(scenario, controller, rig)
+                              if linearisation is None else linearisation)
+    try:
+        modes = sampled_loop_eigenvalues(controller, point, rig, reference, load)
+        # the loop's own modes: not the reference filter's, not a zero-gain integral's
+        radius = float(np.abs(modes.loop_eigenvalues[0]))
+    except (ValueError, np.linalg.LinAlgError):
+        return (math.nan, "no fixed point", f"no fixed point of the sampled loop near "
+                f"x_L = {point.state[0] * 1e3:.4g} mm")
+    if not radius < criterion.max_spectral_radius:
+        return (radius, "locally unstable", f"|lambda| = {radius:.4f} >= "
+                f"{criterion.max_spectral_radius:g} at mid-stroke")
+    return radius, "", ""
+
+
+def _judge(result: SimulationResult, realistic: RealisticRig, what: str
+           ) -> tuple[str, str, bool]:
+    """(rejection kind or '', reason or '', chattering) of one realistic run's verdict."""
+    verdict = loop_verdict(result)
+    if not verdict.stable:
+        return "limit cycle", f"{what}: {verdict.reason}", False
+    if verdict.chattering and realistic.reject_chattering:
+        return "chattering", f"{what}: {verdict.note}", True
+    return "", "", verdict.chattering
+
+
+def evaluate_on_realistic_rig(controller: DiscreteController, scenario: Scenario,
+                              rig: RigParameters, criterion: AdmissibilityCriterion | None,
+                              realistic: RealisticRig, gain_names: Sequence[str] = (),
+                              substeps: int = DEFAULT_SUBSTEPS, compiled: bool = True,
+                              gains: tuple[float, ...] = (),
+                              linearisation: tuple[OperatingPoint, tuple[float, ...],
+                                                   float] | None = None
+                              ) -> TuningEvaluation:
+    """Objective and admissibility of ``controller`` on the draws of ``realistic``.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The candidate, its gains already set.
+    scenario : Scenario
+        The tuned scenario (run with ``criterion.hold``, default 1 s, of hold).
+    rig : RigParameters
+        The nominal rig, where the eigenvalue check linearises.
+    criterion : AdmissibilityCriterion or None
+        Its ``hold`` and ``max_spectral_radius`` are used (None: the default hold, no
+        eigenvalue check).
+    realistic : RealisticRig
+        Draws, companions, weight.
+    gain_names : sequence of str
+        The tuned entries, copied by name from ``controller`` into each companion.
+    substeps : int
+        RK4 substeps per sample.
+    compiled : bool
+        Compile the runs to C.
+    gains : tuple of float
+        Labels the record.
+    linearisation : tuple, optional
+        The eigenvalue check's point (default :func:`mid_stroke_point`).
+
+    Returns
+    -------
+    TuningEvaluation
+        ``objective`` max over the draws of e_i + w·a_i, m (+inf if rejected);
+        ``tracking_error`` the largest e_i of the draws run, m.
+    """
+    hold = (criterion or DEFAULT_CRITERION).hold
+    held = scenario_with_hold(scenario, hold)
+    values = {n: float(controller.parameters[controller.parameter_names.index(n)])
+              for n in gain_names}
+    companions = [(with_gains(c, {n: v for n, v in values.items()
+                                  if n in c.parameter_names}),
+                   scenario_with_hold(sc, hold)) for c, sc in realistic.companions]
+    worst = error_max = activity_max = 0.0
+    done = chatter = 0
+    for k, draw in enumerate(realistic.draws):
+        what = f"draw {draw.label or k}"
+        run_scenario = (held if draw.initial_p2 is None
+                        else replace(held, initial_p2=draw.initial_p2))
+        result, why = _tracking_run(controller, run_scenario, draw.rig, substeps,
+                                    compiled, draw.effects)
+        done = k + 1
+        if result is None:
+            return TuningEvaluation(gains, math.inf, f"{what}: {why}",
+                                    tracking_error=math.inf, rejected_by=("run failed",),
+                                    draws_evaluated=done, chattering=chatter)
+        error = tracking_metrics(result, end=scenario.duration).max_abs_error
+        activity = command_activity(result, end=scenario.duration)
+        kind, reason, chattered = _judge(result, realistic, what)
+        chatter += chattered
+        for companion, companion_scenario in companions:
+            if kind:
+                break
+            other, why = _tracking_run(companion, companion_scenario, draw.rig, substeps,
+                                       compiled, draw.effects)
+            label = f"{what}, {companion.name} on {companion_scenario.name}"
+            if other is None:
+                kind, reason = "run failed", f"{label}: {why}"
+            else:
+                kind, reason, chattered = _judge(other, realistic, label)
+                chatter += chattered
+                activity = max(activity, command_activity(other))
+        error_max, activity_max = max(error_max, error), max(activity_max, activity)
+        worst = max(worst, error + realistic.activity_weight * activity)
+        if kind:
+            return TuningEvaluation(gains, math.inf, reason, tracking_error=error_max,
+                                    rejected_by=(kind,), command_activity=activity_max,
+                                    draws_evaluated=done, chattering=chatter)
+    radius = math.nan
+    if criterion is not None and criterion.max_spectral_radius is not None:
+        radius, kind, reason = _radius_check(controller, scenario, rig, criterion,
+                                             linearisation)
+        if kind:
+            return TuningEvaluation(gains, math.inf, reason, tracking_error=error_max,
+                                    spectral_radius=radius, rejected_by=(kind,),
+                                    command_activity=activity_max, draws_evaluated=done,
+                                    chattering=chatter)
+    return TuningEvaluation(gains, worst, "", tracking_error=error_max,
+                            spectral_radius=radius, command_activity=activity_max,
+                            draws_evaluated=done, chattering=chatter)
+
+
 def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,
                       rig: RigParameters, criterion: AdmissibilityCriterion | None,
                       substeps: int = DEFAULT_SUBSTEPS, compiled: bool = True,
                       gains: tuple[float, ...] = (),
                       linearisation: tuple[OperatingPoint, tuple[float, ...], float]
                       | None = None) -> TuningEvaluation:
-    """Objective and admissibility of ``controller`` as it is (``gains`` only labels it).
+    """Objective and admissibility of ``controller`` as it is (``gains`` only labels it),
+    on the perfect rig (:func:`evaluate_on_realistic_rig` for the realistic one).
 
     With ``criterion`` None this is :func:`tracking_objective`. Otherwise the run is
     ``scenario_with_hold(scenario, criterion.hold)``, the objective the max tracking
@@ -404,6 +679,7 @@ def tune_gains(controller: DiscreteController,
                substeps: int = DEFAULT_SUBSTEPS,
                compiled: bool = True,
                criterion: AdmissibilityCriterion | None = DEFAULT_CRITERION,
+               realistic: RealisticRig | None = None,
                ) -> TuningResult:
     """Tune ``gain_names`` of ``controller`` by the coordinate search described above.
 
@@ -431,6 +707,14 @@ def tune_gains(controller: DiscreteController,
     criterion : AdmissibilityCriterion or None
         Which gain sets count (default: both checks at their defaults); None scores the
         tracking error alone, as before the criterion existed.
+    realistic : RealisticRig or None
+        Tune on the realistic rig (:func:`evaluate_on_realistic_rig`); None (default):
+        on the perfect rig ``rig``, exactly as before this option existed.
+
+    Returns
+    -------
+    TuningResult
+        The best gains and every evaluation.
     """
     groups = tuple((g,) if isinstance(g, str) else tuple(g) for g in gain_names)
     names = tuple(n for g in groups for n in g)
@@ -463,8 +747,13 @@ def tune_gains(controller: DiscreteController,
         if key in known:  # a point met again costs no evaluation
             return known[key]
         trial = with_gains(controller, dict(zip(names, gains)))
-        record = evaluate_gain_set(trial, scenario, rig, criterion, substeps,
-                                   compiled, gains, linearisation)
+        if realistic is None:
+            record = evaluate_gain_set(trial, scenario, rig, criterion, substeps,
+                                       compiled, gains, linearisation)
+        else:
+            record = evaluate_on_realistic_rig(trial, scenario, rig, criterion, realistic,
+                                               names, substeps, compiled, gains,
+                                               linearisation)
         evaluations.append(record)
         known[key] = record.objective
         return record.objective
@@ -493,4 +782,4 @@ def tune_gains(controller: DiscreteController,
         initial_gains=tuple(start), best_gains=best, initial_objective=initial_value,
         best_objective=best_value, evaluations=tuple(evaluations), budget=budget,
         initial_factor=initial_factor, substeps=substeps, freedoms=groups,
-        criterion=criterion)
+        criterion=criterion, realistic=realistic)

@@ -52,6 +52,7 @@ from smehs_sym.loop.metrics import (
     relative_change,
     tracking_metrics,
 )
+from smehs_sym.loop.monte_carlo import DEFAULT_RANGES, ParameterRange
 from smehs_sym.loop.plant_alone import FrozenValveResponse, frozen_valve_response
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.scenarios import Scenario
@@ -65,6 +66,7 @@ from smehs_sym.loop.tuning import (
 )
 from smehs_sym.paper.constants import PAPER_RESULTS, default_ads_gain
 from smehs_sym.paper.controllers import CONTROLLERS, ControllerSpec, controller_specs
+from smehs_sym.paper.robust_tuning import DEFAULT_TUNE_DRAWS, TUNE_ON, realistic_rig
 from smehs_sym.paper.scenarios import DAMPING_LOAD_STEP_TIME, damping_scenario, tracking_scenario
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
@@ -252,6 +254,7 @@ class ExperimentSettings:
     nominal: RigParameters
     controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
     step_time: float = DAMPING_LOAD_STEP_TIME
+    tune_on: str = "perfect"
 
 
 @dataclass(frozen=True)
@@ -415,7 +418,9 @@ def run_paper_experiments(
     settling_band: float = DEFAULT_SETTLING_BAND, tracking: Scenario | None = None,
     damping: Scenario | None = None,
     tune_criterion: AdmissibilityCriterion | None = DEFAULT_CRITERION,
-    mismatch: bool = True,
+    mismatch: bool = True, tune_on: str = "perfect", tune_draws: int | None = None,
+    tune_effects: RigEffects | None = None,
+    tune_ranges: tuple[ParameterRange, ...] | None = None,
 ) -> PaperExperiments:
     """Run both experiments of the paper for every controller and compare.
 
@@ -445,6 +450,18 @@ def run_paper_experiments(
         Which gain sets the tuner may pick, the same for every controller.
     mismatch : bool
         Also run the tuned controllers on the :data:`MISMATCH_CASES` rigs.
+    tune_on : {"perfect", "realistic"}
+        Where the tuner evaluates (:mod:`smehs_sym.paper.robust_tuning`): ``rig`` as it
+        is (default, as before the option), or the nominal and drawn rigs with their rig
+        effects, the §5.3 regulate loop as a companion, the same draws for every
+        controller.
+    tune_draws : int, optional
+        Rigs of the realistic objective (default
+        :data:`~smehs_sym.paper.robust_tuning.DEFAULT_TUNE_DRAWS`).
+    tune_effects : RigEffects, optional
+        Rig effects of the realistic objective (default ``RigEffects()``).
+    tune_ranges : tuple of ParameterRange, optional
+        Where its drawn rigs come from (default the Monte-Carlo ranges).
 
     Raises
     ------
@@ -459,6 +476,8 @@ def run_paper_experiments(
         raise ValueError(f"ads_gain = {ads_gain!r} Pa*s^2/m must be finite and >= 0")
     if isinstance(tune_budget, bool) or not isinstance(tune_budget, int) or tune_budget < 0:
         raise ValueError(f"tune_budget = {tune_budget!r} evaluations must be an integer >= 0")
+    if tune_on not in TUNE_ON:
+        raise ValueError(f"tune_on = {tune_on!r} must be one of {', '.join(TUNE_ON)}")
     tracking = tracking_scenario() if tracking is None else tracking
     damping = damping_scenario() if damping is None else damping
     events = damping.load_force.event_times()
@@ -470,8 +489,16 @@ def run_paper_experiments(
         c = built[spec.name]
         tuned = None
         if tune_budget > 0:
+            realistic = None
+            if tune_on == "realistic":
+                realistic = realistic_rig(
+                    tracking, sample_time, nominal=rig,
+                    draws=DEFAULT_TUNE_DRAWS if tune_draws is None else tune_draws,
+                    ranges=DEFAULT_RANGES if tune_ranges is None else tune_ranges,
+                    effects=tune_effects, companions=((c["without_ads"], damping),))
             tuned = tune_gains(c["tracking"], spec.free_gains, budget=tune_budget,
-                               scenario=tracking, rig=rig, criterion=tune_criterion)
+                               scenario=tracking, rig=rig, criterion=tune_criterion,
+                               realistic=realistic)
             c = {k: tuned.apply(v) for k, v in c.items()}
             built[spec.name] = c
         outcomes.append(ControllerOutcome(
@@ -503,7 +530,7 @@ def run_paper_experiments(
         tune_criterion=tune_criterion if tune_budget > 0 else None,
         tracking_description=tracking.description, damping_description=damping.description,
         rig=rig, nominal=nominal, controllers=tuple(s.name for s in specs),
-        step_time=step_time)
+        step_time=step_time, tune_on=tune_on if tune_budget > 0 else "perfect")
     return PaperExperiments(tuple(outcomes), comparison_rows(tuple(outcomes)),
                             tuple(rows_mismatch), settings)
 

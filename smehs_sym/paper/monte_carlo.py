@@ -132,6 +132,8 @@ class MonteCarloStudy:
     workers : int
     parameters : dict[str, dict[str, tuple[float, ...]]] or None
         The controllers' parameter vectors if they were given (e.g. tuned).
+    tuning : str
+        How those parameters were found (e.g. the tuner's rig and budget), for reports.
     """
 
     settings: MonteCarloSettings
@@ -140,6 +142,7 @@ class MonteCarloStudy:
     wall_time: float
     workers: int
     parameters: dict | None = None
+    tuning: str = ""
 
     def summary(self, controller: str, metric: str) -> Summary:
         """``metric`` (:data:`METRICS` key) of ``controller`` over the rigs (SI)."""
@@ -316,8 +319,8 @@ def run_batch(payload: _Payload, batch: Sequence[int]) -> list[dict]:
 def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
                     workers: int = 1, batch_size: int = DEFAULT_BATCH,
                     parameters: dict[str, dict[str, np.ndarray]] | None = None,
-                    progress: Callable[[int, int], None] | None = None
-                    ) -> MonteCarloStudy:
+                    progress: Callable[[int, int], None] | None = None,
+                    tuning: str = "") -> MonteCarloStudy:
     """Run the study (see the module docstring).
 
     Parameters
@@ -333,6 +336,8 @@ def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
         instead of the builders' defaults; variants :data:`VARIANTS`.
     progress : callable, optional
         ``progress(batches_done, batches_total)``.
+    tuning : str, optional
+        How ``parameters`` were found, recorded in the study for reports.
 
     Raises
     ------
@@ -351,7 +356,8 @@ def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
                       batches(settings.runs, batch_size), workers, progress)
     rows = tuple(r for batch in out for r in batch)
     assert len(rows) == settings.runs * len(specs)
-    return MonteCarloStudy(settings, draws, rows, time.perf_counter() - t0, workers, frozen)
+    return MonteCarloStudy(settings, draws, rows, time.perf_counter() - t0, workers, frozen,
+                           tuning)
 
 
 def parameters_from_experiments(data: PaperExperiments) -> dict:

@@ -114,7 +114,8 @@ def setting_lines(study: MonteCarloStudy) -> list[str]:
         f"{s.runs} rigs, seed {s.seed}, controllers {', '.join(s.controllers)}; solver "
         f"{s.solver}{' (compiled)' if s.compiled else ''}, Ts = {s.sample_time:g} s, "
         f"{study.workers} worker(s), wall time {study.wall_time:.1f} s",
-        "gains: " + ("tuned on the nominal rig" if study.parameters else
+        "gains: " + ("tuned on the nominal rig"
+                     + (f" ({study.tuning})" if study.tuning else "") if study.parameters else
                      "the builders' defaults (untuned)"),
         "ranges: " + "; ".join(r.describe() for r in s.ranges),
         "rig effects: " + ("none" if e.structure() == type(e).off().structure()
