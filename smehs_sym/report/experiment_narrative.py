@@ -350,6 +350,8 @@ def tuning_criterion_sentence(tuning: tuple[TuningResult, ...]) -> str:
                 "limit-cycling gain set may win)")
     else:
         head = f"Tuning criterion (the same for every controller): {criterion.describe()}"
+    if tuning[0].realistic is not None:
+        head += f"; {tuning[0].realistic.describe()}"
     parts = []
     for t in tuning:
         counts = t.rejection_counts()

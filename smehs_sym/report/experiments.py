@@ -104,7 +104,9 @@ def _settings_lines(data: PaperExperiments) -> list[str]:
         s.damping_description,
         "tuner criterion: " + ("none (untuned)" if not data.tuning else
                                "tracking error alone" if s.tune_criterion is None else
-                               s.tune_criterion.describe()),
+                               s.tune_criterion.describe())
+        + ("; " + data.tuning[0].realistic.describe()
+           if data.tuning and data.tuning[0].realistic is not None else ""),
     ]
 
 
@@ -123,8 +125,10 @@ def _tuning_lines(data: PaperExperiments) -> list[str]:
     lines = []
     for t in data.tuning:
         counts = t.rejection_counts()
+        objective = ("max tracking error mm" if t.realistic is None else
+                     "max over the draws of tracking error + w x command activity, mm")
         lines.append(f"tuner evaluations of {t.controller_name} (gains {t.gain_names}, "
-                     "objective = max tracking error mm, inf if rejected; "
+                     f"objective = {objective}, inf if rejected; "
                      f"{counts['rejected']} of {len(t.evaluations)} rejected):")
         for e in t.evaluations:
             g = ", ".join(f"{v:.4g}" for v in e.gains)
