@@ -393,7 +393,8 @@ def _monte_carlo_blocks(settings: ReportSettings, data, progress: Progress) -> l
              "noise and lag, valve threshold and hysteresis and a 10 ms load release "
              "(smehs_sym.loop.rig_effects); reproduce with smehs-sym report --mc-runs N, "
              "or smehs-sym montecarlo --runs N --workers 2 --tune-budget "
-             f"{data.settings.tune_budget} (without --tune-budget: the builders' default "
+             f"{data.settings.tune_budget} --tune-on {data.settings.tune_on} (without "
+             "--tune-budget: the builders' default "
              "gains; docs/rig_effects.md has both 200-rig studies). Gains tuned on the "
              "perfect rig need not survive the realistic one: the tail command swing rows "
              "show how far each loop is from the verdict's limit."),
