@@ -66,6 +66,9 @@ def test_bad_realistic_rig_names_the_field():
     with pytest.raises(ValueError, match="activity_weight"):
         RealisticRig((draw,), activity_weight=-1.0)
     assert "1 draw(s)" in RealisticRig((draw,)).describe()
+    with pytest.raises(ValueError, match="cycle_penalty"):
+        RealisticRig((draw,), cycle_penalty=0.0)
+    assert "1 m added per draw" in RealisticRig((draw,), cycle_penalty=1.0).describe()
 
 
 @pytest.mark.slow  # four compiled 5 s runs and one eigenvalue check (about 10 s)
@@ -86,6 +89,11 @@ def test_realistic_evaluation_rejects_the_perfect_rig_tuned_limit_cycle():
     assert bad.failure.startswith("draw n: still oscillating")
     assert bad.command_activity > 100.0 and math.isnan(bad.spectral_radius)
     assert set(bad.rejected_by) <= set(REALISTIC_REJECTION_KINDS)
+    # penalised instead of rejected: finite, above the penalty, the cycle counted
+    soft = evaluate_on_realistic_rig(tuned, scenario, PAPER_RIG, None,
+                                     replace(realistic, cycle_penalty=1.0), names)
+    assert soft.admissible and soft.limit_cycles == 1 and soft.objective > 1.0
+    assert soft.failure.startswith("penalised 1 x 1 m: draw n: still oscillating")
     # the default gains pass; the objective is e + w*a of the one draw
     ok = evaluate_on_realistic_rig(default, scenario, PAPER_RIG, DEFAULT_CRITERION,
                                    realistic, names)

@@ -2,7 +2,7 @@
 
     smehs-sym montecarlo [--runs 200] [--seed 0] [--workers 2] [--controllers a,b,c]
         [--range FIELD=LOW:HIGH[:factor|log|absolute]]... [--no-effects] [--tune-budget N]
-        [--tune-on perfect|realistic] [--tune-draws 3]
+        [--tune-on perfect|realistic] [--tune-draws 3] [--tune-cycle-penalty M]
         [--solver rk4] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
         [--out DIR] [--format text|csv|json|markdown] [--no-progress]
 
@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import sys
 
 from smehs_sym.cli.common import (
@@ -48,7 +49,7 @@ from smehs_sym.paper.monte_carlo import (
     run_monte_carlo,
     write_results,
 )
-from smehs_sym.paper.robust_tuning import DEFAULT_TUNE_DRAWS, TUNE_ON
+from smehs_sym.paper.robust_tuning import DEFAULT_CYCLE_PENALTY, DEFAULT_TUNE_DRAWS, TUNE_ON
 from smehs_sym.report.monte_carlo import FORMATTERS, document
 
 DEFAULT_TUNE_ON = "realistic"
@@ -74,6 +75,16 @@ def _positive(text: str) -> int:
     value = _integer(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    return value
+
+
+def _positive_length(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} m is not a number") from None
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"{value!r} m must be positive (inf: reject)")
     return value
 
 
@@ -133,6 +144,10 @@ def build_parser() -> OneLineParser:
                     help="rigs of the realistic tuning objective (default "
                          f"{DEFAULT_TUNE_DRAWS}: the nominal and {DEFAULT_TUNE_DRAWS - 1} "
                          "drawn)")
+    ap.add_argument("--tune-cycle-penalty", type=_positive_length,
+                    default=DEFAULT_CYCLE_PENALTY, metavar="M",
+                    help="realistic tuning: add M metres to the objective per draw that "
+                    "limit-cycles (default %(default)g; inf: reject such a gain set)")
     ap.add_argument("--solver", choices=SOLVERS, default="rk4",
                     help="plant integrator (default rk4)")
     ap.add_argument("--no-compile", action="store_true",
@@ -166,8 +181,10 @@ def main(argv: list[str] | None = None) -> int:
         ranges=merge_ranges(DEFAULT_RANGES, args.ranges),
         effects=RigEffects.off() if args.no_effects else RigEffects(), nominal=nominal,
         solver=args.solver, compiled=not args.no_compile)
+    penalty = None if math.isinf(args.tune_cycle_penalty) else args.tune_cycle_penalty
     parameters = (tuned_parameters(settings, args.tune_budget, args.tune_on,
-                                   args.tune_draws) if args.tune_budget else None)
+                                   args.tune_draws, penalty)
+                  if args.tune_budget else None)
     bar = ProgressBar(not args.no_progress)
     with contextlib.ExitStack() as stack:
         workers = args.workers
@@ -195,11 +212,15 @@ def _tuning_label(args: argparse.Namespace) -> str:
     where = (f"on the realistic rig: the nominal and {args.tune_draws - 1} drawn rig(s) "
              "with the rig effects" if args.tune_on == "realistic" else
              "on the perfect rig")
+    if args.tune_on == "realistic":
+        where += (", a limit-cycling set rejected" if math.isinf(args.tune_cycle_penalty)
+                  else f", {args.tune_cycle_penalty:g} m per limit-cycling draw")
     return f"--tune-on {args.tune_on}: {where}, {args.tune_budget} evaluations each"
 
 
 def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "perfect",
-                     draws: int = DEFAULT_TUNE_DRAWS) -> dict:
+                     draws: int = DEFAULT_TUNE_DRAWS,
+                     cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY) -> dict:
     """Every controller tuned on the nominal rig, on the perfect rig as ``smehs-sym
     experiments`` does or on the realistic one (``settings.effects`` on ``draws`` rigs
     from ``settings.ranges``); its parameter vectors for the study.
@@ -214,6 +235,8 @@ def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "
         Where the tuner evaluates.
     draws : int
         Rigs of the realistic objective.
+    cycle_penalty : float or None
+        Realistic objective: m per limit-cycling draw (None: such a set is rejected).
 
     Returns
     -------
@@ -228,5 +251,6 @@ def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "
                                  mismatch=False, sample_time=settings.sample_time,
                                  tune_on=tune_on, tune_draws=draws,
                                  tune_effects=settings.effects,
-                                 tune_ranges=settings.ranges)
+                                 tune_ranges=settings.ranges,
+                                 tune_cycle_penalty=cycle_penalty)
     return parameters_from_experiments(data)

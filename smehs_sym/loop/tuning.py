@@ -70,7 +70,9 @@ scenario with its hold, and
   scenario, e.g. the §5.3 regulate loop, judged by its verdict and activity only); with
   :attr:`RealisticRig.reject_chattering` a chattering verdict rejects too ("chattering";
   off by default: the default gains of BSTDNDO's regulate loop already chatter on the
-  nominal realistic rig, so every set would be rejected);
+  nominal realistic rig, so every set would be rejected); with
+  :attr:`RealisticRig.cycle_penalty` a limit-cycling draw adds that penalty to the
+  objective instead of rejecting the set;
 * the criterion's time-domain swing limits (set for a noiseless rig: sensor noise alone
   exceeds them) are not applied; its eigenvalue check on the nominal model is.
 
@@ -200,6 +202,11 @@ class RealisticRig:
     reject_chattering : bool
         Whether a chattering verdict rejects a set (default False: only limit cycles do;
         chattering is penalised through the activity and counted).
+    cycle_penalty : float or None
+        None (default): a limit cycle on any draw rejects the set. A length, m: each
+        draw that limit-cycles adds it to the objective instead (so a controller that
+        limit-cycles on some draw whatever its gains is still tuned on the others; 1 m
+        outweighs any tracking error of the 0.2 m stroke).
     description : str
         One phrase saying where the draws come from, for reports.
     """
@@ -209,6 +216,7 @@ class RealisticRig:
     activity_weight: float = DEFAULT_ACTIVITY_WEIGHT
     reject_chattering: bool = False
     description: str = ""
+    cycle_penalty: float | None = None
 
     def __post_init__(self) -> None:
         if not self.draws:
@@ -216,16 +224,23 @@ class RealisticRig:
         w = self.activity_weight
         if not (isinstance(w, (int, float)) and math.isfinite(w) and w >= 0.0):
             raise ValueError(f"activity_weight = {w!r} m*s must be finite and >= 0")
+        c = self.cycle_penalty
+        if c is not None and not (isinstance(c, (int, float)) and math.isfinite(c)
+                                  and c > 0.0):
+            raise ValueError(f"cycle_penalty = {c!r} m must be positive and finite (or "
+                             "None: reject)")
 
     def describe(self) -> str:
         """One sentence stating the objective and the rejections with their numbers."""
         where = f" ({self.description})" if self.description else ""
         extra = "".join(f"; {c.name} on {sc.name}" for c, sc in self.companions)
         reject = "a limit cycle or chattering" if self.reject_chattering else "a limit cycle"
+        verb = ("rejected on" if self.cycle_penalty is None else
+                f"{self.cycle_penalty:g} m added per draw with")
         return (f"on the realistic rig: {len(self.draws)} draw(s){where} with their rig "
                 f"effects, the same for every candidate; objective max over the draws of "
                 f"the max tracking error + {self.activity_weight:g} m*s x command activity "
-                f"(1/s, largest of the draw's runs); rejected on {reject} by the loop "
+                f"(1/s, largest of the draw's runs); {verb} {reject} by the loop "
                 f"verdict on any draw (runs: the tuned scenario with its hold{extra})")
 
 
@@ -313,6 +328,9 @@ class TuningEvaluation:
         evaluation (0 on the perfect rig).
     chattering : int
         On the realistic rig: how many of its runs the verdict called chattering.
+    limit_cycles : int
+        On the realistic rig with :attr:`RealisticRig.cycle_penalty`: how many draws
+        limit-cycled (penalised in ``objective``; ``failure`` gives their reasons).
     """
 
     gains: tuple[float, ...]
@@ -326,6 +344,7 @@ class TuningEvaluation:
     command_activity: float = math.nan
     draws_evaluated: int = 0
     chattering: int = 0
+    limit_cycles: int = 0
 
     @property
     def admissible(self) -> bool:
@@ -562,7 +581,8 @@ def evaluate_on_realistic_rig(controller: DiscreteController, scenario: Scenario
                                   if n in c.parameter_names}),
                    scenario_with_hold(sc, hold)) for c, sc in realistic.companions]
     worst = error_max = activity_max = 0.0
-    done = chatter = 0
+    done = chatter = cycles = 0
+    penalised: list[str] = []
     for k, draw in enumerate(realistic.draws):
         what = f"draw {draw.label or k}"
         run_scenario = (held if draw.initial_p2 is None
@@ -592,10 +612,15 @@ def evaluate_on_realistic_rig(controller: DiscreteController, scenario: Scenario
                 activity = max(activity, command_activity(other))
         error_max, activity_max = max(error_max, error), max(activity_max, activity)
         worst = max(worst, error + realistic.activity_weight * activity)
-        if kind:
+        if kind == "limit cycle" and realistic.cycle_penalty is not None:
+            cycles += 1  # penalised, not rejected: the next draw is still run
+            penalised.append(reason)
+        elif kind:
             return TuningEvaluation(gains, math.inf, reason, tracking_error=error_max,
                                     rejected_by=(kind,), command_activity=activity_max,
                                     draws_evaluated=done, chattering=chatter)
+    if cycles:
+        worst += realistic.cycle_penalty * cycles
     radius = math.nan
     if criterion is not None and criterion.max_spectral_radius is not None:
         radius, kind, reason = _radius_check(controller, scenario, rig, criterion,
@@ -605,9 +630,11 @@ def evaluate_on_realistic_rig(controller: DiscreteController, scenario: Scenario
                                     spectral_radius=radius, rejected_by=(kind,),
                                     command_activity=activity_max, draws_evaluated=done,
                                     chattering=chatter)
-    return TuningEvaluation(gains, worst, "", tracking_error=error_max,
+    note = "" if not cycles else (f"penalised {cycles} x {realistic.cycle_penalty:g} m: "
+                                  + "; ".join(penalised))
+    return TuningEvaluation(gains, worst, note, tracking_error=error_max,
                             spectral_radius=radius, command_activity=activity_max,
-                            draws_evaluated=done, chattering=chatter)
+                            draws_evaluated=done, chattering=chatter, limit_cycles=cycles)
 
 
 def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,

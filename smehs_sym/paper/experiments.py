@@ -66,7 +66,12 @@ from smehs_sym.loop.tuning import (
 )
 from smehs_sym.paper.constants import PAPER_RESULTS, default_ads_gain
 from smehs_sym.paper.controllers import CONTROLLERS, ControllerSpec, controller_specs
-from smehs_sym.paper.robust_tuning import DEFAULT_TUNE_DRAWS, TUNE_ON, realistic_rig
+from smehs_sym.paper.robust_tuning import (
+    DEFAULT_CYCLE_PENALTY,
+    DEFAULT_TUNE_DRAWS,
+    TUNE_ON,
+    realistic_rig,
+)
 from smehs_sym.paper.scenarios import DAMPING_LOAD_STEP_TIME, damping_scenario, tracking_scenario
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
@@ -421,6 +426,7 @@ def run_paper_experiments(
     mismatch: bool = True, tune_on: str = "perfect", tune_draws: int | None = None,
     tune_effects: RigEffects | None = None,
     tune_ranges: tuple[ParameterRange, ...] | None = None,
+    tune_cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY,
 ) -> PaperExperiments:
     """Run both experiments of the paper for every controller and compare.
 
@@ -462,6 +468,10 @@ def run_paper_experiments(
         Rig effects of the realistic objective (default ``RigEffects()``).
     tune_ranges : tuple of ParameterRange, optional
         Where its drawn rigs come from (default the Monte-Carlo ranges).
+    tune_cycle_penalty : float or None
+        Of the realistic objective: m added per limit-cycling draw (default
+        :data:`~smehs_sym.paper.robust_tuning.DEFAULT_CYCLE_PENALTY`); None rejects a
+        set that limit-cycles on any draw.
 
     Raises
     ------
@@ -495,7 +505,8 @@ def run_paper_experiments(
                     tracking, sample_time, nominal=rig,
                     draws=DEFAULT_TUNE_DRAWS if tune_draws is None else tune_draws,
                     ranges=DEFAULT_RANGES if tune_ranges is None else tune_ranges,
-                    effects=tune_effects, companions=((c["without_ads"], damping),))
+                    effects=tune_effects, companions=((c["without_ads"], damping),),
+                    cycle_penalty=tune_cycle_penalty)
             tuned = tune_gains(c["tracking"], spec.free_gains, budget=tune_budget,
                                scenario=tracking, rig=rig, criterion=tune_criterion,
                                realistic=realistic)

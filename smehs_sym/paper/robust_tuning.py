@@ -30,6 +30,13 @@ DEFAULT_TUNE_DRAWS = 3
 """Rigs of the realistic objective: the nominal one and two drawn ones."""
 TUNING_SEED = 1_200_012
 """Seed of the tuning draws (``draw_rigs``), apart from the studies' small seeds."""
+DEFAULT_CYCLE_PENALTY = 1.0
+"""m added to the objective per draw that limit-cycles (more than any tracking error of
+the 0.2 m stroke, so a set without a cycle always wins). A penalty rather than a
+rejection because the coordinate search moves only on an improvement: from a start that
+limit-cycles on one draw whatever the neighbouring gains (the default SMC on a drawn
+rig), rejection leaves every candidate at +inf and the start gains untuned, while the
+penalty lets the search walk to sets without a cycle."""
 
 
 def realistic_rig(tracking: Scenario, sample_time: float, *,
@@ -37,7 +44,8 @@ def realistic_rig(tracking: Scenario, sample_time: float, *,
                   ranges: tuple[ParameterRange, ...] = DEFAULT_RANGES,
                   effects: RigEffects | None = None,
                   companions: tuple[tuple[DiscreteController, Scenario], ...] = (),
-                  activity_weight: float = DEFAULT_ACTIVITY_WEIGHT) -> RealisticRig:
+                  activity_weight: float = DEFAULT_ACTIVITY_WEIGHT,
+                  cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY) -> RealisticRig:
     """The realistic objective of the paper's tuner (see the module docstring).
 
     Parameters
@@ -59,6 +67,9 @@ def realistic_rig(tracking: Scenario, sample_time: float, *,
         Further runs judged by their verdict (e.g. the §5.3 regulate loop).
     activity_weight : float
         w of the objective, m·s.
+    cycle_penalty : float or None
+        m added per limit-cycling draw (default :data:`DEFAULT_CYCLE_PENALTY`); None: a
+        limit cycle on any draw rejects the set.
 
     Returns
     -------
@@ -79,6 +90,6 @@ def realistic_rig(tracking: Scenario, sample_time: float, *,
             None if start.initial_p2 == tracking.initial_p2 else start.initial_p2,
             "nominal" if d.index == 0 else f"drawn {d.index}"))
     return RealisticRig(
-        tuple(out), companions, activity_weight,
+        tuple(out), companions, activity_weight, cycle_penalty=cycle_penalty,
         description=(f"the nominal rig and {draws - 1} drawn from the Monte-Carlo ranges, "
                      f"seed {TUNING_SEED}"))
