@@ -145,6 +145,10 @@ def test_paper_realistic_rig_draws_and_bad_options(capsys):
         realistic_rig(tracking_scenario(), 1e-3, draws=0)
     with pytest.raises(ValueError, match="tune_on = 'ideal'"):
         run_paper_experiments(PAPER_RIG, tune_on="ideal")
-    assert run("montecarlo", ["--tune-on", "ideal", "--runs", "1"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "--tune-on" in err
+    with pytest.raises(ValueError, match="tune companions"):
+        run_paper_experiments(PAPER_RIG, tune_companions=("with_ADS",))
+    for option, value in (("--tune-on", "ideal"), ("--tune-companions", "ads"),
+                          ("--tune-cycle-penalty", "-1"), ("--tune-draws", "0")):
+        assert run("montecarlo", [option, value, "--runs", "1"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and option in err, err

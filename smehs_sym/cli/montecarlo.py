@@ -3,6 +3,7 @@
     smehs-sym montecarlo [--runs 200] [--seed 0] [--workers 2] [--controllers a,b,c]
         [--range FIELD=LOW:HIGH[:factor|log|absolute]]... [--no-effects] [--tune-budget N]
         [--tune-on perfect|realistic] [--tune-draws 3] [--tune-cycle-penalty M]
+        [--tune-companions without_ads[,with_ads]]
         [--solver rk4] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
         [--out DIR] [--format text|csv|json|markdown] [--no-progress]
 
@@ -49,7 +50,13 @@ from smehs_sym.paper.monte_carlo import (
     run_monte_carlo,
     write_results,
 )
-from smehs_sym.paper.robust_tuning import DEFAULT_CYCLE_PENALTY, DEFAULT_TUNE_DRAWS, TUNE_ON
+from smehs_sym.paper.robust_tuning import (
+    COMPANIONS,
+    DEFAULT_COMPANIONS,
+    DEFAULT_CYCLE_PENALTY,
+    DEFAULT_TUNE_DRAWS,
+    TUNE_ON,
+)
 from smehs_sym.report.monte_carlo import FORMATTERS, document
 
 DEFAULT_TUNE_ON = "realistic"
@@ -76,6 +83,14 @@ def _positive(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} must be at least 1")
     return value
+
+
+def _companions(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in COMPANIONS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"{text!r}: choose from {', '.join(COMPANIONS)}")
+    return names
 
 
 def _positive_length(text: str) -> float:
@@ -148,6 +163,10 @@ def build_parser() -> OneLineParser:
                     default=DEFAULT_CYCLE_PENALTY, metavar="M",
                     help="realistic tuning: add M metres to the objective per draw that "
                     "limit-cycles (default %(default)g; inf: reject such a gain set)")
+    ap.add_argument("--tune-companions", type=_companions, default=DEFAULT_COMPANIONS,
+                    help="realistic tuning: the 5.3 runs judged beside the tracking run, "
+                         f"comma-separated of {','.join(COMPANIONS)} (default "
+                         f"{','.join(DEFAULT_COMPANIONS)})")
     ap.add_argument("--solver", choices=SOLVERS, default="rk4",
                     help="plant integrator (default rk4)")
     ap.add_argument("--no-compile", action="store_true",
@@ -183,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         solver=args.solver, compiled=not args.no_compile)
     penalty = None if math.isinf(args.tune_cycle_penalty) else args.tune_cycle_penalty
     parameters = (tuned_parameters(settings, args.tune_budget, args.tune_on,
-                                   args.tune_draws, penalty)
+                                   args.tune_draws, penalty, args.tune_companions)
                   if args.tune_budget else None)
     bar = ProgressBar(not args.no_progress)
     with contextlib.ExitStack() as stack:
@@ -215,12 +234,14 @@ def _tuning_label(args: argparse.Namespace) -> str:
     if args.tune_on == "realistic":
         where += (", a limit-cycling set rejected" if math.isinf(args.tune_cycle_penalty)
                   else f", {args.tune_cycle_penalty:g} m per limit-cycling draw")
+        where += f", companions {'+'.join(args.tune_companions)}"
     return f"--tune-on {args.tune_on}: {where}, {args.tune_budget} evaluations each"
 
 
 def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "perfect",
                      draws: int = DEFAULT_TUNE_DRAWS,
-                     cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY) -> dict:
+                     cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY,
+                     companions: tuple[str, ...] = DEFAULT_COMPANIONS) -> dict:
     """Every controller tuned on the nominal rig, on the perfect rig as ``smehs-sym
     experiments`` does or on the realistic one (``settings.effects`` on ``draws`` rigs
     from ``settings.ranges``); its parameter vectors for the study.
@@ -237,6 +258,8 @@ def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "
         Rigs of the realistic objective.
     cycle_penalty : float or None
         Realistic objective: m per limit-cycling draw (None: such a set is rejected).
+    companions : tuple of str
+        Realistic objective: the §5.3 variants judged beside the tracking run.
 
     Returns
     -------
@@ -252,5 +275,6 @@ def tuned_parameters(settings: MonteCarloSettings, budget: int, tune_on: str = "
                                  tune_on=tune_on, tune_draws=draws,
                                  tune_effects=settings.effects,
                                  tune_ranges=settings.ranges,
-                                 tune_cycle_penalty=cycle_penalty)
+                                 tune_cycle_penalty=cycle_penalty,
+                                 tune_companions=companions)
     return parameters_from_experiments(data)

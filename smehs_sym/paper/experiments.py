@@ -67,6 +67,8 @@ from smehs_sym.loop.tuning import (
 from smehs_sym.paper.constants import PAPER_RESULTS, default_ads_gain
 from smehs_sym.paper.controllers import CONTROLLERS, ControllerSpec, controller_specs
 from smehs_sym.paper.robust_tuning import (
+    COMPANIONS,
+    DEFAULT_COMPANIONS,
     DEFAULT_CYCLE_PENALTY,
     DEFAULT_TUNE_DRAWS,
     TUNE_ON,
@@ -427,6 +429,7 @@ def run_paper_experiments(
     tune_effects: RigEffects | None = None,
     tune_ranges: tuple[ParameterRange, ...] | None = None,
     tune_cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY,
+    tune_companions: tuple[str, ...] = DEFAULT_COMPANIONS,
 ) -> PaperExperiments:
     """Run both experiments of the paper for every controller and compare.
 
@@ -472,6 +475,10 @@ def run_paper_experiments(
         Of the realistic objective: m added per limit-cycling draw (default
         :data:`~smehs_sym.paper.robust_tuning.DEFAULT_CYCLE_PENALTY`); None rejects a
         set that limit-cycles on any draw.
+    tune_companions : tuple of str
+        Of the realistic objective: the §5.3 variants (of
+        :data:`~smehs_sym.paper.robust_tuning.COMPANIONS`) whose runs are judged beside
+        the tuning run (default the loop without ADS).
 
     Raises
     ------
@@ -488,6 +495,10 @@ def run_paper_experiments(
         raise ValueError(f"tune_budget = {tune_budget!r} evaluations must be an integer >= 0")
     if tune_on not in TUNE_ON:
         raise ValueError(f"tune_on = {tune_on!r} must be one of {', '.join(TUNE_ON)}")
+    unknown = [v for v in tune_companions if v not in COMPANIONS]
+    if unknown:
+        raise ValueError(f"tune companions {unknown} unknown; choose from "
+                         f"{', '.join(COMPANIONS)}")
     tracking = tracking_scenario() if tracking is None else tracking
     damping = damping_scenario() if damping is None else damping
     events = damping.load_force.event_times()
@@ -505,7 +516,8 @@ def run_paper_experiments(
                     tracking, sample_time, nominal=rig,
                     draws=DEFAULT_TUNE_DRAWS if tune_draws is None else tune_draws,
                     ranges=DEFAULT_RANGES if tune_ranges is None else tune_ranges,
-                    effects=tune_effects, companions=((c["without_ads"], damping),),
+                    effects=tune_effects,
+                    companions=tuple((c[v], damping) for v in tune_companions),
                     cycle_penalty=tune_cycle_penalty)
             tuned = tune_gains(c["tracking"], spec.free_gains, budget=tune_budget,
                                scenario=tracking, rig=rig, criterion=tune_criterion,

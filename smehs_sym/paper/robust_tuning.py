@@ -30,6 +30,10 @@ DEFAULT_TUNE_DRAWS = 3
 """Rigs of the realistic objective: the nominal one and two drawn ones."""
 TUNING_SEED = 1_200_012
 """Seed of the tuning draws (``draw_rigs``), apart from the studies' small seeds."""
+COMPANIONS = ("without_ads", "with_ads")
+"""The §5.3 runs that may be judged beside the tuning run (the same gains drive them)."""
+DEFAULT_COMPANIONS = ("without_ads",)
+"""The regulate loop without ADS: ADS's own gain is not tuned."""
 DEFAULT_CYCLE_PENALTY = 1.0
 """m added to the objective per draw that limit-cycles (more than any tracking error of
 the 0.2 m stroke, so a set without a cycle always wins). A penalty rather than a
