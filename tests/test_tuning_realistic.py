@@ -152,3 +152,32 @@ def test_paper_realistic_rig_draws_and_bad_options(capsys):
         assert run("montecarlo", [option, value, "--runs", "1"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and option in err, err
+
+
+def test_tuning_comparison_counts_the_rows(tmp_path, capsys):
+    import csv
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "tuning_comparison", Path(__file__).parents[1] / "analysis" / "tuning_comparison.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    fields = ["controller", "without_ads.plant_alone"] + [
+        f"{v}.{k}" for v, key, _ in module.VARIANTS
+        for k in ("status", "chattering", key.split(".")[1])]
+    good = {"controller": "a", "without_ads.plant_alone": "0.004"}
+    bad = {"controller": "a", "without_ads.plant_alone": "0.006"}
+    for v, key, _ in module.VARIANTS:
+        good.update({f"{v}.status": "ok", f"{v}.chattering": "True", key: "0.002"})
+        bad.update({f"{v}.status": "unstable", f"{v}.chattering": "False", key: "None"})
+    rows = [good, bad]
+    with (tmp_path / "results.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+    assert module.main([f"x={tmp_path}"]) == 0
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert line == ("| x | a | 1 / 1 / 1 | 2 | 1 / 1 / 1 | 2 | 1 / 1 / 1 | 2 | 5 |")
+    assert module.main([str(tmp_path)]) == 2
+    assert module.main([f"x={tmp_path / 'none'}"]) == 2
