@@ -168,7 +168,7 @@ def public_problems() -> list[str]:
     return problems
 
 
-PACKAGE_BACKLOG = 297
+PACKAGE_BACKLOG = 292
 """Violations left in the rest of the package (internal helpers, report and benchmark
 modules): a ratchet. It may only go down; ``python tests/test_docstrings.py`` lists
 them. (1262 on the docs branch; 1455 after merging the energy and both-directions

@@ -87,6 +87,8 @@ DOC_GENERATORS = {
                             "(tests/test_identify_coverage.py, tests/test_identify.py)",
     "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
                     "(its variants are tested in tests/test_fold.py)",
+    "tuning_comparison.py": "prints the tuned-gain comparison of docs/rig_effects.md from "
+                            "montecarlo --out folders (tests/test_tuning_realistic.py)",
 }
 """analysis/*.py scripts that write a generated part of the docs, not a command's
 output: Markdown by design, tested where their study is."""
