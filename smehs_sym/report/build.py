@@ -37,7 +37,9 @@ from smehs_sym.paper.locus_study import (
     position_values,
 )
 from smehs_sym.paper.retract_damping import retract_damping_study
+from smehs_sym.paper.robust_tuning import DEFAULT_TUNE_DRAWS
 from smehs_sym.paper.scenarios import tracking_scenario
+from smehs_sym.paper.tuned_gains import tuned_parameters
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import RigParameters
 from smehs_sym.report import (
@@ -505,22 +507,38 @@ def _monte_carlo_blocks(settings: ReportSettings, data, progress: Progress) -> l
     workers = 1 if settings.fast else settings.workers
     progress(f"experiments: Monte-Carlo, {runs} rigs x {len(mc_settings.controllers)} "
              f"controllers x 3 runs on {workers} worker(s)")
-    study = mc.run_monte_carlo(mc_settings, workers=workers,
-                               parameters=mc.parameters_from_experiments(data))
+    budget = data.settings.tune_budget
+    realistic = budget > 0 and not settings.fast
+    if realistic:
+        progress(f"experiments: tuning every controller on the realistic rig for the "
+                 f"Monte-Carlo ({budget} evaluations each)")
+        parameters = tuned_parameters(mc_settings, budget, "realistic")
+    else:
+        parameters = mc.parameters_from_experiments(data)
+    study = mc.run_monte_carlo(
+        mc_settings, workers=workers, parameters=parameters,
+        tuning=(f"--tune-on realistic: the nominal and {DEFAULT_TUNE_DRAWS - 1} drawn "
+                f"rig(s) with the rig effects, {budget} evaluations each"
+                if realistic else ""))
     nominal = {r.metric: (r.ours_proposed, r.ours_baseline) for r in data.rows}
     headline = findings.monte_carlo_finding(study, nominal)
     return [
         *([Finding("Monte-Carlo", headline)] if headline else []),
-        Text(f"Monte-Carlo (smehs_sym.paper.monte_carlo): the controllers above, with "
-             f"their gains, on {runs} rigs drawn from the documented ranges, with sensor "
-             "noise and lag, valve threshold and hysteresis and a 10 ms load release "
+        Text("Monte-Carlo (smehs_sym.paper.monte_carlo): the controllers above on "
+             f"{runs} rigs drawn from the documented ranges, with sensor noise and lag, "
+             "valve threshold and hysteresis and a 10 ms load release "
              "(smehs_sym.loop.rig_effects); reproduce with smehs-sym report --mc-runs N, "
-             "or smehs-sym montecarlo --runs N --workers 2 --tune-budget "
-             f"{data.settings.tune_budget} --tune-on {data.settings.tune_on} (without "
-             "--tune-budget: the builders' default "
-             "gains; docs/rig_effects.md has both 200-rig studies). Gains tuned on the "
-             "perfect rig need not survive the realistic one: the tail command swing rows "
-             "show how far each loop is from the verdict's limit."),
+             "or smehs-sym montecarlo --runs N --workers 2"
+             + (f" --tune-budget {budget} --tune-on realistic. Their gains are tuned "
+                "again for this study, on the realistic rig (the nominal rig and "
+                f"{DEFAULT_TUNE_DRAWS - 1} drawn rigs with these effects), not the "
+                "perfect-rig gains of the experiments above: docs/rig_effects.md "
+                "compares both on the same rigs."
+                if realistic else
+                (f" --tune-budget {budget} --tune-on {data.settings.tune_on}"
+                 if budget else "") + ", with the experiments' gains. Gains tuned on "
+                "the perfect rig need not survive the realistic one: the tail command "
+                "swing rows show how far each loop is from the verdict's limit.")),
         *(Text(line) for line in mc_report.setting_lines(study)),
         *mc_report.tables(study, nominal),
         *(Text(line) for line in mc_report.failure_lines(study)),
