@@ -150,11 +150,17 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
     pc = ca.vertcat(*[symbols[k] for k in kept]) if kept else ca.SX(0, 1)
     sym_in = [ca.SX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
     i_pc = step.index_in("pc")
-    step_out = step.call([pc_full if i == i_pc else s for i, s in enumerate(sym_in)])
-    step_out = ca.cse(step_out)
     step_args = [pc if i == i_pc else s for i, s in enumerate(sym_in)]
-    new_step = ca.Function(step.name(), step_args, step_out, list(step.name_in()),
-                           list(step.name_out()))
+
+    def folded_step(function: ca.Function) -> ca.Function:
+        out = ca.cse(function.call([pc_full if i == i_pc else s
+                                    for i, s in enumerate(sym_in)]))
+        return ca.Function(function.name(), step_args, out, list(function.name_in()),
+                           list(function.name_out()))
+
+    new_step = folded_step(step)
+    unguarded = controller.unguarded_step
+    new_unguarded = None if unguarded is None else folded_step(unguarded)
     y0 = sym_in[step.index_in("y")]
     r0 = sym_in[step.index_in("r")]
     start = ca.cse(init.call([y0, r0, pc_full]))
@@ -173,7 +179,7 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
         return tuple(entries[k] for k in kept) if entries else ()
 
     return dataclasses.replace(
-        controller, step=new_step, init=new_init, parameters=full[list(kept)],
-        parameter_names=pick(names), validator=validate,
+        controller, step=new_step, unguarded_step=new_unguarded, init=new_init,
+        parameters=full[list(kept)], parameter_names=pick(names), validator=validate,
         parameter_units=pick(controller.parameter_units),
         parameter_docs=pick(controller.parameter_docs))

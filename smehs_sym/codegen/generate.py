@@ -335,8 +335,10 @@ def _api_source_text(gen: dict, controller: DiscreteController) -> str:
         f"  pc[{k}] = params->{n};" for k, n in enumerate(gen["parameter_fields"])
     )
     mark_fault = "".join(f"\n    diag[{k}] = 1;" for k in fault)
+    guard = (f"\n  if (flag == 0) {P}_guard_state(s->xc_next, s->xc);"
+             if gen.get("state_guard") else "")
     return render_template("api.c.in", P=P, U=U, defaults=defaults, copy_params=copy_params,
-                           sign_checks=sign_checks, mark_fault=mark_fault)
+                           sign_checks=sign_checks, mark_fault=mark_fault, state_guard=guard)
 
 
 _FLOAT_MATH_1 = (
@@ -415,7 +417,9 @@ def generate_c(
         if big:
             raise CodegenError(f"parameters {big} exceed the float range")
     out_dir = Path(out_dir).absolute()
-    step = _renamed(controller.step, f"{prefix}_ctrl_step")
+    guarded = controller.unguarded_step is not None
+    step = _renamed(controller.unguarded_step if guarded else controller.step,
+                    f"{prefix}_ctrl_step")
     init = _renamed(controller.init, f"{prefix}_ctrl_init")
     ode = _renamed(plant().ode, f"{prefix}_plant_ode")
     if not isinstance(plant_substeps, int) or plant_substeps < 1:
@@ -441,6 +445,7 @@ def generate_c(
         "diagnostic_fields": _c_names(controller.diagnostic_names, "diagnostic"),
         "state_fields": _c_names(controller.state_names, "state"),
         "plant_substeps": plant_substeps,
+        "state_guard": guarded,
     }
     with replacing_folder(out_dir, marker="manifest.json", owner="an output of the generator",
                           error=CodegenError) as staging:
@@ -471,7 +476,7 @@ def generate_c(
                                           encoding="utf-8")
         if recording is not None:
             _write_recording(staging, controller, recording, prefix, precision)
-    data = {k: v for k, v in gen.items()}
+    data = {k: v for k, v in gen.items() if k != "state_guard"}
     return GeneratedCode(directory=out_dir, **data)
 
 

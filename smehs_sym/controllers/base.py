@@ -59,6 +59,11 @@ class DiscreteController:
     parameter_docs : tuple[str, ...]
         What every entry of ``pc`` is (from the gains' and the rig's field metadata),
         empty when not known; the C header documents each field with it.
+    unguarded_step : ca.Function or None
+        ``step`` without its last-resort state guard
+        (:func:`smehs_sym.controllers.nominal.finite_state_guard`), same signature: the
+        C export runs it and applies the guard in ``P_step`` (a fast path the SX
+        expression cannot have); None for a controller without it.
     """
 
     name: str
@@ -74,6 +79,7 @@ class DiscreteController:
     state_units: tuple[str, ...] = ()
     parameter_units: tuple[str, ...] = ()
     parameter_docs: tuple[str, ...] = ()
+    unguarded_step: ca.Function | None = None
 
     def with_parameters(self, parameters: np.ndarray) -> DiscreteController:
         """The same Functions with another numeric parameter vector.

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.controllers.nominal import is_finite
+from smehs_sym.controllers.nominal import finite_state_guard
 from smehs_sym.plant.model import OUTPUTS
 from smehs_sym.plant.params import (
     Plausible,
@@ -476,11 +476,16 @@ class ControllerBuilder:
         pc = ca.vertcat(*[p[3] for p in self._params])
         # Last-resort guard: a state whose update is not finite keeps its value (or 0 if
         # the state given was not finite either), so xc_next is finite for any input.
-        xc_next = ca.vertcat(*[
-            ca.if_else(is_finite(s.next), s.next,
-                       ca.if_else(is_finite(s.symbol), s.symbol, 0))
-            for s in self._states])
+        raw_next = ca.vertcat(*[s.next for s in self._states])
+        xc_next = finite_state_guard(raw_next, xc)
         diag = ca.vertcat(*diagnostics.values())
+        # The same step without the guard, for the C export (P_step applies the guard
+        # with a fast path, smehs_sym.codegen.generate).
+        raw = ca.cse([commands, raw_next, diag])
+        unguarded = ca.Function(
+            f"{self.name}_step", [xc, self.y, self.r, pc], raw,
+            ["xc", "y", "r", "pc"], ["u", "xc_next", "diag"],
+        )
         # Common subexpressions shared once (the nominal model is evaluated at several
         # spool openings, the spool models re-use the same terms): the same arithmetic,
         # node for node, in fewer operations, which the generated C inherits.
@@ -507,6 +512,7 @@ class ControllerBuilder:
             state_units=tuple(s.unit for s in self._states),
             parameter_units=self.parameter_units(),
             parameter_docs=tuple(p[4] for p in self._params),
+            unguarded_step=unguarded,
         )
 
     def parameter_units(self) -> tuple[str, ...]:

@@ -70,6 +70,33 @@ def guard_finite(value: ca.SX, fallback: ca.SX) -> ca.SX:
     return ca.if_else(is_finite(value), value, fallback)
 
 
+def finite_state_guard(next_state: ca.SX, state: ca.SX) -> ca.SX:
+    """The controllers' last-resort state guard: every entry of ``next_state`` that is
+    not finite is replaced by the entry of ``state``, or by 0 if that is not finite
+    either, so the result is finite for any input.
+
+    The exported C applies the same rule in ``P_step`` (with one test of a sum on the
+    fast path and this per-entry detail only when the sum is not finite, see
+    ``smehs_sym.codegen.generate``), since an SX expression evaluates both branches.
+
+    Parameters
+    ----------
+    next_state : casadi.SX
+        Column of the states' updates (their units).
+    state : casadi.SX
+        Column of the states given to the step, same size and units.
+
+    Returns
+    -------
+    casadi.SX
+        Column, the guarded next state.
+    """
+    return ca.vertcat(*[
+        ca.if_else(is_finite(next_state[k]), next_state[k],
+                   ca.if_else(is_finite(state[k]), state[k], 0))
+        for k in range(next_state.numel())])
+
+
 def measurement_bounds(P: SymbolicParameters) -> tuple[tuple[ca.SX, ca.SX], ...]:
     """Plausible ranges of (x_L, p1, p2) in (m, Pa, Pa), from the nominal rig."""
     margin = POSITION_MARGIN_FRACTION * P.stroke
