@@ -425,7 +425,8 @@ def test_manifest_and_header_document_the_interface(exports, name, precision):
         assert f"smehs_real_t {name}; /* [{unit}] " in header
     assert f"#define SMEHS_DIAG_FAULT {c.diagnostic_names.index('fault')}" in header
     assert f"#define SMEHS_SZ_W {gen.work.sz_w}" in header
-    assert gen.work == cg.WorkSizes.of(c.step).merged(cg.WorkSizes.of(c.init))
+    exported = c.unguarded_step if c.unguarded_step is not None else c.step  # P_step guards
+    assert gen.work == cg.WorkSizes.of(exported).merged(cg.WorkSizes.of(c.init))
     # The wrapper's fallback raises the fault flag, and only that diagnostic.
     api = gen.path(f"{PREFIX}.c").read_text(encoding="utf-8")
     assert re.findall(r"diag\[(\d+)\] = 1;", api) == [str(c.diagnostic_names.index("fault"))]

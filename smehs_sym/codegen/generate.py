@@ -13,7 +13,8 @@ and a C prefix ``P``, a self-contained folder of C99 sources:
   state struct with static work arrays, ``P_init``, ``P_reset``, ``P_set_params``,
   ``P_step``, ``P_work_sizes``; the header documents units, sample time and limits;
 * ``P_real.h``      the scalar type; ``<math.h>``, in the float build with its functions
-  mapped to the single-precision versions (``sqrt`` → ``sqrtf``, ...);
+  mapped to the single-precision versions (``sqrt`` → ``sqrtf``, ...); ``fmin``/``fmax``
+  as a comparison macro with C99's NaN rule (no libm call);
 * ``manifest.json``, ``codegen.mk``, ``codegen.cmake`` for the build files in ``codegen/``.
 
 The folder is written into a temporary sibling and renamed into place only when every
@@ -337,8 +338,22 @@ def _api_source_text(gen: dict, controller: DiscreteController) -> str:
     mark_fault = "".join(f"\n    diag[{k}] = 1;" for k in fault)
     guard = (f"\n  if (flag == 0) {P}_guard_state(s->xc_next, s->xc);"
              if gen.get("state_guard") else "")
+    # after the guard xc_next is finite for any input: no second test of it
+    check_next = ("" if gen.get("state_guard") else
+                  f" && {P}_all_finite(s->xc_next, {U}_N_XC)")
+    diag_target = "diag" if gen["n_diagnostics"] else "s->diag_new"
+    # written out (N_XC is small): the compiler merges the copies, no loop counter
+    n_xc = gen["n_states"]
+    terms = [f"next[{k}]" for k in range(n_xc)]
+    state_sum = "\n      + ".join(" + ".join(terms[k:k + 8])
+                                  for k in range(0, n_xc, 8)) or "P_REAL(0)"
+    commit_state = "\n".join(f"  s->xc[{k}] = s->xc_next[{k}];" for k in range(n_xc))
+    guard_function = (render_template("state_guard.c.in", P=P, U=U, state_sum=state_sum)
+                      if gen.get("state_guard") else "")
     return render_template("api.c.in", P=P, U=U, defaults=defaults, copy_params=copy_params,
-                           sign_checks=sign_checks, mark_fault=mark_fault, state_guard=guard)
+                           sign_checks=sign_checks, mark_fault=mark_fault, state_guard=guard,
+                           check_next=check_next, diag_target=diag_target,
+                           guard_function=guard_function, commit_state=commit_state)
 
 
 _FLOAT_MATH_1 = (
@@ -346,18 +361,26 @@ _FLOAT_MATH_1 = (
     "acos", "atan", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "fabs", "floor",
     "ceil", "erf", "round", "trunc",
 )
-_FLOAT_MATH_2 = ("atan2", "pow", "fmin", "fmax", "fmod", "copysign", "hypot", "remainder")
+_FLOAT_MATH_2 = ("atan2", "pow", "fmod", "copysign", "hypot", "remainder")
+
+_MIN_MAX = (
+    "/* fmin/fmax without libm calls (CasADi's casadi_fmin/fmax call them with plain\n"
+    " * variables): C99's results, a NaN operand ignored, a tie giving y as glibc's\n"
+    " * maxsd/minsd do. A comparison and a select, in either precision. */\n"
+    "#define fmax(x, y) (((x) > (y) || isnan(y)) ? (x) : (y))\n"
+    "#define fmin(x, y) (((x) < (y) || isnan(y)) ? (x) : (y))\n"
+)
 
 
 def real_header_text(prefix: str, precision: str) -> str:
     """``P_real.h``: the scalar type (template ``real.h.in``)."""
-    float_math = ""
+    float_math = _MIN_MAX
     if precision == "float":
         # <tgmath.h> would do this, but newlib's (arm-none-eabi) is unusable in C99.
         lines = ["/* Float build: the math functions CasADi emits, in single precision */"]
         lines += [f"#define {f}(x) {f}f(x)" for f in _FLOAT_MATH_1]
         lines += [f"#define {f}(x, y) {f}f(x, y)" for f in _FLOAT_MATH_2]
-        float_math = "".join(line + "\n" for line in lines)
+        float_math += "".join(line + "\n" for line in lines)
     return render_template("real.h.in", P=prefix, U=prefix.upper(), real=precision,
                            float_math=float_math)
 

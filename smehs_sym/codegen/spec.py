@@ -312,7 +312,8 @@ class GeneratedCode:
             data = json.loads((directory / "manifest.json").read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise CodegenError(f"{directory} is not a generated C folder: {exc}") from exc
-        for extra in ("parameter_names", "parameter_values", "plant_parameters"):
+        for extra in ("parameter_names", "parameter_values", "plant_parameters",
+                      "state_guard"):
             data.pop(extra, None)
         data["directory"] = directory
         data["work"] = WorkSizes(**data["work"])
