@@ -107,3 +107,11 @@ def test_c_step_applies_the_same_guard(leanest, tmp_path):
             np.testing.assert_array_equal(got_x, xc)
             np.testing.assert_array_equal(np.array(u[:]), [0.0, 0.0])
     assert guarded >= 3  # non-finite states through P_step's guard, not its fallback
+    # diag may be NULL (the generated step then writes no diagnostics): same u and state
+    runs = []
+    for diag in ((dbl * len(c.diagnostic_names))(), None):
+        assert lib.sg_init(state, ctypes.byref(params), (dbl * 3)(*y0), (dbl * 2)(*r0)) == 0
+        u = (dbl * 2)()
+        assert lib.sg_step(state, (dbl * 3)(*y0), (dbl * 2)(*r0), u, diag) == 0
+        runs.append((list(u), list((dbl * n).from_buffer(state))))
+    assert runs[0] == runs[1]
