@@ -26,7 +26,8 @@ from smehs_sym.cli.common import OneLineParser
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"codegen": ["--out", "/tmp/smehs_cli_contracts"], "identify": ["--fit", "bulk_modulus"]}
 """Arguments a subcommand requires (its output folder: checked, not created)."""
-DOC_GENERATORS = ("design_response.py",)
+DOC_GENERATORS = ("design_response.py", "identify_coverage.py", "lean_step.py",
+                  "sensor_lag.py", "tuning_comparison.py")
 """analysis/ scripts that regenerate a block of the docs rather than wrap a subcommand
 (their bad-input contract is tested below)."""
 SCRIPTS = sorted(p for p in (ROOT / "analysis").glob("*.py")
