@@ -3,7 +3,11 @@ each test pins one fix, on the command line where that is where it showed."""
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 from dataclasses import replace
+
+import pytest
 
 from smehs_sym.cli import run
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
@@ -140,3 +144,50 @@ def test_the_cavitation_warning_says_it_counts_the_limits_smoothing() -> None:
     assert warning.kind == "cavitation" and warning.signal == "p2"
     assert "(-0.09 MPa, to within the limit's smoothing of 0.05 MPa)" in warning.message
     assert "(extreme -0.0884 MPa)" in warning.message
+
+
+def _compare_binary(tmp_path):
+    """The exported folder's compare.c, compiled with the host warning flags."""
+    from smehs_sym.codegen.spec import render_template
+    from smehs_sym.codegen.toolchain import HOST_WARNING_FLAGS
+
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler")
+    source = tmp_path / "compare.c"
+    source.write_text(render_template("compare.c.in"))
+    binary = tmp_path / "compare"
+    subprocess.run(["cc", *HOST_WARNING_FLAGS, str(source), "-lm", "-o", str(binary)],
+                   check=True)
+    return binary
+
+
+def test_compare_checks_only_the_listed_columns(tmp_path) -> None:
+    """The float make check compares u1,u2: a switched diagnostic (c3) does not fail it."""
+    compare = _compare_binary(tmp_path)
+    (tmp_path / "e.csv").write_text("u1,u2,c3\n0.5,0.1,1e9\n0.4,0.2,3e9\n")
+    (tmp_path / "r.csv").write_text("k,status,u1,u2,c3\n0,0,0.5,0.1,3e9\n1,0,0.4,0.2,3e9\n")
+
+    def check(*extra: str) -> subprocess.CompletedProcess:
+        return subprocess.run([str(compare), str(tmp_path / "e.csv"), str(tmp_path / "r.csv"),
+                               "0.005", *extra], capture_output=True, text=True)
+
+    every = check()
+    assert every.returncode == 1 and "c3 differs at row 1" in every.stderr
+    commands = check("u1,u2")
+    assert commands.returncode == 0, commands.stderr
+    assert "2 columns u1,u2" in commands.stdout
+    assert check("u1,c3").returncode == 1
+    unknown = check("nosuch")
+    assert unknown.returncode == 2 and "none of the columns nosuch" in unknown.stderr
+
+
+@pytest.mark.slow
+def test_the_float_folders_make_check_passes(tmp_path) -> None:
+    """`codegen --precision float` then `make check` in the folder failed on c3."""
+    if shutil.which("cc") is None or shutil.which("make") is None:
+        pytest.skip("no C compiler or make")
+    out = tmp_path / "f"
+    assert run("codegen", ["--out", str(out), "--precision", "float", "--no-report"]) == 0
+    done = subprocess.run(["make", "-C", str(out), "check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "columns u1,u2" in done.stdout

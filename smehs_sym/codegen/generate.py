@@ -557,13 +557,23 @@ def _build_fragment(template: str, gen: dict) -> str:
                            plant_sources=" ".join(gen["plant_sources"]),
                            warning_flags=" ".join(HOST_WARNING_FLAGS),
                            optimisation=OPTIMISATION, arm_flags=" ".join(CORTEX_M4F_FLAGS),
-                           rtol=f"{REPLAY_TOLERANCE[gen['precision']]:g}")
+                           rtol=f"{REPLAY_TOLERANCE[gen['precision']]:g}",
+                           columns=REPLAY_COLUMNS[gen["precision"]],
+                           columns_doc=REPLAY_COLUMNS[gen["precision"]] or "all")
 
 
 REPLAY_TOLERANCE: dict[str, float] = {"double": 1e-9, "float": 5e-3}
 """Tolerance of the exported folder's ``make check``: the largest difference between the
 C replay and ``expected_output.csv`` (the CasADi step in Python, double), relative to
 each column's largest magnitude, by precision."""
+
+REPLAY_COLUMNS: dict[str, str] = {"double": "", "float": "u1,u2"}
+"""Columns the exported folder's ``make check`` compares, by precision ("": all). The
+float build checks the commands, as the suite does: a piecewise diagnostic (c3, the
+pressure-rate gain per unit opening, switches where the spool crosses null) may switch
+one sample apart from the double run and differ by most of its scale there. In the
+Makefile it is ``CHECK_COLUMNS`` (not ``COLUMNS``: shells export that as the terminal
+width)."""
 
 
 # --- Input sequences for the C drivers -----------------------------------------------------
