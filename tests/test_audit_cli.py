@@ -191,3 +191,10 @@ def test_the_float_folders_make_check_passes(tmp_path) -> None:
     done = subprocess.run(["make", "-C", str(out), "check"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert "columns u1,u2" in done.stdout
+
+
+def test_the_operating_point_prints_spool_units_and_no_negative_zero_flow(capsys) -> None:
+    assert run("summary", ["--load", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "x_v1 =" in out and "[1]" in out.split("x_v1 =")[1].splitlines()[0]
+    assert "-0.0000" not in out

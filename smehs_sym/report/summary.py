@@ -95,10 +95,16 @@ def format_operating_point(op: OperatingPoint) -> str:
         f"operating point: x_L = {op.position * 1e3:.1f} mm, v = {op.velocity * 1e3:.1f} mm/s,"
         f" f_L = {op.load_force / 1e3:.1f} kN",
         f"  p1   = {op.p1 / 1e6:10.4f} MPa   p2   = {op.p2 / 1e6:10.4f} MPa",
-        f"  x_v1 = {op.x_v1:10.5f}       x_v2 = {op.x_v2:10.5f}",
-        f"  q1   = {op.q1 * 6e4:10.4f} L/min q2   = {op.q2 * 6e4:10.4f} L/min",
+        f"  x_v1 = {op.x_v1:10.5f} [1]   x_v2 = {op.x_v2:10.5f} [1] (normalised spool "
+        "positions)",
+        f"  q1   = {_lpm(op.q1):10.4f} L/min q2   = {_lpm(op.q2):10.4f} L/min",
         f"  scaled residual of the steady-state equations: {op.residual:.1e}",
     ])
+
+
+def _lpm(flow: float) -> float:
+    """``flow`` (m³/s) in L/min rounded to the 4 printed decimals, without a "-0.0000"."""
+    return round(flow * 6e4, 4) + 0.0
 
 
 def signals_table() -> Table:
