@@ -32,40 +32,35 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-
-import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.controllers.design_response import DesignResponse, design_load_response
-from smehs_sym.loop.edges import EdgeWarning
-from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
-from smehs_sym.loop.metrics import (
-    DEFAULT_SETTLING_BAND,
-    CommandExcursion,
-    LoadStepMetrics,
-    LoopVerdict,
-    TrackingMetrics,
-    command_excursion,
-    load_step_metrics,
-    loop_verdict,
-    relative_change,
-    tracking_metrics,
-)
+from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND, relative_change
 from smehs_sym.loop.monte_carlo import DEFAULT_RANGES, ParameterRange
-from smehs_sym.loop.plant_alone import FrozenValveResponse, frozen_valve_response
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.scenarios import Scenario
-from smehs_sym.loop.simulate import SimulationError, SimulationResult, simulate
-from smehs_sym.loop.tuning import (
-    DEFAULT_CRITERION,
-    AdmissibilityCriterion,
-    TuningResult,
-    mid_stroke_point,
-    tune_gains,
-)
+from smehs_sym.loop.tuning import DEFAULT_CRITERION, AdmissibilityCriterion, tune_gains
 from smehs_sym.paper.constants import PAPER_RESULTS, default_ads_gain
-from smehs_sym.paper.controllers import CONTROLLERS, ControllerSpec, controller_specs
+from smehs_sym.paper.controllers import ControllerSpec, controller_specs
+from smehs_sym.paper.experiment_metrics import (
+    OVERSHOOT_LEVEL,
+    _loop_decay_rate,
+    design_outcome,
+    load_step_outcome,
+    run_outcome,
+    scenario_load_change,
+    tracking_outcome,
+)
+from smehs_sym.paper.experiment_records import (
+    DEFAULT_CONTROLLERS,
+    ComparisonRow,
+    ControllerOutcome,
+    ExperimentSettings,
+    LoadStepOutcome,
+    MismatchOutcome,
+    PaperExperiments,
+    RunOutcome,
+    TrackingOutcome,
+)
 from smehs_sym.paper.robust_tuning import (
     COMPANIONS,
     DEFAULT_COMPANIONS,
@@ -77,15 +72,35 @@ from smehs_sym.paper.robust_tuning import (
 from smehs_sym.paper.scenarios import DAMPING_LOAD_STEP_TIME, damping_scenario, tracking_scenario
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-DEFAULT_CONTROLLERS: tuple[str, ...] = tuple(CONTROLLERS)
-"""The controllers compared by default: BSTDNDO, SMC, cascade."""
+__all__ = [
+    "ComparisonRow",
+    "ControllerOutcome",
+    "DEFAULT_CONTROLLERS",
+    "DEFAULT_TUNE_BUDGET",
+    "ExperimentSettings",
+    "LoadStepOutcome",
+    "MISMATCH_CASES",
+    "MismatchOutcome",
+    "OVERSHOOT_LEVEL",
+    "PaperExperiments",
+    "RunOutcome",
+    "TrackingOutcome",
+    "comparison_rows",
+    "damping_controller",
+    "design_outcome",
+    "load_step_outcome",
+    "mismatched_rig",
+    "run_outcome",
+    "run_paper_experiments",
+    "scenario_load_change",
+    "tracking_outcome",
+]
+
+
 DEFAULT_TUNE_BUDGET = 24
 """Tuner evaluations per controller by default (about 0.5–1.5 s each in compiled RK4
 with the admissibility checks): the same effort for every controller, enough for about
 two sweeps over BSTDNDO's and SMC's six or seven freedoms."""
-OVERSHOOT_LEVEL = 0.5
-"""Command level of the excursion metric: how long u1 stayed beyond ±0.5 in the
-direction of the overshoot after the load step (normalised command)."""
 
 
 def _rig_case(rig: RigParameters, **factors: float) -> RigParameters:
@@ -132,482 +147,6 @@ def mismatched_rig(case: str, rig: RigParameters) -> RigParameters:
         return _rig_case(rig, moving_mass=1.1)
     raise ValueError(f"unknown mismatch case {case!r}; known: "
                      f"{', '.join(c for c, _ in MISMATCH_CASES)}")
-
-
-@dataclass(frozen=True)
-class RunOutcome:
-    """One simulated run and its verdict.
-
-    Attributes
-    ----------
-    result : SimulationResult or None
-        The trajectory (None if the run failed, or if it was not kept).
-    verdict : LoopVerdict or None
-        Whether the loop still oscillated at the end (None if the run failed).
-    failure : str
-        Why the run failed ('' if it ran to the end).
-    edges : tuple of EdgeWarning
-        The physical limits the run reached (``SimulationResult.edge_warnings``: end
-        stop, relief, cavitation, supply margin, a saturated command), kept when the
-        trajectory is not.
-    """
-
-    result: SimulationResult | None
-    verdict: LoopVerdict | None
-    failure: str = ""
-    edges: tuple[EdgeWarning, ...] = ()
-
-    @property
-    def status(self) -> str:
-        """``"ok"``, ``"unstable"`` (still oscillating at the end) or ``"failed"``."""
-        if self.failure:
-            return "failed"
-        return "ok" if self.verdict is not None and self.verdict.stable else "unstable"
-
-    @property
-    def reason(self) -> str:
-        """What went wrong, '' for a good run."""
-        return self.failure or (self.verdict.reason if self.verdict else "")
-
-
-@dataclass(frozen=True)
-class TrackingOutcome:
-    """The tracking experiment of one controller (metrics only for a good run).
-
-    Attributes
-    ----------
-    run : RunOutcome
-        The run and its verdict.
-    metrics : TrackingMetrics or None
-        Max and RMS tracking error (m) and when; None unless the run is ``ok``.
-    """
-
-    run: RunOutcome
-    metrics: TrackingMetrics | None
-
-
-@dataclass(frozen=True)
-class LoadStepOutcome:
-    """The damping experiment of one controller.
-
-    Attributes
-    ----------
-    run : RunOutcome
-    metrics : LoadStepMetrics or None
-        Overshoot and oscillation duration (None unless the run is good).
-    plant_alone : FrozenValveResponse or None
-        The same drop with the valves frozen at this run's pre-drop commands.
-    u1_excursion : CommandExcursion or None
-        How long u1 stayed beyond :data:`OVERSHOOT_LEVEL` the way the rod overshoots.
-    """
-
-    run: RunOutcome
-    metrics: LoadStepMetrics | None
-    plant_alone: FrozenValveResponse | None
-    u1_excursion: CommandExcursion | None
-
-    @property
-    def overshoot_ratio(self) -> float:
-        """Max overshoot over the plant-alone first swing (NaN if either is missing)."""
-        if self.metrics is None or self.plant_alone is None:
-            return math.nan
-        return self.metrics.max_overshoot / self.plant_alone.first_swing
-
-
-@dataclass(frozen=True)
-class ControllerOutcome:
-    """Both experiments of one controller.
-
-    Attributes
-    ----------
-    name, label : str
-    tracking : TrackingOutcome
-    without_ads, with_ads : LoadStepOutcome
-    loop_decay_rate : float
-        Slowest mode of the tracking loop at its mid-stroke fixed point, 1/s (NaN if no
-        fixed point was found).
-    tuning : TuningResult or None
-    design : DesignResponse or None
-        What the controller's gains promise for the scenario's load change (the
-        design's linear error dynamics, :func:`design_outcome`); None for a controller
-        without a backstepping design.
-    """
-
-    name: str
-    label: str
-    tracking: TrackingOutcome
-    without_ads: LoadStepOutcome
-    with_ads: LoadStepOutcome
-    loop_decay_rate: float
-    tuning: TuningResult | None
-    design: DesignResponse | None = None
-
-
-@dataclass(frozen=True)
-class MismatchOutcome:
-    """One controller on a rig that differs from its model (trajectories not kept).
-
-    Attributes
-    ----------
-    case : str
-        The mismatch case's label (:data:`MISMATCH_CASES`).
-    description : str
-        What differs from the model.
-    controller : str
-        The controller's name.
-    label : str
-        Its label in tables.
-    tracking : TrackingOutcome
-        The tracking experiment on the mismatched rig.
-    with_ads : LoadStepOutcome
-        The damping experiment with ADS on the mismatched rig.
-    """
-
-    case: str
-    description: str
-    controller: str
-    label: str
-    tracking: TrackingOutcome
-    with_ads: LoadStepOutcome
-
-
-@dataclass(frozen=True)
-class ComparisonRow:
-    """One metric, the paper's numbers and ours side by side (ours are computed).
-
-    Attributes
-    ----------
-    metric : str
-        The paper's metric (:data:`smehs_sym.paper.constants.PAPER_RESULTS`).
-    unit : str
-        Unit of the four values, as the paper prints it (mm or s).
-    proposed_label, baseline_label : str
-        What the two sides are (``BSTDNDO``/``SMC``, ``with ADS``/``without ADS``).
-    paper_proposed, paper_baseline : float
-        The paper's numbers, in ``unit``.
-    paper_change_percent : float
-        The change the paper prints, %.
-    ours_proposed, ours_baseline : float
-        Ours, computed, in ``unit``.
-    ours_change_percent : float
-        Our change of the proposed side against the baseline, % (inf for a zero
-        baseline).
-    note : str
-        The settling band, or which run did not settle.
-    """
-
-    metric: str
-    unit: str
-    proposed_label: str
-    baseline_label: str
-    paper_proposed: float
-    paper_baseline: float
-    paper_change_percent: float
-    ours_proposed: float
-    ours_baseline: float
-    ours_change_percent: float
-    note: str = ""
-
-
-@dataclass(frozen=True)
-class ExperimentSettings:
-    """How the experiments were run.
-
-    Attributes
-    ----------
-    solver : str
-        Plant integrator of the reported runs.
-    sample_time : float
-        Controller sample time Ts, s.
-    ads_gain : float
-        K_a of the runs with ADS, Pa·s²/m.
-    settling_band : float
-        Band of the oscillation-duration metric, m.
-    tune_budget : int
-        Tuner evaluations per controller (0: default gains).
-    tune_criterion : AdmissibilityCriterion or None
-        Which gain sets the tuner could pick.
-    tracking_description, damping_description : str
-        What the two scenarios do.
-    rig : RigParameters
-        The simulated plant.
-    nominal : RigParameters
-        The controllers' model.
-    controllers : tuple of str
-        Names of the controllers compared.
-    step_time : float
-        Time of the damping experiment's load step, s.
-    """
-
-    solver: str
-    sample_time: float
-    ads_gain: float
-    settling_band: float
-    tune_budget: int
-    tune_criterion: AdmissibilityCriterion | None
-    tracking_description: str
-    damping_description: str
-    rig: RigParameters
-    nominal: RigParameters
-    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
-    step_time: float = DAMPING_LOAD_STEP_TIME
-    tune_on: str = "perfect"
-
-
-@dataclass(frozen=True)
-class PaperExperiments:
-    """Both experiments for every controller, the comparison with the paper, the
-    mismatch rows and the tuning record.
-
-    Attributes
-    ----------
-    controllers : tuple of ControllerOutcome
-        Both experiments per controller.
-    rows : tuple of ComparisonRow
-        The paper's rows with ours (:func:`comparison_rows`).
-    mismatch : tuple of MismatchOutcome
-        The runs on mismatched rigs (empty unless asked for).
-    settings : ExperimentSettings
-        How the experiments were run.
-    """
-
-    controllers: tuple[ControllerOutcome, ...]
-    rows: tuple[ComparisonRow, ...]
-    mismatch: tuple[MismatchOutcome, ...]
-    settings: ExperimentSettings
-
-    def outcome(self, name: str) -> ControllerOutcome:
-        """The outcome of controller ``name``.
-
-        Parameters
-        ----------
-        name : str
-            A controller name, e.g. ``"bstdndo"``.
-
-        Returns
-        -------
-        ControllerOutcome
-            Its outcome.
-
-        Raises
-        ------
-        KeyError
-            If the controller was not run.
-        """
-        for c in self.controllers:
-            if c.name == name:
-                return c
-        raise KeyError(f"no controller {name!r} in this comparison; ran "
-                       f"{[c.name for c in self.controllers]}")
-
-    def edge_warnings(self) -> tuple[tuple[str, str, EdgeWarning], ...]:
-        """Every physical limit a reported run reached.
-
-        Returns
-        -------
-        tuple of (str, str, EdgeWarning)
-            (controller label, experiment, warning) for every warning of the
-            tracking, without-ADS and with-ADS runs of every controller.
-        """
-        return tuple((c.label, experiment, w) for c in self.controllers
-                     for experiment, run in (("tracking", c.tracking.run),
-                                             ("without ADS", c.without_ads.run),
-                                             ("with ADS", c.with_ads.run))
-                     for w in run.edges)
-
-    @property
-    def tuning(self) -> tuple[TuningResult, ...]:
-        """The tuning records of the controllers that were tuned."""
-        return tuple(c.tuning for c in self.controllers if c.tuning is not None)
-
-
-def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
-                solver: str, compiled: bool, keep: bool = True,
-                effects: RigEffects | None = None) -> RunOutcome:
-    """Simulate and judge one run: a failed simulation or a loop still oscillating at
-    the end is recorded with its reason (``keep=False`` drops the trajectory);
-    ``effects`` are the rig effects of the simulated rig (None: the ideal rig).
-
-    Parameters
-    ----------
-    controller : DiscreteController
-        The controller closing the loop.
-    scenario : Scenario
-        Reference, load and duration of the run.
-    rig : RigParameters
-        The simulated plant.
-    solver : str
-        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-    compiled : bool
-        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
-    keep : bool
-        Keep the trajectory in the outcome (False saves memory in large studies).
-    effects : RigEffects or None
-        Sensor, valve and load-release effects of the simulated rig; None: ideal.
-
-    Returns
-    -------
-    RunOutcome
-        The result (unless ``keep`` is False), the loop verdict and the edge
-        warnings; on a simulation error only the failure text with its time (s).
-    """
-    try:
-        result = simulate(controller, scenario, rig, solver=solver, compiled=compiled,
-                          effects=effects)
-    except SimulationError as exc:
-        return RunOutcome(None, None, f"the simulation failed at t = {exc.time:.4g} s "
-                                      f"({exc.solver_message})")
-    verdict = loop_verdict(result)
-    return RunOutcome(result if keep else None, verdict, edges=result.edge_warnings)
-
-
-def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
-                     solver: str, compiled: bool, keep: bool = True,
-                     effects: RigEffects | None = None) -> TrackingOutcome:
-    """One tracking run and its metrics (metrics only for a good run).
-
-    Parameters
-    ----------
-    controller : DiscreteController
-        The controller closing the loop.
-    scenario : Scenario
-        Reference, load and duration of the run.
-    rig : RigParameters
-        The simulated plant.
-    solver : str
-        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-    compiled : bool
-        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
-    keep : bool
-        Keep the trajectory in the outcome (False saves memory in large studies).
-    effects : RigEffects or None
-        Sensor, valve and load-release effects of the simulated rig; None: ideal.
-
-    Returns
-    -------
-    TrackingOutcome
-        The run and its tracking metrics (None unless ``ok``).
-    """
-    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
-    metrics = tracking_metrics(run.result) if run.status == "ok" else None
-    if not keep:
-        run = dataclasses.replace(run, result=None)
-    return TrackingOutcome(run, metrics)
-
-
-def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
-                      solver: str, compiled: bool, step_time: float, band: float,
-                      keep: bool = True, effects: RigEffects | None = None
-                      ) -> LoadStepOutcome:
-    """One load-step run: metrics, the plant alone beside it, and how long u1 pushed
-    the way the rod overshoots.
-
-    Parameters
-    ----------
-    controller : DiscreteController
-        The controller closing the loop.
-    scenario : Scenario
-        Reference, load and duration of the run.
-    rig : RigParameters
-        The simulated plant.
-    solver : str
-        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-    compiled : bool
-        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
-    step_time : float
-        Time of the load step, s.
-    band : float
-        Band of the oscillation-duration metric, m.
-    keep : bool
-        Keep the trajectory in the outcome (False saves memory in large studies).
-    effects : RigEffects or None
-        Sensor, valve and load-release effects of the simulated rig; None: ideal.
-
-    Returns
-    -------
-    LoadStepOutcome
-        The run; overshoot and oscillation duration and the u1 excursion (only for
-        an ``ok`` run); the plant-alone response (whenever the run produced a trajectory).
-    """
-    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
-    if run.result is None:
-        return LoadStepOutcome(run, None, None, None)
-    alone = frozen_valve_response(run.result, step_time)
-    metrics = excursion = None
-    if run.status == "ok":
-        metrics = load_step_metrics(run.result, step_time, band)
-        k = int(np.argmin(np.abs(run.result.time - metrics.time_of_max_overshoot)))
-        direction = 1.0 if run.result.position_error[k] >= 0 else -1.0
-        excursion = command_excursion(run.result, step_time, "u1", OVERSHOOT_LEVEL,
-                                      direction)
-    if not keep:
-        run = dataclasses.replace(run, result=None)
-    return LoadStepOutcome(run, metrics, alone, excursion)
-
-
-def scenario_load_change(scenario: Scenario, step_time: float) -> float:
-    """The change of the scenario's load force at ``step_time``.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Its ``load_force`` is read.
-    step_time : float
-        Time of the step, s.
-
-    Returns
-    -------
-    float
-        After − before, N (0 if the load does not step then).
-    """
-    load = scenario.load_force
-    for k, t in enumerate(load.times[1:], start=1):
-        if t == step_time:
-            return float(load.values[k] - load.values[k - 1])
-    return 0.0
-
-
-def design_outcome(spec_name: str, controller: DiscreteController, scenario: Scenario,
-                   step_time: float) -> DesignResponse | None:
-    """What ``controller``'s gains promise for the load change of ``scenario`` at
-    ``step_time`` (BSTDNDO of the "exact" structure, built with the default
-    ``disturbance_rates="held"``); None for other controllers.
-
-    Parameters
-    ----------
-    spec_name : str
-        The controller's name in :data:`~smehs_sym.paper.controllers.CONTROLLERS`.
-    controller : DiscreteController
-        The controller of the run (its gains and nominal rig).
-    scenario : Scenario
-        The load-step scenario.
-    step_time : float
-        When the load changes, s.
-
-    Returns
-    -------
-    DesignResponse or None
-        The design's position error after the change.
-    """
-    if spec_name != "bstdndo":
-        return None
-    change = scenario_load_change(scenario, step_time)
-    if change == 0.0:
-        return None
-    try:
-        return design_load_response(controller, change)
-    except ValueError:
-        return None
-
-
-def _loop_decay_rate(controller: DiscreteController, scenario: Scenario,
-                     rig: RigParameters) -> float:
-    point, reference, load = mid_stroke_point(scenario, controller, rig)
-    try:
-        return sampled_loop_eigenvalues(controller, point, rig, reference,
-                                        load).slowest_decay_rate
-    except (ValueError, np.linalg.LinAlgError):
-        return math.nan
 
 
 def run_paper_experiments(

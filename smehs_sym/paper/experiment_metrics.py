@@ -1,0 +1,221 @@
+"""One run of the paper's experiments (:mod:`smehs_sym.paper.experiments`) measured: its
+verdict and metrics, the tracking and load-step outcomes, the load change a scenario
+makes and what the BSTDNDO design promises for it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.design_response import DesignResponse, design_load_response
+from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
+from smehs_sym.loop.metrics import (
+    command_excursion,
+    load_step_metrics,
+    loop_verdict,
+    tracking_metrics,
+)
+from smehs_sym.loop.plant_alone import frozen_valve_response
+from smehs_sym.loop.rig_effects import RigEffects
+from smehs_sym.loop.scenarios import Scenario
+from smehs_sym.loop.simulate import SimulationError, simulate
+from smehs_sym.loop.tuning import mid_stroke_point
+from smehs_sym.paper.experiment_records import LoadStepOutcome, RunOutcome, TrackingOutcome
+from smehs_sym.plant.params import RigParameters
+
+OVERSHOOT_LEVEL = 0.5
+"""Command level of the excursion metric: how long u1 stayed beyond ±0.5 in the
+direction of the overshoot after the load step (normalised command)."""
+
+
+def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
+                solver: str, compiled: bool, keep: bool = True,
+                effects: RigEffects | None = None) -> RunOutcome:
+    """Simulate and judge one run: a failed simulation or a loop still oscillating at
+    the end is recorded with its reason (``keep=False`` drops the trajectory);
+    ``effects`` are the rig effects of the simulated rig (None: the ideal rig).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller closing the loop.
+    scenario : Scenario
+        Reference, load and duration of the run.
+    rig : RigParameters
+        The simulated plant.
+    solver : str
+        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+    compiled : bool
+        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    keep : bool
+        Keep the trajectory in the outcome (False saves memory in large studies).
+    effects : RigEffects or None
+        Sensor, valve and load-release effects of the simulated rig; None: ideal.
+
+    Returns
+    -------
+    RunOutcome
+        The result (unless ``keep`` is False), the loop verdict and the edge
+        warnings; on a simulation error only the failure text with its time (s).
+    """
+    try:
+        result = simulate(controller, scenario, rig, solver=solver, compiled=compiled,
+                          effects=effects)
+    except SimulationError as exc:
+        return RunOutcome(None, None, f"the simulation failed at t = {exc.time:.4g} s "
+                                      f"({exc.solver_message})")
+    verdict = loop_verdict(result)
+    return RunOutcome(result if keep else None, verdict, edges=result.edge_warnings)
+
+
+def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
+                     solver: str, compiled: bool, keep: bool = True,
+                     effects: RigEffects | None = None) -> TrackingOutcome:
+    """One tracking run and its metrics (metrics only for a good run).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller closing the loop.
+    scenario : Scenario
+        Reference, load and duration of the run.
+    rig : RigParameters
+        The simulated plant.
+    solver : str
+        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+    compiled : bool
+        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    keep : bool
+        Keep the trajectory in the outcome (False saves memory in large studies).
+    effects : RigEffects or None
+        Sensor, valve and load-release effects of the simulated rig; None: ideal.
+
+    Returns
+    -------
+    TrackingOutcome
+        The run and its tracking metrics (None unless ``ok``).
+    """
+    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
+    metrics = tracking_metrics(run.result) if run.status == "ok" else None
+    if not keep:
+        run = dataclasses.replace(run, result=None)
+    return TrackingOutcome(run, metrics)
+
+
+def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
+                      solver: str, compiled: bool, step_time: float, band: float,
+                      keep: bool = True, effects: RigEffects | None = None
+                      ) -> LoadStepOutcome:
+    """One load-step run: metrics, the plant alone beside it, and how long u1 pushed
+    the way the rod overshoots.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller closing the loop.
+    scenario : Scenario
+        Reference, load and duration of the run.
+    rig : RigParameters
+        The simulated plant.
+    solver : str
+        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+    compiled : bool
+        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    step_time : float
+        Time of the load step, s.
+    band : float
+        Band of the oscillation-duration metric, m.
+    keep : bool
+        Keep the trajectory in the outcome (False saves memory in large studies).
+    effects : RigEffects or None
+        Sensor, valve and load-release effects of the simulated rig; None: ideal.
+
+    Returns
+    -------
+    LoadStepOutcome
+        The run; overshoot and oscillation duration and the u1 excursion (only for
+        an ``ok`` run); the plant-alone response (whenever the run produced a trajectory).
+    """
+    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
+    if run.result is None:
+        return LoadStepOutcome(run, None, None, None)
+    alone = frozen_valve_response(run.result, step_time)
+    metrics = excursion = None
+    if run.status == "ok":
+        metrics = load_step_metrics(run.result, step_time, band)
+        k = int(np.argmin(np.abs(run.result.time - metrics.time_of_max_overshoot)))
+        direction = 1.0 if run.result.position_error[k] >= 0 else -1.0
+        excursion = command_excursion(run.result, step_time, "u1", OVERSHOOT_LEVEL,
+                                      direction)
+    if not keep:
+        run = dataclasses.replace(run, result=None)
+    return LoadStepOutcome(run, metrics, alone, excursion)
+
+
+def scenario_load_change(scenario: Scenario, step_time: float) -> float:
+    """The change of the scenario's load force at ``step_time``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``load_force`` is read.
+    step_time : float
+        Time of the step, s.
+
+    Returns
+    -------
+    float
+        After − before, N (0 if the load does not step then).
+    """
+    load = scenario.load_force
+    for k, t in enumerate(load.times[1:], start=1):
+        if t == step_time:
+            return float(load.values[k] - load.values[k - 1])
+    return 0.0
+
+
+def design_outcome(spec_name: str, controller: DiscreteController, scenario: Scenario,
+                   step_time: float) -> DesignResponse | None:
+    """What ``controller``'s gains promise for the load change of ``scenario`` at
+    ``step_time`` (BSTDNDO of the "exact" structure, built with the default
+    ``disturbance_rates="held"``); None for other controllers.
+
+    Parameters
+    ----------
+    spec_name : str
+        The controller's name in :data:`~smehs_sym.paper.controllers.CONTROLLERS`.
+    controller : DiscreteController
+        The controller of the run (its gains and nominal rig).
+    scenario : Scenario
+        The load-step scenario.
+    step_time : float
+        When the load changes, s.
+
+    Returns
+    -------
+    DesignResponse or None
+        The design's position error after the change.
+    """
+    if spec_name != "bstdndo":
+        return None
+    change = scenario_load_change(scenario, step_time)
+    if change == 0.0:
+        return None
+    try:
+        return design_load_response(controller, change)
+    except ValueError:
+        return None
+
+
+def _loop_decay_rate(controller: DiscreteController, scenario: Scenario,
+                     rig: RigParameters) -> float:
+    point, reference, load = mid_stroke_point(scenario, controller, rig)
+    try:
+        return sampled_loop_eigenvalues(controller, point, rig, reference,
+                                        load).slowest_decay_rate
+    except (ValueError, np.linalg.LinAlgError):
+        return math.nan
