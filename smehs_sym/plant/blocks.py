@@ -1,0 +1,409 @@
+"""The symbolic building blocks of the SMEHS plant (:mod:`smehs_sym.plant.model`), in
+CasADi, used by the plant and by the controllers: the parameter symbols, the smooth
+functions, the orifice and pressure-limit flows, cavitation softening, chamber volumes,
+friction, end stops and the servo valves' spool dynamics.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from smehs_sym.plant.signals import PARAMETER_NAMES
+
+
+class SymbolicParameters:
+    """Attribute access to the entries of a symbolic parameter vector ``p``.
+
+    ``P = SymbolicParameters(p); P.bulk_modulus`` is ``p[k]`` for the right ``k``.
+    Derived quantities (areas, valve coefficients) are properties, so every module
+    that needs them derives them here and nowhere else.
+    """
+
+    def __init__(self, p: ca.SX | ca.MX) -> None:
+        if p.numel() != len(PARAMETER_NAMES):
+            raise ValueError(
+                f"parameter vector has {p.numel()} entries, expected {len(PARAMETER_NAMES)}"
+            )
+        self._p = p
+
+    def __getattr__(self, name: str) -> ca.SX:
+        try:
+            k = PARAMETER_NAMES.index(name)
+        except ValueError:
+            raise AttributeError(name) from None
+        return self._p[k]
+
+    @property
+    def piston_area(self) -> ca.SX:
+        """A1 = π/4·D², m²."""
+        return ca.pi / 4 * self.piston_diameter**2
+
+    @property
+    def annulus_area(self) -> ca.SX:
+        """A2 = π/4·(D² − d²), m²."""
+        return ca.pi / 4 * (self.piston_diameter**2 - self.rod_diameter**2)
+
+    @property
+    def meter_in_valve_coefficient(self) -> ca.SX:
+        """K_v1 = Q_rated,1 / √Δp_land, m³/(s·√Pa) per unit spool opening."""
+        return self.meter_in_rated_flow / ca.sqrt(self.rated_land_pressure_drop)
+
+    @property
+    def meter_out_valve_coefficient(self) -> ca.SX:
+        """K_v2 = Q_rated,2 / √Δp_land, m³/(s·√Pa) per unit spool opening."""
+        return self.meter_out_rated_flow / ca.sqrt(self.rated_land_pressure_drop)
+
+
+# --- Building blocks (symbolic, used by the plant and by the controllers) -------------
+
+
+def softplus(z: ca.SX) -> ca.SX:
+    """log(1 + e^z), evaluated without overflow.
+
+    Parameters
+    ----------
+    z : ca.SX
+        Argument, dimensionless.
+
+    Returns
+    -------
+    ca.SX
+        max(z, 0) + log1p(exp(−|z|)), dimensionless, positive.
+    """
+    return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))
+
+
+def regularised_sqrt(dp: ca.SX, transition: ca.SX) -> ca.SX:
+    """Signed square root sign(Δp)·√|Δp|, blended to a laminar law near Δp = 0.
+
+    Exactly the turbulent law of eqs. (1)–(3) for |Δp| ≥ Δp_t. Inside the band a cubic
+    √Δp_t·(5/4·r − 1/4·r³), r = Δp/Δp_t, joins it with matching value and slope, so
+    the function is odd, C¹, and has the finite slope 5/(4√Δp_t) at Δp = 0.
+
+    Parameters
+    ----------
+    dp : ca.SX
+        Pressure difference across the orifice Δp, Pa.
+    transition : ca.SX
+        Half-width Δp_t of the laminar band, Pa (positive).
+
+    Returns
+    -------
+    ca.SX
+        The regularised root φ(Δp), √Pa.
+    """
+    r = dp / transition
+    laminar = ca.sqrt(transition) * (1.25 * r - 0.25 * r**3)
+    turbulent = ca.sign(dp) * ca.sqrt(ca.fmax(ca.fabs(dp), transition))
+    return ca.if_else(ca.fabs(dp) >= transition, turbulent, laminar)
+
+
+def _orifice_terms(
+    spool: ca.SX, pressure: ca.SX, P: SymbolicParameters
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """The pieces of eqs. (1)–(3) for one valve port: ``(x⁺, x⁻, φ(Δp_s), φ(Δp_t),
+    Δp_s, Δp_t)`` with Δp_s = p_s − p (supply land), Δp_t = p − p_0 (tank land).
+
+    The opening is clipped to the rated travel [−1, 1] and split into the two lands with
+    x⁺ = (x + |x|)/2, x⁻ = (x − |x|)/2.
+    """
+    opening = ca.fmin(ca.fmax(spool, -1), 1)
+    to_supply = (opening + ca.fabs(opening)) / 2
+    to_tank = (opening - ca.fabs(opening)) / 2
+    dpt = P.orifice_transition_pressure
+    dp_supply = P.supply_pressure - pressure
+    dp_tank = pressure - P.tank_pressure
+    return (to_supply, to_tank, regularised_sqrt(dp_supply, dpt),
+            regularised_sqrt(dp_tank, dpt), dp_supply, dp_tank)
+
+
+def orifice_flow(
+    spool: ca.SX, pressure: ca.SX, coefficient: ca.SX, P: SymbolicParameters
+) -> ca.SX:
+    """Flow into a chamber through one servo valve, eqs. (1)–(3), m³/s.
+
+    A positive spool connects the chamber to supply (Δp = p_s − p), a negative spool to
+    tank (Δp = p − p_0). The opening is clipped to the rated travel [−1, 1]. The split
+    into the two lands uses x⁺ = (x + |x|)/2, x⁻ = (x − |x|)/2, so that at x_v = 0
+    the derivative is the mean of the two lands' flow gains (a critically lapped valve
+    has a kink there). Null leakage K_c0 is added as a laminar term.
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    coefficient : ca.SX
+        Valve flow coefficient K_v, m³/(s·√Pa) per unit opening
+        (:attr:`SymbolicParameters.meter_in_valve_coefficient` or the meter-out one).
+    P : SymbolicParameters
+        Rig parameters (supply and tank pressure, transition pressure, null leakage).
+
+    Returns
+    -------
+    ca.SX
+        Flow into the chamber, m³/s (negative when the chamber drains).
+    """
+    to_supply, to_tank, root_supply, root_tank, dp_supply, dp_tank = _orifice_terms(
+        spool, pressure, P)
+    turbulent = coefficient * (to_supply * root_supply + to_tank * root_tank)
+    null_leakage = P.valve_null_pressure_coefficient * (dp_supply - dp_tank) / 2
+    return turbulent + null_leakage
+
+
+def orifice_paths(
+    spool: ca.SX, pressure: ca.SX, coefficient: ca.SX, P: SymbolicParameters
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """The four flow paths of one valve port, each positive in its own direction, m³/s.
+
+    ``(supply land, tank land, null supply, null tank)``: the metering lands
+    K_v·x⁺·φ(p_s − p) from supply into the chamber and −K_v·x⁻·φ(p − p_0) from the
+    chamber to tank, and the null leakage of :func:`orifice_flow` read as two laminar
+    paths, K_c0/2·(p_s − p) from supply and K_c0/2·(p − p_0) to tank. Their balance
+    supply land − tank land + null supply − null tank is :func:`orifice_flow` (to
+    rounding): the same terms, summed in another order.
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    coefficient : ca.SX
+        Valve flow coefficient K_v, m³/(s·√Pa) per unit opening.
+    P : SymbolicParameters
+        Rig parameters.
+
+    Returns
+    -------
+    tuple of ca.SX
+        ``(supply land, tank land, null supply, null tank)`` flows, m³/s each.
+    """
+    to_supply, to_tank, root_supply, root_tank, dp_supply, dp_tank = _orifice_terms(
+        spool, pressure, P)
+    half_leak = P.valve_null_pressure_coefficient / 2
+    return (coefficient * (to_supply * root_supply), -coefficient * (to_tank * root_tank),
+            half_leak * dp_supply, half_leak * dp_tank)
+
+
+def _limit_terms(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """``(g·w, softplus argument below p_cav, softplus argument above p_relief)``."""
+    w = P.pressure_limit_width
+    g = P.pressure_limit_conductance
+    return g * w, (P.cavitation_pressure - pressure) / w, (pressure - P.relief_pressure) / w
+
+
+def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
+    """Flow into a chamber through the anti-cavitation and relief paths, m³/s.
+
+    Smooth (softplus) conductances that feed the chamber below the cavitation pressure
+    and vent it above the relief pressure; negligible between the two.
+
+    Parameters
+    ----------
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    P : SymbolicParameters
+        Rig parameters (cavitation and relief pressures, limit width and conductance).
+
+    Returns
+    -------
+    ca.SX
+        Net flow into the chamber, m³/s (positive below p_cav, negative above p_relief).
+    """
+    scale, below, above = _limit_terms(pressure, P)
+    return scale * (softplus(below) - softplus(above))
+
+
+def pressure_limit_paths(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.SX]:
+    """``(anti-cavitation inflow, relief outflow)`` of :func:`pressure_limit_flow`, m³/s.
+
+    Both positive; their difference is :func:`pressure_limit_flow` (to rounding). For
+    the energy account the anti-cavitation check valve draws from tank and the relief
+    vents to tank, both at p_0.
+
+    Parameters
+    ----------
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    P : SymbolicParameters
+        Rig parameters.
+
+    Returns
+    -------
+    tuple of ca.SX
+        ``(anti-cavitation flow into the chamber, relief flow out of it)``, m³/s each.
+    """
+    scale, below, above = _limit_terms(pressure, P)
+    return scale * softplus(below), scale * softplus(above)
+
+
+def cavitation_softening(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
+    """Factor on the bulk modulus for air release and cavitation at low pressure, 1.
+
+    Exactly 1 at and above the air-release pressure p_ar; s_min (the cavitated ratio) at
+    and below the cavitation pressure p_cav; in between s_min + (1 − s_min)·r²(3 − 2r),
+    r = (p − p_cav)/(p_ar − p_cav), which is C¹. A chamber whose volume grows faster
+    than it is fed therefore forms a soft void near p_cav instead of reaching a
+    negative absolute pressure, and the void is compressed away (reversibly) when the
+    flow turns. Always positive, so the pressure can always rise again.
+
+    Parameters
+    ----------
+    pressure : ca.SX
+        Chamber pressure p, Pa gauge.
+    P : SymbolicParameters
+        Rig parameters (cavitation and air-release pressures, cavitated modulus ratio).
+
+    Returns
+    -------
+    ca.SX
+        Ratio β_eff/β in [s_min, 1], dimensionless.
+    """
+    r = (pressure - P.cavitation_pressure) / (P.air_release_pressure - P.cavitation_pressure)
+    r = ca.fmin(ca.fmax(r, 0), 1)
+    s_min = P.cavitated_bulk_modulus_ratio
+    return s_min + (1 - s_min) * r**2 * (3 - 2 * r)
+
+
+def chamber_volumes(position: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.SX]:
+    """Chamber volumes V1 = V01 + A1·x_L and V2 = V02 + A2·(L − x_L), m³.
+
+    Eq. (19) and the physically right form of eq. (20): the paper's V_L2 uses A1 where
+    the rod-side area A2 is meant. V02 is the dead volume at full extension, so the
+    paper's V_L02 (volume at x_L = 0) equals V02 + A2·L.
+
+    Parameters
+    ----------
+    position : ca.SX
+        Rod extension x_L, m (0 retracted, L extended).
+    P : SymbolicParameters
+        Rig parameters (dead volumes, areas, stroke).
+
+    Returns
+    -------
+    tuple of ca.SX
+        ``(V1, V2)``: cap-side and rod-side chamber volumes, m³.
+    """
+    v1 = P.dead_volume_cap + P.piston_area * position
+    v2 = P.dead_volume_rod + P.annulus_area * (P.stroke - position)
+    return v1, v2
+
+
+def friction_force(velocity: ca.SX, P: SymbolicParameters) -> ca.SX:
+    """Friction opposing motion: viscous b·v (eq. 21) + optional Coulomb/Stribeck, N.
+
+    The Coulomb and Stribeck terms switch sign through tanh(v/v_s), v_s the friction
+    smoothing velocity.
+
+    Parameters
+    ----------
+    velocity : ca.SX
+        Rod velocity v_L, m/s.
+    P : SymbolicParameters
+        Rig parameters (viscous, Coulomb and Stribeck friction, smoothing velocity).
+
+    Returns
+    -------
+    ca.SX
+        Friction force, N, with the sign of the velocity (it enters eq. 21 with a minus).
+    """
+    direction = ca.tanh(velocity / P.friction_smoothing_velocity)
+    stribeck = P.stribeck_excess * ca.exp(-((velocity / P.stribeck_velocity) ** 2))
+    return P.viscous_friction * velocity + (P.coulomb_friction + stribeck) * direction
+
+
+def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters) -> ca.SX:
+    """Contact force of the stroke end stops at 0 and L (positive pushes outward), N.
+
+    Smooth spring–damper contacts: penetration measured by w·softplus(·/w), damping
+    switched on by the logistic function of the same argument.
+
+    Parameters
+    ----------
+    position : ca.SX
+        Rod extension x_L, m.
+    velocity : ca.SX
+        Rod velocity v_L, m/s.
+    P : SymbolicParameters
+        Rig parameters (stroke, end-stop width, stiffness and damping).
+
+    Returns
+    -------
+    ca.SX
+        Contact force on the rod, N (positive in the extending direction, i.e. pushing
+        back from the retracted stop; negative at the extended stop).
+    """
+    w = P.end_stop_width
+    below = (0 - position) / w
+    beyond = (position - P.stroke) / w
+    spring = P.end_stop_stiffness * w * (softplus(below) - softplus(beyond))
+    engaged = (1 + ca.tanh(below / 2)) / 2 + (1 + ca.tanh(beyond / 2)) / 2  # logistic
+    return spring - P.end_stop_damping * velocity * engaged
+
+
+SPOOL_STOP_WIDTH = 2e-4
+"""Onset of the spools' travel limit, in units of rated travel."""
+
+
+def spool_stop_penetration(spool: ca.SX) -> ca.SX:
+    """softplus((x_v − 1)/w) − softplus((−1 − x_v)/w), w = :data:`SPOOL_STOP_WIDTH`, with
+    one softplus: sign(x_v)·softplus((|x_v| − 1)/w).
+
+    The same number in double precision: the argument of the far stop is at most
+    −1/w = −5 000, where exp underflows to exactly 0 and that softplus is exactly 0;
+    (|x_v| − 1) equals both (x_v − 1) and −(−1 − x_v) bit for bit on its side. Half the
+    exp and log1p calls of the spool models (the controller's step evaluates them 32
+    times per sample).
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel.
+
+    Returns
+    -------
+    ca.SX
+        The penetration into the travel stops, in units of w (positive beyond +1,
+        negative beyond −1).
+    """
+    return ca.sign(spool) * softplus((ca.fabs(spool) - 1) / SPOOL_STOP_WIDTH)
+
+
+def spool_acceleration(
+    spool: ca.SX, spool_velocity: ca.SX, command: ca.SX, gain: ca.SX,
+    natural_frequency: ca.SX, damping: ca.SX, P: SymbolicParameters
+) -> ca.SX:
+    """Second-order servo valve, eqs. (17)–(18), with travel limited to [−1, 1].
+
+    ẍ_v = ω²(K_s·sat(u) − x_v) − 2ξω·ẋ_v − spool stop. The amplifier saturates the
+    command to [−1, 1]; a stiff smooth stop holds the spool within its rated travel.
+    The paper prints 2ξ·ẋ_v in (17)–(18); its own c7 = −2ω_vξ_v shows 2ξω is meant.
+
+    Parameters
+    ----------
+    spool : ca.SX
+        Spool position x_v, units of rated travel.
+    spool_velocity : ca.SX
+        Spool velocity ẋ_v, rated travel per second (1/s).
+    command : ca.SX
+        Valve command u, normalised (saturated to [−1, 1] here).
+    gain : ca.SX
+        Valve gain K_s, spool opening per unit command (dimensionless).
+    natural_frequency : ca.SX
+        Valve natural frequency ω_v, rad/s.
+    damping : ca.SX
+        Valve damping ratio ξ_v, dimensionless.
+    P : SymbolicParameters
+        Rig parameters (the spool stop frequency ratio).
+
+    Returns
+    -------
+    ca.SX
+        Spool acceleration ẍ_v, rated travel per second squared (1/s²).
+    """
+    w2 = natural_frequency**2
+    sat_u = ca.fmin(ca.fmax(command, -1), 1)
+    stop = P.spool_stop_frequency_ratio * w2 * SPOOL_STOP_WIDTH * spool_stop_penetration(spool)
+    return w2 * (gain * sat_u - spool) - 2 * damping * natural_frequency * spool_velocity - stop
