@@ -15,8 +15,9 @@ Conventions
   therefore means ``x_v1 > 0`` (meter-in) and ``x_v2 < 0`` (meter-out).
 * Pressures are gauge, Pa.
 
-Every equation lives in the builders below; linearisation, simulation, tables and C
-code all use the CasADi Functions returned by :func:`plant`.
+Every equation lives in the symbolic building blocks of :mod:`smehs_sym.plant.blocks`,
+assembled below; linearisation, simulation, tables and C code all use the CasADi
+Functions returned by :func:`plant`.
 """
 
 from __future__ import annotations
