@@ -147,6 +147,15 @@ def test_progress_is_called_after_every_batch():
         run_batches(lambda p, b: b, None, [[0]], workers=0)
 
 
+
+def test_more_workers_than_batches_start_no_idle_processes():
+    # `montecarlo --runs 2 --workers 99` on 2 cores used to start 99 interpreters for one
+    # batch (no answer within a minute); one batch now runs in this process.
+    import os
+
+    assert run_batches(lambda p, b: (os.getpid(), b), None, [[0, 1]], workers=99) == [
+        (os.getpid(), [0, 1])]
+
 def test_results_are_written_as_csv_and_json(tmp_path, in_process):
     csv_path, json_path = mc.write_results(in_process, tmp_path / "mc")
     lines = csv_path.read_text(encoding="utf-8").splitlines()

@@ -315,7 +315,8 @@ def run_batches(function: Callable, payload: object, work: Sequence[Sequence[int
     work : sequence of sequence of int
         The batches of run indices (:func:`batches`).
     workers : int
-        Processes (or cluster workers) to use: positive, or -1 for all (default 1).
+        Processes (or cluster workers) to use: positive, or -1 for all (default 1);
+        never more than there are batches (a single batch runs in this process).
     progress : callable, optional
         ``progress(done, total)``, called after each batch with the number of batches.
 
@@ -334,6 +335,8 @@ def run_batches(function: Callable, payload: object, work: Sequence[Sequence[int
         raise ValueError(f"workers = {workers!r} must be a positive integer (or -1: all)")
     total = len(work)
     out = []
+    if workers > total:
+        workers = max(total, 1)  # more processes than batches only cost start-up and memory
     if workers == 1:
         for batch in work:
             out.append(function(payload, list(batch)))
