@@ -38,12 +38,16 @@ def test_branches_are_the_fixed_step_rk4(standstill):
     x = standstill.state
     u = _inputs(0.3, -0.4, 50e3)  # a command step from standstill: a sharp transient
     never = ps.rk4_adaptive_step_function(TS, math.inf, -math.inf, math.inf)
-    halves = ps.rk4_adaptive_step_function(TS, -1.0, -math.inf, math.inf, math.inf)
-    always = ps.rk4_adaptive_step_function(TS, -1.0, richardson_tolerance=-1.0)
-    x1, n1 = never(x, u, p)
-    x2, n2 = halves(x, u, p)
-    x16, n16 = always(x, u, p)
+    halves = ps.rk4_adaptive_step_function(TS, -1.0, -math.inf, math.inf, math.inf, -1.0)
+    always = ps.rk4_adaptive_step_function(TS, -1.0, richardson_tolerance=-1.0,
+                                           local_tolerance=-1.0)
+    x1, n1, e1 = never(x, u, p)
+    x2, n2, e2 = halves(x, u, p)
+    x16, n16, e16 = always(x, u, p)
     assert (float(n1), float(n2), float(n16)) == (1, 2, 16)
+    # RHS evaluations: 4 for the single step, 2 for its defect, then 8, 16, 64 for the
+    # levels less the first stage each reuses
+    assert (float(e1), float(e2), float(e16)) == (4, 4 + 2 + 7, 4 + 2 + 7 + 15 + 63)
     assert np.allclose(np.array(x1).ravel(), _rk4(x, u, 1), rtol=1e-13, atol=1e-13)
     assert np.allclose(np.array(x2).ravel(), _rk4(x, u, 2), rtol=1e-13, atol=1e-13)
     # four quarter steps: a Richardson tolerance between the levels' estimates
@@ -52,8 +56,8 @@ def test_branches_are_the_fixed_step_rk4(standstill):
     est4 = np.max(np.abs(x4_ref - x2.full().ravel()) / STATE_SCALE) / 15
     assert est4 < est2
     quarters = ps.rk4_adaptive_step_function(TS, -1.0, -math.inf, math.inf,
-                                             math.sqrt(est2 * est4))
-    x4, n4 = quarters(x, u, p)
+                                             math.sqrt(est2 * est4), -1.0)
+    x4, n4, _ = quarters(x, u, p)
     assert float(n4) == 4
     assert np.allclose(np.array(x4).ravel(), x4_ref, rtol=1e-13, atol=1e-13)
     assert np.allclose(np.array(x16).ravel(), _rk4(x, u, 16), rtol=1e-13, atol=1e-13)
@@ -65,11 +69,11 @@ def test_escalates_on_a_transient_and_not_at_rest(standstill):
     f = ps.rk4_adaptive_step_function(TS)
     p = PAPER_RIG.to_vector()
     x = standstill.state
-    _, n_rest = f(x, standstill.inputs, p)
-    assert float(n_rest) == 1
-    _, n_drop = f(x, _inputs(1.0, -1.0, 0.0), p)
+    _, n_rest, e_rest = f(x, standstill.inputs, p)
+    assert (float(n_rest), float(e_rest)) == (1, 4)
+    _, n_drop, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
     assert float(n_drop) in (2, 4, 16)
-    x_next, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
+    x_next, _, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
     err = np.abs(np.array(x_next).ravel() - _rk4(x, _inputs(1.0, -1.0, 0.0), 64)) / STATE_SCALE
     assert err.max() < 1e-3
 
@@ -79,8 +83,40 @@ def test_trigger_near_air_release(standstill):
     f = ps.rk4_adaptive_step_function(TS)
     x = standstill.state.copy()
     x[2] = PAPER_RIG.air_release_pressure + 0.5 * ps.ADAPTIVE_PRESSURE_MARGIN
-    _, n = f(x, standstill.inputs, PAPER_RIG.to_vector())
+    _, n, _ = f(x, standstill.inputs, PAPER_RIG.to_vector())
     assert float(n) == 16
+
+
+def test_defect_estimates_the_single_step_error(standstill):
+    """Route 2 for the defect: on command jumps from standstill of the size sensor noise
+    makes (a few % of the rated command), the Simpson–Hermite defect of one RK4 step is
+    within a factor 3 of its error against RK4 with 64 substeps, while the stage
+    indicator overstates that error many times; where the defect is small the adaptive
+    step keeps the single step."""
+    import casadi as ca
+
+    from smehs_sym.plant.model import plant
+
+    p = PAPER_RIG.to_vector()
+    ode = plant().ode
+    x, u = ca.SX.sym("x", 8), ca.SX.sym("u", 6)
+
+    def rhs(_t, xx):
+        return ode(xx, u, p)
+
+    x1, ind, k1 = ps._rk4_with_indicator(rhs, 0.0, x, TS)
+    est = ca.Function("est", [x, u], [x1, ind, ps.rk4_defect(rhs, 0.0, x, x1, k1, TS)])
+    f = ps.rk4_adaptive_step_function(TS)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        uj = standstill.inputs + np.concatenate([rng.uniform(-0.08, 0.08, 2), np.zeros(4)])
+        xs, indicator, defect = (np.array(v).ravel() for v in est(standstill.state, uj))
+        err = np.max(np.abs(xs - _rk4(standstill.state, uj, 64)) / STATE_SCALE)
+        d = np.max(np.abs(defect) / STATE_SCALE)
+        assert err / 3 < d < 3 * err
+        assert indicator > 10 * err
+        _, n, _ = f(standstill.state, uj, p)
+        assert float(n) == (1 if d <= ps.ADAPTIVE_LOCAL_TOLERANCE else 2)
 
 
 @pytest.mark.slow  # a 3 s CVODES run and the compile of the horizon (~15 s together)
@@ -111,3 +147,36 @@ def test_rig_effects_plant_takes_the_adaptive_step_too():
             for s in ("rk4", "rk4_adaptive")]
     err = np.abs(runs[0].states - runs[1].states) / STATE_SCALE
     assert err[:30].max() < 1e-3
+
+
+def test_rig_effects_samples_match_cvodes_through_the_load_drop():
+    """With the rig effects on (noisy sensors, so the valve inputs jump every sample; the
+    pressure sensors' lags; the ramped load release), every sample of a run through the
+    §5.3 drop replayed from the same augmented state and inputs through the adaptive
+    step and through CVODES (rtol = atol = 1e-10) agrees to 3 x the local tolerance of
+    the single step (max over states of |x − x_ref| / scale; the defect estimates the
+    error within a factor of about 2). A whole noisy closed loop cannot be compared state by state:
+    the quantised measurements part any two integrations (fixed-step RK4 with 16
+    substeps too) within a few hundred samples."""
+    from smehs_sym.loop import rig_effects as rfx
+
+    controller = damping_controller(PAPER_RIG)
+    scenario = damping_scenario(duration=0.12, hold=0.01, step_time=0.06)
+    effects = rfx.RigEffects().with_seed(5)
+    res = simulate(controller, scenario, PAPER_RIG, solver="rk4_adaptive", effects=effects)
+    rec = res.rig_record
+    n = res.commands.shape[0]
+    s = effects.structure()
+    x_aug = np.column_stack([res.states, rec.extra_states[:, :2]])[:-1]  # the lags
+    inputs = np.column_stack([rec.valve_inputs[:n], rec.load_start, rec.uncertainty])
+    slope = (rec.load_end - rec.load_start) / TS
+    tau = effects.pressure.time_constant
+    p = PAPER_RIG.to_vector()
+    steps = {solver: rfx.augmented_plant_step(s, solver, TS, 1e-10, 1e-10, 16, 20000, False)
+             for solver in ("rk4_adaptive", "cvodes")}
+    out = {k: np.array(f.map(n)(x_aug.T, inputs.T, slope[None, :], p, tau)).T
+           for k, f in steps.items()}
+    scale = np.concatenate([STATE_SCALE, [1e7, 1e7]])
+    err = np.abs(out["rk4_adaptive"] - out["cvodes"]) / scale
+    assert np.median(np.abs(np.diff(rec.valve_inputs, axis=0))) > 1e-3  # the inputs jump
+    assert err.max() < 3 * ps.ADAPTIVE_LOCAL_TOLERANCE

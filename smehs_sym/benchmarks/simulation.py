@@ -162,10 +162,10 @@ def adaptive_levels(ref, load: np.ndarray, ts: float) -> str:
     n = len(load)
     inputs = np.column_stack([ref.commands, load, np.zeros((n, 3))])
     step = sim.rk4_adaptive_step_function(ts).map(n)
-    _, levels = step(ref.states[:-1].T, inputs.T, PAPER_RIG.to_vector())
+    _, levels, evaluations = step(ref.states[:-1].T, inputs.T, PAPER_RIG.to_vector())
     levels = np.array(levels).ravel()
     counts = {int(v): int(np.sum(levels == v)) for v in sim.ADAPTIVE_LEVELS}
-    evals = (4 * levels.sum() + 4 * np.sum(levels > 1)) / n
+    evals = float(np.mean(np.array(evaluations)))
     harness._PROFILE.update(adaptive_evaluations=float(evals))
     return (f"adaptive RK4 on the CVODES run's samples: {counts} samples at 1/2/4/16 "
             f"substeps, {evals:.2f} RHS evaluations per sample on average (RK4-16: "

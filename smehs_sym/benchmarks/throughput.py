@@ -143,10 +143,10 @@ def noisy_levels(spec: StudySpec) -> str:
     rec = res.rig_record
     inputs = np.column_stack([rec.valve_inputs[:n], rec.load_start[:n], np.zeros((n, 3))])
     step = rk4_adaptive_step_function(res.sample_time).map(n)
-    _, levels = step(res.states[:-1].T, inputs.T, d.rig.to_vector())
+    _, levels, evaluations = step(res.states[:-1].T, inputs.T, d.rig.to_vector())
     levels = np.array(levels).ravel()
     counts = {v: int(np.sum(levels == v)) for v in ADAPTIVE_LEVELS}
-    evals = (4 * levels.sum() + 4 * np.sum(levels > 1)) / n
+    evals = float(np.mean(np.array(evaluations)))
     return (f"Where it goes: with sensor noise the commands jump every sample; replaying "
             f"run 0's samples through the adaptive plant step gives {counts} samples at "
             f"1/2/4/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "

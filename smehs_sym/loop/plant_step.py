@@ -92,13 +92,19 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> c
 # --- State-dependent substeps ------------------------------------------------------------
 
 ADAPTIVE_LEVELS: tuple[int, int, int, int] = (1, 2, 4, 16)
-"""RK4 substeps per sample of the adaptive step: a single step where the plant is smooth,
-two where the stage indicator flags the sample, four where the Richardson estimate of
-the two half steps is too large, sixteen where that of the four quarter steps still is
-or a physical trigger fires."""
+"""RK4 substeps per sample of the adaptive step: a single step where the plant is smooth
+or where the single step's estimated local error is within tolerance, two where it is
+not, four where the Richardson estimate of the two half steps is too large, sixteen
+where that of the four quarter steps still is or a physical trigger fires."""
 
 ADAPTIVE_TOLERANCE = 1e-3
-"""Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`)."""
+"""Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`):
+below it the single step is taken without further test."""
+
+ADAPTIVE_LOCAL_TOLERANCE = 1e-4
+"""Threshold of the single step's estimated local error (scaled), the Simpson–Hermite
+defect of :func:`rk4_defect` (two more RHS evaluations), tested where the stage
+indicator exceeds :data:`ADAPTIVE_TOLERANCE` and no physical trigger fires."""
 
 ADAPTIVE_RICHARDSON_TOLERANCE = 1e-4
 """Threshold of the Richardson estimate of the two half steps' error, max_i |x(Ts) −
@@ -119,13 +125,49 @@ def _scale(n_x: int) -> np.ndarray:
     return np.concatenate([STATE_SCALE, np.full(n_x - len(STATES), 1e7)])
 
 
-def _rk4_with_indicator(rhs, t, x, h):
-    k1 = rhs(t, x)
+def _rk4_with_indicator(rhs, t, x, h, k1=None):
+    """One RK4 step, its stage indicator and its first stage (``k1`` given: reused)."""
+    k1 = rhs(t, x) if k1 is None else k1
     k2 = rhs(t + h / 2, x + h / 2 * k1)
     k3 = rhs(t + h / 2, x + h / 2 * k2)
     k4 = rhs(t + h, x + h * k3)
     d = h * (k1 - k2 - k3 + k4) / ca.DM(_scale(x.numel()))
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), ca.mmax(ca.fabs(d))
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), ca.mmax(ca.fabs(d)), k1
+
+
+def rk4_defect(rhs, t, x, x_next, k1, h):
+    """Estimated local error of one step from ``x`` to ``x_next`` (both at t, t + h):
+    the Simpson–Hermite defect ``x + h/6 (f(x) + 4 f(x_m) + f(x_next)) − x_next`` with
+    ``x_m = (x + x_next)/2 + h/8 (f(x) − f(x_next))`` the cubic Hermite midpoint.
+
+    Simpson's rule and the Hermite midpoint are both exact to O(h⁵), the order of the
+    classical RK4 step's local error, so the defect measures that error (on the §5.3
+    runs its median ratio to the error against RK4 with 64 substeps is about 1.3; the
+    stage indicator h (k1 − k2 − k3 + k4), of order h³, overstates it about 60 times
+    where noisy commands make the spools accelerate hard every sample). Two RHS
+    evaluations (``f(x_next)``, ``f(x_m)``).
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, x)`` on SX or MX symbols, the state derivative.
+    t : float or ca.SX
+        Start of the step, s.
+    x, x_next : ca.SX or ca.MX
+        States at t and t + h.
+    k1 : ca.SX or ca.MX
+        ``rhs(t, x)``, already evaluated by the step.
+    h : float
+        Step length, s.
+
+    Returns
+    -------
+    ca.SX or ca.MX
+        The defect, per state (unscaled).
+    """
+    k5 = rhs(t + h, x_next)
+    x_mid = (x + x_next) / 2 + h / 8 * (k1 - k5)
+    return x + h / 6 * (k1 + 4 * rhs(t + h / 2, x_mid) + k5) - x_next
 
 
 def _physical_trigger(x, air_release, margin: float, spool_limit: float):
@@ -138,12 +180,13 @@ def _physical_trigger(x, air_release, margin: float, spool_limit: float):
 def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_index: int,
                           sample_time: float, tolerance: float, pressure_margin: float,
                           spool_limit: float,
-                          richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE
+                          richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
+                          local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
                           ) -> ca.Function:
-    """``name(x, a) -> (x_next, substeps)`` over one sample for ``x' = rhs(t, x, a)``
-    (t from the sample's start, s), RK4 with 1, 2, 4 or 16 substeps chosen by the state
-    (see :func:`rk4_adaptive_step_function`); the plant's states come first in ``x``,
-    extra states are scaled by 1e7 (pressures) in the indicator.
+    """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
+    rhs(t, x, a)`` (t from the sample's start, s), RK4 with 1, 2, 4 or 16 substeps
+    chosen by the state (see :func:`rk4_adaptive_step_function`); the plant's states
+    come first in ``x``, extra states are scaled by 1e7 (pressures) in the indicators.
 
     Parameters
     ----------
@@ -155,18 +198,22 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
         Sizes of ``x`` and of the argument vector ``a``.
     air_release_index : int
         Where ``a`` holds the air-release pressure (Pa).
-    sample_time, tolerance, pressure_margin, spool_limit, richardson_tolerance : float
+    sample_time, tolerance, pressure_margin, spool_limit : float
+        As :func:`rk4_adaptive_step_function`.
+    richardson_tolerance, local_tolerance : float
         As :func:`rk4_adaptive_step_function`.
 
     Returns
     -------
     ca.Function
-        ``name(x, a) -> (x_next, substeps)``.
+        ``name(x, a) -> (x_next, substeps, evaluations)``; ``evaluations`` counts the
+        RHS evaluations the sample took (indicators and rejected levels included).
     """
     ts = float(sample_time)
     x, a = ca.SX.sym("x", n_x), ca.SX.sym("a", n_args)
     t = ca.SX.sym("t")
     f = ca.Function("rhs", [t, x, a], [rhs(t, x, a)])
+    scale = ca.DM(_scale(n_x))
 
     def r(tt, xx):
         return f(tt, xx, a)
@@ -176,70 +223,102 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
     def trig(xx):
         return _physical_trigger(xx, p_ar, pressure_margin, spool_limit)
 
-    x1, e1 = _rk4_with_indicator(r, 0.0, x, ts)
-    flag1 = ca.logic_or(e1 > tolerance, ca.logic_or(trig(x), trig(x1)))
-    one = ca.Function(f"{name}_single", [x, a], [x1, flag1])
-    scale = ca.DM(_scale(n_x))
+    x1, e1, k1 = _rk4_with_indicator(r, 0.0, x, ts)
+    triggered = ca.logic_or(trig(x), trig(x1))
+    one = ca.Function(f"{name}_single", [x, a],
+                      [x1, ca.logic_or(e1 > tolerance, triggered), triggered, k1])
+    x1s, k1s = ca.SX.sym("x1", n_x), ca.SX.sym("k1", n_x)
+    defect = ca.mmax(ca.fabs(rk4_defect(r, 0.0, x, x1s, k1s, ts)) / scale)
+    check = ca.Function(f"{name}_defect", [x, a, x1s, k1s], [defect > local_tolerance])
     x_coarse = ca.SX.sym("x_coarse", n_x)
 
     def level(k: int):
-        """k steps of Ts/k from x; flagged if the Richardson estimate against the result
-        with k/2 steps (x_coarse), |x_k/2 − x_k| / 15, or a trigger says so."""
+        """k steps of Ts/k from x (the first stage f(0, x) = k1 of the single step,
+        reused); flagged if the Richardson estimate against the result with k/2 steps
+        (x_coarse), |x_k/2 − x_k| / 15, or a trigger says so."""
         xk = x
         for j in range(k):
-            xk, _ = _rk4_with_indicator(r, j * ts / k, xk, ts / k)
+            xk, _, _ = _rk4_with_indicator(r, j * ts / k, xk, ts / k,
+                                           k1s if j == 0 else None)
         richardson = ca.mmax(ca.fabs(xk - x_coarse) / scale) / 15.0
         flag = ca.logic_or(richardson > richardson_tolerance,
                            ca.logic_or(trig(x), trig(xk)))
-        return ca.Function(f"{name}_{k}", [x, a, x_coarse], [xk, flag])
+        return ca.Function(f"{name}_{k}", [x, a, x_coarse, k1s], [xk, flag])
 
     two, four = level(ADAPTIVE_LEVELS[1]), level(ADAPTIVE_LEVELS[2])
     n_fine = ADAPTIVE_LEVELS[3]
     h = ts / n_fine
     t0 = ca.SX.sym("t0")
-    x_sub, _ = _rk4_with_indicator(lambda tt, xx: f(tt, xx, a), t0, x, h)
+    x_sub, _, _ = _rk4_with_indicator(r, t0, x, h)
     sub = ca.Function(f"{name}_substep", [t0, x, a], [x_sub])
+    x_first, _, _ = _rk4_with_indicator(r, 0.0, x, h, k1s)
+    first = ca.Function(f"{name}_first_substep", [x, a, k1s], [x_first])
     xm, am, xcm = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("xc", n_x)
-    xf = xm
-    for j in range(n_fine):
+    km = ca.MX.sym("k1", n_x)
+    xf = first(xm, am, km)
+    for j in range(1, n_fine):
         xf = sub(j * h, xf, am)
-    fine = ca.Function(f"{name}_fine", [xm, am], [xf])
-    x4, f4 = four(xm, am, xcm)
+    fine = ca.Function(f"{name}_fine", [xm, am, km], [xf])
+    # RHS evaluations of each level (its first stage is the single step's k1)
+    e2, e4, e16 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:])
+
+    def result(xx, substeps, evaluations):
+        return ca.vertcat(xx, float(substeps), float(evaluations))
+
+    x4, f4 = four(xm, am, xcm, km)
     escalated4 = ca.Function(
-        f"{name}_escalated4", [xm, am, xcm],
-        [ca.if_else(f4, ca.vertcat(fine(xm, am), float(n_fine)),
-                    ca.vertcat(x4, float(ADAPTIVE_LEVELS[2])), True)])
-    x2, f2 = two(xm, am, xcm)
+        f"{name}_escalated4", [xm, am, xcm, km],
+        [ca.if_else(f4, result(fine(xm, am, km), n_fine, e4 + e16),
+                    result(x4, ADAPTIVE_LEVELS[2], e4), True)])
+    x2, f2 = two(xm, am, xcm, km)
     escalated2 = ca.Function(
-        f"{name}_escalated2", [xm, am, xcm],
-        [ca.if_else(f2, escalated4(xm, am, x2),
-                    ca.vertcat(x2, float(ADAPTIVE_LEVELS[1])), True)])
-    x1m, f1 = one(xm, am)
-    out = ca.if_else(f1, escalated2(xm, am, x1m),
-                     ca.vertcat(x1m, float(ADAPTIVE_LEVELS[0])), True)
-    return ca.Function(name, [xm, am], [out[:n_x], out[n_x]], ["x", "a"],
-                       ["x_next", "substeps"])
+        f"{name}_escalated2", [xm, am, xcm, km],
+        [ca.if_else(f2, escalated4(xm, am, x2, km) + ca.vertcat(ca.DM.zeros(n_x + 1), e2),
+                    result(x2, ADAPTIVE_LEVELS[1], e2), True)])
+    # the single step flagged by its indicator alone: accepted if its defect is small
+    judged = ca.Function(
+        f"{name}_judged", [xm, am, xcm, km],
+        [ca.if_else(check(xm, am, xcm, km),
+                    escalated2(xm, am, xcm, km) + ca.vertcat(ca.DM.zeros(n_x + 1), 6.0),
+                    result(xcm, ADAPTIVE_LEVELS[0], 6), True)])
+    x1m, flag1, trig1, k1m = one(xm, am)
+    flagged = ca.if_else(
+        trig1, escalated2(xm, am, x1m, k1m) + ca.vertcat(ca.DM.zeros(n_x + 1), 4.0),
+        judged(xm, am, x1m, k1m), True)
+    out = ca.if_else(flag1, flagged, result(x1m, ADAPTIVE_LEVELS[0], 4), True)
+    return ca.Function(name, [xm, am], [out[:n_x], out[n_x], out[n_x + 1]], ["x", "a"],
+                       ["x_next", "substeps", "evaluations"])
 
 
 @functools.cache
 def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_TOLERANCE,
                                pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
                                spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
-                               richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE
+                               richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
+                               local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
                                ) -> ca.Function:
-    """``plant_step(x, u, p) -> (x_next, substeps)``: RK4 with substeps chosen by the state.
+    """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: RK4 with substeps
+    chosen by the state.
 
-    One RK4 step of length Ts first; if its stage indicator max_i |h (k1 − k2 − k3 +
-    k4)_i| / STATE_SCALE_i (for x' = λx it is |x| z³ (1 + z) / 4 with z = hλ: large near
-    RK4's stability limit or where the solution bends sharply within the step) exceeds
-    ``tolerance`` or a physical trigger fires at its start or end (a chamber pressure
-    below the air-release pressure plus ``pressure_margin``, a spool beyond
-    ``spool_limit``), the sample is redone with two steps of Ts/2; if their Richardson
-    estimate |x(Ts) − x(Ts/2, Ts/2)| / 15 (scaled, max over states) exceeds
-    ``richardson_tolerance`` or a trigger fires, with four steps of Ts/4 (the same test
-    against the two half steps), and then with sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`).
-    The branches are CasADi conditionals (``if_else(..., short_circuit=True)``), so
-    generated C evaluates only the branch taken. ``substeps`` says which one ran.
+    One RK4 step of length Ts first. A physical trigger at its start or end (a chamber
+    pressure below the air-release pressure plus ``pressure_margin``, a spool beyond
+    ``spool_limit``) sends the sample to two steps of Ts/2. Otherwise, if its stage
+    indicator max_i |h (k1 − k2 − k3 + k4)_i| / STATE_SCALE_i (for x' = λx it is
+    |x| z³ (1 + z) / 4 with z = hλ, while RK4's local error is about |x| z⁵ / 120: a
+    cheap bound that is free, from the stages) is within ``tolerance`` the step is
+    taken; if not, its local error is estimated by the Simpson–Hermite defect
+    (:func:`rk4_defect`, two RHS evaluations, scaled, max over states) and the step is
+    taken if that is within ``local_tolerance``, else redone with two steps of Ts/2.
+    (Without the defect, sensor noise that makes the held commands jump every sample
+    sent nearly every sample to the half steps: the spools' response to a command jump
+    bends sharply within the sample, but smoothly, and RK4 integrates it well.) If the
+    half steps' Richardson estimate |x(Ts) − x(Ts/2, Ts/2)| / 15 (scaled, max over
+    states) exceeds ``richardson_tolerance`` or a trigger fires, the sample is redone
+    with four steps of Ts/4 (the same test against the two half steps), and then with
+    sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`). The branches are CasADi conditionals
+    (``if_else(..., short_circuit=True)``), so generated C evaluates only the branch
+    taken. ``substeps`` says which one ran, ``evaluations`` how many RHS evaluations
+    the sample cost.
 
     Parameters
     ----------
@@ -253,11 +332,13 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Trigger on |x_v| (fraction of the travel).
     richardson_tolerance : float
         Threshold of the two half steps' error estimate (scaled states).
+    local_tolerance : float
+        Threshold of the single step's defect (scaled states).
 
     Returns
     -------
     ca.Function
-        ``plant_step(x, u, p) -> (x_next, substeps)``.
+        ``plant_step(x, u, p) -> (x_next, substeps, evaluations)``.
     """
     ode = plant().ode
     nu = len(INPUTS)
@@ -265,8 +346,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     step = adaptive_rk4_function(
         "plant_rk4_adaptive", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
         nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
-        tolerance, pressure_margin, spool_limit, richardson_tolerance)
+        tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
-    x_next, n = step(x, ca.vertcat(u, p))
-    return ca.Function("plant_step", [x, u, p], [x_next, n], ["x", "u", "p"],
-                       ["x_next", "substeps"])
+    x_next, n, evals = step(x, ca.vertcat(u, p))
+    return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],
+                       ["x_next", "substeps", "evaluations"])
