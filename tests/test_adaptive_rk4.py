@@ -83,8 +83,8 @@ def test_trigger_near_air_release(standstill):
     f = ps.rk4_adaptive_step_function(TS)
     x = standstill.state.copy()
     x[2] = PAPER_RIG.air_release_pressure + 0.5 * ps.ADAPTIVE_PRESSURE_MARGIN
-    _, n, _ = f(x, standstill.inputs, PAPER_RIG.to_vector())
-    assert float(n) == 16
+    _, n, evals = f(x, standstill.inputs, PAPER_RIG.to_vector())
+    assert (float(n), float(evals)) == (16, 64)  # straight to the finest level
 
 
 def test_defect_estimates_the_single_step_error(standstill):
@@ -153,9 +153,9 @@ def test_rig_effects_samples_match_cvodes_through_the_load_drop():
     """With the rig effects on (noisy sensors, so the valve inputs jump every sample; the
     pressure sensors' lags; the ramped load release), every sample of a run through the
     §5.3 drop replayed from the same augmented state and inputs through the adaptive
-    step and through CVODES (rtol = atol = 1e-10) agrees to 3 x the local tolerance of
-    the single step (max over states of |x − x_ref| / scale; the defect estimates the
-    error within a factor of about 2). A whole noisy closed loop cannot be compared state by state:
+    step and through CVODES (rtol = atol = 1e-10) agrees to twice the larger of the
+    tolerances of the step's error estimates (max over states of |x − x_ref| / scale;
+    the estimates are within a factor of about 2 of the error). A whole noisy closed loop cannot be compared state by state:
     the quantised measurements part any two integrations (fixed-step RK4 with 16
     substeps too) within a few hundred samples."""
     from smehs_sym.loop import rig_effects as rfx
@@ -179,4 +179,4 @@ def test_rig_effects_samples_match_cvodes_through_the_load_drop():
     scale = np.concatenate([STATE_SCALE, [1e7, 1e7]])
     err = np.abs(out["rk4_adaptive"] - out["cvodes"]) / scale
     assert np.median(np.abs(np.diff(rec.valve_inputs, axis=0))) > 1e-3  # the inputs jump
-    assert err.max() < 3 * ps.ADAPTIVE_LOCAL_TOLERANCE
+    assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, ps.ADAPTIVE_RICHARDSON_TOLERANCE)

@@ -1,7 +1,7 @@
 """How fast smehs-sym is against what a user would otherwise write, side by side.
 
 Usage: smehs-sym bench [--quick] [--format text|csv|json|markdown] [--only CASE ...]
-       (make bench)
+       [--write docs/benchmarks.md]   (make bench)
 
 Every figure is the median of repeated runs of the toolkit path and of a real
 alternative (:mod:`smehs_sym.benchmarks`), their ratio and the target of issue 7; each
@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
+from pathlib import Path
 
 from smehs_sym.benchmarks.harness import (
     NotAvailableError,
@@ -23,6 +25,13 @@ from smehs_sym.benchmarks.harness import (
     machine_description,
 )
 from smehs_sym.benchmarks.memory import MEMORY_CASES
+from smehs_sym.benchmarks.results_doc import (
+    check_writable,
+    git_commit,
+    load_average,
+    results_markdown,
+    write_block,
+)
 from smehs_sym.benchmarks.suite import CASES, run_cases
 from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
@@ -38,9 +47,18 @@ def main(argv: list[str] | None = None) -> int:
                         help="run only this case (repeatable)")
     parser.add_argument("--memory-case", choices=sorted(MEMORY_CASES) or None,
                         help=argparse.SUPPRESS)
+    parser.add_argument("--write", metavar="FILE", type=Path, default=None,
+                        help="also write the dated results table (machine, commit, every "
+                             "figure with target and met) into FILE between its generated "
+                             "markers, e.g. docs/benchmarks.md")
     add_allow_unusual_option(parser)
     args = parser.parse_args(argv)
     check_output(args, 1)
+    if args.write is not None:
+        try:
+            check_writable(args.write)
+        except ValueError as exc:
+            parser.error(str(exc))
     settings = Settings.quick_settings() if args.quick else Settings.full()
     if args.memory_case:
         try:
@@ -51,9 +69,16 @@ def main(argv: list[str] | None = None) -> int:
         result["peak_rss_mib"] = _peak_rss_mib_self()
         print(json.dumps(result))
         return 0
+    load_before, t0 = load_average(), time.perf_counter()
     report = run_cases(settings, args.only)
     machine = machine_description()
+    if args.write is not None:
+        command = "smehs-sym bench" + (" --quick" if args.quick else "") + "".join(
+            f" --only {c}" for c in args.only or ()) + f" --write {args.write}"
+        write_block(args.write, results_markdown(
+            report.figures, machine, settings, git_commit(), time.perf_counter() - t0,
+            load_before, load_average(), command))
     doc = document(report.figures, machine, settings, report.notes,
-                   parameters_of(args, drop=("format", "out", "memory_case")))
+                   parameters_of(args, drop=("format", "out", "memory_case", "write")))
     return emit(args, doc, {"text": lambda: format_text(report.figures, machine, settings,
                                                         report.notes)})

@@ -101,10 +101,12 @@ ADAPTIVE_TOLERANCE = 1e-3
 """Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`):
 below it the single step is taken without further test."""
 
-ADAPTIVE_LOCAL_TOLERANCE = 1e-4
+ADAPTIVE_LOCAL_TOLERANCE = 3e-5
 """Threshold of the single step's estimated local error (scaled), the Simpson–Hermite
 defect of :func:`rk4_defect` (two more RHS evaluations), tested where the stage
-indicator exceeds :data:`ADAPTIVE_TOLERANCE` and no physical trigger fires."""
+indicator exceeds :data:`ADAPTIVE_TOLERANCE` and no physical trigger fires. (1e-4 kept
+the 3 s §5.3 closed loop within 5.6e-4 of CVODES but let a 0.15 s run through the drop
+reach 2.2e-3 in a spool rate; 3e-5 keeps both at the 5.8e-4 of the indicator alone.)"""
 
 ADAPTIVE_RICHARDSON_TOLERANCE = 1e-4
 """Threshold of the Richardson estimate of the two half steps' error, max_i |x(Ts) −
@@ -285,7 +287,16 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
     flagged = ca.if_else(
         trig1, escalated2(xm, am, x1m, k1m) + ca.vertcat(ca.DM.zeros(n_x + 1), 4.0),
         judged(xm, am, x1m, k1m), True)
-    out = ca.if_else(flag1, flagged, result(x1m, ADAPTIVE_LEVELS[0], 4), True)
+    stepped = ca.Function(
+        f"{name}_stepped", [xm, am],
+        [ca.if_else(flag1, flagged, result(x1m, ADAPTIVE_LEVELS[0], 4), True)])
+    # a trigger at the start flags every coarser level (their flags include it): go to
+    # the sixteen substeps at once (the same result, without the 4 + 7 + 15 evaluations)
+    fine_k1 = f(0.0, xm, am)
+    from_start = ca.Function(f"{name}_from_start", [xm, am],
+                             [result(fine(xm, am, fine_k1), n_fine, e16 + 1)])
+    start_trig = ca.Function(f"{name}_start_trigger", [x, a], [trig(x)])
+    out = ca.if_else(start_trig(xm, am), from_start(xm, am), stepped(xm, am), True)
     return ca.Function(name, [xm, am], [out[:n_x], out[n_x], out[n_x + 1]], ["x", "a"],
                        ["x_next", "substeps", "evaluations"])
 
