@@ -155,9 +155,9 @@ def test_rig_effects_samples_match_cvodes_through_the_load_drop():
     §5.3 drop replayed from the same augmented state and inputs through the adaptive
     step and through CVODES (rtol = atol = 1e-10) agrees to twice the larger of the
     tolerances of the step's error estimates (max over states of |x − x_ref| / scale;
-    the estimates are within a factor of about 2 of the error). A whole noisy closed loop cannot be compared state by state:
-    the quantised measurements part any two integrations (fixed-step RK4 with 16
-    substeps too) within a few hundred samples."""
+    the estimates are within a factor of about 2 of the error). A whole noisy closed
+    loop cannot be compared state by state: the quantised measurements part any two
+    integrations (fixed-step RK4 with 16 substeps too, by the end of the run)."""
     from smehs_sym.loop import rig_effects as rfx
 
     controller = damping_controller(PAPER_RIG)

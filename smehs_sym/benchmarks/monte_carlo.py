@@ -9,10 +9,11 @@ from smehs_sym.benchmarks.harness import Figure, Report, Settings
 from smehs_sym.paper import monte_carlo as mc
 from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 
-FULL_RUNS = 200
-"""Rigs of the full run on 2 workers (the report's study)."""
-SERIAL_RUNS = 40
-"""Rigs of the full run on 1 worker (the cost per rig; 200 would take ~10 min)."""
+FULL_RUNS = 40
+"""Rigs of the full run on 2 workers (the report's study has 200; 40 keep the whole
+benchmark within 20 minutes, the cost per rig is what the figure shows)."""
+SERIAL_RUNS = 10
+"""Rigs of the full run on 1 worker (the cost per rig)."""
 
 
 def _settings(settings: Settings, runs: int) -> mc.MonteCarloSettings:

@@ -358,9 +358,9 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
                                        settings.sim_repeats, warmup=0),
         "rk4": harness.time_repeated(lambda: run("rk4"), settings.sim_repeats, warmup=0),
         "rk4_compiled": harness.time_repeated(lambda: run("rk4", compiled=True),
-                                      max(settings.sim_repeats, 5), warmup=0),
+                                      max(settings.sim_repeats, 3), warmup=0),
         "rk4_adaptive_compiled": harness.time_repeated(
-            lambda: run("rk4_adaptive", compiled=True), max(settings.sim_repeats, 5),
+            lambda: run("rk4_adaptive", compiled=True), max(settings.sim_repeats, 3),
             warmup=0),
     }
     runs_a = [run("rk4_adaptive", compiled=True).timing.run
