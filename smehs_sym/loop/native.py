@@ -36,12 +36,15 @@ def _c_compiler() -> str:
     return compiler
 
 
-COMPILE_FLAGS: tuple[str, ...] = ("-O2", "-fno-semantic-interposition")
+COMPILE_FLAGS: tuple[str, ...] = ("-O2", "-fno-semantic-interposition", "-fno-math-errno")
 """Flags of the simulator's compiled Functions. In a shared library gcc may not inline
 an exported function (another library could interpose it), and CasADi's generated
 helpers (``casadi_fmax``, ``casadi_sign``, ``casadi_copy``, …) are exported:
-``-fno-semantic-interposition`` lets them be inlined (no change of the floating-point
-operations: outputs identical to the last bit; the benchmark measures the speed)."""
+``-fno-semantic-interposition`` lets them be inlined. ``-fno-math-errno``: libm calls
+need not set ``errno`` (nothing reads it), so gcc may inline ``sqrt`` and skip the
+error paths; about 12 % off the noisy §5.3 closed loop. Neither changes a
+floating-point operation: outputs identical to the last bit (checked on the §5.3 run
+with rig effects; ``-march=native`` would not be: it fuses multiply-adds)."""
 
 
 def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS

@@ -5,7 +5,8 @@ scenario's reference ``r_k``, returns the valve commands ``u_k``; the plant is t
 integrated over ``[t_k, t_k+1]`` with ``u_k`` held (zero-order hold) and the load
 ``f_L`` of that interval. One CasADi "sample" Function is composed from the
 controller's ``step`` and the plant integrator and ``mapaccum``-ed over the horizon,
-so the whole run is a single CasADi call. Plant integrators:
+so the whole run is a single CasADi call (compiled fixed-step modes: one call of a C
+loop over the samples, :mod:`smehs_sym.loop.native_loop`). Plant integrators:
 
 * ``"cvodes"`` — the ODE form ``plant().ode`` (BDF, Newton, dense QR on 8 states);
 * ``"idas"`` — the DAE form ``plant().dae`` with the valve flows as algebraic
@@ -54,6 +55,7 @@ from smehs_sym.loop.native import (
 from smehs_sym.loop.native import (
     cache_directory as cache_directory,  # re-exported: where compiled Functions live
 )
+from smehs_sym.loop.native_loop import NativeHorizon, native_horizon
 from smehs_sym.loop.plant_step import (
     ADAPTIVE_LEVELS as ADAPTIVE_LEVELS,  # re-exported with the solver
 )
@@ -181,15 +183,15 @@ def _check_solver(solver: str) -> None:
 
 # --- Horizon Functions, cached -------------------------------------------------------
 
-_HORIZON_CACHE: OrderedDict[tuple, tuple[ca.Function, ca.Function, float]] = OrderedDict()
+_HORIZON_CACHE: OrderedDict[tuple, tuple] = OrderedDict()
 _HORIZON_CACHE_SIZE = 32
 
 
 def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: int,
                        rtol: float, atol: float, substeps: int, compiled: bool,
                        max_num_steps: int, structure: rfx.Structure | None = None
-                       ) -> tuple[ca.Function, ca.Function, float, float]:
-    """(sample Function, horizon Function, build s, compile s), cached per controller
+                       ) -> tuple[ca.Function, ca.Function | NativeHorizon, float, float]:
+    """(sample Function, horizon Function or C loop, build s, compile s), cached per controller
     (and per rig-effects structure, None for the plain loop)."""
     key = (id(step), solver, float(sample_time), n, rtol, atol, substeps, compiled,
            max_num_steps, structure)
@@ -223,10 +225,12 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
                                            compiled and not fixed_step)
         sample = rfx.effects_sample_function(step, plant_step, structure, aug,
                                              float(sample_time))
-    horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
     build = _time.perf_counter() - t0 - compile_s
     if compiled and fixed_step:
-        horizon, compile_s = compile_function(horizon)
+        # a C loop over the samples, parameters bound once (smehs_sym.loop.native_loop)
+        horizon, compile_s = native_horizon(sample, n)
+    else:
+        horizon = sample.mapaccum("closed_loop", n, [0, 1], [0, 1])
     _HORIZON_CACHE[key] = (symbolic_step, sample, horizon)
     while len(_HORIZON_CACHE) > _HORIZON_CACHE_SIZE:
         _HORIZON_CACHE.popitem(last=False)
@@ -401,7 +405,9 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     t0 = _time.perf_counter()
     try:
         with _native_output_discarded():
-            xs, xcs, us, ds = evaluate_dense(horizon, (x0, xc0, refs_k.T, exo_in, pc, p_in))
+            args = (x0, xc0, refs_k.T, exo_in, pc, p_in)
+            xs, xcs, us, ds = (horizon.evaluate(args) if isinstance(horizon, NativeHorizon)
+                               else evaluate_dense(horizon, args))
         failed = None
     except RuntimeError as exc:
         failed = exc
