@@ -87,7 +87,13 @@ class NativeHorizon:
         self._fun = fun
 
     def name(self) -> str:
-        """``"smehs_horizon"`` (as a CasADi Function's ``name()``)."""
+        """The loop's name, as a CasADi Function's ``name()`` gives it.
+
+        Returns
+        -------
+        str
+            ``"smehs_horizon"``.
+        """
         return "smehs_horizon"
 
     def evaluate(self, args: tuple) -> list[np.ndarray]:
