@@ -69,14 +69,14 @@ def main(argv: list[str] | None = None) -> int:
         result["peak_rss_mib"] = _peak_rss_mib_self()
         print(json.dumps(result))
         return 0
-    load_before, t0 = load_average(), time.perf_counter()
+    commit, load_before, t0 = git_commit(), load_average(), time.perf_counter()
     report = run_cases(settings, args.only)
     machine = machine_description()
     if args.write is not None:
         command = "smehs-sym bench" + (" --quick" if args.quick else "") + "".join(
             f" --only {c}" for c in args.only or ()) + f" --write {args.write}"
         write_block(args.write, results_markdown(
-            report.figures, machine, settings, git_commit(), time.perf_counter() - t0,
+            report.figures, machine, settings, commit, time.perf_counter() - t0,
             load_before, load_average(), command))
     doc = document(report.figures, machine, settings, report.notes,
                    parameters_of(args, drop=("format", "out", "memory_case", "write")))
