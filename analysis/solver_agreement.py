@@ -1,0 +1,75 @@
+"""Does the issue-12 Monte-Carlo study say the same with another plant integrator?
+
+Usage: python analysis/solver_agreement.py [--runs 20] [--solvers rk4,rk4_adaptive]
+       [--workers 1]
+
+Runs the study (``smehs_sym.paper.monte_carlo.run_monte_carlo``, default settings: every
+controller, rig effects on, compiled) once per solver on the same draws and noise, and
+prints per controller and metric the medians, the 95th percentiles and the runs without
+a number under each solver, the relative difference of the medians and the median and
+largest per-run relative difference, then the runs whose verdict differs. The first
+solver is the reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from smehs_sym.paper import monte_carlo as mc
+
+
+def _rel(a: float, b: float) -> float:
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return math.nan
+    return abs(a - b) / max(abs(a), abs(b), 1e-300)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20, help="rigs (default 20)")
+    parser.add_argument("--solvers", default="rk4,rk4_adaptive",
+                        help="comma-separated; the first is the reference")
+    parser.add_argument("--workers", type=int, default=1)
+    args = parser.parse_args()
+    solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
+    if len(solvers) < 2 or args.runs < 1:
+        print("error: --solvers needs two solvers and --runs a positive number",
+              file=sys.stderr)
+        return 2
+    studies = {s: mc.run_monte_carlo(mc.MonteCarloSettings(runs=args.runs, solver=s),
+                                     workers=args.workers) for s in solvers}
+    ref_name = solvers[0]
+    ref = studies[ref_name]
+    print(f"{args.runs} rigs, seed {ref.settings.seed}; wall: " + ", ".join(
+        f"{s} {st.wall_time:.0f} s" for s, st in studies.items()))
+    for other in solvers[1:]:
+        st = studies[other]
+        print(f"\n{other} against {ref_name} (relative differences)")
+        for name in ref.settings.controllers:
+            for key, label, _unit, _scale in mc.METRICS:
+                a, b = ref.summary(name, key), st.summary(name, key)
+                ra = [r[key] for r in ref.rows if r["controller"] == name]
+                rb = [r[key] for r in st.rows if r["controller"] == name]
+                per_run = [_rel(x, y) for x, y in zip(ra, rb)
+                           if x is not None and y is not None]
+                per_run = [d for d in per_run if math.isfinite(d)]
+                print(f"  {name:8s} {label:34s} median {a.median:.4g} / {b.median:.4g} "
+                      f"({_rel(a.median, b.median):.1%}); p95 {a.p95:.4g} / {b.p95:.4g}; "
+                      f"no number {a.failures} / {b.failures}; per run: median "
+                      f"{np.median(per_run) if per_run else math.nan:.1%}, largest "
+                      f"{max(per_run) if per_run else math.nan:.1%}")
+        flips = [(ra["rig"], ra["controller"], v, ra[f"{v}.status"], rb[f"{v}.status"])
+                 for ra, rb in zip(ref.rows, st.rows) for v in mc.VARIANTS
+                 if ra[f"{v}.status"] != rb[f"{v}.status"]]
+        total = len(ref.rows) * len(mc.VARIANTS)
+        print(f"  verdicts that differ: {len(flips)} of {total} runs: " + "; ".join(
+            f"rig {i} {c} {v}: {x} / {y}" for i, c, v, x, y in flips))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
