@@ -27,6 +27,7 @@ from smehs_sym.loop.native import COMPILE_FLAGS, _c_compiler, cache_directory
 
 _LOOP = """
 /* smehs-sym: the horizon as a loop over the samples (no copies) */
+#include <stdlib.h>
 #ifdef __cplusplus
 extern "C"
 #endif
@@ -36,10 +37,12 @@ CASADI_SYMBOL_EXPORT int smehs_horizon(const casadi_real* x0, const casadi_real*
     casadi_real* diag, casadi_int n) {{
   const casadi_real* arg[{sz_arg}];
   casadi_real* res[{sz_res}];
-  static casadi_int iw[{sz_iw}];
-  static casadi_real w[{sz_w}];
+  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * {sz_iw});
+  casadi_real* w = (casadi_real*)malloc(sizeof(casadi_real) * {sz_w});
   casadi_int k;
-  for (k = 0; k < n; ++k) {{
+  int status = 0;
+  if (!iw || !w) status = -1;
+  for (k = 0; k < n && !status; ++k) {{
     arg[0] = k ? x + (k - 1) * {nx} : x0;
     arg[1] = k ? xc + (k - 1) * {nxc} : xc0;
     arg[2] = r + k * {nr};
@@ -50,9 +53,11 @@ CASADI_SYMBOL_EXPORT int smehs_horizon(const casadi_real* x0, const casadi_real*
     res[1] = xc + k * {nxc};
     res[2] = u + k * {nu};
     res[3] = diag + k * {nd};
-    if ({name}(arg, res, iw, w, 0)) return (int)(k + 1);
+    if ({name}(arg, res, iw, w, 0)) status = (int)(k + 1);
   }}
-  return 0;
+  free(iw);
+  free(w);
+  return status;
 }}
 """
 
@@ -61,8 +66,7 @@ class NativeHorizon:
     """``evaluate((x0, xc0, R, W, pc, p)) -> [X, XC, U, D]`` over ``n`` samples, the
     sample Function compiled with the loop of this module (see the module docstring).
 
-    The library keeps static work arrays: one call at a time per process (the simulator
-    is single-threaded; parallel studies use processes).
+    Every call allocates its own work arrays, so threads may share the library.
 
     Parameters
     ----------
@@ -130,6 +134,8 @@ class NativeHorizon:
         dp = ctypes.POINTER(ctypes.c_double)
         code = self._fun(*(a.ctypes.data_as(dp) for a in ins),
                          *(o.ctypes.data_as(dp) for o in outs), self.n)
+        if code < 0:
+            raise MemoryError("smehs_horizon: no memory for the work arrays")
         if code != 0:
             raise RuntimeError(f"smehs_horizon: the sample Function failed at sample "
                                f"{code - 1}")
