@@ -2,7 +2,7 @@
 
     smehs-sym montecarlo [--runs 200] [--seed 0] [--workers 2] [--controllers a,b,c]
         [--range FIELD=LOW:HIGH[:factor|log|absolute]]... [--no-effects] [--tune-budget N]
-        [--solver rk4] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
+        [--solver rk4_adaptive] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
         [--out DIR] [--format text|csv|json|markdown] [--no-progress]
 
 Every controller is built on the nominal rig (``--params``) and run on each drawn rig
@@ -114,8 +114,8 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--tune-budget", type=_non_negative, default=0,
                     help="tune every controller on the nominal rig first, with this many "
                          "evaluations (default 0: the builders' default gains)")
-    ap.add_argument("--solver", choices=SOLVERS, default="rk4",
-                    help="plant integrator (default rk4)")
+    ap.add_argument("--solver", choices=SOLVERS, default=MonteCarloSettings.solver,
+                    help=f"plant integrator (default {MonteCarloSettings.solver})")
     ap.add_argument("--no-compile", action="store_true",
                     help="do not compile the runs to C (slower; no gcc needed)")
     ap.add_argument("--batch-size", type=_positive, default=DEFAULT_BATCH,

@@ -99,7 +99,13 @@ class MonteCarloSettings:
     ranges: tuple[ParameterRange, ...] = DEFAULT_RANGES
     effects: RigEffects = field(default_factory=RigEffects)
     nominal: RigParameters = PAPER_RIG
-    solver: str = "rk4"
+    solver: str = "rk4_adaptive"
+    """Plant integrator. ``rk4_adaptive`` (since issue 13) against ``rk4`` (16 substeps) on
+    20 rigs (``python analysis/solver_agreement.py --runs 20``): where both give the same
+    verdict the metrics' medians agree within 1 % (the jitter of the commands within
+    8 %), and 4 of the 180 verdicts differ, borderline noise-driven runs on which CVODES
+    sided with ``rk4_adaptive`` three times and with ``rk4`` once: such a verdict flips
+    with any change of the integration, not a bias of either solver."""
     compiled: bool = True
     sample_time: float = 1e-3
     ads_gain: float | None = None
