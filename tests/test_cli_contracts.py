@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
+from analysis_scripts import STUDY_SCRIPTS
 
 from smehs_sym.cli import SUBCOMMANDS, run
 from smehs_sym.cli.common import OneLineParser
@@ -26,12 +27,8 @@ from smehs_sym.cli.common import OneLineParser
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"codegen": ["--out", "/tmp/smehs_cli_contracts"], "identify": ["--fit", "bulk_modulus"]}
 """Arguments a subcommand requires (its output folder: checked, not created)."""
-DOC_GENERATORS = ("design_response.py", "identify_coverage.py", "lean_step.py",
-                  "sensor_lag.py", "tuning_comparison.py")
-"""analysis/ scripts that regenerate a block of the docs rather than wrap a subcommand
-(their bad-input contract is tested below)."""
 SCRIPTS = sorted(p for p in (ROOT / "analysis").glob("*.py")
-                 if p.name not in DOC_GENERATORS) + [ROOT / "codegen" / "generate.py"]
+                 if p.name not in STUDY_SCRIPTS) + [ROOT / "codegen" / "generate.py"]
 
 
 class _Parsed(BaseException):  # noqa: N818 - a signal, not an error

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import jsonschema
 import pytest
+from analysis_scripts import STUDY_SCRIPTS
 
 from smehs_sym.cli import SUBCOMMANDS, run
 from smehs_sym.report.output import SCHEMA_ID, Document, load_schema, render, table_records
@@ -78,27 +79,11 @@ def test_every_subcommand_is_covered() -> None:
     assert set(FAST_ARGUMENTS) | set(NO_FORMAT) == set(SUBCOMMANDS)
 
 
-DOC_GENERATORS = {
-    "design_response.py": "regenerates the Markdown block of docs/controllers.md "
-                          "(tests/test_design_response.py)",
-    "sensor_lag.py": "regenerates the sensor-lag block of docs/controllers.md "
-                     "(tests/test_sensor_lag.py)",
-    "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
-                            "(tests/test_identify_coverage.py, tests/test_identify.py)",
-    "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
-                    "(its variants are tested in tests/test_fold.py)",
-    "tuning_comparison.py": "prints the tuned-gain comparison of docs/rig_effects.md from "
-                            "montecarlo --out folders (tests/test_tuning_realistic.py)",
-}
-"""analysis/*.py scripts that write a generated part of the docs, not a command's
-output: Markdown by design, tested where their study is."""
-
-
 def test_every_analysis_script_is_a_subcommand() -> None:
     """analysis/*.py are wrappers of the subcommands, so the subcommands' tests are
     theirs; a script that is not one needs its own entry here."""
     for script in sorted((ROOT / "analysis").glob("*.py")):
-        if script.name in DOC_GENERATORS:
+        if script.name in STUDY_SCRIPTS:
             continue
         m = re.search(r'\brun\("([a-z]+)"\)', script.read_text(encoding="utf-8"))
         assert m and m.group(1) in SUBCOMMANDS, script.name

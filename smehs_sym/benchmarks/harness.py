@@ -314,14 +314,17 @@ class Settings:
     def full() -> Settings:
         """The full run's settings (``smehs-sym bench``).
 
+        Few repeats (medians of 2-3), so that the full run stays within about 20 minutes
+        on 2 shared cores; the 10 000-run Monte-Carlo case is most of it.
+
         Returns
         -------
         Settings
             The issue's settings (3 s horizons, 10 000 damping points, 1000 rigs).
         """
-        return Settings(quick=False, sim_horizon=3.0, sim_repeats=5, baseline_sim_repeats=3,
-                        damping_points=10_000, damping_repeats=5,
-                        baseline_damping_points=10_000, step_samples=3000, step_repeats=5,
+        return Settings(quick=False, sim_horizon=3.0, sim_repeats=2, baseline_sim_repeats=1,
+                        damping_points=10_000, damping_repeats=2,
+                        baseline_damping_points=10_000, step_samples=3000, step_repeats=3,
                         montecarlo_runs=1000, montecarlo_horizon=3.0, extras=True,
                         ident_duration=3.0)
 

@@ -4,7 +4,7 @@
         [--range FIELD=LOW:HIGH[:factor|log|absolute]]... [--no-effects] [--tune-budget N]
         [--tune-on perfect|realistic] [--tune-draws 3] [--tune-cycle-penalty M]
         [--tune-companions without_ads[,with_ads]]
-        [--solver rk4] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
+        [--solver rk4_adaptive] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
         [--out DIR] [--format text|csv|json|markdown] [--no-progress]
 
 Every controller is built on the nominal rig (``--params``) and run on each drawn rig
@@ -175,8 +175,8 @@ def build_parser() -> OneLineParser:
                     help="realistic tuning: the 5.3 runs judged beside the tracking run, "
                          f"comma-separated of {','.join(COMPANIONS)} (default "
                          f"{','.join(DEFAULT_COMPANIONS)})")
-    ap.add_argument("--solver", choices=SOLVERS, default="rk4",
-                    help="plant integrator (default rk4)")
+    ap.add_argument("--solver", choices=SOLVERS, default=MonteCarloSettings.solver,
+                    help=f"plant integrator (default {MonteCarloSettings.solver})")
     ap.add_argument("--no-compile", action="store_true",
                     help="do not compile the runs to C (slower; no gcc needed)")
     ap.add_argument("--batch-size", type=_positive, default=DEFAULT_BATCH,

@@ -1,0 +1,19 @@
+"""The analysis/ scripts that are studies, not wrappers of a subcommand (shared by the
+tests of the command-line contracts and of the outputs)."""
+
+STUDY_SCRIPTS = {
+    "design_response.py": "regenerates the Markdown block of docs/controllers.md "
+                          "(tests/test_design_response.py)",
+    "sensor_lag.py": "regenerates the sensor-lag block of docs/controllers.md "
+                     "(tests/test_sensor_lag.py)",
+    "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
+                            "(tests/test_identify_coverage.py, tests/test_identify.py)",
+    "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
+                    "(its variants are tested in tests/test_fold.py)",
+    "tuning_comparison.py": "prints the tuned-gain comparison of docs/rig_effects.md from "
+                            "montecarlo --out folders (tests/test_tuning_realistic.py)",
+    "solver_agreement.py": "prints the study under two plant integrators, the evidence for "
+                           "the Monte-Carlo default solver (docs/simulation.md)",
+}
+"""analysis/*.py scripts that print or write a study (a generated part of the docs), not
+a command's output: Markdown by design, tested where their study is."""
