@@ -175,3 +175,16 @@ def test_command_line_runs_a_tiny_study(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)["data"]
     assert out["runs"] == 1 and out["controllers"] == ["cascade"]
     assert (tmp_path / "results.csv").is_file()
+
+
+def test_without_nominal_numbers_the_claims_table_has_no_empty_column(in_process):
+    # `smehs-sym montecarlo` has no nominal-rig run: its claims table printed an empty
+    # "ours nominal" column (found by the newcomer audit); the report passes them.
+    from smehs_sym.report import monte_carlo as mc_report
+
+    claims = mc_report.tables(in_process)[0]
+    assert "ours nominal" not in claims.header
+    assert all(len(r) == len(claims.header) for r in claims.rows)
+    assert "ours nominal" not in mc_report.FORMATTERS["markdown"](in_process)
+    with_nominal = mc_report.tables(in_process, {"max tracking error": (1.0, 2.0)})[0]
+    assert "ours nominal" in with_nominal.header

@@ -108,6 +108,31 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
     return out
 
 
+
+def claim_cells(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] | None = None
+                ) -> tuple[tuple[str, ...], list[list]]:
+    """The claims table's columns and rows; without ``nominal`` numbers no empty
+    "ours nominal" column.
+
+    Parameters
+    ----------
+    study : MonteCarloStudy
+        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    nominal : dict or None
+        As for :func:`claim_rows`.
+
+    Returns
+    -------
+    tuple
+        The column names (a subset of :data:`CLAIM_COLUMNS`) and the rows.
+    """
+    rows = claim_rows(study, nominal)
+    if nominal:
+        return CLAIM_COLUMNS, rows
+    drop = CLAIM_COLUMNS.index("ours nominal")
+    return (CLAIM_COLUMNS[:drop] + CLAIM_COLUMNS[drop + 1:],
+            [r[:drop] + r[drop + 1:] for r in rows])
+
 def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     """Failures counted by controller, run and status, and the first few named.
 
@@ -230,7 +255,7 @@ def format_text(study: MonteCarloStudy) -> str:
     """
     lines = ["Monte-Carlo study of the paper's experiments (issue 12)",
              *setting_lines(study), "", "The paper's claims over the rigs:"]
-    lines += _text_table(CLAIM_COLUMNS, claim_rows(study))
+    lines += _text_table(*claim_cells(study))
     lines += ["", "Every metric (numbers: runs that gave one; no number: unstable or "
               "failed):"]
     lines += _text_table(SUMMARY_COLUMNS, summary_rows(study))
@@ -255,7 +280,7 @@ def format_markdown(study: MonteCarloStudy) -> str:
     lines = ["# Monte-Carlo study of the paper's experiments", "",
              *(f"- {line}" for line in setting_lines(study)), "",
              "## The paper's claims over the rigs", "",
-             *_markdown_table(CLAIM_COLUMNS, claim_rows(study)), "",
+             *_markdown_table(*claim_cells(study)), "",
              "## Every metric", "", *_markdown_table(SUMMARY_COLUMNS, summary_rows(study)),
              "", "## Failures", "", *(f"- {x.strip()}" for x in failure_lines(study))]
     return "\n".join(lines) + "\n"
@@ -335,17 +360,18 @@ def tables(study: MonteCarloStudy, nominal: dict | None = None) -> list[Table]:
         A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
     nominal : dict or None
         ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
-        units (mm, s); None leaves that column empty.
+        units (mm, s); None: no such column.
 
     Returns
     -------
     list of Table
         ``montecarlo_claims`` and ``montecarlo_summary``.
     """
+    columns, rows = claim_cells(study, nominal)
     return [
         Table("montecarlo_claims", "The paper's claims over the Monte-Carlo rigs (paired: "
-              "every controller on the same rig and noise)", CLAIM_COLUMNS,
-              tuple(tuple(r) for r in claim_rows(study, nominal))),
+              "every controller on the same rig and noise)", columns,
+              tuple(tuple(r) for r in rows)),
         Table("montecarlo_summary", "Every metric of both experiments over the rigs",
               SUMMARY_COLUMNS, tuple(tuple(r) for r in summary_rows(study))),
     ]
