@@ -7,6 +7,13 @@ STAMP := $(VENV)/.installed
 
 .PHONY: report test test-fast bench lint system-deps clean
 
+# The tests run on every core (pytest-xdist; PYTEST_WORKERS=0: in one process): whole files
+# per worker (--dist loadfile: a module's fixtures are built once). A crashed worker ends the
+# run with the test it was running reported (--max-worker-restart=0): xdist's loadfile
+# scheduler re-runs that test on a replacement and can deadlock re-assigning its files.
+PYTEST_WORKERS ?= auto
+PYTEST := $(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile --max-worker-restart=0
+
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
@@ -23,10 +30,10 @@ report: $(STAMP) system-deps
 
 test: $(STAMP) system-deps
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q
+	$(PYTEST)
 
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PYTEST) -m "not slow"
 
 bench: $(STAMP) system-deps
 	$(PY) analysis/benchmark.py
