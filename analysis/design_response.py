@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 from smehs_sym.atomic import replacing_file
-from smehs_sym.paper.design_study import design_study
 from smehs_sym.report.design_table import BEGIN, END, design_markdown
 
 
@@ -31,6 +30,9 @@ def main() -> int:
             print(f"error: {args.write}: no '{BEGIN}' ... '{END}' block to replace",
                   file=sys.stderr)
             return 2
+    # Imported once the arguments are checked: a refusal does not load the simulator.
+    from smehs_sym.paper.design_study import design_study
+
     block = design_markdown(design_study())
     if args.write is None:
         sys.stdout.write(block)

@@ -72,6 +72,7 @@ def test_every_controller_documents_its_parameters() -> None:
         assert all(d and d != n for d, n in zip(docs, controller.parameter_names)), name
 
 
+@pytest.mark.slow  # make builds and runs the exported replay
 @needs_cc
 def test_make_check_in_the_exported_folder_passes(exported) -> None:
     done = subprocess.run(["make", "-s", "check"], cwd=exported, capture_output=True,

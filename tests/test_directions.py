@@ -73,10 +73,25 @@ def test_one_way_run_of_a_two_way_controller_equals_the_extending_controller() -
         assert role_switch_metrics(both).switch_times == ()
 
 
+@pytest.fixture(scope="module")
+def cycle_run():
+    """``cycle_run(name)``: the two-way controller ``name`` and its run through the
+    extend-retract cycle (12 s), simulated once per module (the cycle test and the C
+    export test both need the BSTDNDO run)."""
+    runs = {}
+
+    def get(name):
+        if name not in runs:
+            controller = BUILDERS[name](directions="both")
+            runs[name] = controller, simulate(controller, cycle_scenario(), solver="rk4",
+                                              compiled=True)
+        return runs[name]
+    return get
+
+
 @pytest.mark.parametrize("name", list(BUILDERS))
-def test_the_extend_retract_cycle_with_load_reversals(name) -> None:
-    run = simulate(BUILDERS[name](directions="both"), cycle_scenario(), solver="rk4",
-                   compiled=True)
+def test_the_extend_retract_cycle_with_load_reversals(name, cycle_run) -> None:
+    _, run = cycle_run(name)
     m = role_switch_metrics(run)
     # roles switch where the motion reverses (3.0, 6.5, 9.0 s), never at rest
     assert m.switch_times == pytest.approx((3.001, 6.501, 9.001), abs=2e-3)
@@ -111,11 +126,11 @@ def test_the_load_drop_while_retracting_is_shown_beside_the_plant_alone(name) ->
     assert np.max(np.abs(ads[1] - ads[0])) > 1e5  # ADS moves the p1 reference
 
 
+@pytest.mark.slow  # generates and compiles the two-way controller
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 @pytest.mark.toolchain
-def test_the_c_export_carries_the_roles(tmp_path) -> None:
-    c = bstdndo_controller(directions="both")
-    run = simulate(c, cycle_scenario(), solver="rk4", compiled=True)
+def test_the_c_export_carries_the_roles(tmp_path, cycle_run) -> None:
+    c, run = cycle_run("bstdndo")
     gen = cg.generate_c(c, tmp_path / "gen", prefix="two")
     lib = cg.build_shared_library(gen, tmp_path / "libtwo.so")
     ext = ca.external("two_ctrl_step", str(lib))

@@ -315,11 +315,23 @@ def test_energy_command_outputs_parse(tmp_path) -> None:
     (["--ka", "abc"], "--ka"),
     (["--margin", "-1"], "margin = -1.0 Pa"),
 ])
-def test_energy_command_bad_values_exit_2_with_one_line(args, fragment) -> None:
-    proc = _energy(*args)
+def test_energy_command_bad_values_exit_2_with_one_line(args, fragment, capsys) -> None:
+    # In this process (the command's own entry point, as the shell reaches it): each
+    # interpreter start costs seconds; the shell route is checked once below.
+    from smehs_sym.cli import run
+
+    assert run("energy", args) == 2
+    out, err = capsys.readouterr()
+    assert err.count("\n") == 1, err
+    assert fragment in err
+    assert out == ""
+
+
+def test_energy_command_from_the_shell_refuses_a_bad_value_in_one_line() -> None:
+    proc = _energy("--margin", "-1")
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1, proc.stderr
-    assert fragment in proc.stderr
+    assert "margin = -1.0 Pa" in proc.stderr
     assert proc.stdout == ""
 
 

@@ -162,6 +162,7 @@ MEASUREMENTS = ("x_L", "p1", "p2")
 # --- What was written, and what FMPy's validator says -------------------------------------
 
 
+@pytest.mark.slow  # fmpy validate per FMU, seconds each
 @pytest.mark.parametrize("kind", [*CONTROLLER_CHOICES, "plant"])
 def test_fmpy_validate_finds_no_problems(fmus, kind):
     written = fmus(kind)
@@ -581,6 +582,7 @@ def run_generate(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300, check=False)
 
 
+@pytest.mark.slow  # generate.py in a fresh interpreter builds and compiles an FMU
 def test_generate_cli_writes_an_fmu_and_refuses_bad_options(fmus, tmp_path, capsys):
     done = run_generate("--fmu", "controller", "--controller", "cascade", "--out",
                         str(tmp_path / "c"))
