@@ -283,7 +283,7 @@ def test_pareto_records_a_failing_controller_and_rejects_bad_grids() -> None:
 
 def _energy(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "smehs_sym.cli", "energy", *args],
-                          capture_output=True, text=True, check=False)
+                          capture_output=True, text=True, check=False, timeout=120)
 
 
 def test_energy_command_outputs_parse(tmp_path) -> None:
