@@ -157,7 +157,7 @@ def test_an_unconverged_fit_exits_1_and_writes_nothing(short_log, tmp_path, caps
     assert not out.exists()
 
 
-@pytest.mark.slow  # a joint multiple-shooting fit of three logs (it was the slowest test of make test-fast)
+@pytest.mark.slow  # a joint multiple-shooting fit of three logs (was test-fast's slowest)
 def test_several_logs_at_different_rates_are_fitted_jointly() -> None:
     # A 1 kHz and a 500 Hz log (16 and 32 substeps): their information adds up.
     true = PAPER_RIG.replace(bulk_modulus=900e6)
