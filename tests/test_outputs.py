@@ -81,6 +81,14 @@ def test_every_subcommand_is_covered() -> None:
 DOC_GENERATORS = {
     "design_response.py": "regenerates the Markdown block of docs/controllers.md "
                           "(tests/test_design_response.py)",
+    "sensor_lag.py": "regenerates the sensor-lag block of docs/controllers.md "
+                     "(tests/test_sensor_lag.py)",
+    "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
+                            "(tests/test_identify_coverage.py, tests/test_identify.py)",
+    "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
+                    "(its variants are tested in tests/test_fold.py)",
+    "tuning_comparison.py": "prints the tuned-gain comparison of docs/rig_effects.md from "
+                            "montecarlo --out folders (tests/test_tuning_realistic.py)",
 }
 """analysis/*.py scripts that write a generated part of the docs, not a command's
 output: Markdown by design, tested where their study is."""

@@ -38,7 +38,8 @@ from smehs_sym.loop.scenarios import divides, nearest_sample_times
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.experiments import DEFAULT_TUNE_BUDGET, run_paper_experiments
-from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
+from smehs_sym.paper.scenarios import TRACKING_LOAD, damping_scenario, tracking_scenario
+from smehs_sym.plant.operating_point import OperatingPointError
 from smehs_sym.report.experiments import FORMATTERS, document, write_plots
 
 
@@ -73,7 +74,26 @@ def check_sample_time(ts: float) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command-line entry point."""
+    """``smehs-sym experiments``: the paper's two experiments, simulated and printed.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    Raises
+    ------
+    ValueError
+        If ``--mc-runs`` is negative, ``--workers`` below 1, the sample time bad or the
+        settling band ``--band`` not within (0, stroke) m.
+    ArgumentsError
+        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+    """
     ap = OneLineParser(prog="smehs-sym experiments", description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help="comma-separated controllers to compare "
@@ -106,17 +126,25 @@ def main(argv: list[str] | None = None) -> int:
     add_params_option(ap)
     args = ap.parse_args(argv)
     check_output(args, 2)
-    if args.mc_runs < 0 or args.workers < 1:
-        raise ValueError(f"--mc-runs {args.mc_runs} must be >= 0 and --workers "
-                         f"{args.workers} >= 1")
+    if args.mc_runs < 0:
+        raise ValueError(f"--mc-runs = {args.mc_runs} rigs must be >= 0")
+    if args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} processes must be >= 1")
     check_sample_time(args.ts)
     nominal = load_rig(args.params, args.allow_unusual)
+    _check_band(args.band, nominal.stroke)
     rig = load_rig(args.plant_params, args.allow_unusual) if args.plant_params else nominal
-    data = run_paper_experiments(rig, nominal=nominal, controllers=args.controllers,
-                                 solver=args.solver, compiled=args.compiled,
-                                 sample_time=args.ts, ads_gain=args.ka,
-                                 tune_budget=args.tune_budget, settling_band=args.band,
-                                 mismatch=not args.no_mismatch)
+    try:
+        data = run_paper_experiments(rig, nominal=nominal, controllers=args.controllers,
+                                     solver=args.solver, compiled=args.compiled,
+                                     sample_time=args.ts, ads_gain=args.ka,
+                                     tune_budget=args.tune_budget, settling_band=args.band,
+                                     mismatch=not args.no_mismatch)
+    except OperatingPointError as exc:
+        raise OperatingPointError(
+            f"{exc} (the experiments hold the paper's load of {TRACKING_LOAD / 1e3:g} kN, "
+            "§5.2/§5.3: this rig needs a larger bore or supply_pressure to run them)"
+        ) from None
     doc = document(data, parameters_of(args))
     readable = {f: (lambda f=f: FORMATTERS[f](data)) for f in FORMATTERS}
     if args.mc_runs:
@@ -157,3 +185,11 @@ def _with_monte_carlo(doc, readable, data, args):
         return doc, readable
     text = readable[args.format]() + "\n".join(extra + mc_report.failure_lines(study)) + "\n"
     return doc, {args.format: lambda: text}
+
+
+def _check_band(band: float, stroke: float) -> None:
+    """Raise ValueError unless the settling band ``band`` (m) is within (0, stroke)."""
+    if not 0.0 < band < stroke:
+        hint = ": did you give mm? (1 mm = 1e-3 m)" if band >= stroke else ""
+        raise ValueError(f"--band = {band:g} m must be positive and below the stroke "
+                         f"{stroke:g} m{hint}")

@@ -148,7 +148,7 @@ def _validator(structure: str):
         validate_front_end(front_end, gains.td_exponent, disc)
         validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
                            nominal.tank_pressure, structure)
-        validate_spool_model(nominal, ts, disc.spool_model_substeps)
+        validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
     return validate
 
 
@@ -168,6 +168,8 @@ def bstdndo_controller(
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
+    spool_model: str = "rk4",
+    pressure_sensor_lag: float = 0.0,
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -201,6 +203,15 @@ def bstdndo_controller(
         design's peak error after a load step by more than half but doubles the command
         chatter under position noise (``docs/controllers.md``; the design's response:
         :func:`~smehs_sym.controllers.design_response.design_load_response`).
+    spool_model : {"rk4", "exact"}
+        The controller's spool models: RK4 substeps (default) or one exact discrete
+        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    pressure_sensor_lag : float
+        Time constant τ of the pressure transducers' first-order lag, s, as the data
+        sheet gives it (default 0: the readings are taken as the pressures, today's
+        controller bit for bit). With τ > 0 the lag is undone with the controller's own
+        model before p1, p2 reach the NDOs and the steps
+        (:mod:`~smehs_sym.controllers.sensor_lag`); τ ≤ 10·Ts.
 
     Returns
     -------
@@ -221,7 +232,8 @@ def bstdndo_controller(
     return build_position_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
-        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates)
+        spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates,
+        spool_model, pressure_sensor_lag)
 
 
 def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:
@@ -235,7 +247,7 @@ def _exact_law(
     structure: str,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
     g, p_nom = sym.gains, sym.rig
-    front = read_front_end(ctx, sym, disc)
+    front = read_front_end(ctx, sym, disc, meter_out)
     P, s, roles = front.P, front.signals, front.roles
     pick = roles.pick
     x = s.plant_state()
@@ -291,7 +303,7 @@ def _paper_law(
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
     g, p_nom = sym.gains, sym.rig
     # Inputs, spool models, rod velocity and acceleration, NDOs, ẋ_d, the model at x̂.
-    front = read_front_end(ctx, sym, disc)
+    front = read_front_end(ctx, sym, disc, meter_out)
     P, z, inp, spools = front.P, front.zones, front.inputs, front.spools
     m = front.motion
     v_hat, x_hat, rates, jac = m.v_hat, m.x_hat, m.rates, front.jacobian

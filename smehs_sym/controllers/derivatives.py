@@ -65,15 +65,45 @@ class ModelSignals:
         return self.symbols[name]
 
     def plant_state(self) -> ca.SX:
-        """The symbols of the eight plant states, ``model.STATES`` order."""
+        """The symbols of the eight plant states, ``model.STATES`` order.
+
+        Returns
+        -------
+        ca.SX
+            An 8×1 column (x_L m, v_L m/s, p1 Pa, p2 Pa, and the normalised spool
+            positions x_v1, x_v2 (1) and velocities v_v1, v_v2 (1/s)).
+        """
         return ca.vertcat(*(self.symbols[n] for n in STATES.names))
 
     def ddt(self, expression: ca.SX) -> ca.SX:
-        """d/dt of an expression of the symbols along the nominal model."""
+        """d/dt of an expression of the symbols along the nominal model.
+
+        Parameters
+        ----------
+        expression : ca.SX
+            An expression of :attr:`symbols` (any shape).
+
+        Returns
+        -------
+        ca.SX
+            Its directional derivative (∂expression/∂s)·ṡ, of the same shape, in the
+            expression's unit per second.
+        """
         return ca.jtimes(expression, self.vector, self.rates)
 
     def evaluate(self, *expressions: ca.SX) -> list[ca.SX]:
-        """The expressions with the symbols replaced by this sample's values."""
+        """The expressions with the symbols replaced by this sample's values.
+
+        Parameters
+        ----------
+        *expressions : ca.SX
+            Expressions of :attr:`symbols`.
+
+        Returns
+        -------
+        list of ca.SX
+            One per expression, in the same order and units, as expressions of :attr:`values`.
+        """
         return ca.substitute(list(expressions), [self.vector], [self.values])
 
 

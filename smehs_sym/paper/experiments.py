@@ -32,51 +32,75 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-
-import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.controllers.design_response import DesignResponse, design_load_response
-from smehs_sym.loop.edges import EdgeWarning
-from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
-from smehs_sym.loop.metrics import (
-    DEFAULT_SETTLING_BAND,
-    CommandExcursion,
-    LoadStepMetrics,
-    LoopVerdict,
-    TrackingMetrics,
-    command_excursion,
-    load_step_metrics,
-    loop_verdict,
-    relative_change,
-    tracking_metrics,
-)
-from smehs_sym.loop.plant_alone import FrozenValveResponse, frozen_valve_response
+from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND, relative_change
+from smehs_sym.loop.monte_carlo import DEFAULT_RANGES, ParameterRange
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.scenarios import Scenario
-from smehs_sym.loop.simulate import SimulationError, SimulationResult, simulate
-from smehs_sym.loop.tuning import (
-    DEFAULT_CRITERION,
-    AdmissibilityCriterion,
-    TuningResult,
-    mid_stroke_point,
-    tune_gains,
-)
+from smehs_sym.loop.tuning import DEFAULT_CRITERION, AdmissibilityCriterion, tune_gains
 from smehs_sym.paper.constants import PAPER_RESULTS, default_ads_gain
-from smehs_sym.paper.controllers import CONTROLLERS, ControllerSpec, controller_specs
+from smehs_sym.paper.controllers import ControllerSpec, controller_specs
+from smehs_sym.paper.experiment_metrics import (
+    OVERSHOOT_LEVEL,
+    _loop_decay_rate,
+    design_outcome,
+    load_step_outcome,
+    run_outcome,
+    scenario_load_change,
+    tracking_outcome,
+)
+from smehs_sym.paper.experiment_records import (
+    DEFAULT_CONTROLLERS,
+    ComparisonRow,
+    ControllerOutcome,
+    ExperimentSettings,
+    LoadStepOutcome,
+    MismatchOutcome,
+    PaperExperiments,
+    RunOutcome,
+    TrackingOutcome,
+)
+from smehs_sym.paper.robust_tuning import (
+    COMPANIONS,
+    DEFAULT_COMPANIONS,
+    DEFAULT_CYCLE_PENALTY,
+    DEFAULT_TUNE_DRAWS,
+    TUNE_ON,
+    realistic_rig,
+)
 from smehs_sym.paper.scenarios import DAMPING_LOAD_STEP_TIME, damping_scenario, tracking_scenario
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-DEFAULT_CONTROLLERS: tuple[str, ...] = tuple(CONTROLLERS)
-"""The controllers compared by default: BSTDNDO, SMC, cascade."""
+__all__ = [
+    "ComparisonRow",
+    "ControllerOutcome",
+    "DEFAULT_CONTROLLERS",
+    "DEFAULT_TUNE_BUDGET",
+    "ExperimentSettings",
+    "LoadStepOutcome",
+    "MISMATCH_CASES",
+    "MismatchOutcome",
+    "OVERSHOOT_LEVEL",
+    "PaperExperiments",
+    "RunOutcome",
+    "TrackingOutcome",
+    "comparison_rows",
+    "damping_controller",
+    "design_outcome",
+    "load_step_outcome",
+    "mismatched_rig",
+    "run_outcome",
+    "run_paper_experiments",
+    "scenario_load_change",
+    "tracking_outcome",
+]
+
+
 DEFAULT_TUNE_BUDGET = 24
 """Tuner evaluations per controller by default (about 0.5–1.5 s each in compiled RK4
 with the admissibility checks): the same effort for every controller, enough for about
 two sweeps over BSTDNDO's and SMC's six or seven freedoms."""
-OVERSHOOT_LEVEL = 0.5
-"""Command level of the excursion metric: how long u1 stayed beyond ±0.5 in the
-direction of the overshoot after the load step (normalised command)."""
 
 
 def _rig_case(rig: RigParameters, **factors: float) -> RigParameters:
@@ -93,7 +117,26 @@ MISMATCH_CASES: tuple[tuple[str, str], ...] = (
 
 
 def mismatched_rig(case: str, rig: RigParameters) -> RigParameters:
-    """The simulated rig of mismatch ``case`` (:data:`MISMATCH_CASES`) around ``rig``."""
+    """The simulated rig of mismatch ``case`` (:data:`MISMATCH_CASES`) around ``rig``.
+
+    Parameters
+    ----------
+    case : str
+        A label of :data:`MISMATCH_CASES`.
+    rig : RigParameters
+        The controllers' model the case departs from.
+
+    Returns
+    -------
+    RigParameters
+        ``rig`` with the case's change (rated flows ×0.8, bulk modulus ×0.7, 300 N
+        Coulomb friction or mass ×1.1).
+
+    Raises
+    ------
+    ValueError
+        For an unknown case.
+    """
     if case == "K_v -20 %":
         return _rig_case(rig, meter_in_rated_flow=0.8, meter_out_rated_flow=0.8)
     if case == "beta_e -30 %":
@@ -106,307 +149,6 @@ def mismatched_rig(case: str, rig: RigParameters) -> RigParameters:
                      f"{', '.join(c for c, _ in MISMATCH_CASES)}")
 
 
-@dataclass(frozen=True)
-class RunOutcome:
-    """One simulated run and its verdict.
-
-    Attributes
-    ----------
-    result : SimulationResult or None
-        The trajectory (None if the run failed, or if it was not kept).
-    verdict : LoopVerdict or None
-        Whether the loop still oscillated at the end (None if the run failed).
-    failure : str
-        Why the run failed ('' if it ran to the end).
-    edges : tuple of EdgeWarning
-        The physical limits the run reached (``SimulationResult.edge_warnings``: end
-        stop, relief, cavitation, supply margin, a saturated command), kept when the
-        trajectory is not.
-    """
-
-    result: SimulationResult | None
-    verdict: LoopVerdict | None
-    failure: str = ""
-    edges: tuple[EdgeWarning, ...] = ()
-
-    @property
-    def status(self) -> str:
-        """``"ok"``, ``"unstable"`` (still oscillating at the end) or ``"failed"``."""
-        if self.failure:
-            return "failed"
-        return "ok" if self.verdict is not None and self.verdict.stable else "unstable"
-
-    @property
-    def reason(self) -> str:
-        """What went wrong, '' for a good run."""
-        return self.failure or (self.verdict.reason if self.verdict else "")
-
-
-@dataclass(frozen=True)
-class TrackingOutcome:
-    """The tracking experiment of one controller (metrics only for a good run)."""
-
-    run: RunOutcome
-    metrics: TrackingMetrics | None
-
-
-@dataclass(frozen=True)
-class LoadStepOutcome:
-    """The damping experiment of one controller.
-
-    Attributes
-    ----------
-    run : RunOutcome
-    metrics : LoadStepMetrics or None
-        Overshoot and oscillation duration (None unless the run is good).
-    plant_alone : FrozenValveResponse or None
-        The same drop with the valves frozen at this run's pre-drop commands.
-    u1_excursion : CommandExcursion or None
-        How long u1 stayed beyond :data:`OVERSHOOT_LEVEL` the way the rod overshoots.
-    """
-
-    run: RunOutcome
-    metrics: LoadStepMetrics | None
-    plant_alone: FrozenValveResponse | None
-    u1_excursion: CommandExcursion | None
-
-    @property
-    def overshoot_ratio(self) -> float:
-        """Max overshoot over the plant-alone first swing (NaN if either is missing)."""
-        if self.metrics is None or self.plant_alone is None:
-            return math.nan
-        return self.metrics.max_overshoot / self.plant_alone.first_swing
-
-
-@dataclass(frozen=True)
-class ControllerOutcome:
-    """Both experiments of one controller.
-
-    Attributes
-    ----------
-    name, label : str
-    tracking : TrackingOutcome
-    without_ads, with_ads : LoadStepOutcome
-    loop_decay_rate : float
-        Slowest mode of the tracking loop at its mid-stroke fixed point, 1/s (NaN if no
-        fixed point was found).
-    tuning : TuningResult or None
-    design : DesignResponse or None
-        What the controller's gains promise for the scenario's load change (the
-        design's linear error dynamics, :func:`design_outcome`); None for a controller
-        without a backstepping design.
-    """
-
-    name: str
-    label: str
-    tracking: TrackingOutcome
-    without_ads: LoadStepOutcome
-    with_ads: LoadStepOutcome
-    loop_decay_rate: float
-    tuning: TuningResult | None
-    design: DesignResponse | None = None
-
-
-@dataclass(frozen=True)
-class MismatchOutcome:
-    """One controller on a rig that differs from its model (trajectories not kept)."""
-
-    case: str
-    description: str
-    controller: str
-    label: str
-    tracking: TrackingOutcome
-    with_ads: LoadStepOutcome
-
-
-@dataclass(frozen=True)
-class ComparisonRow:
-    """One metric, the paper's numbers and ours side by side (ours are computed)."""
-
-    metric: str
-    unit: str
-    proposed_label: str
-    baseline_label: str
-    paper_proposed: float
-    paper_baseline: float
-    paper_change_percent: float
-    ours_proposed: float
-    ours_baseline: float
-    ours_change_percent: float
-    note: str = ""
-
-
-@dataclass(frozen=True)
-class ExperimentSettings:
-    """How the experiments were run."""
-
-    solver: str
-    sample_time: float
-    ads_gain: float
-    settling_band: float
-    tune_budget: int
-    tune_criterion: AdmissibilityCriterion | None
-    tracking_description: str
-    damping_description: str
-    rig: RigParameters
-    nominal: RigParameters
-    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS
-    step_time: float = DAMPING_LOAD_STEP_TIME
-
-
-@dataclass(frozen=True)
-class PaperExperiments:
-    """Both experiments for every controller, the comparison with the paper, the
-    mismatch rows and the tuning record."""
-
-    controllers: tuple[ControllerOutcome, ...]
-    rows: tuple[ComparisonRow, ...]
-    mismatch: tuple[MismatchOutcome, ...]
-    settings: ExperimentSettings
-
-    def outcome(self, name: str) -> ControllerOutcome:
-        """The outcome of controller ``name``."""
-        for c in self.controllers:
-            if c.name == name:
-                return c
-        raise KeyError(f"no controller {name!r} in this comparison; ran "
-                       f"{[c.name for c in self.controllers]}")
-
-    def edge_warnings(self) -> tuple[tuple[str, str, EdgeWarning], ...]:
-        """Every physical limit a reported run reached.
-
-        Returns
-        -------
-        tuple of (str, str, EdgeWarning)
-            (controller label, experiment, warning) for every warning of the
-            tracking, without-ADS and with-ADS runs of every controller.
-        """
-        return tuple((c.label, experiment, w) for c in self.controllers
-                     for experiment, run in (("tracking", c.tracking.run),
-                                             ("without ADS", c.without_ads.run),
-                                             ("with ADS", c.with_ads.run))
-                     for w in run.edges)
-
-    @property
-    def tuning(self) -> tuple[TuningResult, ...]:
-        """The tuning records of the controllers that were tuned."""
-        return tuple(c.tuning for c in self.controllers if c.tuning is not None)
-
-
-def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
-                solver: str, compiled: bool, keep: bool = True,
-                effects: RigEffects | None = None) -> RunOutcome:
-    """Simulate and judge one run: a failed simulation or a loop still oscillating at
-    the end is recorded with its reason (``keep=False`` drops the trajectory);
-    ``effects`` are the rig effects of the simulated rig (None: the ideal rig)."""
-    try:
-        result = simulate(controller, scenario, rig, solver=solver, compiled=compiled,
-                          effects=effects)
-    except SimulationError as exc:
-        return RunOutcome(None, None, f"the simulation failed at t = {exc.time:.4g} s "
-                                      f"({exc.solver_message})")
-    verdict = loop_verdict(result)
-    return RunOutcome(result if keep else None, verdict, edges=result.edge_warnings)
-
-
-def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
-                     solver: str, compiled: bool, keep: bool = True,
-                     effects: RigEffects | None = None) -> TrackingOutcome:
-    """One tracking run and its metrics (metrics only for a good run)."""
-    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
-    metrics = tracking_metrics(run.result) if run.status == "ok" else None
-    if not keep:
-        run = dataclasses.replace(run, result=None)
-    return TrackingOutcome(run, metrics)
-
-
-def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
-                      solver: str, compiled: bool, step_time: float, band: float,
-                      keep: bool = True, effects: RigEffects | None = None
-                      ) -> LoadStepOutcome:
-    """One load-step run: metrics, the plant alone beside it, and how long u1 pushed
-    the way the rod overshoots."""
-    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
-    if run.result is None:
-        return LoadStepOutcome(run, None, None, None)
-    alone = frozen_valve_response(run.result, step_time)
-    metrics = excursion = None
-    if run.status == "ok":
-        metrics = load_step_metrics(run.result, step_time, band)
-        k = int(np.argmin(np.abs(run.result.time - metrics.time_of_max_overshoot)))
-        direction = 1.0 if run.result.position_error[k] >= 0 else -1.0
-        excursion = command_excursion(run.result, step_time, "u1", OVERSHOOT_LEVEL,
-                                      direction)
-    if not keep:
-        run = dataclasses.replace(run, result=None)
-    return LoadStepOutcome(run, metrics, alone, excursion)
-
-
-def scenario_load_change(scenario: Scenario, step_time: float) -> float:
-    """The change of the scenario's load force at ``step_time``.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Its ``load_force`` is read.
-    step_time : float
-        Time of the step, s.
-
-    Returns
-    -------
-    float
-        After − before, N (0 if the load does not step then).
-    """
-    load = scenario.load_force
-    for k, t in enumerate(load.times[1:], start=1):
-        if t == step_time:
-            return float(load.values[k] - load.values[k - 1])
-    return 0.0
-
-
-def design_outcome(spec_name: str, controller: DiscreteController, scenario: Scenario,
-                   step_time: float) -> DesignResponse | None:
-    """What ``controller``'s gains promise for the load change of ``scenario`` at
-    ``step_time`` (BSTDNDO of the "exact" structure, built with the default
-    ``disturbance_rates="held"``); None for other controllers.
-
-    Parameters
-    ----------
-    spec_name : str
-        The controller's name in :data:`~smehs_sym.paper.controllers.CONTROLLERS`.
-    controller : DiscreteController
-        The controller of the run (its gains and nominal rig).
-    scenario : Scenario
-        The load-step scenario.
-    step_time : float
-        When the load changes, s.
-
-    Returns
-    -------
-    DesignResponse or None
-        The design's position error after the change.
-    """
-    if spec_name != "bstdndo":
-        return None
-    change = scenario_load_change(scenario, step_time)
-    if change == 0.0:
-        return None
-    try:
-        return design_load_response(controller, change)
-    except ValueError:
-        return None
-
-
-def _loop_decay_rate(controller: DiscreteController, scenario: Scenario,
-                     rig: RigParameters) -> float:
-    point, reference, load = mid_stroke_point(scenario, controller, rig)
-    try:
-        return sampled_loop_eigenvalues(controller, point, rig, reference,
-                                        load).slowest_decay_rate
-    except (ValueError, np.linalg.LinAlgError):
-        return math.nan
-
-
 def run_paper_experiments(
     rig: RigParameters = PAPER_RIG, *, nominal: RigParameters | None = None,
     controllers: tuple[str, ...] | list[str] = DEFAULT_CONTROLLERS,
@@ -415,7 +157,11 @@ def run_paper_experiments(
     settling_band: float = DEFAULT_SETTLING_BAND, tracking: Scenario | None = None,
     damping: Scenario | None = None,
     tune_criterion: AdmissibilityCriterion | None = DEFAULT_CRITERION,
-    mismatch: bool = True,
+    mismatch: bool = True, tune_on: str = "perfect", tune_draws: int | None = None,
+    tune_effects: RigEffects | None = None,
+    tune_ranges: tuple[ParameterRange, ...] | None = None,
+    tune_cycle_penalty: float | None = DEFAULT_CYCLE_PENALTY,
+    tune_companions: tuple[str, ...] = DEFAULT_COMPANIONS,
 ) -> PaperExperiments:
     """Run both experiments of the paper for every controller and compare.
 
@@ -445,6 +191,26 @@ def run_paper_experiments(
         Which gain sets the tuner may pick, the same for every controller.
     mismatch : bool
         Also run the tuned controllers on the :data:`MISMATCH_CASES` rigs.
+    tune_on : {"perfect", "realistic"}
+        Where the tuner evaluates (:mod:`smehs_sym.paper.robust_tuning`): ``rig`` as it
+        is (default, as before the option), or the nominal and drawn rigs with their rig
+        effects, the §5.3 regulate loop as a companion, the same draws for every
+        controller.
+    tune_draws : int, optional
+        Rigs of the realistic objective (default
+        :data:`~smehs_sym.paper.robust_tuning.DEFAULT_TUNE_DRAWS`).
+    tune_effects : RigEffects, optional
+        Rig effects of the realistic objective (default ``RigEffects()``).
+    tune_ranges : tuple of ParameterRange, optional
+        Where its drawn rigs come from (default the Monte-Carlo ranges).
+    tune_cycle_penalty : float or None
+        Of the realistic objective: m added per limit-cycling draw (default
+        :data:`~smehs_sym.paper.robust_tuning.DEFAULT_CYCLE_PENALTY`); None rejects a
+        set that limit-cycles on any draw.
+    tune_companions : tuple of str
+        Of the realistic objective: the §5.3 variants (of
+        :data:`~smehs_sym.paper.robust_tuning.COMPANIONS`) whose runs are judged beside
+        the tuning run (default the loop without ADS).
 
     Raises
     ------
@@ -459,6 +225,12 @@ def run_paper_experiments(
         raise ValueError(f"ads_gain = {ads_gain!r} Pa*s^2/m must be finite and >= 0")
     if isinstance(tune_budget, bool) or not isinstance(tune_budget, int) or tune_budget < 0:
         raise ValueError(f"tune_budget = {tune_budget!r} evaluations must be an integer >= 0")
+    if tune_on not in TUNE_ON:
+        raise ValueError(f"tune_on = {tune_on!r} must be one of {', '.join(TUNE_ON)}")
+    unknown = [v for v in tune_companions if v not in COMPANIONS]
+    if unknown:
+        raise ValueError(f"tune companions {unknown} unknown; choose from "
+                         f"{', '.join(COMPANIONS)}")
     tracking = tracking_scenario() if tracking is None else tracking
     damping = damping_scenario() if damping is None else damping
     events = damping.load_force.event_times()
@@ -470,8 +242,18 @@ def run_paper_experiments(
         c = built[spec.name]
         tuned = None
         if tune_budget > 0:
+            realistic = None
+            if tune_on == "realistic":
+                realistic = realistic_rig(
+                    tracking, sample_time, nominal=rig,
+                    draws=DEFAULT_TUNE_DRAWS if tune_draws is None else tune_draws,
+                    ranges=DEFAULT_RANGES if tune_ranges is None else tune_ranges,
+                    effects=tune_effects,
+                    companions=tuple((c[v], damping) for v in tune_companions),
+                    cycle_penalty=tune_cycle_penalty)
             tuned = tune_gains(c["tracking"], spec.free_gains, budget=tune_budget,
-                               scenario=tracking, rig=rig, criterion=tune_criterion)
+                               scenario=tracking, rig=rig, criterion=tune_criterion,
+                               realistic=realistic)
             c = {k: tuned.apply(v) for k, v in c.items()}
             built[spec.name] = c
         outcomes.append(ControllerOutcome(
@@ -503,7 +285,7 @@ def run_paper_experiments(
         tune_criterion=tune_criterion if tune_budget > 0 else None,
         tracking_description=tracking.description, damping_description=damping.description,
         rig=rig, nominal=nominal, controllers=tuple(s.name for s in specs),
-        step_time=step_time)
+        step_time=step_time, tune_on=tune_on if tune_budget > 0 else "perfect")
     return PaperExperiments(tuple(outcomes), comparison_rows(tuple(outcomes)),
                             tuple(rows_mismatch), settings)
 
@@ -519,7 +301,19 @@ def _build(spec: ControllerSpec, nominal: RigParameters, sample_time: float,
 
 def comparison_rows(outcomes: tuple[ControllerOutcome, ...]) -> tuple[ComparisonRow, ...]:
     """The paper's three rows, ours computed, where the controllers they compare ran and
-    their loops held (tracking: BSTDNDO vs SMC; damping: BSTDNDO with vs without ADS)."""
+    their loops held (tracking: BSTDNDO vs SMC; damping: BSTDNDO with vs without ADS).
+
+    Parameters
+    ----------
+    outcomes : tuple of ControllerOutcome
+        The controllers' outcomes.
+
+    Returns
+    -------
+    tuple of ComparisonRow
+        Up to three rows: max tracking error (mm), oscillation duration (s) and max
+        overshoot (mm); a row is left out when its runs gave no number.
+    """
     paper = {p.metric: p for p in PAPER_RESULTS}
     by_name = {c.name: c for c in outcomes}
 
@@ -551,7 +345,7 @@ def comparison_rows(outcomes: tuple[ControllerOutcome, ...]) -> tuple[Comparison
 
 
 def damping_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | None = None,
-                       sample_time: float = 1e-3, **discretisation: int
+                       sample_time: float = 1e-3, **discretisation: int | str
                        ) -> DiscreteController:
     """The paper's damping-experiment controller (§5.3): BSTDNDO, p2 regulated, ADS on.
 
@@ -559,6 +353,28 @@ def damping_controller(nominal: RigParameters = PAPER_RIG, ads_gain: float | Non
     :func:`~smehs_sym.paper.constants.default_ads_gain` unless ``ads_gain`` is given;
     ``discretisation`` (``td_substeps``, ``spool_model_substeps``) overrides the
     controller's defaults, e.g. for a cheaper step on a small target.
+
+    Parameters
+    ----------
+    nominal : RigParameters
+        The rig the controller is designed on.
+    ads_gain : float or None
+        K_a, Pa·s²/m; None: :func:`smehs_sym.paper.constants.default_ads_gain`.
+    sample_time : float
+        Controller sample time Ts, s.
+    **discretisation
+        Discretisation options of the controller (``td_substeps``,
+        ``spool_model_substeps``: substeps per sample), overriding its defaults.
+
+    Returns
+    -------
+    DiscreteController
+        The BSTDNDO controller with valve 2 regulating p2.
+
+    Raises
+    ------
+    ValueError
+        If the controller's validator refuses a value (e.g. a sample time too long).
     """
     from smehs_sym.controllers.bstdndo import bstdndo_controller
 

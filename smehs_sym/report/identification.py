@@ -18,6 +18,7 @@ from smehs_sym.identification.covariance import (
 )
 from smehs_sym.identification.excitation import SuggestedExperiment
 from smehs_sym.identification.result import IdentificationResult
+from smehs_sym.plant.model import INPUTS, STATES
 from smehs_sym.report.output import Document
 from smehs_sym.report.table import Column, Table, text_cell
 
@@ -351,16 +352,19 @@ def suggestion_document(exp: SuggestedExperiment, parameters: dict) -> Document:
 
 def _suggestion_tables(exp: SuggestedExperiment) -> list[Table]:
     unc = exp.predicted
-    rows = tuple((n, 100 * float(se), 100 * (math.exp(unc.quantile * float(se)) - 1))
+    rows = tuple((n, 100 * float(se), _half_width_percent(unc.quantile * float(se)))
                  for n, se in zip(exp.fit, unc.log_standard_errors))
     pred = Table("predicted_confidence",
                  "Predicted confidence of a fit from this experiment (noise levels as given)",
                  (Column("name", "parameter"), Column("rse", "relative SE", "%"),
                   Column("half_width", "95 % half-width", "%")), rows,
                  notes=(f"cond(J'J) = {unc.condition:.3g}",))
+    units = dict(zip(STATES.names + INPUTS.names, STATES.units + INPUTS.units))
     ranges = Table("experiment_ranges", "Signals of the suggested run (start parameters)",
-                   (Column("signal", "signal"), Column("min", "min"), Column("max", "max")),
-                   tuple((n, *exp.signal_range(n)) for n in ("x_L", "p1", "p2", "u1", "u2")))
+                   (Column("signal", "signal"), Column("unit", "unit"), Column("min", "min"),
+                    Column("max", "max")),
+                   tuple((n, units[n], *exp.signal_range(n))
+                         for n in ("x_L", "p1", "p2", "u1", "u2")))
     weak = unc.weak_directions()
     return [pred, ranges] + ([direction_table(weak, 0.95)] if weak else [])
 
