@@ -149,6 +149,7 @@ def test_the_c_export_carries_the_roles(tmp_path, cycle_run) -> None:
         assert np.max(np.abs(a - b) / scale) < 1e-12
 
 
+@pytest.mark.slow  # the command simulates the cycle and the retracting drop again
 def test_the_directions_command_prints_one_parsable_document(capsys) -> None:
     import json
 
