@@ -11,8 +11,12 @@ STAMP := $(VENV)/.installed
 # per worker (--dist loadfile: a module's fixtures are built once). A crashed worker ends the
 # run with the test it was running reported (--max-worker-restart=0): xdist's loadfile
 # scheduler re-runs that test on a replacement and can deadlock re-assigning its files.
+# The whole session is bounded too (coreutils timeout, exit 124): a hang outside any test
+# (e.g. at the session's exit) must end a CI job, not stall it.
 PYTEST_WORKERS ?= auto
-PYTEST := $(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile --max-worker-restart=0
+PYTEST_SESSION_LIMIT ?= 3600
+PYTEST := timeout -k 60 $(PYTEST_SESSION_LIMIT) $(PY) -m pytest -q -n $(PYTEST_WORKERS) \
+	--dist loadfile --max-worker-restart=0
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
