@@ -148,7 +148,32 @@ def differentiate(
 ) -> tuple[ca.SX, ca.SX]:
     """Run a TD (two states ``td_<name>``, ``td_<name>_rate``) on ``signal``.
 
-    Returns the TD's (x1, x2) after this sample; it starts at the signal, at rest.
+    It starts at the signal, at rest.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    name : str
+        Suffix of the two state names.
+    unit : str
+        SI unit of ``signal``.
+    signal : ca.SX
+        The signal to track, in ``unit``.
+    speed : ca.SX
+        TD speed r, 1/s.
+    exponent : ca.SX
+        Exponent α of the TD's fal, 1.
+    linear_zone : ca.SX
+        Linear zone δ of the fal, in ``unit``.
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        The TD's (x1, x2) after this sample: the tracked signal (``unit``) and its rate
+        (``unit``/s).
     """
     x1 = ctx.state(f"td_{name}", unit, start=signal)
     x2 = ctx.state(f"td_{name}_rate", f"{unit}/s", start=0.0)
@@ -190,6 +215,28 @@ def observe(
     signal and the nominal rate of the previous sample). At start-up the plant is taken
     to be at rest, so θ̂ starts at −(nominal rate): whatever holds the measured state
     still is, to the observer, disturbance.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    name : str
+        Suffix of the three state names.
+    unit : str
+        SI unit of ``measured``.
+    measured : ca.SX
+        The measured signal of the channel, in ``unit``.
+    nominal_rate : ca.SX
+        The nominal model's rate of that signal, ``unit``/s.
+    gain : ca.SX
+        Observer gain η, 1/s.
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        θ̂ (``unit``/s) and its rate θ̂' over the last sample (``unit``/s²).
     """
     estimate = ctx.state(f"ndo_{name}", f"{unit}/s", start=-nominal_rate)
     x_prev = ctx.state(f"ndo_{name}_signal", unit, start=measured)
@@ -204,7 +251,28 @@ def observe(
 
 @dataclass
 class Inputs:
-    """Checked measurements and references of one sample, and the fault state."""
+    """Checked measurements and references of one sample, and the fault state.
+
+    Attributes
+    ----------
+    x_l : ca.SX
+        Rod position x_L, m (the last good value if this sample's is faulty).
+    p1, p2 : ca.SX
+        Cap- and rod-side pressures, Pa (held likewise).
+    x_d : ca.SX
+        Position reference, m, clipped to the stroke less the margin.
+    p2_set : ca.SX
+        Rod-side (meter-out, extending) pressure set-point, Pa.
+    fault : ca.SX
+        1 when any measurement or reference of this sample was not usable, else 0.
+    fault_count : ca.SX
+        Consecutive faulty samples up to this one (saturating at ``FAULT_COUNT_CAP``).
+    fallback : ca.SX
+        1 when the safe fallback command applies (``fault_count`` ≥ ``fault_limit``).
+    p1_set : ca.SX or None
+        Cap-side (meter-out, retracting) pressure set-point, Pa, for controllers whose
+        reference has it; None otherwise.
+    """
 
     x_l: ca.SX
     p1: ca.SX
@@ -228,6 +296,24 @@ def read_inputs(
     them with the cap side at relief), the pressure set-points
     (p2_set and, if the controller has it, p1_set: the meter-out set-points extending and
     retracting) to ``set_point_bounds``; a non-finite reference is a fault and is held.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    P : SymbolicParameters
+        Symbolic plant parameters (stroke and the measurement bounds).
+    fault_limit : ca.SX
+        Consecutive faulty samples before the fallback, samples.
+    set_point_bounds : tuple[ca.SX, ca.SX]
+        Lower and upper bound of the pressure set-points, Pa.
+    stroke_margin : ca.SX or float
+        Distance the position reference is kept inside each stroke end, m.
+
+    Returns
+    -------
+    Inputs
+        The checked values of this sample and the fault state.
     """
     bounds = measurement_bounds(P)
     names = ("x_L", "p1", "p2")
@@ -275,6 +361,18 @@ def observer_gains(bandwidth: ca.SX, sample_time: float) -> tuple[ca.SX, ca.SX, 
     and C = [1, 0, 0]. Equating det(zI − (I − LC)A) to (z − z0)³ gives (sympy)::
 
         L1 = 1 − z0³,   L2 = 3·(1 − z0)²·(1 + z0)/(2T),   L3 = (1 − z0)³/T²
+
+    Parameters
+    ----------
+    bandwidth : ca.SX
+        ω_o, the observer's triple pole, 1/s.
+    sample_time : float
+        Ts, s.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX, ca.SX]
+        L1 (1), L2 (1/s), L3 (1/s²).
     """
     z0 = ca.exp(-bandwidth * sample_time)
     t = sample_time
@@ -302,6 +400,21 @@ def rod_motion_observer(
     States ``obs_x_L``, ``obs_v_L``, ``obs_disturbance``, ``obs_acceleration``; it starts
     at rest at the measured position with d̂ = −(nominal acceleration), i.e. whatever
     holds the rod still is disturbance (the same policy as the NDOs).
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    inputs : Inputs
+        This sample's checked measurements and references (:func:`read_inputs`).
+    spools : SpoolModels
+        The controller's spool models at this sample (:func:`spool_models`).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (no load).
+    bandwidth : ca.SX
+        ω_o, the observer's triple pole, 1/s (:func:`observer_gains`).
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
 
     Returns
     -------
@@ -336,7 +449,18 @@ def rod_motion_observer(
 
 @dataclass
 class SpoolModels:
-    """The controller's estimates of both spools at this sample (not measured)."""
+    """The controller's estimates of both spools at this sample (not measured).
+
+    Attributes
+    ----------
+    x_v1, x_v2 : ca.SX
+        Modelled spool openings of valves 1 and 2, 1 (normalised to ±1).
+    v_v1, v_v2 : ca.SX
+        Their velocities, 1/s.
+    previous_u2 : ca.SX
+        The command of valve 2 at the previous sample, 1 (the hold value of the
+        fallback).
+    """
 
     x_v1: ca.SX
     v_v1: ca.SX
@@ -349,7 +473,20 @@ def resting_openings(inputs: Inputs, p_nominal: ca.SX) -> tuple[ca.SX, ca.SX]:
     """The spool openings that hold both chambers' pressures still with the rod at rest,
     in the controller's model (each valve makes up its null leakage): where the plant's
     spools sit at a standstill operating point, so a controller started there commands
-    them, not null."""
+    them, not null.
+
+    Parameters
+    ----------
+    inputs : Inputs
+        This sample's checked measurements (x_L, m; p1, p2, Pa).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (no load).
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        The resting openings of valves 1 and 2, 1, clipped to [−1, 1].
+    """
     x = ca.vertcat(inputs.x_l, 0, inputs.p1, inputs.p2, 0, 0, 0, 0)
     openings = []
     for pressure, spool in ((2, 4), (3, 6)):
@@ -363,7 +500,24 @@ def resting_openings(inputs: Inputs, p_nominal: ca.SX) -> tuple[ca.SX, ca.SX]:
 def spool_models(ctx: LawContext, inputs: Inputs, p_nominal: ca.SX,
                  P: SymbolicParameters) -> SpoolModels:
     """States of the two spool models; they start at rest at :func:`resting_openings`
-    (the previous command of valve 2 there too)."""
+    (the previous command of valve 2 there too).
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    inputs : Inputs
+        This sample's checked measurements and references (:func:`read_inputs`).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (no load).
+    P : SymbolicParameters
+        Symbolic plant parameters (the meter-out valve gain, 1).
+
+    Returns
+    -------
+    SpoolModels
+        The spool-model states of this sample.
+    """
     x1_0, x2_0 = resting_openings(inputs, p_nominal)
     x_v1 = ctx.state("model_x_v1", "1", start=x1_0)
     v_v1 = ctx.state("model_v_v1", "1/s", start=0.0)
@@ -381,6 +535,26 @@ def finish_commands(
     """Safe, clipped commands ``(u1, u2, saturated)``; advance the spool models.
 
     ``saturated`` is 1 when a raw command was outside [−1, 1] or not finite.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    raw_u1, raw_u2 : ca.SX
+        The control law's commands of valves 1 and 2, 1 (any value, NaN included).
+    inputs : Inputs
+        This sample's checked measurements and references (:func:`read_inputs`).
+    spools : SpoolModels
+        The controller's spool models at this sample (:func:`spool_models`).
+    P : SymbolicParameters
+        Symbolic plant parameters (the servo-valve dynamics of the spool models).
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX, ca.SX]
+        u1, u2 (1, in [−1, 1]) and ``saturated`` (1 or 0).
     """
     safe_u1 = ca.SX(0)
     safe_u2 = spools.previous_u2
@@ -484,7 +658,22 @@ class RodMotion:
 
 
 def estimate_vector(inputs: Inputs, spools: SpoolModels, velocity: ca.SX) -> ca.SX:
-    """x̂ = (x_L, v̂, p1, p2, x̂_v1, v̂_v1, x̂_v2, v̂_v2): measured, estimated and modelled."""
+    """x̂ = (x_L, v̂, p1, p2, x̂_v1, v̂_v1, x̂_v2, v̂_v2): measured, estimated and modelled.
+
+    Parameters
+    ----------
+    inputs : Inputs
+        The checked measurements (x_L, m; p1, p2, Pa).
+    spools : SpoolModels
+        The modelled spool openings (1) and velocities (1/s).
+    velocity : ca.SX
+        The estimated rod velocity v̂, m/s.
+
+    Returns
+    -------
+    ca.SX
+        The 8-vector x̂ in the plant's state order.
+    """
     return ca.vertcat(inputs.x_l, velocity, inputs.p1, inputs.p2, spools.x_v1, spools.v_v1,
                       spools.x_v2, spools.v_v2)
 
@@ -507,6 +696,21 @@ def rod_motion_ndo(
     v̂_k = v_m,k + (Ts/2)·(f_k + θ̂_k). States ``obs_x_L``, ``obs_mean_velocity``,
     ``obs_acceleration`` (f_{k−1}) and ``ndo_theta_i2``; at start-up the rod is at
     rest and θ̂_i2 = −(nominal acceleration), as for every NDO.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    inputs : Inputs
+        This sample's checked measurements and references (:func:`read_inputs`).
+    spools : SpoolModels
+        The controller's spool models at this sample (:func:`spool_models`).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (no load).
+    eta : ca.SX
+        η_i2, the NDO gain of the velocity channel, 1/s.
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
 
     Returns
     -------
@@ -546,6 +750,28 @@ def rod_motion(
     ``"eso"``: :func:`rod_motion_observer` (â its own), θ̂_i2 an NDO on its v̂.
     ``"td"``: TDs on x_L and v̂, θ̂_i2 an NDO on v̂. θ̂_i3 and θ̂_o1 are NDOs on the
     measured p1 and p2 with the nominal rates at x̂ (eqs. 27–28) in every case.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    inputs : Inputs
+        This sample's checked measurements and references (:func:`read_inputs`).
+    spools : SpoolModels
+        The controller's spool models at this sample (:func:`spool_models`).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (no load).
+    fe : dict[str, ca.SX]
+        Front-end parameter symbols by :class:`FrontEndGains` field name.
+    td_exponent : ca.SX
+        Exponent α of the TDs' fal, 1 (used by ``"td"`` only).
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
+
+    Returns
+    -------
+    RodMotion
+        v̂, â, the NDO estimates and their rates, the nominal rates and x̂.
     """
     if disc.velocity_estimator == "ndo":
         v_hat, theta_i2, rate_i2 = rod_motion_ndo(ctx, inputs, spools, p_nominal,
@@ -578,7 +804,19 @@ def rod_motion(
 
 
 def zones(fe: dict[str, ca.SX]) -> dict[str, ca.SX]:
-    """The TD linear zones by quantity name, from the front-end parameter symbols."""
+    """The TD linear zones by quantity name, from the front-end parameter symbols.
+
+    Parameters
+    ----------
+    fe : dict[str, ca.SX]
+        Front-end parameter symbols by :class:`FrontEndGains` field name.
+
+    Returns
+    -------
+    dict[str, ca.SX]
+        δ for ``position`` (m), ``velocity`` (m/s), ``pressure`` (Pa), ``spool`` (1) and
+        ``spool_rate`` (1/s).
+    """
     return {"position": fe["zone_position"], "velocity": fe["zone_velocity"],
             "pressure": fe["zone_pressure"], "spool": fe["zone_spool"],
             "spool_rate": fe["zone_spool_rate"]}
@@ -611,7 +849,18 @@ class MeteringRoles:
     pressure_at_switch: ca.SX
 
     def pick(self, extending: ca.SX, retracting: ca.SX) -> ca.SX:
-        """``extending`` in the extending roles, ``retracting`` in the retracting ones."""
+        """``extending`` in the extending roles, ``retracting`` in the retracting ones.
+
+        Parameters
+        ----------
+        extending, retracting : ca.SX
+            The values for each role (same unit).
+
+        Returns
+        -------
+        ca.SX
+            One of them, by this sample's roles.
+        """
         return ca.if_else(self.extending, extending, retracting)
 
 
@@ -626,6 +875,22 @@ def metering_roles(ctx: LawContext, inputs: Inputs, fe: dict[str, ca.SX],
     in between (a standstill included) they are held, so a rod at rest never switches.
     States ``extending``, ``role_switches``, ``role_transfer``,
     ``role_switch_pressure``, ``role_previous_x_d``; the start is extending.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    inputs : Inputs
+        This sample's checked measurements and references (:func:`read_inputs`).
+    fe : dict[str, ca.SX]
+        Front-end parameter symbols by :class:`FrontEndGains` field name.
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
+
+    Returns
+    -------
+    MeteringRoles
+        This sample's roles, switch count and transfer state.
     """
     one = ca.SX(1)
     if disc.directions == "extend":
