@@ -51,7 +51,18 @@ RK4_STABLE_STEP = 2.5
 
 
 def is_finite(value: ca.SX) -> ca.SX:
-    """1 where ``value`` is finite, 0 for NaN and ±Inf (comparisons with NaN are false)."""
+    """1 where ``value`` is finite, 0 for NaN and ±Inf (comparisons with NaN are false).
+
+    Parameters
+    ----------
+    value : ca.SX
+        Any expression (any unit).
+
+    Returns
+    -------
+    ca.SX
+        1 or 0, same shape.
+    """
     return ca.fabs(value) <= DBL_MAX
 
 
@@ -60,13 +71,40 @@ def sanitise(value: ca.SX, held: ca.SX, lower: ca.SX, upper: ca.SX) -> tuple[ca.
 
     NaN fails both comparisons, so it is caught without an isnan operation; ``if_else``
     selects without arithmetic on the rejected branch, so a NaN never leaks through.
+
+    Parameters
+    ----------
+    value : ca.SX
+        This sample's reading.
+    held : ca.SX
+        The last good reading, same unit.
+    lower, upper : ca.SX
+        The plausible range, same unit.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        The value to use (same unit) and ``ok`` (1 if the sample was accepted, else 0).
     """
     ok = ca.logic_and(value >= lower, value <= upper)
     return ca.if_else(ok, value, held), ok
 
 
 def guard_finite(value: ca.SX, fallback: ca.SX) -> ca.SX:
-    """``value`` if it is finite, else ``fallback``."""
+    """``value`` if it is finite, else ``fallback``.
+
+    Parameters
+    ----------
+    value : ca.SX
+        The expression to guard.
+    fallback : ca.SX
+        Its replacement where it is NaN or ±Inf, same unit.
+
+    Returns
+    -------
+    ca.SX
+        ``value`` or ``fallback``.
+    """
     return ca.if_else(is_finite(value), value, fallback)
 
 
@@ -98,14 +136,38 @@ def finite_state_guard(next_state: ca.SX, state: ca.SX) -> ca.SX:
 
 
 def measurement_bounds(P: SymbolicParameters) -> tuple[tuple[ca.SX, ca.SX], ...]:
-    """Plausible ranges of (x_L, p1, p2) in (m, Pa, Pa), from the nominal rig."""
+    """Plausible ranges of (x_L, p1, p2) in (m, Pa, Pa), from the nominal rig.
+
+    Parameters
+    ----------
+    P : SymbolicParameters
+        Symbolic rig parameters (stroke, m; relief pressure, Pa).
+
+    Returns
+    -------
+    tuple[tuple[ca.SX, ca.SX], ...]
+        (lower, upper) of x_L (m), p1 and p2 (Pa gauge).
+    """
     margin = POSITION_MARGIN_FRACTION * P.stroke
     pressure = (ca.SX(PRESSURE_FLOOR), PRESSURE_CEILING_FACTOR * P.relief_pressure)
     return (-margin, P.stroke + margin), pressure, pressure
 
 
 def clip(value: ca.SX, lower: ca.SX | float, upper: ca.SX | float) -> ca.SX:
-    """``value`` limited to [lower, upper]."""
+    """``value`` limited to [lower, upper].
+
+    Parameters
+    ----------
+    value : ca.SX
+        The expression to limit.
+    lower, upper : ca.SX or float
+        The bounds, same unit.
+
+    Returns
+    -------
+    ca.SX
+        The clipped value.
+    """
     return ca.fmin(ca.fmax(value, lower), upper)
 
 
@@ -125,13 +187,38 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
 
     The valve commands are set to zero: they only enter the spool accelerations, which
     the controllers take from :func:`spool_model_step` instead.
+
+    Parameters
+    ----------
+    x_hat : ca.SX
+        The controller's state estimate x̂ (8-vector, plant state order and units).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+
+    Returns
+    -------
+    ca.SX
+        ẋ (8-vector, the states' units per second).
     """
     ode, _ = _rate_functions()
     return ode(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
 
 
 def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
-    """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m."""
+    """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m.
+
+    Parameters
+    ----------
+    x_hat : ca.SX
+        The controller's state estimate x̂ (8-vector, plant state order and units).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+
+    Returns
+    -------
+    ca.SX
+        The 8×8 Jacobian, entry (i, j) in unit(ẋ_i)/unit(x_j).
+    """
     _, jac = _rate_functions()
     return jac(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
 
@@ -145,6 +232,22 @@ def spool_flow_split(
     orifice law is linear in the opening on either side of null, eq. 3):
     gain_supply = β/V·K_v·√(p_s − p) and gain_tank = β/V·K_v·√(p − p_0) per unit
     opening, i.e. the paper's c3 (chamber 1) or d1 (chamber 2) for each spool sign.
+
+    Parameters
+    ----------
+    x_hat : ca.SX
+        The controller's state estimate x̂ (8-vector, plant state order and units).
+    p_nominal : ca.SX
+        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    pressure_index : int
+        Index in x̂ of the chamber pressure (2: p1, 3: p2).
+    spool_index : int
+        Index in x̂ of the spool opening (4: x_v1, 6: x_v2).
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX, ca.SX]
+        base, gain_supply, gain_tank: Pa/s, and Pa/s per unit opening.
     """
     def rate_at(opening: float) -> ca.SX:
         x = ca.vertcat(*[x_hat[k] if k != spool_index else ca.SX(opening)
@@ -164,6 +267,22 @@ def invert_flow_split(
     A rate above the base needs the supply land (x_v > 0), below it the tank land.
     Gains are floored at ``gain_floor`` (> 0) so that a vanishing pressure drop gives
     a large but finite opening instead of a division by zero.
+
+    Parameters
+    ----------
+    wanted_rate : ca.SX
+        The pressure rate to obtain, Pa/s.
+    base : ca.SX
+        The rate at null opening, Pa/s (:func:`spool_flow_split`).
+    gain_supply, gain_tank : ca.SX
+        Rate per unit opening towards supply and towards tank, Pa/s.
+    gain_floor : ca.SX
+        Lower bound of the gain used, Pa/s (> 0).
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        The opening (1, unclipped) and the gain used, Pa/s per unit opening.
     """
     excess = wanted_rate - base
     gain = ca.if_else(excess >= 0, ca.fmax(gain_supply, gain_floor),
@@ -178,6 +297,31 @@ def spool_model_step(
     """The controller's spool model advanced over Ts with the command held (RK4).
 
     ``valve`` is 1 (meter-in, eq. 17) or 2 (meter-out, eq. 18).
+
+    Parameters
+    ----------
+    spool, spool_rate : ca.SX
+        x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.
+    command : ca.SX
+        u held over the sample, 1.
+    valve : {1, 2}
+        Meter-in (eq. 17) or meter-out (eq. 18) valve.
+    P : SymbolicParameters
+        The controller's rig model.
+    sample_time : float
+        Ts, s.
+    substeps : int
+        RK4 substeps per sample.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        x_v and ẋ_v at the next sample.
+
+    Raises
+    ------
+    ValueError
+        If ``valve`` is neither 1 nor 2.
     """
     gain, omega, zeta = valve_constants(valve, P)
 
@@ -277,7 +421,25 @@ def spool_model_exact_step(
 
 
 def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """(K_s, ω_v, ξ_v) of valve 1 or 2."""
+    """(K_s, ω_v, ξ_v) of valve 1 or 2.
+
+    Parameters
+    ----------
+    valve : {1, 2}
+        Meter-in or meter-out valve.
+    P : SymbolicParameters
+        The controller's rig model.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX, ca.SX]
+        Valve gain K_s (1), natural frequency ω_v (rad/s) and damping ξ_v (1).
+
+    Raises
+    ------
+    ValueError
+        If ``valve`` is neither 1 nor 2.
+    """
     if valve == 1:
         return (P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
                 P.meter_in_valve_damping)
@@ -294,6 +456,25 @@ def spool_command_split(
 
     ``free`` is the acceleration at u = 0 (c6·x4 + c7·x5 of eq. 43, with the travel
     stop); ``gain`` = ∂ẍ_v/∂u = K_s·ω_v² (c5, d2), by ``casadi.jacobian``.
+
+    Parameters
+    ----------
+    spool, spool_rate : ca.SX
+        x_v (units of rated travel) and ẋ_v (1/s).
+    valve : {1, 2}
+        Meter-in or meter-out valve.
+    P : SymbolicParameters
+        The controller's rig model.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        ``free`` (1/s²) and ``gain`` (1/s² per unit command).
+
+    Raises
+    ------
+    ValueError
+        If ``valve`` is neither 1 nor 2.
     """
     gain, omega, zeta = valve_constants(valve, P)
     u = ca.SX.sym("u_probe")
@@ -308,6 +489,18 @@ def validate_valve_sampling(nominal: RigParameters, sample_time: float) -> None:
 
     Both valves must satisfy ω_v·Ts ≤ :data:`VALVE_SAMPLING_LIMIT` (the measured limit of
     the controllers that compensate and close loops through the valves).
+
+    Parameters
+    ----------
+    nominal : RigParameters
+        The controller's model of the rig (valve natural frequencies, rad/s).
+    sample_time : float
+        Ts, s.
+
+    Raises
+    ------
+    ValueError
+        If ω_v·Ts exceeds the limit for either valve (the message gives the longest Ts).
     """
     for name in ("meter_in_valve_natural_frequency", "meter_out_valve_natural_frequency"):
         omega = getattr(nominal, name)
