@@ -168,7 +168,7 @@ def public_problems() -> list[str]:
     return problems
 
 
-PACKAGE_BACKLOG = 151
+PACKAGE_BACKLOG = 122
 """Violations left in the rest of the package (internal helpers, report and benchmark
 modules): a ratchet. It may only go down; ``python tests/test_docstrings.py`` lists
 them. (1262 on the docs branch; 1455 after merging the energy and both-directions
@@ -180,7 +180,8 @@ documented, 1661 with the energy modules and atomic.py too, 1581 with smehs_sym.
 report, paper and benchmarks documented, 630 with controllers/{builder, derivatives,
 meter_out, ndo, td}, 450 with the loop modules (but metrics, tuning, plant_step,
 simulate), 300 with codegen/{fmu, fmu_table, spec, toolchain} and loop/native.py back as
-on main; 202 with controllers/frontend.py, 151 with controllers/nominal.py.)"""
+on main; 202 with controllers/frontend.py, 151 with controllers/nominal.py,
+122 with controllers/{position_loop, smc, cascade}.)"""
 
 
 def test_the_public_api_has_numpydoc_docstrings() -> None:

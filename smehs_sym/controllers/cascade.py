@@ -88,7 +88,26 @@ class CascadeGains:
 
 def validate_cascade(gains: CascadeGains, _meter_out: None, front_end: FrontEndGains,
                      nominal: RigParameters, disc: Discretisation) -> None:
-    """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts."""
+    """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts.
+
+    Parameters
+    ----------
+    gains : CascadeGains
+        The controller's gains.
+    _meter_out : None
+        Unused: the cascade has its own pressure loop (the common validator signature).
+    front_end : FrontEndGains
+        The measurement-side settings (NDO gains, 1/s; TD speeds, 1/s).
+    nominal : RigParameters
+        The controller's model of the rig.
+    disc : Discretisation
+        Ts, s, and the structural choices.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, its value and unit, for the first setting that fails.
+    """
     ts = disc.sample_time
     validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
                 disc.td_scaling)

@@ -345,7 +345,18 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation,
 def meter_out_reference(front: FrontEndSignals) -> ca.SX:
     """The meter-out set-point of the current roles (p2_set extending, p1_set
     retracting), moved over the transfer time from the chamber's pressure at the last
-    role switch (bumpless)."""
+    role switch (bumpless).
+
+    Parameters
+    ----------
+    front : FrontEndSignals
+        This sample's front-end signals (inputs and metering roles).
+
+    Returns
+    -------
+    ca.SX
+        The meter-out pressure reference before ADS, Pa.
+    """
     inp, roles = front.inputs, front.roles
     target = (inp.p2_set if inp.p1_set is None
               else roles.pick(inp.p2_set, inp.p1_set))
@@ -354,13 +365,41 @@ def meter_out_reference(front: FrontEndSignals) -> ca.SX:
 
 def assign_commands(roles: MeteringRoles, meter_in: ca.SX, meter_out: ca.SX
                     ) -> tuple[ca.SX, ca.SX]:
-    """(u1, u2) from the meter-in and meter-out commands of the current roles."""
+    """(u1, u2) from the meter-in and meter-out commands of the current roles.
+
+    Parameters
+    ----------
+    roles : MeteringRoles
+        This sample's metering roles.
+    meter_in, meter_out : ca.SX
+        The commands of the meter-in and the meter-out valve, 1.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX]
+        The commands of valve 1 and valve 2, 1.
+    """
     return roles.pick(meter_in, meter_out), roles.pick(meter_out, meter_in)
 
 
 def validate_front_end(front_end: FrontEndGains, td_exponent: float, disc: Discretisation
                        ) -> None:
-    """Raise ValueError for front-end settings that cannot run at Ts (NDOs, TDs)."""
+    """Raise ValueError for front-end settings that cannot run at Ts (NDOs, TDs).
+
+    Parameters
+    ----------
+    front_end : FrontEndGains
+        NDO gains (1/s) and the measurement TD speed (1/s).
+    td_exponent : float
+        Exponent α of the TDs' fal, 1.
+    disc : Discretisation
+        Ts, s, and the NDO/TD discretisation choices.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, its value and unit, for a gain the discretisation cannot run.
+    """
     from smehs_sym.controllers.td import validate_td
 
     ts = disc.sample_time
@@ -386,6 +425,34 @@ def finish_position_loop(
     commands are made safe and the spool models advanced. ``diagnostics`` are the
     spool-model openings, the regulator's diagnostics, the role state, the fault state
     and ``saturated``, in that order.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    sym : LoopSymbols
+        The ``pc`` symbols of the law (meter-out gains, K_a, rig).
+    front : FrontEndSignals
+        This sample's front-end signals (:func:`read_front_end`).
+    raw_u1 : ca.SX
+        The law's meter-in command, 1 (unclipped).
+    disc : Discretisation
+        Ts, s, and the structural choices.
+    meter_out : str
+        ``"regulate"`` (a pressure regulator on p_d) or ``"full_open"`` (u = −1).
+    structure : {"exact", "paper"}
+        ``"exact"``: the exact-derivative regulator; ``"paper"``: the TD-based
+        :func:`pressure_regulator` on the ADS reference.
+    raw_u2 : ca.SX or None
+        The law's own meter-out command, 1, or None to use the regulator.
+    p_d : ca.SX or None
+        The law's own meter-out pressure reference, Pa (with ``raw_u2``), or None.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX, dict[str, ca.SX]]
+        The commands (u1, u2) as a 2-vector (1, in [−1, 1]), p_d (Pa) and the
+        diagnostics by name.
     """
     inp, spools, roles = front.inputs, front.spools, front.roles
     if raw_u2 is not None:
