@@ -102,7 +102,28 @@ def _finite_result(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
 
 def tracking_metrics(result: SimulationResult, start: float = 0.0,
                      end: float | None = None) -> TrackingMetrics:
-    """Max and RMS tracking error over ``start ≤ t ≤ end`` (default: whole run)."""
+    """Max and RMS tracking error over ``start ≤ t ≤ end`` (default: whole run).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run.
+    start : float
+        Start of the window, s.
+    end : float or None
+        End of the window, s (None: the end of the run).
+
+    Returns
+    -------
+    TrackingMetrics
+        max |x_L − x_d| (m) and its time (s), the RMS error (m) and the window.
+
+    Raises
+    ------
+    ValueError
+        If the position error has non-finite samples, or the window is empty, not finite
+        or holds no sample.
+    """
     t, e = _finite_result(result)
     end = float(t[-1]) if end is None else float(end)
     if not (math.isfinite(start) and math.isfinite(end)) or start > end:
@@ -127,6 +148,30 @@ def load_step_metrics(result: SimulationResult, step_time: float,
     The step is judged up to ``end`` (default: the end of the run), e.g. the end of
     the hold in which a duty cycle changes its load: "settled" then means inside the
     band for ``minimum_hold`` before ``end``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run.
+    step_time : float
+        Time of the load step, s (inside the run).
+    band : float
+        Settling band of |x_L − x_d|, m (> 0).
+    minimum_hold : float
+        Time inside the band before ``end`` needed to count as settled, s (≥ 0).
+    end : float or None
+        End of the judged interval, s (None: the end of the run).
+
+    Returns
+    -------
+    LoadStepMetrics
+        Max overshoot (m) and its time (s), oscillation duration (s), whether settled.
+
+    Raises
+    ------
+    ValueError
+        For non-finite position errors, a non-positive band, a negative hold, or a
+        ``step_time``/``end`` outside the run.
     """
     t, e = _finite_result(result)
     if not band > 0.0:
@@ -161,7 +206,23 @@ def load_step_metrics(result: SimulationResult, step_time: float,
 
 
 def relative_change(value: float, baseline: float) -> float:
-    """``(value − baseline)/baseline·100``, percent (the paper's −35 %, −41 %, −10.5 %)."""
+    """``(value − baseline)/baseline·100``, percent (the paper's −35 %, −41 %, −10.5 %).
+
+    Parameters
+    ----------
+    value, baseline : float
+        The two figures, same unit.
+
+    Returns
+    -------
+    float
+        The change, %.
+
+    Raises
+    ------
+    ValueError
+        If ``baseline`` is 0 or either figure is not finite.
+    """
     if baseline == 0.0 or not (math.isfinite(value) and math.isfinite(baseline)):
         raise ValueError(f"relative change of {value!r} against baseline {baseline!r} is "
                          "undefined")
@@ -197,6 +258,24 @@ def tail_oscillation(result: SimulationResult, window: float) -> TailOscillation
 
     The commands are held from t_k to t_{k+1}, so the ones of the samples t_k in the
     window are used.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run.
+    window : float
+        Length of the tail window, s (positive, shorter than the run).
+
+    Returns
+    -------
+    TailOscillation
+        The peak-to-peak swings (Pa, normalised command, m) and the window.
+
+    Raises
+    ------
+    ValueError
+        If the window is not in (0, run length), or the position error, pressures or
+        commands are not finite in it.
     """
     t, e = _finite_result(result)
     end = float(t[-1])
@@ -249,6 +328,29 @@ def command_excursion(result: SimulationResult, start: float, command: str = "u1
     Each command is held over one sample, so a run of n samples lasts n·Ts. With
     ``direction`` the sign of the overshoot after a load step this measures how long a
     controller kept pushing the rod the way it was already overshooting.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run.
+    start : float
+        The event (e.g. a load step), s.
+    command : str
+        ``"u1"`` or ``"u2"``.
+    level : float
+        The level, normalised command.
+    direction : float
+        +1 or −1: which side of the level counts.
+
+    Returns
+    -------
+    CommandExcursion
+        The longest time beyond the level, s, with the settings.
+
+    Raises
+    ------
+    ValueError
+        If ``direction`` is not ±1.
     """
     if direction not in (1.0, -1.0):
         raise ValueError(f"direction = {direction!r} must be +1 or -1")
@@ -567,7 +669,29 @@ def role_switch_metrics(result: SimulationResult, window: float = 0.05,
                         standstill_speed: float = 1e-4, margin: float = 1e4
                         ) -> RoleSwitchMetrics:
     """Switches, continuity across them and meter-in cavitation of a two-way run (one
-    whose controller reports the diagnostic ``extending``)."""
+    whose controller reports the diagnostic ``extending``).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A closed-loop run.
+    window : float
+        Half-width of the interval around each switch that is examined, s.
+    standstill_speed : float
+        |ẋ_d| below which a switch counts as at standstill, m/s.
+    margin : float
+        Added to the cavitation pressure for the meter-in cavitation time, Pa.
+
+    Returns
+    -------
+    RoleSwitchMetrics
+        Switch times, standstill switches and the continuity and cavitation figures.
+
+    Raises
+    ------
+    ValueError
+        If the run has no ``extending`` diagnostic or its position error is not finite.
+    """
     if "extending" not in result.diagnostic_names:
         raise ValueError(f"{result.controller_name}: the run has no 'extending' diagnostic "
                          "(its roles do not follow the motion)")

@@ -28,7 +28,24 @@ DEFAULT_SUBSTEPS = 16
 
 def rk4_increment(x, u, p, h):
     """The plant state after one classical Runge–Kutta step of length ``h`` (s) with ``u``
-    held: the one RK4 formula of the toolkit (``h`` a number or a CasADi symbol)."""
+    held: the one RK4 formula of the toolkit (``h`` a number or a CasADi symbol).
+
+    Parameters
+    ----------
+    x : array_like or casadi.SX or casadi.MX
+        Plant state (``STATES`` order and units).
+    u : array_like or casadi.SX or casadi.MX
+        Valve commands, held (normalised).
+    p : array_like or casadi.SX or casadi.MX
+        Plant parameter vector (``plant().parameter_names`` order).
+    h : float or casadi.SX or casadi.MX
+        Step length, s.
+
+    Returns
+    -------
+    casadi.DM or casadi.SX or casadi.MX
+        The state after the step, same units.
+    """
     ode = plant().ode
     k1 = ode(x, u, p)
     k2 = ode(x + h / 2 * k1, u, p)
@@ -52,7 +69,13 @@ def _rk4_substep(h: float) -> ca.Function:
 @functools.cache
 def rk4_substep_function() -> ca.Function:
     """``plant_substep(x, u, p, h) -> x_next``: one RK4 step whose length ``h`` (s) is an
-    input (the plant FMU's integrator, :mod:`smehs_sym.codegen.fmu`)."""
+    input (the plant FMU's integrator, :mod:`smehs_sym.codegen.fmu`).
+
+    Returns
+    -------
+    casadi.Function
+        ``plant_substep`` with inputs x, u, p, h (s) and output x_next (built once).
+    """
     x, u, p = _symbols()
     h = ca.SX.sym("h")
     return ca.Function("plant_substep", [x, u, p, h], [rk4_increment(x, u, p, h)],
@@ -65,6 +88,24 @@ def rk4_step(x, u, p, sample_time: float, substeps: int):
     ``x``, ``u``, ``p`` may be numbers or CasADi symbols (SX: the steps are expanded
     into the expression, as for exact Jacobians; MX: ``substeps`` calls of one substep
     Function).
+
+    Parameters
+    ----------
+    x : array_like or casadi.SX or casadi.MX
+        Plant state at the start of the sample (``STATES`` order and units).
+    u : array_like or casadi.SX or casadi.MX
+        Valve commands held over the sample (normalised).
+    p : array_like or casadi.SX or casadi.MX
+        Plant parameter vector (``plant().parameter_names`` order).
+    sample_time : float
+        Ts, s.
+    substeps : int
+        RK4 steps per sample (≥ 1).
+
+    Returns
+    -------
+    casadi.DM or casadi.SX or casadi.MX
+        The state at the end of the sample.
 
     Raises
     ------
@@ -81,7 +122,25 @@ def rk4_step(x, u, p, sample_time: float, substeps: int):
 
 @functools.cache
 def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> ca.Function:
-    """``plant_step(x, u, p) -> x_next``: :func:`rk4_step` as a Function (built once)."""
+    """``plant_step(x, u, p) -> x_next``: :func:`rk4_step` as a Function (built once).
+
+    Parameters
+    ----------
+    sample_time : float
+        Ts, s.
+    substeps : int
+        RK4 steps per sample (≥ 1).
+
+    Returns
+    -------
+    casadi.Function
+        ``plant_step`` with inputs x, u, p and output x_next.
+
+    Raises
+    ------
+    ValueError
+        If ``substeps`` is not a positive integer.
+    """
     x = ca.MX.sym("x", len(STATES))
     u = ca.MX.sym("u", len(INPUTS))
     p = ca.MX.sym("p", len(plant().parameter_names))
