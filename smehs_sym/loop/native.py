@@ -22,7 +22,13 @@ from smehs_sym.atomic import replacing_file
 
 def cache_directory() -> Path:
     """Where compiled Functions are cached: ``$SMEHS_SYM_CACHE`` or
-    ``<tmp>/smehs_sym_cache``."""
+    ``<tmp>/smehs_sym_cache``.
+
+    Returns
+    -------
+    pathlib.Path
+        The directory (created if missing).
+    """
     d = Path(os.environ.get("SMEHS_SYM_CACHE",
                             Path(tempfile.gettempdir()) / "smehs_sym_cache"))
     d.mkdir(parents=True, exist_ok=True)
@@ -54,6 +60,23 @@ def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
     The library is cached under :func:`cache_directory` by a hash of the C code and the
     flags, so an identical Function is compiled only once. Returns the loaded Function
     (``casadi.external``) and the seconds spent compiling (0 on a cache hit).
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        The Function to compile.
+    flags : tuple[str, ...]
+        Compiler flags (part of the cache key).
+
+    Returns
+    -------
+    tuple[casadi.Function, float]
+        The loaded Function and the compile time, s.
+
+    Raises
+    ------
+    RuntimeError
+        If no C compiler is found or the compilation fails.
     """
     compiler = _c_compiler()
     with tempfile.TemporaryDirectory() as tmp:

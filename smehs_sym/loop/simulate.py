@@ -120,6 +120,33 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     (CasADi's ``jit`` with the ``shell`` compiler) instead of run by CasADi's
     virtual machine; the same expressions, so the same steps and results up to
     rounding. (RK4 is compiled as a whole horizon by :func:`simulate` instead.)
+
+    Parameters
+    ----------
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+        The plant integrator.
+    sample_time : float
+        Ts, s.
+    rtol, atol : float
+        Relative and absolute tolerances of CVODES/IDAS (on the scaled states).
+    substeps : int
+        RK4 steps per sample (``"rk4"``).
+    max_num_steps : int
+        Step limit of CVODES/IDAS per sample.
+    compiled : bool
+        Compile the CVODES/IDAS right-hand side and Jacobian with gcc.
+
+    Returns
+    -------
+    casadi.Function
+        ``plant_step`` with inputs x, u, p and output x_next.
+
+    Raises
+    ------
+    ValueError
+        If ``solver`` is not one of ``SOLVERS``.
+    RuntimeError
+        If ``compiled`` and no C compiler is found.
     """
     _check_solver(solver)
     ts = float(sample_time)
@@ -249,6 +276,23 @@ def controller_update_spectral_radius(controller: DiscreteController, xc: np.nda
     above one means Ts is too long for their gains (e.g. an Euler-discretised observer
     with η·Ts > 2 has |1 − η·Ts| > 1). Returns the radius and the name of the state
     that dominates that eigenvector. Works for any Function (no derivatives needed).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its step Function and parameters ``pc``).
+    xc : numpy.ndarray
+        Controller state at which to linearise (its states' units).
+    y : numpy.ndarray
+        Measurement held fixed (x_L, m; p1, p2, Pa).
+    r : numpy.ndarray
+        Reference held fixed (x_d, m; pressure set-points, Pa).
+
+    Returns
+    -------
+    tuple[float, str]
+        The spectral radius (1; inf if the Jacobian is not finite) and the name of the
+        dominant state ("" for a stateless controller).
     """
     xc = np.asarray(xc, float).ravel()
     n = xc.size
@@ -274,7 +318,15 @@ def controller_update_spectral_radius(controller: DiscreteController, xc: np.nda
 
 @dataclass(frozen=True)
 class InitialCondition:
-    """Where a run starts: a standstill operating point and the controller's init."""
+    """Where a run starts: a standstill operating point and the controller's init.
+
+    Attributes
+    ----------
+    state : numpy.ndarray
+        Plant state at t = 0 (``STATES`` order and units).
+    controller_state : numpy.ndarray
+        Controller state at t = 0, from its ``init`` Function.
+    """
 
     state: np.ndarray
     controller_state: np.ndarray
@@ -283,7 +335,31 @@ class InitialCondition:
 def initial_condition(controller: DiscreteController, scenario: Scenario,
                       rig: RigParameters, reference0: np.ndarray,
                       load0: float) -> InitialCondition:
-    """Standstill operating point at x_d(0) with the scenario's load and initial p2."""
+    """Standstill operating point at x_d(0) with the scenario's load and initial p2.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller whose ``init`` gives the start-up state.
+    scenario : Scenario
+        The run's scenario (needs an ``x_d`` reference, m; initial p2, Pa).
+    rig : RigParameters
+        The simulated rig.
+    reference0 : numpy.ndarray
+        The controller's reference vector at t = 0 (m, Pa).
+    load0 : float
+        External load at t = 0, N.
+
+    Returns
+    -------
+    InitialCondition
+        The plant and controller states at t = 0.
+
+    Raises
+    ------
+    ValueError
+        If the scenario has no ``x_d`` reference (or no operating point exists there).
+    """
     if "x_d" not in scenario.references:
         raise ValueError(f"scenario {scenario.name!r} has no reference 'x_d' to start from")
     x_d0 = float(scenario.references["x_d"].evaluate(np.array(0.0)))
@@ -484,7 +560,23 @@ def _error(solver: str, t: float, k: int, state: np.ndarray, message: str,
 
 def compare_trajectories(a: SimulationResult, b: SimulationResult) -> float:
     """Largest difference of the scaled states of two runs on the same grid,
-    relative to the largest scaled state magnitude (a single number ≥ 0)."""
+    relative to the largest scaled state magnitude (a single number ≥ 0).
+
+    Parameters
+    ----------
+    a, b : SimulationResult
+        The two runs, on the same time grid.
+
+    Returns
+    -------
+    float
+        The relative difference, 1.
+
+    Raises
+    ------
+    ValueError
+        If the runs are on different grids.
+    """
     if a.states.shape != b.states.shape or not np.allclose(a.time, b.time):
         raise ValueError(f"trajectories are on different grids: {a.states.shape} vs "
                          f"{b.states.shape}")
