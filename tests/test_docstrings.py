@@ -168,7 +168,7 @@ def public_problems() -> list[str]:
     return problems
 
 
-PACKAGE_BACKLOG = 54
+PACKAGE_BACKLOG = 23
 """Violations left in the rest of the package (internal helpers, report and benchmark
 modules): a ratchet. It may only go down; ``python tests/test_docstrings.py`` lists
 them. (1262 on the docs branch; 1455 after merging the energy and both-directions
@@ -183,7 +183,8 @@ simulate), 300 with codegen/{fmu, fmu_table, spec, toolchain} and loop/native.py
 on main; 202 with controllers/frontend.py, 151 with controllers/nominal.py,
 122 with controllers/{position_loop, smc, cascade},
 82 with loop/{metrics, plant_step},
-54 with loop/{simulate, native}.)"""
+54 with loop/{simulate, native},
+23 with loop/tuning_{criteria, objective}.)"""
 
 
 def test_the_public_api_has_numpydoc_docstrings() -> None:

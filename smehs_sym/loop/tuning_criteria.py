@@ -137,7 +137,13 @@ class RealisticRig:
                              "None: reject)")
 
     def describe(self) -> str:
-        """One sentence stating the objective and the rejections with their numbers."""
+        """One sentence stating the objective and the rejections with their numbers.
+
+        Returns
+        -------
+        str
+            The sentence (weights in m·s, penalties in m).
+        """
         where = f" ({self.description})" if self.description else ""
         extra = "".join(f"; {c.name} on {sc.name}" for c, sc in self.companions)
         reject = "a limit cycle or chattering" if self.reject_chattering else "a limit cycle"
@@ -188,7 +194,13 @@ class AdmissibilityCriterion:
             raise ValueError(f"tail = {self.tail!r} s must not exceed hold = {self.hold!r} s")
 
     def describe(self) -> str:
-        """One sentence stating the criterion with its numbers."""
+        """One sentence stating the criterion with its numbers.
+
+        Returns
+        -------
+        str
+            The sentence (hold and tail in s, pressure swing in MPa).
+        """
         time_domain = (
             f"after the scenario the references are held for {self.hold:g} s and over the "
             f"last {self.tail:g} s the peak-to-peak of p1, p2 must stay below "
@@ -306,7 +318,13 @@ class TuningResult:
 
     def rejection_counts(self) -> dict[str, int]:
         """How many evaluated sets each check rejected (a set may fail several), by
-        :data:`REJECTION_KINDS`, and ``"rejected"``: the sets rejected at all."""
+        :data:`REJECTION_KINDS`, and ``"rejected"``: the sets rejected at all.
+
+        Returns
+        -------
+        dict[str, int]
+            Number of gain sets by rejection kind, and ``"rejected"``.
+        """
         kinds = REJECTION_KINDS if self.realistic is None else REALISTIC_REJECTION_KINDS
         counts = {kind: sum(kind in e.rejected_by for e in self.evaluations)
                   for kind in kinds}
@@ -314,16 +332,56 @@ class TuningResult:
         return counts
 
     def best_gain_dict(self) -> dict[str, float]:
-        """Best gains by name."""
+        """Best gains by name.
+
+        Returns
+        -------
+        dict[str, float]
+            Each tuned gain (in its own unit) by its ``pc`` name.
+        """
         return dict(zip(self.gain_names, self.best_gains))
 
     def apply(self, controller: DiscreteController) -> DiscreteController:
-        """``controller`` with the best gains put into its parameter vector."""
+        """``controller`` with the best gains put into its parameter vector.
+
+        Parameters
+        ----------
+        controller : DiscreteController
+            The controller that was tuned (it has the gains' names in ``pc``).
+
+        Returns
+        -------
+        DiscreteController
+            The same Functions with the best gains.
+
+        Raises
+        ------
+        ValueError
+            If the controller has no parameter of one of the gains' names.
+        """
         return with_gains(controller, self.best_gain_dict())
 
 
 def with_gains(controller: DiscreteController, gains: dict[str, float]) -> DiscreteController:
-    """The same controller Functions with some entries of ``pc`` replaced by name."""
+    """The same controller Functions with some entries of ``pc`` replaced by name.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller.
+    gains : dict[str, float]
+        New values by ``pc`` name, each in that parameter's unit.
+
+    Returns
+    -------
+    DiscreteController
+        The controller with the new parameter vector.
+
+    Raises
+    ------
+    ValueError
+        If a name is not one of the controller's parameters.
+    """
     pc = np.array(controller.parameters, dtype=float)
     for name, value in gains.items():
         if name not in controller.parameter_names:

@@ -55,7 +55,25 @@ def _held_signal(signal: Signal, until: float) -> Signal:
 
 def scenario_with_hold(scenario: Scenario, hold: float) -> Scenario:
     """``scenario`` followed by ``hold`` seconds with every reference and the load held
-    at their values at the end of ``scenario`` (identical to it up to its duration)."""
+    at their values at the end of ``scenario`` (identical to it up to its duration).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario to extend.
+    hold : float
+        Length of the hold, s (positive, finite).
+
+    Returns
+    -------
+    Scenario
+        The extended scenario.
+
+    Raises
+    ------
+    ValueError
+        If ``hold`` is not positive and finite.
+    """
     if not (math.isfinite(hold) and hold > 0.0):
         raise ValueError(f"hold = {hold!r} s must be positive and finite")
     until = scenario.duration
@@ -71,7 +89,28 @@ def mid_stroke_point(scenario: Scenario, controller: DiscreteController,
                      ) -> tuple[OperatingPoint, tuple[float, ...], float]:
     """Where the loop is linearised: standstill at the middle of the scenario's x_d
     range, its load and initial p2 at t = 0; returns (point, reference in
-    ``controller.reference_names`` order with x_d there, load force N)."""
+    ``controller.reference_names`` order with x_d there, load force N).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The tuning scenario (its x_d range, m; load at t = 0, N; initial p2, Pa).
+    controller : DiscreteController
+        The controller (its reference names).
+    rig : RigParameters
+        The simulated rig.
+
+    Returns
+    -------
+    tuple[OperatingPoint, tuple[float, ...], float]
+        The operating point, the reference (m, Pa) and the load force, N.
+
+    Raises
+    ------
+    ValueError
+        If no operating point exists there
+        (:class:`~smehs_sym.plant.operating_point.OperatingPointError`).
+    """
     lo, hi = scenario.references["x_d"].range(scenario.duration)
     position = 0.5 * (lo + hi)
     load = float(scenario.load_force.evaluate(np.array(0.0)))
@@ -101,7 +140,26 @@ def _tracking_run(controller: DiscreteController, scenario: Scenario,
 def tracking_objective(controller: DiscreteController, scenario: Scenario,
                        rig: RigParameters, substeps: int, compiled: bool
                        ) -> tuple[float, str]:
-    """Max tracking error of one fast run (m), or (+inf, reason) if the run fails."""
+    """Max tracking error of one fast run (m), or (+inf, reason) if the run fails.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (with the gains to judge in its ``pc``).
+    scenario : Scenario
+        The tuning scenario.
+    rig : RigParameters
+        The simulated rig (perfect: no rig effects).
+    substeps : int
+        RK4 steps per sample of the plant.
+    compiled : bool
+        Run the compiled (gcc) horizon.
+
+    Returns
+    -------
+    tuple[float, str]
+        max |x_L − x_d|, m, and "" (or +inf and why the run failed).
+    """
     result, why = _tracking_run(controller, scenario, rig, substeps, compiled)
     if result is None:
         return math.inf, why
@@ -261,6 +319,31 @@ def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,
     set is rejected (objective +inf) if the tail swings or the loop's |λ| exceed the
     criterion. ``linearisation`` (default :func:`mid_stroke_point`) may be passed in to
     solve the operating point once for many gain sets.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (with the gains to judge in its ``pc``).
+    scenario : Scenario
+        The tuning scenario.
+    rig : RigParameters
+        The simulated rig (perfect: no rig effects).
+    criterion : AdmissibilityCriterion or None
+        The admissibility checks, or None for the objective alone.
+    substeps : int
+        RK4 steps per sample of the plant.
+    compiled : bool
+        Run the compiled (gcc) horizon.
+    gains : tuple[float, ...]
+        The gain values, as a label of the evaluation (their own units).
+    linearisation : tuple[OperatingPoint, tuple[float, ...], float] or None
+        A precomputed :func:`mid_stroke_point`, or None to solve it here.
+
+    Returns
+    -------
+    TuningEvaluation
+        Objective (m, +inf if rejected), the reasons, the tracking error (m), |λ| and
+        the tail swings (Pa, normalised command).
     """
     if criterion is None:
         value, why = tracking_objective(controller, scenario, rig, substeps,
