@@ -168,7 +168,7 @@ def public_problems() -> list[str]:
     return problems
 
 
-PACKAGE_BACKLOG = 23
+PACKAGE_BACKLOG = 0
 """Violations left in the rest of the package (internal helpers, report and benchmark
 modules): a ratchet. It may only go down; ``python tests/test_docstrings.py`` lists
 them. (1262 on the docs branch; 1455 after merging the energy and both-directions
@@ -184,7 +184,9 @@ on main; 202 with controllers/frontend.py, 151 with controllers/nominal.py,
 122 with controllers/{position_loop, smc, cascade},
 82 with loop/{metrics, plant_step},
 54 with loop/{simulate, native},
-23 with loop/tuning_{criteria, objective}.)"""
+23 with loop/tuning_{criteria, objective},
+0 with codegen/{generate, exported}, paper/{experiments,
+experiment_records, monte_carlo}: every public name documented.)"""
 
 
 def test_the_public_api_has_numpydoc_docstrings() -> None:

@@ -46,6 +46,11 @@ def exported_controller(name: str = "bstdndo", nominal: RigParameters = PAPER_RI
         ``td_substeps``, ``spool_model_substeps``, ``spool_model`` (the controllers' defaults
         otherwise).
 
+    Returns
+    -------
+    DiscreteController
+        The controller, built and validated.
+
     Raises
     ------
     CodegenError

@@ -130,6 +130,19 @@ def casadi_source(functions: Sequence[ca.Function], basename: str, precision: st
 
     The generated files include ``real_header`` first (:func:`real_header_text`); the
     result compiles with :data:`~smehs_sym.codegen.toolchain.HOST_WARNING_FLAGS`.
+
+    Parameters
+    ----------
+    functions : sequence of casadi.Function
+        The Functions to generate, in order.
+    basename : str
+        Name of the two files, without suffix.
+    precision : {"double", "float"}
+        The scalar type ``casadi_real``.
+    real_header : str
+        File name of the scalar-type header to include first (e.g. ``P_real.h``).
+    folder : pathlib.Path
+        Where the files are written.
     """
     cg = ca.CodeGenerator(f"{basename}.c", {
         "casadi_real": precision, "with_header": True, "with_export": False,
@@ -152,7 +165,18 @@ def _real_literal(value: float) -> str:
 def parameter_units(controller: DiscreteController) -> tuple[str, ...]:
     """Unit of every entry of ``pc``: the controller's own
     (``DiscreteController.parameter_units``), else the rig's for entries named as a rig
-    parameter and ``""`` (not known) for the others."""
+    parameter and ``""`` (not known) for the others.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its parameter names and units).
+
+    Returns
+    -------
+    tuple[str, ...]
+        SI unit of each ``pc`` entry, ``""`` where not known.
+    """
     if controller.parameter_units:
         return tuple(controller.parameter_units)
     rig = RigParameters.field_names()
@@ -273,6 +297,13 @@ def probe_sign_rules(defaults: Sequence[float], validator: Callable[[np.ndarray]
     pressure above the cavitation pressure, is not a sign rule and is left out.) A
     rejection is a ``ValueError`` or an ``ArithmeticError`` raised by ``validator``.
 
+    Parameters
+    ----------
+    defaults : sequence of float
+        The default parameter vector (each entry in its own unit).
+    validator : callable
+        Raises ``ValueError`` (or ``ArithmeticError``) for a vector it rejects.
+
     Returns
     -------
     dict[int, str]
@@ -306,6 +337,16 @@ def sign_constraints(controller: DiscreteController) -> dict[int, str]:
 
     The C API's ``P_set_params`` and the controller FMU check these signs (the stability
     limits that depend on Ts stay the Python validator's).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (its parameters and validator).
+
+    Returns
+    -------
+    dict[int, str]
+        ``{index: "positive" | "non-negative"}`` of ``pc`` entries.
     """
     if controller.validator is None:
         return {}
@@ -314,7 +355,13 @@ def sign_constraints(controller: DiscreteController) -> dict[int, str]:
 
 def rig_sign_constraints() -> dict[int, str]:
     """The sign rules of :class:`RigParameters` (:func:`probe_sign_rules` on its own
-    validation), by index of ``RigParameters.field_names()``."""
+    validation), by index of ``RigParameters.field_names()``.
+
+    Returns
+    -------
+    dict[int, str]
+        ``{index: "positive" | "non-negative"}``.
+    """
     return probe_sign_rules(PAPER_RIG.to_vector(), RigParameters.from_vector)
 
 
@@ -373,7 +420,20 @@ _MIN_MAX = (
 
 
 def real_header_text(prefix: str, precision: str) -> str:
-    """``P_real.h``: the scalar type (template ``real.h.in``)."""
+    """``P_real.h``: the scalar type (template ``real.h.in``).
+
+    Parameters
+    ----------
+    prefix : str
+        The prefix of every generated C name (``P``).
+    precision : {"double", "float"}
+        The scalar type (``float`` also maps the math functions to their ``f`` forms).
+
+    Returns
+    -------
+    str
+        The header's text.
+    """
     float_math = _MIN_MAX
     if precision == "float":
         # <tgmath.h> would do this, but newlib's (arm-none-eabi) is unusable in C99.
@@ -586,6 +646,25 @@ def input_sequence_header(seq: InputSequence, prefix: str, precision: str) -> st
     P_seq_y[P_SEQ_LENGTH][3], P_seq_r[P_SEQ_LENGTH][P_SEQ_N_R]`` as exact hex-float
     literals of the values rounded to ``precision`` (NaN and ±Inf as the C99 macros).
     Include it after ``P.h``.
+
+    Parameters
+    ----------
+    seq : InputSequence
+        The recorded measurements (m, Pa, Pa) and references.
+    prefix : str
+        The prefix of every generated C name (``P``).
+    precision : {"double", "float"}
+        The scalar type of the literals.
+
+    Returns
+    -------
+    str
+        The header's text.
+
+    Raises
+    ------
+    CodegenError
+        For an invalid ``prefix`` or ``precision``.
     """
     P, U = validate_prefix(prefix), prefix.upper()
     precision = validate_precision(precision)

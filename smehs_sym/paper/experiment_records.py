@@ -225,6 +225,8 @@ class ExperimentSettings:
         Names of the controllers compared.
     step_time : float
         Time of the damping experiment's load step, s.
+    tune_on : str
+        Where the tuner evaluated: ``"perfect"`` (the rig as it is) or ``"realistic"``.
     """
 
     solver: str

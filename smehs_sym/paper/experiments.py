@@ -212,6 +212,12 @@ def run_paper_experiments(
         :data:`~smehs_sym.paper.robust_tuning.COMPANIONS`) whose runs are judged beside
         the tuning run (default the loop without ADS).
 
+    Returns
+    -------
+    PaperExperiments
+        Both experiments for every controller, the comparison with the paper, the
+        mismatch rows and the tuning record.
+
     Raises
     ------
     ValueError

@@ -124,6 +124,9 @@ class MonteCarloSettings:
         The tracking scenario; None: the paper's §5.2.
     damping : Scenario or None
         The damping scenario; None: the paper's §5.3.
+    tell_sensor_lag : bool
+        Tell the controllers that take it the rig's pressure-sensor lag
+        (:meth:`sensor_lag`); False: they are built for τ = 0.
     """
 
     runs: int = DEFAULT_RUNS
