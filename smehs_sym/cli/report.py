@@ -1,6 +1,6 @@
 """Write the analysis report of the rig (``make report``).
 
-Usage: smehs-sym report --out DIR [--params FILE.toml] [--fast] [--mc-runs 40] [--workers 2]
+Usage: smehs-sym report --out DIR [--params FILE.toml] [--fast] [--mc-runs 200] [--workers 2]
 
 Writes DIR/index.html (self-contained, figures embedded as PNG data URIs), DIR/index.md,
 every figure as PNG and SVG under DIR/figures/ and every table as CSV under DIR/tables/.
@@ -18,6 +18,7 @@ from pathlib import Path
 
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
 from smehs_sym.report.build import ReportSettings, build_report
+from smehs_sym.report.report_settings import DEFAULT_MC_RUNS
 
 
 class Progress:
@@ -61,9 +62,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="fewer sweep points and shorter simulations (for tests)")
     parser.add_argument("--traceback", action="store_true",
                         help="on an error, print the full traceback")
-    parser.add_argument("--mc-runs", type=int, default=40,
-                        help="rigs of the Monte-Carlo section (default 40; 200 for the "
-                             "issue's study; 0: none)")
+    parser.add_argument("--mc-runs", type=int, default=DEFAULT_MC_RUNS,
+                        help=f"rigs of the Monte-Carlo section (default {DEFAULT_MC_RUNS}; "
+                             "0: none)")
     parser.add_argument("--workers", type=int, default=2,
                         help="worker processes of the Monte-Carlo section (default 2)")
     add_params_option(parser)

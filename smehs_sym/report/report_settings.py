@@ -25,6 +25,11 @@ FAST_SENSITIVITY = {"bulk_moduli": (0.35e9, 0.7e9), "dead_volumes": (2e-4, 1e-3)
 """Grid of the fast settings' rig-sensitivity study (Pa, m^3, s)."""
 
 
+DEFAULT_MC_RUNS = 200
+"""Rigs of the report's Monte-Carlo study (issue 12: a 200-run study of both experiments
+for every controller in the report)."""
+
+
 @dataclass(frozen=True)
 class ReportSettings:
     """What the report is built for, and how thoroughly.
@@ -47,5 +52,5 @@ class ReportSettings:
     rig: RigParameters
     rig_source: str
     fast: bool
-    mc_runs: int = 40
+    mc_runs: int = DEFAULT_MC_RUNS
     workers: int = 2
