@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from smehs_sym.atomic import replacing_file
+from smehs_sym.generated_block import check_block, replace_block
 from smehs_sym.report.design_table import BEGIN, END, design_markdown
 
 
@@ -20,15 +20,10 @@ def main() -> int:
     parser.add_argument("--write", type=Path, help="Markdown file with the markers")
     args = parser.parse_args()
     if args.write is not None:
-        if not args.write.is_file():
-            print(f"error: --write {str(args.write)!r}: no such file (give the Markdown "
-                  "file that holds the generated block, e.g. docs/controllers.md)",
-                  file=sys.stderr)
-            return 2
-        text = args.write.read_text()
-        if BEGIN not in text or END not in text.split(BEGIN, 1)[-1]:
-            print(f"error: {args.write}: no '{BEGIN}' ... '{END}' block to replace",
-                  file=sys.stderr)
+        try:
+            check_block(args.write, BEGIN, END)
+        except ValueError as exc:
+            print(f"error: --write {exc}", file=sys.stderr)
             return 2
     # Imported once the arguments are checked: a refusal does not load the simulator.
     from smehs_sym.paper.design_study import design_study
@@ -37,10 +32,7 @@ def main() -> int:
     if args.write is None:
         sys.stdout.write(block)
         return 0
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1]
-    with replacing_file(args.write) as tmp:
-        Path(tmp).write_text(head + block.rstrip("\n") + tail)
+    replace_block(args.write, BEGIN, END, block)
     return 0
 
 
