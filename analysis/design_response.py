@@ -4,7 +4,7 @@ Usage: python analysis/design_response.py [--write docs/controllers.md]
 
 Prints the tables of :func:`smehs_sym.paper.design_study.design_study` as Markdown
 (about two minutes of simulation); with ``--write FILE`` replaces the generated block
-of FILE (between the markers of :mod:`smehs_sym.report.design_table`) instead.
+of FILE (between the markers of :mod:`smehs_sym.presentation.design_table`) instead.
 """
 
 import argparse
@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from smehs_sym.generated_block import check_block, replace_block
-from smehs_sym.report.design_table import BEGIN, END, design_markdown
+from smehs_sym.presentation.design_table import BEGIN, END, design_markdown
 
 
 def main() -> int:

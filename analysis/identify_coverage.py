@@ -17,7 +17,7 @@ from smehs_sym.generated_block import check_block, replace_block
 from smehs_sym.identification.coverage import coverage_study
 from smehs_sym.identification.excitation import ExcitationDesign, suggest_experiment
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report.coverage_table import BEGIN, END, coverage_markdown
+from smehs_sym.presentation.coverage_table import BEGIN, END, coverage_markdown
 
 FIT = ("bulk_modulus", "viscous_friction", "meter_in_rated_flow", "meter_out_rated_flow")
 TRUTH = PAPER_RIG.replace(bulk_modulus=900e6, viscous_friction=3000.0,

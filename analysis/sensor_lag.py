@@ -4,7 +4,7 @@ Usage: python analysis/sensor_lag.py [--runs N] [--workers K] [--write docs/cont
 
 Prints the tables of :func:`smehs_sym.paper.sensor_lag_study.sensor_lag_study` as
 Markdown (about 10 minutes with 20 rigs on one core); with ``--write FILE`` replaces the
-generated block of FILE (between the markers of :mod:`smehs_sym.report.sensor_lag_table`).
+generated block of FILE (between the markers of :mod:`smehs_sym.presentation.sensor_lag_table`).
 """
 
 import argparse
@@ -13,7 +13,7 @@ from pathlib import Path
 
 from smehs_sym.generated_block import check_block, replace_block
 from smehs_sym.paper.sensor_lag_study import sensor_lag_study
-from smehs_sym.report.sensor_lag_table import BEGIN, END, sensor_lag_markdown
+from smehs_sym.presentation.sensor_lag_table import BEGIN, END, sensor_lag_markdown
 
 
 def main() -> int:

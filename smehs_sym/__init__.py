@@ -9,7 +9,7 @@ damping maps, frequency responses, loci), ``controllers``, ``loop`` (the plant s
 closed-loop simulation, the sampled-loop analyses, tuning), then ``paper``,
 ``identification`` (rig parameters fitted to logs), ``codegen``,
 ``energy`` (energy accounts, supply models, the Pareto study over K_a) and
-``report``, then ``benchmarks`` and ``cli`` (the ``smehs-sym`` command).
+``presentation``, then ``benchmarks`` and ``cli`` (the ``smehs-sym`` command).
 ``smehs_sym.atomic`` writes files and folders for all of them.
 
 The names a user starts from are importable from here (``docs/tutorial.py`` walks

@@ -11,7 +11,7 @@ import pytest
 
 from smehs_sym.cli import run
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
-from smehs_sym.report import summary
+from smehs_sym.presentation import summary
 
 
 def test_a_value_set_by_the_rig_file_is_not_credited_to_the_paper(tmp_path, capsys) -> None:
@@ -70,7 +70,7 @@ def test_a_rig_too_small_for_the_papers_load_says_what_the_experiments_need(
 def test_the_suggested_runs_signal_ranges_carry_units() -> None:
     from types import SimpleNamespace
 
-    from smehs_sym.report import identification
+    from smehs_sym.presentation import identification
 
     predicted = SimpleNamespace(log_standard_errors=(0.01,), quantile=1.96, condition=1.0,
                                 weak_directions=lambda: ())
@@ -117,7 +117,7 @@ def test_an_unidentifiable_suggestion_prints_an_infinite_half_width() -> None:
     import math
     from types import SimpleNamespace
 
-    from smehs_sym.report import identification
+    from smehs_sym.presentation import identification
 
     predicted = SimpleNamespace(log_standard_errors=(2e3,), quantile=1.96, condition=1e7,
                                 weak_directions=lambda: ())

@@ -1,5 +1,5 @@
 """Tests of the Bode study (smehs_sym/paper/bode_study.py, its tables and figures in
-smehs_sym/report/bode.py, its CLI smehs_sym/cli/study.py):
+smehs_sym/presentation/bode.py, its CLI smehs_sym/cli/study.py):
 Bode data against direct evaluation, tables, CLI."""
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from smehs_sym.linear.frequency import resonance_peak
 from smehs_sym.linear.modes import lightly_damped_pair
 from smehs_sym.loop.linear_loop import linearized_loop
 from smehs_sym.paper import bode_study
-from smehs_sym.report import bode
-from smehs_sym.report.table import Table
+from smehs_sym.presentation import bode
+from smehs_sym.presentation.table import Table
 
 pytestmark = pytest.mark.slow  # linearises the sampled BSTDNDO loop at its equilibrium
 

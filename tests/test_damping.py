@@ -17,7 +17,7 @@ from smehs_sym.paper import damping_study as ds
 from smehs_sym.paper import derivation as dv
 from smehs_sym.plant.operating_point import OperatingPointError, solve_operating_point
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report import narrative
+from smehs_sym.presentation import narrative
 
 P2 = 2.5e6  # meter-out pressure of the damping maps, Pa
 

@@ -1,4 +1,4 @@
-"""Tests of the damping tables (smehs_sym/report/damping_tables.py) and their CLI
+"""Tests of the damping tables (smehs_sym/presentation/damping_tables.py) and their CLI
 (smehs_sym/cli/damping.py): tables as data, formats, CLI errors."""
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from smehs_sym.cli import damping as damping_cli
 from smehs_sym.cli.common import run_cli
 from smehs_sym.linear import damping_map as dmap
 from smehs_sym.paper import damping_study as ds
-from smehs_sym.report import damping_tables as dt
-from smehs_sym.report import narrative
-from smehs_sym.report.output import Document, render, table_records
-from smehs_sym.report.table import FORMATS
+from smehs_sym.presentation import damping_tables as dt
+from smehs_sym.presentation import narrative
+from smehs_sym.presentation.output import Document, render, table_records
+from smehs_sym.presentation.table import FORMATS
 
 
 @pytest.fixture(scope="module")

@@ -176,7 +176,7 @@ def _study():
 
 
 def test_design_table_is_generated_from_the_study() -> None:
-    from smehs_sym.report.design_table import BEGIN, END, design_markdown
+    from smehs_sym.presentation.design_table import BEGIN, END, design_markdown
 
     text = design_markdown(_study())
     assert text.startswith(BEGIN) and text.rstrip().endswith(END)

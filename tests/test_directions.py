@@ -155,7 +155,7 @@ def test_the_directions_command_prints_one_parsable_document(capsys) -> None:
 
     from smehs_sym.cli import directions as cli
     from smehs_sym.cli.common import run_cli
-    from smehs_sym.report.output import table_records
+    from smehs_sym.presentation.output import table_records
 
     assert cli.main(["--controllers", "cascade", "--format", "json"]) == 0
     doc = json.loads(capsys.readouterr().out)

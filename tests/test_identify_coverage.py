@@ -8,7 +8,7 @@ from scipy import stats
 
 from smehs_sym.generated_block import check_block, replace_block
 from smehs_sym.identification.coverage import CoverageStudy, probability_at_least
-from smehs_sym.report.coverage_table import BEGIN, END, coverage_markdown
+from smehs_sym.presentation.coverage_table import BEGIN, END, coverage_markdown
 
 
 @pytest.mark.parametrize(("k", "n", "p"), [(19, 20, 0.95), (70, 80, 0.95), (0, 5, 0.3),

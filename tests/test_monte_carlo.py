@@ -180,7 +180,7 @@ def test_command_line_runs_a_tiny_study(tmp_path, capsys):
 def test_without_nominal_numbers_the_claims_table_has_no_empty_column(in_process):
     # `smehs-sym montecarlo` has no nominal-rig run: its claims table printed an empty
     # "ours nominal" column (found by the newcomer audit); the report passes them.
-    from smehs_sym.report import monte_carlo as mc_report
+    from smehs_sym.presentation import monte_carlo as mc_report
 
     claims = mc_report.tables(in_process)[0]
     assert "ours nominal" not in claims.header

@@ -1,5 +1,5 @@
 """Machine-readable outputs (issue 17, item 4): every script's ``--format json`` is one
-document of the shared schema (smehs_sym/report/schema/smehs-sym-1.schema.json,
+document of the shared schema (smehs_sym/presentation/schema/smehs-sym-1.schema.json,
 docs/outputs.md); ``--format csv`` is one table per file with full precision; the
 readable formats include Markdown everywhere."""
 
@@ -18,8 +18,8 @@ import pytest
 from analysis_scripts import STUDY_SCRIPTS
 
 from smehs_sym.cli import SUBCOMMANDS, run
-from smehs_sym.report.output import SCHEMA_ID, Document, load_schema, render, table_records
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.output import SCHEMA_ID, Document, load_schema, render, table_records
+from smehs_sym.presentation.table import Table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -176,7 +176,7 @@ def test_markdown_is_offered_where_text_is() -> None:
 
 def test_the_schema_is_documented_and_shipped() -> None:
     doc = (ROOT / "docs" / "outputs.md").read_text(encoding="utf-8")
-    assert SCHEMA_ID in doc and "smehs_sym/report/schema/smehs-sym-1.schema.json" in doc
+    assert SCHEMA_ID in doc and "smehs_sym/presentation/schema/smehs-sym-1.schema.json" in doc
     assert "docs/outputs.md" in (ROOT / "README.md").read_text(encoding="utf-8")
-    assert '"smehs_sym.report" = ["schema/*.json"]' in (ROOT / "pyproject.toml").read_text()
+    assert '"smehs_sym.presentation" = ["schema/*.json"]' in (ROOT / "pyproject.toml").read_text()
     jsonschema.Draft202012Validator.check_schema(load_schema())

@@ -20,9 +20,9 @@ from smehs_sym.paper.constants import PAPER_RESULTS, default_ads_gain
 from smehs_sym.paper.experiments import run_paper_experiments
 from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report import experiments as report_experiments
-from smehs_sym.report.experiment_narrative import explain
-from smehs_sym.report.output import table_records
+from smehs_sym.presentation import experiments as report_experiments
+from smehs_sym.presentation.experiment_narrative import explain
+from smehs_sym.presentation.output import table_records
 
 pytestmark = pytest.mark.slow  # simulates and tunes the paper's experiments
 

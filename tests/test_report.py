@@ -1,4 +1,4 @@
-"""Tests of the report (smehs_sym/report/build.py, document.py; CLI smehs_sym/cli/report.py):
+"""Tests of the report (smehs_sym/presentation/build.py, document.py; CLI smehs_sym/cli/report.py):
 the whole report, built into a temporary folder (fast)."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from smehs_sym.cli import report as report_cli
 from smehs_sym.cli.common import run_cli
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report import build, document, findings
+from smehs_sym.presentation import build, document, findings
 
 pytestmark = pytest.mark.slow  # builds a whole report
 

@@ -11,8 +11,8 @@ import pytest
 from browser import WINDOW, check_page, chromium_driver
 from matplotlib.figure import Figure
 
-from smehs_sym.report import document
-from smehs_sym.report.table import Table
+from smehs_sym.presentation import document
+from smehs_sym.presentation.table import Table
 
 
 @pytest.fixture(scope="module")

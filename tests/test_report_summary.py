@@ -1,5 +1,5 @@
 """The report's summary of key findings, its order of sections, wide tables and the
-fast-mode labels (smehs_sym/report/findings.py, document.py, build.py), on small
+fast-mode labels (smehs_sym/presentation/findings.py, document.py, build.py), on small
 documents and stand-in study data (the whole report: tests/test_report.py)."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from types import SimpleNamespace
 import numpy as np
 
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report import build, document, findings
-from smehs_sym.report.table import Table
+from smehs_sym.presentation import build, document, findings
+from smehs_sym.presentation.table import Table
 
 
 def _sections() -> list[document.Section]:
@@ -192,7 +192,7 @@ def test_the_gain_locus_colour_bar_overlaps_no_title_or_axes() -> None:
     # and every axes' box compared with the colour bar's.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from smehs_sym.report import locus
+    from smehs_sym.presentation import locus
 
     values = 2.0 ** np.linspace(-2.0, 2.0, 5)
     poles = np.exp(1e-3 * np.array([[complex(-20.0 * v, 35.0), complex(-400.0, 500.0 * v)]

@@ -79,7 +79,7 @@ def test_bad_ka_names_the_retracting_effective_mass(op):
 
 
 def test_report_blocks_write_the_retract_tables(tmp_path, paper_rig):
-    from smehs_sym.report import build, document
+    from smehs_sym.presentation import build, document
 
     settings = build.ReportSettings(paper_rig, "test", True)
     blocks = build.retract_damping_blocks(settings, lambda _: None)

@@ -1,5 +1,5 @@
 """Tests of the root-locus study (smehs_sym/paper/locus_study.py, its tables and figures in
-smehs_sym/report/locus.py, its CLI smehs_sym/cli/study.py):
+smehs_sym/presentation/locus.py, its CLI smehs_sym/cli/study.py):
 the K_a locus by two routes, plant loci, CLI."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from smehs_sym.cli.common import run_cli
 from smehs_sym.linear import linearize
 from smehs_sym.linear.locus import locus_distance, parameter_locus
 from smehs_sym.paper import locus_study
-from smehs_sym.report import locus
+from smehs_sym.presentation import locus
 
 pytestmark = pytest.mark.slow  # sweeps the sampled loop over the gains
 

@@ -182,7 +182,7 @@ def test_the_study_block_is_generated_from_the_numbers():
         PerfectRigCheck,
         SensorLagStudy,
     )
-    from smehs_sym.report.sensor_lag_table import BEGIN, END, sensor_lag_markdown
+    from smehs_sym.presentation.sensor_lag_table import BEGIN, END, sensor_lag_markdown
 
     def cells(name_swing):
         return tuple(LagCell(lag, n, swing * (1 + 1e3 * lag), 1e-3, 8e-3, 4e-3, 0)

@@ -21,7 +21,7 @@ from smehs_sym.loop.simulate import (
 from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 from smehs_sym.plant.model import plant
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report.output import load_schema
+from smehs_sym.presentation.output import load_schema
 
 pytestmark = pytest.mark.slow  # compiles and simulates closed loops with every solver
 

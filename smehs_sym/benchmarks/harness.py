@@ -31,8 +31,8 @@ import numpy as np
 from smehs_sym.paper.experiments import damping_controller
 from smehs_sym.paper.scenarios import damping_scenario
 from smehs_sym.plant.params import PAPER_RIG
-from smehs_sym.report.output import Document
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.table import Table
 
 MIB = 1024.0 * 1024.0
 

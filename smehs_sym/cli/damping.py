@@ -43,7 +43,7 @@ from smehs_sym.paper.damping_study import (
     stroke_study,
 )
 from smehs_sym.paper.retract_damping import RETRACT_POINT, retract_damping_study
-from smehs_sym.report.damping_tables import (
+from smehs_sym.presentation.damping_tables import (
     bandwidth_table,
     claims_table,
     damping_table,
@@ -52,9 +52,9 @@ from smehs_sym.report.damping_tables import (
     retract_forms_table,
     stroke_table,
 )
-from smehs_sym.report.narrative import conclusions
-from smehs_sym.report.output import Document
-from smehs_sym.report.retract_narrative import retract_conclusions
+from smehs_sym.presentation.narrative import conclusions
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.retract_narrative import retract_conclusions
 
 DIRECTIONS = ("extend", "retract")
 """Values of ``--direction``."""

@@ -16,7 +16,7 @@ from smehs_sym.cli.output import add_output_options, check_output, emit, paramet
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.directions_study import run_directions_study
-from smehs_sym.report.directions import FORMATTERS, document
+from smehs_sym.presentation.directions import FORMATTERS, document
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,10 +34,10 @@ from smehs_sym.energy.supply import (
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.constants import PAPER_POINT
-from smehs_sym.report.damping_tables import readable
-from smehs_sym.report.energy import balance_table, pareto_table, supply_table
-from smehs_sym.report.energy_narrative import energy_conclusions
-from smehs_sym.report.output import Document
+from smehs_sym.presentation.damping_tables import readable
+from smehs_sym.presentation.energy import balance_table, pareto_table, supply_table
+from smehs_sym.presentation.energy_narrative import energy_conclusions
+from smehs_sym.presentation.output import Document
 
 
 def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> None:

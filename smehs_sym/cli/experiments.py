@@ -40,7 +40,7 @@ from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.experiments import DEFAULT_TUNE_BUDGET, run_paper_experiments
 from smehs_sym.paper.scenarios import TRACKING_LOAD, damping_scenario, tracking_scenario
 from smehs_sym.plant.operating_point import OperatingPointError
-from smehs_sym.report.experiments import FORMATTERS, document, write_plots
+from smehs_sym.presentation.experiments import FORMATTERS, document, write_plots
 
 
 def check_sample_time(ts: float) -> None:
@@ -162,7 +162,7 @@ def _with_monte_carlo(doc, readable, data, args):
     """The document and readable texts with the Monte-Carlo distributions of the same
     controllers added."""
     from smehs_sym.paper import monte_carlo as mc
-    from smehs_sym.report import monte_carlo as mc_report
+    from smehs_sym.presentation import monte_carlo as mc_report
 
     settings = mc.MonteCarloSettings(
         runs=args.mc_runs, nominal=data.settings.nominal,

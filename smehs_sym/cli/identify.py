@@ -35,7 +35,7 @@ from smehs_sym.identification.excitation import ExcitationDesign, run_on, sugges
 from smehs_sym.identification.fit import identify
 from smehs_sym.identification.logs import MEASURED
 from smehs_sym.identification.request import DEFAULT_NOISE
-from smehs_sym.report.identification import (
+from smehs_sym.presentation.identification import (
     FORMATS,
     format_result,
     format_suggestion,
@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
         result.fitted.save_toml(args.out)
         print(f"wrote {args.out}", file=sys.stderr)
     if args.plot:
-        from smehs_sym.report.identification import write_fit_plot
+        from smehs_sym.presentation.identification import write_fit_plot
 
         print(f"wrote {write_fit_plot(result, args.plot)}", file=sys.stderr)
     return 0

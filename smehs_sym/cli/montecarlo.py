@@ -58,7 +58,7 @@ from smehs_sym.paper.robust_tuning import (
     TUNE_ON,
 )
 from smehs_sym.paper.tuned_gains import tuned_parameters
-from smehs_sym.report.monte_carlo import FORMATTERS, document
+from smehs_sym.presentation.monte_carlo import FORMATTERS, document
 
 DEFAULT_TUNE_ON = "realistic"
 """Where ``--tune-budget`` tunes unless told: the study runs on realistic rigs, and the

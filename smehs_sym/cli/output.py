@@ -1,7 +1,7 @@
 """``--format`` and ``--out`` of every command, and printing a result in the format asked.
 
 ``--format json`` prints one document of the ``smehs-sym/1`` schema
-(:mod:`smehs_sym.report.output`, docs/outputs.md); ``--format csv`` prints the one table,
+(:mod:`smehs_sym.presentation.output`, docs/outputs.md); ``--format csv`` prints the one table,
 or with ``--out DIR`` writes one file per table (``DIR/<table>.csv``); ``text`` and
 ``markdown`` are for reading.
 """
@@ -13,8 +13,8 @@ import sys
 from collections.abc import Callable, Mapping
 
 from smehs_sym.cli.common import output_folder
-from smehs_sym.report.output import Document, csv_needs_folder, render
-from smehs_sym.report.table import FORMATS
+from smehs_sym.presentation.output import Document, csv_needs_folder, render
+from smehs_sym.presentation.table import FORMATS
 
 
 def add_output_options(parser: argparse.ArgumentParser, *, out: bool = True) -> None:

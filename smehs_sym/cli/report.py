@@ -17,8 +17,8 @@ import traceback
 from pathlib import Path
 
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
-from smehs_sym.report.build import ReportSettings, build_report
-from smehs_sym.report.report_settings import DEFAULT_MC_RUNS
+from smehs_sym.presentation.build import ReportSettings, build_report
+from smehs_sym.presentation.report_settings import DEFAULT_MC_RUNS
 
 
 class Progress:

@@ -27,11 +27,11 @@ from smehs_sym.paper.bode_study import bode_study
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.locus_study import locus_study
 from smehs_sym.plant.operating_point import OperatingPointError, solve_operating_point
-from smehs_sym.report import bode as bode_report
-from smehs_sym.report import locus as locus_report
-from smehs_sym.report.document import save_figures
-from smehs_sym.report.output import Document
-from smehs_sym.report.table import Table
+from smehs_sym.presentation import bode as bode_report
+from smehs_sym.presentation import locus as locus_report
+from smehs_sym.presentation.document import save_figures
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.table import Table
 
 
 @dataclass(frozen=True)

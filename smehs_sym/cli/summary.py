@@ -14,8 +14,8 @@ from smehs_sym.cli.common import (
     solve_point,
 )
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
-from smehs_sym.report import summary
-from smehs_sym.report.output import Document
+from smehs_sym.presentation import summary
+from smehs_sym.presentation.output import Document
 
 
 def main(argv: list[str] | None = None) -> int:

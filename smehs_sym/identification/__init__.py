@@ -17,6 +17,6 @@ combinations the data cannot separate. One module per job:
 * :mod:`.excitation` — ``suggest_experiment``: a closed-loop experiment within the rig's
   limits that makes the chosen parameters identifiable, with its predicted confidence.
 
-``smehs_sym.report.identification`` formats and plots the results; ``smehs-sym
+``smehs_sym.presentation.identification`` formats and plots the results; ``smehs-sym
 identify`` is the command (docs/identification.md).
 """

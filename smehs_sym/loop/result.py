@@ -238,8 +238,8 @@ class SimulationResult:
         tuple of Path
             The CSV file and the JSON side file.
         """
-        from smehs_sym.report.output import Document
-        from smehs_sym.report.table import Column, Table
+        from smehs_sym.presentation.output import Document
+        from smehs_sym.presentation.table import Column, Table
 
         path = Path(path)
         side = path.with_suffix(".json")

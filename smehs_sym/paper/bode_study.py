@@ -8,7 +8,7 @@ At the paper's operating point (:data:`~smehs_sym.paper.constants.PAPER_POINT`):
 * the paper-gain BSTDNDO controller's sampled loop with the plant, broken at the
   meter-in valve command u1 (margins, bandwidth of x_d → x_L).
 
-Tables and figures of these data: :mod:`smehs_sym.report.bode`.
+Tables and figures of these data: :mod:`smehs_sym.presentation.bode`.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ printed formulas, the sympy closed form (:mod:`smehs_sym.paper.derivation`, fed 
 linearised coefficients of the CasADi model), the python-control reduced model, the
 ideal-ADS DAE and the full model with a realised pressure loop; :func:`stroke_study`
 gives ω_h, ζ_h over the stroke. Both return frozen dataclasses of numbers; the sentences
-that state what they show are :func:`smehs_sym.report.narrative.conclusions`.
+that state what they show are :func:`smehs_sym.presentation.narrative.conclusions`.
 """
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ Optionally every controller is first tuned by :func:`~smehs_sym.loop.tuning.tune
 with the same budget over the gains its own design exposes and the same admissibility
 criterion. The paper's numbers are kept apart in
 :data:`~smehs_sym.paper.constants.PAPER_RESULTS` and only shown next to ours; the
-sentences comparing them are :func:`smehs_sym.report.narrative.explain`'s.
+sentences comparing them are :func:`smehs_sym.presentation.narrative.explain`'s.
 :func:`damping_controller` is the controller that ships (``smehs-sym codegen``).
 """
 

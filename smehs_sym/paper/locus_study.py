@@ -8,7 +8,7 @@
 * Backstepping gains k1, k2, k3 (each scaled about the paper's value, the others at
   the paper's values): poles of the linearised sampled closed loop.
 
-Tables and figures of these data: :mod:`smehs_sym.report.locus`.
+Tables and figures of these data: :mod:`smehs_sym.presentation.locus`.
 """
 
 from __future__ import annotations

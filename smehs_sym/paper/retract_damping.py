@@ -9,7 +9,7 @@ the linearised coefficients, the python-control reduced model, the ideal-ADS DAE
 full model with a realised p1 loop (:mod:`smehs_sym.linear.retract`), and, for the
 comparison, the extending closed form at the same K_a at the mirrored extending point
 (same position, speed and meter-out pressure). Data only; the sentences are
-:func:`smehs_sym.report.retract_narrative.retract_conclusions`.
+:func:`smehs_sym.presentation.retract_narrative.retract_conclusions`.
 """
 
 from __future__ import annotations

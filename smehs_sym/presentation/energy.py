@@ -4,7 +4,8 @@
 Pareto-front flags), :func:`balance_table` (each run's energy balance), and
 :func:`supply_table` (the supply models' parameters with units and sources);
 :func:`pareto_figure` draws oscillation duration and overshoot against the input
-energy per cycle. The sentences are :func:`smehs_sym.report.energy_narrative.energy_conclusions`.
+energy per cycle. The sentences are
+:func:`smehs_sym.presentation.energy_narrative.energy_conclusions`.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from smehs_sym.energy.pareto import ParetoStudy
 from smehs_sym.energy.supply import Supply, parameter_table
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.plant.params import RigParameters
-from smehs_sym.report.table import Column, Table
+from smehs_sym.presentation.table import Column, Table
 
 
 def pareto_table(study: ParetoStudy, supplies: Sequence[str] | None = None) -> Table:

@@ -1,6 +1,6 @@
 """The report's key findings: one sentence each, generated from the studies' numbers.
 
-The summary at the top of the report (:func:`smehs_sym.report.document.write_report`)
+The summary at the top of the report (:func:`smehs_sym.presentation.document.write_report`)
 lists these sentences, each with a link to the section (and figure) it comes from; a
 study that did not give the number gives no sentence rather than a made-up one.
 """
@@ -16,7 +16,7 @@ from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.damping_study import DampingStudy
 from smehs_sym.paper.experiments import ControllerOutcome, PaperExperiments
 from smehs_sym.paper.monte_carlo import VARIANTS, MonteCarloStudy
-from smehs_sym.report.monte_carlo import claim_rows
+from smehs_sym.presentation.monte_carlo import claim_rows
 
 TOPICS = ("damping", "load drop", "tracking", "energy", "Monte-Carlo")
 """The topics of the summary, in the order it lists them."""

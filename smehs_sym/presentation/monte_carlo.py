@@ -17,8 +17,8 @@ from smehs_sym.paper.monte_carlo import (
     summary_dict,
 )
 from smehs_sym.plant.params import RigParameters
-from smehs_sym.report.output import Document
-from smehs_sym.report.table import Column, Table
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.table import Column, Table
 
 SUMMARY_COLUMNS = ("controller", "metric", "unit", "numbers", "no number", "median",
                    "p5", "p95", "worst")

@@ -2,7 +2,7 @@
 
 :func:`build_report` computes the sections (the slow part) from the studies of
 :mod:`smehs_sym.paper` and the code generator, and writes them with
-:mod:`smehs_sym.report.document`; ``progress`` is told what it is doing.
+:mod:`smehs_sym.presentation.document`; ``progress`` is told what it is doing.
 """
 
 from __future__ import annotations
@@ -34,20 +34,20 @@ from smehs_sym.paper.locus_study import (
 from smehs_sym.paper.retract_damping import retract_damping_study
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import RigParameters
-from smehs_sym.report import (
+from smehs_sym.presentation import (
     bode,
     damping_tables,
     findings,
     locus,
     narrative,
 )
-from smehs_sym.report.closed_loop_parts import (
+from smehs_sym.presentation.closed_loop_parts import (
     part_directions,
     part_energy,
     part_experiments,
     part_sensitivity,
 )
-from smehs_sym.report.document import (
+from smehs_sym.presentation.document import (
     REPORT_MARKER,
     Block,
     FigureBlock,
@@ -59,7 +59,7 @@ from smehs_sym.report.document import (
     generated_line,
     write_report,
 )
-from smehs_sym.report.report_settings import (
+from smehs_sym.presentation.report_settings import (
     FAST_DIRECTIONS,
     FAST_ENERGY_MASSES,
     FAST_MC_RUNS,
@@ -68,9 +68,9 @@ from smehs_sym.report.report_settings import (
     Progress,
     ReportSettings,
 )
-from smehs_sym.report.retract_narrative import retract_conclusions
-from smehs_sym.report.summary import format_operating_point, format_signals, parameter_source
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.retract_narrative import retract_conclusions
+from smehs_sym.presentation.summary import format_operating_point, format_signals, parameter_source
+from smehs_sym.presentation.table import Table
 
 
 def _parameters_table(rig: RigParameters) -> Table:
@@ -469,7 +469,7 @@ def build_report(out: Path, settings: ReportSettings, progress: Progress) -> Non
     The report is assembled in a temporary folder next to ``out`` and renamed into place
     only when complete (:func:`smehs_sym.atomic.replacing_folder`): a failure leaves the
     previous report (or nothing), never a half-written one. A folder that is not a
-    report (no :data:`~smehs_sym.report.document.REPORT_MARKER`) is never replaced.
+    report (no :data:`~smehs_sym.presentation.document.REPORT_MARKER`) is never replaced.
 
     Parameters
     ----------

@@ -10,8 +10,8 @@ from matplotlib.figure import Figure
 
 from smehs_sym.paper.directions_study import DirectionsStudy
 from smehs_sym.paper.experiments import LoadStepOutcome
-from smehs_sym.report.output import Document
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.table import Table
 
 COLUMNS = ("controller", "cycle", "role switches", "switches at rest",
            "max |e| near a switch [mm]", "largest pressure step near a switch [MPa]",

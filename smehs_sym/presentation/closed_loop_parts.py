@@ -16,23 +16,23 @@ from smehs_sym.paper.robust_tuning import DEFAULT_TUNE_DRAWS
 from smehs_sym.paper.scenarios import tracking_scenario
 from smehs_sym.paper.tuned_gains import tuned_parameters
 from smehs_sym.plant.operating_point import OperatingPoint
-from smehs_sym.report import (
+from smehs_sym.presentation import (
     directions,
     energy_narrative,
     experiment_narrative,
     experiments,
     findings,
 )
-from smehs_sym.report import energy as energy_report
-from smehs_sym.report import monte_carlo as mc_report
-from smehs_sym.report import sensitivity as sens_report
-from smehs_sym.report.document import (
+from smehs_sym.presentation import energy as energy_report
+from smehs_sym.presentation import monte_carlo as mc_report
+from smehs_sym.presentation import sensitivity as sens_report
+from smehs_sym.presentation.document import (
     Block,
     FigureBlock,
     Finding,
     Text,
 )
-from smehs_sym.report.report_settings import (
+from smehs_sym.presentation.report_settings import (
     FAST_DIRECTIONS,
     FAST_ENERGY_MASSES,
     FAST_MC_RUNS,
@@ -41,7 +41,7 @@ from smehs_sym.report.report_settings import (
     Progress,
     ReportSettings,
 )
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 
 def part_experiments(settings: ReportSettings, op: OperatingPoint,

@@ -12,7 +12,7 @@ from smehs_sym.linear.locus import PoleLocus
 from smehs_sym.linear.modes import lightly_damped_pair
 from smehs_sym.paper.constants import PAPER_POINT, default_ads_gain
 from smehs_sym.paper.locus_study import LocusAnalysis
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 
 def _mode_rows(locus: PoleLocus, scale: float) -> list[tuple[float, float, float]]:

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from smehs_sym.paper.sensitivity import RigSensitivity, SensitivityPoint, paper_value
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 COLUMNS = ("beta_e [GPa]", "dead volume each [L]", "load ramp [ms]",
            "closed-chamber f_h [Hz]", "plant alone first swing [mm]",

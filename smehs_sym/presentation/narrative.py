@@ -2,7 +2,7 @@
 
 The computing modules return data only; the words that state which of the paper's
 relations hold are written here from those data, so they cannot go stale (the
-experiments' sentences: :mod:`smehs_sym.report.experiment_narrative`).
+experiments' sentences: :mod:`smehs_sym.presentation.experiment_narrative`).
 """
 
 from __future__ import annotations

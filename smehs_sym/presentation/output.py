@@ -3,7 +3,7 @@ or one CSV file per table.
 
 A command's result is a :class:`Document` (its command, parameters, tables, notes and
 optional nested detail); :func:`render` gives it as JSON (``smehs-sym/1``, the schema
-in ``smehs_sym/report/schema/smehs-sym-1.schema.json``, docs/outputs.md), as CSV (one
+in ``smehs_sym/presentation/schema/smehs-sym-1.schema.json``, docs/outputs.md), as CSV (one
 table to stdout; several only with a folder, :func:`write_csv_tables`), or as text or
 Markdown, the tables one after the other followed by the notes.
 """
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from smehs_sym.atomic import write_text
-from smehs_sym.report.table import FORMATS, Table
+from smehs_sym.presentation.table import FORMATS, Table
 
 SCHEMA_ID = "smehs-sym/1"
 """Name and major version of the output schema (a new major version for any change that

@@ -1,7 +1,7 @@
 """The report as a document: blocks of text, tables and figures in titled sections,
 written as Markdown and as one self-contained HTML page (figures embedded as PNG data
 URIs), every figure also as PNG and SVG and every table as CSV, into a (staging) folder;
-:func:`smehs_sym.report.build.build_report` replaces the report folder as a whole."""
+:func:`smehs_sym.presentation.build.build_report` replaces the report folder as a whole."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 REPO = Path(__file__).resolve().parents[2]
 """The checkout the package runs from (for the commit named in the report)."""
@@ -91,7 +91,7 @@ class Finding:
     Attributes
     ----------
     topic : str
-        What it is about (:data:`smehs_sym.report.findings.TOPICS` orders the summary).
+        What it is about (:data:`smehs_sym.presentation.findings.TOPICS` orders the summary).
     text : str
         The sentence, generated from the numbers.
     figure : str or None

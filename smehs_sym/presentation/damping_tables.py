@@ -18,7 +18,7 @@ from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.paper import derivation, derivation_retract
 from smehs_sym.paper.damping_study import DampingStudy, StrokeStudy
 from smehs_sym.paper.retract_damping import RetractDampingStudy
-from smehs_sym.report.table import Column, Table
+from smehs_sym.presentation.table import Column, Table
 
 _SHORT = {
     "omega_eq15": "w(9,15)", "omega_eq13": "w(13)", "omega_sympy": "w sympy",
@@ -201,7 +201,7 @@ def format_conclusions(sentences: tuple[str, ...], fmt: str) -> str:
 
 
 READABLE = ("text", "markdown")
-"""The formats of :func:`format_all`; JSON and CSV are :mod:`smehs_sym.report.output`'s."""
+"""The formats of :func:`format_all`; JSON and CSV are :mod:`smehs_sym.presentation.output`'s."""
 
 
 def format_all(tables: list[Table], sentences: tuple[str, ...], fmt: str) -> str:
@@ -228,7 +228,7 @@ def format_all(tables: list[Table], sentences: tuple[str, ...], fmt: str) -> str
     """
     if fmt not in READABLE:
         raise ValueError(f"format = {fmt!r} is not one of {READABLE} (JSON and CSV: "
-                         "smehs_sym.report.output)")
+                         "smehs_sym.presentation.output)")
     parts = [t.format(fmt).rstrip("\n") for t in tables] + [format_conclusions(sentences, fmt)]
     return "\n\n".join(parts) + "\n"
 

@@ -17,9 +17,9 @@ from smehs_sym.paper.experiments import (
     PaperExperiments,
     TrackingOutcome,
 )
-from smehs_sym.report.experiment_narrative import explain
-from smehs_sym.report.output import Document
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.experiment_narrative import explain
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.table import Table
 
 COLUMNS = ("metric", "unit", "paper proposed", "paper baseline", "paper change %",
            "ours proposed", "ours baseline", "ours change %", "proposed", "baseline", "note")

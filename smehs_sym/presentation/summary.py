@@ -6,7 +6,7 @@ from __future__ import annotations
 from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 
 def parameter_source(rig: RigParameters, name: str) -> str:

@@ -19,8 +19,8 @@ from smehs_sym.identification.covariance import (
 from smehs_sym.identification.excitation import SuggestedExperiment
 from smehs_sym.identification.result import IdentificationResult
 from smehs_sym.plant.model import INPUTS, STATES
-from smehs_sym.report.output import Document
-from smehs_sym.report.table import Column, Table, text_cell
+from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.table import Column, Table, text_cell
 
 FORMATS = ("text", "json", "markdown")
 

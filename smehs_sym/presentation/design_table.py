@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 if TYPE_CHECKING:  # the study (and the simulator) load only when a study is formatted:
     # analysis/design_response.py checks its --write file against BEGIN/END first
@@ -57,7 +57,7 @@ def cost_rows(study: DesignStudy) -> list[list[str]]:
 
 
 def _table(head: list[str], body: list[list[str]]) -> list[str]:
-    """The Markdown grid of :class:`~smehs_sym.report.table.Table` (cells already text)."""
+    """The Markdown grid of :class:`~smehs_sym.presentation.table.Table` (cells already text)."""
     grid = Table("design", "", tuple(head), tuple(map(tuple, body))).markdown_grid()
     return grid.rstrip("\n").split("\n")
 

@@ -10,7 +10,7 @@ from smehs_sym.linear import linearize
 from smehs_sym.linear.frequency import resonance_peak
 from smehs_sym.paper.bode_study import BodeAnalysis
 from smehs_sym.plant.operating_point import OperatingPoint
-from smehs_sym.report.table import Table
+from smehs_sym.presentation.table import Table
 
 
 def margins_table(analysis: BodeAnalysis) -> Table:
