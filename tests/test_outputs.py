@@ -168,6 +168,22 @@ def test_json_cells_are_strict_json_and_read_back_as_records() -> None:
         Document("smehs-sym test", {}, (t, t))
 
 
+def test_a_text_grid_is_left_aligned_under_a_rule_with_the_callers_digits() -> None:
+    # The studies print their tables inside a longer text (smehs-sym montecarlo,
+    # experiments, directions) as this grid, at 3 significant digits: one Table, their
+    # formatter passed in. Expected strings written out by hand.
+    t = Table("t", "ignored here", ("name", "x [mm]"), (("a", 1.23456), ("long name", None)))
+
+    def three(v: object) -> str:
+        return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+    assert t.text_grid(three) == ("name       x [mm]\n---------  ------\n"
+                                  "a          1.23  \nlong name  None  \n")
+    assert t.text_grid().splitlines()[2] == "a          1.23456"
+    assert t.markdown_grid(three) == ("| name | x [mm] |\n|---|---|\n| a | 1.23 |\n"
+                                      "| long name | None |\n")
+
+
 def test_markdown_is_offered_where_text_is() -> None:
     code, out, _ = _run("summary", ["--format", "markdown"])
     assert code == 0 and "| kind | name | unit | description |" in out

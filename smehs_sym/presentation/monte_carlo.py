@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
 
 from smehs_sym.paper.constants import PAPER_RESULTS
 from smehs_sym.paper.controllers import CONTROLLERS
@@ -226,18 +225,10 @@ def _effects_text(e) -> str:
     return "; ".join(parts)
 
 
-def _text_table(head: Sequence[str], body: Sequence[Sequence[object]]) -> list[str]:
-    cells = [[_g(v) if isinstance(v, float) else str(v) for v in row] for row in body]
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *cells)]
-    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
-    return [fmt.format(*head), fmt.format(*("-" * w for w in widths)),
-            *(fmt.format(*row) for row in cells)]
-
-
-def _markdown_table(head: Sequence[str], body: Sequence[Sequence[object]]) -> list[str]:
-    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head),
-            *("| " + " | ".join(_g(v) if isinstance(v, float) else str(v) for v in row)
-              + " |" for row in body)]
+def _cell(value: object) -> str:
+    """A cell of the printed study: floats to 3 significant digits (``nan`` where no
+    number), anything else as ``str``."""
+    return _g(value) if isinstance(value, float) else str(value)
 
 
 def format_text(study: MonteCarloStudy) -> str:
@@ -255,10 +246,11 @@ def format_text(study: MonteCarloStudy) -> str:
     """
     lines = ["Monte-Carlo study of the paper's experiments (issue 12)",
              *setting_lines(study), "", "The paper's claims over the rigs:"]
-    lines += _text_table(*claim_cells(study))
+    claims, summary = tables(study)
+    lines += claims.text_grid(_cell).splitlines()
     lines += ["", "Every metric (numbers: runs that gave one; no number: unstable or "
               "failed):"]
-    lines += _text_table(SUMMARY_COLUMNS, summary_rows(study))
+    lines += summary.text_grid(_cell).splitlines()
     lines += ["", *failure_lines(study)]
     return "\n".join(lines) + "\n"
 
@@ -277,11 +269,12 @@ def format_markdown(study: MonteCarloStudy) -> str:
         Headings, the settings as a list, the claims and metrics tables, the
         failures as a list.
     """
+    claims, summary = tables(study)
     lines = ["# Monte-Carlo study of the paper's experiments", "",
              *(f"- {line}" for line in setting_lines(study)), "",
              "## The paper's claims over the rigs", "",
-             *_markdown_table(*claim_cells(study)), "",
-             "## Every metric", "", *_markdown_table(SUMMARY_COLUMNS, summary_rows(study)),
+             *claims.markdown_grid(_cell).splitlines(), "",
+             "## Every metric", "", *summary.markdown_grid(_cell).splitlines(),
              "", "## Failures", "", *(f"- {x.strip()}" for x in failure_lines(study))]
     return "\n".join(lines) + "\n"
 

@@ -11,6 +11,7 @@ import io
 import json
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -223,18 +224,29 @@ class Table:
         k = [c.key for c in self.columns].index(key)
         return [r[k] for r in self.rows]
 
-    def text_rows(self) -> list[list[str]]:
+    def text_rows(self, cell: Callable[[object], str] = text_cell) -> list[list[str]]:
         """Every cell formatted as text.
+
+        Parameters
+        ----------
+        cell : callable
+            ``cell(value) -> str``; :func:`text_cell` (6 significant digits) unless a
+            caller shows fewer digits.
 
         Returns
         -------
         list of list of str
-            Per row, the :func:`text_cell` of every cell.
+            Per row, the ``cell`` of every cell.
         """
-        return [[text_cell(c) for c in row] for row in self.rows]
+        return [[cell(c) for c in row] for row in self.rows]
 
-    def markdown_grid(self) -> str:
+    def markdown_grid(self, cell: Callable[[object], str] = text_cell) -> str:
         """The header and rows as a Markdown table (no title, no notes).
+
+        Parameters
+        ----------
+        cell : callable
+            As for :meth:`text_rows`.
 
         Returns
         -------
@@ -244,7 +256,28 @@ class Table:
         lines = ["| " + " | ".join(self.header) + " |",
                  "|" + "|".join("---" for _ in self.columns) + "|"]
         lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |"
-                  for r in self.text_rows()]
+                  for r in self.text_rows(cell)]
+        return "\n".join(lines) + "\n"
+
+    def text_grid(self, cell: Callable[[object], str] = text_cell) -> str:
+        """The header, a rule of dashes and the rows, left-aligned in columns two spaces
+        apart (no title, no notes): a table inside a longer text.
+
+        Parameters
+        ----------
+        cell : callable
+            As for :meth:`text_rows`.
+
+        Returns
+        -------
+        str
+            The grid, every line padded to its column widths, newline-terminated.
+        """
+        body = self.text_rows(cell)
+        widths = [max(len(x) for x in col) for col in zip(self.header, *body)]
+        fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+        lines = [fmt.format(*self.header), fmt.format(*("-" * w for w in widths)),
+                 *(fmt.format(*row) for row in body)]
         return "\n".join(lines) + "\n"
 
     def format(self, fmt: str) -> str:
