@@ -121,12 +121,7 @@ def format_text(study: DirectionsStudy) -> str:
     str
         The aligned table and the sentences, newline-terminated.
     """
-    body = [[_cell(v) for v in r] for r in rows(study)]
-    widths = [max(len(x) for x in col) for col in zip(COLUMNS, *body)]
-    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
-    lines = [fmt.format(*COLUMNS), fmt.format(*("-" * w for w in widths)),
-             *(fmt.format(*r) for r in body), "", *sentences(study)]
-    return "\n".join(lines) + "\n"
+    return table(study).text_grid(_cell) + "\n" + "".join(f"{x}\n" for x in sentences(study))
 
 
 def format_markdown(study: DirectionsStudy) -> str:
@@ -143,11 +138,8 @@ def format_markdown(study: DirectionsStudy) -> str:
     str
         A heading, the Markdown table and the sentences as a list.
     """
-    lines = ["# Both directions of motion", "", "| " + " | ".join(COLUMNS) + " |",
-             "|" + "---|" * len(COLUMNS),
-             *("| " + " | ".join(_cell(v) for v in r) + " |" for r in rows(study)), "",
-             *(f"- {s}" for s in sentences(study))]
-    return "\n".join(lines) + "\n"
+    return ("# Both directions of motion\n\n" + table(study).markdown_grid(_cell) + "\n"
+            + "".join(f"- {x}\n" for x in sentences(study)))
 
 
 def table(study: DirectionsStudy) -> Table:

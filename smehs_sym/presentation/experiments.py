@@ -122,14 +122,6 @@ def _cell(v: object, digits: int = 3) -> str:
     return str(v)
 
 
-def _text_table(head: Sequence[str], body: Sequence[Sequence[object]]) -> list[str]:
-    cells = [[_cell(v) for v in row] for row in body]
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *cells)]
-    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
-    return [fmt.format(*head), fmt.format(*("-" * w for w in widths)),
-            *(fmt.format(*row) for row in cells)]
-
-
 def _settings_lines(data: PaperExperiments) -> list[str]:
     s = data.settings
     return [
@@ -146,7 +138,7 @@ def _settings_lines(data: PaperExperiments) -> list[str]:
     ]
 
 
-def _paper_table(data: PaperExperiments) -> tuple[list[str], list[list[object]]]:
+def _paper_table(data: PaperExperiments) -> Table:
     head = ["metric", "unit", "paper (prop / base / change)", "ours (prop / base / change)",
             "proposed vs baseline"]
     body = [[r.metric, r.unit,
@@ -154,7 +146,8 @@ def _paper_table(data: PaperExperiments) -> tuple[list[str], list[list[object]]]
              f"{_cell(r.ours_proposed)} / {_cell(r.ours_baseline)} / "
              f"{r.ours_change_percent:+.1f} %", f"{r.proposed_label} vs {r.baseline_label}"]
             for r in data.rows]
-    return head, body
+    return Table("paper_comparison", "The paper's results and ours", head,
+                 tuple(tuple(r) for r in body))
 
 
 def _tuning_lines(data: PaperExperiments) -> list[str]:
@@ -195,23 +188,19 @@ def format_text(data: PaperExperiments) -> str:
     """
     lines = ["Paper experiments (Lin et al. 2020, §5.2 and §5.3) — simulated",
              *_settings_lines(data), "", "The paper's results and ours:"]
-    lines += _text_table(*_paper_table(data))
+    _, side_by_side, *mismatch = tables(data)
+    lines += _paper_table(data).text_grid(_cell).splitlines()
     lines += [f"note ({r.metric}): {r.note}" for r in data.rows if r.note]
     lines += ["", "The controllers side by side (same rig, same scenarios):"]
-    lines += _text_table(CONTROLLER_COLUMNS, controller_rows(data))
-    if data.mismatch:
+    lines += side_by_side.text_grid(_cell).splitlines()
+    for t in mismatch:
         lines += ["", "Plant/model mismatch (the tuned controllers on a rig that differs "
                       "from their model):"]
-        lines += _text_table(MISMATCH_COLUMNS, mismatch_rows(data))
+        lines += t.text_grid(_cell).splitlines()
     lines += ["", *explain(data)]
     if data.tuning:
         lines += ["", *_tuning_lines(data)]
     return "\n".join(lines) + "\n"
-
-
-def _markdown_table(head: Sequence[str], body: Sequence[Sequence[object]]) -> list[str]:
-    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head),
-            *("| " + " | ".join(_cell(v) for v in row) + " |" for row in body)]
 
 
 def format_markdown(data: PaperExperiments) -> str:
@@ -229,12 +218,12 @@ def format_markdown(data: PaperExperiments) -> str:
     """
     lines = ["# Paper experiments (Lin et al. 2020, §5.2 and §5.3), simulated", "",
              *(f"- {line}" for line in _settings_lines(data)), "",
-             "## The paper's results and ours", "", *_markdown_table(*_paper_table(data)),
+             "## The paper's results and ours", "",
+             *_paper_table(data).markdown_grid(_cell).splitlines(),
              "", "## The controllers side by side", "",
-             *_markdown_table(CONTROLLER_COLUMNS, controller_rows(data))]
-    if data.mismatch:
-        lines += ["", "## Plant/model mismatch", "",
-                  *_markdown_table(MISMATCH_COLUMNS, mismatch_rows(data))]
+             *tables(data)[1].markdown_grid(_cell).splitlines()]
+    for t in tables(data)[2:]:
+        lines += ["", "## Plant/model mismatch", "", *t.markdown_grid(_cell).splitlines()]
     lines += ["", "## What the numbers say", "", *(f"- {s}" for s in explain(data))]
     return "\n".join(lines) + "\n"
 
