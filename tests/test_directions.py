@@ -29,6 +29,10 @@ from smehs_sym.plant.params import PAPER_RIG
 
 BUILDERS = {"bstdndo": bstdndo_controller, "smc": smc_controller,
             "cascade": cascade_controller}
+# make test-fast runs every two-way check with BSTDNDO (the paper's controller); SMC and
+# cascade repeat them in make test (each is a 12 s cycle or two drops, 3-5 s a test).
+EVERY_CONTROLLER = [pytest.param(n, marks=() if n == "bstdndo" else pytest.mark.slow)
+                    for n in BUILDERS]
 A1 = np.pi / 4 * 0.063**2
 A2 = np.pi / 4 * (0.063**2 - 0.036**2)
 
@@ -57,20 +61,20 @@ def test_a_set_point_that_cannot_hold_an_overrunning_load_is_refused_before_the_
         simulate(c, low, solver="rk4")
 
 
-def test_one_way_run_of_a_two_way_controller_equals_the_extending_controller() -> None:
+@pytest.mark.parametrize("name", EVERY_CONTROLLER)
+def test_one_way_run_of_a_two_way_controller_equals_the_extending_controller(name) -> None:
     # §5.3 never retracts: the roles never switch, and the trajectory is the one of the
     # extending-only controller (the extra references and states change nothing).
     import dataclasses
 
     sc = damping_scenario()
     two = dataclasses.replace(sc, references={**sc.references, "p1_set": Constant(2.5e6)})
-    for name, build in BUILDERS.items():
-        one_way = simulate(build(ads_gain=default_ads_gain()), sc, solver="rk4",
-                           compiled=True)
-        both = simulate(build(ads_gain=default_ads_gain(), directions="both"), two,
-                        solver="rk4", compiled=True)
-        assert compare_trajectories(one_way, both) < 1e-12, name
-        assert role_switch_metrics(both).switch_times == ()
+    build = BUILDERS[name]
+    one_way = simulate(build(ads_gain=default_ads_gain()), sc, solver="rk4", compiled=True)
+    both = simulate(build(ads_gain=default_ads_gain(), directions="both"), two,
+                    solver="rk4", compiled=True)
+    assert compare_trajectories(one_way, both) < 1e-12, name
+    assert role_switch_metrics(both).switch_times == ()
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +93,7 @@ def cycle_run():
     return get
 
 
-@pytest.mark.parametrize("name", list(BUILDERS))
+@pytest.mark.parametrize("name", EVERY_CONTROLLER)
 def test_the_extend_retract_cycle_with_load_reversals(name, cycle_run) -> None:
     _, run = cycle_run(name)
     m = role_switch_metrics(run)
@@ -107,7 +111,7 @@ def test_the_extend_retract_cycle_with_load_reversals(name, cycle_run) -> None:
     assert e[-500:].max() < 1e-3  # back on the reference at the end
 
 
-@pytest.mark.parametrize("name", list(BUILDERS))
+@pytest.mark.parametrize("name", EVERY_CONTROLLER)
 def test_the_load_drop_while_retracting_is_shown_beside_the_plant_alone(name) -> None:
     # -30 kN (resisting the retraction) -> 0 at 1 s; ADS raises p1 (the meter-out
     # pressure while retracting). Measured (overshoot, x plant alone): BSTDNDO 6.9 /

@@ -327,6 +327,7 @@ def test_energy_command_bad_values_exit_2_with_one_line(args, fragment, capsys) 
     assert out == ""
 
 
+@pytest.mark.slow  # a fresh interpreter's imports (3-6 s); the refusals in-process above
 def test_energy_command_from_the_shell_refuses_a_bad_value_in_one_line() -> None:
     proc = _energy("--margin", "-1")
     assert proc.returncode == 2

@@ -118,6 +118,7 @@ def test_the_gauss_newton_covariance_matches_finite_differences(small_fit, short
     assert fd.variance_factor == pytest.approx(result.variance_factor, rel=1e-3)
 
 
+@pytest.mark.slow  # a second fit and a figure (4-7 s); the fit itself: small_fit
 def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
         short_log, tmp_path, capsys) -> None:
     out, plot = tmp_path / "fitted.toml", tmp_path / "fit.png"
@@ -144,7 +145,8 @@ def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
 
 @pytest.mark.parametrize(("bound", "status"), [
     (["--max-iter", "1"], "Maximum_Iterations_Exceeded"),
-    (["--max-wall-time", "0.001"], "Maximum_WallTime_Exceeded"),
+    pytest.param(["--max-wall-time", "0.001"], "Maximum_WallTime_Exceeded",
+                 marks=pytest.mark.slow),  # the same route as --max-iter, 2-4 s
 ])
 def test_an_unconverged_fit_exits_1_and_writes_nothing(short_log, tmp_path, capsys, bound,
                                                        status) -> None:

@@ -203,13 +203,16 @@ def test_the_study_block_is_generated_from_the_numbers():
 
 @pytest.mark.parametrize("args", [["--write", "/nonexistent/controllers.md"],
                                   ["--runs", "0"]])
-def test_the_docs_generator_refuses_bad_arguments_in_one_line(args):
-    import subprocess
+def test_the_docs_generator_refuses_bad_arguments_in_one_line(args, monkeypatch, capsys):
+    # In this process (the script's main with its argv): a subprocess paid 3-7 s of
+    # imports per case in make test-fast for a check that computes nothing.
+    import runpy
     import sys
     from pathlib import Path
 
     script = Path(__file__).resolve().parent.parent / "analysis" / "sensor_lag.py"
-    done = subprocess.run([sys.executable, str(script), *args], capture_output=True,
-                          text=True, timeout=120)
-    assert done.returncode == 2
-    assert done.stderr.count("\n") == 1 and args[0] in done.stderr
+    main = runpy.run_path(str(script), run_name="sensor_lag_script")["main"]
+    monkeypatch.setattr(sys, "argv", [str(script), *args])
+    assert main() == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and args[0] in err
