@@ -19,7 +19,8 @@ def margins_table(analysis: BodeAnalysis) -> Table:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study (:func:`smehs_sym.paper.bode_study.bode_study`); its
+        loops' margins are tabulated.
 
     Returns
     -------
@@ -53,7 +54,7 @@ def compliance_table(analysis: BodeAnalysis) -> Table:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; its compliance responses, plant alone and with ideal ADS.
 
     Returns
     -------
@@ -84,7 +85,7 @@ def tables(analysis: BodeAnalysis) -> list[Table]:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study (margins and compliance are tabulated).
 
     Returns
     -------
@@ -140,7 +141,7 @@ def figure_valve(analysis: BodeAnalysis) -> Figure:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; its response ``valve_to_position`` is drawn.
 
     Returns
     -------
@@ -162,7 +163,7 @@ def figure_compliance(analysis: BodeAnalysis) -> Figure:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; its ``compliance`` responses, one per K_a.
 
     Returns
     -------
@@ -189,7 +190,7 @@ def figure_loop(analysis: BodeAnalysis) -> Figure | None:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; the loop transfer of each of its ``loops``.
 
     Returns
     -------
@@ -228,7 +229,7 @@ def figure_closed_loop_compliance(analysis: BodeAnalysis) -> Figure | None:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; the closed-loop compliance of each loop that has one.
 
     Returns
     -------
@@ -257,7 +258,7 @@ def figures(analysis: BodeAnalysis) -> list[tuple[str, str, Figure]]:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The study whose responses are drawn.
 
     Returns
     -------

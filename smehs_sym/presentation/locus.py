@@ -33,7 +33,8 @@ def ka_table(analysis: LocusAnalysis) -> Table:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study (:func:`smehs_sym.paper.locus_study.locus_study`);
+        its two K_a loci side by side.
 
     Returns
     -------
@@ -66,7 +67,7 @@ def position_table(analysis: LocusAnalysis) -> Table:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study; its locus along the stroke.
 
     Returns
     -------
@@ -90,7 +91,7 @@ def load_table(analysis: LocusAnalysis) -> Table:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study; its locus along the load force.
 
     Returns
     -------
@@ -113,7 +114,7 @@ def gains_table(analysis: LocusAnalysis) -> Table | None:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study; its sweeps of the backstepping gains.
 
     Returns
     -------
@@ -153,7 +154,7 @@ def tables(analysis: LocusAnalysis) -> list[Table]:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study (all its loci are tabulated).
 
     Returns
     -------
@@ -218,7 +219,7 @@ def figure_ka(analysis: LocusAnalysis) -> Figure:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study; its K_a loci in the s-plane.
 
     Returns
     -------
@@ -312,7 +313,7 @@ def figure_gains(analysis: LocusAnalysis) -> Figure | None:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The root-locus study; its gain sweeps in the z-plane.
 
     Returns
     -------
@@ -361,7 +362,7 @@ def figures(analysis: LocusAnalysis) -> list[tuple[str, str, Figure]]:
     Parameters
     ----------
     analysis : LocusAnalysis
-        The root-locus study of :func:`smehs_sym.paper.locus_study.locus_study`.
+        The study whose loci are drawn.
 
     Returns
     -------
