@@ -60,6 +60,13 @@ needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not inst
 pytestmark = [needs_gcc, pytest.mark.toolchain]
 
 
+def _bstdndo_fast(names):
+    """``names`` as parameters: BSTDNDO in make test-fast, the other controllers' FMUs
+    (a build of 3-4 s each, on 2 cores) only in make test."""
+    return [pytest.param(n, marks=() if n == "bstdndo" else pytest.mark.slow)
+            for n in names]
+
+
 # --- Fixtures: the FMUs, built once -------------------------------------------------------
 
 
@@ -182,7 +189,7 @@ def test_fmpy_validate_finds_no_problems(fmus, kind):
             *[f"sources/{h}" for h in cg_fmu.FMI2_HEADERS]} <= names
 
 
-@pytest.mark.parametrize("kind", [*CONTROLLER_CHOICES, "plant"])
+@pytest.mark.parametrize("kind", [*_bstdndo_fast(CONTROLLER_CHOICES), "plant"])
 def test_every_xml_start_value_is_the_c_default(fmus, kind, tmp_path):
     # Route 1: FMPy instantiates the binary and reads every variable in initialisation
     # mode; each must equal the XML's start exactly. Route 2: the XML against the Python
@@ -251,7 +258,7 @@ def test_binary_exports_fmi_only_and_references_no_heap_or_stdio(fmus, tmp_path)
 # --- Against the simulator ------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", CONTROLLER_CHOICES)
+@pytest.mark.parametrize("name", _bstdndo_fast(CONTROLLER_CHOICES))
 def test_controller_fmu_gives_the_simulators_commands(fmus, runs, name, tmp_path):
     run = runs(name)
     y = np.array(plant().measure(run.states[:-1].T)).T
