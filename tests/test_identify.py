@@ -18,7 +18,7 @@ import pytest
 
 from smehs_sym.cli import run
 from smehs_sym.controllers.bstdndo import bstdndo_controller
-from smehs_sym.identification.covariance import analyse
+from smehs_sym.identification.covariance import fit_uncertainty
 from smehs_sym.identification.coverage import coverage_study
 from smehs_sym.identification.excitation import (
     ExcitationDesign,
@@ -110,7 +110,7 @@ def test_the_gauss_newton_covariance_matches_finite_differences(small_fit, short
         cols.append((weighted(result.fitted, x0 + d) - weighted(result.fitted, x0 - d))
                     / (2 * h))
     j_x0 = np.column_stack(cols)
-    fd = analyse(result.names, j_theta, j_x0, weighted(result.fitted, x0))
+    fd = fit_uncertainty(result.names, j_theta, j_x0, weighted(result.fitted, x0))
     se_fd = fd.log_standard_errors
     se = np.sqrt(np.diag(result.log_covariance))
     np.testing.assert_allclose(se, se_fd, rtol=0.02)
@@ -361,7 +361,7 @@ def test_the_covariance_of_a_linear_model_is_the_textbook_one() -> None:
     j = rng.normal(size=(n, 2))
     nuisance = rng.normal(size=(n, 1))
     r = rng.normal(size=n)
-    unc = analyse(("a", "b"), j, nuisance, r)
+    unc = fit_uncertainty(("a", "b"), j, nuisance, r)
     full = np.column_stack([j, nuisance])
     s2 = r @ r / (n - 3)
     cov = s2 * np.linalg.inv(full.T @ full)[:2, :2]
@@ -374,7 +374,7 @@ def test_collinear_columns_are_named_as_a_combination() -> None:
     rng = np.random.default_rng(1)
     a = rng.normal(size=300)
     j = np.column_stack([a, -2.0 * a + 1e-7 * rng.normal(size=300), rng.normal(size=300)])
-    unc = analyse(("p", "q", "r"), j, np.zeros((300, 0)), rng.normal(size=300))
+    unc = fit_uncertainty(("p", "q", "r"), j, np.zeros((300, 0)), rng.normal(size=300))
     (weak,) = unc.weak_directions()
     weights = dict(weak.weights)
     assert abs(weights["r"]) < 1e-3

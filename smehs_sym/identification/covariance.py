@@ -209,8 +209,8 @@ class Uncertainty:
                      if d.separation > SEPARATION_LIMIT or d.half_width > WEAK_HALF_WIDTH)
 
 
-def analyse(names: Sequence[str], j_theta: np.ndarray, j_nuisance: np.ndarray,
-            residuals: np.ndarray | None, confidence: float = 0.95) -> Uncertainty:
+def fit_uncertainty(names: Sequence[str], j_theta: np.ndarray, j_nuisance: np.ndarray,
+                    residuals: np.ndarray | None, confidence: float = 0.95) -> Uncertainty:
     """The :class:`Uncertainty` of a fit from its residual Jacobian at the solution.
 
     Parameters

@@ -35,7 +35,7 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.bstdndo import bstdndo_controller
-from smehs_sym.identification.covariance import Uncertainty, analyse
+from smehs_sym.identification.covariance import Uncertainty, fit_uncertainty
 from smehs_sym.identification.logs import MEASURED
 from smehs_sym.identification.request import DEFAULT_NOISE, check_fit, check_noise, substeps_for
 from smehs_sym.identification.sensitivity import Trajectory, jacobians, weight_rows
@@ -302,7 +302,7 @@ def predict(run: SimulationResult, fit: tuple[str, ...], rig: RigParameters,
     j_theta, nuisance = jacobians([Trajectory(run.states, held, run.sample_time, m)], fit,
                                   np.zeros(len(fit)), rig.to_vector(),
                                   weight_rows(weights, signals))
-    return analyse(fit, j_theta, nuisance, None)
+    return fit_uncertainty(fit, j_theta, nuisance, None)
 
 
 def _check_limits(run: SimulationResult, rig: RigParameters, design: ExcitationDesign

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from smehs_sym.identification.covariance import analyse
+from smehs_sym.identification.covariance import fit_uncertainty
 from smehs_sym.identification.logs import MEASURED, MEASURED_UNITS, RigLog, read_log
 from smehs_sym.identification.request import (
     check_fit,
@@ -179,7 +179,7 @@ def _collect(logs: tuple[RigLog, ...], layout: Layout, start: RigParameters,
             f"the fit failed: Ipopt stopped with {stats.status} after {stats.iterations} "
             "iterations at a point where the plant's trajectory or its sensitivities are "
             "not finite; try more substeps, a better start guess or fewer parameters")
-    unc = analyse(fit, j_theta, nuisance, np.concatenate(resid), confidence)
+    unc = fit_uncertainty(fit, j_theta, nuisance, np.concatenate(resid), confidence)
     at_bound = np.abs(theta) > LOG_BOUND - 1e-3
     params = estimates(fit, start, theta, unc, at_bound)
     residuals = tuple(
