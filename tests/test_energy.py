@@ -292,8 +292,8 @@ def test_energy_command_outputs_parse(tmp_path) -> None:
     buf = io.StringIO()
     import contextlib
 
-    args = ["--controller", "BSTDNDO", "--scenario", "damping", "--ka", "0", "2e4",
-            "--no-error-estimate"]
+    args = ["--controller", "BSTDNDO", "--scenario", "damping", "--ka", "2e4",
+            "--no-error-estimate"]  # one K_a: one run per call (the study: test_pareto_*)
     with contextlib.redirect_stdout(buf):
         assert main([*args, "--format", "json"]) == 0
     data = json.loads(buf.getvalue())

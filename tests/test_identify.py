@@ -143,10 +143,10 @@ def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
                                                          "start.toml"]
 
 
+@pytest.mark.slow  # each builds the shooting NLP again (2-4 s); the fit: small_fit
 @pytest.mark.parametrize(("bound", "status"), [
     (["--max-iter", "1"], "Maximum_Iterations_Exceeded"),
-    pytest.param(["--max-wall-time", "0.001"], "Maximum_WallTime_Exceeded",
-                 marks=pytest.mark.slow),  # the same route as --max-iter, 2-4 s
+    (["--max-wall-time", "0.001"], "Maximum_WallTime_Exceeded"),
 ])
 def test_an_unconverged_fit_exits_1_and_writes_nothing(short_log, tmp_path, capsys, bound,
                                                        status) -> None:

@@ -56,6 +56,7 @@ def _report(folder, findings: int = 5, text: str = "A sentence.") -> None:
                           folder)
 
 
+@pytest.mark.slow  # headless Chromium (2-3 s to start) and a small report
 def test_a_small_report_reads_well_in_chromium(driver, tmp_path) -> None:
     _report(tmp_path)
     shot = tmp_path / "top.png"
@@ -68,6 +69,7 @@ def test_a_small_report_reads_well_in_chromium(driver, tmp_path) -> None:
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # headless Chromium (2-3 s to start)
 def test_the_checks_find_what_is_wrong(driver, tmp_path) -> None:
     # The same checks on pages built to fail them: a broken image, a console error, a
     # table without its container, a summary pushed below the fold.
