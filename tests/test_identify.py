@@ -67,6 +67,7 @@ def small_fit(short_log):
 # --- The fit ------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # the small fit: a shooting NLP solved by Ipopt (5-8 s on 2 cores)
 def test_a_small_fit_recovers_the_rig_within_its_intervals(small_fit) -> None:
     result, _ = small_fit
     assert result.solver.success, result.solver.status
@@ -81,6 +82,7 @@ def test_a_small_fit_recovers_the_rig_within_its_intervals(small_fit) -> None:
     assert result.fitted.bulk_modulus == result.estimate("bulk_modulus").value
 
 
+@pytest.mark.slow  # on the small fit
 def test_the_gauss_newton_covariance_matches_finite_differences(small_fit, short_log) -> None:
     # Independent route: central differences of the weighted residuals of a
     # single-shooting run (the simulator's MX RK4 step) instead of the exact

@@ -78,6 +78,7 @@ def test_bad_ka_names_the_retracting_effective_mass(op):
         lr.ideal_ads_retract_model(op, -op.rig.moving_mass / op.rig.piston_area * 1.01)
 
 
+@pytest.mark.slow  # the report's retracting section built and written (3-9 s)
 def test_report_blocks_write_the_retract_tables(tmp_path, paper_rig):
     from smehs_sym.presentation import build, document
 
