@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        ``--quick``, ``--only CASE``, ``--write FILE``; None: ``sys.argv[1:]``.
 
     Returns
     -------
@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     Raises
     ------
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     parser = OneLineParser(prog="smehs-sym bench",
                            description=__doc__.splitlines()[0])

@@ -144,7 +144,8 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        Where to (``--out``), what (``--controller`` or ``--fmu``), how (``--precision``,
+        ``--set``, ...); None: the process's arguments.
 
     Returns
     -------

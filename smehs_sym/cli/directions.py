@@ -25,17 +25,18 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        The controllers, K_a and the solver of the study, the output format;
+        None: ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        0 once the table and its sentences are printed.
 
     Raises
     ------
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     ap = OneLineParser(prog="smehs-sym directions", description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),

@@ -52,17 +52,18 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        Supplies, K_a or added masses, controller, scenario and solver of the
+        study (``smehs-sym energy --help``); None reads ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        0 after the balances and the Pareto front.
 
     Raises
     ------
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     ap = OneLineParser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
     ap.add_argument("--supply", nargs="+", choices=("constant", "load-sensing"),

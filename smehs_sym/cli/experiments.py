@@ -79,12 +79,13 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        Controllers, solver, sample time, K_a, tuning budget, rig files, figures and
+        Monte-Carlo runs of the experiments; None: ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        0 once both experiments are compared.
 
     Raises
     ------
@@ -92,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         If ``--mc-runs`` is negative, ``--workers`` below 1, the sample time bad or the
         settling band ``--band`` not within (0, stroke) m.
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     ap = OneLineParser(prog="smehs-sym experiments", description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),

@@ -198,19 +198,20 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        Runs, seed, workers, ranges, tuning and solver of the study and the
+        ``--out`` folder; None means ``sys.argv[1:]``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        0 with the results written and printed.
 
     Raises
     ------
     ValueError
         If ``--workers`` is 0 or below −1, or −1 without ``--scheduler``.
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     args = build_parser().parse_args(argv)
     if args.format == "csv" and args.out is None:

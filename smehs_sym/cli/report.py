@@ -39,7 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        ``--out DIR``, ``--fast``, ``--mc-runs``, ``--workers``, ``--params``;
+        None reads the process's own.
 
     Returns
     -------

@@ -82,7 +82,8 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
     name : str
         ``"bode"`` or ``"locus"`` (a key of :data:`STUDIES`).
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        The options of that study (``--plot DIR``, ``--fast``, the operating
+        point, the output format); None: ``sys.argv[1:]``.
 
     Returns
     -------
@@ -132,17 +133,17 @@ def bode(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        Options of ``smehs-sym bode``, as for :func:`run_study`.
 
     Returns
     -------
     int
-        The exit status, 0.
+        As :func:`run_study`: 0 once the Bode study is printed.
 
     Raises
     ------
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     return run_study("bode", argv)
 
@@ -153,16 +154,16 @@ def locus(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        Those of ``smehs-sym locus`` (:func:`run_study`).
 
     Returns
     -------
     int
-        The exit status, 0.
+        0, the loci printed (and drawn with ``--plot``).
 
     Raises
     ------
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     return run_study("locus", argv)

@@ -25,17 +25,18 @@ def main(argv: list[str] | None = None) -> int:
     Parameters
     ----------
     argv : list of str or None
-        The command-line arguments after the subcommand; None reads ``sys.argv[1:]``.
+        An operating point (``--position --velocity --load --p2``), a rig file and
+        the output format; None: from ``sys.argv``.
 
     Returns
     -------
     int
-        The exit status, 0.
+        Zero: the summary is printed.
 
     Raises
     ------
     ArgumentsError
-        For bad options (one line; :func:`smehs_sym.cli.common.run_cli` exits 2).
+        For bad options (exit 2).
     """
     parser = OneLineParser(prog="smehs-sym summary",
                            description=__doc__.splitlines()[0])
