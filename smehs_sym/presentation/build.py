@@ -176,12 +176,8 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        As for :func:`part_bode`; this part reads ``settings.rig`` and ``settings.fast`` only.
 
     Returns
     -------
@@ -215,12 +211,9 @@ def part_damping(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        As for :func:`part_bode`: the damping study is made at ``op``, its stages told to
+        ``progress``.
 
     Returns
     -------
@@ -297,12 +290,8 @@ def part_codegen(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        As for :func:`part_bode` (``op`` unused); the builds are told to ``progress``.
 
     Returns
     -------

@@ -51,12 +51,9 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        As for :func:`smehs_sym.presentation.build.part_bode`;
+        ``settings.mc_runs`` adds the Monte-Carlo study.
 
     Returns
     -------
@@ -120,12 +117,9 @@ def part_directions(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        As for :func:`smehs_sym.presentation.build.part_bode`; ``op`` and
+        ``progress`` are not used (the study has its own operating points).
 
     Returns
     -------
@@ -163,12 +157,9 @@ def part_energy(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        As for :func:`smehs_sym.presentation.build.part_bode`; the energy
+        study starts from ``op``.
 
     Returns
     -------
@@ -264,12 +255,9 @@ def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
 
     Parameters
     ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    settings, op, progress
+        Those of every part (:func:`smehs_sym.presentation.build.part_bode`); only the
+        rig and ``fast`` matter here.
 
     Returns
     -------
