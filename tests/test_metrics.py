@@ -242,3 +242,40 @@ def test_verdict_sees_a_limit_cycle_weaker_than_the_noise():
     grows = loop_verdict(_with_commands(
         t, noise * np.exp(np.maximum(tk - 2.0, 0.0) * 4 * np.log(2.0))))
     assert not grows.stable
+
+
+def _spectral_line_by_loop(x: np.ndarray, ts: float):
+    """The line search bin by bin, as first written (an independent route)."""
+    from scipy.signal import welch
+
+    from smehs_sym.loop.metrics import LINE_GAP, LINE_MIN_FREQUENCY, LINE_SIDE
+
+    segment = 2 ** int(math.floor(math.log2(x.size / 3)))
+    f, power = welch(x, fs=1.0 / ts, window="hann", nperseg=segment, detrend="linear")
+    reach = LINE_GAP + LINE_SIDE
+    best, where = 0.0, math.nan
+    for i in range(reach, f.size - reach):
+        if f[i] < LINE_MIN_FREQUENCY:
+            continue
+        floor = max(np.median(power[i - reach:i - LINE_GAP]),
+                    np.median(power[i + LINE_GAP + 1:i + reach + 1]))
+        if floor > 0.0 and power[i] / floor > best:
+            best, where = float(power[i] / floor), float(f[i])
+    return where, best
+
+
+def test_spectral_line_vectorised_equals_the_bin_by_bin_search():
+    from smehs_sym.loop.metrics import spectral_line
+
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        n = int(rng.integers(64, 2500))
+        t = np.arange(n) * 1e-3
+        x = rng.normal(size=n) * rng.uniform(0.0, 1.0) + rng.uniform(0.0, 3.0) * np.sin(
+            2 * np.pi * rng.uniform(1.0, 400.0) * t)
+        if trial % 5 == 0:
+            x = np.round(x * 3) / 3  # quantised: equal powers, ties in the medians
+        where, best = _spectral_line_by_loop(x, 1e-3)
+        line = spectral_line(x, 1e-3)
+        assert line.ratio == best
+        assert (math.isnan(where) and math.isnan(line.frequency)) or line.frequency == where

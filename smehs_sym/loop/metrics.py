@@ -496,16 +496,22 @@ def spectral_line(signal: np.ndarray, sample_time: float,
     frequency, power = welch(x, fs=1.0 / sample_time, window="hann", nperseg=segment,
                              detrend="linear")
     reach = LINE_GAP + LINE_SIDE
-    best, where = 0.0, math.nan
-    for i in range(reach, frequency.size - reach):
-        if frequency[i] < min_frequency:
-            continue
-        left = np.median(power[i - reach:i - LINE_GAP])
-        right = np.median(power[i + LINE_GAP + 1:i + reach + 1])
-        floor = max(left, right)
-        if floor > 0.0 and power[i] / floor > best:
-            best, where = float(power[i] / floor), float(frequency[i])
-    return SpectralLine(where, best, float(frequency[1] - frequency[0]))
+    resolution = float(frequency[1] - frequency[0])
+    centres = np.arange(reach, frequency.size - reach)
+    centres = centres[frequency[centres] >= min_frequency]
+    if centres.size == 0:
+        return SpectralLine(math.nan, 0.0, resolution)
+    # the floors of every candidate bin at once (one median per row of a sliding window;
+    # a loop of two np.median calls per bin cost more than the compiled run itself)
+    windows = np.lib.stride_tricks.sliding_window_view(power, LINE_SIDE)
+    left = np.median(windows[centres - reach], axis=1)
+    right = np.median(windows[centres + LINE_GAP + 1], axis=1)
+    floor = np.maximum(left, right)
+    ratio = np.where(floor > 0.0, power[centres] / np.where(floor > 0.0, floor, 1.0), 0.0)
+    k = int(np.argmax(ratio))  # the first of equal ratios, as the loop over the bins took
+    if not ratio[k] > 0.0:
+        return SpectralLine(math.nan, 0.0, resolution)
+    return SpectralLine(float(frequency[centres[k]]), float(ratio[k]), resolution)
 
 
 @dataclass(frozen=True)
