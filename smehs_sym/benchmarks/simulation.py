@@ -101,7 +101,8 @@ def profile_cvodes_samples(ref, load: np.ndarray, ts: float, baseline_per_step: 
             f"against {baseline_per_step * 1e6:.0f} us (scipy BDF in Python)")
 
 
-def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> float:
+def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path,
+                     form: str = "exact") -> float:
     """Instructions per evaluation of the plant RHS (C of ``plant().ode`` as the code
     generator writes it, built like the generated controller) over the given states and
     inputs, by callgrind (:func:`smehs_sym.codegen.instructions_per_call`).
@@ -114,6 +115,8 @@ def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> floa
         Inputs at those states, (N, 6).
     work : Path
         Build folder (created if missing).
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
 
     Returns
     -------
@@ -128,7 +131,7 @@ def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path) -> floa
     """
     if shutil.which("valgrind") is None or shutil.which("gcc") is None:
         raise harness.NotAvailableError("valgrind or gcc missing")
-    ode = plant().ode
+    ode = plant(form).ode
     if ode.sz_iw() > 64 or ode.sz_w() > 1024:
         raise harness.NotAvailableError("work arrays of the RHS larger than the driver's")
     xs, us, ps = (ca.SX.sym(n, ode.size1_in(k)) for k, n in enumerate(("x", "u", "p")))

@@ -26,7 +26,7 @@ DEFAULT_SUBSTEPS = 16
 # the limit at h = 125 us, with little margin); 16 agree with CVODES to ~5e-4 (scaled).
 
 
-def rk4_increment(x, u, p, h):
+def rk4_increment(x, u, p, h, form: str = "exact"):
     """The plant state after one classical Runge–Kutta step of length ``h`` (s) with ``u``
     held: the one RK4 formula of the toolkit (``h`` a number or a CasADi symbol).
 
@@ -40,13 +40,15 @@ def rk4_increment(x, u, p, h):
         Plant parameter vector (``plant().parameter_names`` order).
     h : float or casadi.SX or casadi.MX
         Step length, s.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
 
     Returns
     -------
     casadi.DM or casadi.SX or casadi.MX
         The state after the step, same units.
     """
-    ode = plant().ode
+    ode = plant(form).ode
     k1 = ode(x, u, p)
     k2 = ode(x + h / 2 * k1, u, p)
     k3 = ode(x + h / 2 * k2, u, p)
@@ -60,10 +62,10 @@ def _symbols() -> tuple[ca.SX, ca.SX, ca.SX]:
 
 
 @functools.cache
-def _rk4_substep(h: float) -> ca.Function:
+def _rk4_substep(h: float, form: str = "exact") -> ca.Function:
     """``(x, u, p) -> x`` after one classical Runge–Kutta step of length ``h`` (s)."""
     x, u, p = _symbols()
-    return ca.Function("plant_rk4_substep", [x, u, p], [rk4_increment(x, u, p, h)])
+    return ca.Function("plant_rk4_substep", [x, u, p], [rk4_increment(x, u, p, h, form)])
 
 
 @functools.cache
@@ -82,7 +84,7 @@ def rk4_substep_function() -> ca.Function:
                        ["x", "u", "p", "h"], ["x_next"])
 
 
-def rk4_step(x, u, p, sample_time: float, substeps: int):
+def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact"):
     """The plant state after one sample of ``substeps`` RK4 steps with ``u`` held.
 
     ``x``, ``u``, ``p`` may be numbers or CasADi symbols (SX: the steps are expanded
@@ -101,6 +103,8 @@ def rk4_step(x, u, p, sample_time: float, substeps: int):
         Ts, s.
     substeps : int
         RK4 steps per sample (≥ 1).
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
 
     Returns
     -------
@@ -114,14 +118,15 @@ def rk4_step(x, u, p, sample_time: float, substeps: int):
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} must be a positive integer")
-    step = _rk4_substep(float(sample_time) / substeps)
+    step = _rk4_substep(float(sample_time) / substeps, form)
     for _ in range(substeps):
         x = step(x, u, p)
     return x
 
 
 @functools.cache
-def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> ca.Function:
+def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
+                      form: str = "exact") -> ca.Function:
     """``plant_step(x, u, p) -> x_next``: :func:`rk4_step` as a Function (built once).
 
     Parameters
@@ -130,6 +135,8 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> c
         Ts, s.
     substeps : int
         RK4 steps per sample (≥ 1).
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
 
     Returns
     -------
@@ -144,7 +151,8 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS) -> c
     x = ca.MX.sym("x", len(STATES))
     u = ca.MX.sym("u", len(INPUTS))
     p = ca.MX.sym("p", len(plant().parameter_names))
-    return ca.Function("plant_step", [x, u, p], [rk4_step(x, u, p, sample_time, substeps)],
+    return ca.Function("plant_step", [x, u, p],
+                       [rk4_step(x, u, p, sample_time, substeps, form)],
                        ["x", "u", "p"], ["x_next"])
 
 
@@ -365,8 +373,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
                                pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
                                spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
                                richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
-                               local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
-                               ) -> ca.Function:
+                               local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
+                               form: str = "exact") -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: RK4 with substeps
     chosen by the state.
 
@@ -404,13 +412,15 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Threshold of the two half steps' error estimate (scaled states).
     local_tolerance : float
         Threshold of the single step's defect (scaled states).
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
 
     Returns
     -------
     ca.Function
         ``plant_step(x, u, p) -> (x_next, substeps, evaluations)``.
     """
-    ode = plant().ode
+    ode = plant(form).ode
     nu = len(INPUTS)
     npar = len(plant().parameter_names)
     step = adaptive_rk4_function(

@@ -85,8 +85,10 @@ def _measure(x_aug: ca.MX, error: ca.MX, elements: ca.MX, s: Structure) -> ca.MX
     return ca.vertcat(*parts)
 
 
+@functools.cache
 def measurement_function(s: Structure) -> ca.Function:
-    """``measure(x_aug, error, elements) -> y`` (also used for the controller's init).
+    """``measure(x_aug, error, elements) -> y`` (also used for the controller's init);
+    built once per structure (a run used to build it twice, ~2 ms of its set-up).
 
     Parameters
     ----------
@@ -122,10 +124,10 @@ def _valves(u: ca.MX, play_state: ca.MX | None, elements: ca.MX, s: Structure
     return v, None
 
 
-def _augmented_ode(s: Structure) -> ca.Function:
-    """``f(t, x_aug, u, slope, p, tau) -> x_aug_dot``: the plant (``plant().ode``) with
+def _augmented_ode(s: Structure, form: str = "exact") -> ca.Function:
+    """``f(t, x_aug, u, slope, p, tau) -> x_aug_dot``: the plant (``plant(form).ode``) with
     the load ``u[2] + slope·t`` and, with a lag, the two pressure sensors."""
-    f = plant()
+    f = plant(form)
     n_lag = 2 if s.pressure_lag else 0
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 8 + n_lag)
@@ -143,7 +145,7 @@ def _augmented_ode(s: Structure) -> ca.Function:
 @functools.cache
 def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: float,
                          atol: float, substeps: int, max_num_steps: int,
-                         compiled: bool) -> ca.Function:
+                         compiled: bool, form: str = "exact") -> ca.Function:
     """``step(x_aug, u, slope, p, tau) -> x_aug_next`` over one sample.
 
     The plant with an interpolated load and/or the pressure sensors' lags (built once per
@@ -167,6 +169,8 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
         Largest number of CVODES/IDAS internal steps per sample.
     compiled : bool
         Compile the CVODES/IDAS right-hand side with gcc.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
 
     Returns
     -------
@@ -179,7 +183,7 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
 
     ts = float(sample_time)
     n_aug = 8 + (2 if s.pressure_lag else 0)
-    rhs = _augmented_ode(s)
+    rhs = _augmented_ode(s, form)
     npar = len(plant().parameter_names)
     x = ca.MX.sym("x", n_aug)
     u = ca.MX.sym("u", len(INPUTS))
@@ -231,7 +235,7 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
         integ = sim._integrator("rig_cvodes", "cvodes", dae, ts, opts, compiled)
         xf = integ(x0=x / scale, p=ca.vertcat(u, slope, p, tau))["xf"]
     else:
-        f = plant()
+        f = plant(form)
         zs = ca.SX.sym("zs", len(f.algebraic))
         load = us[2] + ss * t_s if s.load_interpolated else us[2]
         u_t = ca.vertcat(us[0], us[1], load, us[3], us[4], us[5])

@@ -74,7 +74,7 @@ from smehs_sym.loop.sample import (
     closed_loop_sample_function,
 )
 from smehs_sym.loop.scenarios import Scenario, check_meter_out_set_points
-from smehs_sym.plant.model import INPUTS, STATES, plant
+from smehs_sym.plant.model import INPUTS, SMOOTH_FORMS, STATES, plant
 from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
@@ -111,7 +111,8 @@ DEFAULT_ATOL = 1e-10  # on the scaled states
 @functools.cache
 def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_RTOL,
                         atol: float = DEFAULT_ATOL, substeps: int = DEFAULT_SUBSTEPS,
-                        max_num_steps: int = 20000, compiled: bool = False) -> ca.Function:
+                        max_num_steps: int = 20000, compiled: bool = False,
+                        form: str = "exact") -> ca.Function:
     """``plant_step(x, u, p) -> x_next``: the plant over one sample with u held.
 
     Built once per (solver, Ts, tolerances) and cached. ``rtol``/``atol`` apply to
@@ -135,6 +136,9 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
         Step limit of CVODES/IDAS per sample.
     compiled : bool
         Compile the CVODES/IDAS right-hand side and Jacobian with gcc.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`): ``"exact"`` is
+        the model, ``"polynomial"`` its transcendental-free fast form.
 
     Returns
     -------
@@ -151,15 +155,15 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     _check_solver(solver)
     ts = float(sample_time)
     if solver == "rk4":
-        return rk4_step_function(ts, substeps)
+        return rk4_step_function(ts, substeps, form)
     if solver == "rk4_adaptive":
-        adaptive = rk4_adaptive_step_function(ts)
+        adaptive = rk4_adaptive_step_function(ts, form=form)
         xa = ca.MX.sym("x", len(STATES))
         ua = ca.MX.sym("u", len(INPUTS))
         pa = ca.MX.sym("p", len(plant().parameter_names))
         return ca.Function("plant_step", [xa, ua, pa], [adaptive(xa, ua, pa)[0]],
                            ["x", "u", "p"], ["x_next"])
-    f = plant()
+    f = plant(form)
     x = ca.MX.sym("x", len(STATES))
     u = ca.MX.sym("u", len(INPUTS))
     p = ca.MX.sym("p", len(f.parameter_names))
@@ -216,12 +220,13 @@ _HORIZON_CACHE_SIZE = 32
 
 def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: int,
                        rtol: float, atol: float, substeps: int, compiled: bool,
-                       max_num_steps: int, structure: rfx.Structure | None = None
+                       max_num_steps: int, structure: rfx.Structure | None = None,
+                       form: str = "exact"
                        ) -> tuple[ca.Function, ca.Function | NativeHorizon, float, float]:
     """(sample Function, horizon Function or C loop, build s, compile s), cached per controller
     (and per rig-effects structure, None for the plain loop)."""
     key = (id(step), solver, float(sample_time), n, rtol, atol, substeps, compiled,
-           max_num_steps, structure)
+           max_num_steps, structure, form)
     hit = _HORIZON_CACHE.get(key)
     if hit is not None and hit[0] is step:
         _HORIZON_CACHE.move_to_end(key)
@@ -237,11 +242,11 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         step, compile_s = compile_function(step)
         t1 = _time.perf_counter()
         plant_step = plant_step_function(solver, sample_time, rtol, atol, substeps,
-                                         max_num_steps, compiled=True)
+                                         max_num_steps, compiled=True, form=form)
         compile_s += _time.perf_counter() - t1
     else:
         plant_step = plant_step_function(solver, sample_time, rtol, atol, substeps,
-                                         max_num_steps)
+                                         max_num_steps, form=form)
     if structure is None:
         sample = closed_loop_sample_function(step, plant_step)
     else:
@@ -249,7 +254,7 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         if structure.pressure_lag or structure.load_interpolated:
             aug = rfx.augmented_plant_step(structure, solver, float(sample_time), rtol, atol,
                                            substeps, max_num_steps,
-                                           compiled and not fixed_step)
+                                           compiled and not fixed_step, form)
         sample = rfx.effects_sample_function(step, plant_step, structure, aug,
                                              float(sample_time))
     build = _time.perf_counter() - t0 - compile_s
@@ -377,7 +382,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
              substeps: int = DEFAULT_SUBSTEPS, compiled: bool = False,
              max_num_steps: int = 20000, step: ca.Function | None = None,
-             effects: rfx.RigEffects | None = None) -> SimulationResult:
+             effects: rfx.RigEffects | None = None, plant_form: str = "exact"
+             ) -> SimulationResult:
     """Simulate ``controller`` on the plant with ``rig`` through ``scenario``.
 
     Parameters
@@ -410,6 +416,12 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         Sensors, valve non-idealities, load release and Δ signals on the plant side
         (:mod:`smehs_sym.loop.rig_effects`); the controller reads the measured y and is
         initialised from the first measurement. None: the plain loop of before.
+    plant_form : {"exact", "polynomial"}
+        How the simulated plant's smooth limits are written
+        (:data:`~smehs_sym.plant.blocks.SMOOTH_FORMS`): ``"exact"``, the model, or
+        ``"polynomial"``, its transcendental-free fast form for the compiled fixed-step
+        loop (the initial operating point is the exact model's, where the limits are
+        inactive).
 
     Returns
     -------
@@ -425,6 +437,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         trajectory up to there.
     """
     _check_solver(solver)
+    if plant_form not in SMOOTH_FORMS:
+        raise ValueError(f"plant_form = {plant_form!r} is not one of {SMOOTH_FORMS}")
     ts = controller.sample_time
     scenario.validate(rig, ts, controller.reference_names)
     if "p1_set" in controller.reference_names and "role_switch_velocity" in \
@@ -462,7 +476,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     n = time.size - 1
     structure = None if effects is None else effects.structure()
     sample, horizon, build, compile_s = _horizon_functions(
-        step, solver, ts, n, rtol, atol, substeps, compiled, max_num_steps, structure)
+        step, solver, ts, n, rtol, atol, substeps, compiled, max_num_steps, structure,
+        plant_form)
     pc, pv = controller.parameters, rig.to_vector()
     x0, xc0, exo_in, p_in = ic.state, ic.controller_state, load[None, :], pv
     rig_run = None

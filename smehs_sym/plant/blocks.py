@@ -57,8 +57,33 @@ class SymbolicParameters:
 # --- Building blocks (symbolic, used by the plant and by the controllers) -------------
 
 
-def softplus(z: ca.SX) -> ca.SX:
-    """log(1 + e^z), evaluated without overflow.
+SMOOTH_FORMS: tuple[str, ...] = ("exact", "polynomial")
+"""How the plant's smooth limits are written: ``"exact"`` (softplus and tanh through exp,
+log1p, tanh: the model) or ``"polynomial"`` (:func:`softplus_polynomial`,
+:func:`tanh_polynomial`: the same onsets with no transcendental function, a fast form for
+the compiled fixed-step loop, checked against the exact model and CVODES in the tests)."""
+
+SOFTPLUS_POLYNOMIAL = (6.12887543, 0.11244355, 0.09793066)
+"""(a, α, γ) of :func:`softplus_polynomial`: fitted for the smallest largest deviation
+from log(1 + e^z), 5.9e-3 (the exact value at 0 is log 2 = 0.693)."""
+
+TANH_POLYNOMIAL = (3.38108113, 5.9628527)
+"""(b, δ) of :func:`tanh_polynomial`: fitted for the smallest largest deviation from
+tanh, 3.1e-3."""
+
+
+def _check_form(form: str) -> None:
+    if form not in SMOOTH_FORMS:
+        raise ValueError(f"form = {form!r} is not one of {SMOOTH_FORMS}")
+
+
+def softplus_polynomial(z: ca.SX) -> ca.SX:
+    """A transcendental-free softplus: max(z, 0) + a·(1 − r)³(α + β r + γ r²), r = min(|z|/a, 1).
+
+    β = 3α − 1/2 gives the slope 1/2 at z = 0; the correction and its first two
+    derivatives vanish at |z| = a, so the function is C² and equals max(z, 0) exactly for
+    |z| ≥ a = 6.1 (where log(1 + e^z) differs from it by less than 2.2e-3). Largest
+    deviation from log(1 + e^z): 5.9e-3 (:data:`SOFTPLUS_POLYNOMIAL`).
 
     Parameters
     ----------
@@ -68,9 +93,90 @@ def softplus(z: ca.SX) -> ca.SX:
     Returns
     -------
     ca.SX
+        The smooth ramp, dimensionless, non-negative.
+    """
+    a, alpha, gamma = SOFTPLUS_POLYNOMIAL
+    r = ca.fmin(ca.fabs(z) / a, 1)
+    q = 1 - r
+    return ca.fmax(z, 0) + a * q * q * q * (alpha + r * ((3 * alpha - 0.5) + gamma * r))
+
+
+def _tanh_polynomial_coefficients() -> tuple[float, ...]:
+    """S(r) = (1 − (1 − r)³(1 + c₁r + c₂r² + δr³)) / r in powers of r (r⁰ … r⁵)."""
+    b, delta = TANH_POLYNOMIAL
+    c1, c2 = 3 - b, 6 - 3 * b
+    return (3 - c1, 3 * c1 - c2 - 3, 1 + 3 * c2 - 3 * c1 - delta, 3 * delta - 3 * c2 + c1,
+            c2 - 3 * delta, delta)
+
+
+def tanh_polynomial(z: ca.SX) -> ca.SX:
+    """A transcendental-free tanh: sign(z)·(1 − (1 − r)³(1 + c₁r + c₂r² + δr³)), r =
+    min(|z|/b, 1), written as t·S(|t|) with t = z/b clipped to [−1, 1] so that its
+    derivative at z = 0 is 1 (not the 0 of sign's).
+
+    c₁ = 3 − b gives the slope 1 at 0 and c₂ = 6 − 3b a zero curvature there (the
+    function is odd and C²); it is ±1 exactly for |z| ≥ b = 3.4 (where tanh differs
+    from ±1 by less than 2.3e-3). Largest deviation from tanh: 3.1e-3
+    (:data:`TANH_POLYNOMIAL`).
+
+    Parameters
+    ----------
+    z : ca.SX
+        Argument, dimensionless.
+
+    Returns
+    -------
+    ca.SX
+        The smooth sign, in [−1, 1].
+    """
+    b = TANH_POLYNOMIAL[0]
+    t = ca.fmin(ca.fmax(z / b, -1), 1)
+    r = ca.fabs(t)
+    *low, high = _tanh_polynomial_coefficients()
+    horner = high
+    for c in reversed(low):
+        horner = horner * r + c
+    return ca.fmin(ca.fmax(t * horner, -1), 1)  # S(1) = 1 up to rounding: exactly ±1
+
+
+def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
+    """log(1 + e^z), evaluated without overflow (or its polynomial form).
+
+    Parameters
+    ----------
+    z : ca.SX
+        Argument, dimensionless.
+    form : {"exact", "polynomial"}
+        :data:`SMOOTH_FORMS`: ``"polynomial"`` is :func:`softplus_polynomial`.
+
+    Returns
+    -------
+    ca.SX
         max(z, 0) + log1p(exp(−|z|)), dimensionless, positive.
     """
+    _check_form(form)
+    if form == "polynomial":
+        return softplus_polynomial(z)
     return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))
+
+
+def smooth_sign(z: ca.SX, form: str = "exact") -> ca.SX:
+    """tanh(z) (or its polynomial form, :func:`tanh_polynomial`).
+
+    Parameters
+    ----------
+    z : ca.SX
+        Argument, dimensionless.
+    form : {"exact", "polynomial"}
+        :data:`SMOOTH_FORMS`.
+
+    Returns
+    -------
+    ca.SX
+        The smooth sign of z, in (−1, 1).
+    """
+    _check_form(form)
+    return tanh_polynomial(z) if form == "polynomial" else ca.tanh(z)
 
 
 def regularised_sqrt(dp: ca.SX, transition: ca.SX) -> ca.SX:
@@ -194,7 +300,8 @@ def _limit_terms(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, 
     return g * w, (P.cavitation_pressure - pressure) / w, (pressure - P.relief_pressure) / w
 
 
-def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
+def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters, form: str = "exact"
+                        ) -> ca.SX:
     """Flow into a chamber through the anti-cavitation and relief paths, m³/s.
 
     Smooth (softplus) conductances that feed the chamber below the cavitation pressure
@@ -206,6 +313,8 @@ def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
         Chamber pressure p, Pa gauge.
     P : SymbolicParameters
         Rig parameters (cavitation and relief pressures, limit width and conductance).
+    form : {"exact", "polynomial"}
+        How the softplus is written (:data:`SMOOTH_FORMS`).
 
     Returns
     -------
@@ -213,10 +322,11 @@ def pressure_limit_flow(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
         Net flow into the chamber, m³/s (positive below p_cav, negative above p_relief).
     """
     scale, below, above = _limit_terms(pressure, P)
-    return scale * (softplus(below) - softplus(above))
+    return scale * (softplus(below, form) - softplus(above, form))
 
 
-def pressure_limit_paths(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.SX]:
+def pressure_limit_paths(pressure: ca.SX, P: SymbolicParameters, form: str = "exact"
+                         ) -> tuple[ca.SX, ca.SX]:
     """``(anti-cavitation inflow, relief outflow)`` of :func:`pressure_limit_flow`, m³/s.
 
     Both positive; their difference is :func:`pressure_limit_flow` (to rounding). For
@@ -229,6 +339,8 @@ def pressure_limit_paths(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX,
         Chamber pressure p, Pa gauge.
     P : SymbolicParameters
         Rig parameters.
+    form : {"exact", "polynomial"}
+        How the softplus is written (:data:`SMOOTH_FORMS`).
 
     Returns
     -------
@@ -236,7 +348,7 @@ def pressure_limit_paths(pressure: ca.SX, P: SymbolicParameters) -> tuple[ca.SX,
         ``(anti-cavitation flow into the chamber, relief flow out of it)``, m³/s each.
     """
     scale, below, above = _limit_terms(pressure, P)
-    return scale * softplus(below), scale * softplus(above)
+    return scale * softplus(below, form), scale * softplus(above, form)
 
 
 def cavitation_softening(pressure: ca.SX, P: SymbolicParameters) -> ca.SX:
@@ -291,7 +403,7 @@ def chamber_volumes(position: ca.SX, P: SymbolicParameters) -> tuple[ca.SX, ca.S
     return v1, v2
 
 
-def friction_force(velocity: ca.SX, P: SymbolicParameters) -> ca.SX:
+def friction_force(velocity: ca.SX, P: SymbolicParameters, form: str = "exact") -> ca.SX:
     """Friction opposing motion: viscous b·v (eq. 21) + optional Coulomb/Stribeck, N.
 
     The Coulomb and Stribeck terms switch sign through tanh(v/v_s), v_s the friction
@@ -303,18 +415,22 @@ def friction_force(velocity: ca.SX, P: SymbolicParameters) -> ca.SX:
         Rod velocity v_L, m/s.
     P : SymbolicParameters
         Rig parameters (viscous, Coulomb and Stribeck friction, smoothing velocity).
+    form : {"exact", "polynomial"}
+        How the tanh is written (:data:`SMOOTH_FORMS`; the Stribeck term's Gaussian stays
+        exp in both).
 
     Returns
     -------
     ca.SX
         Friction force, N, with the sign of the velocity (it enters eq. 21 with a minus).
     """
-    direction = ca.tanh(velocity / P.friction_smoothing_velocity)
+    direction = smooth_sign(velocity / P.friction_smoothing_velocity, form)
     stribeck = P.stribeck_excess * ca.exp(-((velocity / P.stribeck_velocity) ** 2))
     return P.viscous_friction * velocity + (P.coulomb_friction + stribeck) * direction
 
 
-def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters) -> ca.SX:
+def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters,
+                   form: str = "exact") -> ca.SX:
     """Contact force of the stroke end stops at 0 and L (positive pushes outward), N.
 
     Smooth spring–damper contacts: penetration measured by w·softplus(·/w), damping
@@ -328,6 +444,8 @@ def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters) -> c
         Rod velocity v_L, m/s.
     P : SymbolicParameters
         Rig parameters (stroke, end-stop width, stiffness and damping).
+    form : {"exact", "polynomial"}
+        How the softplus and the logistic are written (:data:`SMOOTH_FORMS`).
 
     Returns
     -------
@@ -338,8 +456,9 @@ def end_stop_force(position: ca.SX, velocity: ca.SX, P: SymbolicParameters) -> c
     w = P.end_stop_width
     below = (0 - position) / w
     beyond = (position - P.stroke) / w
-    spring = P.end_stop_stiffness * w * (softplus(below) - softplus(beyond))
-    engaged = (1 + ca.tanh(below / 2)) / 2 + (1 + ca.tanh(beyond / 2)) / 2  # logistic
+    spring = P.end_stop_stiffness * w * (softplus(below, form) - softplus(beyond, form))
+    engaged = ((1 + smooth_sign(below / 2, form)) / 2
+               + (1 + smooth_sign(beyond / 2, form)) / 2)  # logistic
     return spring - P.end_stop_damping * velocity * engaged
 
 
@@ -347,7 +466,7 @@ SPOOL_STOP_WIDTH = 2e-4
 """Onset of the spools' travel limit, in units of rated travel."""
 
 
-def spool_stop_penetration(spool: ca.SX) -> ca.SX:
+def spool_stop_penetration(spool: ca.SX, form: str = "exact") -> ca.SX:
     """softplus((x_v − 1)/w) − softplus((−1 − x_v)/w), w = :data:`SPOOL_STOP_WIDTH`, with
     one softplus: sign(x_v)·softplus((|x_v| − 1)/w).
 
@@ -361,6 +480,8 @@ def spool_stop_penetration(spool: ca.SX) -> ca.SX:
     ----------
     spool : ca.SX
         Spool position x_v, units of rated travel.
+    form : {"exact", "polynomial"}
+        How the softplus is written (:data:`SMOOTH_FORMS`).
 
     Returns
     -------
@@ -368,12 +489,12 @@ def spool_stop_penetration(spool: ca.SX) -> ca.SX:
         The penetration into the travel stops, in units of w (positive beyond +1,
         negative beyond −1).
     """
-    return ca.sign(spool) * softplus((ca.fabs(spool) - 1) / SPOOL_STOP_WIDTH)
+    return ca.sign(spool) * softplus((ca.fabs(spool) - 1) / SPOOL_STOP_WIDTH, form)
 
 
 def spool_acceleration(
     spool: ca.SX, spool_velocity: ca.SX, command: ca.SX, gain: ca.SX,
-    natural_frequency: ca.SX, damping: ca.SX, P: SymbolicParameters
+    natural_frequency: ca.SX, damping: ca.SX, P: SymbolicParameters, form: str = "exact"
 ) -> ca.SX:
     """Second-order servo valve, eqs. (17)–(18), with travel limited to [−1, 1].
 
@@ -397,6 +518,8 @@ def spool_acceleration(
         Valve damping ratio ξ_v, dimensionless.
     P : SymbolicParameters
         Rig parameters (the spool stop frequency ratio).
+    form : {"exact", "polynomial"}
+        How the stop's softplus is written (:data:`SMOOTH_FORMS`).
 
     Returns
     -------
@@ -405,5 +528,6 @@ def spool_acceleration(
     """
     w2 = natural_frequency**2
     sat_u = ca.fmin(ca.fmax(command, -1), 1)
-    stop = P.spool_stop_frequency_ratio * w2 * SPOOL_STOP_WIDTH * spool_stop_penetration(spool)
+    stop = (P.spool_stop_frequency_ratio * w2 * SPOOL_STOP_WIDTH
+            * spool_stop_penetration(spool, form))
     return w2 * (gain * sat_u - spool) - 2 * damping * natural_frequency * spool_velocity - stop

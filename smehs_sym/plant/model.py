@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from smehs_sym.plant.blocks import (
+    SMOOTH_FORMS,
     SPOOL_STOP_WIDTH,
     SymbolicParameters,
     cavitation_softening,
@@ -70,6 +71,7 @@ __all__ = [
     "SPOOL_STOP_WIDTH",
     "STATES",
     "STORAGE",
+    "SMOOTH_FORMS",
     "SignalInfo",
     "SymbolicParameters",
     "cavitation_softening",
@@ -93,7 +95,7 @@ __all__ = [
 
 
 def plant_equations(
-    x: ca.SX, u: ca.SX, p: ca.SX, flows: ca.SX | None = None
+    x: ca.SX, u: ca.SX, p: ca.SX, flows: ca.SX | None = None, form: str = "exact"
 ) -> dict[str, ca.SX]:
     """All named plant expressions for state ``x``, input ``u`` and parameters ``p``.
 
@@ -121,6 +123,10 @@ def plant_equations(
     flows : ca.SX or None
         Valve flows (q1, q2) into chambers 1 and 2, m³/s, to use in the chamber
         equations instead of the orifice law; None uses the orifice law.
+    form : {"exact", "polynomial"}
+        How the smooth limits (pressure limits, end stops, Coulomb friction's sign, spool
+        stops) are written, :data:`~smehs_sym.plant.blocks.SMOOTH_FORMS`; ``"exact"`` is
+        the model, ``"polynomial"`` its transcendental-free fast form.
 
     Returns
     -------
@@ -133,7 +139,7 @@ def plant_equations(
     Raises
     ------
     ValueError
-        If ``p`` does not have one entry per rig parameter.
+        If ``p`` does not have one entry per rig parameter, or ``form`` is unknown.
     """
     P = SymbolicParameters(p)
     x_l, v_l, p1, p2, xv1, vv1, xv2, vv2 = (x[k] for k in range(8))
@@ -148,30 +154,30 @@ def plant_equations(
 
     beta1 = P.bulk_modulus * cavitation_softening(p1, P)
     beta2 = P.bulk_modulus * cavitation_softening(p2, P)
-    dp1 = (q1_in + pressure_limit_flow(p1, P) - leak12 - a1 * v_l) * beta1 / v1 + delta1
-    dp2 = (q2_in + pressure_limit_flow(p2, P) + leak12 + a2 * v_l) * beta2 / v2 + delta2
+    dp1 = (q1_in + pressure_limit_flow(p1, P, form) - leak12 - a1 * v_l) * beta1 / v1 + delta1
+    dp2 = (q2_in + pressure_limit_flow(p2, P, form) + leak12 + a2 * v_l) * beta2 / v2 + delta2
     force = (
-        p1 * a1 - p2 * a2 - friction_force(v_l, P) - f_load
-        + end_stop_force(x_l, v_l, P) + delta3
+        p1 * a1 - p2 * a2 - friction_force(v_l, P, form) - f_load
+        + end_stop_force(x_l, v_l, P, form) + delta3
     )
     acc = force / P.moving_mass  # eq. (21)
     acc_v1 = spool_acceleration(
         xv1, vv1, u1, P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
-        P.meter_in_valve_damping, P,
+        P.meter_in_valve_damping, P, form,
     )
     acc_v2 = spool_acceleration(
         xv2, vv2, u2, P.meter_out_valve_gain, P.meter_out_valve_natural_frequency,
-        P.meter_out_valve_damping, P,
+        P.meter_out_valve_damping, P, form,
     )
     xdot = ca.vertcat(v_l, acc, dp1, dp2, vv1, acc_v1, vv2, acc_v2)
     eq = {"xdot": xdot, "q1": q1, "q2": q2, "V1": v1, "V2": v2,
           "y": ca.vertcat(x_l, p1, p2)}
-    eq.update(_energy_expressions(x, u, P, v1 / beta1, v2 / beta2, xdot))
+    eq.update(_energy_expressions(x, u, P, v1 / beta1, v2 / beta2, xdot, form))
     return eq
 
 
 def _energy_expressions(x: ca.SX, u: ca.SX, P: SymbolicParameters, c1: ca.SX, c2: ca.SX,
-                        xdot: ca.SX) -> dict[str, ca.SX]:
+                        xdot: ca.SX, form: str = "exact") -> dict[str, ca.SX]:
     """Flows of every path, power terms and storage of the plant (named expressions).
 
     Built from the same building blocks as the equations above (:func:`orifice_paths`,
@@ -185,8 +191,8 @@ def _energy_expressions(x: ca.SX, u: ca.SX, P: SymbolicParameters, c1: ca.SX, c2
     a1, a2 = P.piston_area, P.annulus_area
     s1, t1, n1s, n1t = orifice_paths(xv1, p1, P.meter_in_valve_coefficient, P)
     s2, t2, n2s, n2t = orifice_paths(xv2, p2, P.meter_out_valve_coefficient, P)
-    ac1, rl1 = pressure_limit_paths(p1, P)
-    ac2, rl2 = pressure_limit_paths(p2, P)
+    ac1, rl1 = pressure_limit_paths(p1, P, form)
+    ac2, rl2 = pressure_limit_paths(p2, P, form)
     cross = P.cross_port_leakage * (p1 - p2)
     q_supply = s1 + n1s + s2 + n2s
     q_tank = t1 + n1t + t2 + n2t + rl1 + rl2 - ac1 - ac2
@@ -204,8 +210,8 @@ def _energy_expressions(x: ca.SX, u: ca.SX, P: SymbolicParameters, c1: ca.SX, c2
         "cross_port_leakage": cross * (p1 - p2),
         "relief": rl1 * g1 + rl2 * g2,
         "anti_cavitation": -(ac1 * g1 + ac2 * g2),
-        "friction": friction_force(v_l, P) * v_l,
-        "end_stops": -end_stop_force(x_l, v_l, P) * v_l,
+        "friction": friction_force(v_l, P, form) * v_l,
+        "end_stops": -end_stop_force(x_l, v_l, P, form) * v_l,
         "load": f_load * v_l,
         "kinetic": P.moving_mass * xdot[1] * v_l,
         "compression1": g1 * c1 * xdot[2],
@@ -288,8 +294,14 @@ def _symbols() -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
 
 
 @functools.cache
-def plant() -> PlantFunctions:
-    """The plant's CasADi Functions (built once per process).
+def plant(form: str = "exact") -> PlantFunctions:
+    """The plant's CasADi Functions (built once per process and form).
+
+    Parameters
+    ----------
+    form : {"exact", "polynomial"}
+        How the smooth limits are written (:func:`plant_equations`); ``"exact"``, the
+        default, is the model.
 
     Returns
     -------
@@ -299,7 +311,7 @@ def plant() -> PlantFunctions:
         (``RigParameters.to_vector()``); see ``docs/model.md``.
     """
     x, u, p, z = _symbols()
-    eq = plant_equations(x, u, p)
+    eq = plant_equations(x, u, p, form=form)
     ode = ca.Function("smehs_ode", [x, u, p], [eq["xdot"]], ["x", "u", "p"], ["xdot"])
     measure = ca.Function("smehs_measure", [x], [eq["y"]], ["x"], ["y"])
     flows = ca.Function(
@@ -307,7 +319,7 @@ def plant() -> PlantFunctions:
     )
     # DAE: the same equations with the valve flows as algebraic variables z and the
     # orifice laws as the algebraic residual.
-    eq_z = plant_equations(x, u, p, flows=z)
+    eq_z = plant_equations(x, u, p, flows=z, form=form)
     alg = z - ca.vertcat(eq["q1"], eq["q2"])
     dae = ca.Function(
         "smehs_dae", [x, z, u, p], [eq_z["xdot"], alg], ["x", "z", "u", "p"], ["ode", "alg"]
