@@ -3,6 +3,10 @@
 Usage: python analysis/solver_agreement.py [--runs 20] [--solvers rk4,rk4_adaptive]
        [--workers 1]
 
+A solver may carry the simulated plant's smooth-limit form after a colon, e.g.
+``--solvers rk4_adaptive,rk4_adaptive:polynomial`` (the model against its fast form,
+:data:`smehs_sym.plant.blocks.SMOOTH_FORMS`; default ``exact``).
+
 Runs the study (``smehs_sym.paper.monte_carlo.run_monte_carlo``, default settings: every
 controller, rig effects on, compiled) once per solver on the same draws and noise, and
 prints per controller and metric the medians, the 95th percentiles and the runs without
@@ -40,8 +44,12 @@ def main() -> int:
         print("error: --solvers needs two solvers and --runs a positive number",
               file=sys.stderr)
         return 2
-    studies = {s: mc.run_monte_carlo(mc.MonteCarloSettings(runs=args.runs, solver=s),
-                                     workers=args.workers) for s in solvers}
+    def settings(entry: str) -> mc.MonteCarloSettings:
+        solver, _, form = entry.partition(":")
+        return mc.MonteCarloSettings(runs=args.runs, solver=solver,
+                                     plant_form=form or "exact")
+
+    studies = {s: mc.run_monte_carlo(settings(s), workers=args.workers) for s in solvers}
     ref_name = solvers[0]
     ref = studies[ref_name]
     print(f"{args.runs} rigs, seed {ref.settings.seed}; wall: " + ", ".join(

@@ -34,6 +34,11 @@ THROUGHPUT_TARGET_WALL = 60.0
 LINEARITY_LIMIT = 1.25
 """Time per run at the largest N over the time per run at the smallest, at most."""
 SOLVER = "rk4_adaptive"
+PLANT_FORM = "polynomial"
+"""The simulated plant's smooth limits in the timed study: the fast form
+(:data:`smehs_sym.plant.blocks.SMOOTH_FORMS`), checked against CVODES on the model in
+``tests/test_plant_fast_form.py`` and against the model's study by
+``python analysis/solver_agreement.py --solvers rk4_adaptive,rk4_adaptive:polynomial``."""
 FULL_SIZES: tuple[int, ...] = (100, 1000, THROUGHPUT_TARGET_RUNS)
 """N of the full run's timed studies on 2 workers (the first also on 1 worker)."""
 QUICK_SIZES: tuple[int, ...] = (4, 8)
@@ -57,6 +62,8 @@ class StudySpec:
         Plant integrator.
     compiled : bool
         Compile the horizon to C.
+    plant_form : str
+        The simulated plant's smooth limits.
     """
 
     runs: int
@@ -66,6 +73,7 @@ class StudySpec:
     hold: float
     solver: str = SOLVER
     compiled: bool = True
+    plant_form: str = PLANT_FORM
 
 
 @functools.cache
@@ -101,8 +109,9 @@ def damping_batch(spec: StudySpec, batch: list[int]) -> list[tuple[str, float, f
     for i in batch:
         d = draws[i]
         try:
-            run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled, keep=True,
-                              effects=RigEffects().with_seed(d.effects_seed))
+            run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
+                              keep=True, effects=RigEffects().with_seed(d.effects_seed),
+                              plant_form=spec.plant_form)
         except Exception as exc:  # noqa: BLE001 - recorded, the study goes on
             out.append((f"failed: {type(exc).__name__}", math.nan, math.nan))
             continue
@@ -142,7 +151,7 @@ def noisy_levels(spec: StudySpec) -> str:
     n = res.commands.shape[0]
     rec = res.rig_record
     inputs = np.column_stack([rec.valve_inputs[:n], rec.load_start[:n], np.zeros((n, 3))])
-    step = rk4_adaptive_step_function(res.sample_time).map(n)
+    step = rk4_adaptive_step_function(res.sample_time, form=spec.plant_form).map(n)
     _, levels, evaluations = step(res.states[:-1].T, inputs.T, d.rig.to_vector())
     levels = np.array(levels).ravel()
     counts = {v: int(np.sum(levels == v)) for v in ADAPTIVE_LEVELS}

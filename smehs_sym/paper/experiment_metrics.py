@@ -34,7 +34,7 @@ direction of the overshoot after the load step (normalised command)."""
 
 def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                 solver: str, compiled: bool, keep: bool = True,
-                effects: RigEffects | None = None) -> RunOutcome:
+                effects: RigEffects | None = None, plant_form: str = "exact") -> RunOutcome:
     """Simulate and judge one run: a failed simulation or a loop still oscillating at
     the end is recorded with its reason (``keep=False`` drops the trajectory);
     ``effects`` are the rig effects of the simulated rig (None: the ideal rig).
@@ -55,6 +55,8 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
         Keep the trajectory in the outcome (False saves memory in large studies).
     effects : RigEffects or None
         Sensor, valve and load-release effects of the simulated rig; None: ideal.
+    plant_form : {"exact", "polynomial"}
+        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
 
     Returns
     -------
@@ -64,7 +66,7 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
     """
     try:
         result = simulate(controller, scenario, rig, solver=solver, compiled=compiled,
-                          effects=effects)
+                          effects=effects, plant_form=plant_form)
     except SimulationError as exc:
         return RunOutcome(None, None, f"the simulation failed at t = {exc.time:.4g} s "
                                       f"({exc.solver_message})")
@@ -74,7 +76,8 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
 
 def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                      solver: str, compiled: bool, keep: bool = True,
-                     effects: RigEffects | None = None) -> TrackingOutcome:
+                     effects: RigEffects | None = None, plant_form: str = "exact"
+                     ) -> TrackingOutcome:
     """One tracking run and its metrics (metrics only for a good run).
 
     Parameters
@@ -93,13 +96,16 @@ def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: Ri
         Keep the trajectory in the outcome (False saves memory in large studies).
     effects : RigEffects or None
         Sensor, valve and load-release effects of the simulated rig; None: ideal.
+    plant_form : {"exact", "polynomial"}
+        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
 
     Returns
     -------
     TrackingOutcome
         The run and its tracking metrics (None unless ``ok``).
     """
-    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
+    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects,
+                      plant_form=plant_form)
     metrics = tracking_metrics(run.result) if run.status == "ok" else None
     if not keep:
         run = dataclasses.replace(run, result=None)
@@ -108,8 +114,8 @@ def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: Ri
 
 def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                       solver: str, compiled: bool, step_time: float, band: float,
-                      keep: bool = True, effects: RigEffects | None = None
-                      ) -> LoadStepOutcome:
+                      keep: bool = True, effects: RigEffects | None = None,
+                      plant_form: str = "exact") -> LoadStepOutcome:
     """One load-step run: metrics, the plant alone beside it, and how long u1 pushed
     the way the rod overshoots.
 
@@ -133,6 +139,8 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
         Keep the trajectory in the outcome (False saves memory in large studies).
     effects : RigEffects or None
         Sensor, valve and load-release effects of the simulated rig; None: ideal.
+    plant_form : {"exact", "polynomial"}
+        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
 
     Returns
     -------
@@ -140,7 +148,8 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
         The run; overshoot and oscillation duration and the u1 excursion (only for
         an ``ok`` run); the plant-alone response (whenever the run produced a trajectory).
     """
-    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects)
+    run = run_outcome(controller, scenario, rig, solver, compiled, keep=True, effects=effects,
+                      plant_form=plant_form)
     if run.result is None:
         return LoadStepOutcome(run, None, None, None)
     alone = frozen_valve_response(run.result, step_time)

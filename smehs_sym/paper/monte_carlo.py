@@ -114,6 +114,8 @@ class MonteCarloSettings:
         Plant integrator.
     compiled : bool
         Compile the runs to C.
+    plant_form : {"exact", "polynomial"}
+        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
     sample_time : float
         Controller sample time Ts, s.
     ads_gain : float or None
@@ -143,6 +145,7 @@ class MonteCarloSettings:
     sided with ``rk4_adaptive`` three times and with ``rk4`` once: such a verdict flips
     with any change of the integration, not a bias of either solver."""
     compiled: bool = True
+    plant_form: str = "exact"
     sample_time: float = 1e-3
     ads_gain: float | None = None
     settling_band: float = DEFAULT_SETTLING_BAND
@@ -390,11 +393,13 @@ def run_one(settings: MonteCarloSettings, draw: RigDraw, name: str,
                 start = tracking_start(tracking, draw.rig, built[v].sample_time)
                 row["tracking.initial_p2"] = start.initial_p2
                 outcome = tracking_outcome(built[v], start, draw.rig, settings.solver,
-                                    settings.compiled, keep=False, effects=effects)
+                                    settings.compiled, keep=False, effects=effects,
+                                    plant_form=settings.plant_form)
             else:
                 outcome = load_step_outcome(built[v], damping, draw.rig, settings.solver,
                                      settings.compiled, step_time, settings.settling_band,
-                                     keep=False, effects=effects)
+                                     keep=False, effects=effects,
+                                     plant_form=settings.plant_form)
             row.update({f"{v}.status": outcome.run.status, f"{v}.reason": outcome.run.reason,
                         **_metric_values(v, outcome)})
         except Exception as exc:  # noqa: BLE001 - recorded, the batch goes on
@@ -625,7 +630,8 @@ def summary_dict(study: MonteCarloStudy) -> dict:
 
     return {
         "runs": s.runs, "seed": s.seed, "controllers": list(s.controllers),
-        "solver": s.solver, "compiled": s.compiled, "sample_time_s": s.sample_time,
+        "solver": s.solver, "compiled": s.compiled,
+        "plant_form": s.plant_form, "sample_time_s": s.sample_time,
         "ads_gain_Pa_s2_per_m": s.gain(), "settling_band_m": s.settling_band,
         "workers": study.workers, "wall_time_s": study.wall_time,
         "ranges": [{"name": r.name, "low": r.low, "high": r.high, "kind": r.kind,
