@@ -264,7 +264,25 @@ def _spectral_line_by_loop(x: np.ndarray, ts: float):
     return where, best
 
 
+def test_welch_density_is_scipys_welch():
+    from scipy.signal import welch
+
+    from smehs_sym.loop.metrics import welch_density
+
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        n = int(rng.integers(64, 4000))
+        seg = 2 ** int(math.floor(math.log2(n / 3)))
+        x = (rng.normal(size=n) + np.linspace(0.0, 10.0 * rng.normal(), n)
+             + 3.0 * np.sin(np.arange(n) * rng.uniform(0.0, 3.0)))
+        f, p = welch(x, fs=1e3, window="hann", nperseg=seg, detrend="linear")
+        g, q = welch_density(x, 1e3, seg)
+        assert np.allclose(f, g, rtol=1e-15, atol=0.0)
+        assert np.max(np.abs(p - q)) < 1e-12 * np.max(p)
+
+
 def test_spectral_line_vectorised_equals_the_bin_by_bin_search():
+    """Route 2: scipy's Welch and a loop over the bins (the search as first written)."""
     from smehs_sym.loop.metrics import spectral_line
 
     rng = np.random.default_rng(3)
@@ -277,5 +295,5 @@ def test_spectral_line_vectorised_equals_the_bin_by_bin_search():
             x = np.round(x * 3) / 3  # quantised: equal powers, ties in the medians
         where, best = _spectral_line_by_loop(x, 1e-3)
         line = spectral_line(x, 1e-3)
-        assert line.ratio == best
+        assert line.ratio == pytest.approx(best, rel=1e-9, abs=0.0)
         assert (math.isnan(where) and math.isnan(line.frequency)) or line.frequency == where

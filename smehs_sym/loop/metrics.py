@@ -457,6 +457,43 @@ class SpectralLine:
     resolution: float
 
 
+def welch_density(x: np.ndarray, rate: float, segment: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Welch's one-sided power spectral density with a periodic Hann window, segments of
+    ``segment`` samples overlapping by half, each segment's least-squares line removed:
+    what ``scipy.signal.welch(x, fs=rate, window="hann", nperseg=segment,
+    detrend="linear")`` computes (to rounding, tests/test_metrics.py), in a few numpy
+    operations on all segments at once (scipy's took ~3 ms per call, most of the verdict
+    of a Monte-Carlo run).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Samples at a constant rate (any unit), at least ``segment``.
+    rate : float
+        Sample rate, Hz.
+    segment : int
+        Samples per segment (even, ≥ 4).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(frequency Hz, power unit²/Hz)``, ``segment // 2 + 1`` bins each.
+    """
+    step = segment - segment // 2
+    count = (x.size - segment) // step + 1
+    idx = np.arange(segment)
+    segments = x[step * np.arange(count)[:, None] + idx]
+    centred = idx - (segment - 1) / 2.0  # the line fit: mean and slope per segment
+    slope = segments @ centred / (centred @ centred)
+    detrended = segments - segments.mean(axis=1, keepdims=True) - slope[:, None] * centred
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * idx / segment)
+    spectrum = np.fft.rfft(detrended * window, axis=1)
+    power = (spectrum.real**2 + spectrum.imag**2).mean(axis=0) / (rate * (window @ window))
+    power[1:-1 if segment % 2 == 0 else None] *= 2.0
+    return np.fft.rfftfreq(segment, 1.0 / rate), power
+
+
 def spectral_line(signal: np.ndarray, sample_time: float,
                   min_frequency: float = LINE_MIN_FREQUENCY) -> SpectralLine:
     """The bin of the Welch power spectrum that stands highest above the noise on both
@@ -485,16 +522,13 @@ def spectral_line(signal: np.ndarray, sample_time: float,
     SpectralLine
         The best bin (ratio 0 and frequency NaN for a constant or too short signal).
     """
-    from scipy.signal import welch
-
     x = np.asarray(signal, dtype=float)
     if not (math.isfinite(sample_time) and sample_time > 0.0):
         raise ValueError(f"sample_time = {sample_time!r} s must be positive and finite")
     if x.size < 64 or not np.all(np.isfinite(x)) or not np.any(x - x.mean()):
         return SpectralLine(math.nan, 0.0, math.nan)
     segment = 2 ** int(math.floor(math.log2(x.size / 3)))
-    frequency, power = welch(x, fs=1.0 / sample_time, window="hann", nperseg=segment,
-                             detrend="linear")
+    frequency, power = welch_density(x, 1.0 / sample_time, segment)
     reach = LINE_GAP + LINE_SIDE
     resolution = float(frequency[1] - frequency[0])
     centres = np.arange(reach, frequency.size - reach)
@@ -607,13 +641,18 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
     worst = max(signals, key=lambda name: swing(signals[name]) / limits[name])
     worst_periodicity = (periodicity(signals[worst]) if np.all(np.isfinite(signals[worst]))
                          else 1.0)
+    found_lines: dict[str, SpectralLine] = {}
+
     def line(name: str) -> SpectralLine:
         # on the tail itself (each Welch segment detrended), not the high-passed signal,
         # whose rising edge near 1/OSCILLATION_HIGH_PASS would shape a broad hump into a
-        # one-sided peak
-        x = raw[name][-round(window / result.sample_time):]
-        return (spectral_line(x, result.sample_time) if np.all(np.isfinite(x))
-                else SpectralLine(math.nan, 0.0, math.nan))
+        # one-sided peak; each signal's once
+        if name not in found_lines:
+            x = raw[name][-round(window / result.sample_time):]
+            found_lines[name] = (spectral_line(x, result.sample_time)
+                                 if np.all(np.isfinite(x))
+                                 else SpectralLine(math.nan, 0.0, math.nan))
+        return found_lines[name]
 
     worst_line = line(worst)
     periodic = [name for name in over if growing(signals[name]) or
