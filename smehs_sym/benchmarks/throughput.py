@@ -37,8 +37,16 @@ SOLVER = "rk4_adaptive"
 PLANT_FORM = "polynomial"
 """The simulated plant's smooth limits in the timed study: the fast form
 (:data:`smehs_sym.plant.blocks.SMOOTH_FORMS`), checked against CVODES on the model in
-``tests/test_plant_fast_form.py`` and against the model's study by
-``python analysis/solver_agreement.py --solvers rk4_adaptive,rk4_adaptive:polynomial``."""
+``tests/test_plant_fast_form.py``. On the issue-12 study of 20 rigs (``python
+analysis/solver_agreement.py --runs 20 --solvers
+rk4_adaptive,rk4,rk4_adaptive:polynomial``, December 2026) the fast form moved the
+§5.3 BSTDNDO-with-ADS medians as much as the change of integrator rk4_adaptive -> rk4
+on the model did (overshoot 0.0 % against 0.7 %, per run 0.1 % against 0.1 % in the
+median; the oscillation duration, a threshold crossing on noisy runs, 10.2 % per run in
+the median for both); the library's study keeps the model (``MonteCarloSettings.
+plant_form``): in the tracking runs, where a chamber sits at the anti-cavitation limit,
+the fast form moved BSTDNDO's per-run errors by 1.7 % in the median (the integrators
+agree exactly there)."""
 FULL_SIZES: tuple[int, ...] = (100, 1000, THROUGHPUT_TARGET_RUNS)
 """N of the full run's timed studies on 2 workers (the first also on 1 worker)."""
 QUICK_SIZES: tuple[int, ...] = (4, 8)

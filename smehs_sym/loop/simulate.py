@@ -271,6 +271,24 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
 
 # --- Checks before simulating ------------------------------------------------------
 
+_VALIDATED: OrderedDict[tuple, None] = OrderedDict()
+_VALIDATED_SIZE = 64
+
+
+def _validate_once(validator, parameters: np.ndarray) -> None:
+    """``validator(parameters)``, skipped where the same validator passed the same numbers
+    before (a Monte-Carlo study runs one controller on many rigs: its own checks cost
+    ~5 ms a run, a tenth of the compiled run). A failure is never remembered."""
+    key = (validator, np.asarray(parameters, float).tobytes())
+    if key in _VALIDATED:
+        _VALIDATED.move_to_end(key)
+        return
+    validator(parameters)
+    _VALIDATED[key] = None
+    while len(_VALIDATED) > _VALIDATED_SIZE:
+        _VALIDATED.popitem(last=False)
+
+
 
 def controller_update_spectral_radius(controller: DiscreteController, xc: np.ndarray,
                                       y: np.ndarray, r: np.ndarray) -> tuple[float, str]:
@@ -459,7 +477,7 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     ic = initial_condition(controller, scenario, rig, refs_k[0], float(load[0]))
     validator = getattr(controller, "validator", None)
     if validator is not None:  # the controller's own, precise checks (TD, NDO vs Ts)
-        validator(controller.parameters)
+        _validate_once(validator, controller.parameters)
         radius, worst = 0.0, ""
     else:
         y0 = np.array(plant().measure(ic.state)).ravel()
