@@ -97,7 +97,8 @@ def test_speedup_figure_ratio_and_target():
 EXPECTED_FIGURES = {
     "sim.cvodes", "sim.cvodes_compiled", "sim.idas", "sim.idas_compiled", "sim.rk4_compiled",
     "sim.rk4_compiled.realtime", "sim.rk4_adaptive_compiled.realtime",
-    "sim.rk4_adaptive_compiled.accuracy", "mc.runs_per_s.1", "mc.runs_per_s.2",
+    "sim.rk4_adaptive_compiled.accuracy", "sim.rk4_adaptive_fast_compiled.accuracy",
+    "sim.rk4_adaptive_fast_compiled.realtime", "mc.runs_per_s.1", "mc.runs_per_s.2",
     "mc.linearity", "damping.scaling", "mem.montecarlo_tenth",
     "damping.map", "step.c_vs_python", "step.instructions.double", "step.instructions.folded",
     "step.instructions.lean", "step.instructions.leanest", "mem.damping_map",

@@ -14,6 +14,11 @@ import numpy as np
 from smehs_sym import codegen
 from smehs_sym.benchmarks import harness
 from smehs_sym.benchmarks.baseline_numpy import NumpyPlant, one_sample_maps, simulate_sampled_bdf
+from smehs_sym.benchmarks.horizon_profile import (
+    horizon_instructions,
+    horizon_sentence,
+    native_horizon_of,
+)
 from smehs_sym.codegen.generate import casadi_source, real_header_text
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.loop import simulate as sim
@@ -40,6 +45,9 @@ SAMPLE_MAP_RTOL = 1e-5
 CHAOTIC_FACTOR = 3.0
 """A closed-loop difference up to this multiple of the CVODES–IDAS difference is read as
 the loop's own sensitivity (both correct), not as a different model."""
+
+FAST = "rk4_adaptive_fast_compiled"
+"""Key of the adaptive compiled loop on the plant's polynomial fast form."""
 
 RK4_MATCH_RTOL = 1e-3
 """Largest allowed |RK4 − CVODES| / STATE_SCALE of x_(k+1) from the same x_k and u_k
@@ -286,9 +294,9 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
             + (" (QUICK: shortened run, load step at "
                f"{scenario.load_force.times[1]:g} s)" if settings.quick else ""))
 
-    def run(solver: str, compiled: bool = False):
+    def run(solver: str, compiled: bool = False, plant_form: str = "exact"):
         return sim.simulate(controller, scenario, PAPER_RIG, solver=solver,
-                            compiled=compiled)
+                            compiled=compiled, plant_form=plant_form)
 
     first = {}
     t0 = time.perf_counter()
@@ -306,6 +314,7 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     t0 = time.perf_counter()
     first["rk4_adaptive_compiled"] = run("rk4_adaptive", compiled=True)
     first_adaptive_wall = time.perf_counter() - t0
+    first[FAST] = run("rk4_adaptive", compiled=True, plant_form="polynomial")
 
     # --- the baseline, checked against CVODES before timing ---------------------
     time_grid, refs_k, load = scenario.sample(ts, controller.reference_names)
@@ -395,21 +404,24 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         f"simulation: the fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps) plant step "
         f"from every CVODES sample matches CVODES's x_(k+1) to {e_rk4:.2g} (scaled; "
         f"tolerance {RK4_MATCH_RTOL:g})")
-    fast = first["rk4_adaptive_compiled"]
-    e_xl = float(np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))))
-    e_sc = float(np.max(np.abs(fast.states - ref.states) / sim.STATE_SCALE))
-    report.figures.append(harness.Figure(
-        key="sim.rk4_adaptive_compiled.accuracy",
-        title="compiled adaptive RK4 closed loop against CVODES over the run, load drop "
-              "included: max |x - x_ref| / STATE_SCALE over samples and states (not "
-              f"divided by the largest state); max |x_L - x_L,ref| = {e_xl * 1e3:.3g} mm "
-              "(target 0.1 mm)", unit="1", value=max(e_sc, 1e-300),
-        target="<= 1e-3 scaled and x_L within 0.1 mm",
-        met=bool(e_sc <= 1e-3 and e_xl <= 1e-4)))
+    for key, what in (("rk4_adaptive_compiled", "compiled adaptive RK4 closed loop"),
+                      (FAST, "compiled adaptive RK4 closed loop on the plant's polynomial "
+                             "fast form")):
+        fast = first[key]
+        e_xl = float(np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))))
+        e_sc = float(np.max(np.abs(fast.states - ref.states) / sim.STATE_SCALE))
+        report.figures.append(harness.Figure(
+            key=f"sim.{key}.accuracy",
+            title=f"{what} against CVODES (on the model) over the run, load drop "
+                  "included: max |x - x_ref| / STATE_SCALE over samples and states (not "
+                  f"divided by the largest state); max |x_L - x_L,ref| = {e_xl * 1e3:.3g} "
+                  "mm (target 0.1 mm)", unit="1", value=max(e_sc, 1e-300),
+            target="<= 1e-3 scaled and x_L within 0.1 mm",
+            met=bool(e_sc <= 1e-3 and e_xl <= 1e-4)))
     levels = adaptive_levels(ref, load, ts)
     report.notes.append("simulation: " + levels)
     for name in ("cvodes_compiled", "idas_compiled", "idas", "rk4", "rk4_compiled",
-                 "rk4_adaptive_compiled"):
+                 "rk4_adaptive_compiled", FAST):
         e = float(np.max(np.abs(first[name].states - ref.states) / sim.STATE_SCALE))
         report.notes.append(f"simulation: closed-loop {name} run differs from CVODES by "
                             f"{e:.2g} (scaled) over the run")
@@ -428,7 +440,21 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         "rk4_adaptive_compiled": harness.time_repeated(
             lambda: run("rk4_adaptive", compiled=True), max(settings.sim_repeats, 3),
             warmup=0),
+        FAST: harness.time_repeated(
+            lambda: run("rk4_adaptive", compiled=True, plant_form="polynomial"),
+            max(settings.sim_repeats, 3), warmup=0),
     }
+    runs_f = [run("rk4_adaptive", compiled=True, plant_form="polynomial").timing.run
+              for _ in range(max(settings.sim_repeats, 3))]
+    kernel_f = float(np.median(runs_f))
+    instructions = {}
+    for form in ("polynomial", "exact") if settings.extras else ():
+        try:
+            instructions[form] = horizon_instructions(native_horizon_of("rk4_adaptive",
+                                                                        form))
+        except harness.NotAvailableError as exc:
+            report.notes.append(f"simulation: instructions per sample ({form}) not "
+                                f"available: {exc}")
     runs_a = [run("rk4_adaptive", compiled=True).timing.run
               for _ in range(max(settings.sim_repeats, 3))]
     kernel_a = float(np.median(runs_a))
@@ -477,12 +503,16 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
                         "compiled with gcc -O2",
         "rk4_adaptive_compiled": "ADS experiment, RK4 with 1/2/4/16 substeps chosen by the "
                                  "state (simulate(solver='rk4_adaptive', compiled=True))",
+        FAST: "ADS experiment, the adaptive compiled loop on the plant's polynomial fast "
+              "form (simulate(solver='rk4_adaptive', compiled=True, "
+              "plant_form='polynomial'))",
     }
     # Target (a) is the CVODES sampled-data mode's, shown for both of its forms.
     targets = {"cvodes": 50.0, "cvodes_compiled": 50.0, "idas": None, "idas_compiled": None,
-               "rk4": None, "rk4_compiled": 1000.0, "rk4_adaptive_compiled": None}
+               "rk4": None, "rk4_compiled": 1000.0, "rk4_adaptive_compiled": None,
+               FAST: None}
     keys = ("cvodes", "cvodes_compiled", "idas", "idas_compiled", "rk4", "rk4_compiled",
-            "rk4_adaptive_compiled")
+            "rk4_adaptive_compiled", FAST)
     for key in keys:
         report.figures.append(harness.speedup_figure(
             f"sim.{key}", f"{titles[key]}; {work}", timings[key], base, bname,
@@ -490,7 +520,7 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     for key in keys:
         rt = horizon / timings[key].median
         # issue 13: the compiled fixed-step closed loop >= 500x real time on one core
-        target = 500.0 if key == "rk4_adaptive_compiled" else None
+        target = 500.0 if key in ("rk4_adaptive_compiled", FAST) else None
         report.figures.append(harness.Figure(
             key=f"sim.{key}.realtime", title=f"simulated seconds per wall second, {key}",
             unit="x real time", value=rt,
@@ -504,10 +534,18 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         title="simulated seconds per wall second of the compiled adaptive horizon call "
               "alone (controller and plant in C, without simulate()'s set-up in Python)",
         unit="x real time", value=horizon / kernel_a))
+    report.figures.append(harness.Figure(
+        key=f"sim.{FAST}.kernel_realtime",
+        title="simulated seconds per wall second of the compiled adaptive horizon call "
+              "alone on the plant's polynomial fast form", unit="x real time",
+        value=horizon / kernel_f))
+    for form, count in instructions.items():
+        harness._PROFILE[f"horizon_instructions.{form}"] = count
     rt_a = horizon / timings["rk4_adaptive_compiled"].median
     if rt_a < 500.0:
         report.notes.append("simulation: why the adaptive RK4 loop misses 500x real time: "
-                            + adaptive_profile(kernel_a / n, levels))
+                            + adaptive_profile(kernel_a / n, levels)
+                            + horizon_sentence(instructions))
     tim = first["rk4_adaptive_compiled"].timing
     report.figures.append(harness.Figure(
         key="sim.rk4_adaptive_compiled.compile",

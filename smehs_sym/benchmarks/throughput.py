@@ -20,7 +20,18 @@ import time
 
 import numpy as np
 
-from smehs_sym.benchmarks.harness import Figure, Report, Settings, ads_controller
+from smehs_sym.benchmarks.harness import (
+    Figure,
+    NotAvailableError,
+    Report,
+    Settings,
+    ads_controller,
+)
+from smehs_sym.benchmarks.horizon_profile import (
+    horizon_instructions,
+    horizon_sentence,
+    native_horizon_of,
+)
 from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
 from smehs_sym.loop.plant_step import ADAPTIVE_LEVELS, rk4_adaptive_step_function
@@ -224,7 +235,8 @@ def case_throughput(settings: Settings, report: Report) -> None:
     for n in sizes:
         walls[n], rows_at[n] = run_study(_spec(settings, n), 2)
     what = ("QUICK: 0.15 s runs, not compiled" if settings.quick else
-            "3 s §5.3 runs, compiled") + f", rig effects on, {SOLVER}, BSTDNDO + ADS"
+            "3 s §5.3 runs, compiled") + (f", rig effects on, {SOLVER} on the plant's "
+                                         f"{PLANT_FORM} form, BSTDNDO + ADS")
     report.figures.append(Figure(
         key="mc.compile", title="Monte-Carlo one-off cost: graph build and gcc of the "
         "horizon (first run, cached on disk afterwards)", unit="s", value=compile_s,
@@ -257,7 +269,17 @@ def case_throughput(settings: Settings, report: Report) -> None:
         f"(5-95 % {over.p5 * 1e3:.3g} .. {over.p95 * 1e3:.3g} mm); speed-up of 2 workers "
         f"over 1: {(serial_wall / serial_n) / per_run[big]:.2f}x")
     if rate2 < need:
+        spec = _spec(settings, 1)
+        levels = noisy_levels(spec)
+        instructions = {}
+        if spec.compiled and settings.extras:
+            try:  # the horizon of run 0, which noisy_levels has just run in this process
+                instructions[spec.plant_form] = horizon_instructions(
+                    native_horizon_of(spec.solver, spec.plant_form))
+            except NotAvailableError as exc:
+                report.notes.append(f"montecarlo throughput: instructions per sample not "
+                                    f"available: {exc}")
         report.notes.append(
             f"montecarlo throughput, why the target is missed: a run costs "
             f"{2 * walls[big] / big * 1e3:.3g} ms of a core; {need:.0f} runs/s on 2 cores "
-            f"needs {2e3 / need:.3g} ms per run. " + noisy_levels(_spec(settings, 1)))
+            f"needs {2e3 / need:.3g} ms per run. " + levels + horizon_sentence(instructions))

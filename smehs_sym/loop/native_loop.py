@@ -89,6 +89,9 @@ class NativeHorizon:
         fun.argtypes = [dp] * 10 + [ctypes.c_longlong]
         fun.restype = ctypes.c_int
         self._fun = fun
+        self.last_inputs: list[np.ndarray] | None = None
+        """The flat inputs of the last call (column-major, as the C loop reads them), kept
+        for profiling (:mod:`smehs_sym.benchmarks.horizon_profile`)."""
 
     def name(self) -> str:
         """The loop's name, as a CasADi Function's ``name()`` gives it.
@@ -130,6 +133,7 @@ class NativeHorizon:
                 raise ValueError(f"smehs_horizon: input {i} has {flat.size} numbers, "
                                  f"expected {rows} x {cols}")
             ins.append(flat)
+        self.last_inputs = ins
         outs = [np.empty(rows * self.n) for rows in self.sizes_out]
         dp = ctypes.POINTER(ctypes.c_double)
         code = self._fun(*(a.ctypes.data_as(dp) for a in ins),
