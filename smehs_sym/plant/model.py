@@ -293,7 +293,6 @@ def _symbols() -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
     return x, u, p, z
 
 
-@functools.cache
 def plant(form: str = "exact") -> PlantFunctions:
     """The plant's CasADi Functions (built once per process and form).
 
@@ -310,6 +309,11 @@ def plant(form: str = "exact") -> PlantFunctions:
         ``dae(x, z, u, p)``, with the rig parameters ``p`` a symbolic input
         (``RigParameters.to_vector()``); see ``docs/model.md``.
     """
+    return _plant(form)  # plant() and plant("exact") are the same object
+
+
+@functools.cache
+def _plant(form: str) -> PlantFunctions:
     x, u, p, z = _symbols()
     eq = plant_equations(x, u, p, form=form)
     ode = ca.Function("smehs_ode", [x, u, p], [eq["xdot"]], ["x", "u", "p"], ["xdot"])
