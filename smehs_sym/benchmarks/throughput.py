@@ -182,6 +182,40 @@ def noisy_levels(spec: StudySpec) -> str:
             "step.instructions.double) and the rig effects per sample")
 
 
+def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
+    """Wall seconds per run of the study's runs in this process, and of them the horizon
+    call's (both wall time: on a shared machine both include the waits alike).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study (its runs 0 .. ``runs`` - 1 are run).
+    runs : int
+        How many.
+
+    Returns
+    -------
+    tuple of float
+        ``(s per run, horizon call s per run)``; the difference is the Python around it
+        (the scenario's checks, the operating point, the rig effects' draws, the result
+        arrays, the loop verdict and the metrics).
+    """
+    scenario = damping_scenario(duration=spec.duration, hold=spec.hold,
+                                step_time=spec.step_time)
+    draws = _draws(spec.runs, spec.seed)
+    kernel = 0.0
+    t0 = time.perf_counter()
+    for i in range(runs):
+        d = draws[i % len(draws)]
+        run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
+                          keep=True, effects=RigEffects().with_seed(d.effects_seed),
+                          plant_form=spec.plant_form)
+        if run.result is not None:
+            kernel += run.result.timing.run
+            load_step_metrics(run.result, spec.step_time)
+    return (time.perf_counter() - t0) / runs, kernel / runs
+
+
 def run_study(spec: StudySpec, workers: int) -> tuple[float, list]:
     """Wall time of the study on ``workers`` processes and its rows.
 
@@ -279,7 +313,15 @@ def case_throughput(settings: Settings, report: Report) -> None:
             except NotAvailableError as exc:
                 report.notes.append(f"montecarlo throughput: instructions per sample not "
                                     f"available: {exc}")
+        per_run, kernel = run_costs(spec, 3 if settings.quick else 10)
         report.notes.append(
             f"montecarlo throughput, why the target is missed: a run costs "
             f"{2 * walls[big] / big * 1e3:.3g} ms of a core; {need:.0f} runs/s on 2 cores "
-            f"needs {2e3 / need:.3g} ms per run. " + levels + horizon_sentence(instructions))
+            f"needs {2e3 / need:.3g} ms per run. In one process a run took "
+            f"{per_run * 1e3:.3g} ms, of which the horizon call {kernel * 1e3:.3g} ms and "
+            f"the Python around it (checks, operating point, the rig effects' draws, "
+            f"result arrays, verdict, metrics) {(per_run - kernel) * 1e3:.3g} ms; "
+            f"the 4-run study that starts the 2 worker processes (each builds its graph and "
+            f"loads the cached library) took {startup:.3g} s, apart from the timed "
+            "studies. "
+            + levels + horizon_sentence(instructions))
