@@ -175,6 +175,18 @@ def test_command_line_runs_a_tiny_study(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)["data"]
     assert out["runs"] == 1 and out["controllers"] == ["cascade"]
     assert (tmp_path / "results.csv").is_file()
+    summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
+    assert summary["plant_form"] == "exact"
+
+
+@pytest.mark.slow
+def test_command_line_passes_the_plant_form(tmp_path, capsys):
+    assert run("montecarlo", ["--runs", "1", "--controllers", "cascade", "--no-progress",
+                              "--plant-form", "polynomial", "--format", "json", "--out",
+                              str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
+    assert summary["plant_form"] == "polynomial"
+    assert run("montecarlo", ["--runs", "1", "--plant-form", "fast"]) == 2
 
 
 def test_without_nominal_numbers_the_claims_table_has_no_empty_column(in_process):

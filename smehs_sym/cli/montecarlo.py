@@ -4,7 +4,8 @@
         [--range FIELD=LOW:HIGH[:factor|log|absolute]]... [--no-effects] [--tune-budget N]
         [--tune-on perfect|realistic] [--tune-draws 3] [--tune-cycle-penalty M]
         [--tune-companions without_ads[,with_ads]]
-        [--solver rk4_adaptive] [--no-compile] [--batch-size 5] [--scheduler ADDRESS]
+        [--solver rk4_adaptive] [--plant-form exact|polynomial] [--no-compile]
+        [--batch-size 5] [--scheduler ADDRESS]
         [--out DIR] [--format text|csv|json|markdown] [--no-progress]
 
 Every controller is built on the nominal rig (``--params``) and run on each drawn rig
@@ -20,6 +21,9 @@ the nominal rig: ``--tune-on realistic`` (default) with the study's rig effects 
 nominal and ``--tune-draws − 1`` drawn rigs (``smehs_sym.paper.robust_tuning``; the same
 draws for every controller, not the study's rigs), ``--tune-on perfect`` on the perfect
 rig as ``smehs-sym experiments`` tunes.
+``--plant-form polynomial`` simulates the drawn rigs with the plant's transcendental-free
+smooth limits (``smehs_sym.plant.blocks.SMOOTH_FORMS``; about 2.6x faster runs, within
+5e-7 scaled of the model under CVODES: docs/model.md); the default is the model itself.
 ``--scheduler tcp://HOST:8786`` runs the batches on an existing Dask cluster (joblib's
 Dask backend); otherwise ``--workers`` local processes. A progress bar goes to stderr.
 """
@@ -58,6 +62,7 @@ from smehs_sym.paper.robust_tuning import (
     TUNE_ON,
 )
 from smehs_sym.paper.tuned_gains import tuned_parameters
+from smehs_sym.plant.blocks import SMOOTH_FORMS
 from smehs_sym.presentation.monte_carlo import FORMATTERS, document
 
 DEFAULT_TUNE_ON = "realistic"
@@ -177,6 +182,9 @@ def build_parser() -> OneLineParser:
                          f"{','.join(DEFAULT_COMPANIONS)})")
     ap.add_argument("--solver", choices=SOLVERS, default=MonteCarloSettings.solver,
                     help=f"plant integrator (default {MonteCarloSettings.solver})")
+    ap.add_argument("--plant-form", choices=SMOOTH_FORMS, default=MonteCarloSettings.plant_form,
+                    help="smooth limits of the simulated plant: the model (exact, default) "
+                         "or its faster polynomial form")
     ap.add_argument("--no-compile", action="store_true",
                     help="do not compile the runs to C (slower; no gcc needed)")
     ap.add_argument("--batch-size", type=_positive, default=DEFAULT_BATCH,
@@ -226,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         runs=args.runs, seed=args.seed, controllers=args.controllers,
         ranges=merge_ranges(DEFAULT_RANGES, args.ranges),
         effects=RigEffects.off() if args.no_effects else RigEffects(), nominal=nominal,
-        solver=args.solver, compiled=not args.no_compile)
+        solver=args.solver, compiled=not args.no_compile, plant_form=args.plant_form)
     penalty = None if math.isinf(args.tune_cycle_penalty) else args.tune_cycle_penalty
     parameters = (tuned_parameters(settings, args.tune_budget, args.tune_on,
                                    args.tune_draws, penalty, args.tune_companions)
