@@ -51,12 +51,13 @@ from smehs_sym.controllers.nominal import (
     spool_model_step,
 )
 from smehs_sym.controllers.sensor_lag import validate_sensor_lag
-from smehs_sym.controllers.td import TD_SCALINGS, td_step
+from smehs_sym.controllers.td import TD_SCALINGS, td_acceleration, td_step
 from smehs_sym.plant.model import SymbolicParameters
 
 VELOCITY_ESTIMATORS = ("ndo", "eso", "td")
 DIRECTIONS = ("extend", "both")
 DISTURBANCE_RATES = ("held", "observed")
+TD_ACCELERATIONS = ("state", "step")
 FAULT_COUNT_CAP = 1e6  # the consecutive-fault counter saturates here (stays finite)
 
 
@@ -99,6 +100,11 @@ class Discretisation:
         substeps; ``"exact"``: one exact discrete-time step of their linear part, the
         travel stop a hard limit (:func:`~smehs_sym.controllers.nominal.spool_model_exact_step`;
         ``spool_model_substeps`` is then not used).
+    td_acceleration : str
+        ẍ_d of the reference TD: ``"state"`` (ẋ2 of the continuous TD at the state after
+        the sample, −R·fal(x1 − v) − r·x2: one more fal, its power) or ``"step"`` (the
+        TD's own acceleration over the sample, (x2_next − x2)/Ts: no second fal; with one
+        substep the acceleration at the start of the sample).
     pressure_sensor_lag : float
         τ of the pressure transducers' first-order lag, s, from their data sheet (default
         0: the readings are taken as the pressures, the controller as before, bit for
@@ -116,6 +122,7 @@ class Discretisation:
     disturbance_rates: str = "held"
     spool_model: str = "rk4"
     pressure_sensor_lag: float = 0.0
+    td_acceleration: str = "step"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
@@ -133,6 +140,9 @@ class Discretisation:
         if self.spool_model not in SPOOL_MODELS:
             raise ValueError(f"'spool_model' = {self.spool_model!r} must be one of "
                              f"{SPOOL_MODELS}")
+        if self.td_acceleration not in TD_ACCELERATIONS:
+            raise ValueError(f"'td_acceleration' = {self.td_acceleration!r} must be one of "
+                             f"{TD_ACCELERATIONS}")
         if self.velocity_estimator not in VELOCITY_ESTIMATORS:
             raise ValueError(f"'velocity_estimator' = {self.velocity_estimator!r} must be "
                              f"one of {VELOCITY_ESTIMATORS}")
@@ -182,6 +192,51 @@ def differentiate(
     ctx.set_next(f"td_{name}", n1)
     ctx.set_next(f"td_{name}_rate", n2)
     return n1, n2
+
+
+def differentiate_twice(
+    ctx: LawContext, name: str, unit: str, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
+    linear_zone: ca.SX, disc: Discretisation,
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """:func:`differentiate`, and the signal's second derivative as ``disc.td_acceleration``
+    says.
+
+    Parameters
+    ----------
+    ctx : LawContext
+        The control law's context (y, r, pc and its states).
+    name : str
+        Suffix of the TD's two state names.
+    unit : str
+        SI unit of ``signal``.
+    signal : ca.SX
+        The signal to track, in ``unit``.
+    speed : ca.SX
+        TD speed r, 1/s.
+    exponent : ca.SX
+        Exponent α of the TD's fal, 1.
+    linear_zone : ca.SX
+        Linear zone δ of the fal, in ``unit``.
+    disc : Discretisation
+        Gives Ts, s, and the structural choices used here.
+
+    Returns
+    -------
+    tuple[ca.SX, ca.SX, ca.SX]
+        The TD's (x1, x2) after this sample (``unit``, ``unit``/s) and the acceleration
+        (``unit``/s²): ẋ2 of the continuous TD at (x1, x2) (``"state"``) or
+        (x2 − x2_before)/Ts (``"step"``).
+    """
+    x1 = ctx.state(f"td_{name}", unit, start=signal)
+    x2 = ctx.state(f"td_{name}_rate", f"{unit}/s", start=0.0)
+    n1, n2 = td_step(x1, x2, signal, speed, exponent, linear_zone, disc.sample_time,
+                     disc.td_substeps, disc.td_scaling)
+    ctx.set_next(f"td_{name}", n1)
+    ctx.set_next(f"td_{name}_rate", n2)
+    if disc.td_acceleration == "step":
+        return n1, n2, (n2 - x2) / disc.sample_time
+    return n1, n2, td_acceleration(n1, n2, signal, speed, exponent, linear_zone,
+                                   disc.td_scaling)
 
 
 def estimate_rate(new: ca.SX, previous: ca.SX, disc: Discretisation) -> ca.SX:

@@ -416,7 +416,9 @@ def spool_model_exact_step(
     v = phi[1, 0] * spool + phi[1, 1] * spool_rate + phi[1, 2] * command
     beyond = ca.fabs(x) > 1
     outward = x * v > 0
-    return (ca.if_else(beyond, ca.sign(x), x),
+    # at the stop: sign(x) beyond it, x within it, i.e. x clamped to [−1, 1] (two
+    # comparisons and selects instead of fabs, sign and two selects)
+    return (ca.fmin(ca.fmax(x, -1.0), 1.0),
             ca.if_else(ca.logic_and(beyond, outward), 0, v))
 
 

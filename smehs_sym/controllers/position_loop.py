@@ -38,7 +38,7 @@ from smehs_sym.controllers.frontend import (
     MeteringRoles,
     RodMotion,
     SpoolModels,
-    differentiate,
+    differentiate_twice,
     finish_commands,
     metering_roles,
     read_inputs,
@@ -58,7 +58,6 @@ from smehs_sym.controllers.meter_out import (
 from smehs_sym.controllers.ndo import validate_ndo
 from smehs_sym.controllers.nominal import nominal_rate_jacobian
 from smehs_sym.controllers.sensor_lag import remember_pressure_slopes, undo_pressure_lag
-from smehs_sym.controllers.td import td_acceleration
 from smehs_sym.plant.model import SymbolicParameters
 from smehs_sym.plant.params import RigParameters
 
@@ -325,8 +324,8 @@ def read_front_end(ctx: LawContext, sym: LoopSymbols, disc: Discretisation,
         remember_pressure_slopes(ctx, (motion.rates[2] + motion.theta_i3,
                                        motion.rates[3] + motion.theta_o1)[:len(p_hat)])
     r = sym.gains["td_speed"]
-    xd_f, v_d = differentiate(ctx, "x_d", "m", inp.x_d, r, alpha, z["position"], disc)
-    a_d = td_acceleration(xd_f, v_d, inp.x_d, r, alpha, z["position"], disc.td_scaling)
+    xd_f, v_d, a_d = differentiate_twice(ctx, "x_d", "m", inp.x_d, r, alpha, z["position"],
+                                         disc)
     jac = nominal_rate_jacobian(motion.x_hat, sym.rig)
     values = dict(zip(("x_L", "v_L", "p1", "p2", "x_v1", "v_v1", "x_v2", "v_v2"),
                       ca.vertsplit(motion.x_hat)))

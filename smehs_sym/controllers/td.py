@@ -58,11 +58,11 @@ def fal(error: ca.SX, exponent: ca.SX, linear_zone: ca.SX) -> ca.SX:
     casadi.SX
         fal(e), in the unit of the signal: e inside the zone, the power law outside.
     """
-    magnitude = ca.fabs(error)
     zone = ca.fmax(linear_zone, 1e-30)  # δ > 0 (validated); guarded for any pc
-    ratio = ca.fmax(magnitude, zone) / zone  # ≥ 1, no 0^α
-    return ca.if_else(magnitude <= linear_zone, error,
-                      ca.sign(error) * linear_zone * ratio**exponent)
+    ratio = ca.fmax(ca.fabs(error), zone) / zone  # ≥ 1, no 0^α; 1 inside the zone
+    # sign(e)·δ·ratio^α = e·ratio^(α−1) outside the zone, and 1^(α−1) = 1 exactly inside
+    # it: one branch-free expression (no sign, no select) for both cases
+    return error * ratio**(exponent - 1.0)
 
 
 def td_stiffness(speed: ca.SX | float, scaling: str) -> ca.SX | float:
