@@ -99,8 +99,8 @@ EXPECTED_FIGURES = {
     "sim.rk4_compiled.realtime", "sim.rk4_adaptive_compiled.realtime",
     "sim.rk4_adaptive_compiled.accuracy", "mc.runs_per_s.1", "mc.runs_per_s.2",
     "mc.linearity", "damping.scaling", "mem.montecarlo_tenth",
-    "damping.map", "step.c_vs_python", "step.instructions.double", "step.instructions.folded",
-    "step.instructions.lean", "step.instructions.leanest", "mem.damping_map",
+    "damping.map", "step.c_vs_python", "step.instructions.double", "step.instructions.unfolded",
+    "step.instructions.previous", "mem.damping_map",
     "mem.montecarlo", "mc.parallel", "ident.fit4",
 }
 

@@ -100,13 +100,15 @@ def test_a_sample_time_that_makes_a_loop_piece_unstable_is_rejected() -> None:
     with pytest.raises(ValueError, match=r"'sample_time' = 0.0025 s is too long"):
         bstdndo_controller(sample_time=0.0025)  # the valves' sampling limit
     with pytest.raises(ValueError, match=r"'meter_in_valve_natural_frequency' = .* rad/s"):
-        bstdndo_controller(sample_time=0.01, structure="paper")  # the spool model's RK4
+        bstdndo_controller(sample_time=0.01, structure="paper", spool_model="rk4", td_substeps=4,
+                           ndo_method="exact")  # the spool model's RK4
     with pytest.raises(ValueError, match=r"'td_speed_o' = 1000.0 1/s .*unstable"):
         bstdndo_controller(sample_time=0.005, meter_out_gains=MeterOutGains(td_speed=1e3),
-                           structure="paper")
+                           structure="paper", spool_model="rk4", td_substeps=4,
+                           ndo_method="exact")  # the discretisation before the lean defaults
     with pytest.raises(ValueError, match=r"'measurement_td_speed' = 300.0 1/s .*unstable"):
         bstdndo_controller(sample_time=0.02, spool_model_substeps=32, velocity_estimator="td",
-                           structure="paper", ndo_method="exact")
+                           structure="paper", ndo_method="exact", td_substeps=4)
     with pytest.raises(ValueError, match="sample_time"):
         bstdndo_controller(sample_time=0.0)
     with pytest.raises(ValueError, match=r"'k1' = -1.0 1/s"):
@@ -294,7 +296,7 @@ def test_the_velocity_channel_ndo_follows_a_load_at_its_own_eta() -> None:
     # acceleration at the previous sample: a0/2 at the sample where it starts, a0 after),
     # with no overshoot.
     rig = dataclasses.replace(PAPER_RIG, viscous_friction=0.0)
-    c = bstdndo_controller(rig, meter_out="full_open")
+    c = bstdndo_controller(rig, meter_out="full_open", ndo_method="exact")  # pole e^{−η·Ts}
     eta = c.parameters[c.parameter_names.index("eta_i2")]
     a1, a2 = rig.piston_area, rig.annulus_area
     p2 = 1e6

@@ -130,7 +130,7 @@ def test_exact_spool_step_stops_at_the_travel_limit():
 
 def test_exact_spool_option_builds_and_is_validated():
     c = damping_controller(spool_model="exact")
-    assert c.step.n_instructions() < damping_controller().step.n_instructions()
+    assert c.step.n_instructions() < damping_controller(spool_model="rk4").step.n_instructions()
     with pytest.raises(ValueError, match="spool_model"):
         damping_controller(spool_model="euler")
     with pytest.raises(ValueError, match="meter_in_valve_damping"):

@@ -28,7 +28,7 @@ from smehs_sym.benchmarks.harness import (
     speedup_figure,
     time_repeated,
 )
-from smehs_sym.codegen.lean import LEAN_VARIANTS, LeanVariant
+from smehs_sym.codegen.lean import LEAN_VARIANTS, PREVIOUS_DEFAULT, LeanVariant, fold_for_export
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.loop import simulate as sim
 from smehs_sym.plant.model import plant
@@ -305,13 +305,13 @@ LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 1), (1, 1))
 """(td_substeps, spool_model_substeps) of the leaner variants counted in the full run."""
 
 FOLDED_VARIANTS: tuple[tuple[str, LeanVariant], ...] = (
-    ("step.instructions.folded", LeanVariant("folded", folded=True)),
-    ("step.instructions.lean", LeanVariant("exact spool, folded", spool_model="exact",
-                                           folded=True)),
-    ("step.instructions.leanest", LEAN_VARIANTS[-1]),
+    ("step.instructions.unfolded", LEAN_VARIANTS[-2]),
+    ("step.instructions.previous", PREVIOUS_DEFAULT),
 )
-"""The folded exports counted beside the default in every run (their effect on the
-experiments: ``analysis/lean_step.py``)."""
+"""The exports counted beside the default (folded) one in every run: the same controller
+with the full parameter struct (``--no-fold-rig``), and the discretisation before the lean
+defaults (RK4 spool models, 4 TD substeps, exact NDO; their effect on the experiments:
+``analysis/lean_step.py``)."""
 
 STEP_MATCH_ATOL = 1e-9
 """Largest allowed |u_C − u_Python| (commands are normalised to [−1, 1])."""
@@ -331,19 +331,20 @@ def case_controller_step(settings: Settings, report: Report) -> None:
         "step.c_vs_python": ("controller step, generated C (host gcc -O2, P_step) per "
                              "sample", "s"),
         "step.instructions.double": ("instructions per P_step, double build, callgrind, "
-                                     "over the recorded ADS run", "instructions"),
-        "step.instructions.folded": ("instructions per P_step, double, the rig folded into "
-                                     "the code (fold_rig), same discretisation",
-                                     "instructions"),
-        "step.instructions.lean": ("instructions per P_step, double, rig folded and exact "
-                                   "spool-model step (spool_model='exact')", "instructions"),
-        "step.instructions.leanest": ("instructions per P_step, double, the leanest variant "
-                                      f"({LEAN_VARIANTS[-1].name})", "instructions"),
+                                     "over the recorded ADS run, the default export "
+                                     "(smehs-sym codegen: rig folded)", "instructions"),
+        "step.instructions.unfolded": ("instructions per P_step, double, the same controller "
+                                       "with the full parameter struct (--no-fold-rig)",
+                                       "instructions"),
+        "step.instructions.previous": ("instructions per P_step, double, the discretisation "
+                                       "before the lean defaults, unfolded "
+                                       f"({PREVIOUS_DEFAULT.name})", "instructions"),
         "step.instructions.float": ("instructions per P_step, float build, callgrind "
                                     "(host; for reference)", "instructions"),
     }
-    controller = ads_controller()
-    y, r, u_sim = recorded_closed_loop(controller, settings)
+    simulated = ads_controller()
+    y, r, u_sim = recorded_closed_loop(simulated, settings)
+    controller = fold_for_export(simulated)  # what smehs-sym codegen exports
     n = min(settings.step_samples, y.shape[0])
     y, r = y[:n], r[:n]
     work = Path(tempfile.mkdtemp(prefix="smehs_bench_c_"))

@@ -5,7 +5,7 @@ FMI 2.0 Co-Simulation FMU of a controller or of the plant.
                                [--precision double|float] [--params FILE.toml]
                                [--prefix NAME] [--ads-gain K_A] [--td-substeps N]
                                [--spool-model-substeps N] [--spool-model rk4|exact]
-                               [--fold-rig] [--set NAME=VALUE ...]
+                               [--no-fold-rig] [--set NAME=VALUE ...]
                                [--plant-substeps N] [--no-report] [--no-recording]
     smehs-sym codegen --fmu controller --out DIR [--controller ...] [controller options]
     smehs-sym codegen --fmu plant --out DIR [--params FILE.toml] [--plant-substeps N]
@@ -26,11 +26,13 @@ With ``--fmu`` DIR gets ``<prefix>_<controller>.fmu`` or ``<prefix>_plant.fmu``
 (:mod:`smehs_sym.codegen.fmu`; docs/fmu.md), built for linux64 with the host gcc, its
 variable table (``*_variables.md``) and ``fmu.json``; ``--params`` is then the
 controller's model of the rig, or the plant's default rig.
-With ``--fold-rig`` the controller's rig model is folded into the generated code as
-constants (:func:`smehs_sym.codegen.fold.fold_rig`, after ``--set``): the parameter
-struct keeps only what is tuned on the target (gains, limits, set-points), and the step
-is cheaper. ``--spool-model exact`` replaces the RK4 substeps of the controller's spool
-models by one exact discrete step of their linear part.
+By default the controller's rig model is folded into the generated C code as constants
+(:func:`smehs_sym.codegen.lean.fold_for_export`, after ``--set``): the parameter struct
+keeps only what is tuned on the target (gains, limits, set-points), and the step is
+cheaper; ``--no-fold-rig`` keeps the full struct (every rig parameter of the controller's
+model a field, as before the lean default). ``--fold-rig`` (the default) is still
+accepted. ``--spool-model rk4`` replaces the exact spool-model step (the default) by RK4
+substeps.
 Bad arguments give one clear line on stderr and exit status 2, and nothing is written.
 """
 
@@ -46,7 +48,7 @@ from smehs_sym import codegen
 from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option, load_rig, output_folder
 from smehs_sym.codegen import fmu
 from smehs_sym.codegen.exported import CONTROLLER_CHOICES, exported_controller
-from smehs_sym.codegen.fold import fold_rig
+from smehs_sym.codegen.lean import fold_for_export
 from smehs_sym.controllers.nominal import SPOOL_MODELS
 from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS
 from smehs_sym.loop.simulate import simulate
@@ -183,11 +185,15 @@ def main(argv: list[str] | None = None) -> int:
                         help="RK4 substeps of the controller's spool models per sample "
                              "(default: the controller's, 4; fewer = cheaper step)")
     parser.add_argument("--spool-model", default=None, metavar="rk4|exact",
-                        help="the controller's spool models: RK4 substeps (default) or one "
-                             "exact discrete step of their linear part (cheaper step)")
+                        help="the controller's spool models: one exact discrete step of "
+                             "their linear part (the default, cheaper) or RK4 substeps")
     parser.add_argument("--fold-rig", action="store_true",
-                        help="fold the controller's rig model into the C code as constants: "
-                             "the parameter struct keeps only gains, limits and set-points")
+                        help="fold the controller's rig model into the C code as constants "
+                             "(the default for C sources): the parameter struct keeps only "
+                             "gains, limits and set-points")
+    parser.add_argument("--no-fold-rig", action="store_true",
+                        help="keep the controller's rig model in the parameter struct (one "
+                             "field per rig parameter, tunable at run time)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="set a controller parameter by name (repeatable), e.g. the "
                              "gains analysis/paper_experiments.py reports as tuned "
@@ -210,6 +216,8 @@ def main(argv: list[str] | None = None) -> int:
         if given:
             raise codegen.CodegenError(f"{given[0]} applies to the controller, not to "
                                        "--fmu plant")
+    if args.fold_rig and args.no_fold_rig:
+        raise codegen.CodegenError("--fold-rig and --no-fold-rig contradict each other")
     if args.fmu and args.fold_rig:
         raise codegen.CodegenError("--fold-rig applies to the firmware C sources, not to "
                                    f"--fmu {args.fmu} (the FMU keeps the rig parameters)")
@@ -251,8 +259,8 @@ def main(argv: list[str] | None = None) -> int:
     controller = exported_controller(args.controller, nominal, args.ads_gain,
                                      **discretisation)
     controller = with_settings(controller, args.set)
-    if args.fold_rig:
-        controller = fold_rig(controller)
+    if not (args.fmu or args.no_fold_rig):
+        controller = fold_for_export(controller)
     if args.fmu == "controller":
         return _print_fmu(fmu.controller_fmu(controller, args.out, prefix=args.prefix,
                                              rig=nominal))

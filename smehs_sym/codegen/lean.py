@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from smehs_sym.codegen.fold import fold_rig, with_values
+from smehs_sym.codegen.fold import fold_rig, rig_entries, with_values
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
@@ -26,6 +26,27 @@ end-stop contacts: their softplus terms are exactly 0 within the rated pressures
 stroke (exp underflows), where the controller works; at 0 their 6 exp, 6 log1p and 2 tanh
 of the nominal model fold away (the rig's validation refuses 0, so this is a fold-time
 simplification, :func:`~smehs_sym.codegen.fold.fold_rig`'s ``values``)."""
+
+
+def fold_for_export(controller: DiscreteController) -> DiscreteController:
+    """What ``smehs-sym codegen`` exports by default: ``controller`` with its rig model
+    folded into the code (:func:`~smehs_sym.codegen.fold.fold_rig`) and the model's
+    pressure-limit paths and end stops folded out (:data:`LIMIT_NUMERICS`, where the
+    controller's model has them).
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller (SX Functions, e.g. from
+        :func:`~smehs_sym.codegen.exported.exported_controller`).
+
+    Returns
+    -------
+    DiscreteController
+        The folded controller: ``pc`` holds the entries tuned on the target only.
+    """
+    rig = rig_entries(controller)
+    return fold_rig(controller, values={k: v for k, v in LIMIT_NUMERICS.items() if k in rig})
 
 
 @dataclass(frozen=True)
@@ -46,8 +67,11 @@ class LeanVariant:
         Keep the pressure limits and end stops in the controller's model (False:
         :data:`LIMIT_NUMERICS`).
     ndo_method : str
-        ``"exact"`` (default; its poles e^(−η·Ts) are computed from the gains every
-        step, three exp) or ``"euler"`` (1 − η·Ts).
+        ``"exact"`` (its poles e^(−η·Ts) are computed from the gains every step, three
+        exp) or ``"euler"`` (1 − η·Ts, the controllers' default).
+    td_acceleration : str
+        ẍ_d of the reference TD: ``"state"`` (a second fal at the new state) or
+        ``"step"`` (the TD's own step, the default).
     """
 
     name: str
@@ -56,6 +80,7 @@ class LeanVariant:
     folded: bool = False
     model_limits: bool = True
     ndo_method: str = "exact"
+    td_acceleration: str = "state"
 
     @property
     def model_values(self) -> dict[str, float]:
@@ -66,7 +91,7 @@ class LeanVariant:
     def discretisation(self) -> dict[str, int | str]:
         """Keyword arguments of the controller factories for this variant."""
         return {"spool_model": self.spool_model, "td_substeps": self.td_substeps,
-                "ndo_method": self.ndo_method}
+                "ndo_method": self.ndo_method, "td_acceleration": self.td_acceleration}
 
     def controller(self, nominal: RigParameters = PAPER_RIG) -> DiscreteController:
         """The exported controller (BSTDNDO, p2 regulated, ADS) of this variant.
@@ -89,8 +114,18 @@ class LeanVariant:
         return with_values(c, self.model_values)
 
 
+PREVIOUS_DEFAULT = LeanVariant("previous default (RK4 spool, TD 4 substeps, exact NDO)")
+"""The controllers' discretisation before the lean defaults (unfolded)."""
+
+LEAN_DEFAULT = LeanVariant("default (exact spool, TD 1 substep, Euler NDO, TD step "
+                           "acceleration), folded, no limits in the model",
+                           spool_model="exact", td_substeps=1, folded=True,
+                           model_limits=False, ndo_method="euler", td_acceleration="step")
+"""What ``smehs-sym codegen`` exports by default: the controllers' default discretisation,
+the rig folded with :data:`LIMIT_NUMERICS`."""
+
 LEAN_VARIANTS: tuple[LeanVariant, ...] = (
-    LeanVariant("default"),
+    PREVIOUS_DEFAULT,
     LeanVariant("folded", folded=True),
     LeanVariant("exact spool", spool_model="exact"),
     LeanVariant("exact spool, folded", spool_model="exact", folded=True),
@@ -103,8 +138,14 @@ LEAN_VARIANTS: tuple[LeanVariant, ...] = (
     LeanVariant("exact spool, TD 1 substep, no limits in the model, Euler NDO, folded",
                 spool_model="exact", td_substeps=1, folded=True, model_limits=False,
                 ndo_method="euler"),
+    LeanVariant("exact spool, TD 1 substep, TD step acceleration, folded",
+                spool_model="exact", td_substeps=1, folded=True, td_acceleration="step"),
+    LeanVariant("the default unfolded (smehs-sym codegen --no-fold-rig)",
+                spool_model="exact", td_substeps=1, ndo_method="euler",
+                td_acceleration="step"),
+    LEAN_DEFAULT,
 )
-"""The variants the benchmark counts and ``analysis/lean_step.py`` compares."""
+"""The variants ``analysis/lean_step.py`` compares; the last is the default export."""
 
 
 @dataclass(frozen=True)

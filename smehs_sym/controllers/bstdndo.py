@@ -161,14 +161,15 @@ def bstdndo_controller(
     meter_out_gains: MeterOutGains = MeterOutGains(),  # noqa: B008
     front_end: FrontEndGains = FrontEndGains(),  # noqa: B008
     td_scaling: str = "r2",
-    ndo_method: str = "exact",
-    td_substeps: int = 4,
+    ndo_method: str = "euler",
+    td_substeps: int = 1,
     spool_model_substeps: int = 4,
+    td_acceleration: str = "step",
     velocity_estimator: str = "ndo",
     structure: str = "exact",
     directions: str = "extend",
     disturbance_rates: str = "held",
-    spool_model: str = "rk4",
+    spool_model: str = "exact",
     pressure_sensor_lag: float = 0.0,
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
@@ -190,7 +191,11 @@ def bstdndo_controller(
     meter_out_gains, front_end : MeterOutGains, FrontEndGains
         Meter-out regulator gains, measurement-side settings (observer speeds).
     td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
-        Discretisation choices (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+        Discretisation choices (see :class:`~smehs_sym.controllers.frontend.Discretisation`;
+        the defaults, Euler observers and one TD substep, are the lean export's, measured
+        against the exact observers and 4 substeps by ``analysis/lean_step.py``).
+    td_acceleration : {"step", "state"}
+        ẍ_d from the reference TD's step (default) or at its new state (one more fal).
     structure : {"exact", "paper"}
         The default design, or the paper's literal five steps (module docstring).
     directions : {"extend", "both"}
@@ -203,9 +208,9 @@ def bstdndo_controller(
         design's peak error after a load step by more than half but doubles the command
         chatter under position noise (``docs/controllers.md``; the design's response:
         :func:`~smehs_sym.controllers.design_response.design_load_response`).
-    spool_model : {"rk4", "exact"}
-        The controller's spool models: RK4 substeps (default) or one exact discrete
-        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    spool_model : {"exact", "rk4"}
+        The controller's spool models: one exact discrete step of their linear part
+        (default) or RK4 substeps (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
     pressure_sensor_lag : float
         Time constant τ of the pressure transducers' first-order lag, s, as the data
         sheet gives it (default 0: the readings are taken as the pressures, today's
@@ -233,7 +238,7 @@ def bstdndo_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
         spool_model_substeps, velocity_estimator, structure, directions, disturbance_rates,
-        spool_model, pressure_sensor_lag)
+        spool_model, pressure_sensor_lag, td_acceleration)
 
 
 def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:

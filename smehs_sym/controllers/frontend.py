@@ -72,9 +72,9 @@ class Discretisation:
     td_scaling : str
         ``"r2"`` (default, ẋ2 = −r²·fal − r·x2) or ``"r"`` (as printed in eq. 29).
     td_substeps : int
-        Semi-implicit Euler substeps per sample of every TD.
+        Semi-implicit Euler substeps per sample of every TD (default 1).
     ndo_method : str
-        ``"exact"`` (default) or ``"euler"`` discretisation of the observers.
+        ``"euler"`` (default) or ``"exact"`` discretisation of the observers.
     spool_model_substeps : int
         RK4 substeps per sample of the controller's spool models.
     velocity_estimator : str
@@ -96,15 +96,15 @@ class Discretisation:
         (each observer's own rate estimate θ̂' of :func:`estimate_rate` is fed forward;
         see :mod:`smehs_sym.controllers.design_response` for what that changes).
     spool_model : str
-        ``"rk4"`` (default): the spool models integrated by ``spool_model_substeps`` RK4
-        substeps; ``"exact"``: one exact discrete-time step of their linear part, the
-        travel stop a hard limit (:func:`~smehs_sym.controllers.nominal.spool_model_exact_step`;
+        ``"rk4"``: the spool models integrated by ``spool_model_substeps`` RK4
+        substeps; ``"exact"`` (default): one exact discrete-time step of their linear part,
+        the travel stop a hard limit (:func:`~smehs_sym.controllers.nominal.spool_model_exact_step`;
         ``spool_model_substeps`` is then not used).
     td_acceleration : str
-        ẍ_d of the reference TD: ``"state"`` (ẋ2 of the continuous TD at the state after
-        the sample, −R·fal(x1 − v) − r·x2: one more fal, its power) or ``"step"`` (the
-        TD's own acceleration over the sample, (x2_next − x2)/Ts: no second fal; with one
-        substep the acceleration at the start of the sample).
+        ẍ_d of the reference TD: ``"step"`` (default) is the TD's own acceleration over
+        the sample, (x2_next − x2)/Ts: no second fal (with one substep, the acceleration
+        at the start of the sample); ``"state"`` is ẋ2 of the continuous TD at the state
+        after the sample, −R·fal(x1 − v) − r·x2: one more fal, its power.
     pressure_sensor_lag : float
         τ of the pressure transducers' first-order lag, s, from their data sheet (default
         0: the readings are taken as the pressures, the controller as before, bit for
@@ -114,13 +114,13 @@ class Discretisation:
 
     sample_time: float = 1e-3
     td_scaling: str = "r2"
-    td_substeps: int = 4
-    ndo_method: str = "exact"
+    td_substeps: int = 1
+    ndo_method: str = "euler"
     spool_model_substeps: int = 4
     velocity_estimator: str = "ndo"
     directions: str = "extend"
     disturbance_rates: str = "held"
-    spool_model: str = "rk4"
+    spool_model: str = "exact"
     pressure_sensor_lag: float = 0.0
     td_acceleration: str = "step"
 

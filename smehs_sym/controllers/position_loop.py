@@ -122,6 +122,7 @@ def build_position_controller(
     disturbance_rates: str = "held",
     spool_model: str = "rk4",
     pressure_sensor_lag: float = 0.0,
+    td_acceleration: str = "state",
 ) -> DiscreteController:
     """Check the settings, declare ``pc`` and build the controller around ``law``.
 
@@ -154,6 +155,8 @@ def build_position_controller(
     pressure_sensor_lag : float
         τ of the pressure transducers, s (0: readings taken as pressures; see
         :mod:`~smehs_sym.controllers.sensor_lag`).
+    td_acceleration : {"state", "step"}
+        How ẍ_d is taken from the reference TD (same class).
 
     Returns
     -------
@@ -176,7 +179,8 @@ def build_position_controller(
     require_non_negative("ads_gain", ads_gain, "Pa*s^2/m")
     disc = Discretisation(sample_time, td_scaling, td_substeps, ndo_method,
                           spool_model_substeps, velocity_estimator, directions,
-                          disturbance_rates, spool_model, pressure_sensor_lag)
+                          disturbance_rates, spool_model, pressure_sensor_lag,
+                          td_acceleration)
     if directions == "both" and structure != "exact":
         raise ValueError("'directions' = 'both' needs structure = 'exact' (the paper's "
                          "literal law is written for extension only)")
