@@ -26,8 +26,8 @@ import pytest
 from smehs_sym import codegen as cg
 from smehs_sym.codegen import generate as cg_generate
 from smehs_sym.codegen.exported import CONTROLLER_CHOICES, exported_controller
-from smehs_sym.codegen.fold import fold_rig
 from smehs_sym.codegen.generate import _post_process
+from smehs_sym.codegen.lean import fold_for_export
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.simulate import compare_trajectories, simulate
 from smehs_sym.paper.experiments import damping_controller
@@ -73,8 +73,9 @@ needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None,
 # --- Fixtures ---------------------------------------------------------------------------
 
 FOLDED = "bstdndo_folded"
-"""The shipped controller with its rig folded into the code and the exact spool-model step
-(``--fold-rig --spool-model exact``, :mod:`smehs_sym.codegen.fold`): the lean export."""
+"""The shipped controller as ``smehs-sym codegen`` exports it by default: its rig folded
+into the code (:func:`smehs_sym.codegen.lean.fold_for_export`); the other choices are the
+unfolded controllers (``--no-fold-rig``)."""
 CONTROLLERS = (*CONTROLLER_CHOICES, FOLDED)
 """Every exportable controller: the CasADi-equality, QEMU and fuzz checks run for each;
 the other C checks (float, CMake, valgrind, SIL, callgrind) for the one that ships."""
@@ -93,7 +94,7 @@ class Export:
     @functools.cached_property
     def controller(self) -> DiscreteController:
         if self.name == FOLDED:
-            c = fold_rig(exported_controller("bstdndo", spool_model="exact"))
+            c = fold_for_export(exported_controller("bstdndo"))
             return dataclasses.replace(c, name=FOLDED)
         return exported_controller(self.name)
 
@@ -355,13 +356,14 @@ def test_generate_cli_builds_a_leaner_controller_on_request(tmp_path):
     # Fewer TD and spool-model substeps: a smaller step Function, same interface
     # (measured 1728 against 2498 SX instructions: only the reference TD and the spool
     # models are substepped in the default structure).
-    full = damping_controller()
-    lean = damping_controller(td_substeps=1, spool_model_substeps=1)
+    full = damping_controller(td_substeps=4, spool_model="rk4")
+    lean = damping_controller(td_substeps=1, spool_model="rk4", spool_model_substeps=1)
     assert lean.step.n_instructions() < 0.8 * full.step.n_instructions()
     assert lean.parameter_names == full.parameter_names
     assert lean.diagnostic_names == full.diagnostic_names
     done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
-                        "--td-substeps", "1", "--spool-model-substeps", "1")
+                        "--td-substeps", "1", "--spool-model", "rk4",
+                        "--spool-model-substeps", "1", "--no-fold-rig")
     assert done.returncode == 0, done.stderr
     # The CLI exported exactly the lean controller, not the default one.
     cg.generate_c(lean, tmp_path / "lean")
@@ -386,8 +388,8 @@ def test_generate_cli_exports_the_chosen_controller(tmp_path, exports, name):
 
 def test_generate_cli_sets_parameters_by_name(tmp_path):
     done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
-                        "--set", "k4=80", "--set", "k5=10")
-    assert done.returncode == 0, done.stderr
+                        "--set", "k4=80", "--set", "k5=10", "--no-fold-rig")
+    assert done.returncode == 0, done.stderr  # the full struct: k4, k5 kept though unused
     api = (tmp_path / "out" / f"{PREFIX}.c").read_text(encoding="utf-8")
     assert "P_REAL(80.0) /* k4 */" in api and "P_REAL(10.0) /* k5 */" in api  # defaults
 
