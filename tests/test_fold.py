@@ -12,6 +12,7 @@ import pytest
 from smehs_sym import codegen as cg
 from smehs_sym.codegen.fold import fold_rig, rig_entries
 from smehs_sym.codegen.generate import unused_parameters
+from smehs_sym.codegen.lean import fold_for_export
 from smehs_sym.controllers.nominal import spool_model_exact_step, spool_model_step
 from smehs_sym.paper.experiments import damping_controller
 from smehs_sym.plant.model import SymbolicParameters
@@ -203,6 +204,30 @@ def test_limit_numerics_fold_away(shipped, folded):
         fold_rig(shipped, values={"k1": 0.0})
 
 
+def test_the_default_export_folds_the_observer_speeds_at_equal_numbers(shipped):
+    """fold_for_export: no η (and no exp) left in the step; over random states and
+    plausible measurements (within the rated pressures, where LIMIT_NUMERICS are exactly
+    zero) the same outputs as the unfolded controller, 1e-12 scaled."""
+    from smehs_sym.codegen.lean import OBSERVER_SPEEDS, fold_for_export
+
+    lean = fold_for_export(shipped)
+    assert not set(OBSERVER_SPEEDS) & set(lean.parameter_names)
+    assert _count(lean.step, ca.OP_EXP) == 0 < _count(shipped.step, ca.OP_EXP)
+    rng = np.random.default_rng(3)
+    n = 200
+    xc0 = np.array(shipped.init([0.1, 8e6, 2.5e6], [0.1, 2.5e6], shipped.parameters)).ravel()
+    xc = xc0 * (1 + 0.05 * rng.standard_normal((n, xc0.size)))
+    y = np.column_stack([rng.uniform(0.01, 0.27, n), rng.uniform(1e6, 20e6, n),
+                         rng.uniform(1e6, 20e6, n)])
+    r = np.column_stack([rng.uniform(0.02, 0.26, n), rng.uniform(1e6, 5e6, n)])
+    ref = shipped.step.map(n)(xc.T, y.T, r.T, np.tile(shipped.parameters[:, None], n))
+    got = lean.step.map(n)(xc.T, y.T, r.T, np.tile(lean.parameters[:, None], n))
+    for a, b in zip(got, ref):
+        assert _worst_scaled(np.array(a).T, np.array(b).T) <= 1e-12
+    with pytest.raises(cg.CodegenError, match="not_a_gain"):
+        fold_rig(shipped, also=("not_a_gain",))
+
+
 def test_cli_folds_the_rig_on_request(tmp_path, capsys):
     from smehs_sym.cli.codegen import main
 
@@ -211,10 +236,19 @@ def test_cli_folds_the_rig_on_request(tmp_path, capsys):
     gen = cg.GeneratedCode.load(tmp_path / "out")
     header = gen.path("smehs.h").read_text(encoding="utf-8")
     assert "bulk_modulus" not in header and "folded into the code" in header
-    assert gen.n_parameters == len(fold_rig(damping_controller()).parameter_names)
+    assert gen.n_parameters == len(fold_for_export(damping_controller()).parameter_names)
     api = gen.path("smehs.c").read_text(encoding="utf-8")
     assert "P_REAL(60.0)" in api or "60.0" in api  # --set applied before folding
+    # folding is the default; --no-fold-rig gives the full struct (every rig field, the η)
+    assert main(["--out", str(tmp_path / "default"), "--no-report", "--no-recording"]) == 0
+    assert cg.GeneratedCode.load(tmp_path / "default").n_parameters == gen.n_parameters
+    assert main(["--out", str(tmp_path / "full"), "--no-report", "--no-recording",
+                 "--no-fold-rig"]) == 0
+    full = cg.GeneratedCode.load(tmp_path / "full")
+    assert full.n_parameters == len(damping_controller().parameter_names)
+    assert "bulk_modulus" in full.path("smehs.h").read_text(encoding="utf-8")
     for bad, message in ((["--spool-model", "euler"], "--spool-model"),
+                         (["--fold-rig", "--no-fold-rig"], "contradict"),
                          (["--fold-rig", "--fmu", "controller"], "--fold-rig")):
         with pytest.raises(cg.CodegenError, match=message):
             main(["--out", str(tmp_path / "bad"), "--no-report", "--no-recording", *bad])

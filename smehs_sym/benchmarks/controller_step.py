@@ -301,8 +301,9 @@ def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
 LEAN_FLAGS = "-O2 -fno-math-errno"
 """Flags of the full run's second build of the step: what compile flags alone give."""
 
-LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 1), (1, 1))
-"""(td_substeps, spool_model_substeps) of the leaner variants counted in the full run."""
+LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 4), (4, 1), (1, 1))
+"""(td_substeps, spool_model_substeps) of the RK4 spool-model variants (unfolded) counted in
+the full run: what the substeps cost before the exact spool step."""
 
 FOLDED_VARIANTS: tuple[tuple[str, LeanVariant], ...] = (
     ("step.instructions.unfolded", LEAN_VARIANTS[-2]),
@@ -436,16 +437,17 @@ def case_controller_step(settings: Settings, report: Report) -> None:
 
             lean = []
             for td, spool in LEAN_DISCRETISATIONS:
-                variant = damping_controller(PAPER_RIG, td_substeps=td,
+                variant = damping_controller(PAPER_RIG, td_substeps=td, spool_model="rk4",
                                              spool_model_substeps=spool)
                 vb = build_c_driver(variant, y, r, work / f"lean_{td}_{spool}")
                 lean.append(f"td_substeps = {td}, spool_model_substeps = {spool}: "
                             f"{callgrind_instructions_per_step(vb, min(n, 1000)):,.0f}")
             report.notes.append(
-                "controller step, the discretisation's share (double, -O2; the default "
-                f"is 4 and 4: {ipc:,.0f}; these variants change the controller: their "
-                "effect on both experiments, and the folded variants', is measured by "
-                "python analysis/lean_step.py): " + "; ".join(lean))
+                "controller step, the substeps' share with RK4 spool models (double, -O2, "
+                f"unfolded; the default export, exact spool step, 1 TD substep, folded: "
+                f"{ipc:,.0f}; these variants change the controller: their effect on both "
+                "experiments is measured by python analysis/lean_step.py): "
+                + "; ".join(lean))
             flagged = build_c_driver(controller, y, r, work / "flags",
                                      optimisation=LEAN_FLAGS)
             report.notes.append(

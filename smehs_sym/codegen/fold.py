@@ -95,8 +95,8 @@ def with_values(controller: DiscreteController, values: Mapping[str, float]
 
 
 def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
-             drop_unused: bool = True, values: Mapping[str, float] | None = None
-             ) -> DiscreteController:
+             drop_unused: bool = True, values: Mapping[str, float] | None = None,
+             also: Iterable[str] = ()) -> DiscreteController:
     """``controller`` with its rig entries (and unused entries) of ``pc`` as constants.
 
     Parameters
@@ -113,6 +113,9 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
         Rig entries folded at another value than the controller's (a simplification of
         the controller's model, e.g. :data:`smehs_sym.codegen.lean.LIMIT_NUMERICS` at 0);
         the validator still checks the controller's own values for them.
+    also : iterable of str
+        Entries that are not rig entries to fold as well, at their values (e.g. the
+        observer speeds, whose poles e^(−η·Ts) then become constants).
 
     Returns
     -------
@@ -128,9 +131,14 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
         Functions are not SX Functions.
     """
     keep = tuple(keep)
+    also = tuple(also)
     values = dict(values or {})
     rig = rig_entries(controller)
     unknown = [k for k in (*keep, *values) if k not in rig or k in keep and k in values]
+    strangers = [a for a in also if a not in controller.parameter_names]
+    if strangers:
+        raise CodegenError(f"fold_rig: {strangers} are not parameters of the "
+                           f"{controller.name} controller")
     if unknown:
         raise CodegenError(f"fold_rig: {unknown} are not rig entries of the "
                            f"{controller.name} controller's pc, or are kept and given values "
@@ -140,7 +148,8 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
     if not (step.is_a("SXFunction") and init.is_a("SXFunction")):
         raise CodegenError("fold_rig needs SX Functions (the toolkit's controllers are)")
     used = _used_entries(controller) if drop_unused else frozenset(controller.parameter_names)
-    folded = frozenset(rig) - frozenset(keep) | (frozenset(controller.parameter_names) - used)
+    folded = (frozenset(rig) - frozenset(keep) | (frozenset(controller.parameter_names) - used)
+              | frozenset(also))
     names = controller.parameter_names
     numeric = with_values(controller, values).parameters
     kept = tuple(k for k, n in enumerate(names) if n not in folded)

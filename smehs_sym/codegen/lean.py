@@ -28,11 +28,17 @@ of the nominal model fold away (the rig's validation refuses 0, so this is a fol
 simplification, :func:`~smehs_sym.codegen.fold.fold_rig`'s ``values``)."""
 
 
+OBSERVER_SPEEDS: tuple[str, ...] = ("eta_i2", "eta_i3", "eta_o1")
+"""The disturbance observers' speeds η: folded in the default export, so that the exact
+observers' poles e^(−η·Ts) are constants instead of three ``exp`` per step."""
+
+
 def fold_for_export(controller: DiscreteController) -> DiscreteController:
     """What ``smehs-sym codegen`` exports by default: ``controller`` with its rig model
-    folded into the code (:func:`~smehs_sym.codegen.fold.fold_rig`) and the model's
-    pressure-limit paths and end stops folded out (:data:`LIMIT_NUMERICS`, where the
-    controller's model has them).
+    folded into the code (:func:`~smehs_sym.codegen.fold.fold_rig`), the model's
+    pressure-limit paths and end stops folded out (:data:`LIMIT_NUMERICS`) and the
+    observer speeds folded in (:data:`OBSERVER_SPEEDS`), each where the controller has
+    them.
 
     Parameters
     ----------
@@ -46,7 +52,8 @@ def fold_for_export(controller: DiscreteController) -> DiscreteController:
         The folded controller: ``pc`` holds the entries tuned on the target only.
     """
     rig = rig_entries(controller)
-    return fold_rig(controller, values={k: v for k, v in LIMIT_NUMERICS.items() if k in rig})
+    return fold_rig(controller, values={k: v for k, v in LIMIT_NUMERICS.items() if k in rig},
+                    also=[n for n in OBSERVER_SPEEDS if n in controller.parameter_names])
 
 
 @dataclass(frozen=True)
@@ -68,10 +75,13 @@ class LeanVariant:
         :data:`LIMIT_NUMERICS`).
     ndo_method : str
         ``"exact"`` (its poles e^(−η·Ts) are computed from the gains every step, three
-        exp) or ``"euler"`` (1 − η·Ts, the controllers' default).
+        exp, unless the observer speeds are folded) or ``"euler"`` (1 − η·Ts).
     td_acceleration : str
         ẍ_d of the reference TD: ``"state"`` (a second fal at the new state) or
         ``"step"`` (the TD's own step, the default).
+    fold_observer_speeds : bool
+        Folded: the observer speeds :data:`OBSERVER_SPEEDS` are folded too (their poles
+        e^(−η·Ts) constants, not tunable on the target).
     """
 
     name: str
@@ -81,6 +91,7 @@ class LeanVariant:
     model_limits: bool = True
     ndo_method: str = "exact"
     td_acceleration: str = "state"
+    fold_observer_speeds: bool = False
 
     @property
     def model_values(self) -> dict[str, float]:
@@ -110,17 +121,19 @@ class LeanVariant:
 
         c = exported_controller("bstdndo", nominal, **self.discretisation)
         if self.folded:
-            return fold_rig(c, values=self.model_values)
+            also = OBSERVER_SPEEDS if self.fold_observer_speeds else ()
+            return fold_rig(c, values=self.model_values, also=also)
         return with_values(c, self.model_values)
 
 
 PREVIOUS_DEFAULT = LeanVariant("previous default (RK4 spool, TD 4 substeps, exact NDO)")
 """The controllers' discretisation before the lean defaults (unfolded)."""
 
-LEAN_DEFAULT = LeanVariant("default (exact spool, TD 1 substep, Euler NDO, TD step "
-                           "acceleration), folded, no limits in the model",
-                           spool_model="exact", td_substeps=1, folded=True,
-                           model_limits=False, ndo_method="euler", td_acceleration="step")
+LEAN_DEFAULT = LeanVariant("default export (exact spool, TD 1 substep, TD step "
+                           "acceleration), folded, no limits in the model, observer speeds "
+                           "folded", spool_model="exact", td_substeps=1, folded=True,
+                           model_limits=False, td_acceleration="step",
+                           fold_observer_speeds=True)
 """What ``smehs-sym codegen`` exports by default: the controllers' default discretisation,
 the rig folded with :data:`LIMIT_NUMERICS`."""
 
@@ -140,9 +153,12 @@ LEAN_VARIANTS: tuple[LeanVariant, ...] = (
                 ndo_method="euler"),
     LeanVariant("exact spool, TD 1 substep, TD step acceleration, folded",
                 spool_model="exact", td_substeps=1, folded=True, td_acceleration="step"),
-    LeanVariant("the default unfolded (smehs-sym codegen --no-fold-rig)",
-                spool_model="exact", td_substeps=1, ndo_method="euler",
+    LeanVariant("exact spool, TD 1 substep, TD step acceleration, no limits in the model, "
+                "Euler NDO, folded (observer speeds kept)", spool_model="exact",
+                td_substeps=1, folded=True, model_limits=False, ndo_method="euler",
                 td_acceleration="step"),
+    LeanVariant("the default unfolded (smehs-sym codegen --no-fold-rig)",
+                spool_model="exact", td_substeps=1, td_acceleration="step"),
     LEAN_DEFAULT,
 )
 """The variants ``analysis/lean_step.py`` compares; the last is the default export."""

@@ -161,7 +161,7 @@ def bstdndo_controller(
     meter_out_gains: MeterOutGains = MeterOutGains(),  # noqa: B008
     front_end: FrontEndGains = FrontEndGains(),  # noqa: B008
     td_scaling: str = "r2",
-    ndo_method: str = "euler",
+    ndo_method: str = "exact",
     td_substeps: int = 1,
     spool_model_substeps: int = 4,
     td_acceleration: str = "step",
@@ -192,8 +192,8 @@ def bstdndo_controller(
         Meter-out regulator gains, measurement-side settings (observer speeds).
     td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
         Discretisation choices (see :class:`~smehs_sym.controllers.frontend.Discretisation`;
-        the defaults, Euler observers and one TD substep, are the lean export's, measured
-        against the exact observers and 4 substeps by ``analysis/lean_step.py``).
+        the default of one TD substep is the lean export's, measured against 4 substeps by
+        ``analysis/lean_step.py``).
     td_acceleration : {"step", "state"}
         ẍ_d from the reference TD's step (default) or at its new state (one more fal).
     structure : {"exact", "paper"}

@@ -74,7 +74,7 @@ class Discretisation:
     td_substeps : int
         Semi-implicit Euler substeps per sample of every TD (default 1).
     ndo_method : str
-        ``"euler"`` (default) or ``"exact"`` discretisation of the observers.
+        ``"exact"`` (default) or ``"euler"`` discretisation of the observers.
     spool_model_substeps : int
         RK4 substeps per sample of the controller's spool models.
     velocity_estimator : str
@@ -115,7 +115,7 @@ class Discretisation:
     sample_time: float = 1e-3
     td_scaling: str = "r2"
     td_substeps: int = 1
-    ndo_method: str = "euler"
+    ndo_method: str = "exact"
     spool_model_substeps: int = 4
     velocity_estimator: str = "ndo"
     directions: str = "extend"
