@@ -716,7 +716,9 @@ def test_sign_constraints_come_from_the_validator(exports, name):
                          "cross_port_leakage", *own_non_negative):
         assert non_negative not in present or kind[non_negative] == "non-negative", \
             non_negative
-    assert {"eta_i2", "td_speed", "ads_gain"} <= set(kind)
+    # the default export folds the observer speeds (lean.OBSERVER_SPEEDS) with the rig
+    assert {"eta_i2", "td_speed", "ads_gain"} & present <= set(kind)
+    assert {"td_speed", "ads_gain"} <= set(kind)
     for free in ("tank_pressure", "cavitation_pressure", "air_release_pressure"):
         assert free not in kind, free  # bounded by other entries, not by a sign
     # The plant's own rules, by the same probe of RigParameters' validation.
