@@ -389,8 +389,8 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 count = callgrind_instructions_per_step(fb, min(n, 1000))
                 report.figures.append(Figure(
                     key=key, title=titles[key][0] + f" (default {ipc:,.0f}; C = CasADi to "
-                    f"{e_f:.2g}; {len(folded.parameter_names)} of "
-                    f"{len(controller.parameter_names)} parameters left in the struct)",
+                    f"{e_f:.2g}; {len(folded.parameter_names)} parameters in its struct, "
+                    f"the default export's {len(controller.parameter_names)})",
                     unit="instructions", value=count, target="<= 2000 instructions",
                     met=bool(count <= 2000)))
             if ipc > 2000:  # the target is missed: where the instructions go
