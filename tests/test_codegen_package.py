@@ -22,6 +22,7 @@ import pytest
 from smehs_sym.cli import run
 from smehs_sym.codegen.exported import exported_controller
 from smehs_sym.codegen.generate import REPLAY_TOLERANCE, parameter_docs
+from smehs_sym.codegen.lean import fold_for_export
 from smehs_sym.codegen.toolchain import HOST_WARNING_FLAGS
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
@@ -50,7 +51,8 @@ def test_every_header_field_has_a_unit_and_a_meaning(exported) -> None:
     header = (exported / "smehs.h").read_text()
     struct = header[header.index("typedef struct {"):header.index("} smehs_params_t;")]
     fields = re.findall(r"smehs_real_t (\w+); /\* \[([^\]]+)\] (.+?) \*/", struct)
-    controller = exported_controller("bstdndo", PAPER_RIG, None)
+    # the default export folds the rig model and the observer speeds (fold_for_export)
+    controller = fold_for_export(exported_controller("bstdndo", PAPER_RIG, None))
     assert len(fields) == len(controller.parameter_names)
     for (name, unit, meaning), original in zip(fields, controller.parameter_names):
         assert unit != "?" and meaning and meaning != name, name
@@ -58,6 +60,19 @@ def test_every_header_field_has_a_unit_and_a_meaning(exported) -> None:
             assert unit == RigParameters.unit(original)
     assert header.isascii()
     assert "Ts is not one of" in header  # no field promised that does not exist
+    # folded: what the step does not use is not a field, nor is any model numeric
+    assert "k4" not in [n for n, _, _ in fields] and "k1" in [n for n, _, _ in fields]
+    assert not [n for n, _, m in fields if m.startswith("model numerics")]
+
+
+def test_the_unfolded_header_marks_unused_fields_and_model_numerics(tmp_path) -> None:
+    out = tmp_path / "smehs"
+    assert run("codegen", ["--out", str(out), "--no-report", "--no-fold-rig"]) == 0
+    header = (out / "smehs.h").read_text()
+    struct = header[header.index("typedef struct {"):header.index("} smehs_params_t;")]
+    fields = re.findall(r"smehs_real_t (\w+); /\* \[([^\]]+)\] (.+?) \*/", struct)
+    controller = exported_controller("bstdndo", PAPER_RIG, None)
+    assert len(fields) == len(controller.parameter_names)
     unused = [n for n, _, m in fields if m.endswith("(not used by this controller: no "
                                                      "effect)")]
     assert "k4" in unused and "k1" not in unused  # k4: the "paper" structure's only

@@ -83,6 +83,13 @@ def energy_conclusions(study: ParetoStudy) -> tuple[str, ...]:
             out.append("K_a = 0 has the shortest oscillation of these runs: ADS does "
                        "not buy damping here, it only costs energy"
                        + (" under load sensing." if ls else "."))
+        elif best.oscillation_duration >= base.oscillation_duration:
+            # a tie on the sampled duration, broken by the overshoot: no K_a shortens it
+            out.append(f"No K_a shortens the oscillation below K_a = 0's "
+                       f"{base.oscillation_duration:.3g} s (m_a = {best.added_mass:g} kg "
+                       f"ties it with {best.max_overshoot * 1e3:.3g} mm overshoot against "
+                       f"{base.max_overshoot * 1e3:.3g} mm): ADS does not buy damping here"
+                       + (", it only costs energy under load sensing." if ls else "."))
         elif ls:
             out.append(
                 f"The shortest oscillation, {best.oscillation_duration:.3g} s "
