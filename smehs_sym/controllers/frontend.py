@@ -36,6 +36,7 @@ from smehs_sym.controllers.builder import (
     require_positive,
     validate_sample_time,
 )
+from smehs_sym.controllers.injection import injected, injecting
 from smehs_sym.controllers.ndo import NDO_METHODS, ndo_update
 from smehs_sym.controllers.nominal import (
     SPOOL_MODELS,
@@ -776,6 +777,8 @@ def rod_motion(
     if disc.velocity_estimator == "ndo":
         v_hat, theta_i2, rate_i2 = rod_motion_ndo(ctx, inputs, spools, p_nominal,
                                                   fe["eta_i2"], disc)
+        if injecting():  # an oracle study writes the true v, θ_i2 (never on a rig)
+            v_hat, theta_i2 = injected(ctx, v_hat, theta_i2)
         x_hat = estimate_vector(inputs, spools, v_hat)
         rates = nominal_rates(x_hat, p_nominal)
         a_hat = rates[1] + theta_i2
