@@ -6,6 +6,8 @@ STUDY_SCRIPTS = {
                           "(tests/test_design_response.py)",
     "sensor_lag.py": "regenerates the sensor-lag block of docs/controllers.md "
                      "(tests/test_sensor_lag.py)",
+    "dwell.py": "regenerates the u1-dwell block of docs/controllers.md "
+                "(tests/test_dwell_study.py)",
     "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
                             "(tests/test_identify_coverage.py, tests/test_identify.py)",
     "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "

@@ -35,7 +35,7 @@ from smehs_sym.loop.metrics import (
 )
 from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
 from smehs_sym.loop.plant_alone import frozen_valve_response
-from smehs_sym.loop.plant_step import rk4_step_function
+from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS, rk4_step_function
 from smehs_sym.loop.result import SimulationResult
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.simulate import initial_condition
@@ -56,8 +56,8 @@ TRUTHS = ("none", "load", "velocity", "both")
 ORACLE_DURATION = 1.5
 """Length of the oracle runs, s (the drop at 1 s; the ±1 mm duration needs 0.2 s inside
 the band after it)."""
-ORACLE_SUBSTEPS = 4
-"""RK4 substeps per sample of the oracle loop (those of ``simulate(solver="rk4")``)."""
+ORACLE_SUBSTEPS = DEFAULT_SUBSTEPS
+"""RK4 substeps per sample of the oracle loop (the default of ``simulate(solver="rk4")``)."""
 NOMINAL_SEED = 1
 """Rig-effects seed of the nominal realistic rig."""
 COMPARED = ("bstdndo", "cascade", "smc")

@@ -1,0 +1,112 @@
+"""The u1-dwell oracle: the injection hook off is the controller bit for bit, the study's
+loop is simulate() bit for bit, the injected estimates are the truth (checked against
+−F_L/m from the scenario, an independent route), and the bound it measures; the
+generated block."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smehs_sym.controllers.bstdndo import bstdndo_controller
+from smehs_sym.controllers.injection import INJECTED_STATES, injected_estimates
+from smehs_sym.loop.simulate import simulate
+from smehs_sym.paper.dwell_study import DropFigures, DwellStudy, drop_figures, injected_loop
+from smehs_sym.paper.scenarios import damping_scenario
+from smehs_sym.plant.params import PAPER_RIG
+from smehs_sym.presentation.dwell_table import BEGIN, END, dwell_markdown
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _random_steps(controller, n=200, seed=5):
+    rng = np.random.default_rng(seed)
+    y = np.column_stack([rng.uniform(0.05, 0.2, n), rng.uniform(1e6, 2e7, n),
+                         rng.uniform(1e6, 5e6, n)])
+    r = np.column_stack([rng.uniform(0.05, 0.2, n), rng.uniform(1e6, 5e6, n)])
+    xc = np.array(controller.init(y[0], r[0], controller.parameters)).ravel()
+    out = []
+    for k in range(n):
+        u, xc, _d = controller.step(xc, y[k], r[k], controller.parameters)
+        xc = np.array(xc).ravel()
+        out.append(np.concatenate([np.array(u).ravel(), xc]))
+    return np.array(out)
+
+
+def test_nothing_injected_is_the_default_controller_bit_for_bit():
+    a = bstdndo_controller()
+    with injected_estimates(velocity=False, load=False):
+        b = bstdndo_controller()
+    assert not set(INJECTED_STATES) & set(a.state_names)
+    assert a.state_names == b.state_names and a.parameter_names == b.parameter_names
+    assert np.array_equal(_random_steps(a), _random_steps(b))
+
+
+def test_injected_controller_adds_only_the_held_states():
+    with injected_estimates():
+        c = bstdndo_controller()
+    with injected_estimates(velocity=False):
+        only_load = bstdndo_controller()
+    default = bstdndo_controller()
+    assert set(c.state_names) - set(default.state_names) == set(INJECTED_STATES)
+    assert set(only_load.state_names) - set(default.state_names) == {"injected_theta_i2"}
+
+
+def test_the_study_loop_is_simulate_bit_for_bit():
+    ours = injected_loop("none", duration=1.05)
+    ref = simulate(bstdndo_controller(), damping_scenario(duration=1.05), solver="rk4")
+    assert np.array_equal(ours.states, ref.states)
+    assert np.array_equal(ours.commands, ref.commands)
+
+
+def test_the_oracle_bound_of_the_default_law():
+    """Given the true v and θ_i2 the controller reads exactly them (θ_i2 against −F_L/m
+    of the scenario, by hand), and still u1 dwells beyond the 5 ms target: estimation
+    alone cannot meet it. The truth shortens the first swing."""
+    own = drop_figures(injected_loop("none"), "own", "perfect")
+    run = injected_loop("both")
+    d = dict(zip(run.diagnostic_names, run.diagnostics.T))
+    theta_by_hand = -run.load_force / PAPER_RIG.moving_mass
+    assert np.max(np.abs(d["theta_i2"] - theta_by_hand)) < 1e-6 * 500.0
+    assert np.array_equal(d["v_hat"], run.states[:-1, 1])
+    oracle = drop_figures(run, "truth", "perfect")
+    late = drop_figures(injected_loop("both", late=1), "late", "perfect")
+    for r in (oracle, late):
+        assert r.u1_dwell >= 6e-3 - 1e-9  # the target is 5 ms; margin: a whole sample
+        assert r.first_swing < own.first_swing - 0.5e-3
+
+
+def test_bad_oracle_settings_are_refused_naming_the_field():
+    with pytest.raises(ValueError, match="'truth'"):
+        injected_loop("exact")
+    with pytest.raises(ValueError, match="'late'"):
+        injected_loop("both", late=-1)
+
+
+def _row(label, setting, dwell, swing=8e-3):
+    return DropFigures(label, setting, swing, 5.7e-3, 0.1, dwell, 2e-4, 0)
+
+
+def test_the_block_says_what_the_oracle_rows_reach():
+    oracle = (_row("BSTDNDO, its own estimates", "perfect rig", 8e-3),
+              _row("given the true v and θ_i2", "perfect rig", 7e-3, 7e-3))
+    figures = (_row("BSTDNDO", "perfect rig", 8e-3), _row("cascade", "perfect rig", 0.0))
+    text = dwell_markdown(DwellStudy(oracle, figures, 0, 0))
+    assert text.startswith(BEGIN) and text.rstrip().endswith(END)
+    assert "no oracle row reaches the 5 ms target" in text
+    assert "perfect rig: BSTDNDO dwells 8 ms" in text and "cascade 0 ms" in text
+    reached = (oracle[0], _row("given the true v and θ_i2", "perfect rig", 4e-3))
+    assert "1 of 2 oracle rows reach" in dwell_markdown(DwellStudy(reached, figures, 0, 0))
+
+
+def test_the_script_refuses_a_file_without_the_markers_before_computing(tmp_path):
+    target = tmp_path / "x.md"
+    target.write_text("no markers\n")
+    run = subprocess.run([sys.executable, str(ROOT / "analysis" / "dwell.py"), "--write",
+                          str(target)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and run.stderr.count("\n") == 1
+    assert "--write" in run.stderr and target.read_text() == "no markers\n"
