@@ -67,14 +67,15 @@ def test_the_oracle_bound_of_the_default_law():
     """Given the true v and θ_i2 the controller reads exactly them (θ_i2 against −F_L/m
     of the scenario, by hand), and still u1 dwells beyond the 5 ms target: estimation
     alone cannot meet it. The truth shortens the first swing."""
-    own = drop_figures(injected_loop("none"), "own", "perfect")
-    run = injected_loop("both")
+    own = drop_figures(injected_loop("none", overshoot_guard=None), "own", "perfect")
+    run = injected_loop("both", overshoot_guard=None)
     d = dict(zip(run.diagnostic_names, run.diagnostics.T))
     theta_by_hand = -run.load_force / PAPER_RIG.moving_mass
     assert np.max(np.abs(d["theta_i2"] - theta_by_hand)) < 1e-6 * 500.0
     assert np.array_equal(d["v_hat"], run.states[:-1, 1])
     oracle = drop_figures(run, "truth", "perfect")
-    late = drop_figures(injected_loop("both", late=1), "late", "perfect")
+    late = drop_figures(injected_loop("both", late=1, overshoot_guard=None), "late",
+                        "perfect")
     for r in (oracle, late):
         assert r.u1_dwell >= 6e-3 - 1e-9  # the target is 5 ms; margin: a whole sample
         assert r.first_swing < own.first_swing - 0.5e-3
@@ -93,14 +94,16 @@ def _row(label, setting, dwell, swing=8e-3):
 
 def test_the_block_says_what_the_oracle_rows_reach():
     oracle = (_row("BSTDNDO, its own estimates", "perfect rig", 8e-3),
-              _row("given the true v and θ_i2", "perfect rig", 7e-3, 7e-3))
+              _row("BSTDNDO, given the true v and θ_i2", "perfect rig", 7e-3, 7e-3),
+              _row("BSTDNDO + overshoot guard, its own estimates", "perfect rig", 3e-3))
     figures = (_row("BSTDNDO", "perfect rig", 8e-3), _row("cascade", "perfect rig", 0.0))
     text = dwell_markdown(DwellStudy(oracle, figures, 0, 0))
     assert text.startswith(BEGIN) and text.rstrip().endswith(END)
-    assert "no oracle row reaches the 5 ms target" in text
+    assert "none of these rows reaches the 5 ms target" in text
+    assert "guard and its own estimates the law dwells 3 ms" in text and "meets" in text
     assert "perfect rig: BSTDNDO dwells 8 ms" in text and "cascade 0 ms" in text
-    reached = (oracle[0], _row("given the true v and θ_i2", "perfect rig", 4e-3))
-    assert "1 of 2 oracle rows reach" in dwell_markdown(DwellStudy(reached, figures, 0, 0))
+    reached = (oracle[0], _row("BSTDNDO, given the true v and θ_i2", "perfect rig", 4e-3))
+    assert "1 of 2 of these rows reach" in dwell_markdown(DwellStudy(reached, figures, 0, 0))
 
 
 def test_the_script_refuses_a_file_without_the_markers_before_computing(tmp_path):

@@ -42,6 +42,7 @@ to tank, u2 = −1 (the paper's tracking experiment, §5.2).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -132,6 +133,40 @@ class BstdndoGains:
                 require_non_negative(name, getattr(self, name), unit)
 
 
+@dataclass(frozen=True)
+class OvershootGuard:
+    """Keep the meter-in valve from feeding a rod that overshoots and still moves away.
+
+    With e1 = x_L − x_d and ė1 = v̂ − ẋ_d, the weights
+    w+ = clip(e1/position, 0, 1)·clip(ė1/velocity, 0, 1) and w− (the same with −e1, −ė1)
+    bound the meter-in opening of step 3: α3 ≤ 1 − w+ (extending; the supply side, which
+    pushes the rod further) and α3 ≥ −1 + w− (the tank side, which lets it fall further
+    back); while retracting the roles of w+ and w− swap. Fully beyond the thresholds
+    the valve may not open towards the overshoot at all; at rest and in tracking
+    (errors well inside the thresholds) the bounds sit near ±1 and do not act, and at a
+    fixed point (e1 = ė1 = 0) the loop's linearisation is that of the law without them.
+    The bound enters α3 before its exact derivative, so the valve lead sees it too.
+    Thresholds are structural constants of the step (not entries of ``pc``).
+
+    Attributes
+    ----------
+    position : float
+        Position error at which the bound is fully on (with the velocity), m.
+    velocity : float
+        Rate of the position error at which it is fully on, m/s.
+    """
+
+    position: float = 1e-3
+    velocity: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name, unit in (("position", "m"), ("velocity", "m/s")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"overshoot_guard.{name} = {value!r} {unit} must be a "
+                                 "positive finite number")
+
+
 def _validator(structure: str):
     def validate(gains: BstdndoGains, meter_out_gains: MeterOutGains,
                  front_end: FrontEndGains, nominal: RigParameters,
@@ -170,6 +205,7 @@ def bstdndo_controller(
     disturbance_rates: str = "held",
     spool_model: str = "rk4",
     pressure_sensor_lag: float = 0.0,
+    overshoot_guard: OvershootGuard | None = None,
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -212,6 +248,10 @@ def bstdndo_controller(
         controller bit for bit). With τ > 0 the lag is undone with the controller's own
         model before p1, p2 reach the NDOs and the steps
         (:mod:`~smehs_sym.controllers.sensor_lag`); τ ≤ 10·Ts.
+    overshoot_guard : OvershootGuard or None
+        "exact" structure: bound the meter-in opening while the rod overshoots and still
+        moves away (:class:`OvershootGuard`; ``docs/controllers.md``, the u1 dwell after
+        the load drop). None (default): today's law, bit for bit.
 
     Returns
     -------
@@ -226,9 +266,19 @@ def bstdndo_controller(
     ValueError
         Naming the field, value and unit, for gains that are not positive, or a Ts at
         which a TD, an observer, the spool model or the valve compensation would be
-        unstable.
+        unstable; an overshoot guard with the "paper" structure.
     """
-    law = _exact_law if structure == "exact" else _paper_law
+    if overshoot_guard is not None and structure != "exact":
+        raise ValueError("'overshoot_guard' needs structure = 'exact' (the paper's literal "
+                         "law takes its derivatives from TDs)")
+    if overshoot_guard is not None and not isinstance(overshoot_guard, OvershootGuard):
+        raise ValueError(f"'overshoot_guard' = {overshoot_guard!r} must be an "
+                         "OvershootGuard or None")
+    if structure == "exact":
+        def law(ctx, sym, disc, meter_out, structure):
+            return _exact_law(ctx, sym, disc, meter_out, structure, overshoot_guard)
+    else:
+        law = _paper_law
     return build_position_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
@@ -242,9 +292,21 @@ def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:
             "theta_i2": m.theta_i2, "theta_i3": m.theta_i3, "theta_o1": m.theta_o1}
 
 
+def _guard_bounds(guard: OvershootGuard, e1: ca.SX, e1_rate: ca.SX, extending: ca.SX
+                  ) -> tuple[ca.SX, ca.SX]:
+    """(lower, upper) bound of the meter-in opening α3 by :class:`OvershootGuard`."""
+    ahead = clip(e1 / guard.position, 0, 1) * clip(e1_rate / guard.velocity, 0, 1)
+    behind = clip(-e1 / guard.position, 0, 1) * clip(-e1_rate / guard.velocity, 0, 1)
+    # Extending, the meter-in valve's supply side pushes the rod forward; retracting
+    # (valve 2 meters into the rod side) it pushes the rod back.
+    push_on = ca.if_else(extending, ahead, behind)
+    pull_on = ca.if_else(extending, behind, ahead)
+    return -1 + pull_on, 1 - push_on
+
+
 def _exact_law(
     ctx: LawContext, sym: LoopSymbols, disc: Discretisation, meter_out: str,
-    structure: str,
+    structure: str, guard: OvershootGuard | None = None,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
     g, p_nom = sym.gains, sym.rig
     front = read_front_end(ctx, sym, disc, meter_out)
@@ -275,6 +337,9 @@ def _exact_law(
               - pick(s["theta_i3"], s["theta_o1"]))
     alpha3_raw, c3 = invert_flow_split(wanted, base, gain_supply, gain_tank, floor)
     alpha3 = clip(alpha3_raw, -1, 1)
+    if guard is not None:
+        lower, upper = _guard_bounds(guard, e1, s["v_L"] - s["v_d"], roles.extending)
+        alpha3 = ca.fmax(ca.fmin(alpha3, upper), lower)
     values = s.evaluate(e1, e2, e3, alpha1, alpha2, alpha3, s.ddt(alpha1),
                         s.ddt(alpha2), s.ddt(alpha3), c3)
     e1v, e2v, e3v, a1v, a2v, a3v, a1r, a2r, a3r, c3v = values

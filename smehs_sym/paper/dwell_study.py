@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from smehs_sym.controllers.bstdndo import bstdndo_controller
+from smehs_sym.controllers.bstdndo import OvershootGuard, bstdndo_controller
 from smehs_sym.controllers.injection import INJECTED_STATES, injected_estimates
 from smehs_sym.loop.metrics import (
     DEFAULT_SETTLING_BAND,
@@ -60,8 +60,14 @@ ORACLE_SUBSTEPS = DEFAULT_SUBSTEPS
 """RK4 substeps per sample of the oracle loop (the default of ``simulate(solver="rk4")``)."""
 NOMINAL_SEED = 1
 """Rig-effects seed of the nominal realistic rig."""
-COMPARED = ("bstdndo", "cascade", "smc")
-"""The controllers of the figures."""
+COMPARED = ("bstdndo_unguarded", "bstdndo_guarded", "cascade", "smc")
+"""The controllers of the figures: BSTDNDO without and with the overshoot guard (whatever
+the default), the cascade, the SMC."""
+GUARD = OvershootGuard()
+"""The overshoot guard of the guarded rows (its default thresholds)."""
+LABELS = {"bstdndo_unguarded": "BSTDNDO", "bstdndo_guarded": "BSTDNDO + overshoot guard",
+          "cascade": "cascade", "smc": "SMC"}
+"""How the tables name the controllers."""
 
 
 @dataclass(frozen=True)
@@ -216,8 +222,9 @@ def drop_figures(result: SimulationResult, label: str, setting: str) -> DropFigu
                        m.oscillation_duration, dwell.longest)
 
 
-ORACLE_CASES = (("none", 0), ("load", 0), ("velocity", 0), ("both", 0), ("both", 1))
-"""(truth, late) of the oracle rows."""
+ORACLE_CASES = (("none", 0, None), ("load", 0, None), ("velocity", 0, None),
+                ("both", 0, None), ("both", 1, None), ("none", 0, GUARD), ("both", 0, GUARD))
+"""(truth, late, overshoot guard) of the oracle rows."""
 
 
 def oracle_bound(ads_cases: tuple[bool, ...] = (False, True)) -> tuple[DropFigures, ...]:
@@ -232,22 +239,27 @@ def oracle_bound(ads_cases: tuple[bool, ...] = (False, True)) -> tuple[DropFigur
     -------
     tuple[DropFigures, ...]
     """
-    labels = {"none": "BSTDNDO, its own estimates", "load": "given the true θ_i2",
+    labels = {"none": "its own estimates", "load": "given the true θ_i2",
               "velocity": "given the true v", "both": "given the true v and θ_i2"}
     out = []
     for ads in ads_cases:
-        for truth, late in ORACLE_CASES:
-            label = labels[truth] + (f", {late} sample late" if late else "")
-            out.append(drop_figures(injected_loop(truth, late, ads), label,
-                                    "perfect rig, ADS" if ads else "perfect rig"))
+        for truth, late, guard in ORACLE_CASES:
+            label = ("BSTDNDO + overshoot guard, " if guard is not None else "BSTDNDO, ") + \
+                labels[truth] + (f", {late} sample late" if late else "")
+            run = injected_loop(truth, late, ads, overshoot_guard=guard)
+            out.append(drop_figures(run, label, "perfect rig, ADS" if ads else "perfect rig"))
     return tuple(out)
 
 
 def _build(name: str, meter_out: str, realistic: bool, ads: bool):
-    spec = CONTROLLERS[name]
     lag = RigEffects().pressure.time_constant if realistic else 0.0
-    return spec.build(PAPER_RIG, 1e-3, meter_out, default_ads_gain(PAPER_RIG) if ads else 0.0,
-                      pressure_sensor_lag=lag)
+    ads_gain = default_ads_gain(PAPER_RIG) if ads else 0.0
+    if name.startswith("bstdndo_"):
+        return bstdndo_controller(PAPER_RIG, meter_out=meter_out, ads_gain=ads_gain,
+                                  pressure_sensor_lag=lag,
+                                  overshoot_guard=GUARD if name == "bstdndo_guarded" else None)
+    return CONTROLLERS[name].build(PAPER_RIG, 1e-3, meter_out, ads_gain,
+                                   pressure_sensor_lag=lag)
 
 
 def _nan(value) -> float:
@@ -267,7 +279,7 @@ def one_rig(rig: RigParameters, effects: RigEffects | None, ads: bool = False,
     ads : bool
         The drop with ADS (the tracking run never has it: valve 2 open).
     controllers : tuple[str, ...]
-        Names in :data:`~smehs_sym.paper.controllers.CONTROLLERS`.
+        Names of :data:`COMPARED`.
 
     Returns
     -------
@@ -306,7 +318,7 @@ def _rows(results: list[dict[str, dict[str, float]]], setting: str,
     rows = []
     for name in controllers:
         s = {k: summarise([r[name][k] for r in results]) for k in _KEYS}
-        rows.append(DropFigures(CONTROLLERS[name].label, setting,
+        rows.append(DropFigures(LABELS[name], setting,
                                 *(s[k].median for k in _KEYS[:4]),
                                 s["tracking_error"].median,
                                 max(s["first_swing"].failures,

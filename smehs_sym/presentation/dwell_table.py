@@ -60,20 +60,33 @@ def figure_rows(rows: tuple[DropFigures, ...], tracking: bool) -> list[list[str]
 
 
 def _oracle_sentence(oracle: tuple[DropFigures, ...]) -> str:
-    base = [r for r in oracle if r.setting == "perfect rig"]
-    own = base[0]
-    best = min(oracle, key=lambda r: r.u1_dwell)
-    reached = [r for r in oracle if r.u1_dwell <= DWELL_TARGET + 1e-9]
-    verdict = (f"{len(reached)} of {len(oracle)} oracle rows reach the "
+    plain = [r for r in oracle if r.setting == "perfect rig"
+             and not r.label.startswith("BSTDNDO + overshoot guard")]
+    unguarded = [r for r in oracle if not r.label.startswith("BSTDNDO + overshoot guard")]
+    own = plain[0]
+    truth = next(r for r in plain if r.label == "BSTDNDO, given the true v and θ_i2")
+    best = min(unguarded, key=lambda r: r.u1_dwell)
+    reached = [r for r in unguarded if r.u1_dwell <= DWELL_TARGET + 1e-9]
+    verdict = (f"{len(reached)} of {len(unguarded)} of these rows reach the "
                f"{DWELL_TARGET * 1e3:g} ms target" if reached else
-               f"no oracle row reaches the {DWELL_TARGET * 1e3:g} ms target")
-    truth = next(r for r in base if r.label == "given the true v and θ_i2")
-    return (f"Perfect rig, without ADS: with its own estimates u1 stays beyond 0.5 for "
+               f"none of these rows reaches the {DWELL_TARGET * 1e3:g} ms target, so better "
+               "estimation of the load and the velocity cannot by itself bring the dwell "
+               "there")
+    text = (f"Perfect rig, without ADS: with its own estimates u1 stays beyond 0.5 for "
             f"{_ms(own.u1_dwell)} ms (first swing {_mm(own.first_swing)} mm); given the true "
             f"v and θ_i2 at once {_ms(truth.u1_dwell)} ms ({_mm(truth.first_swing)} mm); the "
-            f"shortest of all oracle rows is {_ms(best.u1_dwell)} ms ({best.label}, "
-            f"{best.setting}): {verdict}, so better estimation of the load and the velocity "
-            f"cannot by itself bring the dwell to the target.")
+            f"shortest of the law without the guard is {_ms(best.u1_dwell)} ms "
+            f"({best.label}, {best.setting}): {verdict}.")
+    guarded = [r for r in oracle if r.setting == "perfect rig"
+               and r.label.startswith("BSTDNDO + overshoot guard")]
+    if guarded:
+        g = guarded[0]
+        meets = "meets" if g.u1_dwell <= DWELL_TARGET + 1e-9 else "misses"
+        text += (f" With the overshoot guard and its own estimates the law dwells "
+                 f"{_ms(g.u1_dwell)} ms ({_mm(g.first_swing)} mm, "
+                 f"{_ratio(g.first_swing, g.plant_alone)} x the plant alone): it {meets} "
+                 f"the target.")
+    return text
 
 
 def _figures_sentence(rows: tuple[DropFigures, ...]) -> list[str]:
