@@ -120,11 +120,13 @@ def dwell_markdown(study: DwellStudy) -> str:
     head = ("rig", "controller", "first swing [mm]", "plant alone [mm]",
             "first swing / plant alone", "oscillation (±1 mm) [s]", "u1 > 0.5 dwell [ms]")
     lines = [BEGIN, "",
-             "The oracle: the default BSTDNDO with v̂ and/or θ̂_i2 replaced by the truth "
-             "(§5.3 drop, RK4 sample by sample):", ""]
+             "The oracle: BSTDNDO (default gains, without and with the overshoot guard) "
+             "with v̂ and/or θ̂_i2 replaced by the truth (§5.3 drop, RK4 sample by "
+             "sample):", ""]
     lines += _grid(head, figure_rows(study.oracle, tracking=False))
-    lines += ["", "BSTDNDO, the cascade and the SMC (default gains; on the realistic rigs "
-              "BSTDNDO is told the sensors' lag; tracking: §5.2, valve 2 open):", ""]
+    lines += ["", "BSTDNDO without and with the overshoot guard, the cascade and the SMC "
+              "(default gains; on the realistic rigs BSTDNDO is told the sensors' lag; "
+              "tracking: §5.2, valve 2 open):", ""]
     lines += _grid(head + ("tracking error [mm]", "runs without a number"),
                    figure_rows(study.figures, tracking=True))
     lines += ["", _oracle_sentence(study.oracle)]
