@@ -21,6 +21,7 @@ direction of the overshoot for more than 5 ms. Two parts:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -65,6 +66,12 @@ COMPARED = ("bstdndo_unguarded", "bstdndo_guarded", "cascade", "smc")
 the default), the cascade, the SMC."""
 GUARD = OvershootGuard()
 """The overshoot guard of the guarded rows (its default thresholds)."""
+MISMATCHES = (("K_v −20 %", {"meter_in_rated_flow": 0.8, "meter_out_rated_flow": 0.8}),
+              ("β −30 %", {"bulk_modulus": 0.7}), ("m +10 %", {"moving_mass": 1.1}))
+"""Perfect rigs that differ from the controllers' model (the issue's mismatch rows): the
+fields scaled by the factors; and 300 N of Coulomb friction (:data:`COULOMB`)."""
+COULOMB = 300.0
+"""Coulomb friction of the friction mismatch row, N (the model has none)."""
 LABELS = {"bstdndo_unguarded": "BSTDNDO", "bstdndo_guarded": "BSTDNDO + overshoot guard",
           "cascade": "cascade", "smc": "SMC"}
 """How the tables name the controllers."""
@@ -352,7 +359,8 @@ class DwellStudy:
 
 def dwell_figures(runs: int = 20, seed: int = 0, workers: int = 1
                   ) -> tuple[DropFigures, ...]:
-    """The controllers' figures: perfect rig without and with ADS, the nominal realistic
+    """The controllers' figures: perfect rig without and with ADS, perfect rigs that
+    differ from the model (:data:`MISMATCHES`, :data:`COULOMB`), the nominal realistic
     rig (seed :data:`NOMINAL_SEED`), and medians over ``runs`` drawn rigs.
 
     Parameters
@@ -371,6 +379,12 @@ def dwell_figures(runs: int = 20, seed: int = 0, workers: int = 1
     rows = list(_rows([one_rig(PAPER_RIG, None)], "perfect rig"))
     with_ads = one_rig(PAPER_RIG, None, ads=True)
     rows += [r for r in _rows([with_ads], "perfect rig, ADS")]
+    for name, factors in MISMATCHES:
+        rig = dataclasses.replace(PAPER_RIG, **{f: k * getattr(PAPER_RIG, f)
+                                                for f, k in factors.items()})
+        rows += _rows([one_rig(rig, None)], f"perfect rig, {name}")
+    rows += _rows([one_rig(dataclasses.replace(PAPER_RIG, coulomb_friction=COULOMB), None)],
+                  f"perfect rig, Coulomb {COULOMB:g} N")
     rows += _rows([one_rig(PAPER_RIG, RigEffects(seed=NOMINAL_SEED))],
                   f"realistic rig, seed {NOMINAL_SEED}")
     if runs > 0:
