@@ -84,8 +84,8 @@ def test_the_guard_is_inert_at_a_fixed_point(op_point_50kN):
 @pytest.mark.slow
 @pytest.mark.parametrize("ads", [False, True])
 def test_the_dwell_criterion_is_met_with_margin_on_the_perfect_rig(ads):
-    """§5.3 drop (measured, Ts 1 ms: 3 ms dwell, first swing 1.06 x the plant alone,
-    0.097 s / 0.085 s to ±1 mm; without the guard 8 ms, 1.45 x): target 5 ms."""
+    """§5.3 drop (measured, Ts 1 ms: 3 ms dwell, first swing 1.13 x the plant alone,
+    0.069 s / 0.082 s to ±1 mm; without the guard 8 ms, 1.45 x): target 5 ms."""
     from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
     from smehs_sym.paper.constants import default_ads_gain
     from smehs_sym.paper.experiments import load_step_outcome

@@ -139,14 +139,14 @@ class OvershootGuard:
 
     With e1 = x_L − x_d and ė1 = v̂ − ẋ_d, the weights
     w+ = clip(e1/position, 0, 1)·clip(ė1/velocity, 0, 1) and w− (the same with −e1, −ė1)
-    bound the meter-in opening of step 3: α3 ≤ 1 − w+ (extending; the supply side, which
-    pushes the rod further) and α3 ≥ −1 + w− (the tank side, which lets it fall further
-    back); while retracting the roles of w+ and w− swap. Fully beyond the thresholds
-    the valve may not open towards the overshoot at all; at rest and in tracking
-    (errors well inside the thresholds) the bounds sit near ±1 and do not act, and at a
-    fixed point (e1 = ė1 = 0) the loop's linearisation is that of the law without them.
-    The bound enters α3 before its exact derivative, so the valve lead sees it too.
-    Thresholds are structural constants of the step (not entries of ``pc``).
+    bound the opening asked of the meter-in valve, α3 + λ_v·(2ξ/ω)·α̇3 (the lead
+    included): at most 1 − w+ (extending; the supply side, which pushes the rod
+    further) and at least −1 + w− (the tank side, which lets it fall further back);
+    while retracting the roles of w+ and w− swap. Fully beyond the thresholds the valve
+    may not open towards the overshoot at all; at rest and in tracking (errors well
+    inside the thresholds) the bounds sit near ±1 and do not act, and at a fixed point
+    (e1 = ė1 = 0) the loop's linearisation is that of the law without them. The
+    thresholds are structural constants of the step (not entries of ``pc``).
 
     Attributes
     ----------
@@ -185,6 +185,9 @@ def _validator(structure: str):
                            nominal.tank_pressure, structure)
         validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
     return validate
+
+
+_DEFAULT_GUARD = OvershootGuard()
 
 
 def bstdndo_controller(
@@ -251,7 +254,8 @@ def bstdndo_controller(
     overshoot_guard : OvershootGuard or None
         "exact" structure: bound the meter-in opening while the rod overshoots and still
         moves away (:class:`OvershootGuard`; ``docs/controllers.md``, the u1 dwell after
-        the load drop). None (default): today's law, bit for bit.
+        the load drop). None (default): the law without it, as before issue 10's dwell
+        work, bit for bit.
 
     Returns
     -------
@@ -268,7 +272,8 @@ def bstdndo_controller(
         which a TD, an observer, the spool model or the valve compensation would be
         unstable; an overshoot guard with the "paper" structure.
     """
-    if overshoot_guard is not None and structure != "exact":
+    if structure != "exact" and overshoot_guard is not None and \
+            overshoot_guard is not _DEFAULT_GUARD:
         raise ValueError("'overshoot_guard' needs structure = 'exact' (the paper's literal "
                          "law takes its derivatives from TDs)")
     if overshoot_guard is not None and not isinstance(overshoot_guard, OvershootGuard):
@@ -337,9 +342,6 @@ def _exact_law(
               - pick(s["theta_i3"], s["theta_o1"]))
     alpha3_raw, c3 = invert_flow_split(wanted, base, gain_supply, gain_tank, floor)
     alpha3 = clip(alpha3_raw, -1, 1)
-    if guard is not None:
-        lower, upper = _guard_bounds(guard, e1, s["v_L"] - s["v_d"], roles.extending)
-        alpha3 = ca.fmax(ca.fmin(alpha3, upper), lower)
     values = s.evaluate(e1, e2, e3, alpha1, alpha2, alpha3, s.ddt(alpha1),
                         s.ddt(alpha2), s.ddt(alpha3), c3)
     e1v, e2v, e3v, a1v, a2v, a3v, a1r, a2r, a3r, c3v = values
@@ -349,6 +351,9 @@ def _exact_law(
         2 * P.meter_in_valve_damping / P.meter_in_valve_natural_frequency,
         2 * P.meter_out_valve_damping / P.meter_out_valve_natural_frequency)
     command = a3v + lag * a3r
+    if guard is not None:  # the opening asked of the valve, lead included, bounded
+        lower, upper = _guard_bounds(guard, e1v, front.v_hat - front.v_d, roles.extending)
+        command = ca.fmax(ca.fmin(command, upper), lower)
     u_in_raw = command / ca.fmax(pick(P.meter_in_valve_gain, P.meter_out_valve_gain), 1e-9)
     commands, p_d, loop_diag = finish_position_loop(ctx, sym, front, u_in_raw, disc,
                                                     meter_out, structure)
