@@ -327,7 +327,10 @@ def test_the_estimates_recover_within_a_few_ms_of_the_50kN_load_drop() -> None:
     from smehs_sym.paper.constants import default_ads_gain
     from smehs_sym.paper.scenarios import DAMPING_LOAD_STEP_TIME, damping_scenario
 
-    run = simulate(bstdndo_controller(ads_gain=default_ads_gain()), damping_scenario())
+    # The bounds above were measured on the law without the overshoot guard (the guard
+    # clamps u1 after the drop, and the trajectory the estimator sees is another one).
+    run = simulate(bstdndo_controller(ads_gain=default_ads_gain(), overshoot_guard=None),
+                   damping_scenario())
     ode, p = plant().ode, PAPER_RIG.to_vector()
     n = run.commands.shape[0]
     held = np.column_stack([run.commands, run.load_force, np.zeros((n, 3))])

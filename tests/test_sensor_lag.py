@@ -114,9 +114,12 @@ def test_lag_aware_design_takes_back_what_the_lag_costs_the_first_swing():
         assert o.metrics is not None, o.run.reason
         return o.metrics.max_overshoot
 
-    ideal = swing(bstdndo_controller(), None)
-    default = swing(bstdndo_controller(), only_lag)
-    aware = swing(bstdndo_controller(pressure_sensor_lag=TAU), only_lag)
+    # The law without the overshoot guard: with it u1 is clamped after the drop and the
+    # first swing is the same with and without the lag (measured to 1e-9 m).
+    plain = {"overshoot_guard": None}
+    ideal = swing(bstdndo_controller(**plain), None)
+    default = swing(bstdndo_controller(**plain), only_lag)
+    aware = swing(bstdndo_controller(pressure_sensor_lag=TAU, **plain), only_lag)
     assert default > 1.5 * ideal  # what the lag costs (measured 2.1x)
     assert aware < 0.75 * default
     assert aware < 1.1 * ideal

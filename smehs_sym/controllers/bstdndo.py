@@ -11,18 +11,21 @@ from TDs, and the servo valve inverted to first order instead of by steps 4–5:
     e1 = x_L − x_d,            α1 = −k1·e1 + ẋ_d                               (30)–(31)
     e2 = v̂ − α1,   c1·α2 + f2 + θ̂_i2 = −k2·e2 − w12·e1 + α̇1                      (34)
     e3 = p1 − α2,  f3(α3) + θ̂_i3 = −k3·e3 − w23·c1·e2 + α̇2                       (37)
-    u1 = (α3 + λ_v·(2ξ_v1/ω_v1)·α̇3) / K_s1
+    u1 = min(max(α3 + λ_v·(2ξ_v1/ω_v1)·α̇3, −1 + w−), 1 − w+) / K_s1
 
 f2 is the nominal acceleration without load (the load lands in θ_i2), f3(x_v) the
 nominal ṗ1 at opening x_v, inverted exactly for the land α3 opens (eq. 3); ẋ_d and ẍ_d
 come from the paper's TD on the x_d samples (§4.2), v̂ and the NDO estimates θ̂ from the
 front end (:func:`~smehs_sym.controllers.frontend.rod_motion`). The valve's
 second-order lag (eq. 17) is compensated by the lead term, λ_v = ``valve_lead`` ∈ [0, 1]
-(1: the first-order part 2ξ/ω of the lag is cancelled). Why not steps 4–5: the spools
-are not measured, so e4 and e5 are errors of a model the controller drives itself; with
-TD-filtered α̇3, α̇4 they act as a slow filter on the command (k4 = k5 = 20 1/s gave the
-loop a mode decaying at 6–7 1/s), while this form leaves the loop at its design speed
-(slowest mode 34–43 1/s on the paper rig; see ``docs/controllers.md``).
+(1: the first-order part 2ξ/ω of the lag is cancelled). The bounds w± are the
+overshoot guard (:class:`OvershootGuard`, default on; ``overshoot_guard=None`` drops
+them, w± = 0): the valve may not open towards an overshoot the rod is still growing.
+Why not steps 4–5: the spools are not measured, so e4 and e5 are errors of a model the
+controller drives itself; with TD-filtered α̇3, α̇4 they act as a slow filter on the
+command (k4 = k5 = 20 1/s gave the loop a mode decaying at 6–7 1/s), while this form
+leaves the loop at its design speed (slowest mode 34–43 1/s on the paper rig; see
+``docs/controllers.md``).
 
 **"paper"**. The paper's five steps as printed, with α̇1…α̇4 from TDs at
 ``virtual_control_td_speed`` and steps 4–5 on the controller's spool model::
@@ -208,7 +211,7 @@ def bstdndo_controller(
     disturbance_rates: str = "held",
     spool_model: str = "rk4",
     pressure_sensor_lag: float = 0.0,
-    overshoot_guard: OvershootGuard | None = None,
+    overshoot_guard: OvershootGuard | None = _DEFAULT_GUARD,
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -253,9 +256,10 @@ def bstdndo_controller(
         (:mod:`~smehs_sym.controllers.sensor_lag`); τ ≤ 10·Ts.
     overshoot_guard : OvershootGuard or None
         "exact" structure: bound the meter-in opening while the rod overshoots and still
-        moves away (:class:`OvershootGuard`; ``docs/controllers.md``, the u1 dwell after
-        the load drop). None (default): the law without it, as before issue 10's dwell
-        work, bit for bit.
+        moves away (:class:`OvershootGuard`, default: on at its default thresholds;
+        ``docs/controllers.md``, the u1 dwell after the load drop). None: the law
+        without it, as before issue 10's dwell work, bit for bit. The default is not
+        applied to ``structure="paper"`` (the paper's literal law).
 
     Returns
     -------
