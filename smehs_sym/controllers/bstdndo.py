@@ -11,18 +11,21 @@ from TDs, and the servo valve inverted to first order instead of by steps 4–5:
     e1 = x_L − x_d,            α1 = −k1·e1 + ẋ_d                               (30)–(31)
     e2 = v̂ − α1,   c1·α2 + f2 + θ̂_i2 = −k2·e2 − w12·e1 + α̇1                      (34)
     e3 = p1 − α2,  f3(α3) + θ̂_i3 = −k3·e3 − w23·c1·e2 + α̇2                       (37)
-    u1 = (α3 + λ_v·(2ξ_v1/ω_v1)·α̇3) / K_s1
+    u1 = min(max(α3 + λ_v·(2ξ_v1/ω_v1)·α̇3, −1 + w−), 1 − w+) / K_s1
 
 f2 is the nominal acceleration without load (the load lands in θ_i2), f3(x_v) the
 nominal ṗ1 at opening x_v, inverted exactly for the land α3 opens (eq. 3); ẋ_d and ẍ_d
 come from the paper's TD on the x_d samples (§4.2), v̂ and the NDO estimates θ̂ from the
 front end (:func:`~smehs_sym.controllers.frontend.rod_motion`). The valve's
 second-order lag (eq. 17) is compensated by the lead term, λ_v = ``valve_lead`` ∈ [0, 1]
-(1: the first-order part 2ξ/ω of the lag is cancelled). Why not steps 4–5: the spools
-are not measured, so e4 and e5 are errors of a model the controller drives itself; with
-TD-filtered α̇3, α̇4 they act as a slow filter on the command (k4 = k5 = 20 1/s gave the
-loop a mode decaying at 6–7 1/s), while this form leaves the loop at its design speed
-(slowest mode 34–43 1/s on the paper rig; see ``docs/controllers.md``).
+(1: the first-order part 2ξ/ω of the lag is cancelled). The bounds w± are the
+overshoot guard (:class:`OvershootGuard`, default on; ``overshoot_guard=None`` drops
+them, w± = 0): the valve may not open towards an overshoot the rod is still growing.
+Why not steps 4–5: the spools are not measured, so e4 and e5 are errors of a model the
+controller drives itself; with TD-filtered α̇3, α̇4 they act as a slow filter on the
+command (k4 = k5 = 20 1/s gave the loop a mode decaying at 6–7 1/s), while this form
+leaves the loop at its design speed (slowest mode 34–43 1/s on the paper rig; see
+``docs/controllers.md``).
 
 **"paper"**. The paper's five steps as printed, with α̇1…α̇4 from TDs at
 ``virtual_control_td_speed`` and steps 4–5 on the controller's spool model::
@@ -42,6 +45,7 @@ to tank, u2 = −1 (the paper's tracking experiment, §5.2).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -132,6 +136,40 @@ class BstdndoGains:
                 require_non_negative(name, getattr(self, name), unit)
 
 
+@dataclass(frozen=True)
+class OvershootGuard:
+    """Keep the meter-in valve from feeding a rod that overshoots and still moves away.
+
+    With e1 = x_L − x_d and ė1 = v̂ − ẋ_d, the weights
+    w+ = clip(e1/position, 0, 1)·clip(ė1/velocity, 0, 1) and w− (the same with −e1, −ė1)
+    bound the opening asked of the meter-in valve, α3 + λ_v·(2ξ/ω)·α̇3 (the lead
+    included): at most 1 − w+ (extending; the supply side, which pushes the rod
+    further) and at least −1 + w− (the tank side, which lets it fall further back);
+    while retracting the roles of w+ and w− swap. Fully beyond the thresholds the valve
+    may not open towards the overshoot at all; at rest and in tracking (errors well
+    inside the thresholds) the bounds sit near ±1 and do not act, and at a fixed point
+    (e1 = ė1 = 0) the loop's linearisation is that of the law without them. The
+    thresholds are structural constants of the step (not entries of ``pc``).
+
+    Attributes
+    ----------
+    position : float
+        Position error at which the bound is fully on (with the velocity), m.
+    velocity : float
+        Rate of the position error at which it is fully on, m/s.
+    """
+
+    position: float = 1e-3
+    velocity: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name, unit in (("position", "m"), ("velocity", "m/s")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"overshoot_guard.{name} = {value!r} {unit} must be a "
+                                 "positive finite number")
+
+
 def _validator(structure: str):
     def validate(gains: BstdndoGains, meter_out_gains: MeterOutGains,
                  front_end: FrontEndGains, nominal: RigParameters,
@@ -150,6 +188,9 @@ def _validator(structure: str):
                            nominal.tank_pressure, structure)
         validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
     return validate
+
+
+_DEFAULT_GUARD = OvershootGuard()
 
 
 def bstdndo_controller(
@@ -171,6 +212,7 @@ def bstdndo_controller(
     disturbance_rates: str = "held",
     spool_model: str = "exact",
     pressure_sensor_lag: float = 0.0,
+    overshoot_guard: OvershootGuard | None = _DEFAULT_GUARD,
 ) -> DiscreteController:
     """The BSTDNDO controller as a :class:`DiscreteController`.
 
@@ -217,6 +259,12 @@ def bstdndo_controller(
         controller bit for bit). With τ > 0 the lag is undone with the controller's own
         model before p1, p2 reach the NDOs and the steps
         (:mod:`~smehs_sym.controllers.sensor_lag`); τ ≤ 10·Ts.
+    overshoot_guard : OvershootGuard or None
+        "exact" structure: bound the meter-in opening while the rod overshoots and still
+        moves away (:class:`OvershootGuard`, default: on at its default thresholds;
+        ``docs/controllers.md``, the u1 dwell after the load drop). None: the law
+        without it, as before issue 10's dwell work, bit for bit. The default is not
+        applied to ``structure="paper"`` (the paper's literal law).
 
     Returns
     -------
@@ -231,9 +279,20 @@ def bstdndo_controller(
     ValueError
         Naming the field, value and unit, for gains that are not positive, or a Ts at
         which a TD, an observer, the spool model or the valve compensation would be
-        unstable.
+        unstable; an overshoot guard with the "paper" structure.
     """
-    law = _exact_law if structure == "exact" else _paper_law
+    if structure != "exact" and overshoot_guard is not None and \
+            overshoot_guard is not _DEFAULT_GUARD:
+        raise ValueError("'overshoot_guard' needs structure = 'exact' (the paper's literal "
+                         "law takes its derivatives from TDs)")
+    if overshoot_guard is not None and not isinstance(overshoot_guard, OvershootGuard):
+        raise ValueError(f"'overshoot_guard' = {overshoot_guard!r} must be an "
+                         "OvershootGuard or None")
+    if structure == "exact":
+        def law(ctx, sym, disc, meter_out, structure):
+            return _exact_law(ctx, sym, disc, meter_out, structure, overshoot_guard)
+    else:
+        law = _paper_law
     return build_position_controller(
         "bstdndo", gains, _validator(structure), law, nominal, sample_time, meter_out,
         ads_gain, meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
@@ -247,9 +306,21 @@ def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:
             "theta_i2": m.theta_i2, "theta_i3": m.theta_i3, "theta_o1": m.theta_o1}
 
 
+def _guard_bounds(guard: OvershootGuard, e1: ca.SX, e1_rate: ca.SX, extending: ca.SX
+                  ) -> tuple[ca.SX, ca.SX]:
+    """(lower, upper) bound of the meter-in opening α3 by :class:`OvershootGuard`."""
+    ahead = clip(e1 / guard.position, 0, 1) * clip(e1_rate / guard.velocity, 0, 1)
+    behind = clip(-e1 / guard.position, 0, 1) * clip(-e1_rate / guard.velocity, 0, 1)
+    # Extending, the meter-in valve's supply side pushes the rod forward; retracting
+    # (valve 2 meters into the rod side) it pushes the rod back.
+    push_on = ca.if_else(extending, ahead, behind)
+    pull_on = ca.if_else(extending, behind, ahead)
+    return -1 + pull_on, 1 - push_on
+
+
 def _exact_law(
     ctx: LawContext, sym: LoopSymbols, disc: Discretisation, meter_out: str,
-    structure: str,
+    structure: str, guard: OvershootGuard | None = None,
 ) -> tuple[ca.SX, dict[str, ca.SX]]:
     g, p_nom = sym.gains, sym.rig
     front = read_front_end(ctx, sym, disc, meter_out)
@@ -289,6 +360,9 @@ def _exact_law(
         2 * P.meter_in_valve_damping / P.meter_in_valve_natural_frequency,
         2 * P.meter_out_valve_damping / P.meter_out_valve_natural_frequency)
     command = a3v + lag * a3r
+    if guard is not None:  # the opening asked of the valve, lead included, bounded
+        lower, upper = _guard_bounds(guard, e1v, front.v_hat - front.v_d, roles.extending)
+        command = ca.fmax(ca.fmin(command, upper), lower)
     u_in_raw = command / ca.fmax(pick(P.meter_in_valve_gain, P.meter_out_valve_gain), 1e-9)
     commands, p_d, loop_diag = finish_position_loop(ctx, sym, front, u_in_raw, disc,
                                                     meter_out, structure)
