@@ -376,8 +376,9 @@ def test_generate_cli_builds_a_leaner_controller_on_request(tmp_path):
 
 @pytest.mark.parametrize("name", CONTROLLER_CHOICES[1:])
 def test_generate_cli_exports_the_chosen_controller(tmp_path, exports, name):
+    # unfolded, to compare with the session's export of the same controller
     done = run_generate("--out", str(tmp_path / "out"), "--no-report", "--no-recording",
-                        "--controller", name)
+                        "--controller", name, "--no-fold-rig")
     assert done.returncode == 0, done.stderr
     gen = cg.GeneratedCode.load(tmp_path / "out")
     assert gen.controller_name == name

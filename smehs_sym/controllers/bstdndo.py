@@ -138,13 +138,14 @@ def _validator(structure: str):
                  disc: Discretisation) -> None:
         """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts."""
         ts = disc.sample_time
+        if structure != "paper":
+            # first: a Ts too long for the valves is the cause, the TD bound a consequence
+            validate_valve_sampling(nominal, ts)
         validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
                     disc.td_scaling)
         if structure == "paper":
             validate_td("virtual_control_td_speed", gains.virtual_control_td_speed,
                         gains.td_exponent, ts, disc.td_substeps, disc.td_scaling)
-        else:
-            validate_valve_sampling(nominal, ts)
         validate_front_end(front_end, gains.td_exponent, disc)
         validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
                            nominal.tank_pressure, structure)
