@@ -72,7 +72,7 @@ def test_cli_json_defaults(capsys):
 
 @pytest.mark.parametrize("argv, needle", [
     (["--position", "0.3"], "outside the stroke"),
-    (["--ka=-6e4"], "effective mass"),
+    (["--ka=-6e4"], "--ka = -60000.0 Pa*s^2/m must be finite and >= 0"),
     (["--load", "8e4"], "supply"),
     (["--params", "/nonexistent.toml"], "cannot read"),
 ])

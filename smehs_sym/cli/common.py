@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextvars
+import math
 import os
 import re
 import shutil
@@ -58,6 +59,64 @@ def load_rig(path: str | None, allow_unusual: bool = False) -> RigParameters:
     if caught:
         warnings.simplefilter("ignore", UnusualParameterWarning)  # said once is enough
     return rig
+
+
+def check_values(option: str, values, unit: str, ok: Callable[[float], bool],
+                 what: str) -> None:
+    """Refuse the first of ``values`` that is not finite or fails ``ok``, in one line
+    naming the option, the value and its unit.
+
+    Parameters
+    ----------
+    option : str
+        The option as the user typed it, e.g. ``"--added-mass"``.
+    values : iterable of float
+        Its values (one, or several for ``nargs="+"``).
+    unit : str
+        Their SI unit.
+    ok : callable
+        ``ok(value) -> bool``: the rule of the quantity.
+    what : str
+        The rule in words, e.g. ``"finite and >= 0"``.
+
+    Raises
+    ------
+    ValueError
+        ``"--added-mass = -5.0 kg must be finite and >= 0 (...)"``.
+    """
+    for v in values:
+        if not (math.isfinite(v) and ok(v)):
+            raise ValueError(f"{option} = {v!r} {unit} must be {what}")
+
+
+ADDED_MASS_RULE = ("finite and >= 0 (the ADS adds the mass m_a to the rod's; 0: no ADS; "
+                   "a negative value would remove mass and is no active damping)")
+"""How ``--ka`` / ``--added-mass`` are checked, in words (every command the same)."""
+
+
+def check_ads_options(args: argparse.Namespace, ka_unit: str = "Pa*s^2/m") -> None:
+    """Refuse a negative or non-finite ``--ka`` or ``--added-mass`` (either may be
+    absent from ``args``, one value or a list).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+    ka_unit : str
+        The unit of ``--ka`` for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the value and its unit.
+    """
+    for option, unit in (("ka", ka_unit), ("added_mass", "kg")):
+        value = getattr(args, option, None)
+        if value is None:
+            continue
+        check_values(f"--{option.replace('_', '-')}",
+                     value if isinstance(value, (list, tuple)) else [value], unit,
+                     lambda v: v >= 0.0, ADDED_MASS_RULE)
 
 
 POINT_OPTIONS: tuple[tuple[str, str, str, str], ...] = (

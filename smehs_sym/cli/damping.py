@@ -27,6 +27,7 @@ from smehs_sym.cli.common import (
     OneLineParser,
     add_params_option,
     add_point_options,
+    check_ads_options,
     load_rig,
     solve_point,
 )
@@ -112,6 +113,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.p1 is not None:
         raise ArgumentsError("--p1: the meter-out pressure extending is p2; give --p2, or "
                              "--direction retract")
+    if args.velocity is not None and args.velocity < 0.0:
+        raise ArgumentsError(f"--velocity = {args.velocity!r} m/s is retracting: "
+                             "--direction extend needs a velocity >= 0 m/s (x_L rises); "
+                             "give --direction retract")
     rig = load_rig(args.params, args.allow_unusual)
     ka = _ka_values(args, rig, ka_from_added_mass)
     op = solve_point(args, rig)
@@ -135,6 +140,7 @@ def main(argv: list[str] | None = None) -> int:
 def _ka_values(args, rig, from_added_mass) -> list[float]:
     """K_a (Pa*s^2/m) of ``--added-mass`` (converted by ``from_added_mass``, the
     direction's area), else ``--ka``, else the study's default masses over A2."""
+    check_ads_options(args, KA_UNIT)
     if args.added_mass is not None:
         return [from_added_mass(m, rig) for m in args.added_mass]
     if args.ka is not None:

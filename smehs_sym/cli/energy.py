@@ -15,9 +15,13 @@ numbers. Definitions: docs/energy.md. Bad values: one line on stderr, exit statu
 
 from __future__ import annotations
 
-import math
-
-from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig
+from smehs_sym.cli.common import (
+    OneLineParser,
+    add_params_option,
+    check_ads_options,
+    check_values,
+    load_rig,
+)
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
 from smehs_sym.energy.pareto import (
     DEFAULT_ADDED_MASSES,
@@ -34,16 +38,16 @@ from smehs_sym.energy.supply import (
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.constants import PAPER_POINT
+from smehs_sym.plant.plausible import (
+    PLAUSIBLE_RANGES,
+    check_pressure_scale,
+    plausibility_message,
+    report_implausible,
+)
 from smehs_sym.presentation.damping_tables import readable
 from smehs_sym.presentation.energy import balance_table, pareto_table, supply_table
 from smehs_sym.presentation.energy_narrative import energy_conclusions
 from smehs_sym.presentation.output import Document
-
-
-def _check_all(option: str, values: list[float], unit: str, ok, what: str) -> None:
-    for v in values:
-        if not (math.isfinite(v) and ok(v)):
-            raise ValueError(f"{option} = {v!r} {unit} must be {what}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,18 +100,25 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     check_output(args, 3)
     rig = load_rig(args.params, args.allow_unusual)
+    check_ads_options(args, KA_UNIT)
     if args.added_mass is not None:
-        _check_all("--added-mass", args.added_mass, "kg", lambda v: v >= 0, "finite and >= 0")
         ka = [m / rig.annulus_area for m in args.added_mass]
     elif args.ka is not None:
-        _check_all("--ka", args.ka, KA_UNIT, lambda v: v >= 0, "finite and >= 0")
         ka = list(args.ka)
     else:
         ka = [m / rig.annulus_area for m in DEFAULT_ADDED_MASSES]
-    _check_all("--p2", args.p2, "Pa",
-               lambda v: rig.tank_pressure <= v < rig.supply_pressure,
-               f"in [tank_pressure, supply_pressure) = [{rig.tank_pressure:g}, "
-               f"{rig.supply_pressure:g}) Pa")
+    check_values("--p2", args.p2, "Pa",
+                 lambda v: rig.tank_pressure <= v < rig.supply_pressure,
+                 f"in [tank_pressure, supply_pressure) = [{rig.tank_pressure:g}, "
+                 f"{rig.supply_pressure:g}) Pa")
+    for p2 in args.p2:
+        check_pressure_scale("--p2", p2, rig.tank_pressure)
+    check_pressure_scale("--margin", args.margin, 0.0, "zero")
+    if args.pump_flow is not None:
+        message = plausibility_message("option", "--pump-flow", args.pump_flow, "m^3/s",
+                                       PLAUSIBLE_RANGES["meter_in_rated_flow"])
+        if message is not None and args.pump_flow > 0.0:  # <= 0: the supply refuses it
+            report_implausible(message)
     models = {"constant": ConstantPressureSupply(pump_flow=args.pump_flow,
                                                  efficiency=args.efficiency),
               "load-sensing": LoadSensingSupply(margin=args.margin,

@@ -18,7 +18,8 @@ import casadi as ca
 import numpy as np
 
 from smehs_sym.plant.model import INPUTS, STATES, SymbolicParameters, chamber_volumes, plant
-from smehs_sym.plant.params import PAPER_RIG, RigParameters, report_implausible
+from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.plant.plausible import PRESSURE_SCALE_MARGIN, check_pressure_scale
 
 
 class OperatingPointError(ValueError):
@@ -138,9 +139,10 @@ def _solver() -> tuple[ca.Function, ca.Function]:
     return _SOLVER["solve"], _SOLVER["res"]
 
 
-P2_PLAUSIBLE_MARGIN = 1e4
-"""A meter-out pressure p2 less than this above tank pressure (but not at it) is taken
-for a unit mistake (2.5 for 2.5 MPa), Pa: refused unless ``allow_unusual``."""
+P2_PLAUSIBLE_MARGIN = PRESSURE_SCALE_MARGIN
+"""A meter-out pressure p2 (p1 retracting) less than this above tank pressure (but not at
+it) is taken for a unit mistake (2.5 for 2.5 MPa), Pa: refused unless ``allow_unusual``
+(:func:`~smehs_sym.plant.plausible.check_pressure_scale`)."""
 
 
 def solve_operating_point(
@@ -184,11 +186,7 @@ def solve_operating_point(
             f"position = {position!r} m is outside the stroke (0, {rig.stroke!r}) m"
             + (": did you give mm? (1 mm = 1e-3 m)" if position > 1.0 else "")
         )
-    if 0.0 < p2 - rig.tank_pressure < P2_PLAUSIBLE_MARGIN:
-        report_implausible(
-            f"p2 = {p2!r} Pa is within {P2_PLAUSIBLE_MARGIN:g} Pa of tank pressure "
-            f"({rig.tank_pressure!r} Pa): did you give MPa or bar? (1 MPa = 1e6 Pa, "
-            "1 bar = 1e5 Pa)")
+    check_pressure_scale("p2", p2, rig.tank_pressure)
     if not rig.tank_pressure <= p2 < rig.supply_pressure:
         raise OperatingPointError(
             f"p2 = {p2!r} Pa is outside [tank_pressure, supply_pressure) = "
@@ -472,6 +470,7 @@ def solve_retracting_operating_point(position: float, velocity: float, load_forc
         raise OperatingPointError(
             f"velocity = {velocity!r} m/s is extending: a retracting operating point needs "
             "velocity <= 0 (use solve_operating_point for extension)")
+    check_pressure_scale("p1", p1, rig.tank_pressure)
     if not rig.tank_pressure <= p1 < rig.supply_pressure:
         raise OperatingPointError(
             f"p1 = {p1!r} Pa is outside [tank_pressure, supply_pressure) = "

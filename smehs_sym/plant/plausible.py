@@ -250,3 +250,39 @@ def check_plausible(rig: RigParameters) -> None:
                                        rig.unit(name), PLAUSIBLE_RANGES[name])
         if message is not None:
             report_implausible(message)
+
+
+PRESSURE_SCALE_MARGIN = 1e4
+"""A set-point pressure less than this above its floor (but not at it), Pa, is taken for
+a unit mistake (2.5 for 2.5 MPa, 25 for 25 bar): refused unless :func:`allow_unusual`."""
+
+
+def check_pressure_scale(name: str, value: float, floor: float = 0.0,
+                         floor_name: str = "tank pressure") -> None:
+    """Refuse a pressure that is most likely given in bar or MPa instead of Pa.
+
+    A value within :data:`PRESSURE_SCALE_MARGIN` above ``floor`` (and not at it) is
+    reported by :func:`report_implausible`: an error naming the value, its unit and the
+    likely mistake, or a warning under :func:`allow_unusual`.
+
+    Parameters
+    ----------
+    name : str
+        What the value is called where the user gave it (``"p2"``, ``"--margin"``).
+    value : float
+        The pressure (or pressure difference), Pa.
+    floor : float
+        The lowest sensible value, Pa (the tank pressure for a gauge pressure, 0 for a
+        pressure difference); the value itself is allowed.
+    floor_name : str
+        What ``floor`` is, for the message.
+
+    Raises
+    ------
+    ValueError
+        For a value in (floor, floor + 1e4) Pa, unless unusual values are allowed.
+    """
+    if 0.0 < value - floor < PRESSURE_SCALE_MARGIN:
+        report_implausible(
+            f"{name} = {value!r} Pa is within {PRESSURE_SCALE_MARGIN:g} Pa of {floor_name} "
+            f"({floor!r} Pa): did you give MPa or bar? (1 MPa = 1e6 Pa, 1 bar = 1e5 Pa)")
