@@ -152,7 +152,7 @@ def test_toml_invalid_value_names_field_and_file(tmp_path):
 
 
 def test_toml_partial_file_keeps_defaults():
-    p = RigParameters.from_toml("bulk_modulus = 1.4e9\n")
+    p = RigParameters.from_toml("[rig]\nbulk_modulus = 1.4e9\n")
     assert p.bulk_modulus == 1.4e9 and p.moving_mass == PAPER_RIG.moving_mass
 
 

@@ -438,10 +438,13 @@ class RigParameters:
 
     @classmethod
     def from_toml(cls, text: str, *, base: RigParameters | None = None) -> RigParameters:
-        """Parameters from TOML text.
+        """Parameters from TOML text: a ``[rig]`` table of fields.
 
-        The values may stand at the top level or in a ``[rig]`` table. Fields not given
-        keep the value of ``base`` (default: the paper rig). An unknown key is an error.
+        Fields not given keep the value of ``base`` (default: the paper rig); an empty
+        ``[rig]`` table is ``base`` itself. Text without a ``[rig]`` table (empty, fields
+        at the top level, a misspelt table such as ``[Rig]`` or ``[rigs]``), keys outside
+        it and unknown fields are errors that say what is missing or unknown and the
+        likely mistake.
 
         Parameters
         ----------
@@ -458,18 +461,14 @@ class RigParameters:
         Raises
         ------
         ValueError
-            For invalid TOML, an unknown key (with a "did you mean" hint) or a value
-            that fails validation.
+            For invalid TOML, no ``[rig]`` table, a key outside it, an unknown key (with
+            a "did you mean" hint) or a value that fails validation.
         """
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"parameter file is not valid TOML: {exc}") from exc
-        if "rig" in data:
-            extra = sorted(k for k in data if k != "rig")
-            if extra:
-                raise ValueError(f"unknown parameter(s) outside [rig]: {extra}")
-            data = data["rig"]
+        data = cls._rig_table(data)
         known = set(cls.field_names())
         unknown = sorted(k for k in data if k not in known)
         if unknown:
@@ -484,6 +483,47 @@ class RigParameters:
             )
         base = base or cls()
         return dataclasses.replace(base, **dict(data.items()))
+
+    @classmethod
+    def _rig_table(cls, data: dict) -> dict:
+        """The ``[rig]`` table of parsed TOML ``data``; ValueError saying what is missing
+        or misplaced and the likely mistake."""
+        example = "e.g. '[rig]' then 'bulk_modulus = 1.2e9'"
+        rig = data.get("rig")
+        if rig is None:
+            known = set(cls.field_names())
+            fields = [k for k in data if k in known]
+            tables = [k for k, v in data.items() if isinstance(v, dict)]
+            near = [t for t in tables if t.lower() in ("rig", "rigs", "rig_parameters")
+                    or difflib.get_close_matches(t.lower(), ["rig"], n=1, cutoff=0.5)]
+            if fields:
+                listed = ", ".join(fields[:3]) + (", ..." if len(fields) > 3 else "")
+                raise ValueError(
+                    f"no [rig] table: {len(fields)} parameter(s) ({listed}) stand at the "
+                    "top level; put a '[rig]' line above them (a missing [rig] header)")
+            if near:
+                raise ValueError(f"no [rig] table, but a table [{near[0]}]: did you mean "
+                                 "[rig]? (the table name is lower-case 'rig')")
+            if not data:
+                raise ValueError("no [rig] table: the file is empty or holds only "
+                                 f"comments; a rig file is a [rig] table of parameters ({example})")
+            raise ValueError(
+                f"no [rig] table (found {', '.join(repr(k) for k in data)}): not a rig "
+                f"parameter file? A rig file is a [rig] table of parameters ({example})")
+        if not isinstance(rig, dict):
+            raise ValueError(f"'rig' = {rig!r} is a value, not a table: write '[rig]' on a "
+                             "line of its own, the parameters below it")
+        extra = [k for k in data if k != "rig"]
+        above = [k for k in extra if k in set(cls.field_names())]
+        if above:
+            raise ValueError(
+                f"parameter(s) {', '.join(repr(k) for k in above)} stand above the [rig] "
+                "line, outside the table: move them below '[rig]'")
+        if extra:
+            raise ValueError(
+                f"unknown key(s) outside [rig]: {', '.join(repr(k) for k in extra)} (only "
+                "the [rig] table is read: move parameters into it, drop other tables)")
+        return rig
 
     @classmethod
     def load_toml(cls, path: str | Path) -> RigParameters:
