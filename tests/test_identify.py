@@ -146,16 +146,30 @@ def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
     (["--max-iter", "1"], "Maximum_Iterations_Exceeded"),
     (["--max-wall-time", "0.001"], "Maximum_WallTime_Exceeded"),
 ])
-def test_an_unconverged_fit_exits_1_and_writes_nothing(short_log, tmp_path, capsys, bound,
-                                                       status) -> None:
+def test_a_fit_stopped_at_a_limit_says_so_and_writes_the_marked_last_iterate(
+        short_log, tmp_path, capsys, bound, status) -> None:
     out = tmp_path / "fitted.toml"
     code = run("identify", ["--log", str(short_log), "--fit", "bulk_modulus", *bound,
                             "--out", str(out)])
     captured = capsys.readouterr()
-    assert code == 1
-    assert "did not converge" in captured.out and "nothing written" in captured.err
-    assert status in captured.err
-    assert not out.exists()
+    assert code == 0, captured.err
+    limit = "wall" if "WallTime" in status else "iteration"
+    headline = captured.out.splitlines()[1]
+    assert status in headline and f"stopped at the {limit} limit" in headline
+    assert f"warning: stopped at the {limit} limit" in captured.out
+    assert "the last iterate, not a converged fit" in captured.out
+    text = out.read_text()
+    assert text.startswith("# NOT CONVERGED: the identification stopped at the")
+    assert RigParameters.load_toml(out).bulk_modulus > 0
+    assert "wrote" in captured.err and "(the last iterate)" in captured.err
+
+
+def test_no_wall_clock_limit_unless_one_is_given() -> None:
+    from smehs_sym.identification.request import check_settings
+
+    assert check_settings(100, None, 1e-8, 0.95).max_wall_time is None
+    assert "ipopt.max_wall_time" not in check_settings(100, None, 1e-8, 0.95).options()
+    assert check_settings(100, 5.0, 1e-8, 0.95).options()["ipopt.max_wall_time"] == 5.0
 
 
 @pytest.mark.slow  # a joint multiple-shooting fit of three logs (was test-fast's slowest)

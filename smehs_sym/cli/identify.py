@@ -16,7 +16,11 @@ has the fitted values, standard errors, intervals, correlations, s², residual R
 signal and cond(J'J), and a warning naming the combinations the data cannot separate.
 Warnings are part of the output in every format and are also printed to stderr for
 json and markdown. --out (TOML, loadable with --params everywhere) and --plot are
-written atomically, and only when the fit converged (else exit status 1).
+written atomically when the fit converged, and also when it stopped at the wall or
+iteration limit (said in the headline and a warning; the TOML then begins with a
+"NOT CONVERGED" comment and holds the last iterate); a solve that failed otherwise
+writes nothing (exit status 1). There is no wall-clock limit unless --max-wall-time
+gives one: the iterations (--max-iter, 100) bound every fit.
 
 --suggest writes a closed-loop identification experiment (references x_d, p2_set, the
 commands and the predicted response, in the simulator's CSV format) and prints the
@@ -29,6 +33,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from smehs_sym.atomic import write_text
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_file
 from smehs_sym.cli.output import parameters_of
 from smehs_sym.identification.excitation import ExcitationDesign, run_on, suggest_experiment
@@ -83,8 +88,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="RK4 steps per sample (default: steps <= 62.5 us, the simulator's)")
     ap.add_argument("--max-iter", type=int, default=100, metavar="N",
                     help="Ipopt iterations (100)")
-    ap.add_argument("--max-wall-time", type=float, default=300.0, metavar="S",
-                    help="Ipopt wall-clock limit, s (300)")
+    ap.add_argument("--max-wall-time", type=float, default=None, metavar="S",
+                    help="Ipopt wall-clock limit, s (default none: --max-iter bounds the "
+                         "fit, so that its result does not depend on the machine's load)")
     ex = ap.add_argument_group("suggested experiment (--suggest)")
     ex.add_argument("--suggest", metavar="FILE.csv", type=output_file,
                     help="write an identification experiment for --fit instead of fitting")
@@ -123,7 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 on success, 1 when the fit did not converge (nothing written).
+        Exit status: 0 for a fit, also one stopped at the wall or iteration limit
+        (reported as such, the last iterate written and marked); 1 when the solve failed
+        otherwise (nothing written).
 
     Raises
     ------
@@ -147,13 +155,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.format != "text":
         for w in result.warnings:
             print(f"warning: {w}", file=sys.stderr)
-    if not result.solver.success:
+    stop = result.solver.limit_text()  # a bound ended the solve: said in the warnings
+    if not result.solver.success and not stop:
         print(f"error: the fit did not converge ({result.solver.status}); nothing written",
               file=sys.stderr)
         return 1
     if args.out:
-        result.fitted.save_toml(args.out)
-        print(f"wrote {args.out}", file=sys.stderr)
+        header = "" if not stop else (
+            f"# NOT CONVERGED: the identification {stop}; these are the last iterate's "
+            "values (start a new fit from them with --params)\n")
+        write_text(args.out, header + result.fitted.to_toml())
+        print(f"wrote {args.out}" + (" (the last iterate)" if stop else ""), file=sys.stderr)
     if args.plot:
         from smehs_sym.presentation.identification import write_fit_plot
 

@@ -64,7 +64,7 @@ class IdentificationError(RuntimeError):
 def identify(logs: Sequence[RigLog | str | Path], fit: Sequence[str],
              start: RigParameters = PAPER_RIG, *, noise: Mapping[str, float] | None = None,
              signals: Sequence[str] = MEASURED, substeps: int | None = None,
-             max_iter: int = 100, max_wall_time: float = 300.0, tol: float = 1e-8,
+             max_iter: int = 100, max_wall_time: float | None = None, tol: float = 1e-8,
              confidence: float = 0.95) -> IdentificationResult:
     """Fit the parameters ``fit`` of the plant to the logs, with confidence intervals.
 
@@ -87,8 +87,11 @@ def identify(logs: Sequence[RigLog | str | Path], fit: Sequence[str],
     substeps : int, optional
         RK4 steps per sample (default: steps of at most
         :data:`~smehs_sym.identification.request.DEFAULT_STEP`, the simulator's).
-    max_iter, max_wall_time : int, float
-        Bounds of the Ipopt solve (iterations; wall-clock seconds).
+    max_iter, max_wall_time : int, float or None
+        Bounds of the Ipopt solve (iterations; wall-clock seconds, None: none, the
+        default, so that the result does not depend on the machine's load). A solve
+        that stops at either bound is reported as such (``result.solver.limit``), with
+        the last iterate's numbers, not raised.
     tol : float
         Ipopt's convergence tolerance.
     confidence : float
@@ -204,10 +207,12 @@ def _collect(logs: tuple[RigLog, ...], layout: Layout, start: RigParameters,
 
 def _warnings(stats, params, unc, weak, experiments, confidence) -> tuple[str, ...]:
     out = []
-    if not stats.success:
+    if stats.limit is not None:
+        out.append(f"{stats.limit_text()}: the numbers are the last iterate, not a "
+                   "converged fit (raise the limit, or start from the last iterate)")
+    elif not stats.success:
         out.append(f"the fit did not converge: Ipopt stopped with {stats.status} after "
-                   f"{stats.iterations} iterations (max_iter {stats.max_iter}, "
-                   f"max_wall_time {stats.max_wall_time:g} s); the numbers are not a fit")
+                   f"{stats.iterations} iterations; the numbers are not a fit")
     bound = [p.name for p in params if p.at_bound]
     if bound:
         out.append(f"{', '.join(bound)} reached the search bound (a factor "

@@ -129,16 +129,17 @@ def check_signals(signals: Sequence[str]) -> tuple[int, ...]:
     return tuple(sorted(out))
 
 
-def check_settings(max_iter: int, max_wall_time: float, tol: float, confidence: float
-                    ) -> IpoptSettings:
+def check_settings(max_iter: int, max_wall_time: float | None, tol: float,
+                   confidence: float) -> IpoptSettings:
     """The bounds and tolerances of the solve, checked.
 
     Parameters
     ----------
     max_iter : int
         Largest number of Ipopt iterations, >= 1.
-    max_wall_time : float
-        Wall-clock limit of the Ipopt solve, s (> 0, finite).
+    max_wall_time : float or None
+        Wall-clock limit of the Ipopt solve, s (> 0, finite), or None for none (the
+        iterations bound the solve).
     tol : float
         Ipopt's convergence tolerance ``tol`` (scaled NLP error, dimensionless), > 0.
     confidence : float
@@ -158,13 +159,17 @@ def check_settings(max_iter: int, max_wall_time: float, tol: float, confidence: 
     """
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
         raise ValueError(f"max_iter = {max_iter!r} must be a positive integer")
-    if not (math.isfinite(max_wall_time) and max_wall_time > 0):
-        raise ValueError(f"max_wall_time = {max_wall_time!r} s must be positive and finite")
+    if max_wall_time is not None and not (
+            isinstance(max_wall_time, (int, float)) and not isinstance(max_wall_time, bool)
+            and math.isfinite(max_wall_time) and max_wall_time > 0):
+        raise ValueError(f"max_wall_time = {max_wall_time!r} s must be positive and finite "
+                         "(or None: no wall-clock limit)")
     if not (math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol = {tol!r} must be positive")
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence!r} must lie in (0, 1)")
-    return IpoptSettings(max_iter, float(max_wall_time), float(tol))
+    return IpoptSettings(max_iter, None if max_wall_time is None else float(max_wall_time),
+                         float(tol))
 
 
 def substeps_for(sample_time: float, substeps: int | None) -> int:

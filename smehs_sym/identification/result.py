@@ -148,6 +148,11 @@ class ExperimentFit:
         return self.measured - self.fitted
 
 
+LIMIT_STATUSES = {"Maximum_WallTime_Exceeded": "wall", "Maximum_CpuTime_Exceeded": "wall",
+                  "Maximum_Iterations_Exceeded": "iteration"}
+"""Ipopt's statuses of a solve stopped by a bound -> which bound."""
+
+
 @dataclass(frozen=True)
 class SolverStats:
     """How the NLP solve went (Ipopt's own words in ``status``).
@@ -176,8 +181,8 @@ class SolverStats:
         Continuity constraints: 8 per sample interval of every log.
     max_iter : int
         The iteration bound the solve ran under.
-    max_wall_time : float
-        The wall-clock bound the solve ran under, s.
+    max_wall_time : float or None
+        The wall-clock bound the solve ran under, s (None: none).
     """
 
     status: str
@@ -189,7 +194,34 @@ class SolverStats:
     variables: int
     constraints: int
     max_iter: int
-    max_wall_time: float
+    max_wall_time: float | None
+
+    @property
+    def limit(self) -> str | None:
+        """Which bound stopped the solve: ``"wall"``, ``"iteration"`` or None.
+
+        Returns
+        -------
+        str or None
+            ``"wall"`` (``Maximum_WallTime_Exceeded``, also CPU time), ``"iteration"``
+            (``Maximum_Iterations_Exceeded``), None when the solve ended otherwise.
+        """
+        return LIMIT_STATUSES.get(self.status)
+
+    def limit_text(self) -> str:
+        """``"stopped at the wall limit (300 s) after 44 iterations"``, or ``""``.
+
+        Returns
+        -------
+        str
+            The stop in words, with the bound and the iterations taken.
+        """
+        if self.limit == "wall":
+            return (f"stopped at the wall limit ({self.max_wall_time:g} s) after "
+                    f"{self.iterations} iterations")
+        if self.limit == "iteration":
+            return f"stopped at the iteration limit ({self.max_iter} iterations)"
+        return ""
 
 
 @dataclass(frozen=True)

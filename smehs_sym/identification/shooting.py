@@ -308,8 +308,10 @@ class IpoptSettings:
     ----------
     max_iter : int
         Largest number of Ipopt iterations (``ipopt.max_iter``).
-    max_wall_time : float
-        Wall-clock limit of one solve, s (``ipopt.max_wall_time``).
+    max_wall_time : float or None
+        Wall-clock limit of one solve, s (``ipopt.max_wall_time``); None (default): none,
+        ``max_iter`` bounds the solve, so that its result does not depend on how loaded
+        the machine is.
     tol : float
         Ipopt's convergence tolerance on the scaled NLP error (``ipopt.tol``).
     damping : float
@@ -328,7 +330,7 @@ class IpoptSettings:
     """
 
     max_iter: int = 100
-    max_wall_time: float = 300.0
+    max_wall_time: float | None = None
     tol: float = 1e-8
     damping: float = 1.0
     acceptable_obj_change_tol: float = 1e-6
@@ -347,7 +349,9 @@ class IpoptSettings:
             constraint violation decide acceptability), MUMPS as linear solver and
             Ipopt's output silenced.
         """
-        return {"ipopt.max_iter": self.max_iter, "ipopt.max_wall_time": self.max_wall_time,
+        wall = {} if self.max_wall_time is None else {"ipopt.max_wall_time":
+                                                       self.max_wall_time}
+        return {"ipopt.max_iter": self.max_iter, **wall,
                 "ipopt.tol": self.tol, "ipopt.acceptable_tol": 1e20,
                 "ipopt.acceptable_dual_inf_tol": 1e20,
                 "ipopt.acceptable_obj_change_tol": self.acceptable_obj_change_tol,
