@@ -5,7 +5,8 @@ FMI 2.0 Co-Simulation FMU of a controller or of the plant.
                                [--precision double|float] [--params FILE.toml]
                                [--prefix NAME] [--ads-gain K_A] [--td-substeps N]
                                [--spool-model-substeps N] [--spool-model rk4|exact]
-                               [--fold-rig] [--set NAME=VALUE ...]
+                               [--fold-rig] [--pressure-sensor-lag SECONDS]
+                               [--set NAME=VALUE ...]
                                [--plant-substeps N] [--no-report] [--no-recording]
     smehs-sym codegen --fmu controller --out DIR [--controller ...] [controller options]
     smehs-sym codegen --fmu plant --out DIR [--params FILE.toml] [--plant-substeps N]
@@ -30,7 +31,9 @@ With ``--fold-rig`` the controller's rig model is folded into the generated code
 constants (:func:`smehs_sym.codegen.fold.fold_rig`, after ``--set``): the parameter
 struct keeps only what is tuned on the target (gains, limits, set-points), and the step
 is cheaper. ``--spool-model exact`` replaces the RK4 substeps of the controller's spool
-models by one exact discrete step of their linear part.
+models by one exact discrete step of their linear part. ``--pressure-sensor-lag τ``
+(bstdndo only) exports the BSTDNDO told its pressure transducers' first-order lag τ
+(:mod:`smehs_sym.controllers.sensor_lag`; τ ≤ 10·Ts, as the builder checks).
 Bad arguments give one clear line on stderr and exit status 2, and nothing is written.
 """
 
@@ -121,7 +124,8 @@ def with_settings(controller, settings: list[str]):
 
 FMU_KINDS: tuple[str, ...] = ("controller", "plant")
 CONTROLLER_OPTIONS: tuple[str, ...] = ("controller", "ads_gain", "td_substeps",
-                                       "spool_model_substeps", "spool_model", "set")
+                                       "spool_model_substeps", "spool_model", "set",
+                                       "pressure_sensor_lag")
 """Options that only the controller takes (refused with ``--fmu plant``)."""
 
 
@@ -188,6 +192,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fold-rig", action="store_true",
                         help="fold the controller's rig model into the C code as constants: "
                              "the parameter struct keeps only gains, limits and set-points")
+    parser.add_argument("--pressure-sensor-lag", type=float, default=None, metavar="SECONDS",
+                        help="bstdndo only: the pressure transducers' first-order time "
+                             "constant tau, s, which the exported controller undoes "
+                             "(at most 10 sample times; default 0: ideal sensors)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="set a controller parameter by name (repeatable), e.g. the "
                              "gains analysis/paper_experiments.py reports as tuned "
@@ -248,6 +256,12 @@ def main(argv: list[str] | None = None) -> int:
         discretisation[option] = value
     if args.spool_model is not None:
         discretisation["spool_model"] = args.spool_model
+    if args.pressure_sensor_lag is not None:
+        if args.controller != "bstdndo":
+            raise codegen.CodegenError(
+                f"--pressure-sensor-lag applies to --controller bstdndo only (the "
+                f"{args.controller} controller has no sensor-lag option)")
+        discretisation["pressure_sensor_lag"] = args.pressure_sensor_lag
     controller = exported_controller(args.controller, nominal, args.ads_gain,
                                      **discretisation)
     controller = with_settings(controller, args.set)

@@ -25,7 +25,7 @@ CONTROLLER_CHOICES: tuple[str, ...] = ("bstdndo", "smc", "cascade")
 
 def exported_controller(name: str = "bstdndo", nominal: RigParameters = PAPER_RIG,
                         ads_gain: float | None = None, sample_time: float = 1e-3,
-                        **discretisation: int | str) -> DiscreteController:
+                        **discretisation: int | str | float) -> DiscreteController:
     """The controller ``name`` as the damping experiment (§5.3) runs it.
 
     Parameters
@@ -42,9 +42,9 @@ def exported_controller(name: str = "bstdndo", nominal: RigParameters = PAPER_RI
         K_a, Pa·s²/m; default :func:`~smehs_sym.paper.constants.default_ads_gain`.
     sample_time : float
         Ts, s.
-    **discretisation : int
+    **discretisation : int, str or float
         ``td_substeps``, ``spool_model_substeps``, ``spool_model`` (the controllers' defaults
-        otherwise).
+        otherwise); for ``"bstdndo"`` also ``pressure_sensor_lag`` (s).
 
     Returns
     -------
