@@ -52,6 +52,8 @@ class Study:
         Result -> ``(name, caption, Figure)`` triples for ``--plot``.
     missing : str
         Attribute of the result that says why a part could not be computed (or None).
+    sentences : callable or None
+        Result -> the sentences printed under the tables (generated from the numbers).
     """
 
     description: str
@@ -61,12 +63,14 @@ class Study:
     figures: Callable[[object], list[tuple[str, str, Figure]]]
     missing: str
     """Attribute of the result that says why a part could not be computed (or None)."""
+    sentences: Callable[[object], Sequence[str]] | None = None
+    """Result -> the sentences printed under the tables (generated from the numbers)."""
 
 
 STUDIES: dict[str, Study] = {
     "bode": Study("Bode diagrams of the linearised rig and the margins of the BSTDNDO loop.",
                   "fewer frequency points", bode_study, bode_report.tables,
-                  bode_report.figures, "loop_unavailable"),
+                  bode_report.figures, "loop_unavailable", bode_report.crossing_sentences),
     "locus": Study("Pole loci of the linearised rig: ADS gain K_a, rod position, load, "
                    "backstepping gains.", "fewer points on every locus", locus_study,
                    locus_report.tables, locus_report.figures, "gain_unavailable"),
@@ -116,7 +120,8 @@ def run_study(name: str, argv: list[str] | None = None) -> int:
             f"{PAPER_POINT.load_force:g} N at x_L = {PAPER_POINT.position:g} m with p2 = "
             f"{PAPER_POINT.p2:g} Pa, which this rig cannot hold)") from None
     why = getattr(analysis, study.missing)
-    notes = (f"not available: {why}",) if why else ()
+    said = tuple(study.sentences(analysis)) if study.sentences else ()
+    notes = said + ((f"not available: {why}",) if why else ())
     emit(args, Document(parser.prog, parameters_of(args), study.tables(analysis), notes))
     if why:
         print(f"(not available: {why})", file=sys.stderr)

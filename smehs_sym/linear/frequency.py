@@ -184,7 +184,8 @@ class LoopMargins:
     phase_crossover : float
         Frequency of the gain margin, rad/s (nan if none).
     gain_crossover : float
-        Frequency of the phase margin, rad/s (nan if none).
+        Frequency of the phase margin, rad/s (nan if none): the crossing of
+        ``gain_crossings`` whose phase margin is smallest in magnitude.
     bandwidth : float
         First frequency where the closed-loop channel drops 3 dB below its DC gain,
         rad/s (nan if not computed or the DC gain is 0).
@@ -192,6 +193,12 @@ class LoopMargins:
         All closed-loop poles inside the unit circle (or left half-plane).
     sample_time : float
         Ts of the loop, s (0 for continuous time).
+    gain_crossings : tuple of float
+        Every frequency where |L| = 1 below the Nyquist frequency, rad/s, ascending: a
+        resonance can lift |L| above 1 again, and the phase margin is then chosen among
+        them (a choice that can jump from one crossing to another as a gain changes).
+    crossing_phase_margins_deg : tuple of float
+        The phase margin at each of ``gain_crossings``, degrees.
     """
 
     gain_margin: float
@@ -202,6 +209,8 @@ class LoopMargins:
     bandwidth: float
     closed_loop_stable: bool
     sample_time: float
+    gain_crossings: tuple[float, ...] = ()
+    crossing_phase_margins_deg: tuple[float, ...] = ()
 
     @property
     def gain_margin_db(self) -> float:
@@ -347,6 +356,8 @@ def loop_margins(loop: control.LTI, closed_channel: control.LTI | None = None,
     return LoopMargins(
         gain_margin=gm, phase_margin_deg=pm, stability_margin=sm, phase_crossover=wpc,
         gain_crossover=wgc, bandwidth=bw, closed_loop_stable=stable, sample_time=dt,
+        gain_crossings=tuple(float(x) for x in wc),
+        crossing_phase_margins_deg=tuple(float(p) for p in pms),
     )
 
 

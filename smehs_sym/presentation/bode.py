@@ -47,6 +47,71 @@ def margins_table(analysis: BodeAnalysis) -> Table:
     )
 
 
+def _chosen(margins) -> int | None:
+    """Index in ``margins.gain_crossings`` of the reported gain crossover (or None)."""
+    if not margins.gain_crossings or not math.isfinite(margins.gain_crossover):
+        return None
+    return min(range(len(margins.gain_crossings)),
+               key=lambda k: abs(margins.gain_crossings[k] - margins.gain_crossover))
+
+
+def crossing_sentences(analysis: BodeAnalysis) -> tuple[str, ...]:
+    """What the gain crossovers of the margins table are, generated from the numbers.
+
+    One sentence per loop: where |L| crosses 0 dB (every crossing, with its phase
+    margin) and, when there are several, which one the table reports and why the
+    reported crossover can jump between neighbouring gains; one more when two loops
+    report crossings of different order (the crossover moved to another crossing).
+
+    Parameters
+    ----------
+    analysis : BodeAnalysis
+        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+
+    Returns
+    -------
+    tuple of str
+        The sentences (empty when there are no loops).
+    """
+    out = []
+    for lp in analysis.loops:
+        m = lp.margins
+        hz = [w / (2 * math.pi) for w in m.gain_crossings]
+        if not hz:
+            out.append(f"{lp.name}: |L| does not reach 1 below the Nyquist frequency "
+                       "(no gain crossover, no phase margin).")
+            continue
+        if len(hz) == 1:
+            out.append(f"{lp.name}: |L| crosses 0 dB once, at {hz[0]:.3g} Hz (phase margin "
+                       f"{m.crossing_phase_margins_deg[0]:.3g} deg).")
+            continue
+        k = _chosen(m)
+        listed = ", ".join(f"{f:.3g} Hz ({p:.3g} deg)"
+                           for f, p in zip(hz, m.crossing_phase_margins_deg))
+        out.append(
+            f"{lp.name}: |L| crosses 0 dB {len(hz)} times, at {listed} (phase margins in "
+            "brackets): past the first crossing a resonance lifts |L| above 1 again. The "
+            f"table's gain crossover, {hz[k]:.3g} Hz, is the crossing whose phase margin "
+            "is smallest in magnitude (python-control's rule)"
+            + ("" if k == 0 else f", not the first one at {hz[0]:.3g} Hz")
+            + "; when a gain moves another crossing's margin below it, the reported "
+              "crossover jumps to that crossing: a real jump between crossings of the "
+              "loop, not a numerical one.")
+    loops = [lp for lp in analysis.loops if _chosen(lp.margins) is not None]
+    for a, b in zip(loops, loops[1:]):
+        ka, kb = _chosen(a.margins), _chosen(b.margins)
+        if ka != kb:
+            out.append(
+                f"The gain crossover moves from {a.margins.gain_crossover / (2 * math.pi):.3g}"
+                f" Hz ({a.name}) to {b.margins.gain_crossover / (2 * math.pi):.3g} Hz "
+                f"({b.name}) because it is another 0 dB crossing (number {ka + 1} of "
+                f"{len(a.margins.gain_crossings)}, then {kb + 1} of "
+                f"{len(b.margins.gain_crossings)}), while the bandwidth of x_d -> x_L goes "
+                f"from {a.margins.bandwidth / (2 * math.pi):.3g} to "
+                f"{b.margins.bandwidth / (2 * math.pi):.3g} Hz.")
+    return tuple(out)
+
+
 def compliance_table(analysis: BodeAnalysis) -> Table:
     """Resonance of the dynamic compliance f_L → x_L without and with ideal ADS.
 

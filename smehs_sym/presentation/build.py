@@ -165,6 +165,7 @@ def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) 
                  "the controller's u1 is read back with the meter-out pressure loop "
                  "closed; L = -u1_out/u1_in."),
             bode.margins_table(analysis),
+            *(Text(s) for s in bode.crossing_sentences(analysis)),
             *(Text(f"{lp.name}: {lp.note}") for lp in analysis.loops),
         ]
     return blocks
