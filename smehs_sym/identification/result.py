@@ -209,7 +209,8 @@ class SolverStats:
         return LIMIT_STATUSES.get(self.status)
 
     def limit_text(self) -> str:
-        """``"stopped at the wall limit (300 s) after 44 iterations"``, or ``""``.
+        """``"stopped at the wall limit (300 s) after 44 iterations"`` (or ``"at the
+        iteration limit after 100 iterations"``), or ``""``.
 
         Returns
         -------
@@ -220,7 +221,7 @@ class SolverStats:
             return (f"stopped at the wall limit ({self.max_wall_time:g} s) after "
                     f"{self.iterations} iterations")
         if self.limit == "iteration":
-            return f"stopped at the iteration limit ({self.max_iter} iterations)"
+            return f"stopped at the iteration limit after {self.iterations} iterations"
         return ""
 
 

@@ -140,8 +140,9 @@ def _header(result: IdentificationResult) -> list[str]:
     return [
         f"Identification of {len(result.parameters)} parameter(s) from "
         f"{len(result.experiments)} log(s), {n_samples} samples",
-        f"Ipopt: {s.status}{f' ({s.limit_text()})' if s.limit else ''} after "
-        f"{s.iterations} iterations, {s.solve_time:.3g} s "
+        f"Ipopt: {s.status}"
+        + (f": {s.limit_text()}, " if s.limit else f" after {s.iterations} iterations, ")
+        + f"{s.solve_time:.3g} s "
         f"(build {s.build_time:.3g} s); {s.variables} variables, {s.constraints} "
         "constraints",
         f"a-posteriori variance factor s^2 = {result.variance_factor:.4g} "
