@@ -292,8 +292,8 @@ def test_energy_command_outputs_parse(tmp_path) -> None:
     buf = io.StringIO()
     import contextlib
 
-    args = ["--controller", "BSTDNDO", "--scenario", "damping", "--ka", "0", "2e4",
-            "--no-error-estimate"]
+    args = ["--controller", "BSTDNDO", "--scenario", "damping", "--ka", "2e4",
+            "--no-error-estimate"]  # one K_a: one run per call (the study: test_pareto_*)
     with contextlib.redirect_stdout(buf):
         assert main([*args, "--format", "json"]) == 0
     data = json.loads(buf.getvalue())
@@ -327,6 +327,7 @@ def test_energy_command_bad_values_exit_2_with_one_line(args, fragment, capsys) 
     assert out == ""
 
 
+@pytest.mark.slow  # a fresh interpreter's imports (3-6 s); the refusals in-process above
 def test_energy_command_from_the_shell_refuses_a_bad_value_in_one_line() -> None:
     proc = _energy("--margin", "-1")
     assert proc.returncode == 2

@@ -18,7 +18,7 @@ import pytest
 
 from smehs_sym.cli import run
 from smehs_sym.controllers.bstdndo import bstdndo_controller
-from smehs_sym.identification.covariance import analyse
+from smehs_sym.identification.covariance import fit_uncertainty
 from smehs_sym.identification.coverage import coverage_study
 from smehs_sym.identification.excitation import (
     ExcitationDesign,
@@ -67,6 +67,7 @@ def small_fit(short_log):
 # --- The fit ------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # the small fit: a shooting NLP solved by Ipopt (5-8 s on 2 cores)
 def test_a_small_fit_recovers_the_rig_within_its_intervals(small_fit) -> None:
     result, _ = small_fit
     assert result.solver.success, result.solver.status
@@ -81,6 +82,7 @@ def test_a_small_fit_recovers_the_rig_within_its_intervals(small_fit) -> None:
     assert result.fitted.bulk_modulus == result.estimate("bulk_modulus").value
 
 
+@pytest.mark.slow  # on the small fit
 def test_the_gauss_newton_covariance_matches_finite_differences(small_fit, short_log) -> None:
     # Independent route: central differences of the weighted residuals of a
     # single-shooting run (the simulator's MX RK4 step) instead of the exact
@@ -110,7 +112,7 @@ def test_the_gauss_newton_covariance_matches_finite_differences(small_fit, short
         cols.append((weighted(result.fitted, x0 + d) - weighted(result.fitted, x0 - d))
                     / (2 * h))
     j_x0 = np.column_stack(cols)
-    fd = analyse(result.names, j_theta, j_x0, weighted(result.fitted, x0))
+    fd = fit_uncertainty(result.names, j_theta, j_x0, weighted(result.fitted, x0))
     se_fd = fd.log_standard_errors
     se = np.sqrt(np.diag(result.log_covariance))
     np.testing.assert_allclose(se, se_fd, rtol=0.02)
@@ -118,6 +120,7 @@ def test_the_gauss_newton_covariance_matches_finite_differences(small_fit, short
     assert fd.variance_factor == pytest.approx(result.variance_factor, rel=1e-3)
 
 
+@pytest.mark.slow  # a second fit and a figure (4-7 s); the fit itself: small_fit
 def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
         short_log, tmp_path, capsys) -> None:
     out, plot = tmp_path / "fitted.toml", tmp_path / "fit.png"
@@ -142,6 +145,7 @@ def test_the_fitted_toml_loads_back_and_the_cli_writes_plot_and_json(
                                                          "start.toml"]
 
 
+@pytest.mark.slow  # each builds the shooting NLP again (2-4 s); the fit: small_fit
 @pytest.mark.parametrize(("bound", "status"), [
     (["--max-iter", "1"], "Maximum_Iterations_Exceeded"),
     (["--max-wall-time", "0.001"], "Maximum_WallTime_Exceeded"),
@@ -373,7 +377,7 @@ def test_the_covariance_of_a_linear_model_is_the_textbook_one() -> None:
     j = rng.normal(size=(n, 2))
     nuisance = rng.normal(size=(n, 1))
     r = rng.normal(size=n)
-    unc = analyse(("a", "b"), j, nuisance, r)
+    unc = fit_uncertainty(("a", "b"), j, nuisance, r)
     full = np.column_stack([j, nuisance])
     s2 = r @ r / (n - 3)
     cov = s2 * np.linalg.inv(full.T @ full)[:2, :2]
@@ -386,7 +390,7 @@ def test_collinear_columns_are_named_as_a_combination() -> None:
     rng = np.random.default_rng(1)
     a = rng.normal(size=300)
     j = np.column_stack([a, -2.0 * a + 1e-7 * rng.normal(size=300), rng.normal(size=300)])
-    unc = analyse(("p", "q", "r"), j, np.zeros((300, 0)), rng.normal(size=300))
+    unc = fit_uncertainty(("p", "q", "r"), j, np.zeros((300, 0)), rng.normal(size=300))
     (weak,) = unc.weak_directions()
     weights = dict(weak.weights)
     assert abs(weights["r"]) < 1e-3

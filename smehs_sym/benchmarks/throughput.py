@@ -20,7 +20,18 @@ import time
 
 import numpy as np
 
-from smehs_sym.benchmarks.harness import Figure, Report, Settings, ads_controller
+from smehs_sym.benchmarks.harness import (
+    Figure,
+    NotAvailableError,
+    Report,
+    Settings,
+    ads_controller,
+)
+from smehs_sym.benchmarks.horizon_profile import (
+    horizon_instructions,
+    horizon_sentence,
+    native_horizon_of,
+)
 from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
 from smehs_sym.loop.plant_step import ADAPTIVE_LEVELS, rk4_adaptive_step_function
@@ -34,6 +45,19 @@ THROUGHPUT_TARGET_WALL = 60.0
 LINEARITY_LIMIT = 1.25
 """Time per run at the largest N over the time per run at the smallest, at most."""
 SOLVER = "rk4_adaptive"
+PLANT_FORM = "polynomial"
+"""The simulated plant's smooth limits in the timed study: the fast form
+(:data:`smehs_sym.plant.blocks.SMOOTH_FORMS`), checked against CVODES on the model in
+``tests/test_plant_fast_form.py``. On the issue-12 study of 20 rigs (``python
+analysis/solver_agreement.py --runs 20 --solvers
+rk4_adaptive,rk4,rk4_adaptive:polynomial``, December 2026) the fast form moved the
+§5.3 BSTDNDO-with-ADS medians as much as the change of integrator rk4_adaptive -> rk4
+on the model did (overshoot 0.0 % against 0.7 %, per run 0.1 % against 0.1 % in the
+median; the oscillation duration, a threshold crossing on noisy runs, 10.2 % per run in
+the median for both); the library's study keeps the model (``MonteCarloSettings.
+plant_form``): in the tracking runs, where a chamber sits at the anti-cavitation limit,
+the fast form moved BSTDNDO's per-run errors by 1.7 % in the median (the integrators
+agree exactly there)."""
 FULL_SIZES: tuple[int, ...] = (100, 1000, THROUGHPUT_TARGET_RUNS)
 """N of the full run's timed studies on 2 workers (the first also on 1 worker)."""
 QUICK_SIZES: tuple[int, ...] = (4, 8)
@@ -57,6 +81,8 @@ class StudySpec:
         Plant integrator.
     compiled : bool
         Compile the horizon to C.
+    plant_form : str
+        The simulated plant's smooth limits.
     """
 
     runs: int
@@ -66,6 +92,7 @@ class StudySpec:
     hold: float
     solver: str = SOLVER
     compiled: bool = True
+    plant_form: str = PLANT_FORM
 
 
 @functools.cache
@@ -101,8 +128,9 @@ def damping_batch(spec: StudySpec, batch: list[int]) -> list[tuple[str, float, f
     for i in batch:
         d = draws[i]
         try:
-            run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled, keep=True,
-                              effects=RigEffects().with_seed(d.effects_seed))
+            run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
+                              keep=True, effects=RigEffects().with_seed(d.effects_seed),
+                              plant_form=spec.plant_form)
         except Exception as exc:  # noqa: BLE001 - recorded, the study goes on
             out.append((f"failed: {type(exc).__name__}", math.nan, math.nan))
             continue
@@ -142,7 +170,7 @@ def noisy_levels(spec: StudySpec) -> str:
     n = res.commands.shape[0]
     rec = res.rig_record
     inputs = np.column_stack([rec.valve_inputs[:n], rec.load_start[:n], np.zeros((n, 3))])
-    step = rk4_adaptive_step_function(res.sample_time).map(n)
+    step = rk4_adaptive_step_function(res.sample_time, form=spec.plant_form).map(n)
     _, levels, evaluations = step(res.states[:-1].T, inputs.T, d.rig.to_vector())
     levels = np.array(levels).ravel()
     counts = {v: int(np.sum(levels == v)) for v in ADAPTIVE_LEVELS}
@@ -152,6 +180,40 @@ def noisy_levels(spec: StudySpec) -> str:
             f"1/2/4/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "
             "§5.3 run: see the simulation profile), plus the controller step (see "
             "step.instructions.double) and the rig effects per sample")
+
+
+def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
+    """Wall seconds per run of the study's runs in this process, and of them the horizon
+    call's (both wall time: on a shared machine both include the waits alike).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study (its runs 0 .. ``runs`` - 1 are run).
+    runs : int
+        How many.
+
+    Returns
+    -------
+    tuple of float
+        ``(s per run, horizon call s per run)``; the difference is the Python around it
+        (the scenario's checks, the operating point, the rig effects' draws, the result
+        arrays, the loop verdict and the metrics).
+    """
+    scenario = damping_scenario(duration=spec.duration, hold=spec.hold,
+                                step_time=spec.step_time)
+    draws = _draws(spec.runs, spec.seed)
+    kernel = 0.0
+    t0 = time.perf_counter()
+    for i in range(runs):
+        d = draws[i % len(draws)]
+        run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
+                          keep=True, effects=RigEffects().with_seed(d.effects_seed),
+                          plant_form=spec.plant_form)
+        if run.result is not None:
+            kernel += run.result.timing.run
+            load_step_metrics(run.result, spec.step_time)
+    return (time.perf_counter() - t0) / runs, kernel / runs
 
 
 def run_study(spec: StudySpec, workers: int) -> tuple[float, list]:
@@ -207,7 +269,8 @@ def case_throughput(settings: Settings, report: Report) -> None:
     for n in sizes:
         walls[n], rows_at[n] = run_study(_spec(settings, n), 2)
     what = ("QUICK: 0.15 s runs, not compiled" if settings.quick else
-            "3 s §5.3 runs, compiled") + f", rig effects on, {SOLVER}, BSTDNDO + ADS"
+            "3 s §5.3 runs, compiled") + (f", rig effects on, {SOLVER} on the plant's "
+                                         f"{PLANT_FORM} form, BSTDNDO + ADS")
     report.figures.append(Figure(
         key="mc.compile", title="Monte-Carlo one-off cost: graph build and gcc of the "
         "horizon (first run, cached on disk afterwards)", unit="s", value=compile_s,
@@ -240,7 +303,25 @@ def case_throughput(settings: Settings, report: Report) -> None:
         f"(5-95 % {over.p5 * 1e3:.3g} .. {over.p95 * 1e3:.3g} mm); speed-up of 2 workers "
         f"over 1: {(serial_wall / serial_n) / per_run[big]:.2f}x")
     if rate2 < need:
+        spec = _spec(settings, 1)
+        levels = noisy_levels(spec)
+        instructions = {}
+        if spec.compiled and settings.extras:
+            try:  # the horizon of run 0, which noisy_levels has just run in this process
+                instructions[spec.plant_form] = horizon_instructions(
+                    native_horizon_of(spec.solver, spec.plant_form))
+            except NotAvailableError as exc:
+                report.notes.append(f"montecarlo throughput: instructions per sample not "
+                                    f"available: {exc}")
+        per_run, kernel = run_costs(spec, 3 if settings.quick else 10)
         report.notes.append(
             f"montecarlo throughput, why the target is missed: a run costs "
             f"{2 * walls[big] / big * 1e3:.3g} ms of a core; {need:.0f} runs/s on 2 cores "
-            f"needs {2e3 / need:.3g} ms per run. " + noisy_levels(_spec(settings, 1)))
+            f"needs {2e3 / need:.3g} ms per run. In one process a run took "
+            f"{per_run * 1e3:.3g} ms, of which the horizon call {kernel * 1e3:.3g} ms and "
+            f"the Python around it (checks, operating point, the rig effects' draws, "
+            f"result arrays, verdict, metrics) {(per_run - kernel) * 1e3:.3g} ms; "
+            f"the 4-run study that starts the 2 worker processes (each builds its graph and "
+            f"loads the cached library) took {startup:.3g} s, apart from the timed "
+            "studies. "
+            + levels + horizon_sentence(instructions))

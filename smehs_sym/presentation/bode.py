@@ -19,7 +19,8 @@ def margins_table(analysis: BodeAnalysis) -> Table:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study (:func:`smehs_sym.paper.bode_study.bode_study`); its
+        loops' margins are tabulated.
 
     Returns
     -------
@@ -118,7 +119,7 @@ def compliance_table(analysis: BodeAnalysis) -> Table:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; its compliance responses, plant alone and with ideal ADS.
 
     Returns
     -------
@@ -149,7 +150,7 @@ def tables(analysis: BodeAnalysis) -> list[Table]:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study (margins and compliance are tabulated).
 
     Returns
     -------
@@ -205,7 +206,7 @@ def figure_valve(analysis: BodeAnalysis) -> Figure:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; its response ``valve_to_position`` is drawn.
 
     Returns
     -------
@@ -227,7 +228,7 @@ def figure_compliance(analysis: BodeAnalysis) -> Figure:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; its ``compliance`` responses, one per K_a.
 
     Returns
     -------
@@ -254,7 +255,7 @@ def figure_loop(analysis: BodeAnalysis) -> Figure | None:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; the loop transfer of each of its ``loops``.
 
     Returns
     -------
@@ -293,7 +294,7 @@ def figure_closed_loop_compliance(analysis: BodeAnalysis) -> Figure | None:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The Bode study; the closed-loop compliance of each loop that has one.
 
     Returns
     -------
@@ -322,7 +323,7 @@ def figures(analysis: BodeAnalysis) -> list[tuple[str, str, Figure]]:
     Parameters
     ----------
     analysis : BodeAnalysis
-        The Bode study of :func:`smehs_sym.paper.bode_study.bode_study`.
+        The study whose responses are drawn.
 
     Returns
     -------
