@@ -51,3 +51,14 @@ def test_pressure_scale_check_passes_zero_and_real_pressures_and_warns_when_allo
         warnings.simplefilter("always")
         check_pressure_scale("p2", 2.5)
     assert [w.category for w in caught] == [UnusualParameterWarning]
+
+
+def test_a_meant_unusual_pressure_passes_with_allow_unusual_as_one_warning_line(capsys):
+    # summary solves the point at once: p2 = 2 kPa is taken (with one warning line), then
+    # the rig cannot hold it against the paper's load: that error, not the scale refusal
+    assert run("summary", ["--p2", "2000", "--allow-unusual"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == ("warning: p2 = 2000.0 Pa is within 10000 Pa of tank pressure (0.0 Pa): "
+                      "did you give MPa or bar? (1 MPa = 1e6 Pa, 1 bar = 1e5 Pa) "
+                      "(accepted: --allow-unusual)")
+    assert len(err) == 2 and "no steady state" in err[1]

@@ -350,6 +350,18 @@ TRACEBACK_VARIABLE = "SMEHS_SYM_TRACEBACK"
 """Set to 1 to see the traceback of a failure instead of its one-line summary."""
 
 
+def _one_line_warning(show: Callable) -> Callable:
+    """``warnings.showwarning`` that prints a value accepted under ``--allow-unusual`` as
+    one ``warning:`` line (Python's format adds the file, line and source line) and
+    leaves every other warning to ``show``."""
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, UnusualParameterWarning):
+            print(f"warning: {message} (accepted: --allow-unusual)", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+    return showwarning
+
+
 def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run ``main``; turn an error into one clear message on stderr and a non-zero exit.
 
@@ -377,7 +389,9 @@ def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = No
     """
     try:
         # A context of its own: --allow-unusual holds for this run only.
-        return contextvars.copy_context().run(main, argv)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning(warnings.showwarning)
+            return contextvars.copy_context().run(main, argv)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
