@@ -53,6 +53,7 @@ def test_pressure_scale_check_passes_zero_and_real_pressures_and_warns_when_allo
     assert [w.category for w in caught] == [UnusualParameterWarning]
 
 
+@pytest.mark.filterwarnings("always::smehs_sym.plant.plausible.UnusualParameterWarning")
 def test_a_meant_unusual_pressure_passes_with_allow_unusual_as_one_warning_line(capsys):
     # summary solves the point at once: p2 = 2 kPa is taken (with one warning line), then
     # the rig cannot hold it against the paper's load: that error, not the scale refusal
