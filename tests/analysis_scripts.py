@@ -8,6 +8,8 @@ STUDY_SCRIPTS = {
                      "(tests/test_sensor_lag.py)",
     "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
                             "(tests/test_identify_coverage.py, tests/test_identify.py)",
+    "identify_example.py": "regenerates the standstill example of docs/identification.md "
+                           "by running its two commands (tests/test_identify.py)",
     "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
                     "(its variants are tested in tests/test_fold.py)",
     "tuning_comparison.py": "prints the tuned-gain comparison of docs/rig_effects.md from "
