@@ -193,13 +193,22 @@ def _count(function: ca.Function, op: int) -> int:
     return sum(function.instruction_id(k) == op for k in range(function.n_instructions()))
 
 
-def test_limit_numerics_fold_away(shipped, folded):
+def test_the_controllers_model_has_no_limit_paths(shipped, folded):
+    """MODEL_WITHOUT_LIMITS: the controllers' own model leaves the pressure-limit paths and
+    end stops out, so the step does not depend on those pc entries at all (the simulated
+    controller is the exported one, through the cavitation after the drop too) and, with
+    the exact spool step, has no log1p left."""
     from smehs_sym.codegen.lean import LIMIT_NUMERICS
 
     exact = damping_controller(spool_model="exact")  # no spool-stop softplus left
+    pc = ca.SX.sym("pc", len(exact.parameter_names))
+    xc, y, r = (ca.SX.sym(n, exact.step.size1_in(k)) for k, n in enumerate("xyr"))
+    outputs = ca.vertcat(*exact.step(xc, y, r, pc))
+    for name in LIMIT_NUMERICS:
+        k = exact.parameter_names.index(name)
+        assert not ca.depends_on(outputs, pc[k]), name
     lean, full = fold_rig(exact, values=LIMIT_NUMERICS), fold_rig(exact)
-    assert _count(lean.step, ca.OP_LOG1P) == 0 < _count(full.step, ca.OP_LOG1P)
-    assert _count(lean.step, ca.OP_EXP) < _count(full.step, ca.OP_EXP)
+    assert _count(full.step, ca.OP_LOG1P) == 0 == _count(lean.step, ca.OP_LOG1P)
     with pytest.raises(cg.CodegenError, match="k1"):
         fold_rig(shipped, values={"k1": 0.0})
 

@@ -16,16 +16,16 @@ from dataclasses import dataclass
 
 from smehs_sym.codegen.fold import fold_rig, rig_entries, with_values
 from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.controllers.nominal import MODEL_WITHOUT_LIMITS
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-LIMIT_NUMERICS: dict[str, float] = {"pressure_limit_conductance": 0.0,
-                                    "end_stop_stiffness": 0.0, "end_stop_damping": 0.0}
-"""The controller's model without its pressure-limit paths (anti-cavitation, relief) and
-end-stop contacts: their softplus terms are exactly 0 within the rated pressures and the
-stroke (exp underflows), where the controller works; at 0 their 6 exp, 6 log1p and 2 tanh
-of the nominal model fold away (the rig's validation refuses 0, so this is a fold-time
-simplification, :func:`~smehs_sym.codegen.fold.fold_rig`'s ``values``)."""
+LIMIT_NUMERICS: dict[str, float] = MODEL_WITHOUT_LIMITS
+"""The rig entries the controllers' model takes at 0
+(:data:`smehs_sym.controllers.nominal.MODEL_WITHOUT_LIMITS`): since the controllers leave
+the pressure-limit paths and end stops out of their model, these entries are unused and
+the export folds them out with the other unused entries; folding them at 0 as well
+changes nothing."""
 
 
 OBSERVER_SPEEDS: tuple[str, ...] = ("eta_i2", "eta_i3", "eta_o1")

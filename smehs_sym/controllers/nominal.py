@@ -8,7 +8,8 @@ copy of the rig parameters (entries of ``pc``) through the plant's CasADi Functi
 * :func:`nominal_rates` — ẋ of the nominal plant (no load, no uncertainty) at the
   controller's estimate x̂ = (x_L, v̂, p1, p2, x̂_v1, v̂_v1, x̂_v2, v̂_v2). Row 1 is
   c1·x3 + c2·x2 + δ2 of eq. (23), row 2 is c3·x4 + c4·x2, row 3 is d1·x_o2 + δ_o1 of
-  eq. (25) (plus the limits and leakages the model knows).
+  eq. (25) (plus the leakages the model knows; the pressure-limit paths and end stops
+  left out, :data:`MODEL_WITHOUT_LIMITS`).
 * :func:`spool_flow_split` — the pressure rate of a chamber as the spool-independent
   part plus the gains per unit opening towards supply and towards tank, i.e. c3 (or
   d1) for x_v ≥ 0 and for x_v < 0 (eq. 3's ΔP depends on the sign of the spool).
@@ -171,13 +172,29 @@ def clip(value: ca.SX, lower: ca.SX | float, upper: ca.SX | float) -> ca.SX:
     return ca.fmin(ca.fmax(value, lower), upper)
 
 
+MODEL_WITHOUT_LIMITS: dict[str, float] = {"pressure_limit_conductance": 0.0,
+                                          "end_stop_stiffness": 0.0, "end_stop_damping": 0.0}
+"""Rig entries the controllers' model of the plant takes at 0, whatever the rig says: the
+pressure-limit paths (anti-cavitation, relief) and the end-stop contacts are left out of
+:func:`nominal_rates` and :func:`nominal_rate_jacobian`. Within the rated pressures and the
+stroke their softplus terms are exactly 0 anyway (exp underflows); where they are not
+(p1 cavitating after the §5.3 drop) the controller does not need them, and without them its
+step has 6 exp, 6 log1p and 2 tanh fewer. The simulated plant keeps them (it is the model);
+the simulated and the exported controller are the same (the export folds these entries out
+as unused)."""
+
+
 @functools.cache
 def _rate_functions() -> tuple[ca.Function, ca.Function]:
-    ode = plant().ode
+    full = plant().ode
     x = ca.SX.sym("x", len(STATES))
     u = ca.SX.sym("u", len(INPUTS))
-    p = ca.SX.sym("p", ode.size1_in(2))
-    xdot = ode(x, u, p)
+    p = ca.SX.sym("p", full.size1_in(2))
+    names = RigParameters.field_names()
+    p_model = ca.vertcat(*[ca.SX(0.0) if names[k] in MODEL_WITHOUT_LIMITS else p[k]
+                           for k in range(p.numel())])
+    xdot = full(x, u, p_model)
+    ode = ca.Function("nominal_rates", [x, u, p], [xdot])
     jac = ca.Function("nominal_rate_jacobian", [x, u, p], [ca.jacobian(xdot, x)])
     return ode, jac
 
