@@ -5,7 +5,8 @@ FMI 2.0 Co-Simulation FMU of a controller or of the plant.
                                [--precision double|float] [--params FILE.toml]
                                [--prefix NAME] [--ads-gain K_A] [--td-substeps N]
                                [--spool-model-substeps N] [--spool-model rk4|exact]
-                               [--no-fold-rig] [--set NAME=VALUE ...]
+                               [--no-fold-rig] [--pressure-sensor-lag SECONDS]
+                               [--set NAME=VALUE ...]
                                [--plant-substeps N] [--no-report] [--no-recording]
     smehs-sym codegen --fmu controller --out DIR [--controller ...] [controller options]
     smehs-sym codegen --fmu plant --out DIR [--params FILE.toml] [--plant-substeps N]
@@ -33,6 +34,9 @@ cheaper; ``--no-fold-rig`` keeps the full struct (every rig parameter of the con
 model a field, as before the lean default). ``--fold-rig`` (the default) is still
 accepted. ``--spool-model rk4`` replaces the exact spool-model step (the default) by RK4
 substeps.
+``--pressure-sensor-lag τ``
+(bstdndo only) exports the BSTDNDO told its pressure transducers' first-order lag τ
+(:mod:`smehs_sym.controllers.sensor_lag`; τ ≤ 10·Ts, as the builder checks).
 Bad arguments give one clear line on stderr and exit status 2, and nothing is written.
 """
 
@@ -123,7 +127,8 @@ def with_settings(controller, settings: list[str]):
 
 FMU_KINDS: tuple[str, ...] = ("controller", "plant")
 CONTROLLER_OPTIONS: tuple[str, ...] = ("controller", "ads_gain", "td_substeps",
-                                       "spool_model_substeps", "spool_model", "set")
+                                       "spool_model_substeps", "spool_model", "set",
+                                       "pressure_sensor_lag")
 """Options that only the controller takes (refused with ``--fmu plant``)."""
 
 
@@ -195,6 +200,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-fold-rig", action="store_true",
                         help="keep the controller's rig model in the parameter struct (one "
                              "field per rig parameter, tunable at run time)")
+    parser.add_argument("--pressure-sensor-lag", type=float, default=None, metavar="SECONDS",
+                        help="bstdndo only: the pressure transducers' first-order time "
+                             "constant tau, s, which the exported controller undoes "
+                             "(at most 10 sample times; default 0: ideal sensors)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="set a controller parameter by name (repeatable), e.g. the "
                              "gains analysis/paper_experiments.py reports as tuned "
@@ -257,6 +266,12 @@ def main(argv: list[str] | None = None) -> int:
         discretisation[option] = value
     if args.spool_model is not None:
         discretisation["spool_model"] = args.spool_model
+    if args.pressure_sensor_lag is not None:
+        if args.controller != "bstdndo":
+            raise codegen.CodegenError(
+                f"--pressure-sensor-lag applies to --controller bstdndo only (the "
+                f"{args.controller} controller has no sensor-lag option)")
+        discretisation["pressure_sensor_lag"] = args.pressure_sensor_lag
     controller = exported_controller(args.controller, nominal, args.ads_gain,
                                      **discretisation)
     controller = with_settings(controller, args.set)

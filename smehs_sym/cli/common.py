@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextvars
+import math
 import os
 import re
 import shutil
@@ -58,6 +59,64 @@ def load_rig(path: str | None, allow_unusual: bool = False) -> RigParameters:
     if caught:
         warnings.simplefilter("ignore", UnusualParameterWarning)  # said once is enough
     return rig
+
+
+def check_values(option: str, values, unit: str, ok: Callable[[float], bool],
+                 what: str) -> None:
+    """Refuse the first of ``values`` that is not finite or fails ``ok``, in one line
+    naming the option, the value and its unit.
+
+    Parameters
+    ----------
+    option : str
+        The option as the user typed it, e.g. ``"--added-mass"``.
+    values : iterable of float
+        Its values (one, or several for ``nargs="+"``).
+    unit : str
+        Their SI unit.
+    ok : callable
+        ``ok(value) -> bool``: the rule of the quantity.
+    what : str
+        The rule in words, e.g. ``"finite and >= 0"``.
+
+    Raises
+    ------
+    ValueError
+        ``"--added-mass = -5.0 kg must be finite and >= 0 (...)"``.
+    """
+    for v in values:
+        if not (math.isfinite(v) and ok(v)):
+            raise ValueError(f"{option} = {v!r} {unit} must be {what}")
+
+
+ADDED_MASS_RULE = ("finite and >= 0 (the ADS adds the mass m_a to the rod's; 0: no ADS; "
+                   "a negative value would remove mass and is no active damping)")
+"""How ``--ka`` / ``--added-mass`` are checked, in words (every command the same)."""
+
+
+def check_ads_options(args: argparse.Namespace, ka_unit: str = "Pa*s^2/m") -> None:
+    """Refuse a negative or non-finite ``--ka`` or ``--added-mass`` (either may be
+    absent from ``args``, one value or a list).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments.
+    ka_unit : str
+        The unit of ``--ka`` for the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the value and its unit.
+    """
+    for option, unit in (("ka", ka_unit), ("added_mass", "kg")):
+        value = getattr(args, option, None)
+        if value is None:
+            continue
+        check_values(f"--{option.replace('_', '-')}",
+                     value if isinstance(value, (list, tuple)) else [value], unit,
+                     lambda v: v >= 0.0, ADDED_MASS_RULE)
 
 
 POINT_OPTIONS: tuple[tuple[str, str, str, str], ...] = (
@@ -291,6 +350,18 @@ TRACEBACK_VARIABLE = "SMEHS_SYM_TRACEBACK"
 """Set to 1 to see the traceback of a failure instead of its one-line summary."""
 
 
+def _one_line_warning(show: Callable) -> Callable:
+    """``warnings.showwarning`` that prints a value accepted under ``--allow-unusual`` as
+    one ``warning:`` line (Python's format adds the file, line and source line) and
+    leaves every other warning to ``show``."""
+    def showwarning(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, UnusualParameterWarning):
+            print(f"warning: {message} (accepted: --allow-unusual)", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+    return showwarning
+
+
 def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run ``main``; turn an error into one clear message on stderr and a non-zero exit.
 
@@ -318,7 +389,9 @@ def run_cli(main: Callable[[list[str] | None], int], argv: list[str] | None = No
     """
     try:
         # A context of its own: --allow-unusual holds for this run only.
-        return contextvars.copy_context().run(main, argv)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning(warnings.showwarning)
+            return contextvars.copy_context().run(main, argv)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
