@@ -29,9 +29,10 @@ def _random_steps(controller, n=200, seed=5):
     return np.array(out)
 
 
-MAIN_DIGEST = "8b7d01659e9a3a0feb2bf5f61be223b9fbebb949fbb84dbd4be9af66c286397f"
+MAIN_DIGEST = "0ff70a4f88c518c1eac2ea6f13c2f6cec7d8a12b9bdcb78cb9eef28f5de6f7cd"
 """sha256 of 200 random steps of bstdndo_controller(meter_out=m), m = regulate, full_open,
-recorded on main at 0fa144b (before the guard existed)."""
+recorded on main at 75b1b02 (before the guard existed; after the lean defaults and the
+controllers' model without limit paths)."""
 
 
 def test_without_the_guard_the_controller_is_the_one_before_bit_for_bit():

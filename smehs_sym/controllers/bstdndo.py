@@ -310,13 +310,17 @@ def _estimates(front: FrontEndSignals) -> dict[str, ca.SX]:
 def _guard_bounds(guard: OvershootGuard, e1: ca.SX, e1_rate: ca.SX, extending: ca.SX
                   ) -> tuple[ca.SX, ca.SX]:
     """(lower, upper) bound of the meter-in opening α3 by :class:`OvershootGuard`."""
-    ahead = clip(e1 / guard.position, 0, 1) * clip(e1_rate / guard.velocity, 0, 1)
-    behind = clip(-e1 / guard.position, 0, 1) * clip(-e1_rate / guard.velocity, 0, 1)
+    # The weight of an overshoot ahead (e1 > 0 and growing) or behind (e1 < 0 and
+    # falling): clip(e1/x, 0, 1)·clip(ė1/v, 0, 1), or the same of −e1, −ė1. One product
+    # of the two-sided clips gives either (negation is exact, so bit for bit), and is
+    # <= 0 when e1 and ė1 differ in sign (no overshoot growing).
+    a = e1 / guard.position
+    weight = ca.fmax(clip(a, -1, 1) * clip(e1_rate / guard.velocity, -1, 1), 0)
     # Extending, the meter-in valve's supply side pushes the rod forward; retracting
-    # (valve 2 meters into the rod side) it pushes the rod back.
-    push_on = ca.if_else(extending, ahead, behind)
-    pull_on = ca.if_else(extending, behind, ahead)
-    return -1 + pull_on, 1 - push_on
+    # (valve 2 meters into the rod side) it pushes the rod back: the guard takes the
+    # push away when the overshoot is in the direction the valve pushes.
+    push_on = ca.if_else(extending == (a > 0), weight, 0)
+    return -1 + (weight - push_on), 1 - push_on
 
 
 def _exact_law(
