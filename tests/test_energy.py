@@ -50,7 +50,10 @@ def _assert_closes(account) -> None:
     for ph in (*account.phases, account.total):
         assert ph.supply > 0
         assert ph.relative_residual < BALANCE_TOLERANCE, (ph.phase.name, ph.residual)
-    assert account.integration_error < 1e-4
+    # RK4-16's quadrature error: 2.7e-4 of the supply on the duty cycle with BSTDNDO's
+    # overshoot guard, whose load drops take the cap side to the cavitation floor for a
+    # few samples (without the guard the chamber stays above 1.4 MPa: below 1e-4)
+    assert account.integration_error < 5e-4
 
 
 def test_balance_closes_on_the_damping_experiment_rk4(damping_run_rk4) -> None:
@@ -86,9 +89,9 @@ def test_the_stored_energies_agree_by_both_routes(damping_run_rk4) -> None:
 
     The states' route integrates the stored energy over the recorded samples only, so it
     is coarse where a chamber passes the cavitation zone (the effective bulk modulus
-    falls 1000-fold within 0.2 MPa): measured 1.6 % on the cap side with the default
-    BSTDNDO, whose load drop cavitates it for a few samples; refining the grid converges
-    to the quadrature."""
+    falls 1000-fold within 0.2 MPa): a trapezoid on the samples was 7 % off on the cap
+    side with the default BSTDNDO (its guard lets the load drop cavitate it for 6
+    samples); composite Simpson between the samples converges to the quadrature."""
     total = energy_of_run(damping_run_rk4).total
     assert total.terms["kinetic"] == pytest.approx(total.kinetic_change, abs=1e-6)
     for k, name in enumerate(("compression1", "compression2")):
@@ -245,7 +248,10 @@ def test_duty_cycle_is_inside_the_valves_capacity() -> None:
 
 
 def test_pareto_study_points_and_front() -> None:
-    study = pareto_study({"BSTDNDO": lambda rig, ka: bstdndo_controller(rig, ads_gain=ka)},
+    # The law without the overshoot guard: with it (the default) the guard, not ADS,
+    # shapes the transient after the drop, and ADS then costs the meter-out edge less.
+    study = pareto_study({"BSTDNDO": lambda rig, ka: bstdndo_controller(
+        rig, ads_gain=ka, overshoot_guard=None)},
                          ads_gains=[0.0, default_ads_gain()], scenarios=["damping"],
                          error_estimate=False)
     assert len(study.points) == 2

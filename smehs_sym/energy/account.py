@@ -14,10 +14,10 @@ with the stored energies taken by a second route, from the recorded states alone
 
 * kinetic energy: ½·m·v² at the phase's first and last samples;
 * compression energy of chamber i: ∫(p_i − p_0)·C_i·dp_i with C_i = V_i/β_eff(p_i) the
-  model's compliance (with the air-release softening), by the trapezoid rule in p_i on
-  the sample grid. This is the integral the model's own dp/dt implies
-  (C·dp = (q_net − dV/dt)·dt); it is not a function of the state alone, because oil
-  enters a chamber already compressed.
+  model's compliance (with the air-release softening), by composite Simpson in p_i along
+  the straight line between consecutive samples (:data:`COMPRESSION_SUBINTERVALS`).
+  This is the integral the model's own dp/dt implies (C·dp = (q_net − dV/dt)·dt); it
+  is not a function of the state alone, because oil enters a chamber already compressed.
 
 The **residual** ``supply + disturbance − losses − work − Δkinetic − Δcompression`` is
 then the disagreement of the two routes: the quadrature error plus, for runs integrated
@@ -137,8 +137,8 @@ class PhaseEnergy:
     kinetic_change : float
         ½·m·v² at the end minus at the start (states' route).
     compression_change : tuple of float
-        Compression energy change of chambers 1 and 2, ∫(p − p_0)·C·dp by the
-        trapezoid rule on the samples (states' route).
+        Compression energy change of chambers 1 and 2, ∫(p − p_0)·C·dp by
+        composite Simpson between the samples (states' route).
     supplies : tuple of SupplyEnergy
         The supply models' view of the phase.
     """
@@ -406,6 +406,40 @@ def _integrate(result: SimulationResult, supplies: Sequence[Supply], substeps: i
     return np.array(x_end), np.array(energy)
 
 
+COMPRESSION_SUBINTERVALS = 16
+"""Subintervals per sample of the states' route to the compression energies (composite
+Simpson along the straight line between consecutive recorded states). Where a chamber
+passes the cavitation zone the compliance changes a thousandfold within 0.2 MPa, so a
+trapezoid on the samples alone was off by 7 % there (the guarded BSTDNDO's cap side
+cavitates for 6 samples after the §5.3 drop)."""
+
+
+def _compression_changes(states: np.ndarray, pv: np.ndarray, p0: float
+                         ) -> list[np.ndarray]:
+    """∫(p_i − p_0)·C_i·dp_i over each sample interval, for both chambers, J.
+
+    The integrand is evaluated on :data:`COMPRESSION_SUBINTERVALS` + 1 points of the
+    straight line from x_k to x_k+1 (every state interpolated, so C_i sees the volume
+    and the pressure) and integrated by composite Simpson in p_i.
+    """
+    m = COMPRESSION_SUBINTERVALS
+    n = states.shape[0] - 1
+    s = np.linspace(0.0, 1.0, m + 1)
+    points = (states[:-1, None, :] * (1 - s)[None, :, None]
+              + states[1:, None, :] * s[None, :, None]).reshape(n * (m + 1), -1)
+    storage = np.array(plant().storage.map(points.shape[0])(points.T, pv))
+    weights = np.ones(m + 1)
+    weights[1:-1:2], weights[2:-1:2] = 4.0, 2.0
+    weights /= 3.0 * m
+    out = []
+    for i in (1, 2):
+        pi = points[:, STATES.index(f"p{i}")]
+        g = ((pi - p0) * storage[STORAGE.index(f"C{i}")]).reshape(n, m + 1)
+        dp = np.diff(states[:, STATES.index(f"p{i}")])
+        out.append((g @ weights) * dp)
+    return out
+
+
 def energy_of_run(result: SimulationResult, *, supplies: Sequence[Supply] = DEFAULT_SUPPLIES,
                   phases: Sequence[Phase] | None = None, substeps: int = DEFAULT_SUBSTEPS,
                   error_estimate: bool = True, compiled: bool = True) -> EnergyAccount:
@@ -457,12 +491,7 @@ def energy_of_run(result: SimulationResult, *, supplies: Sequence[Supply] = DEFA
     pv = result.rig.to_vector()
     storage = np.array(f.storage.map(n + 1)(result.states[:n + 1].T, pv))
     kinetic = storage[STORAGE.index("kinetic_energy")]
-    p0 = result.rig.tank_pressure
-    comp = []
-    for i in (1, 2):
-        pi = result.states[:n + 1, STATES.index(f"p{i}")]
-        g = (pi - p0) * storage[STORAGE.index(f"C{i}")]
-        comp.append(0.5 * (g[1:] + g[:-1]) * np.diff(pi))
+    comp = _compression_changes(result.states[:n + 1], pv, result.rig.tank_pressure)
     # The supply flow at the samples, with the inputs held from each sample (the last
     # sample keeps the last interval's): the peak demand a fixed pump must cover.
     held = np.vstack([result.commands.T[:, :n], result.load_force[None, :n],

@@ -120,7 +120,7 @@ def balance_table(study: ParetoStudy) -> Table:
                      t.relative_residual, p.integration_error))
     notes = ("supply = losses + work + change of stored energy + residual; the stored "
              "energies from the recorded states (kinetic 1/2 m v^2; compression "
-             "integral of (p - p0)*C*dp by the trapezoid rule on the samples), every "
+             "integral of (p - p0)*C*dp by composite Simpson between the samples), every "
              "other term the RK4 quadrature of the model's power terms",
              "quadrature error: largest change of a term relative to the supply energy "
              "with twice the RK4 substeps")
