@@ -113,3 +113,27 @@ def test_the_script_refuses_a_file_without_the_markers_before_computing(tmp_path
                           str(target)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 2 and run.stderr.count("\n") == 1
     assert "--write" in run.stderr and target.read_text() == "no markers\n"
+
+
+def test_aeration_time_counts_the_samples_below_the_air_release_pressure():
+    """By hand on a recorded run: 7 samples of p2 pushed below the air-release pressure
+    after the step count 7·Ts, one before it does not; and the guard's drop, which sends
+    the cap side to the anti-cavitation floor, cavitates where the law without it does not
+    (measured 6 ms against 0 on the perfect rig)."""
+    import dataclasses
+
+    from smehs_sym.controllers.bstdndo import OvershootGuard
+    from smehs_sym.paper.experiment_metrics import aeration_time
+
+    step = damping_scenario().load_force.event_times()[0]
+    unguarded = simulate(bstdndo_controller(overshoot_guard=None), damping_scenario(),
+                         solver="rk4", compiled=True)
+    guarded = simulate(bstdndo_controller(overshoot_guard=OvershootGuard()),
+                       damping_scenario(), solver="rk4", compiled=True)
+    assert aeration_time(unguarded, step) == 0.0
+    assert aeration_time(guarded, step) >= 2 * guarded.sample_time
+    states = unguarded.states.copy()
+    k = int(np.searchsorted(unguarded.time, step))
+    states[k - 1, 3] = states[k + 10:k + 17, 3] = 0.5 * PAPER_RIG.air_release_pressure
+    fake = dataclasses.replace(unguarded, states=states)
+    assert aeration_time(fake, step) == pytest.approx(7 * unguarded.sample_time)

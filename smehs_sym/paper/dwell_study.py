@@ -44,6 +44,7 @@ from smehs_sym.paper.constants import default_ads_gain
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.experiment_metrics import (
     OVERSHOOT_LEVEL,
+    aeration_time,
     load_step_outcome,
     tracking_outcome,
 )
@@ -99,6 +100,9 @@ class DropFigures:
         §5.2 max tracking error, m (NaN where not run).
     failures : int
         Runs without a number (drawn rigs; 0 or 1 for one run).
+    aeration_time : float
+        Time after the drop a chamber spent below the air-release pressure, s
+        (:func:`~smehs_sym.paper.experiment_metrics.aeration_time`; NaN: no trajectory).
     """
 
     label: str
@@ -109,6 +113,7 @@ class DropFigures:
     u1_dwell: float
     tracking_error: float = math.nan
     failures: int = 0
+    aeration_time: float = math.nan
 
 
 def _true_acceleration_error(x: np.ndarray, u: np.ndarray, load: float, rig: RigParameters,
@@ -226,7 +231,8 @@ def drop_figures(result: SimulationResult, label: str, setting: str) -> DropFigu
     dwell = command_excursion(result, step_time, "u1", OVERSHOOT_LEVEL, direction)
     alone = frozen_valve_response(result, step_time, solver="rk4")
     return DropFigures(label, setting, m.max_overshoot, alone.first_swing,
-                       m.oscillation_duration, dwell.longest)
+                       m.oscillation_duration, dwell.longest,
+                       aeration_time=aeration_time(result, step_time))
 
 
 ORACLE_CASES = (("none", 0, None), ("load", 0, None), ("velocity", 0, None),
@@ -292,7 +298,7 @@ def one_rig(rig: RigParameters, effects: RigEffects | None, ads: bool = False,
     -------
     dict
         Per controller: ``first_swing``, ``plant_alone``, ``duration``, ``u1_dwell``,
-        ``tracking_error`` (NaN where a run gave no number).
+        ``tracking_error``, ``aeration_time`` (NaN where a run gave no number).
     """
     damping, tracking = damping_scenario(), tracking_scenario()
     step_time = damping.load_force.event_times()[0]
@@ -313,11 +319,13 @@ def one_rig(rig: RigParameters, effects: RigEffects | None, ads: bool = False,
             "duration": math.nan if m is None else m.oscillation_duration,
             "u1_dwell": _nan(None if drop.u1_excursion is None
                              else drop.u1_excursion.longest),
-            "tracking_error": math.nan if t is None else t.max_abs_error}
+            "tracking_error": math.nan if t is None else t.max_abs_error,
+            "aeration_time": _nan(drop.aeration_time)}
     return out
 
 
-_KEYS = ("first_swing", "plant_alone", "duration", "u1_dwell", "tracking_error")
+_KEYS = ("first_swing", "plant_alone", "duration", "u1_dwell", "tracking_error",
+         "aeration_time")
 
 
 def _rows(results: list[dict[str, dict[str, float]]], setting: str,
@@ -329,7 +337,8 @@ def _rows(results: list[dict[str, dict[str, float]]], setting: str,
                                 *(s[k].median for k in _KEYS[:4]),
                                 s["tracking_error"].median,
                                 max(s["first_swing"].failures,
-                                    s["tracking_error"].failures)))
+                                    s["tracking_error"].failures),
+                                s["aeration_time"].median))
     return tuple(rows)
 
 

@@ -20,11 +20,13 @@ from smehs_sym.loop.metrics import (
     tracking_metrics,
 )
 from smehs_sym.loop.plant_alone import frozen_valve_response
+from smehs_sym.loop.result import SimulationResult
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.scenarios import Scenario
 from smehs_sym.loop.simulate import SimulationError, simulate
 from smehs_sym.loop.tuning import mid_stroke_point
 from smehs_sym.paper.experiment_records import LoadStepOutcome, RunOutcome, TrackingOutcome
+from smehs_sym.plant.model import STATES
 from smehs_sym.plant.params import RigParameters
 
 OVERSHOOT_LEVEL = 0.5
@@ -160,9 +162,35 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
         direction = 1.0 if run.result.position_error[k] >= 0 else -1.0
         excursion = command_excursion(run.result, step_time, "u1", OVERSHOOT_LEVEL,
                                       direction)
+    aeration = aeration_time(run.result, step_time)
     if not keep:
         run = dataclasses.replace(run, result=None)
-    return LoadStepOutcome(run, metrics, alone, excursion)
+    return LoadStepOutcome(run, metrics, alone, excursion, aeration)
+
+
+def aeration_time(result: SimulationResult, step_time: float) -> float:
+    """How long after ``step_time`` either chamber was below the air-release pressure.
+
+    Below it air comes out of solution and the oil cavitates (the model's effective bulk
+    modulus falls a thousandfold): what a hydraulic engineer checks after a load loss.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run (its rig gives the air-release pressure).
+    step_time : float
+        Start of the count, s.
+
+    Returns
+    -------
+    float
+        Samples after ``step_time`` with p1 or p2 below the air-release pressure, times
+        Ts, s.
+    """
+    after = result.time >= step_time
+    p = result.states[:, [STATES.index("p1"), STATES.index("p2")]]
+    low = np.any(p < result.rig.air_release_pressure, axis=1) & after
+    return float(np.count_nonzero(low) * result.sample_time)
 
 
 def scenario_load_change(scenario: Scenario, step_time: float) -> float:

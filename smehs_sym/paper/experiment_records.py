@@ -87,12 +87,16 @@ class LoadStepOutcome:
         The same drop with the valves frozen at this run's pre-drop commands.
     u1_excursion : CommandExcursion or None
         How long u1 stayed beyond :data:`OVERSHOOT_LEVEL` the way the rod overshoots.
+    aeration_time : float or None
+        How long after the step either chamber was below the rig's air-release pressure
+        (cavitating), s, counted on the samples (None without a trajectory).
     """
 
     run: RunOutcome
     metrics: LoadStepMetrics | None
     plant_alone: FrozenValveResponse | None
     u1_excursion: CommandExcursion | None
+    aeration_time: float | None = None
 
     @property
     def overshoot_ratio(self) -> float:

@@ -33,7 +33,7 @@ def _grid(head: tuple[str, ...], body: list[list[str]]) -> list[str]:
 
 def figure_rows(rows: tuple[DropFigures, ...], tracking: bool) -> list[list[str]]:
     """Formatted rows: setting, controller, first swing, plant alone, their ratio,
-    ±1 mm duration, dwell (and the tracking error).
+    ±1 mm duration, dwell, time below the air-release pressure (and the tracking error).
 
     Parameters
     ----------
@@ -52,7 +52,7 @@ def figure_rows(rows: tuple[DropFigures, ...], tracking: bool) -> list[list[str]
         row = [r.setting, r.label, _mm(r.first_swing), _mm(r.plant_alone),
                _ratio(r.first_swing, r.plant_alone),
                "n/a" if not math.isfinite(r.duration) else f"{r.duration:.3g}",
-               _ms(r.u1_dwell)]
+               _ms(r.u1_dwell), _ms(r.aeration_time)]
         if tracking:
             row += [_mm(r.tracking_error), str(r.failures)]
         out.append(row)
@@ -104,6 +104,27 @@ def _figures_sentence(rows: tuple[DropFigures, ...]) -> list[str]:
     return out
 
 
+def _cavitation_sentence(rows: tuple[DropFigures, ...]) -> list[str]:
+    perfect = {r.label: r for r in rows if r.setting == "perfect rig"}
+    if not perfect:
+        return []
+    quiet = [label for label, r in perfect.items() if r.aeration_time == 0]
+    loud = [f"{label} {_ms(r.aeration_time)} ms" for label, r in perfect.items()
+            if math.isfinite(r.aeration_time) and r.aeration_time > 0]
+    text = "Perfect rig, without ADS: "
+    text += ("the drop cavitates a chamber with " + ", ".join(loud) if loud
+             else "no controller cavitates a chamber")
+    if quiet:
+        text += "; " + ", ".join(quiet) + " keep" + ("s" if len(quiet) == 1 else "") + \
+            " both chambers above the air-release pressure"
+    swings = [r.first_swing for r in perfect.values()
+              if math.isfinite(r.aeration_time) and r.aeration_time > 0]
+    kept = [perfect[label].first_swing for label in quiet]
+    trade = bool(swings and kept) and max(swings) < min(kept)
+    return ["", text + (": every smaller first swing here is bought with a chamber at "
+                        "the cavitation floor." if trade else ".")]
+
+
 def dwell_markdown(study: DwellStudy) -> str:
     """The generated block (markers included).
 
@@ -118,7 +139,8 @@ def dwell_markdown(study: DwellStudy) -> str:
         Markdown, ending with a newline.
     """
     head = ("rig", "controller", "first swing [mm]", "plant alone [mm]",
-            "first swing / plant alone", "oscillation (±1 mm) [s]", "u1 > 0.5 dwell [ms]")
+            "first swing / plant alone", "oscillation (±1 mm) [s]", "u1 > 0.5 dwell [ms]",
+            "cavitating [ms]")
     lines = [BEGIN, "",
              "The oracle: BSTDNDO (default gains, without and with the overshoot guard) "
              "with v̂ and/or θ̂_i2 replaced by the truth (§5.3 drop, RK4 sample by "
@@ -129,7 +151,11 @@ def dwell_markdown(study: DwellStudy) -> str:
               "tracking: §5.2, valve 2 open):", ""]
     lines += _grid(head + ("tracking error [mm]", "runs without a number"),
                    figure_rows(study.figures, tracking=True))
+    lines += ["", "\"cavitating\": time after the drop either chamber spent below the "
+              "air-release pressure (samples x Ts), where the oil releases air and the cap "
+              "side is held at the anti-cavitation floor."]
     lines += ["", _oracle_sentence(study.oracle)]
     lines += _figures_sentence(study.figures)
+    lines += _cavitation_sentence(study.figures)
     lines += ["", END, ""]
     return "\n".join(lines)
