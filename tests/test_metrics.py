@@ -149,7 +149,7 @@ def test_verdict_tells_a_limit_cycle_from_noise_chatter_and_growth():
     # 25 Hz limit cycle (autocorrelation back to ~1 after 40 ms) is unstable; white noise
     # of the same swing (autocorrelation ~0 after lag 0) is chattering, stable; a growing
     # aperiodic swing (x2 per quarter window) is unstable.
-    from smehs_sym.loop.metrics import PERIODIC_CORRELATION, loop_verdict, periodicity
+    from smehs_sym.loop.oscillation import PERIODIC_CORRELATION, loop_verdict, periodicity
 
     t = np.arange(3001) * 1e-3
     tk = t[:-1]
@@ -191,7 +191,7 @@ def _coloured(rng: np.random.Generator, size: int) -> np.ndarray:
 
 
 def test_spectral_line_finds_a_sinusoid_weaker_than_the_noise_and_no_line_in_noise():
-    from smehs_sym.loop.metrics import LINE_RATIO, spectral_line
+    from smehs_sym.loop.oscillation import LINE_RATIO, spectral_line
 
     rng = np.random.default_rng(12)
     t = np.arange(1000) * 1e-3
@@ -212,7 +212,7 @@ def test_spectral_line_finds_a_sinusoid_weaker_than_the_noise_and_no_line_in_noi
             assert spectral_line(coloured / coloured.std() + sine, 1e-3).ratio >= LINE_RATIO
     assert min(found) >= LINE_RATIO > max(noise_only) and max(coloured_only) < LINE_RATIO
     # the autocorrelation alone misses such a line (its return is about S/(S+N) = 0.23)
-    from smehs_sym.loop.metrics import PERIODIC_CORRELATION, periodicity
+    from smehs_sym.loop.oscillation import PERIODIC_CORRELATION, periodicity
 
     assert periodicity(white + sine) < PERIODIC_CORRELATION
     # degenerate input: nothing to judge
@@ -223,7 +223,7 @@ def test_spectral_line_finds_a_sinusoid_weaker_than_the_noise_and_no_line_in_noi
 
 
 def test_verdict_sees_a_limit_cycle_weaker_than_the_noise():
-    from smehs_sym.loop.metrics import LINE_RATIO, loop_verdict
+    from smehs_sym.loop.oscillation import LINE_RATIO, loop_verdict
 
     t = np.arange(3001) * 1e-3
     tk = t[:-1]
@@ -248,7 +248,7 @@ def _spectral_line_by_loop(x: np.ndarray, ts: float):
     """The line search bin by bin, as first written (an independent route)."""
     from scipy.signal import welch
 
-    from smehs_sym.loop.metrics import LINE_GAP, LINE_MIN_FREQUENCY, LINE_SIDE
+    from smehs_sym.loop.oscillation import LINE_GAP, LINE_MIN_FREQUENCY, LINE_SIDE
 
     segment = 2 ** int(math.floor(math.log2(x.size / 3)))
     f, power = welch(x, fs=1.0 / ts, window="hann", nperseg=segment, detrend="linear")
@@ -267,7 +267,7 @@ def _spectral_line_by_loop(x: np.ndarray, ts: float):
 def test_welch_density_is_scipys_welch():
     from scipy.signal import welch
 
-    from smehs_sym.loop.metrics import welch_density
+    from smehs_sym.loop.oscillation import welch_density
 
     rng = np.random.default_rng(0)
     for _ in range(40):
@@ -283,7 +283,7 @@ def test_welch_density_is_scipys_welch():
 
 def test_spectral_line_vectorised_equals_the_bin_by_bin_search():
     """Route 2: scipy's Welch and a loop over the bins (the search as first written)."""
-    from smehs_sym.loop.metrics import spectral_line
+    from smehs_sym.loop.oscillation import spectral_line
 
     rng = np.random.default_rng(3)
     for trial in range(60):
@@ -297,3 +297,14 @@ def test_spectral_line_vectorised_equals_the_bin_by_bin_search():
         line = spectral_line(x, 1e-3)
         assert line.ratio == pytest.approx(best, rel=1e-9, abs=0.0)
         assert (math.isnan(where) and math.isnan(line.frequency)) or line.frequency == where
+
+
+def test_the_verdict_names_are_still_importable_from_metrics() -> None:
+    """The loop verdict moved to loop/oscillation.py; loop.metrics re-exports it."""
+    from smehs_sym.loop import metrics, oscillation
+
+    for name in ("loop_verdict", "LoopVerdict", "spectral_line", "SpectralLine",
+                 "periodicity", "welch_density", "LINE_RATIO", "PERIODIC_CORRELATION",
+                 "SUSTAINED_PRESSURE_SWING", "SUSTAINED_COMMAND_SWING", "GROWTH_FACTOR",
+                 "OSCILLATION_HIGH_PASS", "LINE_GAP", "LINE_SIDE", "LINE_MIN_FREQUENCY"):
+        assert getattr(metrics, name) is getattr(oscillation, name), name

@@ -153,7 +153,7 @@ def test_a_loop_that_does_not_hold_is_reported_as_such_not_as_a_number(fast_expe
 
     from smehs_sym.controllers.bstdndo import BstdndoGains
     from smehs_sym.controllers.presets import paper_literal_bstdndo
-    from smehs_sym.loop.metrics import loop_verdict
+    from smehs_sym.loop.oscillation import loop_verdict
     from smehs_sym.paper.experiments import RunOutcome, TrackingOutcome
 
     unstable = paper_literal_bstdndo(meter_out="full_open", gains=BstdndoGains(

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from smehs_sym.loop.metrics import LINE_RATIO, loop_verdict, spectral_line
+from smehs_sym.loop.oscillation import LINE_RATIO, loop_verdict, spectral_line
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.simulate import simulate
 from smehs_sym.loop.tuning import with_gains

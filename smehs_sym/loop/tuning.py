@@ -64,7 +64,7 @@ scenario with its hold, and
   :attr:`RealisticRig.activity_weight` (m·s): noise-driven chattering is penalised
   through it and counted (:attr:`TuningEvaluation.chattering`);
 * a set is rejected if on any draw the run fails or its
-  :func:`~smehs_sym.loop.metrics.loop_verdict` over the hold is unstable ("limit cycle":
+  :func:`~smehs_sym.loop.oscillation.loop_verdict` over the hold is unstable ("limit cycle":
   periodic, growing, or a spectral line), and likewise for each companion run
   (:attr:`RealisticRig.companions`: the same gains in another controller variant and
   scenario, e.g. the §5.3 regulate loop, judged by its verdict and activity only); with

@@ -13,7 +13,8 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
-from smehs_sym.loop.metrics import loop_verdict, tail_oscillation, tracking_metrics
+from smehs_sym.loop.metrics import tail_oscillation, tracking_metrics
+from smehs_sym.loop.oscillation import loop_verdict
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.scenarios import (
     Constant,

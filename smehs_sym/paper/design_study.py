@@ -21,7 +21,8 @@ import numpy as np
 from smehs_sym.controllers.bstdndo import bstdndo_controller
 from smehs_sym.controllers.design_response import DISTURBANCE_RATES, design_load_response
 from smehs_sym.controllers.presets import PAPER_FRONT_END
-from smehs_sym.loop.metrics import load_step_metrics, loop_verdict, tracking_metrics
+from smehs_sym.loop.metrics import load_step_metrics, tracking_metrics
+from smehs_sym.loop.oscillation import loop_verdict
 from smehs_sym.loop.rig_effects import PositionSensor, RigEffects
 from smehs_sym.loop.scenarios import Constant, PiecewiseConstant, Scenario
 from smehs_sym.loop.simulate import SimulationError, simulate

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 from smehs_sym.controllers.design_response import DesignResponse
 from smehs_sym.loop.edges import EdgeWarning
-from smehs_sym.loop.metrics import CommandExcursion, LoadStepMetrics, LoopVerdict, TrackingMetrics
+from smehs_sym.loop.metrics import CommandExcursion, LoadStepMetrics, TrackingMetrics
+from smehs_sym.loop.oscillation import LoopVerdict
 from smehs_sym.loop.plant_alone import FrozenValveResponse
 from smehs_sym.loop.simulate import SimulationResult
 from smehs_sym.loop.tuning import AdmissibilityCriterion, TuningResult

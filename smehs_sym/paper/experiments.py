@@ -18,7 +18,7 @@ controller and compared.
 3. **Mismatch** (optional): the tuned controllers on rigs that differ from their model
    (:data:`MISMATCH_CASES`), both experiments.
 
-Every run gets a verdict (:func:`~smehs_sym.loop.metrics.loop_verdict`): a loop still
+Every run gets a verdict (:func:`~smehs_sym.loop.oscillation.loop_verdict`): a loop still
 oscillating at the end, or a run that failed, is reported as such, never as a number.
 Optionally every controller is first tuned by :func:`~smehs_sym.loop.tuning.tune_gains`
 with the same budget over the gains its own design exposes and the same admissibility

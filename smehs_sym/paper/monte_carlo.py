@@ -9,7 +9,7 @@ the pressure transducers' data-sheet lag if it takes it (BSTDNDO's
 :class:`~smehs_sym.loop.rig_effects.RigEffects` (sensor noise and lag, valve threshold
 and hysteresis, load release) seeded per rig: on rig i every controller meets the same
 plant and the same noise. Each run gets its verdict
-(:func:`~smehs_sym.loop.metrics.loop_verdict`): an unstable or failed run is counted and
+(:func:`~smehs_sym.loop.oscillation.loop_verdict`): an unstable or failed run is counted and
 named, never a number. Rigs are run in batches through joblib (local processes, or a
 Dask cluster inside ``joblib.parallel_config(backend="dask")``); the workers rebuild the
 controllers from names and parameter vectors, so what travels is data.
