@@ -1,10 +1,13 @@
-"""Tests of the shared controller front end (smehs_sym/controllers/frontend.py)."""
+"""Tests of the shared controller front end (smehs_sym/controllers/frontend.py and the
+modules it re-exports: discretisation, measurements, channels, rod_motion, roles,
+commands)."""
 
 from __future__ import annotations
 
 import pytest
 
-from smehs_sym.controllers.frontend import Discretisation, FrontEndGains
+from smehs_sym.controllers.discretisation import Discretisation
+from smehs_sym.controllers.frontend import FrontEndGains
 
 
 def test_discretisation_is_validated() -> None:
@@ -35,7 +38,7 @@ def test_observer_gains_place_the_three_poles() -> None:
     # Second route: the eigenvalues of (I − L·C)·A, built here from its definition.
     import numpy as np
 
-    from smehs_sym.controllers.frontend import observer_gains
+    from smehs_sym.controllers.rod_motion import observer_gains
 
     ts, omega = 1e-3, 150.0
     l1, l2, l3 = (float(g) for g in observer_gains(omega, ts))
@@ -81,3 +84,25 @@ def test_rod_motion_observer_recovers_velocity_acceleration_and_load() -> None:
     # The motion's amplitudes are 0.38 m/s and 7.1 m/s²; a TD on x_L alone lags them.
     assert errors[:, 0].max() < 0.01 * 0.02 * w
     assert errors[:, 1].max() < 0.01 * 0.02 * w**2
+
+
+def test_the_front_end_names_are_still_importable_from_frontend() -> None:
+    """frontend.py was split by purpose; it re-exports every moved name."""
+    from smehs_sym.controllers import (
+        channels,
+        commands,
+        discretisation,
+        frontend,
+        measurements,
+        rod_motion,
+        roles,
+    )
+
+    constants = ("VELOCITY_ESTIMATORS", "DIRECTIONS", "DISTURBANCE_RATES",
+                 "TD_ACCELERATIONS", "FAULT_COUNT_CAP")
+    for module in (channels, commands, discretisation, measurements, rod_motion, roles):
+        for name, value in vars(module).items():
+            defined = getattr(value, "__module__", None) == module.__name__
+            if (defined or name in constants) and not name.startswith("_"):
+                assert getattr(frontend, name) is value, f"{module.__name__}.{name}"
+

@@ -59,7 +59,9 @@ from smehs_sym.controllers.builder import (
     require_non_negative,
     require_positive,
 )
-from smehs_sym.controllers.frontend import Discretisation, FrontEndGains, differentiate
+from smehs_sym.controllers.channels import differentiate
+from smehs_sym.controllers.discretisation import Discretisation
+from smehs_sym.controllers.frontend import FrontEndGains
 from smehs_sym.controllers.meter_out import MeterOutGains, validate_meter_out
 from smehs_sym.controllers.nominal import (
     clip,

@@ -35,7 +35,8 @@ from smehs_sym.controllers.builder import (
     require_non_negative,
     require_positive,
 )
-from smehs_sym.controllers.frontend import Discretisation, FrontEndGains, estimate_vector
+from smehs_sym.controllers.discretisation import Discretisation
+from smehs_sym.controllers.frontend import FrontEndGains
 from smehs_sym.controllers.meter_out import ads_reference
 from smehs_sym.controllers.nominal import (
     nominal_rates,
@@ -51,6 +52,7 @@ from smehs_sym.controllers.position_loop import (
     read_front_end,
     validate_front_end,
 )
+from smehs_sym.controllers.rod_motion import estimate_vector
 from smehs_sym.controllers.td import validate_td
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 

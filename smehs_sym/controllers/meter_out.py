@@ -54,14 +54,11 @@ from smehs_sym.controllers.builder import (
     require_non_negative,
     require_positive,
 )
+from smehs_sym.controllers.channels import differentiate
+from smehs_sym.controllers.commands import SpoolModels
 from smehs_sym.controllers.derivatives import ModelSignals
-from smehs_sym.controllers.frontend import (
-    Discretisation,
-    Inputs,
-    MeteringRoles,
-    SpoolModels,
-    differentiate,
-)
+from smehs_sym.controllers.discretisation import Discretisation
+from smehs_sym.controllers.measurements import Inputs
 from smehs_sym.controllers.nominal import (
     clip,
     invert_flow_split,
@@ -69,6 +66,7 @@ from smehs_sym.controllers.nominal import (
     spool_command_split,
     spool_flow_split,
 )
+from smehs_sym.controllers.roles import MeteringRoles
 from smehs_sym.controllers.td import validate_td
 from smehs_sym.plant.model import SymbolicParameters
 

@@ -30,22 +30,12 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.builder import ControllerBuilder, LawContext, require_non_negative
+from smehs_sym.controllers.channels import differentiate_twice, zones
+from smehs_sym.controllers.commands import SpoolModels, finish_commands, spool_models
 from smehs_sym.controllers.derivatives import ModelSignals, model_signals
-from smehs_sym.controllers.frontend import (
-    Discretisation,
-    FrontEndGains,
-    Inputs,
-    MeteringRoles,
-    RodMotion,
-    SpoolModels,
-    differentiate_twice,
-    finish_commands,
-    metering_roles,
-    read_inputs,
-    rod_motion,
-    spool_models,
-    zones,
-)
+from smehs_sym.controllers.discretisation import Discretisation
+from smehs_sym.controllers.frontend import FrontEndGains
+from smehs_sym.controllers.measurements import Inputs, read_inputs
 from smehs_sym.controllers.meter_out import (
     METER_OUT_MODES,
     STRUCTURES,
@@ -57,6 +47,8 @@ from smehs_sym.controllers.meter_out import (
 )
 from smehs_sym.controllers.ndo import validate_ndo
 from smehs_sym.controllers.nominal import nominal_rate_jacobian
+from smehs_sym.controllers.rod_motion import RodMotion, rod_motion
+from smehs_sym.controllers.roles import MeteringRoles, metering_roles
 from smehs_sym.controllers.sensor_lag import remember_pressure_slopes, undo_pressure_lag
 from smehs_sym.plant.model import SymbolicParameters
 from smehs_sym.plant.params import RigParameters
