@@ -30,6 +30,7 @@ from smehs_sym.benchmarks.harness import (
 )
 from smehs_sym.codegen.lean import LEAN_VARIANTS, PREVIOUS_DEFAULT, LeanVariant, fold_for_export
 from smehs_sym.codegen.spec import render_template
+from smehs_sym.compiler_flags import EXPORT_LEAN_FLAGS
 from smehs_sym.loop import simulate as sim
 from smehs_sym.plant.model import plant
 from smehs_sym.plant.params import PAPER_RIG
@@ -298,8 +299,9 @@ def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
     return out
 
 
-LEAN_FLAGS = "-O2 -fno-math-errno"
-"""Flags of the full run's second build of the step: what compile flags alone give."""
+LEAN_FLAGS = " ".join(EXPORT_LEAN_FLAGS)
+"""Flags of the full run's second build of the step, what compile flags alone give:
+:data:`smehs_sym.compiler_flags.EXPORT_LEAN_FLAGS` as one string."""
 
 LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 4), (4, 1), (1, 1))
 """(td_substeps, spool_model_substeps) of the RK4 spool-model variants (unfolded) counted in
@@ -329,7 +331,8 @@ def case_controller_step(settings: Settings, report: Report) -> None:
         Receives the figures and the same-answer notes.
     """
     titles = {
-        "step.c_vs_python": ("controller step, generated C (host gcc -O2, P_step) per "
+        "step.c_vs_python": (f"controller step, generated C (host gcc {codegen.OPTIMISATION}, "
+                             "P_step) per "
                              "sample", "s"),
         "step.instructions.double": ("instructions per P_step, double build, callgrind, "
                                      "over the recorded ADS run, the default export "
@@ -443,7 +446,8 @@ def case_controller_step(settings: Settings, report: Report) -> None:
                 lean.append(f"td_substeps = {td}, spool_model_substeps = {spool}: "
                             f"{callgrind_instructions_per_step(vb, min(n, 1000)):,.0f}")
             report.notes.append(
-                "controller step, the substeps' share with RK4 spool models (double, -O2, "
+                "controller step, the substeps' share with RK4 spool models (double, "
+                f"{codegen.OPTIMISATION}, "
                 f"unfolded; the default export, exact spool step, 1 TD substep, folded: "
                 f"{ipc:,.0f}; these variants change the controller: their effect on both "
                 "experiments is measured by python analysis/lean_step.py): "

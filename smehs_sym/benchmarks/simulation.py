@@ -493,14 +493,15 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         "cvodes": "ADS experiment, CVODES sampled-data mode (simulate(solver='cvodes'))",
         "idas": "ADS experiment, IDAS, DAE form (simulate(solver='idas'))",
         "cvodes_compiled": "ADS experiment, CVODES sampled-data mode with the controller "
-                           "step and the DAE Functions compiled by gcc -O2 "
+                           "step and the DAE Functions compiled by gcc "
+                           "(compiler_flags.SIMULATOR_FLAGS) "
                            "(simulate(solver='cvodes', compiled=True))",
         "idas_compiled": "ADS experiment, IDAS, controller and DAE Functions compiled "
                          "(simulate(solver='idas', compiled=True))",
         "rk4": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), CasADi "
                "VM, not compiled",
         "rk4_compiled": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), "
-                        "compiled with gcc -O2",
+                        "compiled with gcc (compiler_flags.SIMULATOR_FLAGS)",
         "rk4_adaptive_compiled": "ADS experiment, RK4 with 1/2/4/16 substeps chosen by the "
                                  "state (simulate(solver='rk4_adaptive', compiled=True))",
         FAST: "ADS experiment, the adaptive compiled loop on the plant's polynomial fast "
@@ -549,14 +550,16 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     tim = first["rk4_adaptive_compiled"].timing
     report.figures.append(harness.Figure(
         key="sim.rk4_adaptive_compiled.compile",
-        title="one-off cost of the adaptive compiled mode: gcc -O2 of the generated "
+        title="one-off cost of the adaptive compiled mode: gcc (SIMULATOR_FLAGS) of the "
+              "generated "
               f"horizon C (build of the CasADi graph {tim.build:.2f} s, first call in all "
               f"{first_adaptive_wall:.2f} s; cached afterwards)", unit="s",
         value=tim.compile))
     tim = first["rk4_compiled"].timing
     report.figures.append(harness.Figure(
         key="sim.rk4_compiled.compile",
-        title="one-off cost of the compiled mode: gcc -O2 of the generated horizon C "
+        title="one-off cost of the compiled mode: gcc (SIMULATOR_FLAGS) of the generated "
+              "horizon C "
               f"(build of the CasADi graph {tim.build:.2f} s, first call in all "
               f"{first_rk4_wall:.2f} s; cached afterwards)",
         unit="s", value=tim.compile))

@@ -69,6 +69,7 @@ from smehs_sym.codegen.toolchain import (
     SANITIZE_FLAGS,
     run_tool,
 )
+from smehs_sym.compiler_flags import FUZZ_FLAGS
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS, rk4_substep_function
 from smehs_sym.loop.scenarios import REFERENCE_UNITS
@@ -580,7 +581,8 @@ def build_fmu_fuzz(fmu: GeneratedFmu, build_dir: str | Path) -> Path:
     build_dir = Path(build_dir)
     sources = extract_sources(fmu, build_dir)
     exe = build_dir / f"{fmu.model.model_identifier}_fuzz"
-    run_tool([HOST.cc, *HOST_WARNING_FLAGS, "-O1", *FMU_FUZZ_SANITIZE_FLAGS, "-I", str(sources),
+    run_tool([HOST.cc, *HOST_WARNING_FLAGS, *FUZZ_FLAGS, *FMU_FUZZ_SANITIZE_FLAGS,
+              "-I", str(sources),
               str(CODEGEN_DIR / "host" / "fmu_fuzz.c"),
               *[str(sources / f) for f in fmu.source_files], "-o", str(exe), "-lm"],
              timeout=300)

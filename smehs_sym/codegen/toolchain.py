@@ -15,14 +15,17 @@ from pathlib import Path
 import numpy as np
 
 from smehs_sym.codegen.spec import GeneratedCode, WorkSizes, render_template, validate_precision
+from smehs_sym.compiler_flags import EXPORT_FLAGS
 
 HOST_WARNING_FLAGS: tuple[str, ...] = (
     "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wconversion",
 )
 """The flags every generated file must compile with, warnings as errors."""
 
-OPTIMISATION = "-O2"
-"""Optimisation of every build of the generated code that is measured or shipped."""
+OPTIMISATION = " ".join(EXPORT_FLAGS)
+"""Optimisation of every build of the generated code that is measured or shipped:
+:data:`smehs_sym.compiler_flags.EXPORT_FLAGS` as one string (strict IEEE 754: the
+step's fault path needs NaN semantics; why, there)."""
 
 CORTEX_M4F_FLAGS: tuple[str, ...] = (
     "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16",

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from smehs_sym.compiler_flags import JIT_FLAGS
 from smehs_sym.loop.plant_step import (
     ADAPTIVE_PRESSURE_MARGIN,
     ADAPTIVE_SPOOL_LIMIT,
@@ -222,7 +223,7 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
             "disable_internal_warnings": True}
     if compiled:
         opts.update(jit=True, compiler="shell", jit_cleanup=False,
-                    jit_options={"compiler": sim._c_compiler(), "flags": ["-O2"],
+                    jit_options={"compiler": sim._c_compiler(), "flags": list(JIT_FLAGS),
                                  "verbose": False, "cleanup": False})
     t_s = ca.SX.sym("t")
     xs = ca.SX.sym("xs", n_aug)

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from smehs_sym.compiler_flags import JIT_FLAGS
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop import rig_effects as rfx
 from smehs_sym.loop.native import (
@@ -174,7 +175,7 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
         # Built in a private folder that is removed afterwards (see _integrator), so
         # CasADi's own clean-up of its files is switched off.
         opts.update(jit=True, compiler="shell", jit_cleanup=False,
-                    jit_options={"compiler": _c_compiler(), "flags": ["-O2"],
+                    jit_options={"compiler": _c_compiler(), "flags": list(JIT_FLAGS),
                                  "verbose": False, "cleanup": False})
     xs = ca.SX.sym("xs", len(STATES))
     us = ca.SX.sym("u", len(INPUTS))
