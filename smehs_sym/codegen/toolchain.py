@@ -23,9 +23,7 @@ HOST_WARNING_FLAGS: tuple[str, ...] = (
 """The flags every generated file must compile with, warnings as errors."""
 
 OPTIMISATION = " ".join(EXPORT_FLAGS)
-"""Optimisation of every build of the generated code that is measured or shipped:
-:data:`smehs_sym.compiler_flags.EXPORT_FLAGS` as one string (strict IEEE 754: the
-step's fault path needs NaN semantics; why, there)."""
+"""Every measured or shipped build's :data:`smehs_sym.compiler_flags.EXPORT_FLAGS`, one string."""
 
 CORTEX_M4F_FLAGS: tuple[str, ...] = (
     "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16",
