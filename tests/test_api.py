@@ -47,7 +47,7 @@ def test_rig_repr_names_only_what_differs_from_the_paper_rig() -> None:
                      if line.startswith("bstdndo_controller("))
     assert "nominal: 'RigParameters' = RigParameters()" in signature
     assert "gains: 'BstdndoGains' = BstdndoGains()" in signature
-    assert len(signature) < 700  # was 3 kB with the full reprs of the defaults
+    assert len(signature) < 800  # was 3 kB with the full reprs of the defaults (19 options now)
     assert "bulk_modulus : float" in RigParameters.__doc__  # every field documented
 
 

@@ -2,7 +2,9 @@
 
 The controller's fault flag watches its measurements, not the plant's limits: these runs
 end with the flag off while the plant sits at a limit, and ``result.edge_warnings``
-says so. The paper's damping run stays inside every limit (no false alarm).
+says so. The paper's damping run with the law without the overshoot guard stays inside
+every limit (no false alarm); with the guard (the default) it reports the cap side's
+cavitation after the drop, which is what happens (docs/controllers.md, u1 dwell).
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from smehs_sym.plant.params import PAPER_RIG
 
 @pytest.fixture(scope="module")
 def controller():
-    return damping_controller(PAPER_RIG)
+    # the law without the guard: its paper run stays above the air-release pressure
+    return damping_controller(PAPER_RIG, overshoot_guard=None)
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +39,15 @@ def _kinds(result) -> list[str]:
 def test_the_paper_run_raises_no_edge_warning(paper_run) -> None:
     assert paper_run.edge_warnings == ()
     assert paper_run.signal("fault").max() == 0.0
+
+
+def test_the_guarded_paper_run_reports_its_cavitation() -> None:
+    run = simulate(damping_controller(PAPER_RIG), damping_scenario(), PAPER_RIG,
+                   solver="rk4")
+    assert _kinds(run) == ["cavitation"]
+    warning = run.edge_warnings[0]
+    assert warning.signal == "p1" and 1.0 < warning.time < 1.02
+    assert warning.extreme < PAPER_RIG.air_release_pressure
 
 
 def test_a_load_near_the_supply_limit_is_reported(controller) -> None:

@@ -45,6 +45,7 @@ to tank, u2 = −1 (the paper's tracking experiment, §5.2).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -170,6 +171,13 @@ class OvershootGuard:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"overshoot_guard.{name} = {value!r} {unit} must be a "
                                  "positive finite number")
+
+    def __repr__(self) -> str:
+        """``OvershootGuard(...)`` naming only the thresholds that differ from the
+        defaults, so the builder's default reads as one word in ``help()``."""
+        changed = [f"{f.name}={getattr(self, f.name)!r}" for f in dataclasses.fields(self)
+                   if getattr(self, f.name) != f.default]
+        return f"OvershootGuard({', '.join(changed)})"
 
 
 def _validator(structure: str):
