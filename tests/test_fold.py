@@ -262,3 +262,23 @@ def test_cli_folds_the_rig_on_request(tmp_path, capsys):
         with pytest.raises(cg.CodegenError, match=message):
             main(["--out", str(tmp_path / "bad"), "--no-report", "--no-recording", *bad])
     assert not (tmp_path / "bad").exists()
+
+
+def test_the_exported_step_refuses_null_inputs_instead_of_testing_every_read():
+    """generate.require_inputs: one test of the four input pointers first in the step's
+    body (the compiler then drops the per-read tests); a text not in CasADi's form is an
+    error, not silently left."""
+    from smehs_sym.codegen.generate import require_inputs
+
+    text = ("static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,"
+            " casadi_real* w, int mem) {\n  (void)arg; (void)res; (void)iw; (void)w; "
+            "(void)mem;\n  casadi_real a0;\n  a0=arg[1]? arg[1][0] : 0;\n  return 0;\n}\n"
+            "int p_ctrl_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
+            "casadi_real* w, int mem){\n  (void)arg; (void)res; (void)iw; (void)w; "
+            "(void)mem;\n  return casadi_f0(arg, res, iw, w, mem);\n}\n")
+    out = require_inputs(text, "p_ctrl_step", 2)
+    lines = out.splitlines()
+    assert lines[2].startswith("  if (!arg[0] || !arg[1]) return 1;")
+    assert out.replace(lines[2] + "\n", "") == text
+    with pytest.raises(cg.CodegenError, match="other_step"):
+        require_inputs(text, "other_step", 2)

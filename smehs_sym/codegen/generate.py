@@ -124,8 +124,60 @@ def _post_process(text: str, precision: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def _body_of(text: str, name: str) -> str:
+    """The static function (``casadi_fN``) the generated entry point ``name`` calls."""
+    match = re.search(rf"^int {re.escape(name)}\(const casadi_real\*\* arg,[^\n]*\n"
+                      r"(?:  \(void\)[^\n]*\n)?  return (casadi_f\d+)\(arg, res, iw, w, mem\);$",
+                      text, re.MULTILINE)
+    if match is None:
+        raise CodegenError(f"the generated {name} is not a call of a casadi_f body")
+    return match.group(1)
+
+
+def require_inputs(text: str, name: str, n_in: int) -> str:
+    """``text`` with the body of the generated entry point ``name`` refusing NULL inputs.
+
+    CasADi's code reads every input as ``arg[i]? arg[i][k] : 0`` (a NULL input is zeros),
+    one test and branch per read. With ``if (!arg[0] || ...) return 1;`` first in the
+    body, the compiler knows the pointers are set and drops every later test (the stores
+    of the body are to ``casadi_real``, which cannot change the ``arg`` pointers). The
+    arithmetic is untouched; a NULL input becomes an evaluation error (return 1, which
+    ``P_step`` answers with its fallback) instead of zeros. ``P_step`` always passes
+    all inputs.
+
+    Parameters
+    ----------
+    text : str
+        A post-processed CasADi source (:func:`_post_process`).
+    name : str
+        The entry point, e.g. ``P_ctrl_step``.
+    n_in : int
+        Its number of inputs.
+
+    Returns
+    -------
+    str
+        The source with the test inserted after the body's ``(void)`` line.
+
+    Raises
+    ------
+    CodegenError
+        If the entry point or its body is not found in the expected form.
+    """
+    body = _body_of(text, name)
+    head = re.compile(rf"^static int {body}\(const casadi_real\*\* arg,[^\n]*\{{\n"
+                      r"  \(void\)[^\n]*\n", re.MULTILINE)
+    match = head.search(text)
+    if match is None or n_in < 1:
+        raise CodegenError(f"the body {body} of the generated {name} is not in the "
+                           "expected form")
+    test = " || ".join(f"!arg[{i}]" for i in range(n_in))
+    line = f"  if ({test}) return 1; /* every input is needed (smehs_sym: require_inputs) */\n"
+    return text[:match.end()] + line + text[match.end():]
+
+
 def casadi_source(functions: Sequence[ca.Function], basename: str, precision: str,
-                   real_header: str, folder: Path) -> None:
+                   real_header: str, folder: Path, required: Sequence[str] = ()) -> None:
     """Write ``basename.c``/``.h`` with CasADi's CodeGenerator, then post-process.
 
     The generated files include ``real_header`` first (:func:`real_header_text`); the
@@ -143,6 +195,8 @@ def casadi_source(functions: Sequence[ca.Function], basename: str, precision: st
         File name of the scalar-type header to include first (e.g. ``P_real.h``).
     folder : pathlib.Path
         Where the files are written.
+    required : sequence of str
+        Names of the Functions whose inputs must all be given (:func:`require_inputs`).
     """
     cg = ca.CodeGenerator(f"{basename}.c", {
         "casadi_real": precision, "with_header": True, "with_export": False,
@@ -154,8 +208,12 @@ def casadi_source(functions: Sequence[ca.Function], basename: str, precision: st
     cg.generate(str(folder) + os.sep)
     for suffix in (".c", ".h"):
         path = folder / f"{basename}{suffix}"
-        path.write_text(_post_process(path.read_text(encoding="utf-8"), precision),
-                        encoding="utf-8")
+        text = _post_process(path.read_text(encoding="utf-8"), precision)
+        if suffix == ".c":
+            for function in functions:
+                if function.name() in required:
+                    text = require_inputs(text, function.name(), function.n_in())
+        path.write_text(text, encoding="utf-8")
 
 
 def _real_literal(value: float) -> str:
@@ -534,7 +592,8 @@ def generate_c(
                           error=CodegenError) as staging:
         real_h = f"{prefix}_real.h"
         (staging / real_h).write_text(real_header_text(prefix, precision), encoding="utf-8")
-        casadi_source([step, init], f"{prefix}_ctrl", precision, real_h, staging)
+        casadi_source([step, init], f"{prefix}_ctrl", precision, real_h, staging,
+                      required=(step.name(),))
         casadi_source([ode, rk4], f"{prefix}_plant", precision, real_h, staging)
         (staging / f"{prefix}.h").write_text(_header_text(gen, controller), encoding="utf-8")
         (staging / f"{prefix}.c").write_text(_api_source_text(gen, controller),
