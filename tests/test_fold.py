@@ -264,6 +264,38 @@ def test_cli_folds_the_rig_on_request(tmp_path, capsys):
     assert not (tmp_path / "bad").exists()
 
 
+def test_the_default_export_folds_a_lead_that_is_off_and_keeps_one_that_is_on(shipped):
+    """mo_valve_lead = 0 (its default): folded, its term (an exact derivative) gone, the
+    replay that of the export without this fold bit for bit; at 0.5 it stays in the struct."""
+    from smehs_sym.codegen.lean import switched_off
+
+    assert switched_off(shipped) == ("mo_valve_lead",)
+    lean = fold_for_export(shipped)
+    assert "mo_valve_lead" not in lean.parameter_names
+    assert "valve_lead" in lean.parameter_names  # 1: the meter-in lead is on
+    observer_only = fold_rig(shipped, values={k: 0.0 for k in ("pressure_limit_conductance",
+                                                                 "end_stop_stiffness",
+                                                                 "end_stop_damping")},
+                             also=("eta_i2", "eta_i3", "eta_o1"))
+    assert lean.step.n_instructions() < observer_only.step.n_instructions() - 60
+    y, r = _inputs(150)
+    # u and xc_next: those of the export without this fold, bit for bit (0·x is dropped),
+    # and the unfolded controller's to rounding
+    got = _replay(lean, y, r)[:, :25]
+    np.testing.assert_array_equal(got, _replay(observer_only, y, r)[:, :25])
+    assert _worst_scaled(got, _replay(shipped, y, r)[:, :25]) <= STATE_RTOL
+    on = fold_for_export(_with_gain(shipped, "mo_valve_lead", 0.5))
+    assert "mo_valve_lead" in on.parameter_names
+
+
+def _with_gain(controller, name, value):
+    import dataclasses
+
+    pc = np.array(controller.parameters, dtype=float)
+    pc[controller.parameter_names.index(name)] = value
+    return dataclasses.replace(controller, parameters=pc)
+
+
 def test_the_exported_step_refuses_null_inputs_instead_of_testing_every_read():
     """generate.require_inputs: one test of the four input pointers first in the step's
     body (the compiler then drops the per-read tests); a text not in CasADi's form is an

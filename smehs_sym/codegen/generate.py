@@ -25,7 +25,9 @@ Two thin, checked edits are made to CasADi's text (:func:`_post_process`): ``(vo
 casts of unused arguments of the generated entry points (``-Wextra``) and, for the float
 build, an ``f`` suffix on floating literals (``-Wconversion``), where the largest
 finite double (the controllers' finiteness test ``|v| <= DBL_MAX``) becomes the largest
-finite float; any other constant beyond the float range is an error.
+finite float; any other constant beyond the float range is an error. A third one, in
+the controller step's body only (:func:`require_inputs`), tests the input pointers once
+at its start instead of at every read (a NULL input is then an error, not zeros).
 
 The C that is not CasADi's is written from the template files in ``templates/``
 (package data); :mod:`smehs_sym.codegen.toolchain` builds and measures the result.

@@ -33,12 +33,38 @@ OBSERVER_SPEEDS: tuple[str, ...] = ("eta_i2", "eta_i3", "eta_o1")
 observers' poles e^(−η·Ts) are constants instead of three ``exp`` per step."""
 
 
+SWITCHED_OFF: tuple[str, ...] = ("mo_valve_lead", "valve_lead")
+"""Gains that switch a term of the step off at 0: the valve leads λ_v·(2ξ/ω)·α̇ of the
+meter-out and meter-in commands, each an exact derivative along the model (the meter-out
+one, off by default, is 74 of the default step's 813 SX operations). The default export
+folds an entry of these at 0, where the term is multiplied by an exact zero and drops out
+(CasADi simplifies 0·x to 0); at any other value (``--set mo_valve_lead=0.5``) it stays
+tunable in the struct, as with ``--no-fold-rig``."""
+
+
+def switched_off(controller: DiscreteController) -> tuple[str, ...]:
+    """The entries of :data:`SWITCHED_OFF` that ``controller`` has at exactly 0.
+
+    Parameters
+    ----------
+    controller : DiscreteController
+        The controller.
+
+    Returns
+    -------
+    tuple of str
+        Their names (the terms they scale are off).
+    """
+    values = dict(zip(controller.parameter_names, controller.parameters))
+    return tuple(n for n in SWITCHED_OFF if n in values and float(values[n]) == 0.0)
+
+
 def fold_for_export(controller: DiscreteController) -> DiscreteController:
     """What ``smehs-sym codegen`` exports by default: ``controller`` with its rig model
     folded into the code (:func:`~smehs_sym.codegen.fold.fold_rig`), the model's
-    pressure-limit paths and end stops folded out (:data:`LIMIT_NUMERICS`) and the
-    observer speeds folded in (:data:`OBSERVER_SPEEDS`), each where the controller has
-    them.
+    pressure-limit paths and end stops folded out (:data:`LIMIT_NUMERICS`), the
+    observer speeds folded in (:data:`OBSERVER_SPEEDS`) and the gains of terms that are
+    off folded at 0 (:func:`switched_off`), each where the controller has them.
 
     Parameters
     ----------
@@ -53,7 +79,8 @@ def fold_for_export(controller: DiscreteController) -> DiscreteController:
     """
     rig = rig_entries(controller)
     return fold_rig(controller, values={k: v for k, v in LIMIT_NUMERICS.items() if k in rig},
-                    also=[n for n in OBSERVER_SPEEDS if n in controller.parameter_names])
+                    also=[*(n for n in OBSERVER_SPEEDS if n in controller.parameter_names),
+                          *switched_off(controller)])
 
 
 @dataclass(frozen=True)
@@ -82,6 +109,9 @@ class LeanVariant:
     fold_observer_speeds : bool
         Folded: the observer speeds :data:`OBSERVER_SPEEDS` are folded too (their poles
         e^(−η·Ts) constants, not tunable on the target).
+    fold_switched_off : bool
+        Folded: the gains of terms that are off are folded at 0 too
+        (:func:`switched_off`).
     """
 
     name: str
@@ -92,6 +122,7 @@ class LeanVariant:
     ndo_method: str = "exact"
     td_acceleration: str = "state"
     fold_observer_speeds: bool = False
+    fold_switched_off: bool = False
 
     @property
     def model_values(self) -> dict[str, float]:
@@ -122,7 +153,8 @@ class LeanVariant:
         c = exported_controller("bstdndo", nominal, **self.discretisation)
         if self.folded:
             also = OBSERVER_SPEEDS if self.fold_observer_speeds else ()
-            return fold_rig(c, values=self.model_values, also=also)
+            off = switched_off(c) if self.fold_switched_off else ()
+            return fold_rig(c, values=self.model_values, also=(*also, *off))
         return with_values(c, self.model_values)
 
 
@@ -131,9 +163,10 @@ PREVIOUS_DEFAULT = LeanVariant("previous default (RK4 spool, TD 4 substeps, exac
 
 LEAN_DEFAULT = LeanVariant("default export (exact spool, TD 1 substep, TD step "
                            "acceleration), folded, no limits in the model, observer speeds "
-                           "folded", spool_model="exact", td_substeps=1, folded=True,
-                           model_limits=False, td_acceleration="step",
-                           fold_observer_speeds=True)
+                           "and the gains of terms that are off folded", spool_model="exact",
+                           td_substeps=1, folded=True, model_limits=False,
+                           td_acceleration="step", fold_observer_speeds=True,
+                           fold_switched_off=True)
 """What ``smehs-sym codegen`` exports by default: the controllers' default discretisation,
 the rig folded with :data:`LIMIT_NUMERICS`."""
 
