@@ -36,7 +36,7 @@ observers' poles e^(−η·Ts) are constants instead of three ``exp`` per step."
 SWITCHED_OFF: tuple[str, ...] = ("mo_valve_lead", "valve_lead")
 """Gains that switch a term of the step off at 0: the valve leads λ_v·(2ξ/ω)·α̇ of the
 meter-out and meter-in commands, each an exact derivative along the model (the meter-out
-one, off by default, is 74 of the default step's 813 SX operations). The default export
+one is off by default). The default export
 folds an entry of these at 0, where the term is multiplied by an exact zero and drops out
 (CasADi simplifies 0·x to 0); at any other value (``--set mo_valve_lead=0.5``) it stays
 tunable in the struct, as with ``--no-fold-rig``."""
