@@ -157,11 +157,11 @@ def test_text_format_has_one_row_per_figure(quick_run):
 
 
 # Regression ceiling of the deterministic instruction count (double build, callgrind,
-# host gcc -O2). The target is 2 000; the current controller needs several times
-# that (much of it in libm exp/log1p/pow, see docs/codegen.md "Cost per step"), so the
-# target is reported as missed by the benchmark and this ceiling only guards against
-# further growth.
-INSTRUCTION_CEILING = 30_000
+# host gcc -O2, the benchmark's driver over the recorded run): the target, 2 000,
+# which the default export meets with margin (lean defaults, folded rig, observer speeds
+# and the off meter-out lead folded, input pointers tested once); a change that costs
+# the margin fails here, not only in the benchmark's table.
+INSTRUCTION_CEILING = 2_000
 
 
 @pytest.mark.toolchain
