@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 from smehs_sym.controllers.design_response import DesignResponse
 from smehs_sym.loop.edges import EdgeWarning
-from smehs_sym.loop.metrics import CommandExcursion, LoadStepMetrics, LoopVerdict, TrackingMetrics
+from smehs_sym.loop.metrics import CommandExcursion, LoadStepMetrics, TrackingMetrics
+from smehs_sym.loop.oscillation import LoopVerdict
 from smehs_sym.loop.plant_alone import FrozenValveResponse
 from smehs_sym.loop.simulate import SimulationResult
 from smehs_sym.loop.tuning import AdmissibilityCriterion, TuningResult
@@ -87,12 +88,16 @@ class LoadStepOutcome:
         The same drop with the valves frozen at this run's pre-drop commands.
     u1_excursion : CommandExcursion or None
         How long u1 stayed beyond :data:`OVERSHOOT_LEVEL` the way the rod overshoots.
+    aeration_time : float or None
+        How long after the step either chamber was below the rig's air-release pressure
+        (cavitating), s, counted on the samples (None without a trajectory).
     """
 
     run: RunOutcome
     metrics: LoadStepMetrics | None
     plant_alone: FrozenValveResponse | None
     u1_excursion: CommandExcursion | None
+    aeration_time: float | None = None
 
     @property
     def overshoot_ratio(self) -> float:
