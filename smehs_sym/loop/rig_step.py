@@ -19,6 +19,7 @@ from smehs_sym.loop.plant_step import (
     STATE_SCALE,
     adaptive_rk4_function,
 )
+from smehs_sym.loop.spool_split import adaptive_split_function
 from smehs_sym.plant.model import INPUTS, plant
 
 ELEMENT_NAMES = ("pressure_time_constant", "position_resolution", "p1_resolution",
@@ -155,7 +156,7 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
     ----------
     s : Structure
         The elements built in (a sensor lag adds two states).
-    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split"}
         The integrator over the sample.
     sample_time : float
         The sample time Ts, s.
@@ -207,11 +208,12 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
         for j in range(substeps):
             xk = sub(j * h, xk, u, slope, p, tau)
         return ca.Function("rig_plant_step", [x, u, slope, p, tau], [xk])
-    if solver == "rk4_adaptive":
+    if solver in ("rk4_adaptive", "rk4_split"):
         nu = len(INPUTS)
         air = nu + 1 + plant().parameter_names.index("air_release_pressure")
-        adaptive = adaptive_rk4_function(
-            "rig_rk4_adaptive",
+        build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
+        adaptive = build(
+            f"rig_{solver}",
             lambda t_, x_, a_: rhs(t_, x_, a_[:nu], a_[nu], a_[nu + 1:nu + 1 + npar],
                                    a_[nu + 1 + npar]),
             n_aug, nu + 2 + npar, air, ts, ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN,

@@ -18,6 +18,11 @@ loop over the samples, :mod:`smehs_sym.loop.native_loop`). Plant integrators:
   (:func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`: an indicator from the
   RK4 stages and physical triggers at air release and the spool stops); the fastest
   compiled mode, checked against CVODES through the §5.3 load drop.
+* ``"rk4_split"`` — the same levels with the spools advanced exactly over each substep
+  (the zero-order-hold solution of their linear part) and the error indicators on the
+  rest of the state (:mod:`smehs_sym.loop.spool_split`): under sensor noise, whose
+  command jumps every sample made the spools' RK4 error escalate most samples, about
+  a third of the RHS evaluations.
 
 Both adaptive integrators work on scaled states (positions/0.1 m, pressures/1e7 Pa,
 spools/1, spool rates/100 s⁻¹; flows/1e-3 m³/s) so their absolute tolerance means the
@@ -74,13 +79,14 @@ from smehs_sym.loop.sample import (
     closed_loop_sample_function,
 )
 from smehs_sym.loop.scenarios import Scenario, check_meter_out_set_points
+from smehs_sym.loop.spool_split import rk4_split_step_function
 from smehs_sym.plant.model import INPUTS, SMOOTH_FORMS, STATES, plant
 from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "rk4_adaptive")
+SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split")
 """Plant integrators of :func:`simulate`."""
-FIXED_STEP_SOLVERS: tuple[str, ...] = ("rk4", "rk4_adaptive")
+FIXED_STEP_SOLVERS: tuple[str, ...] = ("rk4", "rk4_adaptive", "rk4_split")
 """The fixed-step ones (compiled as a whole horizon to C with ``compiled=True``)."""
 
 DIVERGENCE_BOUND = 1e4
@@ -124,7 +130,7 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
 
     Parameters
     ----------
-    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split"}
         The plant integrator.
     sample_time : float
         Ts, s.
@@ -156,8 +162,9 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     ts = float(sample_time)
     if solver == "rk4":
         return rk4_step_function(ts, substeps, form)
-    if solver == "rk4_adaptive":
-        adaptive = rk4_adaptive_step_function(ts, form=form)
+    if solver in ("rk4_adaptive", "rk4_split"):
+        adaptive = (rk4_adaptive_step_function(ts, form=form) if solver == "rk4_adaptive"
+                    else rk4_split_step_function(ts, form))
         xa = ca.MX.sym("x", len(STATES))
         ua = ca.MX.sym("u", len(INPUTS))
         pa = ca.MX.sym("p", len(plant().parameter_names))
@@ -413,7 +420,7 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         References, load and duration; validated before anything is simulated.
     rig : RigParameters
         The simulated plant (the controller keeps its own nominal model in ``pc``).
-    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split"}
         Plant integrator between samples.
     rtol, atol : float
         CVODES/IDAS tolerances (atol on scaled states).

@@ -1,0 +1,318 @@
+"""The plant over one sample with the spools advanced exactly (solver ``"rk4_split"``).
+
+The servo valves' spools (x_v1, ẋ_v1, x_v2, ẋ_v2) are driven by the held commands
+alone: their rows of the plant's rates depend on no other state and not on time, and
+within the rated travel they are linear (the soft travel stop's softplus is below
+e^−50 there). So over a sample their path is known exactly: with ż = A z + c, A and c
+taken from the Jacobian of the model's own spool rows at z = 0 (nothing of the spool
+equation is re-typed; c holds the amplifier's saturation of the held command),
+z(t + τ) = Φ(τ) z(t) + Γ(τ) with [Φ Γ; 0 1] = exp([A c; 0 0] τ) (the zero-order-hold
+solution; Taylor series with scaling and squaring, τ = Ts/32). The rest of the state
+(rod, chambers, sensor lags) is integrated by classical RK4 whose stages read the spools
+at their own times from that exact path.
+
+This is not a splitting: the coupling is one way (the spools drive the hydraulics, not
+back), so there is no splitting error at all; the scheme is RK4 (order 4) for the rest
+of the state on the non-autonomous system y' = f(t, y, z(t)) with z(t) exact, and exact
+(to rounding, about 1e-11 scaled) for the spools. The error indicators of
+:func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function` (stage indicator,
+Simpson–Hermite defect, Richardson) are taken over the rest of the state only, with the
+same levels (1, 2, 4, 16 substeps) and tolerances.
+
+The travel stop is handled as the model does: where the exact linear path reaches
+``spool_limit`` of the travel at any of its 33 points of the sample (Ts/32 apart; between
+them a spool turning near the stop moves less than ω²(Ts/32)²/8 ≈ 2e-4), the sample is
+integrated on the whole model, stop included, by RK4 with sixteen substeps (the finest
+level of the adaptive step).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+
+from smehs_sym.controllers.nominal import _expm_taylor
+from smehs_sym.loop.plant_step import (
+    ADAPTIVE_LEVELS,
+    ADAPTIVE_LOCAL_TOLERANCE,
+    ADAPTIVE_PRESSURE_MARGIN,
+    ADAPTIVE_RICHARDSON_TOLERANCE,
+    ADAPTIVE_SPOOL_LIMIT,
+    ADAPTIVE_TOLERANCE,
+    _scale,
+    rk4_defect,
+)
+from smehs_sym.plant.model import INPUTS, STATES, plant
+
+SPOOL_ROWS = (4, 5, 6, 7)
+"""Indices of x_v1, ẋ_v1, x_v2, ẋ_v2 in :data:`~smehs_sym.plant.model.STATES`."""
+SPOOL_POSITIONS = (4, 6)
+PATH_POINTS = 32
+"""Intervals of the spools' exact path per sample: h/2 of the finest level (16
+substeps), so every RK4 stage of every level reads a point of it."""
+
+
+def spool_linear_part(rhs, n_x: int, n_args: int) -> ca.Function:
+    """``(a) -> (A, c)``: the spool rows of ``rhs`` as ż = A z + c (z the spool states),
+    from their Jacobian at z = 0.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, x, a)`` on SX symbols, the state derivative (the plant's states first).
+    n_x, n_args : int
+        Sizes of ``x`` and of the argument vector ``a``.
+
+    Returns
+    -------
+    ca.Function
+        ``(a) -> (A (4×4, 1/s and 1/s²), c (4, the rates at z = 0))``.
+
+    Raises
+    ------
+    ValueError
+        If the spool rows depend on time or on another state (the exact step would not
+        be exact).
+    """
+    t, x, a = ca.SX.sym("t"), ca.SX.sym("x", n_x), ca.SX.sym("a", n_args)
+    rows = list(SPOOL_ROWS)
+    others = [i for i in range(n_x) if i not in rows]
+    f = rhs(t, x, a)[rows]
+    z = x[rows]
+    if ca.depends_on(f, t) or (others and ca.depends_on(f, x[others])):
+        raise ValueError("the spool rows of the plant depend on time or on another "
+                         "state: their exact step does not apply")
+    jac = ca.jacobian(f, z)
+    at_rest = ca.vertcat(z, t, x[others]) if others else ca.vertcat(z, t)
+    zero = ca.SX.zeros(at_rest.numel())
+    return ca.Function("spool_linear_part", [a],
+                       [ca.substitute(jac, at_rest, zero), ca.substitute(f, at_rest, zero)])
+
+
+def spool_path(linear: ca.Function, z0: ca.SX, a: ca.SX, sample_time: float) -> ca.SX:
+    """The spools' exact path over one sample: ``(4, PATH_POINTS + 1)``, column j at
+    t = j·Ts/:data:`PATH_POINTS` (column 0 is ``z0``).
+
+    Parameters
+    ----------
+    linear : ca.Function
+        :func:`spool_linear_part`.
+    z0 : ca.SX
+        Spool states at the start of the sample (1, 1/s).
+    a : ca.SX
+        The argument vector of the right-hand side.
+    sample_time : float
+        Ts, s.
+
+    Returns
+    -------
+    ca.SX
+        The spool states at the path's points.
+    """
+    a_mat, c = linear(a)
+    tau = float(sample_time) / PATH_POINTS
+    phi = _expm_taylor(ca.vertcat(ca.horzcat(a_mat, c), ca.SX.zeros(1, 5)) * tau)
+    trans, shift = phi[:4, :4], phi[:4, 4]
+    cols = [z0]
+    for _ in range(PATH_POINTS):
+        cols.append(ca.mtimes(trans, cols[-1]) + shift)
+    return ca.horzcat(*cols)
+
+
+def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_index: int,
+                            sample_time: float, tolerance: float = ADAPTIVE_TOLERANCE,
+                            pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
+                            spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
+                            richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
+                            local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
+                            ) -> ca.Function:
+    """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
+    rhs(t, x, a)``: the spools exact, the rest by RK4 with 1, 2, 4 or 16 substeps chosen
+    as :func:`~smehs_sym.loop.plant_step.adaptive_rk4_function` chooses them (see the
+    module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Name of the Function.
+    rhs : callable
+        ``rhs(t, x, a)`` on SX symbols, the state derivative (the plant's states first,
+        extra states after them, scaled by 1e7 in the indicators).
+    n_x, n_args : int
+        Sizes of ``x`` and of the argument vector ``a``.
+    air_release_index : int
+        Where ``a`` holds the air-release pressure (Pa).
+    sample_time : float
+        Ts, s.
+    tolerance, pressure_margin, spool_limit : float
+        Stage-indicator threshold (scaled), pressure trigger margin (Pa), spool trigger
+        (fraction of the travel; beyond it the whole model is integrated).
+    richardson_tolerance, local_tolerance : float
+        Thresholds of the Richardson estimate and of the single step's defect (scaled).
+
+    Returns
+    -------
+    ca.Function
+        ``name(x, a) -> (x_next, substeps, evaluations)``; ``evaluations`` counts the
+        right-hand-side evaluations (of the rest of the state; of the whole model where
+        a spool nears its stop).
+    """
+    ts = float(sample_time)
+    rows = list(SPOOL_ROWS)
+    rest = [i for i in range(n_x) if i not in rows]
+    n_r = len(rest)
+    x, a, t = ca.SX.sym("x", n_x), ca.SX.sym("a", n_args), ca.SX.sym("t")
+    full = ca.Function("rhs", [t, x, a], [rhs(t, x, a)])
+    f_rest = ca.Function("rhs_rest", [t, x, a], [rhs(t, x, a)[rest]])
+    linear = spool_linear_part(rhs, n_x, n_args)
+    scale = ca.DM(_scale(n_x)[rest])
+    dt = ts / PATH_POINTS
+    p_ar = a[air_release_index]
+
+    def assemble(y, z):
+        parts = [y[:4], z] + ([y[4:]] if n_r > 4 else [])
+        return ca.vertcat(*parts)
+
+    def pressure_trigger(y):
+        return ca.logic_or(y[2] < p_ar + pressure_margin, y[3] < p_ar + pressure_margin)
+
+    zpath = ca.SX.sym("zpath", 4, PATH_POINTS + 1)
+
+    def r_at(path):
+        def r(tt, yy):
+            return f_rest(tt, assemble(yy, path[:, int(round(tt / dt))]), a)
+        return r
+
+    def steps(y0, k, path, k1=None):
+        """k RK4 steps of Ts/k on the rest, the spools read from ``path``; the stage
+        indicator of the last step and the first stage."""
+        r = r_at(path)
+        h = ts / k
+        y, first, ind = y0, None, None
+        for j in range(k):
+            t0 = j * h
+            s1 = r(t0, y) if (j or k1 is None) else k1
+            first = s1 if j == 0 else first
+            s2 = r(t0 + h / 2, y + h / 2 * s1)
+            s3 = r(t0 + h / 2, y + h / 2 * s2)
+            s4 = r(t0 + h, y + h * s3)
+            ind = ca.mmax(ca.fabs(h * (s1 - s2 - s3 + s4)) / scale)
+            y = y + h / 6 * (s1 + 2 * s2 + 2 * s3 + s4)
+        return y, ind, first
+
+    y = x[rest]
+    z_path = spool_path(linear, x[rows], a, ts)
+    near_stop = ca.mmax(ca.fabs(z_path[[0, 2], :])) > spool_limit
+    path_fn = ca.Function(f"{name}_spool_path", [x, a],
+                          [z_path, near_stop, pressure_trigger(y)])
+
+    y1, e1, k1 = steps(y, 1, zpath)
+    trig1 = pressure_trigger(y1)
+    one = ca.Function(f"{name}_single", [x, a, zpath],
+                      [y1, ca.logic_or(e1 > tolerance, trig1), trig1, k1])
+    y1s, k1s = ca.SX.sym("y1", n_r), ca.SX.sym("k1", n_r)
+    defect = ca.mmax(ca.fabs(rk4_defect(r_at(zpath), 0.0, y, y1s, k1s, ts)) / scale)
+    check = ca.Function(f"{name}_defect", [x, a, zpath, y1s, k1s],
+                        [defect > local_tolerance])
+    y_coarse = ca.SX.sym("y_coarse", n_r)
+
+    def level(k: int) -> ca.Function:
+        yk, _, _ = steps(y, k, zpath, k1s)
+        richardson = ca.mmax(ca.fabs(yk - y_coarse) / scale) / 15.0
+        flag = ca.logic_or(richardson > richardson_tolerance, pressure_trigger(yk))
+        return ca.Function(f"{name}_{k}", [x, a, zpath, y_coarse, k1s], [yk, flag])
+
+    two, four, fine_split = (level(k) for k in ADAPTIVE_LEVELS[1:])
+    # the whole model, stop included: RK4 with sixteen substeps
+    n_fine = ADAPTIVE_LEVELS[3]
+    h = ts / n_fine
+    t0 = ca.SX.sym("t0")
+    c1 = full(t0, x, a)
+    c2 = full(t0 + h / 2, x + h / 2 * c1, a)
+    c3 = full(t0 + h / 2, x + h / 2 * c2, a)
+    c4 = full(t0 + h, x + h * c3, a)
+    sub = ca.Function(f"{name}_model_substep", [t0, x, a],
+                      [x + h / 6 * (c1 + 2 * c2 + 2 * c3 + c4)])
+
+    xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
+    zm = ca.MX.sym("zpath", 4, PATH_POINTS + 1)
+    ycm, km = ca.MX.sym("yc", n_r), ca.MX.sym("k1", n_r)
+    xf = xm
+    for j in range(n_fine):
+        xf = sub(j * h, xf, am)
+    whole = ca.vertcat(xf, float(n_fine), float(4 * n_fine))
+
+    def result(yy, substeps, evaluations):
+        return ca.vertcat(assemble(yy, zm[:, PATH_POINTS]), float(substeps),
+                          float(evaluations))
+
+    def extra(n: float):
+        return ca.vertcat(ca.DM.zeros(n_x + 1), n)
+
+    e2, e4, e16 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:])
+    args = [xm, am, zm, ycm, km]
+    y16, _ = fine_split(*args)
+    y4, f4 = four(*args)
+    escalated4 = ca.Function(
+        f"{name}_escalated4", args,
+        [ca.if_else(f4, result(y16, n_fine, e4 + e16), result(y4, ADAPTIVE_LEVELS[2], e4),
+                    True)])
+    y2, f2 = two(*args)
+    escalated2 = ca.Function(
+        f"{name}_escalated2", args,
+        [ca.if_else(f2, escalated4(xm, am, zm, y2, km) + extra(e2),
+                    result(y2, ADAPTIVE_LEVELS[1], e2), True)])
+    judged = ca.Function(
+        f"{name}_judged", args,
+        [ca.if_else(check(xm, am, zm, ycm, km), escalated2(*args) + extra(6.0),
+                    result(ycm, ADAPTIVE_LEVELS[0], 6), True)])
+    y1m, flag1, trig1m, k1m = one(xm, am, zm)
+    flagged = ca.if_else(trig1m, escalated2(xm, am, zm, y1m, k1m) + extra(4.0),
+                         judged(xm, am, zm, y1m, k1m), True)
+    stepped = ca.Function(
+        f"{name}_stepped", [xm, am, zm],
+        [ca.if_else(flag1, flagged, result(y1m, ADAPTIVE_LEVELS[0], 4), True)])
+    # at the start: a spool near its stop -> the whole model; a chamber near air release
+    # -> straight to the sixteen split substeps (every coarser level would be flagged)
+    k_start = f_rest(0.0, xm, am)
+    y16s, _ = fine_split(xm, am, zm, ycm, k_start)
+    from_start = ca.Function(f"{name}_from_start", [xm, am, zm, ycm],
+                             [result(y16s, n_fine, e16 + 1)])
+    model_fine = ca.Function(f"{name}_model_fine", [xm, am], [whole])
+    zp, stop_now, start_trig = path_fn(xm, am)
+    inner = ca.if_else(start_trig, from_start(xm, am, zp, ca.MX.zeros(n_r)),
+                       stepped(xm, am, zp), True)
+    out = ca.if_else(stop_now, model_fine(xm, am), inner, True)
+    return ca.Function(name, [xm, am], [out[:n_x], out[n_x], out[n_x + 1]], ["x", "a"],
+                       ["x_next", "substeps", "evaluations"])
+
+
+@functools.cache
+def rk4_split_step_function(sample_time: float, form: str = "exact") -> ca.Function:
+    """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: the spools advanced
+    exactly, the rest by RK4 with substeps chosen by the state (module docstring).
+
+    Parameters
+    ----------
+    sample_time : float
+        Ts, s.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+
+    Returns
+    -------
+    ca.Function
+        ``plant_step(x, u, p) -> (x_next, substeps, evaluations)``.
+    """
+    ode = plant(form).ode
+    nu = len(INPUTS)
+    names = plant().parameter_names
+    npar = len(names)
+    step = adaptive_split_function(
+        "plant_rk4_split", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES), nu + npar,
+        nu + names.index("air_release_pressure"), sample_time)
+    x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
+    x_next, n, evals = step(x, ca.vertcat(u, p))
+    return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],
+                       ["x_next", "substeps", "evaluations"])
