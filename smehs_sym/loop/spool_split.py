@@ -7,7 +7,7 @@ e^−50 there). So over a sample their path is known exactly: with ż = A z + c,
 taken from the Jacobian of the model's own spool rows at z = 0 (nothing of the spool
 equation is re-typed; c holds the amplifier's saturation of the held command),
 z(t + τ) = Φ(τ) z(t) + Γ(τ) with [Φ Γ; 0 1] = exp([A c; 0 0] τ) (the zero-order-hold
-solution; Taylor series with scaling and squaring, τ = Ts/32). The rest of the state
+solution; Taylor series, τ = Ts/8). The rest of the state
 (rod, chambers, sensor lags) is integrated by classical RK4 whose stages read the spools
 at their own times from that exact path.
 
@@ -20,8 +20,8 @@ Simpson–Hermite defect, Richardson) are taken over the rest of the state only,
 same levels (1, 2, 4, 16 substeps) and tolerances.
 
 The travel stop is handled as the model does: where the exact linear path reaches
-``spool_limit`` of the travel at any of its 33 points of the sample (Ts/32 apart; between
-them a spool turning near the stop moves less than ω²(Ts/32)²/8 ≈ 2e-4), the sample is
+``spool_limit`` of the travel at any of its 9 points of the sample (Ts/8 apart,
+:data:`PATH_POINTS`), the sample is
 integrated on the whole model, stop included, by RK4 with sixteen substeps (the finest
 level of the adaptive step).
 """
@@ -32,7 +32,6 @@ import functools
 
 import casadi as ca
 
-from smehs_sym.controllers.nominal import _expm_taylor
 from smehs_sym.loop.plant_step import (
     ADAPTIVE_LEVELS,
     ADAPTIVE_LOCAL_TOLERANCE,
@@ -48,9 +47,13 @@ from smehs_sym.plant.model import INPUTS, STATES, plant
 SPOOL_ROWS = (4, 5, 6, 7)
 """Indices of x_v1, ẋ_v1, x_v2, ẋ_v2 in :data:`~smehs_sym.plant.model.STATES`."""
 SPOOL_POSITIONS = (4, 6)
-PATH_POINTS = 32
-"""Intervals of the spools' exact path per sample: h/2 of the finest level (16
-substeps), so every RK4 stage of every level reads a point of it."""
+PATH_POINTS = 8
+"""Intervals of the spools' exact path per sample, h/2 of the four-substep level: every
+RK4 stage of the levels 1, 2 and 4 reads a point of it, and it is where the stop is
+watched (between two points a spool turning near its stop moves less than
+3ω²(Ts/8)²/8 ≈ 4e-3 of its travel at ω_v = 830 rad/s, within the trigger's margin).
+The sixteen-substep level reads a path of its own, Ts/32 apart."""
+FINE_PATH_POINTS = 32
 
 
 def spool_linear_part(rhs, n_x: int, n_args: int) -> ca.Function:
@@ -90,9 +93,21 @@ def spool_linear_part(rhs, n_x: int, n_args: int) -> ca.Function:
                        [ca.substitute(jac, at_rest, zero), ca.substitute(f, at_rest, zero)])
 
 
-def spool_path(linear: ca.Function, z0: ca.SX, a: ca.SX, sample_time: float) -> ca.SX:
-    """The spools' exact path over one sample: ``(4, PATH_POINTS + 1)``, column j at
-    t = j·Ts/:data:`PATH_POINTS` (column 0 is ``z0``).
+def _expm_series(m: ca.SX, order: int) -> ca.SX:
+    """exp(m) by its Taylor polynomial (no squaring: ‖m‖'s spectral part ω·τ ≤ 0.11 for
+    τ ≤ Ts/8 and ω_v ≤ 900 rad/s, so the truncation is below 1e-17 relative at order 10)."""
+    term = ca.SX.eye(m.size1())
+    total = term
+    for k in range(1, order + 1):
+        term = ca.mtimes(term, m) / k
+        total = total + term
+    return total
+
+
+def spool_path(linear: ca.Function, z0: ca.SX, a: ca.SX, sample_time: float,
+               points: int = PATH_POINTS) -> ca.SX:
+    """The spools' exact path over one sample: ``(4, points + 1)``, column j at
+    t = j·Ts/points (column 0 is ``z0``).
 
     Parameters
     ----------
@@ -104,6 +119,8 @@ def spool_path(linear: ca.Function, z0: ca.SX, a: ca.SX, sample_time: float) -> 
         The argument vector of the right-hand side.
     sample_time : float
         Ts, s.
+    points : int
+        Intervals of the path (at least 8: the Taylor series is cut for τ ≤ Ts/8).
 
     Returns
     -------
@@ -111,11 +128,11 @@ def spool_path(linear: ca.Function, z0: ca.SX, a: ca.SX, sample_time: float) -> 
         The spool states at the path's points.
     """
     a_mat, c = linear(a)
-    tau = float(sample_time) / PATH_POINTS
-    phi = _expm_taylor(ca.vertcat(ca.horzcat(a_mat, c), ca.SX.zeros(1, 5)) * tau)
+    tau = float(sample_time) / points
+    phi = _expm_series(ca.vertcat(ca.horzcat(a_mat, c), ca.SX.zeros(1, 5)) * tau, 10)
     trans, shift = phi[:4, :4], phi[:4, 4]
     cols = [z0]
-    for _ in range(PATH_POINTS):
+    for _ in range(points):
         cols.append(ca.mtimes(trans, cols[-1]) + shift)
     return ca.horzcat(*cols)
 
@@ -167,7 +184,6 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     f_rest = ca.Function("rhs_rest", [t, x, a], [rhs(t, x, a)[rest]])
     linear = spool_linear_part(rhs, n_x, n_args)
     scale = ca.DM(_scale(n_x)[rest])
-    dt = ts / PATH_POINTS
     p_ar = a[air_release_index]
 
     def assemble(y, z):
@@ -180,6 +196,8 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     zpath = ca.SX.sym("zpath", 4, PATH_POINTS + 1)
 
     def r_at(path):
+        dt = ts / (path.size2() - 1)
+
         def r(tt, yy):
             return f_rest(tt, assemble(yy, path[:, int(round(tt / dt))]), a)
         return r
@@ -218,7 +236,8 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     y_coarse = ca.SX.sym("y_coarse", n_r)
 
     def level(k: int) -> ca.Function:
-        yk, _, _ = steps(y, k, zpath, k1s)
+        path = zpath if k <= 4 else spool_path(linear, x[rows], a, ts, FINE_PATH_POINTS)
+        yk, _, _ = steps(y, k, path, k1s)
         richardson = ca.mmax(ca.fabs(yk - y_coarse) / scale) / 15.0
         flag = ca.logic_or(richardson > richardson_tolerance, pressure_trigger(yk))
         return ca.Function(f"{name}_{k}", [x, a, zpath, y_coarse, k1s], [yk, flag])
@@ -244,7 +263,7 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     whole = ca.vertcat(xf, float(n_fine), float(4 * n_fine))
 
     def result(yy, substeps, evaluations):
-        return ca.vertcat(assemble(yy, zm[:, PATH_POINTS]), float(substeps),
+        return ca.vertcat(assemble(yy, zm[:, -1]), float(substeps),
                           float(evaluations))
 
     def extra(n: float):
