@@ -236,17 +236,40 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     y_coarse = ca.SX.sym("y_coarse", n_r)
 
     def level(k: int) -> ca.Function:
-        path = zpath if k <= 4 else spool_path(linear, x[rows], a, ts, FINE_PATH_POINTS)
-        yk, _, _ = steps(y, k, path, k1s)
+        yk, _, _ = steps(y, k, zpath, k1s)
         richardson = ca.mmax(ca.fabs(yk - y_coarse) / scale) / 15.0
         flag = ca.logic_or(richardson > richardson_tolerance, pressure_trigger(yk))
         return ca.Function(f"{name}_{k}", [x, a, zpath, y_coarse, k1s], [yk, flag])
 
-    two, four, fine_split = (level(k) for k in ADAPTIVE_LEVELS[1:])
-    # the whole model, stop included: RK4 with sixteen substeps
+    two, four = (level(k) for k in ADAPTIVE_LEVELS[1:3])
     n_fine = ADAPTIVE_LEVELS[3]
     h = ts / n_fine
     t0 = ca.SX.sym("t0")
+    # sixteen split substeps: one substep Function called in a loop (not inlined: the
+    # generated C stays small), the spools read from a path of FINE_PATH_POINTS
+    z3, y_in = ca.SX.sym("z3", 4, 3), ca.SX.sym("y", n_r)
+
+    def r3(tq, yy, col):
+        return f_rest(tq, assemble(yy, z3[:, col]), a)
+
+    s1 = r3(t0, y_in, 0)
+    s2 = r3(t0 + h / 2, y_in + h / 2 * s1, 1)
+    s3 = r3(t0 + h / 2, y_in + h / 2 * s2, 1)
+    s4 = r3(t0 + h, y_in + h * s3, 2)
+    split_sub = ca.Function(f"{name}_split_substep", [t0, y_in, z3, a],
+                            [y_in + h / 6 * (s1 + 2 * s2 + 2 * s3 + s4)])
+    fine_path = ca.Function(f"{name}_fine_path", [x, a],
+                            [spool_path(linear, x[rows], a, ts, FINE_PATH_POINTS)])
+    per = FINE_PATH_POINTS // n_fine
+
+    def fine_split(xx, aa):
+        path = fine_path(xx, aa)
+        yy = xx[rest]
+        for j in range(n_fine):
+            yy = split_sub(j * h, yy, path[:, j * per:j * per + per + 1], aa)
+        return yy
+
+    # the whole model, stop included: RK4 with sixteen substeps
     c1 = full(t0, x, a)
     c2 = full(t0 + h / 2, x + h / 2 * c1, a)
     c3 = full(t0 + h / 2, x + h / 2 * c2, a)
@@ -269,9 +292,10 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     def extra(n: float):
         return ca.vertcat(ca.DM.zeros(n_x + 1), n)
 
-    e2, e4, e16 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:])
+    e2, e4 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:3])
+    e16 = 4 * n_fine
     args = [xm, am, zm, ycm, km]
-    y16, _ = fine_split(*args)
+    y16 = fine_split(xm, am)
     y4, f4 = four(*args)
     escalated4 = ca.Function(
         f"{name}_escalated4", args,
@@ -294,13 +318,11 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
         [ca.if_else(flag1, flagged, result(y1m, ADAPTIVE_LEVELS[0], 4), True)])
     # at the start: a spool near its stop -> the whole model; a chamber near air release
     # -> straight to the sixteen split substeps (every coarser level would be flagged)
-    k_start = f_rest(0.0, xm, am)
-    y16s, _ = fine_split(xm, am, zm, ycm, k_start)
-    from_start = ca.Function(f"{name}_from_start", [xm, am, zm, ycm],
-                             [result(y16s, n_fine, e16 + 1)])
+    from_start = ca.Function(f"{name}_from_start", [xm, am, zm],
+                             [result(fine_split(xm, am), n_fine, e16)])
     model_fine = ca.Function(f"{name}_model_fine", [xm, am], [whole])
     zp, stop_now, start_trig = path_fn(xm, am)
-    inner = ca.if_else(start_trig, from_start(xm, am, zp, ca.MX.zeros(n_r)),
+    inner = ca.if_else(start_trig, from_start(xm, am, zp),
                        stepped(xm, am, zp), True)
     out = ca.if_else(stop_now, model_fine(xm, am), inner, True)
     return ca.Function(name, [xm, am], [out[:n_x], out[n_x], out[n_x + 1]], ["x", "a"],
