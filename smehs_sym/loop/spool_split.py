@@ -94,8 +94,9 @@ def spool_linear_part(rhs, n_x: int, n_args: int) -> ca.Function:
 
 
 def _expm_series(m: ca.SX, order: int) -> ca.SX:
-    """exp(m) by its Taylor polynomial (no squaring: ‖m‖'s spectral part ω·τ ≤ 0.11 for
-    τ ≤ Ts/8 and ω_v ≤ 900 rad/s, so the truncation is below 1e-17 relative at order 10)."""
+    """exp(m) by its Taylor polynomial of ``order``, without squaring: for τ = Ts/8 the
+    spool modes give |λ|τ = ω_v·τ ≤ 0.11 (ω_v ≤ 880 rad/s, 140 Hz), so at order 7 the
+    truncation, about (ω_v τ)⁸/8!, is below 1e-12 relative per point of the path."""
     term = ca.SX.eye(m.size1())
     total = term
     for k in range(1, order + 1):
@@ -129,7 +130,7 @@ def spool_path(linear: ca.Function, z0: ca.SX, a: ca.SX, sample_time: float,
     """
     a_mat, c = linear(a)
     tau = float(sample_time) / points
-    phi = _expm_series(ca.vertcat(ca.horzcat(a_mat, c), ca.SX.zeros(1, 5)) * tau, 10)
+    phi = _expm_series(ca.vertcat(ca.horzcat(a_mat, c), ca.SX.zeros(1, 5)) * tau, 7)
     trans, shift = phi[:4, :4], phi[:4, 4]
     cols = [z0]
     for _ in range(points):
