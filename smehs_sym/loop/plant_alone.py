@@ -63,7 +63,7 @@ def frozen_valve_response(result: SimulationResult, step_time: float,
     duration : float
         How long to follow the plant, s (the first swing of the §5.3 drop is over in
         about 8 ms).
-    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split"}
         Integrator of the plant over each sample.
 
     Returns

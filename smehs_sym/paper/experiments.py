@@ -173,7 +173,7 @@ def run_paper_experiments(
         The controllers' model of the plant (default: ``rig``, i.e. matched).
     controllers : sequence of str
         Names of :data:`~smehs_sym.paper.controllers.CONTROLLERS` (default: all three).
-    solver : {"cvodes", "idas", "rk4", "rk4_adaptive"}
+    solver : {"cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split"}
         Plant integrator of the reported runs (tuning always uses compiled RK4).
     compiled : bool
         Compile the runs (see :func:`~smehs_sym.loop.simulate.simulate`).
