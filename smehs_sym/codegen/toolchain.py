@@ -15,14 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from smehs_sym.codegen.spec import GeneratedCode, WorkSizes, render_template, validate_precision
+from smehs_sym.compiler_flags import EXPORT_FLAGS
 
 HOST_WARNING_FLAGS: tuple[str, ...] = (
     "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wconversion",
 )
 """The flags every generated file must compile with, warnings as errors."""
 
-OPTIMISATION = "-O2"
-"""Optimisation of every build of the generated code that is measured or shipped."""
+OPTIMISATION = " ".join(EXPORT_FLAGS)
+"""Every measured or shipped build's :data:`smehs_sym.compiler_flags.EXPORT_FLAGS`, one string."""
 
 CORTEX_M4F_FLAGS: tuple[str, ...] = (
     "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16",
