@@ -36,6 +36,7 @@ from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
 from smehs_sym.loop.plant_step import ADAPTIVE_LEVELS, rk4_adaptive_step_function
 from smehs_sym.loop.rig_effects import RigEffects
+from smehs_sym.loop.spool_split import rk4_split_step_function
 from smehs_sym.paper.experiments import run_outcome
 from smehs_sym.paper.scenarios import damping_scenario
 
@@ -175,11 +176,15 @@ def noisy_levels(spec: StudySpec) -> str:
     levels = np.array(levels).ravel()
     counts = {v: int(np.sum(levels == v)) for v in ADAPTIVE_LEVELS}
     evals = float(np.mean(np.array(evaluations)))
+    split = rk4_split_step_function(res.sample_time, spec.plant_form).map(n)
+    split_evals = float(np.mean(np.array(split(res.states[:-1].T, inputs.T,
+                                               d.rig.to_vector())[2])))
     return (f"Where it goes: with sensor noise the commands jump every sample; replaying "
             f"run 0's samples through the adaptive plant step gives {counts} samples at "
             f"1/2/4/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "
-            "§5.3 run: see the simulation profile), plus the controller step (see "
-            "step.instructions.double) and the rig effects per sample")
+            "§5.3 run: see the simulation profile; the exact-spool step, solver "
+            f"rk4_split, takes {split_evals:.1f} on the same samples), plus the controller "
+            "step (see step.instructions.double) and the rig effects per sample")
 
 
 def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
