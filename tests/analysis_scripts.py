@@ -18,6 +18,8 @@ STUDY_SCRIPTS = {
                             "montecarlo --out folders (tests/test_tuning_realistic.py)",
     "solver_agreement.py": "prints the study under two plant integrators, the evidence for "
                            "the Monte-Carlo default solver (docs/simulation.md)",
+    "spool_split.py": "prints what the exact-spool solver rk4_split saves on a noisy "
+                      "Monte-Carlo run (docs/simulation.md; tests/test_spool_split.py)",
 }
 """analysis/*.py scripts that print or write a study (a generated part of the docs), not
 a command's output: Markdown by design, tested where their study is."""

@@ -58,7 +58,7 @@ def test_damping_analysis_takes_a_linear_model_or_a_state_space(op_point_50kN) -
         got = smehs_sym.analyze_damping(sys).hydraulic
         assert got.natural_frequency == pytest.approx(ref.natural_frequency, rel=1e-9)
         assert got.damping_ratio == pytest.approx(ref.damping_ratio, rel=1e-9)
-    assert modes.analyse(model).hydraulic == ref  # the old spelling still works
+    assert not hasattr(modes, "analyse")  # one spelling: python-control's "analyze"
     with pytest.raises(ValueError, match="p1"):
         smehs_sym.analyze_damping(control.ss(-np.eye(2), np.ones((2, 1)), np.ones((1, 2)), 0))
     with pytest.raises(ValueError, match="continuous-time"):
@@ -118,9 +118,9 @@ def test_transfer_function_has_no_round_off_coefficients(op_point_50kN) -> None:
         model.transfer_function("p9", "x_v1")
 
 
-def test_the_old_linearise_spellings_are_aliases() -> None:
+def test_one_spelling_of_linearize() -> None:
     from smehs_sym.loop import linear_loop
 
-    assert linear_loop.ControllerLinearisation is linear_loop.ControllerLinearization
-    assert linear_loop.linearise_controller.__doc__.startswith("Deprecated")
-    assert linear_loop.linearised_loop.__doc__.startswith("Deprecated")
+    for old in ("ControllerLinearisation", "linearise_controller", "linearised_loop"):
+        assert not hasattr(linear_loop, old), old
+

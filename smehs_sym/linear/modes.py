@@ -276,22 +276,6 @@ def analyze_damping(model: LinearModel | control.StateSpace, *,
                            np.asarray(zeta), part, states, hyd, bool(modes.stable[0]))
 
 
-def analyse(model: LinearModel | control.StateSpace) -> DampingAnalysis:
-    """Deprecated spelling of :func:`analyze_damping` (kept for existing callers).
-
-    Parameters
-    ----------
-    model : LinearModel or control.StateSpace
-        As for :func:`analyze_damping`.
-
-    Returns
-    -------
-    DampingAnalysis
-        As for :func:`analyze_damping`.
-    """
-    return analyze_damping(model)
-
-
 def least_damped_pair(analysis: DampingAnalysis) -> tuple[float, float]:
     """(ω, ζ) of the complex pole with the smallest damping ratio (any mode).
 
