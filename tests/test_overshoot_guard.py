@@ -109,6 +109,29 @@ def test_the_dwell_criterion_is_met_with_margin_on_the_perfect_rig(ads):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("ts", [2e-4, 2e-3])
+def test_the_default_meets_the_drop_criteria_at_other_sample_times(ts):
+    """Issue 10: the default BSTDNDO (guard on) stays stable with metrics of the same
+    order from Ts = 0.2 to 2 ms; the §5.3 criteria (1.6 x the plant alone, 0.25 s to
+    ±1 mm, u1 dwell 5 ms) with and without ADS at both ends of the range."""
+    from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
+    from smehs_sym.paper.constants import default_ads_gain
+    from smehs_sym.paper.experiments import load_step_outcome
+    from smehs_sym.paper.scenarios import damping_scenario
+
+    sc = damping_scenario()
+    step = sc.load_force.event_times()[0]
+    for ka in (0.0, default_ads_gain(PAPER_RIG)):
+        o = load_step_outcome(bstdndo_controller(ads_gain=ka, sample_time=ts), sc,
+                              PAPER_RIG, "rk4", True, step, DEFAULT_SETTLING_BAND,
+                              keep=False)
+        assert o.run.status == "ok", (ts, ka, o.run.reason)
+        assert o.overshoot_ratio <= 1.6, (ts, ka)
+        assert o.metrics.oscillation_duration <= 0.25, (ts, ka)
+        assert o.u1_excursion.longest <= 5e-3 + 1e-9, (ts, ka)
+
+
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
 def test_c_export_of_the_guarded_controller_equals_casadi(tmp_path):
     from smehs_sym import codegen as cg
