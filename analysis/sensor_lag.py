@@ -7,40 +7,18 @@ Markdown (about 10 minutes with 20 rigs on one core); with ``--write FILE`` repl
 generated block of FILE (between the markers of :mod:`smehs_sym.presentation.sensor_lag_table`).
 """
 
-import argparse
 import sys
-from pathlib import Path
 
-from smehs_sym.generated_block import check_block, replace_block
+from smehs_sym.generated_block import drawn_rig_study_main
 from smehs_sym.paper.sensor_lag_study import sensor_lag_study
 from smehs_sym.presentation.sensor_lag_table import BEGIN, END, sensor_lag_markdown
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=20, help="drawn rigs (default 20)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the drawn rigs")
-    parser.add_argument("--workers", type=int, default=1, help="joblib workers")
-    parser.add_argument("--write", type=Path, help="Markdown file with the markers")
-    args = parser.parse_args()
-    if args.runs < 1:
-        print(f"error: --runs = {args.runs}: give at least 1 drawn rig", file=sys.stderr)
-        return 2
-    if args.workers < 1:
-        print(f"error: --workers = {args.workers}: give at least 1", file=sys.stderr)
-        return 2
-    if args.write is not None:
-        try:
-            check_block(args.write, BEGIN, END)
-        except ValueError as exc:
-            print(f"error: --write {exc}", file=sys.stderr)
-            return 2
-    block = sensor_lag_markdown(sensor_lag_study(args.runs, args.seed, args.workers))
-    if args.write is None:
-        sys.stdout.write(block)
-    else:
-        replace_block(args.write, BEGIN, END, block)
-    return 0
+    return drawn_rig_study_main(
+        __doc__.splitlines()[0], BEGIN, END,
+        lambda runs, seed, workers: sensor_lag_markdown(
+            sensor_lag_study(runs, seed, workers)), min_runs=1)
 
 
 if __name__ == "__main__":
