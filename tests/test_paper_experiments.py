@@ -201,7 +201,16 @@ def test_formats_and_plots(fast_experiments, tmp_path):
     markdown = report_experiments.format_markdown(data)
     assert markdown.startswith("# Paper experiments") and "| controller |" in markdown
     paths = report_experiments.write_plots(data, tmp_path / "plots")
-    assert len(paths) == 3
+    assert len(paths) == 4  # tracking, the drop, the drop zoomed, every controller
+    title, runs, step, alone, window = report_experiments.experiment_figures(
+        data)["experiment_damping_drop"]
+    fig = report_experiments.time_history_figure(title, runs, step, alone=alone,
+                                                 window=window)
+    error_axis = fig.axes[1]
+    assert error_axis.get_xlim() == pytest.approx(window)
+    swing = max(float(abs(r.position_error).max()) for _, r in runs) * 1e3
+    low, high = error_axis.get_ylim()  # scaled to the window's data, not the run's
+    assert high == pytest.approx(swing, rel=0.1) and low > -0.5 * swing
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sorted(q.name for q in (tmp_path / "plots").iterdir()) == sorted(

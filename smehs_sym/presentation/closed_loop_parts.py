@@ -78,6 +78,9 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
         "experiment_damping": "Section 5.3 damping experiment, BSTDNDO: load 50 kN -> 0 "
                               "at t = 1 s, p2 set to 25 bar, without and with ADS; dotted: "
                               "the plant alone with both valves frozen at the drop.",
+        "experiment_damping_drop": "The same drop zoomed (20 ms before to 150 ms after the "
+                                   "step): first swing, pressures and the valve commands "
+                                   "sample by sample; dotted: the plant alone.",
         "experiment_damping_controllers": "Section 5.3 with ADS: every controller.",
     }
     blocks: list[Block] = [
@@ -103,9 +106,9 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
         if sentence:
             blocks.append(Finding(topic, sentence, fig))
     blocks += [Text(e) for e in experiment_narrative.explain(data)]
-    for name, (title, runs, step_time, alone) in figures.items():
+    for name, (title, runs, step_time, alone, window) in figures.items():
         blocks.append(FigureBlock(name, captions[name], experiments.time_history_figure(
-            title, runs, step_time, alone=alone)))
+            title, runs, step_time, alone=alone, window=window)))
     if settings.mc_runs > 0:
         blocks += _monte_carlo_blocks(settings, data, progress)
     return blocks

@@ -7,6 +7,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from smehs_sym.atomic import replacing_file
@@ -397,7 +398,8 @@ FORMATTERS = {"text": format_text, "markdown": format_markdown}
 
 def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]],
                         step_time: float | None, *, estimates: bool = False,
-                        alone: Sequence[tuple[str, object]] = ()) -> Figure:
+                        alone: Sequence[tuple[str, object]] = (),
+                        window: tuple[float, float] | None = None) -> Figure:
     """Position, error, pressures and commands of runs (from their data); with
     ``estimates``, also the disturbance observer's estimates (normalised); ``alone``
     adds plant-alone responses (:class:`~smehs_sym.loop.plant_alone.FrozenValveResponse`)
@@ -416,6 +418,9 @@ def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]]
         scaled by its largest magnitude.
     alone : sequence of tuple
         ``(label, FrozenValveResponse)`` pairs drawn as errors against x_d.
+    window : tuple of float, optional
+        (start, end) of the time axis, s (default: the whole run); the vertical axes
+        are scaled to what the window shows.
 
     Returns
     -------
@@ -455,13 +460,37 @@ def time_history_figure(title: str, runs: Sequence[tuple[str, SimulationResult]]
         ax.legend(fontsize=7, loc="best")
         if step_time is not None:
             ax.axvline(step_time, color="0.5", lw=0.8)
+    if window is not None:
+        axes[0].set_xlim(*window)
+        for ax in axes:
+            _fit_vertical(ax, window)
     axes[-1].set_xlabel("time [s]")
     axes[0].set_title(title, fontsize=9)
     return fig
 
 
+def _fit_vertical(ax, window: tuple[float, float]) -> None:
+    """Scale ``ax``'s vertical axis to its lines' values inside ``window`` (s)."""
+    values = []
+    for line in ax.get_lines():
+        x, y = (np.asarray(v, dtype=float) for v in line.get_data())
+        if line.get_transform() != ax.transData:
+            continue  # the step marker (axvline) spans the axes, not data
+        inside = (x >= window[0]) & (x <= window[1]) & np.isfinite(y)
+        if x.size > 1 and inside.any():
+            values.append(y[inside])
+    if values:
+        lo, hi = float(min(v.min() for v in values)), float(max(v.max() for v in values))
+        pad = 0.05 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.05
+        ax.set_ylim(lo - pad, hi + pad)
+
+
+DROP_WINDOW = (-0.02, 0.15)
+"""Time window of the zoomed load-drop figure, s relative to the step."""
+
+
 def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
-    """``name -> (title, runs, step time, plant-alone responses)`` of the time
+    """``name -> (title, runs, step time, plant-alone responses, window)`` of the time
     histories: tracking of every controller, BSTDNDO's drop without and with ADS, and
     every controller's drop with ADS.
 
@@ -473,8 +502,10 @@ def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
     Returns
     -------
     dict
-        ``{name: (title, runs, step time s or None, plant-alone responses)}``; a
-        figure without any finished run is left out.
+        ``{name: (title, runs, step time s or None, plant-alone responses, time window
+        s or None)}``; a figure without any finished run is left out. The load drop is
+        also shown zoomed (``experiment_damping_drop``: :data:`DROP_WINDOW` around the
+        step), where every swing, saturation and switching of the commands is visible.
     """
     def runs(outcomes, pick):
         return tuple((label, pick(c).run.result) for label, c in outcomes
@@ -484,18 +515,22 @@ def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
     step = data.settings.step_time
     figures = {"experiment_tracking": (
         "Tracking (§5.2), 50 kN, meter-out valve fully open",
-        runs(named, lambda c: c.tracking), None, ())}
+        runs(named, lambda c: c.tracking), None, (), None)}
     b = next((c for c in data.controllers if c.name == "bstdndo"), None)
     if b is not None:
         alone = (("plant alone (valves frozen)", b.without_ads.plant_alone),) \
             if b.without_ads.plant_alone is not None else ()
+        drop = runs((("without ADS", b), ), lambda c: c.without_ads) \
+            + runs((("with ADS", b), ), lambda c: c.with_ads)
         figures["experiment_damping"] = (
-            "BSTDNDO, damping (§5.3): 50 kN -> 0 at t = 1 s, p2 set 25 bar",
-            runs((("without ADS", b), ), lambda c: c.without_ads)
-            + runs((("with ADS", b), ), lambda c: c.with_ads), step, alone)
+            "BSTDNDO, damping (§5.3): 50 kN -> 0 at t = 1 s, p2 set 25 bar", drop, step,
+            alone, None)
+        figures["experiment_damping_drop"] = (
+            "BSTDNDO, the §5.3 load drop zoomed", drop, step, alone,
+            (step + DROP_WINDOW[0], step + DROP_WINDOW[1]))
     figures["experiment_damping_controllers"] = (
         "Every controller with ADS, 50 kN -> 0 at t = 1 s",
-        runs(named, lambda c: c.with_ads), step, ())
+        runs(named, lambda c: c.with_ads), step, (), None)
     return {k: v for k, v in figures.items() if v[1]}
 
 
@@ -518,10 +553,10 @@ def write_plots(data: PaperExperiments, directory: str | Path) -> list[Path]:
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, (title, runs, step_time, alone) in experiment_figures(data).items():
+    for name, (title, runs, step_time, alone, window) in experiment_figures(data).items():
         path = d / f"{name}.png"
         with replacing_file(path) as tmp:
             time_history_figure(title, runs, step_time, estimates=True,
-                                alone=alone).savefig(tmp, dpi=110)
+                                alone=alone, window=window).savefig(tmp, dpi=110)
         paths.append(path)
     return paths
