@@ -55,8 +55,7 @@ def main() -> int:
                 d, f = _instructions(v, y[:1000], r[:1000], Path(tmp) / str(k))
                 row += [f"{d:,.0f}", f"{f:,.0f}", "met" if d <= TARGET else "not met"]
             if not args.skip_experiments:
-                key = (v.spool_model, v.td_substeps, v.model_limits, v.ndo_method,
-                       v.td_acceleration)
+                key = (v.spool_model, v.td_substeps, v.ndo_method, v.td_acceleration)
                 if key not in metrics:
                     metrics[key] = experiment_metrics(v)
                 m = metrics[key]

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import warnings
 
+import numpy as np
+
 import pytest
 
 from smehs_sym.cli import run
@@ -63,3 +65,19 @@ def test_a_meant_unusual_pressure_passes_with_allow_unusual_as_one_warning_line(
                       "did you give MPa or bar? (1 MPa = 1e6 Pa, 1 bar = 1e5 Pa) "
                       "(accepted: --allow-unusual)")
     assert len(err) == 2 and "no steady state" in err[1]
+
+
+def test_a_pass_inside_allow_unusual_is_not_remembered_outside_it():
+    """simulate() skips a validator it ran on the same numbers before; a pass granted by
+    allow_unusual() must not excuse the same implausible numbers later (review finding)."""
+    from smehs_sym.controllers.bstdndo import bstdndo_controller
+    from smehs_sym.loop.simulate import _validate_once
+
+    c = bstdndo_controller()
+    pc = np.array(c.parameters, dtype=float)
+    pc[c.parameter_names.index("bulk_modulus")] = 1.4e5  # MPa typed as kPa: implausible
+    with allow_unusual(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _validate_once(c.validator, pc)
+    with pytest.raises(ValueError, match="bulk_modulus"):
+        _validate_once(c.validator, pc)

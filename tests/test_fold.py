@@ -198,7 +198,7 @@ def test_the_controllers_model_has_no_limit_paths(shipped, folded):
     end stops out, so the step does not depend on those pc entries at all (the simulated
     controller is the exported one, through the cavitation after the drop too) and, with
     the exact spool step, has no log1p left."""
-    from smehs_sym.codegen.lean import LIMIT_NUMERICS
+    from smehs_sym.controllers.nominal import MODEL_WITHOUT_LIMITS as LIMIT_NUMERICS
 
     exact = damping_controller(spool_model="exact")  # no spool-stop softplus left
     pc = ca.SX.sym("pc", len(exact.parameter_names))
@@ -215,7 +215,7 @@ def test_the_controllers_model_has_no_limit_paths(shipped, folded):
 
 def test_the_default_export_folds_the_observer_speeds_at_equal_numbers(shipped):
     """fold_for_export: no η (and no exp) left in the step; over random states and
-    plausible measurements (within the rated pressures, where LIMIT_NUMERICS are exactly
+    plausible measurements (within the rated pressures, where the limit paths would be exactly
     zero) the same outputs as the unfolded controller, 1e-12 scaled."""
     from smehs_sym.codegen.lean import OBSERVER_SPEEDS, fold_for_export
 

@@ -28,7 +28,12 @@ from smehs_sym.benchmarks.harness import (
     speedup_figure,
     time_repeated,
 )
-from smehs_sym.codegen.lean import LEAN_VARIANTS, PREVIOUS_DEFAULT, LeanVariant, fold_for_export
+from smehs_sym.codegen.lean import (
+    PREVIOUS_DEFAULT,
+    UNFOLDED_DEFAULT,
+    LeanVariant,
+    fold_for_export,
+)
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.compiler_flags import EXPORT_LEAN_FLAGS
 from smehs_sym.loop import simulate as sim
@@ -308,7 +313,7 @@ LEAN_DISCRETISATIONS: tuple[tuple[int, int], ...] = ((4, 4), (4, 1), (1, 1))
 the full run: what the substeps cost before the exact spool step."""
 
 FOLDED_VARIANTS: tuple[tuple[str, LeanVariant], ...] = (
-    ("step.instructions.unfolded", LEAN_VARIANTS[-2]),
+    ("step.instructions.unfolded", UNFOLDED_DEFAULT),
     ("step.instructions.previous", PREVIOUS_DEFAULT),
 )
 """The exports counted beside the default (folded) one in every run: the same controller

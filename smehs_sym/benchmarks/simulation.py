@@ -540,8 +540,6 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         title="simulated seconds per wall second of the compiled adaptive horizon call "
               "alone on the plant's polynomial fast form", unit="x real time",
         value=horizon / kernel_f))
-    for form, count in instructions.items():
-        harness._PROFILE[f"horizon_instructions.{form}"] = count
     rt_a = horizon / timings["rk4_adaptive_compiled"].median
     if rt_a < 500.0:
         report.notes.append("simulation: why the adaptive RK4 loop misses 500x real time: "

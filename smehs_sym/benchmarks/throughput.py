@@ -49,16 +49,10 @@ SOLVER = "rk4_adaptive"
 PLANT_FORM = "polynomial"
 """The simulated plant's smooth limits in the timed study: the fast form
 (:data:`smehs_sym.plant.blocks.SMOOTH_FORMS`), checked against CVODES on the model in
-``tests/test_plant_fast_form.py``. On the issue-12 study of 20 rigs (``python
-analysis/solver_agreement.py --runs 20 --solvers
-rk4_adaptive,rk4,rk4_adaptive:polynomial``, December 2026) the fast form moved the
-§5.3 BSTDNDO-with-ADS medians as much as the change of integrator rk4_adaptive -> rk4
-on the model did (overshoot 0.0 % against 0.7 %, per run 0.1 % against 0.1 % in the
-median; the oscillation duration, a threshold crossing on noisy runs, 10.2 % per run in
-the median for both); the library's study keeps the model (``MonteCarloSettings.
-plant_form``): in the tracking runs, where a chamber sits at the anti-cavitation limit,
-the fast form moved BSTDNDO's per-run errors by 1.7 % in the median (the integrators
-agree exactly there)."""
+``tests/test_plant_fast_form.py``; what it changes in a study against a change of
+integrator is measured by ``python analysis/solver_agreement.py --runs 20 --solvers
+rk4_adaptive,rk4,rk4_adaptive:polynomial``. The library's study keeps the model
+(``MonteCarloSettings.plant_form``)."""
 FULL_SIZES: tuple[int, ...] = (100, 1000, THROUGHPUT_TARGET_RUNS)
 """N of the full run's timed studies on 2 workers (the first also on 1 worker)."""
 QUICK_SIZES: tuple[int, ...] = (4, 8)
@@ -164,7 +158,8 @@ def noisy_levels(spec: StudySpec) -> str:
                                 step_time=spec.step_time)
     d = _draws(spec.runs, spec.seed)[0]
     run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
-                      keep=True, effects=RigEffects().with_seed(d.effects_seed))
+                      keep=True, effects=RigEffects().with_seed(d.effects_seed),
+                      plant_form=spec.plant_form)
     res = run.result
     if res is None or res.rig_record is None:
         return "(run 0 gave no trajectory to profile)"
@@ -194,7 +189,8 @@ def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
     Parameters
     ----------
     spec : StudySpec
-        The study (its runs 0 .. ``runs`` - 1 are run).
+        The study (its runs 0 .. ``runs`` - 1 are run; it draws at least ``runs``
+        rigs, else the draws repeat).
     runs : int
         How many.
 
@@ -312,13 +308,14 @@ def case_throughput(settings: Settings, report: Report) -> None:
         levels = noisy_levels(spec)
         instructions = {}
         if spec.compiled and settings.extras:
-            try:  # the horizon of run 0, which noisy_levels has just run in this process
+            try:  # the horizon of run 0, which noisy_levels has just run (its plant form)
                 instructions[spec.plant_form] = horizon_instructions(
                     native_horizon_of(spec.solver, spec.plant_form))
             except NotAvailableError as exc:
                 report.notes.append(f"montecarlo throughput: instructions per sample not "
                                     f"available: {exc}")
-        per_run, kernel = run_costs(spec, 3 if settings.quick else 10)
+        costs = 3 if settings.quick else 10
+        per_run, kernel = run_costs(_spec(settings, costs), costs)
         report.notes.append(
             f"montecarlo throughput, why the target is missed: a run costs "
             f"{2 * walls[big] / big * 1e3:.3g} ms of a core; {need:.0f} runs/s on 2 cores "

@@ -111,7 +111,7 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
         setting them would change nothing, so the firmware struct does not carry them.
     values : mapping of str to float, optional
         Rig entries folded at another value than the controller's (a simplification of
-        the controller's model, e.g. :data:`smehs_sym.codegen.lean.LIMIT_NUMERICS` at 0);
+        the controller's model, e.g. a rig entry at 0);
         the validator still checks the controller's own values for them.
     also : iterable of str
         Entries that are not rig entries to fold as well, at their values (e.g. the

@@ -14,19 +14,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from smehs_sym.codegen.fold import fold_rig, rig_entries, with_values
+from smehs_sym.codegen.fold import fold_rig
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.controllers.nominal import MODEL_WITHOUT_LIMITS
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
-
-LIMIT_NUMERICS: dict[str, float] = MODEL_WITHOUT_LIMITS
-"""The rig entries the controllers' model takes at 0
-(:data:`smehs_sym.controllers.nominal.MODEL_WITHOUT_LIMITS`): since the controllers leave
-the pressure-limit paths and end stops out of their model, these entries are unused and
-the export folds them out with the other unused entries; folding them at 0 as well
-changes nothing."""
-
 
 OBSERVER_SPEEDS: tuple[str, ...] = ("eta_i2", "eta_i3", "eta_o1")
 """The disturbance observers' speeds η: folded in the default export, so that the exact
@@ -61,10 +52,12 @@ def switched_off(controller: DiscreteController) -> tuple[str, ...]:
 
 def fold_for_export(controller: DiscreteController) -> DiscreteController:
     """What ``smehs-sym codegen`` exports by default: ``controller`` with its rig model
-    folded into the code (:func:`~smehs_sym.codegen.fold.fold_rig`), the model's
-    pressure-limit paths and end stops folded out (:data:`LIMIT_NUMERICS`), the
-    observer speeds folded in (:data:`OBSERVER_SPEEDS`) and the gains of terms that are
-    off folded at 0 (:func:`switched_off`), each where the controller has them.
+    folded into the code (:func:`~smehs_sym.codegen.fold.fold_rig`; the controllers'
+    model has no pressure-limit paths or end stops,
+    :data:`smehs_sym.controllers.nominal.MODEL_WITHOUT_LIMITS`, so those entries are
+    unused and drop out), the observer speeds folded in (:data:`OBSERVER_SPEEDS`) and
+    the gains of terms that are off folded at 0 (:func:`switched_off`), each where the
+    controller has them.
 
     Parameters
     ----------
@@ -77,8 +70,7 @@ def fold_for_export(controller: DiscreteController) -> DiscreteController:
     DiscreteController
         The folded controller: ``pc`` holds the entries tuned on the target only.
     """
-    rig = rig_entries(controller)
-    return fold_rig(controller, values={k: v for k, v in LIMIT_NUMERICS.items() if k in rig},
+    return fold_rig(controller,
                     also=[*(n for n in OBSERVER_SPEEDS if n in controller.parameter_names),
                           *switched_off(controller)])
 
@@ -97,9 +89,6 @@ class LeanVariant:
         Substeps of the reference TD per sample.
     folded : bool
         Rig parameters folded into the code as constants.
-    model_limits : bool
-        Keep the pressure limits and end stops in the controller's model (False:
-        :data:`LIMIT_NUMERICS`).
     ndo_method : str
         ``"exact"`` (its poles e^(−η·Ts) are computed from the gains every step, three
         exp, unless the observer speeds are folded) or ``"euler"`` (1 − η·Ts).
@@ -118,16 +107,10 @@ class LeanVariant:
     spool_model: str = "rk4"
     td_substeps: int = 4
     folded: bool = False
-    model_limits: bool = True
     ndo_method: str = "exact"
     td_acceleration: str = "state"
     fold_observer_speeds: bool = False
     fold_switched_off: bool = False
-
-    @property
-    def model_values(self) -> dict[str, float]:
-        """Entries of the controller's rig model this variant changes."""
-        return {} if self.model_limits else dict(LIMIT_NUMERICS)
 
     @property
     def discretisation(self) -> dict[str, int | str]:
@@ -154,21 +137,24 @@ class LeanVariant:
         if self.folded:
             also = OBSERVER_SPEEDS if self.fold_observer_speeds else ()
             off = switched_off(c) if self.fold_switched_off else ()
-            return fold_rig(c, values=self.model_values, also=(*also, *off))
-        return with_values(c, self.model_values)
+            return fold_rig(c, also=(*also, *off))
+        return c
 
 
 PREVIOUS_DEFAULT = LeanVariant("previous default (RK4 spool, TD 4 substeps, exact NDO)")
 """The controllers' discretisation before the lean defaults (unfolded)."""
 
 LEAN_DEFAULT = LeanVariant("default export (exact spool, TD 1 substep, TD step "
-                           "acceleration), folded, no limits in the model, observer speeds "
-                           "and the gains of terms that are off folded", spool_model="exact",
-                           td_substeps=1, folded=True, model_limits=False,
-                           td_acceleration="step", fold_observer_speeds=True,
-                           fold_switched_off=True)
+                           "acceleration), folded, observer speeds and the gains of terms "
+                           "that are off folded", spool_model="exact",
+                           td_substeps=1, folded=True, td_acceleration="step",
+                           fold_observer_speeds=True, fold_switched_off=True)
 """What ``smehs-sym codegen`` exports by default: the controllers' default discretisation,
-the rig folded with :data:`LIMIT_NUMERICS`."""
+folded by :func:`fold_for_export`."""
+
+UNFOLDED_DEFAULT = LeanVariant("the default unfolded (smehs-sym codegen --no-fold-rig)",
+                               spool_model="exact", td_substeps=1, td_acceleration="step")
+"""The default controller with the full parameter struct."""
 
 LEAN_VARIANTS: tuple[LeanVariant, ...] = (
     PREVIOUS_DEFAULT,
@@ -177,21 +163,14 @@ LEAN_VARIANTS: tuple[LeanVariant, ...] = (
     LeanVariant("exact spool, folded", spool_model="exact", folded=True),
     LeanVariant("exact spool, TD 1 substep, folded", spool_model="exact", td_substeps=1,
                 folded=True),
-    LeanVariant("exact spool, no limits in the model, folded", spool_model="exact",
-                folded=True, model_limits=False),
-    LeanVariant("exact spool, TD 1 substep, no limits in the model, folded",
-                spool_model="exact", td_substeps=1, folded=True, model_limits=False),
-    LeanVariant("exact spool, TD 1 substep, no limits in the model, Euler NDO, folded",
-                spool_model="exact", td_substeps=1, folded=True, model_limits=False,
-                ndo_method="euler"),
+    LeanVariant("exact spool, TD 1 substep, Euler NDO, folded",
+                spool_model="exact", td_substeps=1, folded=True, ndo_method="euler"),
     LeanVariant("exact spool, TD 1 substep, TD step acceleration, folded",
                 spool_model="exact", td_substeps=1, folded=True, td_acceleration="step"),
-    LeanVariant("exact spool, TD 1 substep, TD step acceleration, no limits in the model, "
-                "Euler NDO, folded (observer speeds kept)", spool_model="exact",
-                td_substeps=1, folded=True, model_limits=False, ndo_method="euler",
-                td_acceleration="step"),
-    LeanVariant("the default unfolded (smehs-sym codegen --no-fold-rig)",
-                spool_model="exact", td_substeps=1, td_acceleration="step"),
+    LeanVariant("exact spool, TD 1 substep, TD step acceleration, Euler NDO, folded "
+                "(observer speeds kept)", spool_model="exact", td_substeps=1, folded=True,
+                ndo_method="euler", td_acceleration="step"),
+    UNFOLDED_DEFAULT,
     LEAN_DEFAULT,
 )
 """The variants ``analysis/lean_step.py`` compares; the last is the default export."""
@@ -255,11 +234,9 @@ def experiment_metrics(variant: LeanVariant, rig: RigParameters = PAPER_RIG,
     )
 
     disc = variant.discretisation
-    tracker = with_values(bstdndo_controller(rig, meter_out="full_open", **disc),
-                          variant.model_values)
-    damper = with_values(bstdndo_controller(rig, meter_out="regulate",
-                                            ads_gain=default_ads_gain(rig), **disc),
-                         variant.model_values)
+    tracker = bstdndo_controller(rig, meter_out="full_open", **disc)
+    damper = bstdndo_controller(rig, meter_out="regulate", ads_gain=default_ads_gain(rig),
+                                **disc)
     tr = tracking_outcome(tracker, tracking_scenario(), rig, solver, False, keep=False)
     ld = load_step_outcome(damper, damping_scenario(), rig, solver, False,
                            DAMPING_LOAD_STEP_TIME, DEFAULT_SETTLING_BAND, keep=False)

@@ -84,6 +84,7 @@ from smehs_sym.loop.spool_split import rk4_split_step_function
 from smehs_sym.plant.model import INPUTS, SMOOTH_FORMS, STATES, plant
 from smehs_sym.plant.operating_point import solve_operating_point
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.plant.plausible import unusual_allowed
 
 SOLVERS: tuple[str, ...] = ("cvodes", "idas", "rk4", "rk4_adaptive", "rk4_split")
 """Plant integrators of :func:`simulate`."""
@@ -286,8 +287,11 @@ _VALIDATED_SIZE = 64
 def _validate_once(validator, parameters: np.ndarray) -> None:
     """``validator(parameters)``, skipped where the same validator passed the same numbers
     before (a Monte-Carlo study runs one controller on many rigs: its own checks cost
-    ~5 ms a run, a tenth of the compiled run). A failure is never remembered."""
-    key = (validator, np.asarray(parameters, float).tobytes())
+    a few ms a run). A failure is never remembered, and a pass is remembered together with
+    whether implausible values were allowed then (:func:`~smehs_sym.plant.plausible.
+    allow_unusual`): a pass inside ``allow_unusual()`` does not excuse the same numbers
+    outside it."""
+    key = (validator, np.asarray(parameters, float).tobytes(), unusual_allowed())
     if key in _VALIDATED:
         _VALIDATED.move_to_end(key)
         return
