@@ -19,8 +19,8 @@ already runs. Every downstream use of p1, p2 (the nominal rates, the NDOs, the
 backstepping steps, the meter-out regulator) then reads p̂.
 
 Noise: white reading noise of σ reaches p̂ with σ·√(1 + a²)/(1 − a) (2.3·σ at
-τ = 1.5 ms, Ts = 1 ms); :func:`validate_sensor_lag` refuses τ > :data:`MAX_LAG_RATIO`·Ts,
-where that gain passes 10.
+τ = 1.5 ms, Ts = 1 ms; :func:`noise_gain`); :func:`validate_sensor_lag` refuses
+τ > :data:`MAX_LAG_RATIO`·Ts.
 
 τ = 0 builds nothing: the controller is the one without this option, bit for bit.
 """
@@ -34,7 +34,8 @@ import casadi as ca
 from smehs_sym.controllers.builder import LawContext
 
 MAX_LAG_RATIO = 10.0
-"""Largest τ/Ts accepted: there the inverse (L) amplifies white reading noise 10.5×."""
+"""Largest τ/Ts accepted: there the inverse (L) amplifies white reading noise
+``noise_gain(10·Ts, Ts)`` ≈ 14× (it passes 10× near τ = 7·Ts)."""
 
 
 def lag_inverse(reading, previous_reading, slope, time_constant: float,
