@@ -709,16 +709,19 @@ def test_sign_constraints_come_from_the_validator(exports, name):
     signs = cg.sign_constraints(c)
     kind = {c.parameter_names[k]: v for k, v in signs.items()}
     own_positive, own_non_negative = SIGN_EXPECTATIONS["bstdndo" if name == FOLDED else name]
-    present = set(c.parameter_names)  # the folded export has no rig entries
+    # only the folded export lacks rig entries (and the observer speeds); every other
+    # export must have each of these with its sign rule
+    present = set(c.parameter_names) if name == FOLDED else None
     for positive in ("moving_mass", "bulk_modulus", "piston_diameter", "eta_i2", "td_speed",
                      "meter_in_valve_natural_frequency", *own_positive):
-        assert positive not in present or kind[positive] == "positive", positive
+        if present is None or positive in present:
+            assert kind[positive] == "positive", positive
     for non_negative in ("ads_gain", "viscous_friction", "coulomb_friction",
                          "cross_port_leakage", *own_non_negative):
-        assert non_negative not in present or kind[non_negative] == "non-negative", \
-            non_negative
+        if present is None or non_negative in present:
+            assert kind[non_negative] == "non-negative", non_negative
     # the default export folds the observer speeds (lean.OBSERVER_SPEEDS) with the rig
-    assert {"eta_i2", "td_speed", "ads_gain"} & present <= set(kind)
+    assert {"eta_i2", "td_speed", "ads_gain"} & set(c.parameter_names) <= set(kind)
     assert {"td_speed", "ads_gain"} <= set(kind)
     for free in ("tank_pressure", "cavitation_pressure", "air_release_pressure"):
         assert free not in kind, free  # bounded by other entries, not by a sign

@@ -23,27 +23,20 @@ from smehs_sym.presentation.dwell_table import BEGIN, END, dwell_markdown
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _random_steps(controller, n=200, seed=5):
-    rng = np.random.default_rng(seed)
-    y = np.column_stack([rng.uniform(0.05, 0.2, n), rng.uniform(1e6, 2e7, n),
-                         rng.uniform(1e6, 5e6, n)])
-    r = np.column_stack([rng.uniform(0.05, 0.2, n), rng.uniform(1e6, 5e6, n)])
-    xc = np.array(controller.init(y[0], r[0], controller.parameters)).ravel()
-    out = []
-    for k in range(n):
-        u, xc, _d = controller.step(xc, y[k], r[k], controller.parameters)
-        xc = np.array(xc).ravel()
-        out.append(np.concatenate([np.array(u).ravel(), xc]))
-    return np.array(out)
+def test_nothing_injected_builds_no_injected_state():
+    """Outside the hook, or inside it with nothing to inject, a controller carries none of
+    the held states (it is then the default controller, whose 200-step digest
+    tests/test_overshoot_guard.py pins); an oracle that injects nothing must say so."""
+    from smehs_sym.controllers.injection import injecting
 
-
-def test_nothing_injected_is_the_default_controller_bit_for_bit():
-    a = bstdndo_controller()
+    assert not injecting()
     with injected_estimates(velocity=False, load=False):
+        assert not injecting()
         b = bstdndo_controller()
-    assert not set(INJECTED_STATES) & set(a.state_names)
-    assert a.state_names == b.state_names and a.parameter_names == b.parameter_names
-    assert np.array_equal(_random_steps(a), _random_steps(b))
+    with injected_estimates(velocity=True, load=False):
+        assert injecting()
+    assert not set(INJECTED_STATES) & set(b.state_names)
+    assert b.state_names == bstdndo_controller().state_names
 
 
 def test_injected_controller_adds_only_the_held_states():

@@ -46,14 +46,19 @@ def damping_run_cvodes():
 # --- The balance ---------------------------------------------------------------------
 
 
-def _assert_closes(account) -> None:
+QUADRATURE_TOLERANCE = 1e-4
+"""RK4-16's quadrature error estimate, relative to the supply energy."""
+GUARDED_DUTY_CYCLE_QUADRATURE_TOLERANCE = 5e-4
+"""The same on the duty cycle with BSTDNDO's overshoot guard, whose four load drops take the
+cap side to the cavitation floor for a few samples each (measured 2.7e-4; without the
+guard, or on one drop, below 1e-4)."""
+
+
+def _assert_closes(account, quadrature_tolerance: float = QUADRATURE_TOLERANCE) -> None:
     for ph in (*account.phases, account.total):
         assert ph.supply > 0
         assert ph.relative_residual < BALANCE_TOLERANCE, (ph.phase.name, ph.residual)
-    # RK4-16's quadrature error: 2.7e-4 of the supply on the duty cycle with BSTDNDO's
-    # overshoot guard, whose load drops take the cap side to the cavitation floor for a
-    # few samples (without the guard the chamber stays above 1.4 MPa: below 1e-4)
-    assert account.integration_error < 5e-4
+    assert account.integration_error < quadrature_tolerance
 
 
 def test_balance_closes_on_the_damping_experiment_rk4(damping_run_rk4) -> None:
@@ -122,17 +127,18 @@ def test_balance_closes_on_every_experiment(solver: str) -> None:
     """The paper's four runs and the duty cycle with both controllers (IDAS gave the
     residuals of CVODES to the 3 digits compared and takes 50 s more: left out)."""
     ka = default_ads_gain()
+    guarded = GUARDED_DUTY_CYCLE_QUADRATURE_TOLERANCE
     runs = [
-        (bstdndo_controller(meter_out="full_open"), tracking_scenario()),
-        (smc_controller(meter_out="full_open"), tracking_scenario()),
-        (bstdndo_controller(ads_gain=0.0), damping_scenario()),
-        (bstdndo_controller(ads_gain=ka), damping_scenario()),
-        (bstdndo_controller(ads_gain=ka), duty_cycle_scenario()),
-        (smc_controller(ads_gain=ka), duty_cycle_scenario()),
+        (bstdndo_controller(meter_out="full_open"), tracking_scenario(), QUADRATURE_TOLERANCE),
+        (smc_controller(meter_out="full_open"), tracking_scenario(), QUADRATURE_TOLERANCE),
+        (bstdndo_controller(ads_gain=0.0), damping_scenario(), QUADRATURE_TOLERANCE),
+        (bstdndo_controller(ads_gain=ka), damping_scenario(), QUADRATURE_TOLERANCE),
+        (bstdndo_controller(ads_gain=ka), duty_cycle_scenario(), guarded),
+        (smc_controller(ads_gain=ka), duty_cycle_scenario(), QUADRATURE_TOLERANCE),
     ]
-    for controller, scenario in runs:
+    for controller, scenario, tolerance in runs:
         result = simulate(controller, scenario, solver=solver, compiled=solver == "rk4")
-        _assert_closes(energy_of_run(result))
+        _assert_closes(energy_of_run(result), tolerance)
 
 
 # --- One metering edge by hand ---------------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import shutil
 
 import casadi as ca
@@ -247,7 +248,7 @@ def test_cli_folds_the_rig_on_request(tmp_path, capsys):
     assert "bulk_modulus" not in header and "folded into the code" in header
     assert gen.n_parameters == len(fold_for_export(damping_controller()).parameter_names)
     api = gen.path("smehs.c").read_text(encoding="utf-8")
-    assert "P_REAL(60.0)" in api or "60.0" in api  # --set applied before folding
+    assert re.search(r"P_REAL\(60(\.0*)?\) /\* k1 \*/", api)  # --set applied before folding
     # folding is the default; --no-fold-rig gives the full struct (every rig field, the η)
     assert main(["--out", str(tmp_path / "default"), "--no-report", "--no-recording"]) == 0
     assert cg.GeneratedCode.load(tmp_path / "default").n_parameters == gen.n_parameters
