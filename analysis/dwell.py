@@ -9,7 +9,7 @@ Prints :func:`smehs_sym.paper.dwell_study.dwell_study` as Markdown (about 5 minu
 
 import sys
 
-from smehs_sym.generated_block import drawn_rig_study_main
+from smehs_sym.cli.study_script import drawn_rig_study_main
 from smehs_sym.paper.dwell_study import dwell_study
 from smehs_sym.presentation.dwell_table import BEGIN, END, dwell_markdown
 

@@ -9,7 +9,7 @@ generated block of FILE (between the markers of :mod:`smehs_sym.presentation.sen
 
 import sys
 
-from smehs_sym.generated_block import drawn_rig_study_main
+from smehs_sym.cli.study_script import drawn_rig_study_main
 from smehs_sym.paper.sensor_lag_study import sensor_lag_study
 from smehs_sym.presentation.sensor_lag_table import BEGIN, END, sensor_lag_markdown
 

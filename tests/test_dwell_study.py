@@ -130,3 +130,8 @@ def test_aeration_time_counts_the_samples_below_the_air_release_pressure():
     states[k - 1, 3] = states[k + 10:k + 17, 3] = 0.5 * PAPER_RIG.air_release_pressure
     fake = dataclasses.replace(unguarded, states=states)
     assert aeration_time(fake, step) == pytest.approx(7 * unguarded.sample_time)
+
+
+def test_an_oracle_on_another_velocity_estimator_is_refused():
+    with injected_estimates(), pytest.raises(ValueError, match="velocity_estimator"):
+        bstdndo_controller(velocity_estimator="eso")

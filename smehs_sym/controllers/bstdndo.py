@@ -292,13 +292,14 @@ def bstdndo_controller(
         which a TD, an observer, the spool model or the valve compensation would be
         unstable; an overshoot guard with the "paper" structure.
     """
+    if overshoot_guard is not None and not isinstance(overshoot_guard, OvershootGuard):
+        raise ValueError(f"'overshoot_guard' = {overshoot_guard!r} must be an "
+                         "OvershootGuard or None")
+    # the default guard is the exact structure's; asked for by name, "paper" refuses it
     if structure != "exact" and overshoot_guard is not None and \
             overshoot_guard is not _DEFAULT_GUARD:
         raise ValueError("'overshoot_guard' needs structure = 'exact' (the paper's literal "
                          "law takes its derivatives from TDs)")
-    if overshoot_guard is not None and not isinstance(overshoot_guard, OvershootGuard):
-        raise ValueError(f"'overshoot_guard' = {overshoot_guard!r} must be an "
-                         "OvershootGuard or None")
     if structure == "exact":
         def law(ctx, sym, disc, meter_out, structure):
             return _exact_law(ctx, sym, disc, meter_out, structure, overshoot_guard)

@@ -274,6 +274,10 @@ def rod_motion(
         rates = nominal_rates(x_hat, p_nominal)
         a_hat = rates[1] + theta_i2
     else:
+        if injecting():
+            raise ValueError(f"injected estimates need velocity_estimator = 'ndo' (got "
+                             f"{disc.velocity_estimator!r}): the oracle replaces the NDO's "
+                             "v̂ and θ̂_i2")
         if disc.velocity_estimator == "eso":
             v_hat, a_hat, _d = rod_motion_observer(ctx, inputs, spools, p_nominal,
                                                    fe["eso_bandwidth"], disc)
