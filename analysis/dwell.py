@@ -2,7 +2,7 @@
 
 Usage: python analysis/dwell.py [--runs N] [--workers K] [--write docs/controllers.md]
 
-Prints :func:`smehs_sym.paper.dwell_study.dwell_study` as Markdown (about 5 minutes with
+Prints :func:`smehs_sym.paper.dwell_study.dwell_study` as Markdown (a few minutes with
 20 rigs on two workers); with ``--write FILE`` replaces the generated block of FILE
 (between the markers of :mod:`smehs_sym.presentation.dwell_table`).
 """

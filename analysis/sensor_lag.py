@@ -3,7 +3,7 @@
 Usage: python analysis/sensor_lag.py [--runs N] [--workers K] [--write docs/controllers.md]
 
 Prints the tables of :func:`smehs_sym.paper.sensor_lag_study.sensor_lag_study` as
-Markdown (about 10 minutes with 20 rigs on one core); with ``--write FILE`` replaces the
+Markdown (a few minutes with 20 rigs on two workers); with ``--write FILE`` replaces the
 generated block of FILE (between the markers of :mod:`smehs_sym.presentation.sensor_lag_table`).
 """
 

@@ -56,12 +56,11 @@ an exported function (another library could interpose it), and CasADi's generate
 helpers (``casadi_fmax``, ``casadi_sign``, ``casadi_copy``, …) are exported:
 ``-fno-semantic-interposition`` lets them be inlined. ``-fno-math-errno``: libm calls
 need not set ``errno`` (nothing reads it), so gcc may inline ``sqrt`` and skip the
-error paths; about 12 % off the noisy §5.3 closed loop. ``-ffinite-math-only
+error paths. ``-ffinite-math-only
 -fno-signed-zeros -fno-trapping-math``: gcc may compile ``fmin``/``fmax`` to single
 min/max instructions instead of libm calls (they differ only for NaN operands and the
-sign of a zero); callgrind of the 3 s §5.3 horizon with rig effects, 64.8k instead of
-74.8k instructions per sample (model plant), 37.6k instead of 56.6k (its polynomial fast
-form, whose limits clip with fmin/fmax). None of these changes a floating-point
+sign of a zero; what that saves per sample: ``smehs-sym bench --only mc_throughput``
+prints the horizon's callgrind count). None of these changes a floating-point
 operation on finite numbers: the horizons' outputs are identical to the last bit (checked
 on the §5.3 run with and without rig effects, both plant forms; ``-march=native`` would
 not be: it fuses multiply-adds). A diverging run is still caught: its states are checked
