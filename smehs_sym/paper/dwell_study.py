@@ -304,11 +304,11 @@ def one_rig(rig: RigParameters, effects: RigEffects | None, ads: bool = False,
     step_time = damping.load_force.event_times()[0]
     realistic = effects is not None
     out = {}
+    start = tracking_start(tracking, rig, 1e-3)  # the rig's, not the controller's
     for name in controllers:
         drop = load_step_outcome(_build(name, "regulate", realistic, ads), damping, rig,
                                  "rk4", True, step_time, DEFAULT_SETTLING_BAND, keep=False,
                                  effects=effects)
-        start = tracking_start(tracking, rig, 1e-3)
         track = tracking_outcome(_build(name, "full_open", realistic, False), start, rig,
                                  "rk4", True, keep=False, effects=effects)
         m, t = drop.metrics, track.metrics
@@ -386,8 +386,7 @@ def dwell_figures(runs: int = 20, seed: int = 0, workers: int = 1
     tuple[DropFigures, ...]
     """
     rows = list(_rows([one_rig(PAPER_RIG, None)], "perfect rig"))
-    with_ads = one_rig(PAPER_RIG, None, ads=True)
-    rows += [r for r in _rows([with_ads], "perfect rig, ADS")]
+    rows += _rows([one_rig(PAPER_RIG, None, ads=True)], "perfect rig, ADS")
     for name, factors in MISMATCHES:
         rig = dataclasses.replace(PAPER_RIG, **{f: k * getattr(PAPER_RIG, f)
                                                 for f, k in factors.items()})

@@ -199,11 +199,11 @@ def one_rig(rig: RigParameters, effects_seed: int, lag: float,
     step_time = damping.load_force.event_times()[0]
     effects = _effects(lag, effects_seed, release)
     out = {}
+    start = tracking_start(tracking, rig, 1e-3)  # the rig's, not the controller's
     for name in controllers:
         drop = load_step_outcome(build(name, lag, "regulate"), damping, rig, "rk4", True,
                                  step_time, DEFAULT_SETTLING_BAND, keep=False,
                                  effects=effects)
-        start = tracking_start(tracking, rig, 1e-3)
         track = tracking_outcome(build(name, lag, "full_open"), start, rig, "rk4", True,
                                  keep=False, effects=effects)
         m, t = drop.metrics, track.metrics
