@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from smehs_sym.loop.edges import longest_run
 from smehs_sym.loop.scenarios import PiecewiseConstant
 from smehs_sym.loop.simulate import simulate
 from smehs_sym.paper.experiments import damping_controller
@@ -107,3 +108,25 @@ def test_a_command_held_open_by_design_is_not_a_saturation(paper_run) -> None:
     commands = paper_run.commands.copy()
     commands[:, 1] = -1.0  # valve 2 fully open on every sample (the tracking experiment)
     assert dataclasses.replace(paper_run, commands=commands).edge_warnings == ()
+
+
+def _longest_run_by_scan(held) -> tuple[int, int]:
+    """The scan edge_warnings used before (an independent transcription)."""
+    run, longest, start, best_start = 0, 0, 0, 0
+    for k, h in enumerate(held):
+        run = run + 1 if h else 0
+        if run == 1:
+            start = k
+        if run > longest:
+            longest, best_start = run, start
+    return longest, best_start
+
+
+def test_longest_run_is_the_scan_s() -> None:
+    rng = np.random.default_rng(3)
+    cases = [np.zeros(0, bool), np.zeros(5, bool), np.ones(7, bool),
+             np.array([1, 1, 0, 1, 1, 0, 1], bool), np.array([0, 1, 1, 1, 0, 1, 1, 1], bool)]
+    cases += [rng.random(int(rng.integers(1, 200))) < q for q in (0.3, 0.7, 0.95)
+              for _ in range(30)]
+    for held in cases:
+        assert longest_run(held) == _longest_run_by_scan(held)

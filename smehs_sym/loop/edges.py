@@ -113,13 +113,7 @@ def edge_warnings(result: SimulationResult) -> tuple[EdgeWarning, ...]:
                 "pressure, or raise the supply)"))
     for j, name in enumerate(("u1", "u2")):
         held = np.abs(result.commands[:, j]) >= 1.0 - 1e-9
-        run, longest, start, best_start = 0, 0, 0, 0
-        for k, h in enumerate(held):
-            run = run + 1 if h else 0
-            if run == 1:
-                start = k
-            if run > longest:
-                longest, best_start = run, start
+        longest, best_start = longest_run(held)
         if SATURATION_SAMPLES <= longest < len(held):  # held on every sample: by design
             # (e.g. valve 2 fully open in the tracking experiment), not a saturation
             out.append(EdgeWarning(
@@ -128,3 +122,25 @@ def edge_warnings(result: SimulationResult) -> tuple[EdgeWarning, ...]:
                 f"({longest * result.sample_time * 1e3:.4g} ms from t = "
                 f"{t[best_start]:.4g} s): the valve cannot do more, the loop is open"))
     return tuple(out)
+
+
+def longest_run(held: np.ndarray) -> tuple[int, int]:
+    """The longest stretch of consecutive True samples (the first of the longest).
+
+    Parameters
+    ----------
+    held : numpy.ndarray
+        ``(N,)`` booleans, one per sample.
+
+    Returns
+    -------
+    tuple of int
+        ``(length, index of its first sample)``; ``(0, 0)`` without a True sample.
+    """
+    edges = np.diff(np.concatenate(([0], held.astype(np.int8), [0])))
+    starts = np.flatnonzero(edges == 1)
+    if starts.size == 0:
+        return 0, 0
+    lengths = np.flatnonzero(edges == -1) - starts
+    k = int(np.argmax(lengths))  # the first of the longest, as a scan keeps it
+    return int(lengths[k]), int(starts[k])

@@ -48,6 +48,10 @@ def _f(default: float, unit: str, source: str) -> float:
     return field(default=default, metadata={"unit": unit, "source": source})
 
 
+_FIELD_TABLES: dict[type, dict[str, dataclasses.Field]] = {}
+"""The fields of each parameter class by name (:meth:`RigParameters._field`)."""
+
+
 @dataclass(frozen=True)
 class RigParameters:
     """Physical parameters of the SMEHS plant, SI units (pressures gauge, Pa).
@@ -356,10 +360,16 @@ class RigParameters:
 
     @classmethod
     def _field(cls, name: str) -> dataclasses.Field:
-        for f in dataclasses.fields(cls):
-            if f.name == name:
-                return f
-        raise ValueError(f"unknown parameter {name!r}")
+        # a table per class, built once: the plausibility check asks for every field's
+        # unit on each rig (a scan of dataclasses.fields each time was 0.5 ms of the
+        # 0.7 ms a drawn rig took)
+        table = _FIELD_TABLES.get(cls)
+        if table is None:
+            table = _FIELD_TABLES[cls] = {f.name: f for f in dataclasses.fields(cls)}
+        try:
+            return table[name]
+        except KeyError:
+            raise ValueError(f"unknown parameter {name!r}") from None
 
     # --- Vector form -----------------------------------------------------------------
     def to_vector(self) -> np.ndarray:
