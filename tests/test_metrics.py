@@ -308,3 +308,13 @@ def test_the_verdict_names_are_still_importable_from_metrics() -> None:
                  "SUSTAINED_PRESSURE_SWING", "SUSTAINED_COMMAND_SWING", "GROWTH_FACTOR",
                  "OSCILLATION_HIGH_PASS", "LINE_GAP", "LINE_SIDE", "LINE_MIN_FREQUENCY"):
         assert getattr(metrics, name) is getattr(oscillation, name), name
+
+
+def test_row_medians_are_numpy_s_to_the_bit() -> None:
+    from smehs_sym.loop.oscillation import _row_medians
+
+    rng = np.random.default_rng(5)
+    for width in (1, 2, 5, 6, 7):
+        rows = rng.lognormal(0.0, 3.0, size=(200, width)) * 10.0 ** rng.integers(-8, 8)
+        rows[::7, :] = rows[::7, :1]  # ties
+        assert np.array_equal(_row_medians(rows), np.median(rows, axis=1))

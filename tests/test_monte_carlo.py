@@ -15,6 +15,7 @@ from smehs_sym.cli import run
 from smehs_sym.loop.monte_carlo import (
     DEFAULT_RANGES,
     ParameterRange,
+    draw_rig,
     draw_rigs,
     parse_range,
     run_batches,
@@ -63,6 +64,29 @@ def test_draws_stay_in_their_ranges_and_depend_only_on_seed_and_index():
                                                            rel=0.12)
     assert draw_rigs(5, 3)[4] == draws[4]  # run i does not depend on N
     assert draw_rigs(5, 4)[0] != draws[0]
+
+
+def _draws_by_spawn(n: int, seed: int) -> list:
+    """The draws as draw_rigs made them before draw_rig: children of one spawn(n)."""
+    out = []
+    for i, child in enumerate(np.random.SeedSequence(seed).spawn(n)):
+        rng = np.random.default_rng(child)
+        u = rng.random(len(DEFAULT_RANGES))
+        effects_seed = int(rng.integers(0, 2**31 - 1))
+        values = {r.name: r.draw(getattr(PAPER_RIG, r.name), float(ui))
+                  for r, ui in zip(DEFAULT_RANGES, u)}
+        out.append((i, values, effects_seed))
+    return out
+
+
+def test_one_run_s_draw_is_the_study_s():
+    spawned = _draws_by_spawn(30, 11)
+    for i in (0, 1, 17, 29):
+        d = draw_rig(i, 11)
+        assert (d.index, d.values, d.effects_seed) == spawned[i]
+        assert d == draw_rigs(30, 11)[i]
+    with pytest.raises(ValueError, match="run index"):
+        draw_rig(-1, 11)
 
 
 @pytest.mark.parametrize("text,field", [("bulk_modulus=1.3:0.7", "bulk_modulus"),

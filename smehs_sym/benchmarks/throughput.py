@@ -33,7 +33,7 @@ from smehs_sym.benchmarks.horizon_profile import (
     native_horizon_of,
 )
 from smehs_sym.loop.metrics import load_step_metrics
-from smehs_sym.loop.monte_carlo import batches, draw_rigs, run_batches, summarise
+from smehs_sym.loop.monte_carlo import batches, draw_rig, run_batches, summarise
 from smehs_sym.loop.plant_step import ADAPTIVE_LEVELS, rk4_adaptive_step_function
 from smehs_sym.loop.rig_effects import RigEffects
 from smehs_sym.loop.spool_split import rk4_split_step_function
@@ -90,9 +90,10 @@ class StudySpec:
     plant_form: str = PLANT_FORM
 
 
-@functools.cache
-def _draws(runs: int, seed: int):
-    return draw_rigs(runs, seed)
+def _draw(index: int, seed: int):
+    # run i's rig alone: a worker draws only its batches' rigs (all 10 000 in each worker
+    # cost seconds of the timed wall)
+    return draw_rig(index, seed)
 
 
 @functools.cache
@@ -118,10 +119,9 @@ def damping_batch(spec: StudySpec, batch: list[int]) -> list[tuple[str, float, f
     """
     scenario = damping_scenario(duration=spec.duration, hold=spec.hold,
                                 step_time=spec.step_time)
-    draws = _draws(spec.runs, spec.seed)
     out = []
     for i in batch:
-        d = draws[i]
+        d = _draw(i, spec.seed)
         try:
             run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
                               keep=True, effects=RigEffects().with_seed(d.effects_seed),
@@ -156,7 +156,7 @@ def noisy_levels(spec: StudySpec) -> str:
     """
     scenario = damping_scenario(duration=spec.duration, hold=spec.hold,
                                 step_time=spec.step_time)
-    d = _draws(spec.runs, spec.seed)[0]
+    d = _draw(0, spec.seed)
     run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
                       keep=True, effects=RigEffects().with_seed(d.effects_seed),
                       plant_form=spec.plant_form)
@@ -203,11 +203,10 @@ def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
     """
     scenario = damping_scenario(duration=spec.duration, hold=spec.hold,
                                 step_time=spec.step_time)
-    draws = _draws(spec.runs, spec.seed)
     kernel = 0.0
     t0 = time.perf_counter()
     for i in range(runs):
-        d = draws[i % len(draws)]
+        d = _draw(i % spec.runs, spec.seed)
         run = run_outcome(_controller(), scenario, d.rig, spec.solver, spec.compiled,
                           keep=True, effects=RigEffects().with_seed(d.effects_seed),
                           plant_form=spec.plant_form)

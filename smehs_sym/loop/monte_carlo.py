@@ -7,7 +7,8 @@ summary statistics of a metric over the runs.
   ``"log"`` (log-uniform factor: ×0.5–2 is symmetric) or ``"absolute"`` (uniform
   value). :data:`DEFAULT_RANGES` are the ranges of issue 12, each with its reason.
 * :func:`draw_rigs` — N rigs from ``numpy.random.SeedSequence(seed)``: run i always gets
-  the same rig and the same rig-effects seed, whatever N, the workers or the order.
+  the same rig and the same rig-effects seed, whatever N, the workers or the order
+  (:func:`draw_rig`: run i alone).
 * :func:`run_batches` — ``function(payload, batch)`` over batches with
   ``joblib.Parallel`` (``workers`` local processes by default; inside
   ``joblib.parallel_config(backend="dask")`` on the Dask client's cluster); results come
@@ -255,21 +256,50 @@ def draw_rigs(n: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANG
     """
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"runs = {n!r} must be a positive integer")
+    return tuple(draw_rig(i, seed, ranges, nominal) for i in range(n))
+
+
+def draw_rig(index: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANGES,
+             nominal: RigParameters = PAPER_RIG) -> RigDraw:
+    """Run ``index`` of :func:`draw_rigs` alone (a worker draws only its own runs).
+
+    Child i of ``SeedSequence(seed).spawn(n)`` is ``SeedSequence(seed, spawn_key=(i,))``
+    whatever n, so the draw is the same as in any ``draw_rigs(n, seed)`` with n > i.
+
+    Parameters
+    ----------
+    index : int
+        The run's index i (non-negative).
+    seed : int
+        The study's seed (non-negative).
+    ranges : sequence of ParameterRange
+        The varied fields, each at most once (default :data:`DEFAULT_RANGES`).
+    nominal : RigParameters
+        The rig the ranges vary around (default the paper's rig).
+
+    Returns
+    -------
+    RigDraw
+        Run i's rig, drawn values and rig-effects seed.
+
+    Raises
+    ------
+    ValueError
+        As :func:`draw_rigs`, and for a bad ``index``.
+    """
+    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+        raise ValueError(f"run index = {index!r} must be an integer >= 0")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed = {seed!r} must be an integer >= 0")
     names = [r.name for r in ranges]
     if len(set(names)) != len(names):
         raise ValueError(f"ranges name a field twice: {names}")
-    children = np.random.SeedSequence(seed).spawn(n)
-    out = []
-    for i, child in enumerate(children):
-        rng = np.random.default_rng(child)
-        u = rng.random(len(ranges))
-        effects_seed = int(rng.integers(0, 2**31 - 1))
-        values = {r.name: r.draw(getattr(nominal, r.name), float(ui))
-                  for r, ui in zip(ranges, u)}
-        out.append(RigDraw(i, nominal.replace(**values), values, effects_seed))
-    return tuple(out)
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
+    u = rng.random(len(ranges))
+    effects_seed = int(rng.integers(0, 2**31 - 1))
+    values = {r.name: r.draw(getattr(nominal, r.name), float(ui))
+              for r, ui in zip(ranges, u)}
+    return RigDraw(index, nominal.replace(**values), values, effects_seed)
 
 
 def batches(n: int, size: int) -> list[list[int]]:

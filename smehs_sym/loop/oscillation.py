@@ -193,14 +193,25 @@ def spectral_line(signal: np.ndarray, sample_time: float,
     # the floors of every candidate bin at once (one median per row of a sliding window;
     # a loop of two np.median calls per bin cost more than the compiled run itself)
     windows = np.lib.stride_tricks.sliding_window_view(power, LINE_SIDE)
-    left = np.median(windows[centres - reach], axis=1)
-    right = np.median(windows[centres + LINE_GAP + 1], axis=1)
+    left = _row_medians(windows[centres - reach])
+    right = _row_medians(windows[centres + LINE_GAP + 1])
     floor = np.maximum(left, right)
     ratio = np.where(floor > 0.0, power[centres] / np.where(floor > 0.0, floor, 1.0), 0.0)
     k = int(np.argmax(ratio))  # the first of equal ratios, as the loop over the bins took
     if not ratio[k] > 0.0:
         return SpectralLine(math.nan, 0.0, resolution)
     return SpectralLine(float(frequency[centres[k]]), float(ratio[k]), resolution)
+
+
+def _row_medians(rows: np.ndarray) -> np.ndarray:
+    """``np.median(rows, axis=1)`` by sorting the short rows: the same numbers (the middle
+    one, or the mean of the two middle ones, (a + b) / 2 as numpy takes it), in less time
+    than numpy's general median (tests/test_metrics.py)."""
+    ordered = np.sort(rows, axis=1)
+    m = rows.shape[1]
+    if m % 2:
+        return ordered[:, m // 2]
+    return (ordered[:, m // 2 - 1] + ordered[:, m // 2]) / 2.0
 
 
 @dataclass(frozen=True)
@@ -294,7 +305,15 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
     u_swing = max(swing(signals["u1"]), swing(signals["u2"]))
     over = [name for name in signals if swing(signals[name]) > limits[name]]
     worst = max(signals, key=lambda name: swing(signals[name]) / limits[name])
-    worst_periodicity = (periodicity(signals[worst]) if np.all(np.isfinite(signals[worst]))
+    periodicities: dict[str, float] = {}
+
+    def periodicity_of(name: str) -> float:
+        # each signal's once (the worst one was computed twice, ~0.4 ms a run)
+        if name not in periodicities:
+            periodicities[name] = periodicity(signals[name])
+        return periodicities[name]
+
+    worst_periodicity = (periodicity_of(worst) if np.all(np.isfinite(signals[worst]))
                          else 1.0)
     found_lines: dict[str, SpectralLine] = {}
 
@@ -311,7 +330,7 @@ def loop_verdict(result: SimulationResult, window: float = 1.0) -> LoopVerdict:
 
     worst_line = line(worst)
     periodic = [name for name in over if growing(signals[name]) or
-                periodicity(signals[name]) >= PERIODIC_CORRELATION]
+                periodicity_of(name) >= PERIODIC_CORRELATION]
     # a limit cycle weaker than the noise: a narrow line well above the local floor
     lines = {name: line(name) for name in over if name not in periodic}
     by_line = [name for name, found in lines.items() if found.ratio >= LINE_RATIO]

@@ -4,6 +4,8 @@ signature."""
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import casadi as ca
 
 from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES, plant
@@ -51,7 +53,23 @@ def closed_loop_sample_function(step: ca.Function, plant_step: ca.Function) -> c
                        ["x", "xc", "r", "f_L", "pc", "p"], ["x_next", "xc_next", "u", "diag"])
 
 
+_CHECKED: OrderedDict[int, ca.Function] = OrderedDict()
+"""Step Functions whose signature passed, by id (each kept, so its id is not reused): a
+Monte-Carlo study checks one step on every run, and the check (SWIG calls) cost ~1 ms."""
+_CHECKED_SIZE = 32
+
+
 def _check_step_signature(step: ca.Function) -> None:
+    if _CHECKED.get(id(step)) is step:
+        _CHECKED.move_to_end(id(step))
+        return
+    _check_signature_now(step)
+    _CHECKED[id(step)] = step
+    while len(_CHECKED) > _CHECKED_SIZE:
+        _CHECKED.popitem(last=False)
+
+
+def _check_signature_now(step: ca.Function) -> None:
     if step.n_in() != 4 or step.n_out() != 3:
         raise ValueError(
             f"controller step {step.name()!r} must be step(xc, y, r, pc) -> (u, xc_next, "

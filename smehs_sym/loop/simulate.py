@@ -369,7 +369,7 @@ class InitialCondition:
 
 def initial_condition(controller: DiscreteController, scenario: Scenario,
                       rig: RigParameters, reference0: np.ndarray,
-                      load0: float) -> InitialCondition:
+                      load0: float, start_controller: bool = True) -> InitialCondition:
     """Standstill operating point at x_d(0) with the scenario's load and initial p2.
 
     Parameters
@@ -384,6 +384,10 @@ def initial_condition(controller: DiscreteController, scenario: Scenario,
         The controller's reference vector at t = 0 (m, Pa).
     load0 : float
         External load at t = 0, N.
+    start_controller : bool, optional
+        Start the controller from the true measurement (default); False leaves
+        ``controller_state`` empty, for a run whose rig effects start it from their own
+        first measurement (:meth:`~smehs_sym.loop.rig_effects.RigRun.prepare`).
 
     Returns
     -------
@@ -399,6 +403,8 @@ def initial_condition(controller: DiscreteController, scenario: Scenario,
         raise ValueError(f"scenario {scenario.name!r} has no reference 'x_d' to start from")
     x_d0 = float(scenario.references["x_d"].evaluate(np.array(0.0)))
     op = solve_operating_point(x_d0, 0.0, load0, scenario.initial_p2, rig)
+    if not start_controller:
+        return InitialCondition(state=op.state.copy(), controller_state=np.zeros(0))
     y0 = np.array(plant().measure(op.state)).ravel()
     xc0 = np.array(controller.init(y0, reference0, controller.parameters)).ravel()
     return InitialCondition(state=op.state.copy(), controller_state=xc0)
@@ -486,8 +492,11 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     refs_all = np.vstack([refs_k, np.column_stack(
         [scenario.references[n].evaluate(time[-1:]) for n in controller.reference_names]
     ) if controller.reference_names else np.zeros((1, 0))])
-    ic = initial_condition(controller, scenario, rig, refs_k[0], float(load[0]))
     validator = getattr(controller, "validator", None)
+    # with rig effects the controller starts from the rig's first measurement
+    # (RigRun.prepare); the true one is only needed for the spectral-radius check
+    ic = initial_condition(controller, scenario, rig, refs_k[0], float(load[0]),
+                           start_controller=effects is None or validator is None)
     if validator is not None:  # the controller's own, precise checks (TD, NDO vs Ts)
         _validate_once(validator, controller.parameters)
         radius, worst = 0.0, ""
@@ -534,10 +543,12 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         failed = exc
     run = _time.perf_counter() - t0
     if failed is None:
-        states = np.vstack([x0, np.array(xs).T])
-        xc_all = np.vstack([xc0, np.array(xcs).T])
-        cmds = np.array(us).T
-        diags = np.array(ds).T.reshape(n, -1)
+        # asarray: the horizon's outputs are fresh arrays already (a copy each was ~1 ms
+        # of a Monte-Carlo run)
+        states = np.vstack([x0, np.asarray(xs).T])
+        xc_all = np.vstack([xc0, np.asarray(xcs).T])
+        cmds = np.asarray(us).T
+        diags = np.asarray(ds).T.reshape(n, -1)
         if rig_run is not None:
             states, diags, meta["rig_record"] = rig_run.split(states, diags, n)
         bad = ~np.all(np.isfinite(states) & (np.abs(states) < DIVERGENCE_BOUND * STATE_SCALE),
