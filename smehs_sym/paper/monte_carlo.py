@@ -39,6 +39,7 @@ from smehs_sym.loop.monte_carlo import (
     RigDraw,
     Summary,
     batches,
+    draw_rig,
     draw_rigs,
     run_batches,
     summarise,
@@ -458,8 +459,11 @@ def _reason(exc: BaseException) -> str:
 
 @dataclass(frozen=True)
 class _Payload:
+    """What every task receives. Not the draws: each task draws its own rigs
+    (:func:`~smehs_sym.loop.monte_carlo.draw_rig`, the same as the study's), since all N
+    draws pickled into each of the N / batch tasks made the traffic grow as N²."""
+
     settings: MonteCarloSettings
-    draws: tuple[RigDraw, ...]
     parameters: dict | None
 
 
@@ -469,7 +473,7 @@ def run_batch(payload: _Payload, batch: Sequence[int]) -> list[dict]:
     Parameters
     ----------
     payload : _Payload
-        Settings, draws and frozen parameter vectors.
+        Settings and frozen parameter vectors (the rigs are drawn here).
     batch : sequence of int
         Indices of the rigs of this task.
 
@@ -478,11 +482,13 @@ def run_batch(payload: _Payload, batch: Sequence[int]) -> list[dict]:
     list of dict
         The rows of :func:`run_one`, per rig then per controller.
     """
+    s = payload.settings
     rows = []
     for i in batch:
-        for name in payload.settings.controllers:
+        draw = draw_rig(i, s.seed, s.ranges, s.nominal)
+        for name in s.controllers:
             params = None if payload.parameters is None else payload.parameters.get(name)
-            rows.append(run_one(payload.settings, payload.draws[i], name, params))
+            rows.append(run_one(s, draw, name, params))
     return rows
 
 
@@ -529,7 +535,7 @@ def run_monte_carlo(settings: MonteCarloSettings = MonteCarloSettings(), *,
         frozen = {n: tuple(tuple(float(x) for x in np.asarray(parameters[n][v]).ravel())
                            for v in VARIANTS) for n in parameters}
     t0 = time.perf_counter()
-    out = run_batches(run_batch, _Payload(settings, draws, frozen),
+    out = run_batches(run_batch, _Payload(settings, frozen),
                       batches(settings.runs, batch_size), workers, progress)
     rows = tuple(r for batch in out for r in batch)
     assert len(rows) == settings.runs * len(specs)
