@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import os
 import time
 
 import numpy as np
@@ -216,6 +217,50 @@ def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
     return (time.perf_counter() - t0) / runs, kernel / runs
 
 
+def timed_batch(spec: StudySpec, batch: list[int]) -> tuple[float, list]:
+    """:func:`damping_batch` and the CPU time it took in its process.
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+    batch : list of int
+        Run indices.
+
+    Returns
+    -------
+    tuple
+        ``(CPU s, rows)``.
+    """
+    t0 = time.process_time()
+    rows = damping_batch(spec, batch)
+    return time.process_time() - t0, rows
+
+
+def run_study_timed(spec: StudySpec, workers: int) -> tuple[float, list, float]:
+    """Wall time of the study on ``workers`` processes, its rows and the CPU time its
+    batches took (summed over the workers).
+
+    Parameters
+    ----------
+    spec : StudySpec
+        The study.
+    workers : int
+        1: in this process; more: joblib processes.
+
+    Returns
+    -------
+    tuple
+        ``(wall s, rows, CPU s)``; CPU / wall is how many cores the study had (on a
+        shared machine fewer than ``workers``).
+    """
+    size = max(1, min(BATCH, spec.runs // (4 * workers)))
+    t0 = time.perf_counter()
+    parts = run_batches(timed_batch, spec, batches(spec.runs, size), workers=workers)
+    wall = time.perf_counter() - t0
+    return wall, [r for _, part in parts for r in part], sum(cpu for cpu, _ in parts)
+
+
 def run_study(spec: StudySpec, workers: int) -> tuple[float, list]:
     """Wall time of the study on ``workers`` processes and its rows.
 
@@ -231,11 +276,8 @@ def run_study(spec: StudySpec, workers: int) -> tuple[float, list]:
     tuple
         ``(wall s, rows)``.
     """
-    size = max(1, min(BATCH, spec.runs // (4 * workers)))
-    t0 = time.perf_counter()
-    rows = [r for part in run_batches(damping_batch, spec, batches(spec.runs, size),
-                                      workers=workers) for r in part]
-    return time.perf_counter() - t0, rows
+    wall, rows, _ = run_study_timed(spec, workers)
+    return wall, rows
 
 
 def _spec(settings: Settings, runs: int) -> StudySpec:
@@ -266,8 +308,11 @@ def case_throughput(settings: Settings, report: Report) -> None:
     startup, _ = run_study(_spec(settings, 4), 2)
     walls = {}
     rows_at = {}
+    cpu_at = {}
+    load_before = os.getloadavg()[0]
     for n in sizes:
-        walls[n], rows_at[n] = run_study(_spec(settings, n), 2)
+        walls[n], rows_at[n], cpu_at[n] = run_study_timed(_spec(settings, n), 2)
+    load_after = os.getloadavg()[0]
     what = ("QUICK: 0.15 s runs, not compiled" if settings.quick else
             "3 s §5.3 runs, compiled") + (f", rig effects on, {SOLVER} on the plant's "
                                          f"{PLANT_FORM} form, BSTDNDO + ADS")
@@ -301,7 +346,11 @@ def case_throughput(settings: Settings, report: Report) -> None:
         f"montecarlo throughput: {big} runs on 2 workers (verdicts: {counts}); overshoot median "
         f"{over.median * 1e3:.3g} mm "
         f"(5-95 % {over.p5 * 1e3:.3g} .. {over.p95 * 1e3:.3g} mm); speed-up of 2 workers "
-        f"over 1: {(serial_wall / serial_n) / per_run[big]:.2f}x")
+        f"over 1: {(serial_wall / serial_n) / per_run[big]:.2f}x; the 2 workers' runs "
+        f"took {cpu_at[big] / big * 1e3:.3g} ms of CPU each and had "
+        f"{cpu_at[big] / walls[big]:.2f} cores of the machine's {os.cpu_count()} "
+        f"(1-minute load average {load_before:.2f} before the timed studies, "
+        f"{load_after:.2f} after: other processes take the rest)")
     if rate2 < need:
         spec = _spec(settings, 1)
         levels = noisy_levels(spec)
