@@ -26,6 +26,7 @@ from smehs_sym.plant.params import (
     UnusualParameterWarning,
     set_allow_unusual,
 )
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 
 def load_rig(path: str | None, allow_unusual: bool = False) -> RigParameters:
@@ -128,13 +129,11 @@ POINT_OPTIONS: tuple[tuple[str, str, str, str], ...] = (
 """The operating-point options: option, field of ``PAPER_POINT``, unit, meaning."""
 
 
+@shared_doc
 def add_point_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--position --velocity --load --p2`` (default: the paper's point).
 
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The parser to extend.
+    {parser}
     """
     for option, name, unit, meaning in POINT_OPTIONS:
         parser.add_argument(option, type=float, default=None, dest=name,
@@ -181,13 +180,11 @@ def solve_point(args: argparse.Namespace, rig: RigParameters) -> OperatingPoint:
             "for this rig)") from None
 
 
+@shared_doc
 def add_params_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--params FILE.toml`` and ``--allow-unusual``.
 
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The parser to extend.
+    {parser}
     """
     parser.add_argument(
         "--params", metavar="FILE.toml", default=None,
@@ -196,13 +193,11 @@ def add_params_option(parser: argparse.ArgumentParser) -> None:
     add_allow_unusual_option(parser)
 
 
+@shared_doc
 def add_allow_unusual_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--allow-unusual`` (values outside the plausible ranges pass with a warning).
 
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The parser to extend.
+    {parser}
     """
     parser.add_argument(
         "--allow-unusual", action="store_true",
@@ -239,6 +234,7 @@ def controller_names(text: str) -> tuple[str, ...]:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+@shared_doc
 def output_folder(text: str) -> Path:
     """An argparse ``type`` for an output folder (``--out``, ``--plot``), checked before
     anything is computed (argparse names the option in the message).
@@ -247,10 +243,7 @@ def output_folder(text: str) -> Path:
     removed in it (or in its nearest existing parent), so that ``/proc/nope`` or a
     read-only place fails at once.
 
-    Parameters
-    ----------
-    text : str
-        The option's value.
+    {option_text}
 
     Returns
     -------
@@ -280,15 +273,13 @@ def output_folder(text: str) -> Path:
     return path
 
 
+@shared_doc
 def output_file(text: str) -> Path:
     """An argparse ``type`` for an output file (``--out FILE.toml``, ``--plot FILE.png``),
     checked before anything is computed: not a folder, and its folder existing and
     writable (:func:`output_folder`).
 
-    Parameters
-    ----------
-    text : str
-        The option's value.
+    {option_text}
 
     Returns
     -------

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Table
 
 if TYPE_CHECKING:  # the study (and the simulator) load only when a study is formatted:
@@ -20,13 +21,11 @@ def _mm(value: float) -> str:
     return "n/a" if not math.isfinite(value) else f"{value * 1e3:.3g}"
 
 
+@shared_doc
 def design_rows(study: DesignStudy) -> list[list[str]]:
     """One row per drop and option: promise, rig, ratio, fast-valve rig, ratio.
 
-    Parameters
-    ----------
-    study : DesignStudy
-        The measured study.
+    {design_study}
 
     Returns
     -------
@@ -38,13 +37,11 @@ def design_rows(study: DesignStudy) -> list[list[str]]:
              f"{r.fast_valve / r.promise:.2f}"] for r in study.rows]
 
 
+@shared_doc
 def cost_rows(study: DesignStudy) -> list[list[str]]:
     """One row per option: chatter and the verdicts on the rig.
 
-    Parameters
-    ----------
-    study : DesignStudy
-        The measured study.
+    {design_study}
 
     Returns
     -------
@@ -79,14 +76,12 @@ def _default_reason(held, observed) -> str:
     return f" The default stays 'held': on the full rig 'observed' {' and '.join(parts)}."
 
 
+@shared_doc
 def design_markdown(study: DesignStudy) -> str:
     """The two tables and the sentences drawn from them, between :data:`BEGIN` and
     :data:`END` markers (for ``docs/controllers.md``).
 
-    Parameters
-    ----------
-    study : DesignStudy
-        The measured study.
+    {design_study}
 
     Returns
     -------

@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 from smehs_sym.paper.directions_study import DirectionsStudy
 from smehs_sym.paper.experiments import LoadStepOutcome
 from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Table
 
 COLUMNS = ("controller", "cycle", "role switches", "switches at rest",
@@ -29,14 +30,11 @@ def _drop(o: LoadStepOutcome) -> list[object]:
             else f">{o.metrics.oscillation_duration:.3g} (not settled)"]
 
 
+@shared_doc
 def rows(study: DirectionsStudy) -> list[list[object]]:
     """One row per controller, :data:`COLUMNS` order.
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The both-directions study
-        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+    {directions_study}
 
     Returns
     -------
@@ -58,14 +56,11 @@ def rows(study: DirectionsStudy) -> list[list[object]]:
     return out
 
 
+@shared_doc
 def sentences(study: DirectionsStudy) -> tuple[str, ...]:
     """What the numbers say.
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The both-directions study
-        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+    {directions_study}
 
     Returns
     -------
@@ -107,14 +102,11 @@ def _cell(v: object) -> str:
     return str(v)
 
 
+@shared_doc
 def format_text(study: DirectionsStudy) -> str:
     """Table and sentences as plain text.
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The both-directions study
-        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+    {directions_study}
 
     Returns
     -------
@@ -124,14 +116,11 @@ def format_text(study: DirectionsStudy) -> str:
     return table(study).text_grid(_cell) + "\n" + "".join(f"{x}\n" for x in sentences(study))
 
 
+@shared_doc
 def format_markdown(study: DirectionsStudy) -> str:
     """Table and sentences as Markdown.
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The both-directions study
-        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+    {directions_study}
 
     Returns
     -------
@@ -142,13 +131,11 @@ def format_markdown(study: DirectionsStudy) -> str:
             + "".join(f"- {x}\n" for x in sentences(study)))
 
 
+@shared_doc
 def table(study: DirectionsStudy) -> Table:
     """The table of :func:`rows` (labels ``header [unit]``; SI where no unit is given).
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The study.
+    {directions_study}
 
     Returns
     -------
@@ -159,13 +146,11 @@ def table(study: DirectionsStudy) -> Table:
                  "while retracting", COLUMNS, tuple(tuple(r) for r in rows(study)))
 
 
+@shared_doc
 def document(study: DirectionsStudy, parameters: dict) -> Document:
     """The study as the output document of ``smehs-sym directions`` (JSON, CSV).
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The study.
+    {directions_study}
     parameters : dict
         The command's options.
 
@@ -185,14 +170,11 @@ FORMATTERS = {"text": format_text, "markdown": format_markdown}
 """The readable formats; JSON and CSV: :func:`document`."""
 
 
+@shared_doc
 def cycle_figure(study: DirectionsStudy) -> Figure:
     """Position, error, pressures and the roles of every controller over the cycle.
 
-    Parameters
-    ----------
-    study : DirectionsStudy
-        The both-directions study
-        (:func:`smehs_sym.paper.directions_study.run_directions_study`).
+    {directions_study}
 
     Returns
     -------

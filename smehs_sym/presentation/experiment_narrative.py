@@ -20,6 +20,7 @@ from smehs_sym.paper.experiments import (
     ControllerOutcome,
     PaperExperiments,
 )
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 OVERSHOOT_TARGET_RATIO = 1.6
 """The design target: overshoot after the drop at most this many times the plant's own
@@ -70,13 +71,11 @@ def row_sentence(r: ComparisonRow) -> str:
             f"({r.paper_change_percent:+.1f} %): {_verdict(r)}.")
 
 
+@shared_doc
 def tracking_sentence(data: PaperExperiments) -> str:
     """Who tracks best in §5.2, by how much, and the loop speeds beside it.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -131,13 +130,11 @@ def _alone(c: ControllerOutcome) -> float:
     return math.nan
 
 
+@shared_doc
 def load_drop_sentences(data: PaperExperiments) -> list[str]:
     """Each controller after the drop, next to what the plant alone does.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -309,13 +306,11 @@ def design_sentence(data: PaperExperiments) -> str:
             f"design leaves out here: {'; '.join(caveats)}.")
 
 
+@shared_doc
 def failure_sentences(data: PaperExperiments) -> list[str]:
     """Runs that are not reported as numbers, and why.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -332,13 +327,11 @@ def failure_sentences(data: PaperExperiments) -> list[str]:
     return out
 
 
+@shared_doc
 def mismatch_sentence(data: PaperExperiments) -> str:
     """How the loops fare on rigs that differ from their model.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -372,13 +365,11 @@ def mismatch_sentence(data: PaperExperiments) -> str:
     return text + "."
 
 
+@shared_doc
 def ads_sentence(data: PaperExperiments) -> str:
     """What ADS changes for BSTDNDO, with the reason where it changes little.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -400,13 +391,11 @@ def ads_sentence(data: PaperExperiments) -> str:
             f"by {-r.ours_change_percent:.1f} %.")
 
 
+@shared_doc
 def differ_sentence(data: PaperExperiments) -> str:
     """Why our numbers may differ from the paper's.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -462,13 +451,11 @@ def tuning_criterion_sentence(tuning: tuple[TuningResult, ...]) -> str:
     return f"{head}. Rejected: " + "; ".join(parts) + "."
 
 
+@shared_doc
 def tuning_sentences(data: PaperExperiments) -> list[str]:
     """The tuning criterion and the gains each controller ended with.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -489,13 +476,11 @@ def tuning_sentences(data: PaperExperiments) -> list[str]:
                 for t in tuning) + "."]
 
 
+@shared_doc
 def explain(data: PaperExperiments) -> tuple[str, ...]:
     """All sentences of the experiments, in reading order.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------

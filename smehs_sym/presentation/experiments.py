@@ -20,6 +20,7 @@ from smehs_sym.paper.experiments import (
 )
 from smehs_sym.presentation.experiment_narrative import explain
 from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Table
 
 COLUMNS = ("metric", "unit", "paper proposed", "paper baseline", "paper change %",
@@ -65,14 +66,12 @@ def _overshoot(o: LoadStepOutcome) -> tuple[object, object, object]:
             else f">{o.metrics.oscillation_duration:.3g} (not settled)")
 
 
+@shared_doc
 def controller_rows(data: PaperExperiments) -> list[list[object]]:
     """Every controller side by side, :data:`CONTROLLER_COLUMNS` order; a run that is not
     a number says why in place of its value.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -92,13 +91,11 @@ def controller_rows(data: PaperExperiments) -> list[list[object]]:
     return out
 
 
+@shared_doc
 def mismatch_rows(data: PaperExperiments) -> list[list[object]]:
     """The mismatch cases, :data:`MISMATCH_COLUMNS` order.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -173,13 +170,11 @@ def _tuning_lines(data: PaperExperiments) -> list[str]:
     return lines
 
 
+@shared_doc
 def format_text(data: PaperExperiments) -> str:
     """The tables, settings and the generated explanation, as plain text.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -204,13 +199,11 @@ def format_text(data: PaperExperiments) -> str:
     return "\n".join(lines) + "\n"
 
 
+@shared_doc
 def format_markdown(data: PaperExperiments) -> str:
     """The same content as :func:`format_text`, as Markdown.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -229,14 +222,12 @@ def format_markdown(data: PaperExperiments) -> str:
     return "\n".join(lines) + "\n"
 
 
+@shared_doc
 def tables(data: PaperExperiments) -> list[Table]:
     """The paper comparison, the controllers side by side and (if run) the mismatch
     cases, as tables (numbers unrounded; a run that is not a number says why).
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        The experiments.
+    {paper_experiments}
 
     Returns
     -------
@@ -254,13 +245,11 @@ def tables(data: PaperExperiments) -> list[Table]:
     return out
 
 
+@shared_doc
 def format_csv(data: PaperExperiments) -> str:
     """The controllers side by side as CSV (one row per controller, full precision).
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -270,13 +259,11 @@ def format_csv(data: PaperExperiments) -> str:
     return tables(data)[1].format("csv")
 
 
+@shared_doc
 def document(data: PaperExperiments, parameters: dict) -> Document:
     """The experiments as the output document of ``smehs-sym experiments``.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        The experiments.
+    {paper_experiments}
     parameters : dict
         The command's options.
 
@@ -330,13 +317,11 @@ def _tracking_dict(t: TrackingOutcome) -> dict:
             "rms_error_m": None if m is None else m.rms_error}
 
 
+@shared_doc
 def to_dict(data: PaperExperiments) -> dict:
     """Everything but the trajectories, as JSON-ready data.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -489,15 +474,13 @@ DROP_WINDOW = (-0.02, 0.15)
 """Time window of the zoomed load-drop figure, s relative to the step."""
 
 
+@shared_doc
 def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
     """``name -> (title, runs, step time, plant-alone responses, window)`` of the time
     histories: tracking of every controller, BSTDNDO's drop without and with ADS, and
     every controller's drop with ADS.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
 
     Returns
     -------
@@ -534,14 +517,12 @@ def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
     return {k: v for k, v in figures.items() if v[1]}
 
 
+@shared_doc
 def write_plots(data: PaperExperiments, directory: str | Path) -> list[Path]:
     """Time-history PNGs of the experiments (with the observers' estimates) into
     ``directory``; returns the paths.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.
+    {paper_experiments}
     directory : str or Path
         Folder for the PNGs (created if missing; each file replaced atomically).
 

@@ -17,6 +17,7 @@ from smehs_sym.paper.damping_study import DampingStudy
 from smehs_sym.paper.experiments import ControllerOutcome, PaperExperiments
 from smehs_sym.paper.monte_carlo import VARIANTS, MonteCarloStudy
 from smehs_sym.presentation.monte_carlo import claim_rows
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 TOPICS = ("damping", "load drop", "tracking", "energy", "Monte-Carlo")
 """The topics of the summary, in the order it lists them."""
@@ -73,13 +74,11 @@ def _overshoot_mm(c: ControllerOutcome | None, with_ads: bool) -> float:
     return o.metrics.max_overshoot * 1e3 if o.metrics is not None else math.nan
 
 
+@shared_doc
 def load_drop_finding(data: PaperExperiments) -> str | None:
     """Overshoot after the load drop of section 5.3: BSTDNDO, cascade and the plant alone.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        The paper's experiments, simulated.
+    {paper_experiments}
 
     Returns
     -------
@@ -107,13 +106,11 @@ def load_drop_finding(data: PaperExperiments) -> str | None:
             f"{paper.unit} without){tail}.")
 
 
+@shared_doc
 def tracking_finding(data: PaperExperiments) -> str | None:
     """The max tracking error of the proposed controller against the baseline's.
 
-    Parameters
-    ----------
-    data : PaperExperiments
-        The paper's experiments, simulated.
+    {paper_experiments}
 
     Returns
     -------

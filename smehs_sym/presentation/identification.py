@@ -20,18 +20,17 @@ from smehs_sym.identification.excitation import SuggestedExperiment
 from smehs_sym.identification.result import IdentificationResult
 from smehs_sym.plant.model import INPUTS, STATES
 from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Column, Table, text_cell
 
 FORMATS = ("text", "json", "markdown")
 
 
+@shared_doc
 def parameter_table(result: IdentificationResult) -> Table:
     """Fitted values, standard errors and intervals.
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
 
     Returns
     -------
@@ -56,13 +55,11 @@ def parameter_table(result: IdentificationResult) -> Table:
                f"freedom; interval p*exp(-/+ t*sd(ln p)) with the Student-t quantile",))
 
 
+@shared_doc
 def correlation_table(result: IdentificationResult) -> Table:
     """The correlation matrix of the estimates.
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
 
     Returns
     -------
@@ -77,13 +74,11 @@ def correlation_table(result: IdentificationResult) -> Table:
                        for n, row in zip(names, result.correlation)))
 
 
+@shared_doc
 def residual_table(result: IdentificationResult) -> Table:
     """Residual RMS per signal against its noise level.
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
 
     Returns
     -------
@@ -160,14 +155,12 @@ def _weak_lines(weak: Sequence[Direction]) -> list[str]:
             f"+/-{100 * (math.exp(WEAK_HALF_WIDTH) - 1):.0f} %"]
 
 
+@shared_doc
 def format_result(result: IdentificationResult, fmt: str = "text") -> str:
     """The result as ``text``, ``json`` or ``markdown`` (the text and Markdown show the
     weak combinations; JSON has every direction).
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
     fmt : str
         One of :data:`FORMATS`.
 
@@ -203,13 +196,11 @@ def format_result(result: IdentificationResult, fmt: str = "text") -> str:
     return "\n".join(out) + "\n"
 
 
+@shared_doc
 def result_document(result: IdentificationResult, parameters: dict) -> Document:
     """The fit as the output document of ``smehs-sym identify`` (docs/outputs.md).
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
     parameters : dict
         The command's options.
 
@@ -228,13 +219,11 @@ def result_document(result: IdentificationResult, parameters: dict) -> Document:
     return Document("smehs-sym identify", parameters, tables, notes, detail)
 
 
+@shared_doc
 def to_dict(result: IdentificationResult, tables: Sequence[Table]) -> dict:
     """JSON-ready data of the result.
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
     tables : sequence of Table
         The tables to include (``as_json``) under ``"tables"``.
 
@@ -377,14 +366,12 @@ _SIGNALS = (("x_L", 1e3, "mm", 1e6, "um"), ("p1", 1e-6, "MPa", 1e-3, "kPa"),
             ("p2", 1e-6, "MPa", 1e-3, "kPa"))
 
 
+@shared_doc
 def fit_figure(result: IdentificationResult, max_logs: int = 4) -> Figure:
     """Measured and fitted x_L, p1, p2 and their residuals, one column per log (the
     first ``max_logs``).
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
     max_logs : int
         Most logs shown (one column each).
 
@@ -420,13 +407,11 @@ def fit_figure(result: IdentificationResult, max_logs: int = 4) -> Figure:
     return fig
 
 
+@shared_doc
 def write_fit_plot(result: IdentificationResult, path: str | Path) -> Path:
     """:func:`fit_figure` as a PNG at ``path``, written atomically.
 
-    Parameters
-    ----------
-    result : IdentificationResult
-        The fit.
+    {identification_result}
     path : str or Path
         The PNG file (replaced whole, or left as it was if writing fails).
 

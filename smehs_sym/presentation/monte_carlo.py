@@ -17,6 +17,7 @@ from smehs_sym.paper.monte_carlo import (
 )
 from smehs_sym.plant.params import RigParameters
 from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Column, Table
 
 SUMMARY_COLUMNS = ("controller", "metric", "unit", "numbers", "no number", "median",
@@ -39,13 +40,11 @@ def _g(v: float, digits: int = 3) -> str:
     return "nan" if not math.isfinite(v) else f"{v:.{digits}g}"
 
 
+@shared_doc
 def summary_rows(study: MonteCarloStudy) -> list[list[object]]:
     """Every controller and metric, :data:`SUMMARY_COLUMNS` order (display units).
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
 
     Returns
     -------
@@ -69,6 +68,7 @@ def _span(study: MonteCarloStudy, who: tuple[str, str], scale: float) -> str:
     return f"{_g(s.median * scale)} [{_g(s.p5 * scale)}, {_g(s.p95 * scale)}]"
 
 
+@shared_doc
 def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] | None = None
                ) -> list[list[object]]:
     """The paper's three claims over the rigs, :data:`CLAIM_COLUMNS` order: the paper's
@@ -76,10 +76,7 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
     display units, if known), the distributions of both sides, and on how many of the
     rigs (paired: the same rig and noise) the proposed side is the smaller.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
     nominal : dict or None
         ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
         units (mm, s); None leaves that column empty.
@@ -108,15 +105,13 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
 
 
 
+@shared_doc
 def claim_cells(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] | None = None
                 ) -> tuple[tuple[str, ...], list[list]]:
     """The claims table's columns and rows; without ``nominal`` numbers no empty
     "ours nominal" column.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
     nominal : dict or None
         As for :func:`claim_rows`.
 
@@ -132,13 +127,11 @@ def claim_cells(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] 
     return (CLAIM_COLUMNS[:drop] + CLAIM_COLUMNS[drop + 1:],
             [r[:drop] + r[drop + 1:] for r in rows])
 
+@shared_doc
 def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     """Failures counted by controller, run and status, and the first few named.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
     limit : int
         How many failed runs to name one by one.
 
@@ -172,13 +165,11 @@ def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     return lines
 
 
+@shared_doc
 def setting_lines(study: MonteCarloStudy) -> list[str]:
     """How the study was run.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
 
     Returns
     -------
@@ -231,13 +222,11 @@ def _cell(value: object) -> str:
     return _g(value) if isinstance(value, float) else str(value)
 
 
+@shared_doc
 def format_text(study: MonteCarloStudy) -> str:
     """Settings, the paper's claims over the rigs, every metric's summary, failures.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
 
     Returns
     -------
@@ -255,13 +244,11 @@ def format_text(study: MonteCarloStudy) -> str:
     return "\n".join(lines) + "\n"
 
 
+@shared_doc
 def format_markdown(study: MonteCarloStudy) -> str:
     """The same as :func:`format_text`, as Markdown.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
 
     Returns
     -------
@@ -298,13 +285,11 @@ def _run_unit(key: str) -> str:
     return "Pa" if key.endswith("_p2") else ""
 
 
+@shared_doc
 def runs_table(study: MonteCarloStudy) -> Table:
     """The per-run rows (one per rig and controller, SI units, empty where no number).
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        The study.
+    {monte_carlo_study}
 
     Returns
     -------
@@ -318,15 +303,13 @@ def runs_table(study: MonteCarloStudy) -> Table:
                  tuple(tuple(r.get(k) for k in keys) for r in study.rows))
 
 
+@shared_doc
 def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym montecarlo",
              nominal: dict | None = None) -> Document:
     """The study as an output document: claims, summary and per-run tables, the
     settings and failures as notes, :func:`summary_dict` as data.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        The study.
+    {monte_carlo_study}
     parameters : dict
         The command's options.
     command : str
@@ -344,13 +327,11 @@ def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym
                     summary_dict(study))
 
 
+@shared_doc
 def tables(study: MonteCarloStudy, nominal: dict | None = None) -> list[Table]:
     """The report's tables of a study.
 
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.
+    {monte_carlo_study}
     nominal : dict or None
         ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
         units (mm, s); None: no such column.

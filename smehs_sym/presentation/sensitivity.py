@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from smehs_sym.paper.sensitivity import RigSensitivity, SensitivityPoint, paper_value
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Table
 
 COLUMNS = ("beta_e [GPa]", "dead volume each [L]", "load ramp [ms]",
@@ -26,13 +27,11 @@ def _row(p: SensitivityPoint) -> list[object]:
             p.duration_with, ", ".join(hits) or "none", p.status]
 
 
+@shared_doc
 def tables(s: RigSensitivity) -> list[Table]:
     """The grid and the release sweep.
 
-    Parameters
-    ----------
-    s : RigSensitivity
-        The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.
+    {rig_sensitivity}
 
     Returns
     -------
@@ -49,14 +48,12 @@ def tables(s: RigSensitivity) -> list[Table]:
     ]
 
 
+@shared_doc
 def figure(s: RigSensitivity) -> Figure:
     """Plant-alone first swing and closed-loop overshoot (without ADS) over the grid,
     with the paper's 15.2 mm as a contour.
 
-    Parameters
-    ----------
-    s : RigSensitivity
-        The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.
+    {rig_sensitivity}
 
     Returns
     -------
@@ -94,13 +91,11 @@ def figure(s: RigSensitivity) -> Figure:
     return fig
 
 
+@shared_doc
 def sentences(s: RigSensitivity) -> list[str]:
     """What the grid says about the paper's 15.2 mm (every number computed).
 
-    Parameters
-    ----------
-    s : RigSensitivity
-        The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.
+    {rig_sensitivity}
 
     Returns
     -------

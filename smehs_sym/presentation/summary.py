@@ -6,19 +6,18 @@ from __future__ import annotations
 from smehs_sym.plant.model import INPUTS, OUTPUTS, STATES
 from smehs_sym.plant.operating_point import OperatingPoint
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.table import Table
 
 
+@shared_doc
 def parameter_source(rig: RigParameters, name: str) -> str:
     """Where the value of parameter ``name`` of ``rig`` comes from.
 
     A value that differs from the paper's rig was set by the user (a rig file or
     ``replace``), so its default's source would be wrong next to it.
 
-    Parameters
-    ----------
-    rig : RigParameters
-        The rig.
+    {rig}
     name : str
         A field name.
 
@@ -35,13 +34,11 @@ def parameter_source(rig: RigParameters, name: str) -> str:
     return f"this rig (paper rig: {default:g} {rig.unit(name)}, {source})"
 
 
+@shared_doc
 def format_parameters(rig: RigParameters) -> str:
     """Parameter table: name, value, unit, source.
 
-    Parameters
-    ----------
-    rig : RigParameters
-        The rig.
+    {rig}
 
     Returns
     -------
@@ -122,13 +119,11 @@ def signals_table() -> Table:
                  rows)
 
 
+@shared_doc
 def parameters_table(rig: RigParameters) -> Table:
     """The rig's parameters with units and sources, and the derived areas, as a table.
 
-    Parameters
-    ----------
-    rig : RigParameters
-        The rig.
+    {rig}
 
     Returns
     -------

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from smehs_sym.presentation.parameter_docs import shared_doc
+
 FORMATS = ("text", "csv", "json", "markdown")
 
 
@@ -88,13 +90,11 @@ def _unique_keys(cols: tuple[Column, ...]) -> tuple[Column, ...]:
     return tuple(out)
 
 
+@shared_doc
 def text_cell(value: object) -> str:
     """A cell as text: numbers to 6 significant digits, yes/no, n/a for nan or None.
 
-    Parameters
-    ----------
-    value : object
-        The cell (float, int, str, bool or None).
+    {cell_value}
 
     Returns
     -------
@@ -114,14 +114,12 @@ def text_cell(value: object) -> str:
     return str(value)
 
 
+@shared_doc
 def csv_cell(value: object) -> str:
     """A cell of the CSV: floats exactly (``repr``, so ``nan``, ``inf``, ``-inf`` as
     numpy and pandas read them), a missing value empty, booleans ``True``/``False``.
 
-    Parameters
-    ----------
-    value : object
-        The cell (float, int, str, bool or None).
+    {cell_value}
 
     Returns
     -------
@@ -135,14 +133,12 @@ def csv_cell(value: object) -> str:
     return str(value)
 
 
+@shared_doc
 def json_cell(value: object) -> object:
     """A cell as JSON: a number, string, boolean or null; nan is null (a missing value),
     an infinite float the string ``"inf"`` or ``"-inf"`` (JSON has no infinity).
 
-    Parameters
-    ----------
-    value : object
-        The cell (float, int, str, bool or None).
+    {cell_value}
 
     Returns
     -------
@@ -240,13 +236,11 @@ class Table:
         """
         return [[cell(c) for c in row] for row in self.rows]
 
+    @shared_doc
     def markdown_grid(self, cell: Callable[[object], str] = text_cell) -> str:
         """The header and rows as a Markdown table (no title, no notes).
 
-        Parameters
-        ----------
-        cell : callable
-            As for :meth:`text_rows`.
+        {cell_formatter}
 
         Returns
         -------
@@ -259,14 +253,12 @@ class Table:
                   for r in self.text_rows(cell)]
         return "\n".join(lines) + "\n"
 
+    @shared_doc
     def text_grid(self, cell: Callable[[object], str] = text_cell) -> str:
         """The header, a rule of dashes and the rows, left-aligned in columns two spaces
         apart (no title, no notes): a table inside a longer text.
 
-        Parameters
-        ----------
-        cell : callable
-            As for :meth:`text_rows`.
+        {cell_formatter}
 
         Returns
         -------

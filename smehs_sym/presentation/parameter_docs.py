@@ -1,0 +1,44 @@
+"""The numpydoc ``Parameters`` entries that many presentation and CLI functions share.
+
+A docstring line ``{key}`` in a function decorated with :func:`shared_doc` becomes the
+``Parameters`` heading and the entry :data:`ENTRIES` ``[key]`` (further parameters
+follow it in the docstring as usual), so that the argument every formatter of a study
+takes is described once (:mod:`smehs_sym.docstrings`).
+"""
+
+from __future__ import annotations
+
+from smehs_sym.docstrings import doc_entries
+
+_ENTRIES = {
+    "paper_experiments": """data : PaperExperiments
+    A run of :func:`smehs_sym.paper.experiments.run_paper_experiments`.""",
+    "directions_study": """study : DirectionsStudy
+    The both-directions study
+    (:func:`smehs_sym.paper.directions_study.run_directions_study`).""",
+    "design_study": """study : DesignStudy
+    The measured study.""",
+    "identification_result": """result : IdentificationResult
+    The fit.""",
+    "monte_carlo_study": """study : MonteCarloStudy
+    A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.""",
+    "rig_sensitivity": """s : RigSensitivity
+    The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.""",
+    "rig": """rig : RigParameters
+    The rig.""",
+    "cell_value": """value : object
+    The cell (float, int, str, bool or None).""",
+    "cell_formatter": """cell : callable
+    As for :meth:`text_rows`.""",
+    "parser": """parser : argparse.ArgumentParser
+    The parser to extend.""",
+    "option_text": """text : str
+    The option's value.""",
+}
+
+ENTRIES: dict[str, str] = {key: "Parameters\n----------\n" + entry
+                           for key, entry in _ENTRIES.items()}
+"""Placeholder -> the ``Parameters`` heading and its first entry."""
+
+shared_doc = doc_entries(**ENTRIES)
+"""Decorator filling the ``{key}`` lines of a docstring from :data:`ENTRIES`."""
