@@ -44,11 +44,12 @@ def test_a_filled_docstring_reads_as_written_out() -> None:
     assert "\nReturns\n-------\nstr\n" in doc
 
 
-def test_every_entry_is_a_parameters_section() -> None:
+def test_every_entry_is_a_section_heading_and_an_entry() -> None:
     for key, entry in ENTRIES.items():
-        lines = entry.splitlines()
-        assert lines[:2] == ["Parameters", "----------"], key
-        assert " : " in lines[2] and lines[3].startswith("    "), key
+        heading, dashes, first, description, *_ = entry.splitlines()
+        assert heading in ("Parameters", "Raises") and dashes == "-" * len(heading), key
+        assert first.strip() == first and description.startswith("    "), key
+        assert heading != "Parameters" or " : " in first, key
 
 
 def test_no_docstring_of_the_package_keeps_a_placeholder() -> None:

@@ -35,8 +35,10 @@ from smehs_sym.benchmarks.results_doc import (
 from smehs_sym.benchmarks.suite import CASES, run_cases
 from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 
+@shared_doc
 def main(argv: list[str] | None = None) -> int:
     """``smehs-sym bench``: run the benchmark cases and print the figures.
 
@@ -54,13 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit status: 0, or 3 when the memory case's alternative is not installed.
 
-    Raises
-    ------
-    ArgumentsError
-        For bad options (exit 2).
+    {bad_options}
     """
-    parser = OneLineParser(prog="smehs-sym bench",
-                           description=__doc__.splitlines()[0])
+    parser = OneLineParser.command("bench", __doc__)
     parser.add_argument("--quick", action="store_true",
                         help="shorter horizons and fewer points, for a smoke test")
     add_output_options(parser)

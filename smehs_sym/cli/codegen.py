@@ -166,8 +166,7 @@ def main(argv: list[str] | None = None) -> int:
         For a bad option value (``--fmu``, ``--controller``, ``--precision``,
         ``--prefix``, substeps, ``--ads-gain``, ``--set``); a ValueError, so exit 2.
     """
-    parser = OneLineParser(prog="smehs-sym codegen",
-                           description=__doc__.splitlines()[0])
+    parser = OneLineParser.command("codegen", __doc__)
     parser.add_argument("--out", required=True, metavar="DIR", type=output_folder,
                         help="output folder")
     parser.add_argument("--fmu", default=None, metavar="controller|plant",

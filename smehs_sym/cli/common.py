@@ -321,6 +321,24 @@ class OneLineParser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = NEGATIVE_NUMBER
 
+    @classmethod
+    def command(cls, name: str, doc: str) -> OneLineParser:
+        """The parser of ``smehs-sym name``, described by the first line of ``doc``.
+
+        Parameters
+        ----------
+        name : str
+            The subcommand (``damping``, ``energy``, ...).
+        doc : str
+            The command module's docstring.
+
+        Returns
+        -------
+        OneLineParser
+            An empty parser with ``prog`` and ``description`` set.
+        """
+        return cls(prog=f"smehs-sym {name}", description=doc.splitlines()[0])
+
     def error(self, message: str):  # noqa: D102 - argparse's hook
         """argparse's error hook: raise instead of printing usage and exiting.
 

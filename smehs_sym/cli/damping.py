@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         0 on success (bad input raises, reported by :func:`~smehs_sym.cli.common.run_cli`
         as one line with exit status 2).
     """
-    parser = OneLineParser(prog="smehs-sym damping", description=__doc__.splitlines()[0])
+    parser = OneLineParser.command("damping", __doc__)
     parser.add_argument("--direction", choices=DIRECTIONS, default="extend",
                         help="extend (default: the paper's picture, p2 meters out) or "
                              "retract (roles swapped: p1 meters out, ADS on p1)")

@@ -11,14 +11,20 @@ retracting load drop without and with ADS on p1, next to the plant alone
 
 from __future__ import annotations
 
-from smehs_sym.cli.common import OneLineParser, add_params_option, controller_names, load_rig
-from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
+from smehs_sym.cli.common import OneLineParser, controller_names
+from smehs_sym.cli.output import (
+    emit,
+    parameters_of,
+    parse_rig_command,
+)
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.controllers import CONTROLLERS
 from smehs_sym.paper.directions_study import run_directions_study
 from smehs_sym.presentation.directions import FORMATTERS, document
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 
+@shared_doc
 def main(argv: list[str] | None = None) -> int:
     """``smehs-sym directions``: run the both-directions study and print it.
 
@@ -33,23 +39,16 @@ def main(argv: list[str] | None = None) -> int:
     int
         0 once the table and its sentences are printed.
 
-    Raises
-    ------
-    ArgumentsError
-        For bad options (exit 2).
+    {bad_options}
     """
-    ap = OneLineParser(prog="smehs-sym directions", description=__doc__.splitlines()[0])
+    ap = OneLineParser.command("directions", __doc__)
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help=f"comma-separated controllers (default {','.join(CONTROLLERS)})")
     ap.add_argument("--ka", type=float, default=None,
                     help="ADS gain K_a, Pa*s^2/m (default: m_a = 100 kg)")
     ap.add_argument("--solver", choices=SOLVERS, default="rk4",
                     help="plant integrator (default rk4, compiled)")
-    add_output_options(ap)
-    add_params_option(ap)
-    args = ap.parse_args(argv)
-    check_output(args, 1)
-    rig = load_rig(args.params, args.allow_unusual)
+    args, rig = parse_rig_command(ap, argv, 1)
     study = run_directions_study(rig, controllers=args.controllers, solver=args.solver,
                                  compiled=True, ads_gain=args.ka)
     return emit(args, document(study, parameters_of(args)),

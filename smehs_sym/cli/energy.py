@@ -17,12 +17,14 @@ from __future__ import annotations
 
 from smehs_sym.cli.common import (
     OneLineParser,
-    add_params_option,
     check_ads_options,
     check_values,
-    load_rig,
 )
-from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
+from smehs_sym.cli.output import (
+    emit,
+    parameters_of,
+    parse_rig_command,
+)
 from smehs_sym.energy.pareto import (
     DEFAULT_ADDED_MASSES,
     DEFAULT_CONTROLLERS,
@@ -48,8 +50,10 @@ from smehs_sym.presentation.damping_tables import readable
 from smehs_sym.presentation.energy import balance_table, pareto_table, supply_table
 from smehs_sym.presentation.energy_narrative import energy_conclusions
 from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 
+@shared_doc
 def main(argv: list[str] | None = None) -> int:
     """``smehs-sym energy``: the energy study of active damping, printed.
 
@@ -64,12 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     int
         0 after the balances and the Pareto front.
 
-    Raises
-    ------
-    ArgumentsError
-        For bad options (exit 2).
+    {bad_options}
     """
-    ap = OneLineParser(prog="smehs-sym energy", description=__doc__.splitlines()[0])
+    ap = OneLineParser.command("energy", __doc__)
     ap.add_argument("--supply", nargs="+", choices=("constant", "load-sensing"),
                     default=["constant", "load-sensing"],
                     help="supply models of the energy columns (default both)")
@@ -96,11 +97,7 @@ def main(argv: list[str] | None = None) -> int:
                          "(default: the meter-in valve's rated flow)")
     ap.add_argument("--no-error-estimate", action="store_true",
                     help="skip the quadrature error estimate (halves the accounting time)")
-    add_output_options(ap)
-    add_params_option(ap)
-    args = ap.parse_args(argv)
-    check_output(args, 3)
-    rig = load_rig(args.params, args.allow_unusual)
+    args, rig = parse_rig_command(ap, argv, 3)
     check_ads_options(args, KA_UNIT)
     if args.added_mass is not None:
         ka = [m / rig.annulus_area for m in args.added_mass]

@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     ArgumentsError
         For bad options (exit 2).
     """
-    ap = OneLineParser(prog="smehs-sym experiments", description=__doc__.splitlines()[0])
+    ap = OneLineParser.command("experiments", __doc__)
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),
                     help="comma-separated controllers to compare "
                          f"(default {','.join(CONTROLLERS)})")

@@ -62,6 +62,20 @@ def _noise(text: str) -> dict[str, float]:
     return out
 
 
+_DESIGN_OPTIONS: tuple[tuple[str, str, str, str], ...] = (
+    ("--duration", "duration", "S", "length, s"),
+    ("--ts", "sample_time", "S", "sample time, s"),
+    ("--velocity", "velocity", "M/S", "peak rod velocity of the reference, m/s"),
+    ("--min-frequency", "min_frequency", "HZ", "lowest sine of the multisine, Hz"),
+    ("--max-frequency", "max_frequency", "HZ", "highest sine, Hz"),
+    ("--p2-set", "p2_set", "PA", "rod-side pressure held by valve 2, Pa"),
+    ("--load", "load", "N", "load force, N"),
+    ("--seed", "seed", "N", "seed of the phases"),
+)
+"""The options of the suggested experiment: option, field of :class:`ExcitationDesign`
+(its default), metavar, meaning with unit."""
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = OneLineParser(
         prog="smehs-sym identify", description=__doc__.splitlines()[0],
@@ -95,22 +109,11 @@ def _parser() -> argparse.ArgumentParser:
     ex.add_argument("--suggest", metavar="FILE.csv", type=output_file,
                     help="write an identification experiment for --fit instead of fitting")
     d = ExcitationDesign()
-    ex.add_argument("--duration", type=float, default=d.duration, metavar="S",
-                    help=f"length, s ({d.duration:g})")
-    ex.add_argument("--ts", type=float, default=d.sample_time, metavar="S",
-                    help=f"sample time, s ({d.sample_time:g})")
-    ex.add_argument("--velocity", type=float, default=d.velocity, metavar="M/S",
-                    help=f"peak rod velocity of the reference, m/s ({d.velocity:g})")
-    ex.add_argument("--min-frequency", type=float, default=d.min_frequency, metavar="HZ",
-                    help=f"lowest sine of the multisine, Hz ({d.min_frequency:g})")
-    ex.add_argument("--max-frequency", type=float, default=d.max_frequency, metavar="HZ",
-                    help=f"highest sine, Hz ({d.max_frequency:g})")
-    ex.add_argument("--p2-set", type=float, default=d.p2_set, metavar="PA",
-                    help=f"rod-side pressure held by valve 2, Pa ({d.p2_set:g})")
-    ex.add_argument("--load", type=float, default=d.load, metavar="N",
-                    help=f"load force, N ({d.load:g})")
-    ex.add_argument("--seed", type=int, default=d.seed, metavar="N",
-                    help=f"seed of the phases ({d.seed})")
+    for option, field, metavar, meaning in _DESIGN_OPTIONS:
+        default = getattr(d, field)
+        kind, shown = (int, f"{default}") if field == "seed" else (float, f"{default:g}")
+        ex.add_argument(option, type=kind, default=default, metavar=metavar,
+                        help=f"{meaning} ({shown})")
     ex.add_argument("--simulate-on", metavar="FILE.toml",
                     help="run the experiment on this rig instead (a synthetic log)")
     ex.add_argument("--noise-seed", type=int, default=None, metavar="N",

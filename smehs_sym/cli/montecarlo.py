@@ -147,7 +147,7 @@ def build_parser() -> OneLineParser:
     OneLineParser
         The parser of ``smehs-sym montecarlo`` with all its options.
     """
-    ap = OneLineParser(prog="smehs-sym montecarlo", description=__doc__.splitlines()[0])
+    ap = OneLineParser.command("montecarlo", __doc__)
     ap.add_argument("--runs", type=_positive, default=DEFAULT_RUNS,
                     help=f"number of rigs (default {DEFAULT_RUNS})")
     ap.add_argument("--seed", type=_non_negative, default=0, help="seed (default 0)")

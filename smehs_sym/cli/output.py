@@ -12,7 +12,8 @@ import argparse
 import sys
 from collections.abc import Callable, Mapping
 
-from smehs_sym.cli.common import output_folder
+from smehs_sym.cli.common import add_params_option, load_rig, output_folder
+from smehs_sym.plant.params import RigParameters
 from smehs_sym.presentation.output import Document, csv_needs_folder, render
 from smehs_sym.presentation.table import FORMATS
 
@@ -53,6 +54,35 @@ def check_output(args: argparse.Namespace, tables: int) -> None:
     if out is not None and args.format != "csv":
         raise ValueError(f"--out {str(out)!r} is for --format csv (one file per table); "
                          f"--format {args.format} prints to stdout")
+
+
+def parse_rig_command(parser: argparse.ArgumentParser, argv: list[str] | None,
+                      tables: int) -> tuple[argparse.Namespace, RigParameters]:
+    """Finish a command that computes on one rig: add the output options and
+    ``--params``/``--allow-unusual`` last, parse, check the output choice
+    (:func:`check_output`), then load the rig.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser, its own options added.
+    argv : list of str or None
+        The arguments; None: ``sys.argv[1:]``.
+    tables : int
+        How many tables the command writes (at least).
+
+    Returns
+    -------
+    args : argparse.Namespace
+        The parsed options.
+    rig : RigParameters
+        The paper's rig, or the one of ``--params``.
+    """
+    add_output_options(parser)
+    add_params_option(parser)
+    args = parser.parse_args(argv)
+    check_output(args, tables)
+    return args, load_rig(args.params, args.allow_unusual)
 
 
 def parameters_of(args: argparse.Namespace, drop: tuple[str, ...] = ("format", "out"),

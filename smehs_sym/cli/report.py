@@ -55,8 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     ArgumentsError
         For bad options.
     """
-    parser = OneLineParser(prog="smehs-sym report",
-                           description=__doc__.splitlines()[0])
+    parser = OneLineParser.command("report", __doc__)
     parser.add_argument("--out", default="report", type=output_folder,
                         help="output folder (default: report)")
     parser.add_argument("--fast", action="store_true",

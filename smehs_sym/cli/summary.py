@@ -8,16 +8,20 @@ from __future__ import annotations
 
 from smehs_sym.cli.common import (
     OneLineParser,
-    add_params_option,
     add_point_options,
-    load_rig,
     solve_point,
 )
-from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
+from smehs_sym.cli.output import (
+    emit,
+    parameters_of,
+    parse_rig_command,
+)
 from smehs_sym.presentation import summary
 from smehs_sym.presentation.output import Document
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 
+@shared_doc
 def main(argv: list[str] | None = None) -> int:
     """``smehs-sym summary``: print the model's signals, the rig's parameters and one
     operating point (``--position --velocity --load --p2``, default the paper's).
@@ -33,19 +37,11 @@ def main(argv: list[str] | None = None) -> int:
     int
         Zero: the summary is printed.
 
-    Raises
-    ------
-    ArgumentsError
-        For bad options (exit 2).
+    {bad_options}
     """
-    parser = OneLineParser(prog="smehs-sym summary",
-                           description=__doc__.splitlines()[0])
+    parser = OneLineParser.command("summary", __doc__)
     add_point_options(parser)
-    add_output_options(parser)
-    add_params_option(parser)
-    args = parser.parse_args(argv)
-    check_output(args, 3)
-    rig = load_rig(args.params, args.allow_unusual)
+    args, rig = parse_rig_command(parser, argv, 3)
     op = solve_point(args, rig)
     used = {"position": op.position, "velocity": op.velocity, "load_force": op.load_force,
             "p2": op.p2}

@@ -1,9 +1,10 @@
-"""The numpydoc ``Parameters`` entries that many presentation and CLI functions share.
+"""The numpydoc entries that many presentation and CLI functions share.
 
 A docstring line ``{key}`` in a function decorated with :func:`shared_doc` becomes the
-``Parameters`` heading and the entry :data:`ENTRIES` ``[key]`` (further parameters
+section heading and the entry :data:`ENTRIES` ``[key]`` (further entries of the section
 follow it in the docstring as usual), so that the argument every formatter of a study
-takes is described once (:mod:`smehs_sym.docstrings`).
+takes, or the error every command raises, is described once
+(:mod:`smehs_sym.docstrings`).
 """
 
 from __future__ import annotations
@@ -36,9 +37,16 @@ _ENTRIES = {
     The option's value.""",
 }
 
-ENTRIES: dict[str, str] = {key: "Parameters\n----------\n" + entry
-                           for key, entry in _ENTRIES.items()}
-"""Placeholder -> the ``Parameters`` heading and its first entry."""
+_RAISES = {
+    "bad_options": """ArgumentsError
+    For bad options (exit 2).""",
+}
+
+ENTRIES: dict[str, str] = {
+    **{key: "Parameters\n----------\n" + entry for key, entry in _ENTRIES.items()},
+    **{key: "Raises\n------\n" + entry for key, entry in _RAISES.items()},
+}
+"""Placeholder -> a section heading (``Parameters`` or ``Raises``) and its first entry."""
 
 shared_doc = doc_entries(**ENTRIES)
 """Decorator filling the ``{key}`` lines of a docstring from :data:`ENTRIES`."""
