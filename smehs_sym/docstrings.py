@@ -1,23 +1,22 @@
 """Numpydoc entries shared between docstrings, written once.
 
-Functions of one module often take the same argument (the study they format, the
-parser they extend) and describe it in the same words. :func:`doc_entries` keeps that
-description in one place: a docstring line that is only ``{name}`` is replaced, at
-import, by the entry ``name``, indented as the placeholder is. The docstring a user
-reads (``help()``, :func:`inspect.getdoc`) is the complete one.
+Functions often take the same argument (the study they format, the parser they extend)
+and describe it in the same words. :func:`doc_entries` keeps that description in one
+place: a docstring line that is only ``{name}`` is replaced, at import, by the entry
+``name`` (a section heading and its first item, say), indented as the placeholder is.
+The docstring a user reads (``help()``, :func:`inspect.getdoc`) is the complete one.
 
 Example::
 
-    _STUDY = '''study : DirectionsStudy
-        The both-directions study.'''
-    _doc = doc_entries(study=_STUDY)
+    _doc = doc_entries(study='''Parameters
+    ----------
+    study : DirectionsStudy
+        The both-directions study.''')
 
     @_doc
     def format_text(study: DirectionsStudy) -> str:
         '''The study as plain text.
 
-        Parameters
-        ----------
         {study}
 
         Returns
@@ -25,6 +24,9 @@ Example::
         str
             The text.
         '''
+
+:mod:`smehs_sym.presentation.parameter_docs` holds the entries the presentation and
+CLI modules share.
 """
 
 from __future__ import annotations

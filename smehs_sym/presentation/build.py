@@ -41,6 +41,7 @@ from smehs_sym.presentation import (
     locus,
     narrative,
 )
+from smehs_sym.presentation import report_settings as rs
 from smehs_sym.presentation.closed_loop_parts import (
     part_directions,
     part_energy,
@@ -59,15 +60,8 @@ from smehs_sym.presentation.document import (
     generated_line,
     write_report,
 )
-from smehs_sym.presentation.report_settings import (
-    FAST_DIRECTIONS,
-    FAST_ENERGY_MASSES,
-    FAST_MC_RUNS,
-    FAST_SENSITIVITY,
-    FAST_TRACKING,
-    Progress,
-    ReportSettings,
-)
+from smehs_sym.presentation.parameter_docs import shared_doc
+from smehs_sym.presentation.report_settings import Progress, ReportSettings
 from smehs_sym.presentation.retract_narrative import retract_conclusions
 from smehs_sym.presentation.summary import format_operating_point, format_signals, parameter_source
 from smehs_sym.presentation.table import Table
@@ -126,17 +120,11 @@ def _figure_blocks(figs: list[tuple[str, str, Figure]]) -> list[Block]:
     return [FigureBlock(name, caption, fig) for name, caption, fig in figs]
 
 
+@shared_doc
 def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) -> list[Block]:
     """Bode diagrams, compliance resonance and loop margins (smehs_sym.paper.bode_study).
 
-    Parameters
-    ----------
-    settings : ReportSettings
-        The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
-    op : OperatingPoint
-        The paper's operating point solved on ``settings.rig``.
-    progress : callable
-        Told what is being computed (one line each).
+    {report_part}
 
     Returns
     -------
@@ -171,14 +159,14 @@ def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) 
     return blocks
 
 
+@shared_doc
 def part_root_locus(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
     """Pole loci along K_a, position, load and the gains (smehs_sym.paper.locus_study).
 
-    Parameters
-    ----------
-    settings, op, progress
-        As for :func:`part_bode`; this part reads ``settings.rig`` and ``settings.fast`` only.
+    It reads ``settings.rig`` and ``settings.fast`` only.
+
+    {report_part}
 
     Returns
     -------
@@ -206,15 +194,14 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
     return blocks
 
 
+@shared_doc
 def part_damping(settings: ReportSettings, op: OperatingPoint,
                  progress: Progress) -> list[Block]:
     """Damping/natural-frequency tables and the generated conclusion.
 
-    Parameters
-    ----------
-    settings, op, progress
-        As for :func:`part_bode`: the damping study is made at ``op``, its stages told to
-        ``progress``.
+    The damping study is made at ``op``, its stages told to ``progress``.
+
+    {report_part}
 
     Returns
     -------
@@ -283,16 +270,16 @@ def retract_damping_blocks(settings: ReportSettings, progress: Progress) -> list
     ]
 
 
+@shared_doc
 def part_codegen(settings: ReportSettings, op: OperatingPoint,
                  progress: Progress) -> list[Block]:
     """Generated C code of the damping-experiment controller and its size report.
 
     The C code is written into a temporary folder, removed afterwards.
 
-    Parameters
-    ----------
-    settings, op, progress
-        As for :func:`part_bode` (``op`` unused); the builds are told to ``progress``.
+    ``op`` is not used; the builds are told to ``progress``.
+
+    {report_part}
 
     Returns
     -------
@@ -371,16 +358,16 @@ FAST_NOTES: dict[str, Callable[[ReportSettings], tuple[str, tuple[str, ...]]]] =
                            "damping_vs_ka_retract", "retract_forms", "damping")),
     "bode": _fast_bode,
     "root-locus": _fast_locus,
-    "experiments": lambda s: (f"RK4 instead of CVODES, a {FAST_TRACKING:g} s tracking run, "
+    "experiments": lambda s: (f"RK4 instead of CVODES, a {rs.FAST_TRACKING:g} s tracking run, "
                               "the builders' gains untuned, no mismatch rows, "
-                              f"{min(s.mc_runs, FAST_MC_RUNS)} Monte-Carlo rigs: not "
+                              f"{min(s.mc_runs, rs.FAST_MC_RUNS)} Monte-Carlo rigs: not "
                               "comparable with the default report", ()),
-    "sensitivity": lambda s: (f"a {len(FAST_SENSITIVITY['bulk_moduli'])} x "
-                              f"{len(FAST_SENSITIVITY['dead_volumes'])} grid, interpreted "
+    "sensitivity": lambda s: (f"a {len(rs.FAST_SENSITIVITY['bulk_moduli'])} x "
+                              f"{len(rs.FAST_SENSITIVITY['dead_volumes'])} grid, interpreted "
                               "plant: not comparable with the default report", ()),
-    "directions": lambda s: (", ".join(CONTROLLERS[n].label for n in FAST_DIRECTIONS)
+    "directions": lambda s: (", ".join(CONTROLLERS[n].label for n in rs.FAST_DIRECTIONS)
                              + " only", ()),
-    "energy": lambda s: (f"BSTDNDO at {len(FAST_ENERGY_MASSES)} K_a values, one p2, the "
+    "energy": lambda s: (f"BSTDNDO at {len(rs.FAST_ENERGY_MASSES)} K_a values, one p2, the "
                          "load drop only: not comparable with the default report", ()),
 }
 

@@ -32,6 +32,7 @@ from smehs_sym.presentation.document import (
     Finding,
     Text,
 )
+from smehs_sym.presentation.parameter_docs import shared_doc
 from smehs_sym.presentation.report_settings import (
     FAST_DIRECTIONS,
     FAST_ENERGY_MASSES,
@@ -44,16 +45,15 @@ from smehs_sym.presentation.report_settings import (
 from smehs_sym.presentation.table import Table
 
 
+@shared_doc
 def part_experiments(settings: ReportSettings, op: OperatingPoint,
                      progress: Progress) -> list[Block]:
     """The paper's two experiments for every controller against its numbers
     (smehs_sym.paper.experiments).
 
-    Parameters
-    ----------
-    settings, op, progress
-        As for :func:`smehs_sym.presentation.build.part_bode`;
-        ``settings.mc_runs`` adds the Monte-Carlo study.
+    ``settings.mc_runs`` adds the Monte-Carlo study.
+
+    {report_part}
 
     Returns
     -------
@@ -114,15 +114,14 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
     return blocks
 
 
+@shared_doc
 def part_directions(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
     """Both directions of motion (smehs_sym.paper.directions_study).
 
-    Parameters
-    ----------
-    settings, op, progress
-        As for :func:`smehs_sym.presentation.build.part_bode`; ``op`` and
-        ``progress`` are not used (the study has its own operating points).
+    ``op`` and ``progress`` are not used (the study has its own operating points).
+
+    {report_part}
 
     Returns
     -------
@@ -153,16 +152,15 @@ ENERGY_P2_SETS = (2.5e6, 4.0e6)
 """p2 set-points of the report's energy study, Pa (the paper's 25 bar, and 40 bar)."""
 
 
+@shared_doc
 def part_energy(settings: ReportSettings, op: OperatingPoint,
                 progress: Progress) -> list[Block]:
     """The energy cost of ADS: balances, supply models, Pareto over K_a and p2
     (smehs_sym.energy).
 
-    Parameters
-    ----------
-    settings, op, progress
-        As for :func:`smehs_sym.presentation.build.part_bode`; the energy
-        study starts from ``op``.
+    The energy study starts from ``op``.
+
+    {report_part}
 
     Returns
     -------
@@ -252,15 +250,14 @@ def _monte_carlo_blocks(settings: ReportSettings, data, progress: Progress) -> l
     ]
 
 
+@shared_doc
 def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
                      progress: Progress) -> list[Block]:
     """Which rig gives the paper's numbers: the drop versus beta_e and dead volume.
 
-    Parameters
-    ----------
-    settings, op, progress
-        Those of every part (:func:`smehs_sym.presentation.build.part_bode`); only the
-        rig and ``fast`` matter here.
+    Only the rig and ``fast`` matter here.
+
+    {report_part}
 
     Returns
     -------

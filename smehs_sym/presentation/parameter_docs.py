@@ -31,6 +31,12 @@ _ENTRIES = {
     The cell (float, int, str, bool or None).""",
     "cell_formatter": """cell : callable
     As for :meth:`text_rows`.""",
+    "report_part": """settings : ReportSettings
+    The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+op : OperatingPoint
+    The paper's operating point solved on ``settings.rig``.
+progress : callable
+    Told what is being computed (one line each).""",
     "parser": """parser : argparse.ArgumentParser
     The parser to extend.""",
     "option_text": """text : str
