@@ -51,15 +51,18 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
-import control
 import numpy as np
 import scipy.linalg
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.plant.model import INPUTS, STATES, plant
 from smehs_sym.plant.params import RigParameters
+
+if TYPE_CHECKING:
+    import control
 
 DISTURBANCE_RATES = ("held", "observed")
 """How α̇ treats the disturbance rate: held at zero (the paper's NDO) or the observer's
@@ -200,6 +203,8 @@ def design_error_system(values: Mapping[str, float], disturbance_rates: str = "h
     ValueError
         For a missing or non-positive gain or an unknown ``disturbance_rates``.
     """
+    import control  # python-control costs seconds to import; only this function needs it
+
     _check_rates(disturbance_rates)
     g, rig = _design_values(values)
     c1, dv, _dload = model_slopes(rig)
