@@ -80,8 +80,8 @@ from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
 FMI2_HEADERS: tuple[str, ...] = ("fmi2Functions.h", "fmi2FunctionTypes.h",
                                  "fmi2TypesPlatform.h")
-"""The FMI 2.0.1 headers (Modelica Association, 2-clause BSD; package data in ``fmi2/``),
-copied into every FMU's ``sources/``."""
+"""The FMI 2.0.1 headers (Modelica Association, 2-clause BSD; package data in ``vendor/fmi2/``,
+third-party files kept as the standard ships them), copied into every FMU's ``sources/``."""
 
 PLATFORM = "linux64"
 """The FMI 2.0 platform folder of the binary built here."""
@@ -367,7 +367,7 @@ def _guid(xml_without_guid: str, sources: dict[str, str]) -> str:
 
 
 def _fmi2_header(name: str) -> str:
-    return resources.files("smehs_sym.codegen").joinpath("fmi2", name).read_text(
+    return resources.files("smehs_sym.codegen").joinpath("vendor", "fmi2", name).read_text(
         encoding="utf-8")
 
 
