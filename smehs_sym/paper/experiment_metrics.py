@@ -12,6 +12,7 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.design_response import DesignResponse, design_load_response
+from smehs_sym.docfill import fill_doc
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
 from smehs_sym.loop.metrics import (
     command_excursion,
@@ -33,7 +34,33 @@ OVERSHOOT_LEVEL = 0.5
 """Command level of the excursion metric: how long u1 stayed beyond ±0.5 in the
 direction of the overshoot after the load step (normalised command)."""
 
+_RUN_DOCS = {
+    "run_setup": """
+        controller : DiscreteController
+            The controller closing the loop.
+        scenario : Scenario
+            Reference, load and duration of the run.
+        rig : RigParameters
+            The simulated plant.
+        solver : str
+            Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+        compiled : bool
+            Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+        """,
+    "run_options": """
+        keep : bool
+            Keep the trajectory in the outcome (False saves memory in large studies).
+        effects : RigEffects or None
+            Sensor, valve and load-release effects of the simulated rig; None: ideal.
+        plant_form : {"exact", "polynomial"}
+            The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
+        """,
+}
+"""The parameters the three run functions share, written once (:mod:`smehs_sym.docfill`)."""
 
+
+
+@fill_doc(**_RUN_DOCS)
 def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                 solver: str, compiled: bool, keep: bool = True,
                 effects: RigEffects | None = None, plant_form: str = "exact") -> RunOutcome:
@@ -43,22 +70,8 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller closing the loop.
-    scenario : Scenario
-        Reference, load and duration of the run.
-    rig : RigParameters
-        The simulated plant.
-    solver : str
-        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-    compiled : bool
-        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
-    keep : bool
-        Keep the trajectory in the outcome (False saves memory in large studies).
-    effects : RigEffects or None
-        Sensor, valve and load-release effects of the simulated rig; None: ideal.
-    plant_form : {"exact", "polynomial"}
-        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
+    {run_setup}
+    {run_options}
 
     Returns
     -------
@@ -76,6 +89,7 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
     return RunOutcome(result if keep else None, verdict, edges=result.edge_warnings)
 
 
+@fill_doc(**_RUN_DOCS)
 def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                      solver: str, compiled: bool, keep: bool = True,
                      effects: RigEffects | None = None, plant_form: str = "exact"
@@ -84,22 +98,8 @@ def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: Ri
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller closing the loop.
-    scenario : Scenario
-        Reference, load and duration of the run.
-    rig : RigParameters
-        The simulated plant.
-    solver : str
-        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-    compiled : bool
-        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
-    keep : bool
-        Keep the trajectory in the outcome (False saves memory in large studies).
-    effects : RigEffects or None
-        Sensor, valve and load-release effects of the simulated rig; None: ideal.
-    plant_form : {"exact", "polynomial"}
-        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
+    {run_setup}
+    {run_options}
 
     Returns
     -------
@@ -114,6 +114,7 @@ def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: Ri
     return TrackingOutcome(run, metrics)
 
 
+@fill_doc(**_RUN_DOCS)
 def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                       solver: str, compiled: bool, step_time: float, band: float,
                       keep: bool = True, effects: RigEffects | None = None,
@@ -123,26 +124,12 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller closing the loop.
-    scenario : Scenario
-        Reference, load and duration of the run.
-    rig : RigParameters
-        The simulated plant.
-    solver : str
-        Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-    compiled : bool
-        Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
+    {run_setup}
     step_time : float
         Time of the load step, s.
     band : float
         Band of the oscillation-duration metric, m.
-    keep : bool
-        Keep the trajectory in the outcome (False saves memory in large studies).
-    effects : RigEffects or None
-        Sensor, valve and load-release effects of the simulated rig; None: ideal.
-    plant_form : {"exact", "polynomial"}
-        The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
+    {run_options}
 
     Returns
     -------
