@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from smehs_sym.docfill import fill_doc
 from smehs_sym.plant.params import RigParameters
 
 
@@ -38,6 +39,22 @@ def _logistic(z: float) -> float:
 
 def _sign(z: float) -> float:
     return (z > 0.0) - (z < 0.0)
+
+
+_DOC_STATE_INPUT = """
+    Parameters
+    ----------
+    x : numpy.ndarray
+        State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
+        v_v2 1/s).
+    u : numpy.ndarray
+        Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
+
+    Returns
+    -------
+    numpy.ndarray
+"""
+"""Numpydoc entries shared by rhs and jacobian (:mod:`smehs_sym.docfill`)."""
 
 
 class NumpyPlant:
@@ -206,38 +223,20 @@ class NumpyPlant:
         J[7, 6], J[7, 7] = dav2_dx, dav2_dv
         return f, J
 
+    @fill_doc(state_input=_DOC_STATE_INPUT)
     def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative xdot = f(x, u).
 
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
-            v_v2 1/s).
-        u : numpy.ndarray
-            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
-
-        Returns
-        -------
-        numpy.ndarray
+        {state_input}
             xdot, units of x per second.
         """
         return self.rhs_and_jacobian(x, u)[0]
 
+    @fill_doc(state_input=_DOC_STATE_INPUT)
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Jacobian d xdot / d x.
 
-        Parameters
-        ----------
-        x : numpy.ndarray
-            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
-            v_v2 1/s).
-        u : numpy.ndarray
-            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
-
-        Returns
-        -------
-        numpy.ndarray
+        {state_input}
             The 8 × 8 Jacobian ∂ẋ/∂x.
         """
         return self.rhs_and_jacobian(x, u)[1]

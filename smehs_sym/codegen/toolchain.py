@@ -16,6 +16,7 @@ import numpy as np
 
 from smehs_sym.codegen.spec import GeneratedCode, WorkSizes, render_template, validate_precision
 from smehs_sym.compiler_flags import EXPORT_FLAGS
+from smehs_sym.docfill import fill_doc
 
 HOST_WARNING_FLAGS: tuple[str, ...] = (
     "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wconversion",
@@ -293,9 +294,7 @@ def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> Secti
     return SectionSizes(int(total[0]), int(total[1]), int(total[2]))
 
 
-def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> tuple[str, ...]:
-    """Symbols the objects reference but do not define (``nm -u``).
-
+_DOC_NM_INPUTS = """
     Parameters
     ----------
     objects : sequence of pathlib.Path
@@ -306,6 +305,16 @@ def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> t
     Returns
     -------
     tuple of str
+"""
+"""Numpydoc entries shared by undefined_symbols and forbidden_references
+(:mod:`smehs_sym.docfill`)."""
+
+
+@fill_doc(nm_inputs=_DOC_NM_INPUTS)
+def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> tuple[str, ...]:
+    """Symbols the objects reference but do not define (``nm -u``).
+
+    {nm_inputs}
         The symbol names (version suffixes removed), sorted.
 
     Raises
@@ -322,20 +331,12 @@ def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> t
     return tuple(sorted(names))
 
 
+@fill_doc(nm_inputs=_DOC_NM_INPUTS)
 def forbidden_references(objects: Sequence[Path], toolchain: Toolchain = HOST
                          ) -> tuple[str, ...]:
     """Which of :data:`FORBIDDEN_SYMBOLS` the objects reference (should be none).
 
-    Parameters
-    ----------
-    objects : sequence of pathlib.Path
-        Object files.
-    toolchain : Toolchain
-        Whose ``nm`` to run (default :data:`HOST`).
-
-    Returns
-    -------
-    tuple of str
+    {nm_inputs}
         The forbidden symbols referenced, in :data:`FORBIDDEN_SYMBOLS` order.
     """
     undefined = set(undefined_symbols(objects, toolchain))
