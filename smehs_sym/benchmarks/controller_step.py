@@ -36,6 +36,7 @@ from smehs_sym.codegen.lean import (
 )
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.compiler_flags import EXPORT_LEAN_FLAGS
+from smehs_sym.docfill import fill_doc
 from smehs_sym.loop import simulate as sim
 from smehs_sym.plant.model import plant
 from smehs_sym.plant.params import PAPER_RIG
@@ -166,10 +167,7 @@ def c_ns_per_step(build: CBuild, n_steps: int, repeats: int) -> Timing:
     return Timing(tuple(v * 1e-9 for v in ns))
 
 
-def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
-    """Instructions per P_step by ``valgrind --tool=callgrind``: runs of n and 2n steps
-    over the recorded sequence, difference of the totals over n (removes start-up).
-
+_DOC_CALLGRIND_RUNS = """
     Parameters
     ----------
     build : CBuild
@@ -179,6 +177,17 @@ def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
 
     Returns
     -------
+"""
+"""Numpydoc entries shared by callgrind_instructions_per_step and callgrind_breakdown
+(:mod:`smehs_sym.docfill`)."""
+
+
+@fill_doc(callgrind_runs=_DOC_CALLGRIND_RUNS)
+def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
+    """Instructions per P_step by ``valgrind --tool=callgrind``: runs of n and 2n steps
+    over the recorded sequence, difference of the totals over n (removes start-up).
+
+    {callgrind_runs}
     float
         Instructions per P_step.
 
@@ -220,19 +229,12 @@ def _callgrind_by_function(out_file: Path) -> dict[str, int]:
     return counts
 
 
+@fill_doc(callgrind_runs=_DOC_CALLGRIND_RUNS)
 def callgrind_breakdown(build: CBuild, n_steps: int) -> dict[str, float]:
     """Instructions per P_step by where they are spent (libm function or generated code),
     from the difference of callgrind runs of n and 2n steps.
 
-    Parameters
-    ----------
-    build : CBuild
-        The compiled driver (:func:`build_c_driver`).
-    n_steps : int
-        n of the n- and 2n-step runs.
-
-    Returns
-    -------
+    {callgrind_runs}
     dict of str to float
         Instructions per step by where they are spent (libm function, generated code,
         other), largest first; entries below 0.5 left out.

@@ -9,6 +9,7 @@ from collections.abc import Callable
 
 from smehs_sym.benchmarks.damping import memory_damping_map
 from smehs_sym.benchmarks.harness import (
+    CASE_PARAMETERS_DOC,
     Figure,
     NotAvailableError,
     Report,
@@ -17,6 +18,7 @@ from smehs_sym.benchmarks.harness import (
     not_available,
 )
 from smehs_sym.benchmarks.throughput import _spec, run_study
+from smehs_sym.docfill import fill_doc
 
 MEMORY_LIMIT_MIB = 1024.0
 
@@ -88,15 +90,11 @@ MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {
 """What a fresh interpreter runs for a peak-RSS figure (``--memory-case NAME``)."""
 
 
+@fill_doc(case_parameters=CASE_PARAMETERS_DOC)
 def case_memory(settings: Settings, report: Report) -> None:
     """Peak RSS of the damping map and of the Monte-Carlo batch, fresh interpreters.
 
-    Parameters
-    ----------
-    settings : Settings
-        How much work the case does (full or quick).
-    report : Report
-        Receives the figures and notes.
+    {case_parameters}
     """
     idle = None
     if settings.extras:

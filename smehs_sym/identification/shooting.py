@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from smehs_sym.docfill import fill_doc
 from smehs_sym.identification.logs import MEASURED
 from smehs_sym.loop.plant_step import STATE_SCALE, rk4_step
 from smehs_sym.plant.model import INPUTS, STATES
@@ -188,6 +189,21 @@ def sample_functions(sample_time: float, substeps: int, fit: tuple[str, ...]
     return SampleFunctions(step, step_jacobian, a.sparsity(), b.sparsity())
 
 
+
+def _experiment_index_doc(total: str) -> str:
+    """The ``Parameters``/``Returns`` head of a layout offset of experiment ``e``, whose
+    value at e = n_experiments is the ``total``."""
+    return f"""
+        Parameters
+        ----------
+        e : int
+            Experiment index, 0 … n_experiments (n_experiments gives the {total}).
+
+        Returns
+        -------
+        int
+        """
+
 @dataclass(frozen=True)
 class Layout:
     """Where each experiment's nodes, constraints and data sit in the NLP vectors.
@@ -223,34 +239,20 @@ class Layout:
         """Number of fitted parameters (the first entries of the decision vector)."""
         return len(self.fit)
 
+    @fill_doc(experiment_index=_experiment_index_doc("length of the\n            decision vector"))
     def node_offset(self, e: int) -> int:
         """Index of experiment e's first node entry in the decision vector.
 
-        Parameters
-        ----------
-        e : int
-            Experiment index, 0 … n_experiments (n_experiments gives the length of the
-            decision vector).
-
-        Returns
-        -------
-        int
+        {experiment_index}
             n_fit plus 8·(N+1) for each earlier experiment.
         """
         return self.n_fit + sum(N_STATES * (n + 1) for n in self.samples[:e])
 
+    @fill_doc(experiment_index=_experiment_index_doc("number of\n            constraints"))
     def constraint_offset(self, e: int) -> int:
         """Index of experiment e's first continuity constraint.
 
-        Parameters
-        ----------
-        e : int
-            Experiment index, 0 … n_experiments (n_experiments gives the number of
-            constraints).
-
-        Returns
-        -------
-        int
+        {experiment_index}
             8·N summed over the earlier experiments.
         """
         return sum(N_STATES * n for n in self.samples[:e])
@@ -265,19 +267,12 @@ class Layout:
         """Number of continuity constraints: 8·ΣN."""
         return self.constraint_offset(len(self.samples))
 
+    @fill_doc(experiment_index=_experiment_index_doc("length of the\n            parameter vector"))
     def data_offset(self, e: int) -> int:
         """Index of experiment e's data in the NLP parameter vector (after the full
         start parameter vector and the three weights).
 
-        Parameters
-        ----------
-        e : int
-            Experiment index, 0 … n_experiments (n_experiments gives the length of the
-            parameter vector).
-
-        Returns
-        -------
-        int
+        {experiment_index}
             Where the experiment's held inputs start; its measurements follow them.
         """
         base = len(RigParameters.field_names()) + len(MEASURED)
