@@ -6,6 +6,7 @@ from __future__ import annotations
 from smehs_sym.benchmarks import results_doc as rd
 from smehs_sym.benchmarks.harness import Figure, Settings
 from smehs_sym.cli import run
+from smehs_sym.generated_block import replace_block
 
 MACHINE = {"date_utc": "2026-12-21 17:00 UTC", "cpu": "Test CPU", "nproc": 2,
            "memory_gib": 8.0, "platform": "Linux", "python": "3.11", "numpy": "2",
@@ -35,7 +36,7 @@ def test_block_has_machine_commit_and_every_figure_with_its_verdict():
 def test_write_replaces_only_the_block(tmp_path):
     doc = tmp_path / "b.md"
     doc.write_text(f"head\n{rd.BEGIN}\nold\n{rd.END}\ntail\n", encoding="utf-8")
-    rd.write_block(doc, _block())
+    replace_block(doc, rd.BEGIN, rd.END, _block())
     text = doc.read_text(encoding="utf-8")
     assert text.startswith("head\n") and text.endswith(f"{rd.END}\ntail\n")
     assert "old" not in text and text.count(rd.BEGIN) == 1

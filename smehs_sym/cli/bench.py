@@ -26,15 +26,16 @@ from smehs_sym.benchmarks.harness import (
 )
 from smehs_sym.benchmarks.memory import MEMORY_CASES
 from smehs_sym.benchmarks.results_doc import (
-    check_writable,
+    BEGIN,
+    END,
     git_commit,
     load_average,
     results_markdown,
-    write_block,
 )
 from smehs_sym.benchmarks.suite import CASES, run_cases
 from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
+from smehs_sym.generated_block import check_block, replace_block
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,9 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     check_output(args, 1)
     if args.write is not None:
         try:
-            check_writable(args.write)
+            check_block(args.write, BEGIN, END)
         except ValueError as exc:
-            parser.error(str(exc))
+            parser.error(f"--write {exc}")
     settings = Settings.quick_settings() if args.quick else Settings.full()
     if args.memory_case:
         try:
@@ -96,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write is not None:
         command = "smehs-sym bench" + (" --quick" if args.quick else "") + "".join(
             f" --only {c}" for c in args.only or ()) + f" --write {args.write}"
-        write_block(args.write, results_markdown(
+        replace_block(args.write, BEGIN, END, results_markdown(
             report.figures, machine, settings, commit, time.perf_counter() - t0,
             load_before, load_average(), command))
     doc = document(report.figures, machine, settings, report.notes,
