@@ -20,10 +20,12 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import minimize_scalar
 
+from smehs_sym.docfill import fill_doc
 from smehs_sym.linear import linearize
 from smehs_sym.linear.damping_map import as_axis
 from smehs_sym.linear.linearize import KA_UNIT
 from smehs_sym.linear.modes import (
+    DampingAnalysis,
     Mode,
     analyze_damping,
     hydraulic_modes,
@@ -182,45 +184,64 @@ def closed_form_mode(op: OperatingPoint, ka: float) -> tuple[float, float, float
     return float(w), float(z), float(d)
 
 
+def route_modes_doc(direction: str, reduced: str, pressure: str, valve: str,
+                    least_note: str = "") -> str:
+    """The ``Attributes`` entries of the :class:`RouteModes` fields, worded for one
+    direction (for :func:`smehs_sym.docfill.fill_doc`).
+
+    Parameters
+    ----------
+    direction : str
+        Prefix of the closed form's name (``""`` extending, ``"Retracting "``
+        retracting).
+    reduced : str
+        What the reduced python-control model is and what it feeds back.
+    pressure : str
+        The pressure ADS acts on (``"p2"`` extending, ``"p1"`` retracting).
+    valve : str
+        The valve regulating it in the full model (``"2"`` extending, ``"1"``
+        retracting).
+    least_note : str
+        A sentence more on the least damped pair (may be empty).
+
+    Returns
+    -------
+    str
+        The entries, indented as a docstring section's.
+    """
+    note = f"\n            {least_note}" if least_note else ""
+    closed_form = f"{direction}sympy" if direction else "Sympy"
+    return f"""
+        omega_sympy, zeta_sympy, decay_sympy : float
+            {closed_form} closed form with the linearised coefficients (b, C_i included).
+        omega_reduced, zeta_reduced : float
+            python-control: {reduced}, ``damp``.
+        omega_dae, zeta_dae, decay_dae : float
+            Ideal-ADS DAE on {pressure} (CasADi) linearised, algebraic {pressure} eliminated.
+        omega_full, zeta_full, decay_full : float
+            Full 8-state model, {pressure} regulated by valve {valve} with bandwidth ω_p.
+        full_stable : bool
+            Every pole of the full closed loop in the closed left half plane.
+        omega_full_least, zeta_full_least : float
+            The least damped complex pair of the full closed loop, whichever mode it is
+            (the hydraulic one, or the {pressure}-loop/valve mode), rad/s and 1; ζ < 0 if it
+            is unstable.{note}
+        """
+
+
+@fill_doc(route_modes=route_modes_doc(
+    "", "reduced model, K_a·a_L fed back to p_a", "p_a", "2 or 1",
+    "p_a is the pressure ADS acts on: p2 extending (valve 2), p1 retracting (valve 1)."))
 @dataclass(frozen=True)
-class DampingRow:
-    """All routes at one K_a (SI units; None where a formula is undefined).
+class RouteModes:
+    """The model-route columns of a damping row, one direction's as the other's (SI
+    units): :func:`route_values` makes them.
 
     Attributes
     ----------
-    ka : float
-        K_a, Pa·s²/m.
-    added_mass : float
-        m_a = K_a·A2, kg (the paper's K_a convention).
-    omega_eq15, zeta_eq16 : float
-        Eqs. (9)·(15) and (10)·(16) as printed (eqs. 9, 10 at K_a = 0).
-    omega_eq13 : float
-        Eq. (13) solved as printed (a fourth root).
-    zeta_eq14 : float or None
-        Eq. (14) as printed (None at K_a = 0).
-    omega_sympy, zeta_sympy, decay_sympy : float
-        Sympy closed form with the linearised coefficients (b, C_i included).
-    omega_reduced, zeta_reduced : float
-        python-control: reduced meter-in StateSpace, K_a·a_L fed back to p2, ``damp``.
-    omega_dae, zeta_dae, decay_dae : float
-        Ideal-ADS DAE (CasADi) linearised, algebraic p2 eliminated.
-    omega_full, zeta_full, decay_full : float
-        Full 8-state model, p2 regulated by valve 2 with bandwidth ω_p.
-    full_stable : bool
-        Every pole of the full closed loop in the closed left half plane.
-    omega_full_least, zeta_full_least : float
-        The least damped complex pair of the full closed loop, whichever mode it is
-        (the hydraulic one, or the p2-loop/valve mode); ζ < 0 if it is unstable.
-    disagreements : tuple of (str, float)
-        (column, relative difference to the ideal-ADS DAE) where it exceeds 1 %.
+    {route_modes}
     """
 
-    ka: float
-    added_mass: float
-    omega_eq15: float
-    zeta_eq16: float
-    omega_eq13: float
-    zeta_eq14: float | None
     omega_sympy: float
     zeta_sympy: float
     decay_sympy: float
@@ -235,6 +256,37 @@ class DampingRow:
     full_stable: bool
     omega_full_least: float
     zeta_full_least: float
+
+
+@fill_doc(route_modes=route_modes_doc(
+    "", "reduced meter-in StateSpace, K_a·a_L fed back to p2", "p2", "2"))
+@dataclass(frozen=True)
+class DampingRow(RouteModes):
+    """All routes at one K_a (SI units; None where a formula is undefined).
+
+    Attributes
+    ----------
+    ka : float
+        K_a, Pa·s²/m.
+    added_mass : float
+        m_a = K_a·A2, kg (the paper's K_a convention).
+    omega_eq15, zeta_eq16 : float
+        Eqs. (9)·(15) and (10)·(16) as printed (eqs. 9, 10 at K_a = 0).
+    omega_eq13 : float
+        Eq. (13) solved as printed (a fourth root).
+    zeta_eq14 : float or None
+        Eq. (14) as printed (None at K_a = 0).
+    {route_modes}
+    disagreements : tuple of (str, float)
+        (column, relative difference to the ideal-ADS DAE) where it exceeds 1 %.
+    """
+
+    ka: float
+    added_mass: float
+    omega_eq15: float
+    zeta_eq16: float
+    omega_eq13: float
+    zeta_eq14: float | None
     disagreements: tuple[tuple[str, float], ...]
 
 
@@ -338,6 +390,32 @@ def route_columns(reduced: Mode, dae: Mode, full: Mode) -> dict[str, float]:
     }
 
 
+def route_values(sympy_mode: tuple[float, float, float], reduced: Mode, dae: Mode,
+                 full: DampingAnalysis) -> dict[str, float | bool]:
+    """The :class:`RouteModes` columns by name, from the closed form and the three models.
+
+    Parameters
+    ----------
+    sympy_mode : tuple of float
+        ``(ω rad/s, ζ 1, σ 1/s)`` of the sympy closed form.
+    reduced, dae : Mode
+        Hydraulic mode of the reduced python-control model and of the ideal-ADS DAE.
+    full : DampingAnalysis
+        The full model with a realised pressure loop (its hydraulic mode, stability and
+        least damped pair).
+
+    Returns
+    -------
+    dict
+        Every :class:`RouteModes` field by name (rad/s, 1, 1/s; ``full_stable`` bool).
+    """
+    w_s, z_s, d_s = sympy_mode
+    w_least, z_least = least_damped_pair(full)
+    return {"omega_sympy": w_s, "zeta_sympy": z_s, "decay_sympy": d_s,
+            **route_columns(reduced, dae, full.hydraulic), "full_stable": full.stable,
+            "omega_full_least": w_least, "zeta_full_least": z_least}
+
+
 def disagreements(values: dict[str, float | None],
                   compared: tuple[tuple[str, str], ...]) -> tuple[tuple[str, float], ...]:
     """The routes that differ from their reference by more than :data:`DISAGREEMENT`.
@@ -413,24 +491,18 @@ def damping_study(
         printed = derivation.evaluate_paper_claims(
             K_c_value=coeff.K_c, A_1_value=coeff.A_1, beta_value=coeff.beta_e,
             V_1_value=coeff.V_1, m_value=coeff.m, added_mass_value=m_a)
-        w_s, z_s, d_s = closed_form_mode(op, ka)
         red = analyze_damping(linearize.reduced_model_with_ads(op, ka=ka)).hydraulic
         dae = analyze_damping(linearize.ideal_ads_model(op, ka=ka)).hydraulic
-        full_an = analyze_damping(linearize.full_ads_model(op, ka=ka, bandwidth=bw))
-        full = full_an.hydraulic
+        full = analyze_damping(linearize.full_ads_model(op, ka=ka, bandwidth=bw))
         b0 = analyze_damping(linearize.ideal_ads_model(op_b0, ka=ka)).hydraulic
         no_friction.append((b0.natural_frequency, b0.damping_ratio))
         values = {
             "omega_eq15": printed.omega_h3_eq15, "zeta_eq16": printed.zeta_h3_eq16,
             "omega_eq13": printed.omega_h3_eq13, "zeta_eq14": printed.zeta_h3_eq14,
-            "omega_sympy": w_s, "zeta_sympy": z_s, "decay_sympy": d_s,
-            **route_columns(red, dae, full),
+            **route_values(closed_form_mode(op, ka), red, dae, full),
         }
-        flags = disagreements(values, _COMPARED)
-        w_least, z_least = least_damped_pair(full_an)
-        rows.append(DampingRow(ka=ka, added_mass=m_a, full_stable=full_an.stable,
-                               omega_full_least=w_least, zeta_full_least=z_least,
-                               disagreements=flags, **values))
+        rows.append(DampingRow(ka=ka, added_mass=m_a,
+                               disagreements=disagreements(values, _COMPARED), **values))
     c0 = linear_coefficients(op_b0)
     z10_b0 = derivation.evaluate_paper_claims(
         K_c_value=c0.K_c, A_1_value=c0.A_1, beta_value=c0.beta_e, V_1_value=c0.V_1,

@@ -21,22 +21,25 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
+from smehs_sym.docfill import fill_doc
 from smehs_sym.linear import linearize
 from smehs_sym.linear import retract as lr
 from smehs_sym.linear.damping_map import as_axis
 from smehs_sym.linear.linearize import KA_UNIT
-from smehs_sym.linear.modes import analyze_damping, least_damped_pair
+from smehs_sym.linear.modes import analyze_damping
 from smehs_sym.paper import derivation as dv
 from smehs_sym.paper import derivation_retract as dr
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.damping_study import (
     DEFAULT_PRESSURE_BANDWIDTH,
+    RouteModes,
     _friction_slope_function,
     chamber_volume_values,
     closed_form_mode,
     default_ka_values,
     disagreements,
-    route_columns,
+    route_modes_doc,
+    route_values,
 )
 from smehs_sym.paper.scenarios import RETRACTING_DROP_LOAD
 from smehs_sym.plant.operating_point import (
@@ -177,8 +180,11 @@ def _form_functions():
     return tuple(sp.lambdify(args, forms[k].rhs, "numpy") for k in ("(13)", "(14)"))
 
 
+@fill_doc(route_modes=route_modes_doc(
+    "Retracting ", "reduced retracting model, −K_a·a_L fed back to p1", "p1", "1",
+    "Where it is not the hydraulic mode it is the one that limits the loop."))
 @dataclass(frozen=True)
-class RetractDampingRow:
+class RetractDampingRow(RouteModes):
     """All routes at one K_a while retracting (SI units).
 
     Attributes
@@ -190,20 +196,7 @@ class RetractDampingRow:
     omega_form, zeta_form : float
         The retracting forms of eqs. (9)/(13), (10)/(14): A2·√(β/(V2(m + m_a))) and
         K_c2/(2A2)·√(β(m + m_a)/V2) (new; b = C_i = 0).
-    omega_sympy, zeta_sympy, decay_sympy : float
-        Retracting sympy closed form with the linearised coefficients (b, C_i included).
-    omega_reduced, zeta_reduced : float
-        python-control: reduced retracting model, −K_a·a_L fed back to p1, ``damp``.
-    omega_dae, zeta_dae, decay_dae : float
-        Ideal-ADS DAE on p1 (CasADi), algebraic p1 eliminated.
-    omega_full, zeta_full, decay_full : float
-        Full 8-state model, p1 regulated by valve 1 with bandwidth ω_p.
-    full_stable : bool
-        Every pole of the full closed loop in the closed left half plane.
-    omega_full_least, zeta_full_least : float
-        The least damped complex pair of the full closed loop, whichever mode it is
-        (rad/s, 1): where it is not the hydraulic mode it is the one that limits the loop
-        (at the default point a ~500 rad/s pair that turns unstable first).
+    {route_modes}
     omega_extend, zeta_extend : float
         Extending sympy closed form at the same K_a (added mass K_a·A2) at the mirrored
         extending point.
@@ -215,20 +208,6 @@ class RetractDampingRow:
     added_mass: float
     omega_form: float
     zeta_form: float
-    omega_sympy: float
-    zeta_sympy: float
-    decay_sympy: float
-    omega_reduced: float
-    zeta_reduced: float
-    omega_dae: float
-    zeta_dae: float
-    decay_dae: float
-    omega_full: float
-    zeta_full: float
-    decay_full: float
-    full_stable: bool
-    omega_full_least: float
-    zeta_full_least: float
     omega_extend: float
     zeta_extend: float
     disagreements: tuple[tuple[str, float], ...]
@@ -312,7 +291,6 @@ def retract_damping_study(
     for ka in kas:
         m_a = lr.added_mass_retract(ka, rig)
         form = (coeff.K_c2, coeff.A_2, coeff.beta_e, coeff.V_2, coeff.m, m_a)
-        w_s, z_s, d_s = retract_closed_form_mode(op, ka)
         hs = lr.HYDRAULIC_STATES
         red = analyze_damping(lr.retract_model_with_ads(op, ka), hydraulic_states=hs)
         dae = analyze_damping(lr.ideal_ads_retract_model(op, ka), hydraulic_states=hs)
@@ -322,14 +300,12 @@ def retract_damping_study(
         w_e, z_e, _ = closed_form_mode(ext, ka)
         values = {
             "omega_form": float(w_fn(*form)), "zeta_form": float(z_fn(*form)),
-            "omega_sympy": w_s, "zeta_sympy": z_s, "decay_sympy": d_s,
-            **route_columns(red.hydraulic, dae.hydraulic, full.hydraulic),
+            **route_values(retract_closed_form_mode(op, ka), red.hydraulic, dae.hydraulic,
+                           full),
         }
-        flags = disagreements(values, _COMPARED)
-        w_least, z_least = least_damped_pair(full)
-        rows.append(RetractDampingRow(ka=ka, added_mass=m_a, full_stable=full.stable,
-                                      omega_full_least=w_least, zeta_full_least=z_least,
-                                      omega_extend=w_e, zeta_extend=z_e,
-                                      disagreements=flags, **values))
+        rows.append(RetractDampingRow(ka=ka, added_mass=m_a, omega_extend=w_e,
+                                      zeta_extend=z_e,
+                                      disagreements=disagreements(values, _COMPARED),
+                                      **values))
     v1, _ = chamber_volume_values(position, rig)
     return RetractDampingStudy(tuple(rows), op, coeff, ext, v1, bw)
