@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.params import RigParameters
 
 
@@ -41,20 +41,14 @@ def _sign(z: float) -> float:
     return (z > 0.0) - (z < 0.0)
 
 
-_DOC_STATE_INPUT = """
-    Parameters
-    ----------
-    x : numpy.ndarray
-        State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
-        v_v2 1/s).
-    u : numpy.ndarray
-        Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
-
-    Returns
-    -------
-    numpy.ndarray
+_DOC_STATE_INPUT = """\
+x : numpy.ndarray
+    State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
+    v_v2 1/s).
+u : numpy.ndarray
+    Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
 """
-"""Numpydoc entries shared by rhs and jacobian (:mod:`smehs_sym.docfill`)."""
+"""Numpydoc entries shared by rhs_and_jacobian, rhs and jacobian (:mod:`smehs_sym.docstrings`)."""
 
 
 class NumpyPlant:
@@ -157,16 +151,13 @@ class NumpyPlant:
         return a, -w2 - k * (_logistic(hi) + _logistic(lo)), -2 * zeta * wn
 
     # --- the model ----------------------------------------------------------------
+    @fill_from({"state_input": _DOC_STATE_INPUT})
     def rhs_and_jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State derivative and its Jacobian d xdot / d x (8 x 8).
 
         Parameters
         ----------
-        x : numpy.ndarray
-            State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
-            v_v2 1/s).
-        u : numpy.ndarray
-            Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
+        {{state_input}}
 
         Returns
         -------
@@ -223,20 +214,32 @@ class NumpyPlant:
         J[7, 6], J[7, 7] = dav2_dx, dav2_dv
         return f, J
 
-    @fill_doc(state_input=_DOC_STATE_INPUT)
+    @fill_from({"state_input": _DOC_STATE_INPUT})
     def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative xdot = f(x, u).
 
-        {state_input}
+        Parameters
+        ----------
+        {{state_input}}
+
+        Returns
+        -------
+        numpy.ndarray
             xdot, units of x per second.
         """
         return self.rhs_and_jacobian(x, u)[0]
 
-    @fill_doc(state_input=_DOC_STATE_INPUT)
+    @fill_from({"state_input": _DOC_STATE_INPUT})
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Jacobian d xdot / d x.
 
-        {state_input}
+        Parameters
+        ----------
+        {{state_input}}
+
+        Returns
+        -------
+        numpy.ndarray
             The 8 × 8 Jacobian ∂ẋ/∂x.
         """
         return self.rhs_and_jacobian(x, u)[1]

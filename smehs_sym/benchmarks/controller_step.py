@@ -36,7 +36,7 @@ from smehs_sym.codegen.lean import (
 )
 from smehs_sym.codegen.spec import render_template
 from smehs_sym.compiler_flags import EXPORT_LEAN_FLAGS
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop import simulate as sim
 from smehs_sym.plant.model import plant
 from smehs_sym.plant.params import PAPER_RIG
@@ -61,6 +61,19 @@ class CBuild:
     sequence_length: int
 
 
+_DOC_STEP_INPUTS = """\
+controller : DiscreteController
+    The controller (its step Function and parameters pc).
+y : numpy.ndarray
+    Measurements per sample, (N, 3): x_L m, p1 Pa, p2 Pa.
+r : numpy.ndarray
+    References per sample, (N, n_r), in the controller's reference units.
+"""
+"""Numpydoc entries shared by build_c_driver and python_step_loop
+(:mod:`smehs_sym.docstrings`)."""
+
+
+@fill_from({"step_inputs": _DOC_STEP_INPUTS})
 def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
                    precision: str = "double", optimisation: str = codegen.OPTIMISATION
                    ) -> CBuild:
@@ -68,12 +81,7 @@ def build_c_driver(controller, y: np.ndarray, r: np.ndarray, work_dir: Path,
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller (its step Function and parameters pc).
-    y : numpy.ndarray
-        Measurements per sample, (N, 3): x_L m, p1 Pa, p2 Pa.
-    r : numpy.ndarray
-        References per sample, (N, n_r), in the controller's reference units.
+    {{step_inputs}}
     work_dir : Path
         Folder for the generated code and the executable (created if missing).
     precision : str
@@ -167,27 +175,27 @@ def c_ns_per_step(build: CBuild, n_steps: int, repeats: int) -> Timing:
     return Timing(tuple(v * 1e-9 for v in ns))
 
 
-_DOC_CALLGRIND_RUNS = """
-    Parameters
-    ----------
-    build : CBuild
-        The compiled driver (:func:`build_c_driver`).
-    n_steps : int
-        n of the n- and 2n-step runs.
+_DOC_CALLGRIND_RUNS = """\
+Parameters
+----------
+build : CBuild
+    The compiled driver (:func:`build_c_driver`).
+n_steps : int
+    n of the n- and 2n-step runs.
 
-    Returns
-    -------
+Returns
+-------
 """
 """Numpydoc entries shared by callgrind_instructions_per_step and callgrind_breakdown
-(:mod:`smehs_sym.docfill`)."""
+(:mod:`smehs_sym.docstrings`)."""
 
 
-@fill_doc(callgrind_runs=_DOC_CALLGRIND_RUNS)
+@fill_from({"callgrind_runs": _DOC_CALLGRIND_RUNS})
 def callgrind_instructions_per_step(build: CBuild, n_steps: int) -> float:
     """Instructions per P_step by ``valgrind --tool=callgrind``: runs of n and 2n steps
     over the recorded sequence, difference of the totals over n (removes start-up).
 
-    {callgrind_runs}
+    {{callgrind_runs}}
     float
         Instructions per P_step.
 
@@ -229,12 +237,12 @@ def _callgrind_by_function(out_file: Path) -> dict[str, int]:
     return counts
 
 
-@fill_doc(callgrind_runs=_DOC_CALLGRIND_RUNS)
+@fill_from({"callgrind_runs": _DOC_CALLGRIND_RUNS})
 def callgrind_breakdown(build: CBuild, n_steps: int) -> dict[str, float]:
     """Instructions per P_step by where they are spent (libm function or generated code),
     from the difference of callgrind runs of n and 2n steps.
 
-    {callgrind_runs}
+    {{callgrind_runs}}
     dict of str to float
         Instructions per step by where they are spent (libm function, generated code,
         other), largest first; entries below 0.5 left out.
@@ -279,17 +287,13 @@ def recorded_closed_loop(controller, settings: Settings) -> tuple[np.ndarray, np
     return _RECORDING[key]
 
 
+@fill_from({"step_inputs": _DOC_STEP_INPUTS})
 def python_step_loop(controller, y: np.ndarray, r: np.ndarray) -> np.ndarray:
     """The baseline: the controller's CasADi step Function called from Python per sample.
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller (its step Function and parameters pc).
-    y : numpy.ndarray
-        Measurements per sample, (N, 3): x_L m, p1 Pa, p2 Pa.
-    r : numpy.ndarray
-        References per sample, (N, n_r), in the controller's reference units.
+    {{step_inputs}}
 
     Returns
     -------

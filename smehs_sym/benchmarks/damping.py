@@ -20,7 +20,7 @@ from smehs_sym.benchmarks.harness import (
     speedup_figure,
     time_repeated,
 )
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear import linearize, modes
 from smehs_sym.linear.damping_map import damping_map
 from smehs_sym.paper.constants import PAPER_POINT
@@ -124,11 +124,11 @@ def memory_damping_map(settings: Settings) -> dict:
             "min_zeta": float(np.min(dm.zeta))}
 
 
-@fill_doc(case_parameters=CASE_PARAMETERS_DOC)
+@fill_from({"case_parameters": CASE_PARAMETERS_DOC})
 def case_damping(settings: Settings, report: Report) -> None:
     """Damping map of many operating points: CasADi map + batched eig vs a loop.
 
-    {case_parameters}
+    {{case_parameters}}
     """
     title = (f"damping map of {settings.damping_points:,} operating points (K_a x position "
              "x load, ideal ADS), damping_map: batched operating points, CasADi "

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.paper.experiments import damping_controller
 from smehs_sym.paper.scenarios import damping_scenario
 from smehs_sym.plant.params import PAPER_RIG
@@ -442,27 +442,27 @@ def _fmt_value(value: float | None, unit: str) -> str:
     return f"{value:.4g} {unit}"
 
 
-_DOC_RESULTS_ARGS = """
-    figures : sequence of Figure
-        The measured figures.
-    machine : dict
-        :func:`machine_description`.
-    settings : Settings
-        The run's settings (quick or full).
-    notes : sequence of str
-        Checks and notes collected while the cases ran.
+_DOC_RESULTS_ARGS = """\
+figures : sequence of Figure
+    The measured figures.
+machine : dict
+    :func:`machine_description`.
+settings : Settings
+    The run's settings (quick or full).
+notes : sequence of str
+    Checks and notes collected while the cases ran.
 """
-"""Numpydoc entries shared by format_text and document (:mod:`smehs_sym.docfill`)."""
+"""Numpydoc entries shared by format_text and document (:mod:`smehs_sym.docstrings`)."""
 
 
-@fill_doc(results_args=_DOC_RESULTS_ARGS)
+@fill_from({"results_args": _DOC_RESULTS_ARGS})
 def format_text(figures: Sequence[Figure], machine: dict, settings: Settings,
                 notes: Sequence[str]) -> str:
     """The results as an aligned plain-text table, followed by the notes.
 
     Parameters
     ----------
-    {results_args}
+    {{results_args}}
 
     Returns
     -------
@@ -544,14 +544,14 @@ def figures_table(figures: Sequence[Figure]) -> Table:
                  "baseline / toolkit)", cols, rows)
 
 
-@fill_doc(results_args=_DOC_RESULTS_ARGS)
+@fill_from({"results_args": _DOC_RESULTS_ARGS})
 def document(figures: Sequence[Figure], machine: dict, settings: Settings,
              notes: Sequence[str], parameters: dict) -> Document:
     """The results as the output document of ``smehs-sym bench``.
 
     Parameters
     ----------
-    {results_args}
+    {{results_args}}
     parameters : dict
         The command's options.
 
@@ -587,16 +587,16 @@ class Report:
     notes: list[str] = field(default_factory=list)
 
 
-CASE_PARAMETERS_DOC = """
-    Parameters
-    ----------
-    settings : Settings
-        How much work the case does (full or quick).
-    report : Report
-        Receives the figures and notes.
-    """
+CASE_PARAMETERS_DOC = """\
+Parameters
+----------
+settings : Settings
+    How much work the case does (full or quick).
+report : Report
+    Receives the figures and notes.
+"""
 """The parameters of every benchmark case ``case_*(settings, report)``, for its docstring
-(:mod:`smehs_sym.docfill`)."""
+(:mod:`smehs_sym.docstrings`)."""
 
 
 def ads_controller():

@@ -18,7 +18,7 @@ from smehs_sym.benchmarks.harness import (
     not_available,
 )
 from smehs_sym.benchmarks.throughput import _spec, run_study
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 
 MEMORY_LIMIT_MIB = 1024.0
 
@@ -90,11 +90,11 @@ MEMORY_CASES: dict[str, Callable[[Settings], dict]] = {
 """What a fresh interpreter runs for a peak-RSS figure (``--memory-case NAME``)."""
 
 
-@fill_doc(case_parameters=CASE_PARAMETERS_DOC)
+@fill_from({"case_parameters": CASE_PARAMETERS_DOC})
 def case_memory(settings: Settings, report: Report) -> None:
     """Peak RSS of the damping map and of the Monte-Carlo batch, fresh interpreters.
 
-    {case_parameters}
+    {{case_parameters}}
     """
     idle = None
     if settings.extras:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 from smehs_sym.codegen.spec import CodegenError
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 
 CAUSALITIES: tuple[str, ...] = ("parameter", "input", "output")
 """Causalities the FMUs use (FMI 2.0 names)."""
@@ -300,17 +300,17 @@ def _attrs(**values: object) -> str:
     return " ".join(f"{k}={quoteattr(str(v))}" for k, v in values.items() if v is not None)
 
 
-_DOC_MODEL_GUID = """
-    model : FmuModel
-        The FMU's variable table.
-    guid : str
-        The FMU's GUID.
+_DOC_MODEL_GUID = """\
+model : FmuModel
+    The FMU's variable table.
+guid : str
+    The FMU's GUID.
 """
 """Numpydoc entries shared by model_description_xml and fuzz_table_text
-(:mod:`smehs_sym.docfill`)."""
+(:mod:`smehs_sym.docstrings`)."""
 
 
-@fill_doc(model_guid=_DOC_MODEL_GUID)
+@fill_from({"model_guid": _DOC_MODEL_GUID})
 def model_description_xml(model: FmuModel, *, guid: str, source_files: Sequence[str],
                           generation_tool: str) -> str:
     """``modelDescription.xml`` (FMI 2.0 Co-Simulation) of ``model``.
@@ -321,7 +321,7 @@ def model_description_xml(model: FmuModel, *, guid: str, source_files: Sequence[
 
     Parameters
     ----------
-    {model_guid}
+    {{model_guid}}
     source_files : sequence of str
         The C files of ``sources/`` to list for source-code FMUs.
     generation_tool : str
@@ -448,7 +448,7 @@ def c_table_header(model: FmuModel, guid: str) -> str:
     return "\n".join(lines)
 
 
-@fill_doc(model_guid=_DOC_MODEL_GUID)
+@fill_from({"model_guid": _DOC_MODEL_GUID})
 def fuzz_table_text(model: FmuModel, guid: str) -> str:
     """The table as plain text for ``codegen/host/fmu_fuzz.c``.
 
@@ -458,7 +458,7 @@ def fuzz_table_text(model: FmuModel, guid: str) -> str:
 
     Parameters
     ----------
-    {model_guid}
+    {{model_guid}}
 
     Returns
     -------

@@ -23,15 +23,15 @@ import numpy as np
 
 from smehs_sym.codegen.spec import CONTROLLER_ONLY_DOC, CodegenError
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.params import RigParameters
 
 
-@fill_doc(controller_only=CONTROLLER_ONLY_DOC)
+@fill_from({"controller_only": CONTROLLER_ONLY_DOC})
 def rig_entries(controller: DiscreteController) -> tuple[str, ...]:
     """Entries of ``pc`` that are the controller's copy of a rig parameter.
 
-    {controller_only}
+    {{controller_only}}
     tuple of str
         Their names, in ``pc`` order.
     """

@@ -63,7 +63,7 @@ from smehs_sym.codegen.spec import (
 )
 from smehs_sym.codegen.toolchain import CORTEX_M4F_FLAGS, HOST_WARNING_FLAGS, OPTIMISATION
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.plant_step import DEFAULT_SUBSTEPS, rk4_step_function
 from smehs_sym.plant.model import OUTPUTS, plant
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
@@ -256,13 +256,13 @@ def _comment(text: str) -> str:
     return text.encode("ascii", "replace").decode("ascii")
 
 
-@fill_doc(controller_only=CONTROLLER_ONLY_DOC)
+@fill_from({"controller_only": CONTROLLER_ONLY_DOC})
 def parameter_docs(controller: DiscreteController) -> tuple[str, ...]:
     """What every entry of ``pc`` is: the controller's own
     (``DiscreteController.parameter_docs``, from the gains' and the rig's metadata),
     else the rig's meaning for entries named as a rig parameter and the name otherwise.
 
-    {controller_only}
+    {{controller_only}}
     tuple of str
         One text per entry of ``pc``.
     """
@@ -274,12 +274,12 @@ def parameter_docs(controller: DiscreteController) -> tuple[str, ...]:
                  for n in controller.parameter_names)
 
 
-@fill_doc(controller_only=CONTROLLER_ONLY_DOC)
+@fill_from({"controller_only": CONTROLLER_ONLY_DOC})
 def unused_parameters(controller: DiscreteController) -> frozenset[str]:
     """Entries of ``pc`` that neither the step nor the init Function depends on (gains of
     another controller structure, e.g. k4, k5 of the "paper" BSTDNDO in the "exact" one).
 
-    {controller_only}
+    {{controller_only}}
     frozenset of str
         Their names; the C header marks them, as setting them changes nothing.
     """

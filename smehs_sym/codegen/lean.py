@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from smehs_sym.codegen.fold import fold_rig
 from smehs_sym.codegen.spec import CONTROLLER_ONLY_DOC
 from smehs_sym.controllers.base import DiscreteController
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
@@ -35,11 +35,11 @@ folds an entry of these at 0, where the term is multiplied by an exact zero and 
 tunable in the struct, as with ``--no-fold-rig``."""
 
 
-@fill_doc(controller_only=CONTROLLER_ONLY_DOC)
+@fill_from({"controller_only": CONTROLLER_ONLY_DOC})
 def switched_off(controller: DiscreteController) -> tuple[str, ...]:
     """The entries of :data:`SWITCHED_OFF` that ``controller`` has at exactly 0.
 
-    {controller_only}
+    {{controller_only}}
     tuple of str
         Their names (the terms they scale are off).
     """

@@ -25,17 +25,16 @@ from smehs_sym.plant.model import OUTPUTS
 PRECISIONS: tuple[str, ...] = ("double", "float")
 """Supported scalar types of the generated code."""
 
-CONTROLLER_ONLY_DOC = """
-    Parameters
-    ----------
-    controller : DiscreteController
-        The controller.
+CONTROLLER_ONLY_DOC = """\
+Parameters
+----------
+controller : DiscreteController
+    The controller.
 
-    Returns
-    -------
-    """
+Returns
+-------"""
 """The ``Parameters`` and ``Returns`` heads of the codegen functions of a controller alone
-(each names its own return value after it; :mod:`smehs_sym.docfill`)."""
+(each names its own return value after it; :mod:`smehs_sym.docstrings`)."""
 
 SAFE_COMMAND: tuple[float, float] = (0.0, 0.0)
 """Valve commands the C wrapper applies when a step result is unusable (both closed)."""

@@ -4,6 +4,7 @@ instructions per step (``valgrind --tool=callgrind``)."""
 
 from __future__ import annotations
 
+import inspect
 import re
 import shutil
 import struct
@@ -16,7 +17,7 @@ import numpy as np
 
 from smehs_sym.codegen.spec import GeneratedCode, WorkSizes, render_template, validate_precision
 from smehs_sym.compiler_flags import EXPORT_FLAGS
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 
 HOST_WARNING_FLAGS: tuple[str, ...] = (
     "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wconversion",
@@ -269,15 +270,23 @@ class SectionSizes:
     bss: int
 
 
-def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> SectionSizes:
-    """Sum of the ``.text``, ``.data`` and ``.bss`` of ``objects`` (``size -t``).
-
+def _objects_doc(tool: str) -> str:
+    """The ``Parameters`` of a function that runs ``tool`` on object files."""
+    return inspect.cleandoc(f"""
     Parameters
     ----------
     objects : sequence of pathlib.Path
         Object files.
     toolchain : Toolchain
-        Whose ``size`` to run (default :data:`HOST`).
+        Whose ``{tool}`` to run (default :data:`HOST`).
+    """)
+
+
+@fill_from({"objects": _objects_doc("size")})
+def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> SectionSizes:
+    """Sum of the ``.text``, ``.data`` and ``.bss`` of ``objects`` (``size -t``).
+
+    {{objects}}
 
     Returns
     -------
@@ -294,27 +303,15 @@ def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> Secti
     return SectionSizes(int(total[0]), int(total[1]), int(total[2]))
 
 
-_DOC_NM_INPUTS = """
-    Parameters
-    ----------
-    objects : sequence of pathlib.Path
-        Object files.
-    toolchain : Toolchain
-        Whose ``nm`` to run (default :data:`HOST`).
+@fill_from({"objects": _objects_doc("nm")})
+def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> tuple[str, ...]:
+    """Symbols the objects reference but do not define (``nm -u``).
+
+    {{objects}}
 
     Returns
     -------
     tuple of str
-"""
-"""Numpydoc entries shared by undefined_symbols and forbidden_references
-(:mod:`smehs_sym.docfill`)."""
-
-
-@fill_doc(nm_inputs=_DOC_NM_INPUTS)
-def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> tuple[str, ...]:
-    """Symbols the objects reference but do not define (``nm -u``).
-
-    {nm_inputs}
         The symbol names (version suffixes removed), sorted.
 
     Raises
@@ -331,12 +328,16 @@ def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> t
     return tuple(sorted(names))
 
 
-@fill_doc(nm_inputs=_DOC_NM_INPUTS)
+@fill_from({"objects": _objects_doc("nm")})
 def forbidden_references(objects: Sequence[Path], toolchain: Toolchain = HOST
                          ) -> tuple[str, ...]:
     """Which of :data:`FORBIDDEN_SYMBOLS` the objects reference (should be none).
 
-    {nm_inputs}
+    {{objects}}
+
+    Returns
+    -------
+    tuple of str
         The forbidden symbols referenced, in :data:`FORBIDDEN_SYMBOLS` order.
     """
     undefined = set(undefined_symbols(objects, toolchain))

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.bstdndo import bstdndo_controller
 from smehs_sym.controllers.smc import smc_controller
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.energy.account import EnergyAccount, Phase, PhaseEnergy, energy_of_run
 from smehs_sym.energy.cycle import DutyCycle, duty_cycle_scenario
 from smehs_sym.energy.supply import DEFAULT_SUPPLIES, Supply
@@ -49,36 +49,36 @@ ControllerFactory = Callable[[RigParameters, float], DiscreteController]
 """``factory(nominal, ads_gain) -> controller`` with p2 regulated by valve 2."""
 
 
-_DOC_FACTORY_ARGS = """
-    Parameters
-    ----------
-    nominal : RigParameters
-        The controller's model of the rig.
-    ads_gain : float
-        ADS gain K_a, Pa·s²/m (0: no active damping).
+_DOC_FACTORY_ARGS = """\
+Parameters
+----------
+nominal : RigParameters
+    The controller's model of the rig.
+ads_gain : float
+    ADS gain K_a, Pa·s²/m (0: no active damping).
 
-    Returns
-    -------
-    DiscreteController
+Returns
+-------
+DiscreteController
 """
-"""The arguments of every :data:`ControllerFactory` (:mod:`smehs_sym.docfill`)."""
+"""The arguments of every :data:`ControllerFactory` (:mod:`smehs_sym.docstrings`)."""
 
 
-@fill_doc(factory_args=_DOC_FACTORY_ARGS)
+@fill_from({"factory_args": _DOC_FACTORY_ARGS})
 def bstdndo_factory(nominal: RigParameters, ads_gain: float) -> DiscreteController:
     """BSTDNDO, p2 regulated, ADS gain ``ads_gain`` (Pa·s²/m), default gains.
 
-    {factory_args}
+    {{factory_args}}
         BSTDNDO with valve 2 regulating p2, at the default sample time and gains.
     """
     return bstdndo_controller(nominal, meter_out="regulate", ads_gain=ads_gain)
 
 
-@fill_doc(factory_args=_DOC_FACTORY_ARGS)
+@fill_from({"factory_args": _DOC_FACTORY_ARGS})
 def smc_factory(nominal: RigParameters, ads_gain: float) -> DiscreteController:
     """The SMC baseline, p2 regulated, ADS gain ``ads_gain`` (Pa·s²/m), default gains.
 
-    {factory_args}
+    {{factory_args}}
         The sliding-mode baseline with valve 2 regulating p2, default sample time and
         gains.
     """

@@ -24,6 +24,7 @@ solver built once is reused for every problem of the same shape (:func:`shooting
 from __future__ import annotations
 
 import functools
+import inspect
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.identification.logs import MEASURED
 from smehs_sym.loop.plant_step import STATE_SCALE, rk4_step
 from smehs_sym.plant.model import INPUTS, STATES
@@ -193,7 +194,7 @@ def sample_functions(sample_time: float, substeps: int, fit: tuple[str, ...]
 def _experiment_index_doc(total: str) -> str:
     """The ``Parameters``/``Returns`` head of a layout offset of experiment ``e``, whose
     value at e = n_experiments is the ``total``."""
-    return f"""
+    return inspect.cleandoc(f"""
         Parameters
         ----------
         e : int
@@ -202,7 +203,7 @@ def _experiment_index_doc(total: str) -> str:
         Returns
         -------
         int
-        """
+        """)
 
 @dataclass(frozen=True)
 class Layout:
@@ -239,20 +240,21 @@ class Layout:
         """Number of fitted parameters (the first entries of the decision vector)."""
         return len(self.fit)
 
-    @fill_doc(experiment_index=_experiment_index_doc("length of the\n            decision vector"))
+    @fill_from({"experiment_index": _experiment_index_doc(
+        "length of the\n            decision vector")})
     def node_offset(self, e: int) -> int:
         """Index of experiment e's first node entry in the decision vector.
 
-        {experiment_index}
+        {{experiment_index}}
             n_fit plus 8·(N+1) for each earlier experiment.
         """
         return self.n_fit + sum(N_STATES * (n + 1) for n in self.samples[:e])
 
-    @fill_doc(experiment_index=_experiment_index_doc("number of\n            constraints"))
+    @fill_from({"experiment_index": _experiment_index_doc("number of\n            constraints")})
     def constraint_offset(self, e: int) -> int:
         """Index of experiment e's first continuity constraint.
 
-        {experiment_index}
+        {{experiment_index}}
             8·N summed over the earlier experiments.
         """
         return sum(N_STATES * n for n in self.samples[:e])
@@ -267,12 +269,13 @@ class Layout:
         """Number of continuity constraints: 8·ΣN."""
         return self.constraint_offset(len(self.samples))
 
-    @fill_doc(experiment_index=_experiment_index_doc("length of the\n            parameter vector"))
+    @fill_from({"experiment_index": _experiment_index_doc(
+        "length of the\n            parameter vector")})
     def data_offset(self, e: int) -> int:
         """Index of experiment e's data in the NLP parameter vector (after the full
         start parameter vector and the three weights).
 
-        {experiment_index}
+        {{experiment_index}}
             Where the experiment's held inputs start; its measurements follow them.
         """
         base = len(RigParameters.field_names()) + len(MEASURED)

@@ -11,6 +11,7 @@ that state what they show are :func:`smehs_sym.presentation.narrative.conclusion
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import minimize_scalar
 
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear import linearize
 from smehs_sym.linear.damping_map import as_axis
 from smehs_sym.linear.linearize import KA_UNIT
@@ -187,7 +188,7 @@ def closed_form_mode(op: OperatingPoint, ka: float) -> tuple[float, float, float
 def route_modes_doc(direction: str, reduced: str, pressure: str, valve: str,
                     least_note: str = "") -> str:
     """The ``Attributes`` entries of the :class:`RouteModes` fields, worded for one
-    direction (for :func:`smehs_sym.docfill.fill_doc`).
+    direction (for :func:`smehs_sym.docstrings.fill_from`).
 
     Parameters
     ----------
@@ -211,7 +212,7 @@ def route_modes_doc(direction: str, reduced: str, pressure: str, valve: str,
     """
     note = f"\n            {least_note}" if least_note else ""
     closed_form = f"{direction}sympy" if direction else "Sympy"
-    return f"""
+    return inspect.cleandoc(f"""
         omega_sympy, zeta_sympy, decay_sympy : float
             {closed_form} closed form with the linearised coefficients (b, C_i included).
         omega_reduced, zeta_reduced : float
@@ -226,12 +227,12 @@ def route_modes_doc(direction: str, reduced: str, pressure: str, valve: str,
             The least damped complex pair of the full closed loop, whichever mode it is
             (the hydraulic one, or the {pressure}-loop/valve mode), rad/s and 1; ζ < 0 if it
             is unstable.{note}
-        """
+        """)
 
 
-@fill_doc(route_modes=route_modes_doc(
+@fill_from({"route_modes": route_modes_doc(
     "", "reduced model, K_a·a_L fed back to p_a", "p_a", "2 or 1",
-    "p_a is the pressure ADS acts on: p2 extending (valve 2), p1 retracting (valve 1)."))
+    "p_a is the pressure ADS acts on: p2 extending (valve 2), p1 retracting (valve 1).")})
 @dataclass(frozen=True)
 class RouteModes:
     """The model-route columns of a damping row, one direction's as the other's (SI
@@ -239,7 +240,7 @@ class RouteModes:
 
     Attributes
     ----------
-    {route_modes}
+    {{route_modes}}
     """
 
     omega_sympy: float
@@ -258,8 +259,8 @@ class RouteModes:
     zeta_full_least: float
 
 
-@fill_doc(route_modes=route_modes_doc(
-    "", "reduced meter-in StateSpace, K_a·a_L fed back to p2", "p2", "2"))
+@fill_from({"route_modes": route_modes_doc(
+    "", "reduced meter-in StateSpace, K_a·a_L fed back to p2", "p2", "2")})
 @dataclass(frozen=True)
 class DampingRow(RouteModes):
     """All routes at one K_a (SI units; None where a formula is undefined).
@@ -276,7 +277,7 @@ class DampingRow(RouteModes):
         Eq. (13) solved as printed (a fourth root).
     zeta_eq14 : float or None
         Eq. (14) as printed (None at K_a = 0).
-    {route_modes}
+    {{route_modes}}
     disagreements : tuple of (str, float)
         (column, relative difference to the ideal-ADS DAE) where it exceeds 1 %.
     """

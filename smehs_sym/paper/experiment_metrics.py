@@ -12,7 +12,7 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.design_response import DesignResponse, design_load_response
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
 from smehs_sym.loop.metrics import (
     command_excursion,
@@ -35,32 +35,32 @@ OVERSHOOT_LEVEL = 0.5
 direction of the overshoot after the load step (normalised command)."""
 
 _RUN_DOCS = {
-    "run_setup": """
-        controller : DiscreteController
-            The controller closing the loop.
-        scenario : Scenario
-            Reference, load and duration of the run.
-        rig : RigParameters
-            The simulated plant.
-        solver : str
-            Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
-        compiled : bool
-            Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).
-        """,
-    "run_options": """
-        keep : bool
-            Keep the trajectory in the outcome (False saves memory in large studies).
-        effects : RigEffects or None
-            Sensor, valve and load-release effects of the simulated rig; None: ideal.
-        plant_form : {"exact", "polynomial"}
-            The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).
-        """,
+    "run_setup": """\
+controller : DiscreteController
+    The controller closing the loop.
+scenario : Scenario
+    Reference, load and duration of the run.
+rig : RigParameters
+    The simulated plant.
+solver : str
+    Plant integrator (``cvodes``, ``idas``, ``rk4``, ``rk4_adaptive``).
+compiled : bool
+    Compile the run to C (see :func:`smehs_sym.loop.simulate.simulate`).""",
+    "run_options": """\
+keep : bool
+    Keep the trajectory in the outcome (False saves memory in large studies).
+effects : RigEffects or None
+    Sensor, valve and load-release effects of the simulated rig; None: ideal.
+plant_form : {"exact", "polynomial"}
+    The simulated plant's smooth limits (:func:`smehs_sym.loop.simulate.simulate`).""",
+    "run_parameters": "Parameters\n----------\n{{run_setup}}\n{{run_options}}",
 }
-"""The parameters the three run functions share, written once (:mod:`smehs_sym.docfill`)."""
+"""The parameters the three run functions share, written once (``run_parameters``: the
+whole section of :func:`run_outcome` and :func:`tracking_outcome`;
+:mod:`smehs_sym.docstrings`)."""
 
 
-
-@fill_doc(**_RUN_DOCS)
+@fill_from(_RUN_DOCS)
 def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                 solver: str, compiled: bool, keep: bool = True,
                 effects: RigEffects | None = None, plant_form: str = "exact") -> RunOutcome:
@@ -68,10 +68,7 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
     the end is recorded with its reason (``keep=False`` drops the trajectory);
     ``effects`` are the rig effects of the simulated rig (None: the ideal rig).
 
-    Parameters
-    ----------
-    {run_setup}
-    {run_options}
+    {{run_parameters}}
 
     Returns
     -------
@@ -89,17 +86,14 @@ def run_outcome(controller: DiscreteController, scenario: Scenario, rig: RigPara
     return RunOutcome(result if keep else None, verdict, edges=result.edge_warnings)
 
 
-@fill_doc(**_RUN_DOCS)
+@fill_from(_RUN_DOCS)
 def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                      solver: str, compiled: bool, keep: bool = True,
                      effects: RigEffects | None = None, plant_form: str = "exact"
                      ) -> TrackingOutcome:
     """One tracking run and its metrics (metrics only for a good run).
 
-    Parameters
-    ----------
-    {run_setup}
-    {run_options}
+    {{run_parameters}}
 
     Returns
     -------
@@ -114,7 +108,7 @@ def tracking_outcome(controller: DiscreteController, scenario: Scenario, rig: Ri
     return TrackingOutcome(run, metrics)
 
 
-@fill_doc(**_RUN_DOCS)
+@fill_from(_RUN_DOCS)
 def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: RigParameters,
                       solver: str, compiled: bool, step_time: float, band: float,
                       keep: bool = True, effects: RigEffects | None = None,
@@ -124,12 +118,12 @@ def load_step_outcome(controller: DiscreteController, scenario: Scenario, rig: R
 
     Parameters
     ----------
-    {run_setup}
+    {{run_setup}}
     step_time : float
         Time of the load step, s.
     band : float
         Band of the oscillation-duration metric, m.
-    {run_options}
+    {{run_options}}
 
     Returns
     -------

@@ -32,7 +32,7 @@ import numpy as np
 from smehs_sym.atomic import replacing_file
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.sensor_lag import MAX_LAG_RATIO
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.metrics import DEFAULT_SETTLING_BAND
 from smehs_sym.loop.monte_carlo import (
     DEFAULT_RANGES,
@@ -565,24 +565,24 @@ def parameters_from_experiments(data: PaperExperiments) -> dict:
 # --- Files ---------------------------------------------------------------------------
 
 
-_DOC_STUDY_ONLY = """
-    Parameters
-    ----------
-    study : MonteCarloStudy
-        A run of :func:`run_monte_carlo`.
+_DOC_STUDY_ONLY = """\
+Parameters
+----------
+study : MonteCarloStudy
+    A run of :func:`run_monte_carlo`.
 
-    Returns
-    -------
+Returns
+-------
 """
 """The ``Parameters`` and ``Returns`` heads of the functions of a study alone
-(:mod:`smehs_sym.docfill`)."""
+(:mod:`smehs_sym.docstrings`)."""
 
 
-@fill_doc(study_only=_DOC_STUDY_ONLY)
+@fill_from({"study_only": _DOC_STUDY_ONLY})
 def row_columns(study: MonteCarloStudy) -> list[str]:
     """Column order of the per-run table.
 
-    {study_only}
+    {{study_only}}
     list of str
         Every key of the rows, in first-seen order.
     """
@@ -594,11 +594,11 @@ def row_columns(study: MonteCarloStudy) -> list[str]:
     return cols
 
 
-@fill_doc(study_only=_DOC_STUDY_ONLY)
+@fill_from({"study_only": _DOC_STUDY_ONLY})
 def rows_csv(study: MonteCarloStudy) -> str:
     """The per-run table as CSV (SI units, full precision, empty where no number).
 
-    {study_only}
+    {{study_only}}
     str
         A header of :func:`row_columns` and one line per row; floats as ``repr``.
     """
@@ -612,11 +612,11 @@ def rows_csv(study: MonteCarloStudy) -> str:
     return buf.getvalue()
 
 
-@fill_doc(study_only=_DOC_STUDY_ONLY)
+@fill_from({"study_only": _DOC_STUDY_ONLY})
 def summary_dict(study: MonteCarloStudy) -> dict:
     """The summary (SI units) as JSON-ready data.
 
-    {study_only}
+    {{study_only}}
     dict
         Settings (units in the keys), ranges, effects, every metric's summary per
         controller (SI; non-finite as None) and the failures.

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from smehs_sym.docfill import fill_doc
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear import linearize
 from smehs_sym.linear import retract as lr
 from smehs_sym.linear.damping_map import as_axis
@@ -180,9 +180,9 @@ def _form_functions():
     return tuple(sp.lambdify(args, forms[k].rhs, "numpy") for k in ("(13)", "(14)"))
 
 
-@fill_doc(route_modes=route_modes_doc(
+@fill_from({"route_modes": route_modes_doc(
     "Retracting ", "reduced retracting model, −K_a·a_L fed back to p1", "p1", "1",
-    "Where it is not the hydraulic mode it is the one that limits the loop."))
+    "Where it is not the hydraulic mode it is the one that limits the loop.")})
 @dataclass(frozen=True)
 class RetractDampingRow(RouteModes):
     """All routes at one K_a while retracting (SI units).
@@ -196,7 +196,7 @@ class RetractDampingRow(RouteModes):
     omega_form, zeta_form : float
         The retracting forms of eqs. (9)/(13), (10)/(14): A2·√(β/(V2(m + m_a))) and
         K_c2/(2A2)·√(β(m + m_a)/V2) (new; b = C_i = 0).
-    {route_modes}
+    {{route_modes}}
     omega_extend, zeta_extend : float
         Extending sympy closed form at the same K_a (added mass K_a·A2) at the mirrored
         extending point.
