@@ -42,6 +42,8 @@ def _sign(z: float) -> float:
 
 
 _DOC_STATE_INPUT = """\
+Parameters
+----------
 x : numpy.ndarray
     State, 8 entries (x_L m, v_L m/s, p1 Pa, p2 Pa, x_v1 1, v_v1 1/s, x_v2 1,
     v_v2 1/s).
@@ -155,8 +157,6 @@ class NumpyPlant:
     def rhs_and_jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State derivative and its Jacobian d xdot / d x (8 x 8).
 
-        Parameters
-        ----------
         {{state_input}}
 
         Returns
@@ -218,8 +218,6 @@ class NumpyPlant:
     def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative xdot = f(x, u).
 
-        Parameters
-        ----------
         {{state_input}}
 
         Returns
@@ -233,8 +231,6 @@ class NumpyPlant:
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Jacobian d xdot / d x.
 
-        Parameters
-        ----------
         {{state_input}}
 
         Returns

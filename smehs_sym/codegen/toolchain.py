@@ -170,6 +170,16 @@ def run_tool(cmd: Sequence[str], *, timeout: float = 120.0, cwd: Path | None = N
     return done.stdout
 
 
+_GEN_DOC = {"gen": """\
+Parameters
+----------
+gen : GeneratedCode
+    The generated folder."""}
+"""The first parameter of the functions that build a generated folder
+(:mod:`smehs_sym.docstrings`)."""
+
+
+@fill_from(_GEN_DOC)
 def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolchain = HOST,
                     *, sources: Sequence[str] | None = None,
                     extra_flags: Sequence[str] = (OPTIMISATION,)) -> tuple[Path, ...]:
@@ -178,10 +188,7 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
     Always with :data:`HOST_WARNING_FLAGS` (warnings are errors) and
     ``-fstack-usage``; objects and ``.su`` files go to ``build_dir``.
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the objects go (created if missing).
     toolchain : Toolchain
@@ -214,15 +221,13 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
     return tuple(objects)
 
 
+@fill_from(_GEN_DOC)
 def build_shared_library(gen: GeneratedCode, path: str | Path, *,
                          sources: Sequence[str] | None = None,
                          extra_flags: Sequence[str] = (OPTIMISATION,)) -> Path:
     """Host shared library of generated sources (default: controller and plant).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     path : str or pathlib.Path
         The library to write (its folder is created if missing).
     sources : sequence of str, optional
@@ -421,6 +426,7 @@ class SizeReport:
     targets: tuple[TargetReport, ...] = field(default_factory=tuple)
 
 
+@fill_from(_GEN_DOC)
 def measure_target(gen: GeneratedCode, build_dir: str | Path,
                    toolchain: Toolchain) -> TargetReport:
     """Compile the controller library with ``toolchain`` (-O2) and measure it.
@@ -428,10 +434,7 @@ def measure_target(gen: GeneratedCode, build_dir: str | Path,
     ``stack_bound`` is the sum of the static frames of every function in the library:
     an upper bound of any call chain (no recursion, no function pointers).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the objects go.
     toolchain : Toolchain
@@ -453,13 +456,11 @@ def measure_target(gen: GeneratedCode, build_dir: str | Path,
                         sum(frames.values()), forbidden_references(objects, toolchain))
 
 
+@fill_from(_GEN_DOC)
 def host_struct_sizes(gen: GeneratedCode, build_dir: str | Path) -> dict[str, int]:
     """``P_work_sizes()`` of the generated code, compiled and run on the host.
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the driver is written and built (created if missing).
 
@@ -558,6 +559,7 @@ def instructions_per_call(command: Callable[[int], Sequence[str]], n: int,
     return (totals[1] - totals[0]) / n
 
 
+@fill_from(_GEN_DOC)
 def count_instructions_per_step(gen: GeneratedCode, build_dir: str | Path, *,
                                 n_steps: int = 2000, optimisation: str = OPTIMISATION
                                 ) -> float:
@@ -565,10 +567,7 @@ def count_instructions_per_step(gen: GeneratedCode, build_dir: str | Path, *,
 
     On a fixed input (:func:`instructions_per_call`).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the driver is built and callgrind's files go.
     n_steps : int
@@ -595,14 +594,12 @@ CODEGEN_DIR = Path(__file__).resolve().parents[2] / "codegen"
 harnesses stay in the checkout, next to the package."""
 
 
+@fill_from(_GEN_DOC)
 def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
                        optimisation: str = OPTIMISATION) -> Path:
     """Compile ``codegen/host/bench.c`` against the generated controller (host).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the executable goes (created if missing).
     optimisation : str
@@ -627,6 +624,7 @@ def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
     return exe
 
 
+@fill_from(_GEN_DOC)
 def size_report(gen: GeneratedCode, build_dir: str | Path,
                 float_gen: GeneratedCode | None = None) -> SizeReport:
     """Measure ``gen`` on the host, and its float version on the Cortex-M4F if available.
@@ -634,10 +632,7 @@ def size_report(gen: GeneratedCode, build_dir: str | Path,
     ``float_gen`` is the float build of the same controller (``gen`` itself when it is
     float). Toolchains that are not installed are left out of ``targets``.
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the builds go (one subfolder per measurement).
     float_gen : GeneratedCode, optional
