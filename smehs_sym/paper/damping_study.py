@@ -135,13 +135,19 @@ def chamber_volume_values(position: float, rig: RigParameters) -> tuple[float, f
     return float(v1), float(v2)
 
 
+OP_DOCS = {
+    "op": "Parameters\n----------\nop : OperatingPoint\n    The operating point to linearise at.",
+    "retract_op": "Parameters\n----------\nop : OperatingPoint\n    A retracting operating point.",
+}
+"""The ``Parameters`` head of the paper's functions of one operating point, extending and
+retracting (:mod:`smehs_sym.docstrings`)."""
+
+
+@fill_from(OP_DOCS)
 def linear_coefficients(op: OperatingPoint) -> LinearCoefficients:
     """The linearised coefficients of eqs. (4)–(7) at ``op``, from the CasADi model.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{op}}
 
     Returns
     -------
@@ -159,13 +165,11 @@ def linear_coefficients(op: OperatingPoint) -> LinearCoefficients:
     )
 
 
+@fill_from(OP_DOCS)
 def closed_form_mode(op: OperatingPoint, ka: float) -> tuple[float, float, float]:
     """(ω, ζ, σ) of the sympy closed form (ideal ADS; ka = 0: eq. 8) at ``op``.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{op}}
     ka : float
         ADS gain K_a, Pa·s²/m (0: no ADS).
 

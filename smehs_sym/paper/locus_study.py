@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear import linearize
 from smehs_sym.linear.locus import (
     PoleLocus,
@@ -30,6 +31,7 @@ from smehs_sym.linear.locus import (
 from smehs_sym.loop.linear_loop import linearized_loop
 from smehs_sym.paper.bode_study import paper_controllers
 from smehs_sym.paper.constants import PAPER_POINT
+from smehs_sym.paper.damping_study import OP_DOCS
 from smehs_sym.plant.operating_point import OperatingPoint, solve_operating_point
 from smehs_sym.plant.params import RigParameters
 
@@ -114,16 +116,14 @@ def ka_values(rig: RigParameters, fast: bool = False) -> np.ndarray:
     return np.array([linearize.ka_from_added_mass(m, rig) for m in masses])
 
 
+@fill_from(OP_DOCS)
 def ads_loop_gain_system(op: OperatingPoint) -> control.StateSpace:
     """G(s) = −A_L(s)/P2(s) = −s²·X_L(s)/P2(s) of the reduced meter-in model.
 
     With p2 = p2_set + K_a·a_L fed back (ideal ADS, eq. 11), the closed loop's poles are
     the roots of 1 − K_a·A_L/P2 = 1 + K_a·G = 0: K_a enters as a loop gain.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{op}}
 
     Returns
     -------
@@ -134,13 +134,11 @@ def ads_loop_gain_system(op: OperatingPoint) -> control.StateSpace:
     return -red[red.output_labels.index("a_L"), red.input_labels.index("p2")]
 
 
+@fill_from(OP_DOCS)
 def ka_loci(op: OperatingPoint, values: np.ndarray) -> tuple[PoleLocus, PoleLocus, float]:
     """The K_a locus by both routes and their distance.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{op}}
     values : numpy.ndarray
         K_a values, Pa·s²/m.
 
@@ -294,6 +292,7 @@ def gain_factors(fast: bool = False) -> np.ndarray:
     return 2.0 ** np.linspace(-2.0, 2.0, 5 if fast else 17)
 
 
+@fill_from(OP_DOCS)
 def gain_sweeps(op: OperatingPoint, fast: bool) -> list[GainSweep]:
     """Closed-loop poles of the linearised BSTDNDO loop as k1, k2, k3 vary.
 
@@ -303,10 +302,7 @@ def gain_sweeps(op: OperatingPoint, fast: bool) -> list[GainSweep]:
     gain is scaled with the others at the paper's values. The equilibrium found at the
     paper's gains is the starting point at the others.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{op}}
     fast : bool
         5 instead of 17 factors per gain.
 

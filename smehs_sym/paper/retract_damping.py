@@ -32,6 +32,7 @@ from smehs_sym.paper import derivation_retract as dr
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.damping_study import (
     DEFAULT_PRESSURE_BANDWIDTH,
+    OP_DOCS,
     RouteModes,
     _friction_slope_function,
     chamber_volume_values,
@@ -129,13 +130,11 @@ class RetractCoefficients:
                 self.m, self.b, ka)
 
 
+@fill_from(OP_DOCS)
 def retract_coefficients(op: OperatingPoint) -> RetractCoefficients:
     """The linearised coefficients of the retracting equations at ``op``.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
+    {{retract_op}}
 
     Returns
     -------
@@ -151,13 +150,11 @@ def retract_coefficients(op: OperatingPoint) -> RetractCoefficients:
         m=rig.moving_mass, b=b)
 
 
+@fill_from(OP_DOCS)
 def retract_closed_form_mode(op: OperatingPoint, ka: float) -> tuple[float, float, float]:
     """(ω, ζ, σ) of the retracting sympy closed form (ADS on p1; ka = 0: p1 held).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
+    {{retract_op}}
     ka : float
         K_a, Pa·s²/m.
 
