@@ -170,6 +170,13 @@ def run_tool(cmd: Sequence[str], *, timeout: float = 120.0, cwd: Path | None = N
     return done.stdout
 
 
+def _created(folder: str | Path) -> Path:
+    """``folder`` as a Path, created (with its parents) if missing."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
 _GEN_DOC = {"gen": """\
 Parameters
 ----------
@@ -209,8 +216,7 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
     BuildError
         If a compile fails.
     """
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = _created(build_dir)
     objects = []
     for src in sources if sources is not None else gen.controller_sources:
         obj = build_dir / (Path(src).stem + ".o")
@@ -475,8 +481,7 @@ def host_struct_sizes(gen: GeneratedCode, build_dir: str | Path) -> dict[str, in
     BuildError
         If the build or the run fails.
     """
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = _created(build_dir)
     P = gen.prefix
     src = build_dir / "sizes_main.c"
     src.write_text(render_template("sizes_main.c.in", P=P), encoding="utf-8")
@@ -615,8 +620,7 @@ def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
     BuildError
         If the build fails.
     """
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = _created(build_dir)
     exe = build_dir / f"{gen.prefix}_bench"
     run_tool([HOST.cc, *HOST_WARNING_FLAGS, optimisation, "-I", str(gen.directory),
               str(CODEGEN_DIR / "host" / "bench.c"),
