@@ -112,20 +112,12 @@ def _breakpoints(owner: str, times: tuple[float, ...], values: tuple[float, ...]
     return times, values
 
 
-@dataclass(frozen=True)
-class Constant:
-    """A constant signal.
+class _Signal:
+    """What every signal of time offers (the methods' shared documentation).
 
-    Attributes
-    ----------
-    value : float
-        The value, in the signal's SI unit (m for ``x_d``, Pa for a pressure, N for a load).
+    A subclass overrides :meth:`evaluate` and :meth:`range` and, if it jumps,
+    :meth:`event_times`; its methods inherit these docstrings (``inspect.getdoc``).
     """
-
-    value: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "value", _finite("Constant", "value", self.value, "SI"))
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """Values at times ``t`` (s).
@@ -140,7 +132,7 @@ class Constant:
         np.ndarray
             The signal at ``t`` (shape of ``t``), in its SI unit.
         """
-        return np.full(np.shape(t), self.value)
+        raise NotImplementedError
 
     def range(self, duration: float) -> tuple[float, float]:
         """Smallest and largest value on [0, duration].
@@ -153,12 +145,12 @@ class Constant:
         Returns
         -------
         (low, high) : tuple of float
-            Both ``value``, in the signal's SI unit.
+            The extremes, in the signal's SI unit.
         """
-        return self.value, self.value
+        raise NotImplementedError
 
     def event_times(self) -> tuple[float, ...]:
-        """Times at which the signal jumps (none).
+        """Times at which the signal jumps (none, unless a subclass says otherwise).
 
         Returns
         -------
@@ -169,10 +161,45 @@ class Constant:
 
 
 @dataclass(frozen=True)
-class PiecewiseLinear:
+class _Breakpoints(_Signal):
+    """A signal given at breakpoints: checked ``times`` (s) and ``values`` (SI)."""
+
+    times: tuple[float, ...]
+    values: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        times, values = _breakpoints(type(self).__name__, self.times, self.values)
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "values", values)
+
+
+@dataclass(frozen=True)
+class Constant(_Signal):
+    """A constant signal.
+
+    Attributes
+    ----------
+    value : float
+        The value, in the signal's SI unit (m for ``x_d``, Pa for a pressure, N for a load).
+    """
+
+    value: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "value", _finite("Constant", "value", self.value, "SI"))
+
+    def evaluate(self, t: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(t), self.value)
+
+    def range(self, duration: float) -> tuple[float, float]:
+        return self.value, self.value  # both ``value``
+
+
+@dataclass(frozen=True)
+class PiecewiseLinear(_Breakpoints):
     """Linear interpolation between breakpoints, constant before the first and after the last.
 
-    A ramp/slope reference.
+    A ramp/slope reference; continuous, so it has no event times.
 
     Attributes
     ----------
@@ -182,64 +209,25 @@ class PiecewiseLinear:
         The signal at each breakpoint, in its SI unit (as many as ``times``).
     """
 
-    times: tuple[float, ...]
-    values: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        times, values = _breakpoints("PiecewiseLinear", self.times, self.values)
-        object.__setattr__(self, "times", times)
-        object.__setattr__(self, "values", values)
-
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s).
-
-        Parameters
-        ----------
-        t : np.ndarray
-            Times, s.
-
-        Returns
-        -------
-        np.ndarray
-            The interpolated signal at ``t`` (shape of ``t``), in its SI unit.
-        """
         return np.interp(t, self.times, self.values)
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration].
-
-        Parameters
-        ----------
-        duration : float
-            The end of the interval, s.
-
-        Returns
-        -------
-        (low, high) : tuple of float
-            The extremes, in the signal's SI unit (attained at breakpoints or the ends).
-        """
+        # The extremes are attained at breakpoints or the ends.
         pts = [t for t in self.times if t <= duration] + [0.0, duration]
         v = self.evaluate(np.array(pts))
         return float(v.min()), float(v.max())
 
-    def event_times(self) -> tuple[float, ...]:
-        """Times at which the signal jumps (none: it is continuous).
-
-        Returns
-        -------
-        tuple of float
-            Empty.
-        """
-        return ()
-
 
 @dataclass(frozen=True)
-class CosineSweep:
+class CosineSweep(_Signal):
     """``offset − amplitude·cos(2π·frequency·(t − start))`` for start ≤ t ≤ stop.
 
     Held constant before ``start`` and after ``stop`` (default: never stops): starts at rest
     (zero slope), so a run can begin at a standstill operating point without a
-    start-up transient; stopping after whole periods ends at rest, too.
+    start-up transient; stopping after whole periods ends at rest, too. Its
+    :meth:`range` is the extremes on a grid of 20001 instants, clipped to
+    offset ± |amplitude|.
 
     Attributes
     ----------
@@ -277,55 +265,23 @@ class CosineSweep:
         object.__setattr__(self, "stop", stop)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s).
-
-        Parameters
-        ----------
-        t : np.ndarray
-            Times, s.
-
-        Returns
-        -------
-        np.ndarray
-            The signal at ``t`` (shape of ``t``), in its SI unit.
-        """
         tt = np.clip(np.asarray(t, float), self.start, self.stop)
         phase = 2 * np.pi * self.frequency * (tt - self.start)
         return self.offset - self.amplitude * np.cos(phase)
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration] (bounded by offset ± amplitude).
-
-        Parameters
-        ----------
-        duration : float
-            The end of the interval, s.
-
-        Returns
-        -------
-        (low, high) : tuple of float
-            The extremes on a grid of 20001 instants, in the signal's SI unit, clipped to
-            offset ± |amplitude|.
-        """
         t = np.linspace(0.0, duration, 20001)
         v = self.evaluate(t)
         lo, hi = self.offset - abs(self.amplitude), self.offset + abs(self.amplitude)
         return float(max(lo, v.min())), float(min(hi, v.max()))
 
-    def event_times(self) -> tuple[float, ...]:
-        """Times at which the signal jumps (none).
-
-        Returns
-        -------
-        tuple of float
-            Empty.
-        """
-        return ()
-
 
 @dataclass(frozen=True)
-class PiecewiseConstant:
+class PiecewiseConstant(_Breakpoints):
     """``values[i]`` on ``[times[i], times[i+1])``; ``times[0]`` must be 0 (load steps).
+
+    Right-continuous at the steps; its :meth:`range` is the extremes of the values that
+    start by the end of the interval.
 
     Attributes
     ----------
@@ -335,48 +291,19 @@ class PiecewiseConstant:
         The value from each instant on, in the signal's SI unit (N for a load).
     """
 
-    times: tuple[float, ...]
-    values: tuple[float, ...]
-
     def __post_init__(self) -> None:
-        times, values = _breakpoints("PiecewiseConstant", self.times, self.values)
-        if times[0] != 0.0:
+        super().__post_init__()
+        if self.times[0] != 0.0:
             raise ValueError(
-                f"PiecewiseConstant: times[0] = {times[0]!r} s must be 0 (the value at the "
-                "start of the run)"
+                f"PiecewiseConstant: times[0] = {self.times[0]!r} s must be 0 (the value at "
+                "the start of the run)"
             )
-        object.__setattr__(self, "times", times)
-        object.__setattr__(self, "values", values)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
-        """Values at times ``t`` (s); right-continuous at the steps.
-
-        Parameters
-        ----------
-        t : np.ndarray
-            Times, s.
-
-        Returns
-        -------
-        np.ndarray
-            The signal at ``t`` (shape of ``t``), in its SI unit.
-        """
         idx = np.searchsorted(self.times, np.asarray(t, float), side="right") - 1
         return np.asarray(self.values)[np.clip(idx, 0, None)]
 
     def range(self, duration: float) -> tuple[float, float]:
-        """Smallest and largest value on [0, duration].
-
-        Parameters
-        ----------
-        duration : float
-            The end of the interval, s.
-
-        Returns
-        -------
-        (low, high) : tuple of float
-            The extremes of the values that start by ``duration``, in the signal's SI unit.
-        """
         v = [val for t, val in zip(self.times, self.values) if t <= duration]
         return min(v), max(v)
 
