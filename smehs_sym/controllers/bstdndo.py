@@ -83,7 +83,8 @@ from smehs_sym.controllers.position_loop import (
     read_front_end,
     validate_front_end,
 )
-from smehs_sym.controllers.td import validate_td
+from smehs_sym.controllers.shared_docs import shared_docs
+from smehs_sym.controllers.td import validate_td, validate_td_exponent
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
 P1_INDEX, X_V1_INDEX = 2, 4  # in the plant state x
@@ -130,8 +131,7 @@ class BstdndoGains:
         check_finite_fields(self)
         for name in ("k1", "k2", "k3", "k4", "k5", "td_speed", "virtual_control_td_speed"):
             require_positive(name, getattr(self, name), "1/s")
-        if not 0.0 < self.td_exponent <= 1.0:
-            raise ValueError(f"'td_exponent' = {self.td_exponent!r} (1) must lie in (0, 1]")
+        validate_td_exponent(self.td_exponent)
         if not 0.0 <= self.valve_lead <= 1.0:
             raise ValueError(f"'valve_lead' = {self.valve_lead!r} (1) must lie in [0, 1]")
         for name, _v, unit in gain_entries(self):
@@ -204,6 +204,7 @@ def _validator(structure: str):
 _DEFAULT_GUARD = OvershootGuard()
 
 
+@shared_docs
 def bstdndo_controller(
     nominal: RigParameters = PAPER_RIG,
     gains: BstdndoGains = BstdndoGains(),  # noqa: B008 (frozen dataclass default)
@@ -229,8 +230,7 @@ def bstdndo_controller(
 
     Parameters
     ----------
-    nominal : RigParameters
-        The controller's model of the rig (becomes the tail of ``pc``).
+    {{nominal}}
     gains : BstdndoGains
         Position-loop gains (paper defaults where the paper gives them).
     sample_time : float
@@ -241,8 +241,7 @@ def bstdndo_controller(
         tank, paper §5.2).
     ads_gain : float
         K_a, Pa·s²/m (0 disables ADS). The paper's mass-like K_a is m_a = K_a·A2.
-    meter_out_gains, front_end : MeterOutGains, FrontEndGains
-        Meter-out regulator gains, measurement-side settings (observer speeds).
+    {{meter_out_gains, front_end}}
     td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
         Discretisation choices (see :class:`~smehs_sym.controllers.frontend.Discretisation`;
         the default of one TD substep is the lean export's, measured against 4 substeps by
@@ -251,10 +250,8 @@ def bstdndo_controller(
         ẍ_d from the reference TD's step (default) or at its new state (one more fal).
     structure : {"exact", "paper"}
         The default design, or the paper's literal five steps (module docstring).
-    directions : {"extend", "both"}
-        The paper's extending roles, or roles that follow the demanded motion (valve 2
-        meters in and controls the position while retracting, valve 1 holds p1 at the
-        third reference ``p1_set``), "exact" structure only.
+    {{directions}}
+        Only with the "exact" structure.
     disturbance_rates : {"held", "observed"}
         "exact" structure: the derivatives α̇ hold the NDO estimates constant (default,
         the paper's NDO) or feed forward their rate estimates θ̂'. "observed" cuts the

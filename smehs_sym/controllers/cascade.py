@@ -41,8 +41,6 @@ from smehs_sym.controllers.meter_out import ads_reference
 from smehs_sym.controllers.nominal import (
     nominal_rates,
     spool_flow_split,
-    validate_spool_model,
-    validate_valve_sampling,
 )
 from smehs_sym.controllers.position_loop import (
     LoopSymbols,
@@ -50,10 +48,11 @@ from smehs_sym.controllers.position_loop import (
     finish_position_loop,
     meter_out_reference,
     read_front_end,
-    validate_front_end,
+    validate_position_loop,
 )
 from smehs_sym.controllers.rod_motion import estimate_vector
-from smehs_sym.controllers.td import validate_td
+from smehs_sym.controllers.shared_docs import shared_docs
+from smehs_sym.controllers.td import validate_td_exponent
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
 P1_INDEX, P2_INDEX, X_V1_INDEX, X_V2_INDEX = 2, 3, 4, 6
@@ -84,10 +83,10 @@ class CascadeGains:
         require_non_negative("pressure_integral_gain", self.pressure_integral_gain, "1/s^2")
         require_non_negative("velocity_feedforward", self.velocity_feedforward, "1")
         require_non_negative("pressure_margin", self.pressure_margin, "Pa")
-        if not 0.0 < self.td_exponent <= 1.0:
-            raise ValueError(f"'td_exponent' = {self.td_exponent!r} (1) must lie in (0, 1]")
+        validate_td_exponent(self.td_exponent)
 
 
+@shared_docs
 def validate_cascade(gains: CascadeGains, _meter_out: None, front_end: FrontEndGains,
                      nominal: RigParameters, disc: Discretisation) -> None:
     """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts.
@@ -98,24 +97,9 @@ def validate_cascade(gains: CascadeGains, _meter_out: None, front_end: FrontEndG
         The controller's gains.
     _meter_out : None
         Unused: the cascade has its own pressure loop (the common validator signature).
-    front_end : FrontEndGains
-        The measurement-side settings (NDO gains, 1/s; TD speeds, 1/s).
-    nominal : RigParameters
-        The controller's model of the rig.
-    disc : Discretisation
-        Ts, s, and the structural choices.
-
-    Raises
-    ------
-    ValueError
-        Naming the field, its value and unit, for the first setting that fails.
+    {{validator}}
     """
-    ts = disc.sample_time
-    validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
-                disc.td_scaling)
-    validate_front_end(front_end, gains.td_exponent, disc)
-    validate_valve_sampling(nominal, ts)
-    validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
+    validate_position_loop(gains, None, front_end, nominal, disc)
     if not (nominal.tank_pressure + gains.pressure_margin
             < nominal.supply_pressure - gains.pressure_margin):
         raise ValueError(
@@ -124,6 +108,7 @@ def validate_cascade(gains: CascadeGains, _meter_out: None, front_end: FrontEndG
             f"({nominal.supply_pressure!r} Pa)")
 
 
+@shared_docs
 def cascade_controller(
     nominal: RigParameters = PAPER_RIG,
     gains: CascadeGains = CascadeGains(),  # noqa: B008 (frozen dataclass default)
@@ -148,38 +133,20 @@ def cascade_controller(
 
     Parameters
     ----------
-    nominal : RigParameters
-        The controller's model of the rig (becomes the tail of ``pc``).
+    {{nominal}}
     gains : CascadeGains
         Position, velocity feed-forward and pressure-loop gains.
-    sample_time : float
-        Ts, s (ω_v·Ts ≤ 1.4 for both valves).
+    {{sample_time}}
     meter_out : {"regulate", "full_open"}
         Valve 2: PI pressure loop on p_d = p2_set + K_a·â, or u2 = −1.
-    ads_gain : float
-        K_a, Pa·s²/m (0 disables ADS).
+    {{ads_gain}}
     front_end : FrontEndGains
         Measurement-side settings (observer speeds).
-    td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
-        Discretisation choices, as for ``bstdndo_controller``.
-    directions : {"extend", "both"}
-        The paper's extending roles, or roles that follow the demanded motion (valve 2
-        meters in and controls the position while retracting, valve 1 holds p1 at the
-        third reference ``p1_set``).
-    spool_model : {"rk4", "exact"}
-        The controller's spool models: RK4 substeps (default) or one exact discrete
-        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    {{discretisation}}
+    {{directions}}
+    {{spool_model}}
 
-    Returns
-    -------
-    DiscreteController
-        ``step(xc, y, r, pc) -> (u, xc_next, diag)`` with y = (x_L, p1, p2),
-        r = (x_d, p2_set).
-
-    Raises
-    ------
-    ValueError
-        Naming the field, value and unit, for settings unstable or ill-posed at Ts.
+    {{returns}}
     """
     return build_position_controller(
         "cascade", gains, validate_cascade, _cascade_law, nominal, sample_time, meter_out,

@@ -44,12 +44,18 @@ from smehs_sym.controllers.meter_out import (
     exact_pressure_regulator,
     pressure_regulator,
     set_point_bounds,
+    validate_meter_out,
 )
 from smehs_sym.controllers.ndo import validate_ndo
-from smehs_sym.controllers.nominal import nominal_rate_jacobian
+from smehs_sym.controllers.nominal import (
+    nominal_rate_jacobian,
+    validate_spool_model,
+    validate_valve_sampling,
+)
 from smehs_sym.controllers.rod_motion import RodMotion, rod_motion
 from smehs_sym.controllers.roles import MeteringRoles, metering_roles
 from smehs_sym.controllers.sensor_lag import remember_pressure_slopes, undo_pressure_lag
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.plant.model import SymbolicParameters
 from smehs_sym.plant.params import RigParameters
 
@@ -403,6 +409,37 @@ def validate_front_end(front_end: FrontEndGains, td_exponent: float, disc: Discr
     if disc.velocity_estimator == "td":
         validate_td("measurement_td_speed", front_end.measurement_td_speed, td_exponent, ts,
                     disc.td_substeps, disc.td_scaling)
+
+
+@shared_docs
+def validate_position_loop(gains: object, meter_out_gains: MeterOutGains | None,
+                           front_end: FrontEndGains, nominal: RigParameters,
+                           disc: Discretisation) -> None:
+    """The checks every position controller with one reference TD runs, in this order.
+
+    The reference TD (``gains.td_speed``, ``gains.td_exponent``), the front end, the
+    valves' sampling, the meter-out regulator (unless ``meter_out_gains`` is None: a
+    controller with its own pressure loop) and the spool models.
+
+    Parameters
+    ----------
+    gains : object
+        The controller's gains (with ``td_speed``, 1/s, and ``td_exponent``, 1).
+    meter_out_gains : MeterOutGains or None
+        The meter-out regulator's gains, or None.
+    {{validator}}
+    """
+    from smehs_sym.controllers.td import validate_td
+
+    ts = disc.sample_time
+    validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
+                disc.td_scaling)
+    validate_front_end(front_end, gains.td_exponent, disc)
+    validate_valve_sampling(nominal, ts)
+    if meter_out_gains is not None:
+        validate_meter_out(meter_out_gains, gains.td_exponent, disc,
+                           nominal.supply_pressure, nominal.tank_pressure)
+    validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
 
 
 def finish_position_loop(

@@ -39,21 +39,20 @@ from smehs_sym.controllers.builder import (
 from smehs_sym.controllers.channels import differentiate
 from smehs_sym.controllers.discretisation import Discretisation
 from smehs_sym.controllers.frontend import FrontEndGains
-from smehs_sym.controllers.meter_out import MeterOutGains, validate_meter_out
+from smehs_sym.controllers.meter_out import MeterOutGains
 from smehs_sym.controllers.nominal import (
     invert_flow_split,
     spool_flow_split,
-    validate_spool_model,
-    validate_valve_sampling,
 )
 from smehs_sym.controllers.position_loop import (
     LoopSymbols,
     build_position_controller,
     finish_position_loop,
     read_front_end,
-    validate_front_end,
+    validate_position_loop,
 )
-from smehs_sym.controllers.td import validate_td
+from smehs_sym.controllers.shared_docs import shared_docs
+from smehs_sym.controllers.td import validate_td_exponent
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
 P1_INDEX, P2_INDEX, X_V1_INDEX, X_V2_INDEX = 2, 3, 4, 6
@@ -79,10 +78,10 @@ class SmcGains:
         require_non_negative("smc_switching_gain", self.smc_switching_gain, "m/s^3")
         require_positive("smc_boundary_layer", self.smc_boundary_layer, "m/s^2")
         require_positive("td_speed", self.td_speed, "1/s")
-        if not 0.0 < self.td_exponent <= 1.0:
-            raise ValueError(f"'td_exponent' = {self.td_exponent!r} (1) must lie in (0, 1]")
+        validate_td_exponent(self.td_exponent)
 
 
+@shared_docs
 def validate_smc(gains: SmcGains, meter_out_gains: MeterOutGains, front_end: FrontEndGains,
                  nominal: RigParameters, disc: Discretisation) -> None:
     """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts.
@@ -93,28 +92,12 @@ def validate_smc(gains: SmcGains, meter_out_gains: MeterOutGains, front_end: Fro
         The controller's gains.
     meter_out_gains : MeterOutGains
         The meter-out pressure regulator's gains.
-    front_end : FrontEndGains
-        The measurement-side settings (NDO gains, 1/s; TD speeds, 1/s).
-    nominal : RigParameters
-        The controller's model of the rig.
-    disc : Discretisation
-        Ts, s, and the structural choices.
-
-    Raises
-    ------
-    ValueError
-        Naming the field, its value and unit, for the first setting that fails.
+    {{validator}}
     """
-    ts = disc.sample_time
-    validate_td("td_speed", gains.td_speed, gains.td_exponent, ts, disc.td_substeps,
-                disc.td_scaling)
-    validate_front_end(front_end, gains.td_exponent, disc)
-    validate_valve_sampling(nominal, ts)
-    validate_meter_out(meter_out_gains, gains.td_exponent, disc, nominal.supply_pressure,
-                       nominal.tank_pressure)
-    validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
+    validate_position_loop(gains, meter_out_gains, front_end, nominal, disc)
 
 
+@shared_docs
 def smc_controller(
     nominal: RigParameters = PAPER_RIG,
     gains: SmcGains = SmcGains(),  # noqa: B008 (frozen dataclass default)
@@ -141,38 +124,19 @@ def smc_controller(
 
     Parameters
     ----------
-    nominal : RigParameters
-        The controller's model of the rig (becomes the tail of ``pc``).
+    {{nominal}}
     gains : SmcGains
         λ, K, φ of the sliding surface and the reference TD's settings.
-    sample_time : float
-        Ts, s (ω_v·Ts ≤ 1.4 for both valves).
+    {{sample_time}}
     meter_out : {"regulate", "full_open"}
         Valve 2: pressure regulator on p_d = p2_set + K_a·â, or u2 = −1.
-    ads_gain : float
-        K_a, Pa·s²/m (0 disables ADS).
-    meter_out_gains, front_end : MeterOutGains, FrontEndGains
-        Meter-out regulator gains, measurement-side settings (observer speeds).
-    td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
-        Discretisation choices, as for ``bstdndo_controller``.
-    directions : {"extend", "both"}
-        The paper's extending roles, or roles that follow the demanded motion (valve 2
-        meters in and controls the position while retracting, valve 1 holds p1 at the
-        third reference ``p1_set``).
-    spool_model : {"rk4", "exact"}
-        The controller's spool models: RK4 substeps (default) or one exact discrete
-        step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).
+    {{ads_gain}}
+    {{meter_out_gains, front_end}}
+    {{discretisation}}
+    {{directions}}
+    {{spool_model}}
 
-    Returns
-    -------
-    DiscreteController
-        ``step(xc, y, r, pc) -> (u, xc_next, diag)`` with y = (x_L, p1, p2),
-        r = (x_d, p2_set).
-
-    Raises
-    ------
-    ValueError
-        Naming the field, value and unit, for settings unstable or ill-posed at Ts.
+    {{returns}}
     """
     return build_position_controller(
         "smc", gains, validate_smc, _smc_law, nominal, sample_time, meter_out, ads_gain,

@@ -230,6 +230,23 @@ def td_speed_limit(sample_time: float, substeps: int, scaling: str) -> float:
     raise ValueError(f"'td_scaling' = {scaling!r} must be one of {TD_SCALINGS}")
 
 
+def validate_td_exponent(exponent: float) -> None:
+    """Raise ValueError unless the TD power α of fal lies in (0, 1].
+
+    Parameters
+    ----------
+    exponent : float
+        α, 1 (the ``td_exponent`` of a gains dataclass).
+
+    Raises
+    ------
+    ValueError
+        Naming ``td_exponent`` and its value, if α is outside (0, 1].
+    """
+    if not 0.0 < exponent <= 1.0:
+        raise ValueError(f"'td_exponent' = {exponent!r} (1) must lie in (0, 1]")
+
+
 def validate_td(
     name: str, speed: float, exponent: float, sample_time: float, substeps: int,
     scaling: str,
@@ -263,8 +280,7 @@ def validate_td(
         raise ValueError(f"'td_substeps' = {substeps!r} must be a positive integer")
     if not speed > 0.0:
         raise ValueError(f"{name!r} = {speed!r} 1/s must be positive")
-    if not 0.0 < exponent <= 1.0:
-        raise ValueError(f"'td_exponent' = {exponent!r} (1) must lie in (0, 1]")
+    validate_td_exponent(exponent)
     limit = td_speed_limit(sample_time, substeps, scaling)
     if not speed < limit:
         raise ValueError(

@@ -1,0 +1,96 @@
+"""The numpydoc wording the position-controller builders share, written once.
+
+``bstdndo_controller``, ``smc_controller`` and ``cascade_controller`` (and their
+validators) take the same settings; a docstring line ``{{key}}`` stands for the entry
+``key`` of :data:`SHARED_DOCS`, put in by :func:`shared_docs` at that line's indent, so
+``help()`` and the numpydoc test read the full text.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from typing import TypeVar
+
+_F = TypeVar("_F", bound=Callable)
+
+SHARED_DOCS: dict[str, str] = {
+    "nominal": """\
+nominal : RigParameters
+    The controller's model of the rig (becomes the tail of ``pc``).""",
+    "sample_time": """\
+sample_time : float
+    Ts, s (ω_v·Ts ≤ 1.4 for both valves).""",
+    "ads_gain": """\
+ads_gain : float
+    K_a, Pa·s²/m (0 disables ADS).""",
+    "meter_out_gains, front_end": """\
+meter_out_gains, front_end : MeterOutGains, FrontEndGains
+    Meter-out regulator gains, measurement-side settings (observer speeds).""",
+    "discretisation": """\
+td_scaling, ndo_method, td_substeps, spool_model_substeps, velocity_estimator
+    Discretisation choices, as for ``bstdndo_controller``.""",
+    "directions": """\
+directions : {"extend", "both"}
+    The paper's extending roles, or roles that follow the demanded motion (valve 2
+    meters in and controls the position while retracting, valve 1 holds p1 at the
+    third reference ``p1_set``).""",
+    "spool_model": """\
+spool_model : {"rk4", "exact"}
+    The controller's spool models: RK4 substeps (default) or one exact discrete
+    step of their linear part (see :class:`~smehs_sym.controllers.frontend.Discretisation`).""",
+    "returns": """\
+Returns
+-------
+DiscreteController
+    ``step(xc, y, r, pc) -> (u, xc_next, diag)`` with y = (x_L, p1, p2),
+    r = (x_d, p2_set).
+
+Raises
+------
+ValueError
+    Naming the field, value and unit, for settings unstable or ill-posed at Ts.""",
+    "validator": """\
+front_end : FrontEndGains
+    The measurement-side settings (NDO gains, 1/s; TD speeds, 1/s).
+nominal : RigParameters
+    The controller's model of the rig.
+disc : Discretisation
+    Ts, s, and the structural choices.
+
+Raises
+------
+ValueError
+    Naming the field, its value and unit, for the first setting that fails.""",
+}
+"""Docstring pieces by key: parameter entries and whole sections, unindented."""
+
+_MARKER = re.compile(r"^( *)\{\{(.+?)\}\}$", re.MULTILINE)
+
+
+def shared_docs(func: _F) -> _F:
+    """Put the :data:`SHARED_DOCS` entries into ``func``'s docstring (a decorator).
+
+    Parameters
+    ----------
+    func : callable
+        A function whose docstring has lines ``{{key}}`` (only the key, indented as the
+        entry is to be).
+
+    Returns
+    -------
+    callable
+        ``func`` itself, its ``__doc__`` with every marker line replaced by its entry.
+
+    Raises
+    ------
+    KeyError
+        For a marker whose key is not in :data:`SHARED_DOCS`.
+    """
+    def entry(match: re.Match) -> str:
+        indent = match.group(1)
+        return "\n".join(indent + line if line else line
+                         for line in SHARED_DOCS[match.group(2)].splitlines())
+
+    func.__doc__ = _MARKER.sub(entry, func.__doc__ or "")
+    return func
