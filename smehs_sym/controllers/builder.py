@@ -21,6 +21,7 @@ import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.controllers.nominal import finite_state_guard
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.plant.model import OUTPUTS
 from smehs_sym.plant.params import (
     Plausible,
@@ -195,17 +196,13 @@ def check_plausible_gains(gains: object) -> None:
             report_implausible(message)
 
 
+@shared_docs
 def require_positive(name: str, value: float, unit: str) -> None:
     """Raise ValueError naming field, value and unit unless ``value > 0``.
 
     Parameters
     ----------
-    name : str
-        The field name, for the message.
-    value : float
-        Its value, in ``unit``.
-    unit : str
-        Its unit, for the message.
+    {{name, value, unit}}
 
     Raises
     ------
@@ -216,17 +213,13 @@ def require_positive(name: str, value: float, unit: str) -> None:
         raise ValueError(f"{name!r} = {value!r} {unit} must be positive")
 
 
+@shared_docs
 def require_non_negative(name: str, value: float, unit: str) -> None:
     """Raise ValueError naming field, value and unit unless ``value >= 0``.
 
     Parameters
     ----------
-    name : str
-        The field name, for the message.
-    value : float
-        Its value, in ``unit``.
-    unit : str
-        Its unit, for the message.
+    {{name, value, unit}}
 
     Raises
     ------

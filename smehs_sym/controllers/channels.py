@@ -14,9 +14,26 @@ import casadi as ca
 from smehs_sym.controllers.builder import LawContext
 from smehs_sym.controllers.discretisation import Discretisation
 from smehs_sym.controllers.ndo import ndo_update
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.controllers.td import td_acceleration, td_step
 
 
+def _td_states(
+    ctx: LawContext, name: str, unit: str, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
+    linear_zone: ca.SX, disc: Discretisation,
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The TD's states ``td_<name>``, ``td_<name>_rate`` advanced by one sample:
+    ``(x2 before, x1 after, x2 after)``."""
+    x1 = ctx.state(f"td_{name}", unit, start=signal)
+    x2 = ctx.state(f"td_{name}_rate", f"{unit}/s", start=0.0)
+    n1, n2 = td_step(x1, x2, signal, speed, exponent, linear_zone, disc.sample_time,
+                     disc.td_substeps, disc.td_scaling)
+    ctx.set_next(f"td_{name}", n1)
+    ctx.set_next(f"td_{name}_rate", n2)
+    return x2, n1, n2
+
+
+@shared_docs
 def differentiate(
     ctx: LawContext, name: str, unit: str, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
     linear_zone: ca.SX, disc: Discretisation,
@@ -27,22 +44,7 @@ def differentiate(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    name : str
-        Suffix of the two state names.
-    unit : str
-        SI unit of ``signal``.
-    signal : ca.SX
-        The signal to track, in ``unit``.
-    speed : ca.SX
-        TD speed r, 1/s.
-    exponent : ca.SX
-        Exponent α of the TD's fal, 1.
-    linear_zone : ca.SX
-        Linear zone δ of the fal, in ``unit``.
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{td signal}}
 
     Returns
     -------
@@ -50,15 +52,12 @@ def differentiate(
         The TD's (x1, x2) after this sample: the tracked signal (``unit``) and its rate
         (``unit``/s).
     """
-    x1 = ctx.state(f"td_{name}", unit, start=signal)
-    x2 = ctx.state(f"td_{name}_rate", f"{unit}/s", start=0.0)
-    n1, n2 = td_step(x1, x2, signal, speed, exponent, linear_zone, disc.sample_time,
-                     disc.td_substeps, disc.td_scaling)
-    ctx.set_next(f"td_{name}", n1)
-    ctx.set_next(f"td_{name}_rate", n2)
+    _rate_before, n1, n2 = _td_states(ctx, name, unit, signal, speed, exponent,
+                                      linear_zone, disc)
     return n1, n2
 
 
+@shared_docs
 def differentiate_twice(
     ctx: LawContext, name: str, unit: str, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
     linear_zone: ca.SX, disc: Discretisation,
@@ -68,22 +67,7 @@ def differentiate_twice(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    name : str
-        Suffix of the TD's two state names.
-    unit : str
-        SI unit of ``signal``.
-    signal : ca.SX
-        The signal to track, in ``unit``.
-    speed : ca.SX
-        TD speed r, 1/s.
-    exponent : ca.SX
-        Exponent α of the TD's fal, 1.
-    linear_zone : ca.SX
-        Linear zone δ of the fal, in ``unit``.
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{td signal}}
 
     Returns
     -------
@@ -92,12 +76,7 @@ def differentiate_twice(
         (``unit``/s²): ẋ2 of the continuous TD at (x1, x2) (``"state"``) or
         (x2 − x2_before)/Ts (``"step"``).
     """
-    x1 = ctx.state(f"td_{name}", unit, start=signal)
-    x2 = ctx.state(f"td_{name}_rate", f"{unit}/s", start=0.0)
-    n1, n2 = td_step(x1, x2, signal, speed, exponent, linear_zone, disc.sample_time,
-                     disc.td_substeps, disc.td_scaling)
-    ctx.set_next(f"td_{name}", n1)
-    ctx.set_next(f"td_{name}_rate", n2)
+    x2, n1, n2 = _td_states(ctx, name, unit, signal, speed, exponent, linear_zone, disc)
     if disc.td_acceleration == "step":
         return n1, n2, (n2 - x2) / disc.sample_time
     return n1, n2, td_acceleration(n1, n2, signal, speed, exponent, linear_zone,
@@ -125,6 +104,7 @@ def estimate_rate(new: ca.SX, previous: ca.SX, disc: Discretisation) -> ca.SX:
     return (new - previous) / disc.sample_time
 
 
+@shared_docs
 def observe(
     ctx: LawContext, name: str, unit: str, measured: ca.SX, nominal_rate: ca.SX,
     gain: ca.SX, disc: Discretisation,
@@ -138,8 +118,7 @@ def observe(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
+    {{ctx}}
     name : str
         Suffix of the three state names.
     unit : str
@@ -150,8 +129,7 @@ def observe(
         The nominal model's rate of that signal, ``unit``/s.
     gain : ca.SX
         Observer gain η, 1/s.
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{disc}}
 
     Returns
     -------
@@ -169,13 +147,13 @@ def observe(
     return new, estimate_rate(new, estimate, disc)
 
 
+@shared_docs
 def zones(fe: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """The TD linear zones by quantity name, from the front-end parameter symbols.
 
     Parameters
     ----------
-    fe : dict[str, ca.SX]
-        Front-end parameter symbols by :class:`FrontEndGains` field name.
+    {{fe}}
 
     Returns
     -------

@@ -26,6 +26,7 @@ from smehs_sym.controllers.nominal import (
     spool_model_exact_step,
     spool_model_step,
 )
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.plant.model import SymbolicParameters
 
 
@@ -51,6 +52,7 @@ class SpoolModels:
     previous_u2: ca.SX
 
 
+@shared_docs
 def resting_openings(inputs: Inputs, p_nominal: ca.SX) -> tuple[ca.SX, ca.SX]:
     """The spool openings that hold both chambers' pressures still with the rod at rest,
     in the controller's model (each valve makes up its null leakage): where the plant's
@@ -61,8 +63,7 @@ def resting_openings(inputs: Inputs, p_nominal: ca.SX) -> tuple[ca.SX, ca.SX]:
     ----------
     inputs : Inputs
         This sample's checked measurements (x_L, m; p1, p2, Pa).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (no load).
+    {{p_nominal}}
 
     Returns
     -------
@@ -79,6 +80,7 @@ def resting_openings(inputs: Inputs, p_nominal: ca.SX) -> tuple[ca.SX, ca.SX]:
     return openings[0], openings[1]
 
 
+@shared_docs
 def spool_models(ctx: LawContext, inputs: Inputs, p_nominal: ca.SX,
                  P: SymbolicParameters) -> SpoolModels:
     """States of the two spool models; they start at rest at :func:`resting_openings`
@@ -86,12 +88,9 @@ def spool_models(ctx: LawContext, inputs: Inputs, p_nominal: ca.SX,
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    inputs : Inputs
-        This sample's checked measurements and references (:func:`read_inputs`).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (no load).
+    {{ctx}}
+    {{inputs}}
+    {{p_nominal}}
     P : SymbolicParameters
         Symbolic plant parameters (the meter-out valve gain, 1).
 
@@ -110,6 +109,7 @@ def spool_models(ctx: LawContext, inputs: Inputs, p_nominal: ca.SX,
     return SpoolModels(x_v1, v_v1, x_v2, v_v2, u2_prev)
 
 
+@shared_docs
 def finish_commands(
     ctx: LawContext, raw_u1: ca.SX, raw_u2: ca.SX, inputs: Inputs, spools: SpoolModels,
     P: SymbolicParameters, disc: Discretisation,
@@ -120,18 +120,14 @@ def finish_commands(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
+    {{ctx}}
     raw_u1, raw_u2 : ca.SX
         The control law's commands of valves 1 and 2, 1 (any value, NaN included).
-    inputs : Inputs
-        This sample's checked measurements and references (:func:`read_inputs`).
-    spools : SpoolModels
-        The controller's spool models at this sample (:func:`spool_models`).
+    {{inputs}}
+    {{spools}}
     P : SymbolicParameters
         Symbolic plant parameters (the servo-valve dynamics of the spool models).
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{disc}}
 
     Returns
     -------

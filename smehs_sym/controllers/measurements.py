@@ -16,6 +16,7 @@ import casadi as ca
 
 from smehs_sym.controllers.builder import LawContext
 from smehs_sym.controllers.nominal import clip, is_finite, measurement_bounds, sanitise
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.plant.model import SymbolicParameters
 
 FAULT_COUNT_CAP = 1e6  # the consecutive-fault counter saturates here (stays finite)
@@ -57,6 +58,7 @@ class Inputs:
     p1_set: ca.SX | None = None
 
 
+@shared_docs
 def read_inputs(
     ctx: LawContext, P: SymbolicParameters, fault_limit: ca.SX,
     set_point_bounds: tuple[ca.SX, ca.SX], stroke_margin: ca.SX | float = 0.0,
@@ -71,8 +73,7 @@ def read_inputs(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
+    {{ctx}}
     P : SymbolicParameters
         Symbolic plant parameters (stroke and the measurement bounds).
     fault_limit : ca.SX

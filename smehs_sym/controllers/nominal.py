@@ -27,6 +27,7 @@ import math
 
 import casadi as ca
 
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.plant.model import INPUTS, STATES, SymbolicParameters, plant, spool_acceleration
 from smehs_sym.plant.params import RigParameters
 
@@ -199,6 +200,7 @@ def _rate_functions() -> tuple[ca.Function, ca.Function]:
     return ode, jac
 
 
+@shared_docs
 def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     """ẋ of the nominal plant at the estimate x̂, with no load and no uncertainty.
 
@@ -207,10 +209,7 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
 
     Parameters
     ----------
-    x_hat : ca.SX
-        The controller's state estimate x̂ (8-vector, plant state order and units).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    {{x_hat, p_nominal}}
 
     Returns
     -------
@@ -221,15 +220,13 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     return ode(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
 
 
+@shared_docs
 def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m.
 
     Parameters
     ----------
-    x_hat : ca.SX
-        The controller's state estimate x̂ (8-vector, plant state order and units).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    {{x_hat, p_nominal}}
 
     Returns
     -------
@@ -240,6 +237,7 @@ def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     return jac(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
 
 
+@shared_docs
 def spool_flow_split(
     x_hat: ca.SX, p_nominal: ca.SX, pressure_index: int, spool_index: int
 ) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -252,10 +250,7 @@ def spool_flow_split(
 
     Parameters
     ----------
-    x_hat : ca.SX
-        The controller's state estimate x̂ (8-vector, plant state order and units).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    {{x_hat, p_nominal}}
     pressure_index : int
         Index in x̂ of the chamber pressure (2: p1, 3: p2).
     spool_index : int

@@ -442,6 +442,7 @@ def validate_position_loop(gains: object, meter_out_gains: MeterOutGains | None,
     validate_spool_model(nominal, ts, disc.spool_model_substeps, disc.spool_model)
 
 
+@shared_docs
 def finish_position_loop(
     ctx: LawContext, sym: LoopSymbols, front: FrontEndSignals, raw_u1: ca.SX,
     disc: Discretisation, meter_out: str, structure: str = "exact",
@@ -460,8 +461,7 @@ def finish_position_loop(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
+    {{ctx}}
     sym : LoopSymbols
         The ``pc`` symbols of the law (meter-out gains, K_a, rig).
     front : FrontEndSignals

@@ -13,6 +13,7 @@ names).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -24,6 +25,7 @@ from smehs_sym.controllers.discretisation import Discretisation
 from smehs_sym.controllers.injection import injected, injecting
 from smehs_sym.controllers.measurements import Inputs
 from smehs_sym.controllers.nominal import nominal_rates
+from smehs_sym.controllers.shared_docs import shared_docs
 
 
 def observer_gains(bandwidth: ca.SX, sample_time: float) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -52,6 +54,7 @@ def observer_gains(bandwidth: ca.SX, sample_time: float) -> tuple[ca.SX, ca.SX, 
     return 1 - z0**3, 3 * (1 - z0) ** 2 * (1 + z0) / (2 * t), (1 - z0) ** 3 / t**2
 
 
+@shared_docs
 def rod_motion_observer(
     ctx: LawContext, inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX,
     bandwidth: ca.SX, disc: Discretisation,
@@ -76,27 +79,19 @@ def rod_motion_observer(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    inputs : Inputs
-        This sample's checked measurements and references (:func:`read_inputs`).
-    spools : SpoolModels
-        The controller's spool models at this sample (:func:`spool_models`).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (no load).
+    {{ctx}}
+    {{inputs}}
+    {{spools}}
+    {{p_nominal}}
     bandwidth : ca.SX
         ω_o, the observer's triple pole, 1/s (:func:`observer_gains`).
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{disc}}
 
     Returns
     -------
     (v̂, â, d̂) : m/s, m/s², m/s².
     """
-    def nominal_acceleration(velocity: ca.SX) -> ca.SX:
-        x_hat = ca.vertcat(inputs.x_l, velocity, inputs.p1, inputs.p2, spools.x_v1,
-                           spools.v_v1, spools.x_v2, spools.v_v2)
-        return nominal_rates(x_hat, p_nominal)[1]
+    nominal_acceleration = _nominal_acceleration(inputs, spools, p_nominal)
 
     at_rest = nominal_acceleration(ca.SX(0))
     x_prev = ctx.state("obs_x_L", "m", start=inputs.x_l)
@@ -170,6 +165,14 @@ def estimate_vector(inputs: Inputs, spools: SpoolModels, velocity: ca.SX) -> ca.
                       spools.x_v2, spools.v_v2)
 
 
+def _nominal_acceleration(inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX
+                          ) -> Callable[[ca.SX], ca.SX]:
+    """v̇ of the nominal plant (no load) at the measured state, as a function of v̂."""
+    return lambda velocity: nominal_rates(estimate_vector(inputs, spools, velocity),
+                                          p_nominal)[1]
+
+
+@shared_docs
 def rod_motion_ndo(
     ctx: LawContext, inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX, eta: ca.SX,
     disc: Discretisation,
@@ -191,25 +194,19 @@ def rod_motion_ndo(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    inputs : Inputs
-        This sample's checked measurements and references (:func:`read_inputs`).
-    spools : SpoolModels
-        The controller's spool models at this sample (:func:`spool_models`).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (no load).
+    {{ctx}}
+    {{inputs}}
+    {{spools}}
+    {{p_nominal}}
     eta : ca.SX
         η_i2, the NDO gain of the velocity channel, 1/s.
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{disc}}
 
     Returns
     -------
     (v̂, θ̂_i2, θ̂_i2') : m/s, m/s², m/s³ (the last by :func:`estimate_rate`).
     """
-    def nominal_acceleration(velocity: ca.SX) -> ca.SX:
-        return nominal_rates(estimate_vector(inputs, spools, velocity), p_nominal)[1]
+    nominal_acceleration = _nominal_acceleration(inputs, spools, p_nominal)
 
     at_rest = nominal_acceleration(ca.SX(0))
     x_prev = ctx.state("obs_x_L", "m", start=inputs.x_l)
@@ -232,6 +229,7 @@ def rod_motion_ndo(
     return v_hat, theta, estimate_rate(theta, theta_prev, disc)
 
 
+@shared_docs
 def rod_motion(
     ctx: LawContext, inputs: Inputs, spools: SpoolModels, p_nominal: ca.SX,
     fe: dict[str, ca.SX], td_exponent: ca.SX, disc: Discretisation,
@@ -245,20 +243,14 @@ def rod_motion(
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    inputs : Inputs
-        This sample's checked measurements and references (:func:`read_inputs`).
-    spools : SpoolModels
-        The controller's spool models at this sample (:func:`spool_models`).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (no load).
-    fe : dict[str, ca.SX]
-        Front-end parameter symbols by :class:`FrontEndGains` field name.
+    {{ctx}}
+    {{inputs}}
+    {{spools}}
+    {{p_nominal}}
+    {{fe}}
     td_exponent : ca.SX
         Exponent α of the TDs' fal, 1 (used by ``"td"`` only).
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{disc}}
 
     Returns
     -------

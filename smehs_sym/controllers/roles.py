@@ -16,6 +16,7 @@ import casadi as ca
 from smehs_sym.controllers.builder import LawContext
 from smehs_sym.controllers.discretisation import Discretisation
 from smehs_sym.controllers.measurements import FAULT_COUNT_CAP, Inputs
+from smehs_sym.controllers.shared_docs import shared_docs
 
 
 @dataclass
@@ -60,6 +61,7 @@ class MeteringRoles:
         return ca.if_else(self.extending, extending, retracting)
 
 
+@shared_docs
 def metering_roles(ctx: LawContext, inputs: Inputs, fe: dict[str, ca.SX],
                    disc: Discretisation) -> MeteringRoles:
     """The roles of the valves, by the direction of the demanded motion, with hysteresis.
@@ -74,14 +76,10 @@ def metering_roles(ctx: LawContext, inputs: Inputs, fe: dict[str, ca.SX],
 
     Parameters
     ----------
-    ctx : LawContext
-        The control law's context (y, r, pc and its states).
-    inputs : Inputs
-        This sample's checked measurements and references (:func:`read_inputs`).
-    fe : dict[str, ca.SX]
-        Front-end parameter symbols by :class:`FrontEndGains` field name.
-    disc : Discretisation
-        Gives Ts, s, and the structural choices used here.
+    {{ctx}}
+    {{inputs}}
+    {{fe}}
+    {{disc}}
 
     Returns
     -------

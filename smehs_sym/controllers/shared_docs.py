@@ -1,9 +1,11 @@
-"""The numpydoc wording the position-controller builders share, written once.
+"""The numpydoc wording the controllers' functions share, written once.
 
 ``bstdndo_controller``, ``smc_controller`` and ``cascade_controller`` (and their
 validators) take the same settings; a docstring line ``{{key}}`` stands for the entry
 ``key`` of :data:`SHARED_DOCS`, put in by :func:`shared_docs` at that line's indent, so
-``help()`` and the numpydoc test read the full text.
+``help()`` and the numpydoc test read the full text. The law-building helpers share
+their parameter entries (``ctx``, ``inputs``, ``spools``, ``disc``, ...) the same way;
+an entry may itself hold marker lines.
 """
 
 from __future__ import annotations
@@ -50,6 +52,58 @@ Raises
 ------
 ValueError
     Naming the field, value and unit, for settings unstable or ill-posed at Ts.""",
+    "ctx": """\
+ctx : LawContext
+    The control law's context (y, r, pc and its states).""",
+    "inputs": """\
+inputs : Inputs
+    This sample's checked measurements and references (:func:`read_inputs`).""",
+    "spools": """\
+spools : SpoolModels
+    The controller's spool models at this sample (:func:`spool_models`).""",
+    "p_nominal": """\
+p_nominal : ca.SX
+    The controller's nominal plant parameter vector (no load).""",
+    "disc": """\
+disc : Discretisation
+    Gives Ts, s, and the structural choices used here.""",
+    "fe": """\
+fe : dict[str, ca.SX]
+    Front-end parameter symbols by :class:`FrontEndGains` field name.""",
+    "x_hat, p_nominal": """\
+x_hat : ca.SX
+    The controller's state estimate x̂ (8-vector, plant state order and units).
+p_nominal : ca.SX
+    The controller's nominal plant parameter vector (``plant().ode`` parameters).""",
+    "td signal": """\
+{{ctx}}
+name : str
+    Suffix of the TD's two state names.
+unit : str
+    SI unit of ``signal``.
+signal : ca.SX
+    The signal to track, in ``unit``.
+speed : ca.SX
+    TD speed r, 1/s.
+exponent : ca.SX
+    Exponent α of the TD's fal, 1.
+linear_zone : ca.SX
+    Linear zone δ of the fal, in ``unit``.
+{{disc}}""",
+    "td grid": """\
+sample_time : float
+    The sample time Ts, s.
+substeps : int
+    The number N of substeps per sample.
+scaling : str
+    ``"r2"`` or ``"r"``, see :func:`td_stiffness`.""",
+    "name, value, unit": """\
+name : str
+    The field name, for the message.
+value : float
+    Its value, in ``unit``.
+unit : str
+    Its unit, for the message.""",
     "validator": """\
 front_end : FrontEndGains
     The measurement-side settings (NDO gains, 1/s; TD speeds, 1/s).
@@ -87,10 +141,15 @@ def shared_docs(func: _F) -> _F:
     KeyError
         For a marker whose key is not in :data:`SHARED_DOCS`.
     """
+    func.__doc__ = _filled(func.__doc__ or "")
+    return func
+
+
+def _filled(text: str) -> str:
+    """``text`` with every marker line replaced, entries' own markers included."""
     def entry(match: re.Match) -> str:
         indent = match.group(1)
-        return "\n".join(indent + line if line else line
-                         for line in SHARED_DOCS[match.group(2)].splitlines())
+        body = _filled(SHARED_DOCS[match.group(2)])
+        return "\n".join(indent + line if line else line for line in body.splitlines())
 
-    func.__doc__ = _MARKER.sub(entry, func.__doc__ or "")
-    return func
+    return _MARKER.sub(entry, text)

@@ -38,6 +38,8 @@ import math
 
 import casadi as ca
 
+from smehs_sym.controllers.shared_docs import shared_docs
+
 TD_SCALINGS = ("r2", "r")
 
 
@@ -175,6 +177,7 @@ def td_acceleration(
     return -stiffness * fal(position - signal, exponent, linear_zone) - speed * rate
 
 
+@shared_docs
 def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling: str) -> float:
     """``4 − (h²R + 2hr)`` with h = Ts/N; the discrete TD is stable iff this is > 0 and h·r < 2.
 
@@ -182,12 +185,7 @@ def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling
     ----------
     speed : float
         The TD speed r, 1/s.
-    sample_time : float
-        The sample time Ts, s.
-    substeps : int
-        The number N of substeps per sample.
-    scaling : str
-        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+    {{td grid}}
 
     Returns
     -------
@@ -199,17 +197,13 @@ def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling
     return 4.0 - (h * h * stiffness + 2.0 * h * speed)
 
 
+@shared_docs
 def td_speed_limit(sample_time: float, substeps: int, scaling: str) -> float:
     """Largest stable r (1/s) of the discretised TD for Ts and N substeps.
 
     Parameters
     ----------
-    sample_time : float
-        The sample time Ts, s.
-    substeps : int
-        The number N of substeps per sample.
-    scaling : str
-        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+    {{td grid}}
 
     Returns
     -------
