@@ -234,13 +234,9 @@ def pressure_loop_jacobian_function() -> ca.Function:
     xv2 = x_op[_IX["x_v2"]] + kp * (p2_ref - xr[3])
     x = ca.vertcat(xr, w[0], 0, xv2, 0)
     rhs = f.ode(x, u, p)[0:4]
-    inner = ca.Function(
-        "ads_b_inner", [xr, w, x_op, u_op, ka, kp, p],
-        [ca.jacobian(rhs, xr), ca.jacobian(rhs, w)],
-    )
     w_op = ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
-    return _regulated_jacobians("pressure_loop_jacobians", inner, x_op[0:4], w_op, x_op,
-                                u_op, ka, p)
+    return _regulated_jacobians("pressure_loop_jacobians", rhs, (xr, w, x_op, u_op, ka, kp, p),
+                                x_op[0:4], w_op)
 
 
 @functools.cache
@@ -262,18 +258,20 @@ def full_ads_jacobian_function() -> ca.Function:
     p2_ref = w[1] + ka * _acceleration(x, u_held, p)  # eq. (11)
     u2 = u_op[1] + kp / P.meter_out_valve_gain * (p2_ref - x[_IX["p2"]])
     rhs = f.ode(x, ca.vertcat(w[0], u2, w[2], 0, 0, 0), p)
-    inner = ca.Function(
-        "ads_c_inner", [x, w, x_op, u_op, ka, kp, p],
-        [ca.jacobian(rhs, x), ca.jacobian(rhs, w)],
-    )
     w_op = ca.vertcat(u_op[_IU["u1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
-    return _regulated_jacobians("full_ads_jacobians", inner, x_op, w_op, x_op, u_op, ka, p)
+    return _regulated_jacobians("full_ads_jacobians", rhs, (x, w, x_op, u_op, ka, kp, p),
+                                x_op, w_op)
 
 
-def _regulated_jacobians(name: str, inner: ca.Function, x_at: ca.SX, w_op: ca.SX,
-                         x_op: ca.SX, u_op: ca.SX, ka: ca.SX, p: ca.SX) -> ca.Function:
-    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)``: ``inner`` (the Jacobians of a p2
-    loop with gain K_p) at the operating point, K_p from the bandwidth ω_p."""
+def _regulated_jacobians(name: str, rhs: ca.SX, symbols: tuple[ca.SX, ...], x_at: ca.SX,
+                         w_op: ca.SX) -> ca.Function:
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)``: the Jacobians of ``rhs`` (a p2 loop
+    with gain K_p) in its states and inputs w, at the operating point (states ``x_at``,
+    inputs ``w_op``), K_p from the bandwidth ω_p. ``symbols`` = (states, w, x_op, u_op,
+    ka, K_p, p)."""
+    states, w, x_op, u_op, ka, _kp, p = symbols
+    inner = ca.Function(f"{name}_inner", list(symbols),
+                        [ca.jacobian(rhs, states), ca.jacobian(rhs, w)])
     bandwidth = ca.SX.sym("bandwidth")
     a, b = inner(x_at, w_op, x_op, u_op, ka, _regulator_gain(x_op, u_op, bandwidth, p), p)
     return ca.Function(
