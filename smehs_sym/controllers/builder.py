@@ -200,9 +200,7 @@ def check_plausible_gains(gains: object) -> None:
 def require_positive(name: str, value: float, unit: str) -> None:
     """Raise ValueError naming field, value and unit unless ``value > 0``.
 
-    Parameters
-    ----------
-    {{name, value, unit}}
+    {{Parameters: name, value, unit}}
 
     Raises
     ------
@@ -217,9 +215,7 @@ def require_positive(name: str, value: float, unit: str) -> None:
 def require_non_negative(name: str, value: float, unit: str) -> None:
     """Raise ValueError naming field, value and unit unless ``value >= 0``.
 
-    Parameters
-    ----------
-    {{name, value, unit}}
+    {{Parameters: name, value, unit}}
 
     Raises
     ------

@@ -207,9 +207,7 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     The valve commands are set to zero: they only enter the spool accelerations, which
     the controllers take from :func:`spool_model_step` instead.
 
-    Parameters
-    ----------
-    {{x_hat, p_nominal}}
+    {{Parameters: x_hat, p_nominal}}
 
     Returns
     -------
@@ -224,9 +222,7 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
 def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m.
 
-    Parameters
-    ----------
-    {{x_hat, p_nominal}}
+    {{Parameters: x_hat, p_nominal}}
 
     Returns
     -------
@@ -248,9 +244,7 @@ def spool_flow_split(
     gain_supply = β/V·K_v·√(p_s − p) and gain_tank = β/V·K_v·√(p − p_0) per unit
     opening, i.e. the paper's c3 (chamber 1) or d1 (chamber 2) for each spool sign.
 
-    Parameters
-    ----------
-    {{x_hat, p_nominal}}
+    {{Parameters: x_hat, p_nominal}}
     pressure_index : int
         Index in x̂ of the chamber pressure (2: p1, 3: p2).
     spool_index : int

@@ -79,10 +79,7 @@ def rod_motion_observer(
 
     Parameters
     ----------
-    {{ctx}}
-    {{inputs}}
-    {{spools}}
-    {{p_nominal}}
+    {{ctx, inputs, spools, p_nominal}}
     bandwidth : ca.SX
         ω_o, the observer's triple pole, 1/s (:func:`observer_gains`).
     {{disc}}
@@ -194,10 +191,7 @@ def rod_motion_ndo(
 
     Parameters
     ----------
-    {{ctx}}
-    {{inputs}}
-    {{spools}}
-    {{p_nominal}}
+    {{ctx, inputs, spools, p_nominal}}
     eta : ca.SX
         η_i2, the NDO gain of the velocity channel, 1/s.
     {{disc}}
@@ -243,10 +237,7 @@ def rod_motion(
 
     Parameters
     ----------
-    {{ctx}}
-    {{inputs}}
-    {{spools}}
-    {{p_nominal}}
+    {{ctx, inputs, spools, p_nominal}}
     {{fe}}
     td_exponent : ca.SX
         Exponent α of the TDs' fal, 1 (used by ``"td"`` only).

@@ -70,11 +70,31 @@ disc : Discretisation
     "fe": """\
 fe : dict[str, ca.SX]
     Front-end parameter symbols by :class:`FrontEndGains` field name.""",
-    "x_hat, p_nominal": """\
+    "Parameters: x_hat, p_nominal": """\
+Parameters
+----------
 x_hat : ca.SX
     The controller's state estimate x̂ (8-vector, plant state order and units).
 p_nominal : ca.SX
     The controller's nominal plant parameter vector (``plant().ode`` parameters).""",
+    "ctx, inputs, spools, p_nominal": """\
+{{ctx}}
+{{inputs}}
+{{spools}}
+{{p_nominal}}""",
+    "td state": """\
+position : casadi.SX
+    x1, in the unit of the signal (m or Pa).
+rate : casadi.SX
+    x2, the signal's unit per second.
+signal : casadi.SX
+    The input v, in its own unit.
+speed : casadi.SX
+    The TD speed r, 1/s.
+exponent : casadi.SX
+    The power α of :func:`fal`, dimensionless.
+linear_zone : casadi.SX
+    The half-width δ of fal's linear zone, in the unit of the signal.""",
     "td signal": """\
 {{ctx}}
 name : str
@@ -97,7 +117,9 @@ substeps : int
     The number N of substeps per sample.
 scaling : str
     ``"r2"`` or ``"r"``, see :func:`td_stiffness`.""",
-    "name, value, unit": """\
+    "Parameters: name, value, unit": """\
+Parameters
+----------
 name : str
     The field name, for the message.
 value : float

@@ -82,22 +82,6 @@ class SmcGains:
 
 
 @shared_docs
-def validate_smc(gains: SmcGains, meter_out_gains: MeterOutGains, front_end: FrontEndGains,
-                 nominal: RigParameters, disc: Discretisation) -> None:
-    """Raise ValueError (field, value, unit) for settings unstable or ill-posed at Ts.
-
-    Parameters
-    ----------
-    gains : SmcGains
-        The controller's gains.
-    meter_out_gains : MeterOutGains
-        The meter-out pressure regulator's gains.
-    {{validator}}
-    """
-    validate_position_loop(gains, meter_out_gains, front_end, nominal, disc)
-
-
-@shared_docs
 def smc_controller(
     nominal: RigParameters = PAPER_RIG,
     gains: SmcGains = SmcGains(),  # noqa: B008 (frozen dataclass default)
@@ -139,7 +123,7 @@ def smc_controller(
     {{returns}}
     """
     return build_position_controller(
-        "smc", gains, validate_smc, _smc_law, nominal, sample_time, meter_out, ads_gain,
+        "smc", gains, validate_position_loop, _smc_law, nominal, sample_time, meter_out, ads_gain,
         meter_out_gains, front_end, td_scaling, ndo_method, td_substeps,
         spool_model_substeps, velocity_estimator, "exact", directions,
         spool_model=spool_model)

@@ -94,6 +94,7 @@ def td_stiffness(speed: ca.SX | float, scaling: str) -> ca.SX | float:
     raise ValueError(f"'td_scaling' = {scaling!r} must be one of {TD_SCALINGS}")
 
 
+@shared_docs
 def td_step(
     position: ca.SX,
     rate: ca.SX,
@@ -109,18 +110,7 @@ def td_step(
 
     Parameters
     ----------
-    position : casadi.SX
-        x1 at this sample, in the unit of the signal (m or Pa).
-    rate : casadi.SX
-        x2 at this sample, the signal's unit per second.
-    signal : casadi.SX
-        The input v, held over the sample, in its own unit.
-    speed : casadi.SX
-        The TD speed r, 1/s.
-    exponent : casadi.SX
-        The power α of :func:`fal`, dimensionless.
-    linear_zone : casadi.SX
-        The half-width δ of fal's linear zone, in the unit of the signal.
+    {{td state}}
     sample_time : float
         The controller sample time Ts, s.
     substeps : int
@@ -143,6 +133,7 @@ def td_step(
     return x1, x2
 
 
+@shared_docs
 def td_acceleration(
     position: ca.SX, rate: ca.SX, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
     linear_zone: ca.SX, scaling: str = "r2",
@@ -153,18 +144,7 @@ def td_acceleration(
 
     Parameters
     ----------
-    position : casadi.SX
-        x1, in the unit of the signal (m or Pa).
-    rate : casadi.SX
-        x2, the signal's unit per second.
-    signal : casadi.SX
-        The input v, in its own unit.
-    speed : casadi.SX
-        The TD speed r, 1/s.
-    exponent : casadi.SX
-        The power α of :func:`fal`, dimensionless.
-    linear_zone : casadi.SX
-        The half-width δ of fal's linear zone, in the unit of the signal.
+    {{td state}}
     scaling : str
         ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
 
