@@ -202,6 +202,24 @@ def test_the_rest_of_the_package_does_not_get_worse() -> None:
         "lists them all)")
 
 
+def test_no_docstring_keeps_a_shared_wording_marker() -> None:
+    """A ``{{key}}`` line left in a docstring: its :mod:`smehs_sym.docstrings` decorator
+    is missing (the checks above would pass it, reading the key as a name)."""
+    from smehs_sym.docstrings import MARKER_LINE
+
+    left = []
+    for module in _modules():
+        for attr, obj in vars(module).items():
+            if getattr(obj, "__module__", None) != module.__name__:
+                continue
+            members = [obj, *vars(obj).values()] if inspect.isclass(obj) else [obj]
+            for member in members:
+                doc = getattr(getattr(member, "__func__", member), "__doc__", None)
+                if isinstance(doc, str) and MARKER_LINE.search(doc):
+                    left.append(f"{module.__name__}.{attr}")
+    assert not left, left
+
+
 def test_the_checker_finds_what_it_should() -> None:
     def good(a: int, b: int = 0) -> int:
         """Add.

@@ -1,17 +1,14 @@
-"""The shared numpydoc wording (:mod:`smehs_sym.controllers.shared_docs`) is put in
-where it is asked for, and no docstring of the controllers (the package that uses it)
-keeps a ``{{key}}`` marker unfilled."""
+"""The shared numpydoc wording (:mod:`smehs_sym.docstrings`, the controllers' table
+:mod:`smehs_sym.controllers.shared_docs`) is put in where it is asked for. That no
+docstring keeps a marker is checked with the package walk of ``test_docstrings.py``."""
 
 from __future__ import annotations
 
-import importlib
 import inspect
-import pkgutil
 import re
 
 import pytest
 
-import smehs_sym.controllers
 from smehs_sym.controllers.shared_docs import SHARED_DOCS, shared_docs
 
 MARKER_LINE = re.compile(r"^\s*\{\{.+\}\}\s*$", re.MULTILINE)
@@ -43,21 +40,3 @@ def test_an_unknown_key_is_refused() -> None:
 
     with pytest.raises(KeyError):
         shared_docs(g)
-
-
-def test_no_docstring_in_the_controllers_keeps_a_marker() -> None:
-    left = []
-    for info in pkgutil.walk_packages(smehs_sym.controllers.__path__,
-                                      "smehs_sym.controllers."):
-        if info.name.endswith("__main__"):
-            continue
-        module = importlib.import_module(info.name)
-        for attr, obj in vars(module).items():
-            if getattr(obj, "__module__", None) != module.__name__:
-                continue
-            members = [obj] + (list(vars(obj).values()) if inspect.isclass(obj) else [])
-            for member in members:
-                doc = getattr(member, "__doc__", None)
-                if isinstance(doc, str) and MARKER_LINE.search(doc):
-                    left.append(f"{module.__name__}.{attr}")
-    assert not left, left

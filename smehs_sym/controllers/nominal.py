@@ -296,6 +296,7 @@ def invert_flow_split(
     return excess / gain, gain
 
 
+@shared_docs
 def spool_model_step(
     spool: ca.SX, spool_rate: ca.SX, command: ca.SX, valve: int, P: SymbolicParameters,
     sample_time: float, substeps: int,
@@ -324,10 +325,7 @@ def spool_model_step(
     tuple[ca.SX, ca.SX]
         x_v and ẋ_v at the next sample.
 
-    Raises
-    ------
-    ValueError
-        If ``valve`` is neither 1 nor 2.
+    {{Raises: valve}}
     """
     gain, omega, zeta = valve_constants(valve, P)
 
@@ -428,25 +426,20 @@ def spool_model_exact_step(
             ca.if_else(ca.logic_and(beyond, outward), 0, v))
 
 
+@shared_docs
 def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(K_s, ω_v, ξ_v) of valve 1 or 2.
 
     Parameters
     ----------
-    valve : {1, 2}
-        Meter-in or meter-out valve.
-    P : SymbolicParameters
-        The controller's rig model.
+    {{valve, P}}
 
     Returns
     -------
     tuple[ca.SX, ca.SX, ca.SX]
         Valve gain K_s (1), natural frequency ω_v (rad/s) and damping ξ_v (1).
 
-    Raises
-    ------
-    ValueError
-        If ``valve`` is neither 1 nor 2.
+    {{Raises: valve}}
     """
     if valve == 1:
         return (P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
@@ -457,6 +450,7 @@ def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca
     raise ValueError(f"valve must be 1 or 2, got {valve!r}")
 
 
+@shared_docs
 def spool_command_split(
     spool: ca.SX, spool_rate: ca.SX, valve: int, P: SymbolicParameters
 ) -> tuple[ca.SX, ca.SX]:
@@ -469,20 +463,14 @@ def spool_command_split(
     ----------
     spool, spool_rate : ca.SX
         x_v (units of rated travel) and ẋ_v (1/s).
-    valve : {1, 2}
-        Meter-in or meter-out valve.
-    P : SymbolicParameters
-        The controller's rig model.
+    {{valve, P}}
 
     Returns
     -------
     tuple[ca.SX, ca.SX]
         ``free`` (1/s²) and ``gain`` (1/s² per unit command).
 
-    Raises
-    ------
-    ValueError
-        If ``valve`` is neither 1 nor 2.
+    {{Raises: valve}}
     """
     gain, omega, zeta = valve_constants(valve, P)
     u = ca.SX.sym("u_probe")

@@ -2,19 +2,15 @@
 
 ``bstdndo_controller``, ``smc_controller`` and ``cascade_controller`` (and their
 validators) take the same settings; a docstring line ``{{key}}`` stands for the entry
-``key`` of :data:`SHARED_DOCS`, put in by :func:`shared_docs` at that line's indent, so
-``help()`` and the numpydoc test read the full text. The law-building helpers share
-their parameter entries (``ctx``, ``inputs``, ``spools``, ``disc``, ...) the same way;
-an entry may itself hold marker lines.
+``key`` of :data:`SHARED_DOCS`, put in by :data:`shared_docs` at that line's indent
+(:mod:`smehs_sym.docstrings`), so ``help()`` and the numpydoc test read the full text.
+The law-building helpers share their parameter entries (``ctx``, ``inputs``,
+``spools``, ``disc``, ...) the same way; an entry may itself hold marker lines.
 """
 
 from __future__ import annotations
 
-import re
-from collections.abc import Callable
-from typing import TypeVar
-
-_F = TypeVar("_F", bound=Callable)
+from smehs_sym.docstrings import fill_from
 
 SHARED_DOCS: dict[str, str] = {
     "nominal": """\
@@ -70,6 +66,16 @@ disc : Discretisation
     "fe": """\
 fe : dict[str, ca.SX]
     Front-end parameter symbols by :class:`FrontEndGains` field name.""",
+    "valve, P": """\
+valve : {1, 2}
+    Meter-in or meter-out valve.
+P : SymbolicParameters
+    The controller's rig model.""",
+    "Raises: valve": """\
+Raises
+------
+ValueError
+    If ``valve`` is neither 1 nor 2.""",
     "Parameters: x_hat, p_nominal": """\
 Parameters
 ----------
@@ -141,37 +147,6 @@ ValueError
 }
 """Docstring pieces by key: parameter entries and whole sections, unindented."""
 
-_MARKER = re.compile(r"^( *)\{\{(.+?)\}\}$", re.MULTILINE)
-
-
-def shared_docs(func: _F) -> _F:
-    """Put the :data:`SHARED_DOCS` entries into ``func``'s docstring (a decorator).
-
-    Parameters
-    ----------
-    func : callable
-        A function whose docstring has lines ``{{key}}`` (only the key, indented as the
-        entry is to be).
-
-    Returns
-    -------
-    callable
-        ``func`` itself, its ``__doc__`` with every marker line replaced by its entry.
-
-    Raises
-    ------
-    KeyError
-        For a marker whose key is not in :data:`SHARED_DOCS`.
-    """
-    func.__doc__ = _filled(func.__doc__ or "")
-    return func
-
-
-def _filled(text: str) -> str:
-    """``text`` with every marker line replaced, entries' own markers included."""
-    def entry(match: re.Match) -> str:
-        indent = match.group(1)
-        body = _filled(SHARED_DOCS[match.group(2)])
-        return "\n".join(indent + line if line else line for line in body.splitlines())
-
-    return _MARKER.sub(entry, text)
+shared_docs = fill_from(SHARED_DOCS)
+"""The decorator that fills ``{{key}}`` lines from :data:`SHARED_DOCS`
+(:func:`smehs_sym.docstrings.fill_from`)."""
