@@ -12,6 +12,7 @@ from dataclasses import replace
 import numpy as np
 
 from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.loop_check import sampled_loop_eigenvalues
 from smehs_sym.loop.metrics import tail_oscillation, tracking_metrics
 from smehs_sym.loop.oscillation import loop_verdict
@@ -35,6 +36,23 @@ from smehs_sym.loop.tuning_criteria import (
 )
 from smehs_sym.plant.operating_point import OperatingPoint, solve_operating_point
 from smehs_sym.plant.params import RigParameters
+
+_DOCS = {
+    "controller, scenario, rig": """\
+controller : DiscreteController
+    The controller (with the gains to judge in its ``pc``).
+scenario : Scenario
+    The tuning scenario.
+rig : RigParameters
+    The simulated rig (perfect: no rig effects).""",
+    "substeps, compiled": """\
+substeps : int
+    RK4 steps per sample of the plant.
+compiled : bool
+    Run the compiled (gcc) horizon.""",
+}
+"""Parameter entries the objectives share (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
 
 
 def _held_signal(signal: Signal, until: float) -> Signal:
@@ -138,6 +156,7 @@ def _tracking_run(controller: DiscreteController, scenario: Scenario,
         return None, str(exc).split(";")[0]
 
 
+@_shared_docs
 def tracking_objective(controller: DiscreteController, scenario: Scenario,
                        rig: RigParameters, substeps: int, compiled: bool
                        ) -> tuple[float, str]:
@@ -145,16 +164,8 @@ def tracking_objective(controller: DiscreteController, scenario: Scenario,
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller (with the gains to judge in its ``pc``).
-    scenario : Scenario
-        The tuning scenario.
-    rig : RigParameters
-        The simulated rig (perfect: no rig effects).
-    substeps : int
-        RK4 steps per sample of the plant.
-    compiled : bool
-        Run the compiled (gcc) horizon.
+    {{controller, scenario, rig}}
+    {{substeps, compiled}}
 
     Returns
     -------
@@ -305,6 +316,7 @@ def evaluate_on_realistic_rig(controller: DiscreteController, scenario: Scenario
                             draws_evaluated=done, chattering=chatter, limit_cycles=cycles)
 
 
+@_shared_docs
 def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,
                       rig: RigParameters, criterion: AdmissibilityCriterion | None,
                       substeps: int = DEFAULT_SUBSTEPS, compiled: bool = True,
@@ -323,18 +335,10 @@ def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,
 
     Parameters
     ----------
-    controller : DiscreteController
-        The controller (with the gains to judge in its ``pc``).
-    scenario : Scenario
-        The tuning scenario.
-    rig : RigParameters
-        The simulated rig (perfect: no rig effects).
+    {{controller, scenario, rig}}
     criterion : AdmissibilityCriterion or None
         The admissibility checks, or None for the objective alone.
-    substeps : int
-        RK4 steps per sample of the plant.
-    compiled : bool
-        Run the compiled (gcc) horizon.
+    {{substeps, compiled}}
     gains : tuple[float, ...]
         The gain values, as a label of the evaluation (their own units).
     linearisation : tuple[OperatingPoint, tuple[float, ...], float] or None
