@@ -185,7 +185,7 @@ def ideal_ads_dae() -> ca.Function:
 def ideal_ads_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, p) -> (A, B, G_z)`` of ADS (a), algebraic p2 eliminated.
 
-    A = F_x − F_z·G_z⁻¹·G_x, B = F_w − F_z·G_z⁻¹·G_w from the DAE's exact Jacobians;
+    The DAE's exact Jacobians with p2 eliminated (:func:`_eliminated_dae_jacobians`);
     G_z = ∂alg/∂p2 = (m + K_a·A2)/m is the index-1 condition (effective mass ratio).
 
     Returns
@@ -196,22 +196,46 @@ def ideal_ads_jacobian_function() -> ca.Function:
         (1×1, dimensionless), SI units. Built once per process.
     """
     dae = ideal_ads_dae()
-    xr, z, w, x_op, u_op, ka, p = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
-    ode, alg = dae(xr, z, w, x_op, u_op, ka, p)
+    symbols = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
+    ode, alg = dae(*symbols)
+    x_op, u_op = symbols[3], symbols[4]
+    w_op = ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
+    return _eliminated_dae_jacobians("ideal_ads_jacobians", ode, alg, symbols, x_op[0:3],
+                                    x_op[_IX["p2"]], w_op)
+
+
+def _eliminated_dae_jacobians(name: str, ode: ca.SX, alg: ca.SX, symbols: tuple[ca.SX, ...],
+                             xr_op: ca.SX, z_op: ca.SX, w_op: ca.SX) -> ca.Function:
+    """``(x_op, u_op, ka, p) -> (A, B, G_z)``: a DAE with one algebraic state linearised.
+
+    A = F_x − F_z·G_z⁻¹·G_x, B = F_w − F_z·G_z⁻¹·G_w from the exact Jacobians of
+    ``ode`` (F) and ``alg`` (G, scalar) in the states xr, the algebraic z and the
+    inputs w, evaluated at the operating point.
+
+    Parameters
+    ----------
+    name : str
+        Name of the Function.
+    ode, alg : ca.SX
+        ẋr and the algebraic residual, functions of ``symbols``.
+    symbols : tuple of ca.SX
+        ``(xr, z, w, x_op, u_op, ka, p)``.
+    xr_op, z_op, w_op : ca.SX
+        xr, z and w at the operating point, functions of x_op and u_op.
+
+    Returns
+    -------
+    ca.Function
+        ``(x_op, u_op, ka, p) -> (A, B, Gz)``, SI units.
+    """
+    xr, z, w, x_op, u_op, ka, p = symbols
     fx, fz, fw = ca.jacobian(ode, xr), ca.jacobian(ode, z), ca.jacobian(ode, w)
     gx, gz, gw = ca.jacobian(alg, xr), ca.jacobian(alg, z), ca.jacobian(alg, w)
-    a = fx - fz @ gx / gz
-    b = fw - fz @ gw / gz
-    at_op = {
-        "xr": x_op[0:3], "z": x_op[_IX["p2"]],
-        "w": ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]]),
-    }
-    inner = ca.Function("ads_a_inner", [xr, z, w, x_op, u_op, ka, p], [a, b, gz])
-    outs = inner(at_op["xr"], at_op["z"], at_op["w"], x_op, u_op, ka, p)
-    return ca.Function(
-        "ideal_ads_jacobians", [x_op, u_op, ka, p], list(outs),
-        ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"],
-    )
+    inner = ca.Function(f"{name}_inner", list(symbols),
+                        [fx - fz @ gx / gz, fw - fz @ gw / gz, gz])
+    outs = inner(xr_op, z_op, w_op, x_op, u_op, ka, p)
+    return ca.Function(name, [x_op, u_op, ka, p], list(outs),
+                       ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"])
 
 
 @functools.cache

@@ -41,6 +41,7 @@ from smehs_sym.linear.linearize import (
     _N_P,
     KA_UNIT,
     _acceleration,
+    _eliminated_dae_jacobians,
     _jacobians,
     _measured_model,
     _select,
@@ -176,21 +177,17 @@ def _ideal_ads_retract_function() -> ca.Function:
     """``(x_op, u_op, ka, p) -> (A, B, G_z)``: the DAE p1 = p1_set − K_a·ẍ_L linearised,
     xr = (x_L, v_L, p2), z = p1, w = (x_v2, p1_set, f_L), p1 eliminated."""
     f = plant()
-    xr, z, w, x_op, u_op, ka, p = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
+    symbols = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
+    xr, z, w, x_op, u_op, ka, p = symbols
     x = ca.vertcat(xr[0], xr[1], z, xr[2], x_op[_IX["x_v1"]], 0, w[0], 0)
     u = ca.vertcat(u_op[0], u_op[1], w[2], 0, 0, 0)
     xdot = f.ode(x, u, p)
     ode = ca.vertcat(xdot[_IX["x_L"]], xdot[_IX["v_L"]], xdot[_IX["p2"]])
     alg = z - w[1] + ka * xdot[_IX["v_L"]]
-    fx, fz, fw = ca.jacobian(ode, xr), ca.jacobian(ode, z), ca.jacobian(ode, w)
-    gx, gz, gw = ca.jacobian(alg, xr), ca.jacobian(alg, z), ca.jacobian(alg, w)
-    inner = ca.Function("ads_retract_inner", [xr, z, w, x_op, u_op, ka, p],
-                        [fx - fz @ gx / gz, fw - fz @ gw / gz, gz])
-    outs = inner(ca.vertcat(x_op[0], x_op[1], x_op[3]), x_op[_IX["p1"]],
-                 ca.vertcat(x_op[_IX["x_v2"]], x_op[_IX["p1"]], u_op[_IU["f_L"]]),
-                 x_op, u_op, ka, p)
-    return ca.Function("ideal_ads_retract_jacobians", [x_op, u_op, ka, p], list(outs),
-                       ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"])
+    w_op = ca.vertcat(x_op[_IX["x_v2"]], x_op[_IX["p1"]], u_op[_IU["f_L"]])
+    return _eliminated_dae_jacobians("ideal_ads_retract_jacobians", ode, alg, symbols,
+                                    ca.vertcat(x_op[0], x_op[1], x_op[3]), x_op[_IX["p1"]],
+                                    w_op)
 
 
 def ideal_ads_retract_model(op: OperatingPoint, ka: float) -> LinearModel:
