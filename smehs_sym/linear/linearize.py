@@ -58,6 +58,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear.ads_gain import KA_UNIT as KA_UNIT  # re-exported
 from smehs_sym.linear.ads_gain import added_mass as added_mass
 from smehs_sym.linear.ads_gain import check_bandwidth as check_bandwidth
@@ -238,16 +239,23 @@ def _eliminated_dae_jacobians(name: str, ode: ca.SX, alg: ca.SX, symbols: tuple[
                        ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"])
 
 
+_DOCS = {"Returns: regulated Jacobians": """\
+Returns
+-------
+ca.Function
+    Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+    ω_p (rad/s) and p, built once per process; in SI units:"""}
+"""Docstring pieces the Jacobian builders share (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
+
+
 @functools.cache
+@_shared_docs
 def pressure_loop_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2).
 
-    Returns
-    -------
-    ca.Function
-        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
-        ω_p (rad/s) and p: A (4×4) and B (4×3, inputs x_v1, p2_set, f_L), SI units.
-        Built once per process.
+    {{Returns: regulated Jacobians}}
+        A (4×4) and B (4×3, inputs x_v1, p2_set, f_L).
     """
     f = plant()
     # w = (x_v1, p2_set, f_L)
@@ -264,15 +272,12 @@ def pressure_loop_jacobian_function() -> ca.Function:
 
 
 @functools.cache
+@_shared_docs
 def full_ads_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (c), the full 8 states.
 
-    Returns
-    -------
-    ca.Function
-        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
-        ω_p (rad/s) and p: A (8×8) and B (8×3, inputs u1, p2_set, f_L), SI units.
-        Built once per process.
+    {{Returns: regulated Jacobians}}
+        A (8×8) and B (8×3, inputs u1, p2_set, f_L).
     """
     f = plant()
     # w = (u1, p2_set, f_L)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.signals import PARAMETER_NAMES
 
 
@@ -72,11 +73,21 @@ TANH_POLYNOMIAL = (3.38108113, 5.9628527)
 tanh, 3.1e-3."""
 
 
+_DOCS = {"Parameters: z": """\
+Parameters
+----------
+z : ca.SX
+    Argument, dimensionless."""}
+"""Docstring pieces the smooth functions share (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
+
+
 def _check_form(form: str) -> None:
     if form not in SMOOTH_FORMS:
         raise ValueError(f"form = {form!r} is not one of {SMOOTH_FORMS}")
 
 
+@_shared_docs
 def softplus_polynomial(z: ca.SX) -> ca.SX:
     """A transcendental-free softplus: max(z, 0) + a·(1 − r)³(α + β r + γ r²), r = min(|z|/a, 1).
 
@@ -85,10 +96,7 @@ def softplus_polynomial(z: ca.SX) -> ca.SX:
     |z| ≥ a = 6.1 (where log(1 + e^z) differs from it by less than 2.2e-3). Largest
     deviation from log(1 + e^z): 5.9e-3 (:data:`SOFTPLUS_POLYNOMIAL`).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
 
     Returns
     -------
@@ -109,6 +117,7 @@ def _tanh_polynomial_coefficients() -> tuple[float, ...]:
             c2 - 3 * delta, delta)
 
 
+@_shared_docs
 def tanh_polynomial(z: ca.SX) -> ca.SX:
     """A transcendental-free tanh: sign(z)·(1 − (1 − r)³(1 + c₁r + c₂r² + δr³)), r =
     min(|z|/b, 1), written as t·S(|t|) with t = z/b clipped to [−1, 1] so that its
@@ -119,10 +128,7 @@ def tanh_polynomial(z: ca.SX) -> ca.SX:
     from ±1 by less than 2.3e-3). Largest deviation from tanh: 3.1e-3
     (:data:`TANH_POLYNOMIAL`).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
 
     Returns
     -------
@@ -139,13 +145,11 @@ def tanh_polynomial(z: ca.SX) -> ca.SX:
     return ca.fmin(ca.fmax(t * horner, -1), 1)  # S(1) = 1 up to rounding: exactly ±1
 
 
+@_shared_docs
 def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
     """log(1 + e^z), evaluated without overflow (or its polynomial form).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
     form : {"exact", "polynomial"}
         :data:`SMOOTH_FORMS`: ``"polynomial"`` is :func:`softplus_polynomial`.
 
@@ -160,13 +164,11 @@ def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
     return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))
 
 
+@_shared_docs
 def smooth_sign(z: ca.SX, form: str = "exact") -> ca.SX:
     """tanh(z) (or its polynomial form, :func:`tanh_polynomial`).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
     form : {"exact", "polynomial"}
         :data:`SMOOTH_FORMS`.
 
