@@ -372,21 +372,11 @@ def evaluate_gain_set(controller: DiscreteController, scenario: Scenario,
             "hold")
     radius = math.nan
     if criterion.max_spectral_radius is not None:
-        point, reference, load = (mid_stroke_point(scenario, controller, rig)
-                                  if linearisation is None else linearisation)
-        try:
-            modes = sampled_loop_eigenvalues(controller, point, rig, reference, load)
-            # the loop's own modes: not the reference filter's, not a zero-gain integral's
-            radius = float(np.abs(modes.loop_eigenvalues[0]))
-        except (ValueError, np.linalg.LinAlgError):
-            rejected.append("no fixed point")
-            reasons.append(f"no fixed point of the sampled loop near x_L = "
-                           f"{point.state[0] * 1e3:.4g} mm")
-        else:
-            if not radius < criterion.max_spectral_radius:
-                rejected.append("locally unstable")
-                reasons.append(f"|lambda| = {radius:.4f} >= "
-                               f"{criterion.max_spectral_radius:g} at mid-stroke")
+        radius, kind, reason = _radius_check(controller, scenario, rig, criterion,
+                                             linearisation)
+        if kind:
+            rejected.append(kind)
+            reasons.append(reason)
     objective = math.inf if rejected else error
     return TuningEvaluation(gains, objective, "; ".join(reasons), tracking_error=error,
                             spectral_radius=radius,
