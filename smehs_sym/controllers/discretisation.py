@@ -90,24 +90,15 @@ class Discretisation:
         object.__setattr__(self, "sample_time", validate_sample_time(self.sample_time))
         object.__setattr__(self, "pressure_sensor_lag", validate_sensor_lag(
             self.pressure_sensor_lag, self.sample_time))
-        if self.td_scaling not in TD_SCALINGS:
-            raise ValueError(f"'td_scaling' = {self.td_scaling!r} must be one of {TD_SCALINGS}")
-        if self.ndo_method not in NDO_METHODS:
-            raise ValueError(f"'ndo_method' = {self.ndo_method!r} must be one of {NDO_METHODS}")
-        if self.directions not in DIRECTIONS:
-            raise ValueError(f"'directions' = {self.directions!r} must be one of {DIRECTIONS}")
-        if self.disturbance_rates not in DISTURBANCE_RATES:
-            raise ValueError(f"'disturbance_rates' = {self.disturbance_rates!r} must be one "
-                             f"of {DISTURBANCE_RATES} (held: the paper's NDO, θ̂' = 0)")
-        if self.spool_model not in SPOOL_MODELS:
-            raise ValueError(f"'spool_model' = {self.spool_model!r} must be one of "
-                             f"{SPOOL_MODELS}")
-        if self.td_acceleration not in TD_ACCELERATIONS:
-            raise ValueError(f"'td_acceleration' = {self.td_acceleration!r} must be one of "
-                             f"{TD_ACCELERATIONS}")
-        if self.velocity_estimator not in VELOCITY_ESTIMATORS:
-            raise ValueError(f"'velocity_estimator' = {self.velocity_estimator!r} must be "
-                             f"one of {VELOCITY_ESTIMATORS}")
+        for name, choices, note in (
+                ("td_scaling", TD_SCALINGS, ""), ("ndo_method", NDO_METHODS, ""),
+                ("directions", DIRECTIONS, ""),
+                ("disturbance_rates", DISTURBANCE_RATES, " (held: the paper's NDO, θ̂' = 0)"),
+                ("spool_model", SPOOL_MODELS, ""), ("td_acceleration", TD_ACCELERATIONS, ""),
+                ("velocity_estimator", VELOCITY_ESTIMATORS, "")):
+            value = getattr(self, name)
+            if value not in choices:
+                raise ValueError(f"{name!r} = {value!r} must be one of {choices}{note}")
         for name in ("td_substeps", "spool_model_substeps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

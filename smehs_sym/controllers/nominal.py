@@ -307,16 +307,10 @@ def spool_model_step(
 
     Parameters
     ----------
-    spool, spool_rate : ca.SX
-        x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.
+    {{spool, spool_rate}}
     command : ca.SX
         u held over the sample, 1.
-    valve : {1, 2}
-        Meter-in (eq. 17) or meter-out (eq. 18) valve.
-    P : SymbolicParameters
-        The controller's rig model.
-    sample_time : float
-        Ts, s.
+    {{valve (eqs), P, sample_time}}
     substeps : int
         RK4 substeps per sample.
 
@@ -370,6 +364,7 @@ def _expm_taylor(m: ca.SX) -> ca.SX:
     return total
 
 
+@shared_docs
 def spool_model_exact_step(
     spool: ca.SX, spool_rate: ca.SX, command: ca.SX, valve: int, P: SymbolicParameters,
     sample_time: float,
@@ -391,16 +386,10 @@ def spool_model_exact_step(
 
     Parameters
     ----------
-    spool, spool_rate : ca.SX
-        x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.
+    {{spool, spool_rate}}
     command : ca.SX
         u held over the sample, in [−1, 1].
-    valve : {1, 2}
-        Meter-in (eq. 17) or meter-out (eq. 18) valve.
-    P : SymbolicParameters
-        The controller's rig model.
-    sample_time : float
-        Ts, s.
+    {{valve (eqs), P, sample_time}}
 
     Returns
     -------

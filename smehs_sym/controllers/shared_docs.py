@@ -66,6 +66,16 @@ disc : Discretisation
     "fe": """\
 fe : dict[str, ca.SX]
     Front-end parameter symbols by :class:`FrontEndGains` field name.""",
+    "spool, spool_rate": """\
+spool, spool_rate : ca.SX
+    x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.""",
+    "valve (eqs), P, sample_time": """\
+valve : {1, 2}
+    Meter-in (eq. 17) or meter-out (eq. 18) valve.
+P : SymbolicParameters
+    The controller's rig model.
+sample_time : float
+    Ts, s.""",
     "valve, P": """\
 valve : {1, 2}
     Meter-in or meter-out valve.

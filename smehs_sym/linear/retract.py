@@ -34,6 +34,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear.ads_gain import _finite_ka
 from smehs_sym.linear.linearize import (
     _IU,
@@ -58,6 +59,15 @@ HYDRAULIC_STATES = ("p2", "v_L")
 """States whose participation identifies the retracting hydraulic mode (meter-in p2)."""
 
 _AT_OP = {"x_op": len(STATES), "u_op": 6, "ka": 1}
+
+
+_DOCS = {"op, ka": """\
+op : OperatingPoint
+    A retracting operating point.
+ka : float
+    ADS gain K_a, Pa·s²/m (added mass K_a·A1)."""}
+"""Parameter entries the retracting models share (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
 
 
 def added_mass_retract(ka: float, rig: RigParameters) -> float:
@@ -144,15 +154,13 @@ def reduced_retract_model(op: OperatingPoint) -> LinearModel:
         "reduced retracting model: rod side meters in, p1 held, spool 2 as input")
 
 
+@_shared_docs
 def retract_model_with_ads(op: OperatingPoint, ka: float) -> LinearModel:
     """python-control: :func:`reduced_retract_model` with p1 = p1_set − K_a·a_L.
 
     Parameters
     ----------
-    op : OperatingPoint
-        A retracting operating point.
-    ka : float
-        ADS gain K_a, Pa·s²/m (added mass K_a·A1).
+    {{op, ka}}
 
     Returns
     -------
@@ -190,15 +198,13 @@ def _ideal_ads_retract_function() -> ca.Function:
                                     w_op)
 
 
+@_shared_docs
 def ideal_ads_retract_model(op: OperatingPoint, ka: float) -> LinearModel:
     """ADS on p1 as an exact algebraic relation p1 = p1_set − K_a·ẍ_L (CasADi DAE).
 
     Parameters
     ----------
-    op : OperatingPoint
-        A retracting operating point.
-    ka : float
-        ADS gain K_a, Pa·s²/m.
+    {{op, ka}}
 
     Returns
     -------
@@ -270,16 +276,14 @@ def _full_ads_retract_function() -> ca.Function:
                        ["x_op", "u_op", "ka", "bandwidth", "p"], ["A", "B"])
 
 
+@_shared_docs
 def full_ads_retract_model(op: OperatingPoint, *, ka: float,
                            bandwidth: float) -> LinearModel:
     """The full 8-state plant, u1 regulating p1 to p1_set − K_a·ẍ_L, u2 held.
 
     Parameters
     ----------
-    op : OperatingPoint
-        A retracting operating point.
-    ka : float
-        ADS gain K_a, Pa·s²/m.
+    {{op, ka}}
     bandwidth : float
         ω_p of the p1 regulator (:func:`pressure_loop_gain_retract`), rad/s.
 
