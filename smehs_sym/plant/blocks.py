@@ -73,12 +73,19 @@ TANH_POLYNOMIAL = (3.38108113, 5.9628527)
 tanh, 3.1e-3."""
 
 
-_DOCS = {"Parameters: z": """\
+_DOCS = {
+    "Parameters: z": """\
 Parameters
 ----------
 z : ca.SX
-    Argument, dimensionless."""}
-"""Docstring pieces the smooth functions share (:func:`smehs_sym.docstrings.fill_from`)."""
+    Argument, dimensionless.""",
+    "spool, pressure": """\
+spool : ca.SX
+    Spool position x_v, units of rated travel (clipped to [−1, 1] here).
+pressure : ca.SX
+    Chamber pressure p, Pa gauge.""",
+}
+"""Docstring pieces the blocks share (:func:`smehs_sym.docstrings.fill_from`)."""
 _shared_docs = fill_from(_DOCS)
 
 
@@ -225,6 +232,7 @@ def _orifice_terms(
             regularised_sqrt(dp_tank, dpt), dp_supply, dp_tank)
 
 
+@_shared_docs
 def orifice_flow(
     spool: ca.SX, pressure: ca.SX, coefficient: ca.SX, P: SymbolicParameters
 ) -> ca.SX:
@@ -238,10 +246,7 @@ def orifice_flow(
 
     Parameters
     ----------
-    spool : ca.SX
-        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
-    pressure : ca.SX
-        Chamber pressure p, Pa gauge.
+    {{spool, pressure}}
     coefficient : ca.SX
         Valve flow coefficient K_v, m³/(s·√Pa) per unit opening
         (:attr:`SymbolicParameters.meter_in_valve_coefficient` or the meter-out one).
@@ -260,6 +265,7 @@ def orifice_flow(
     return turbulent + null_leakage
 
 
+@_shared_docs
 def orifice_paths(
     spool: ca.SX, pressure: ca.SX, coefficient: ca.SX, P: SymbolicParameters
 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
@@ -274,10 +280,7 @@ def orifice_paths(
 
     Parameters
     ----------
-    spool : ca.SX
-        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
-    pressure : ca.SX
-        Chamber pressure p, Pa gauge.
+    {{spool, pressure}}
     coefficient : ca.SX
         Valve flow coefficient K_v, m³/(s·√Pa) per unit opening.
     P : SymbolicParameters
