@@ -67,6 +67,7 @@ from smehs_sym.controllers.nominal import (
     spool_flow_split,
 )
 from smehs_sym.controllers.roles import MeteringRoles
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.controllers.td import validate_td
 from smehs_sym.plant.model import SymbolicParameters
 
@@ -198,6 +199,7 @@ def ads_reference(
     return clip(p2_set + ads_gain * acceleration, bounds[0], bounds[1])
 
 
+@shared_docs
 def pressure_regulator(
     ctx: LawContext, g: dict[str, ca.SX], td_exponent: ca.SX, zones: dict[str, ca.SX],
     inputs: Inputs, spools: SpoolModels, x_hat: ca.SX, theta_o1: ca.SX, p_d: ca.SX,
@@ -229,10 +231,7 @@ def pressure_regulator(
         The NDO's estimate of the lumped disturbance on ṗ2, Pa/s.
     p_d : ca.SX
         The pressure reference, Pa.
-    P : SymbolicParameters
-        The controller's rig parameters, by name.
-    p_nominal : ca.SX
-        The same parameters as the ``pc`` vector the nominal model takes.
+    {{P, p_nominal (by name)}}
     disc : Discretisation
         The sample time and the TD settings.
 
@@ -265,6 +264,7 @@ def pressure_regulator(
     return u2, diag
 
 
+@shared_docs
 def exact_pressure_regulator(
     g: dict[str, ca.SX], signals: ModelSignals, set_point: ca.SX, ads_gain: ca.SX,
     bounds: tuple[ca.SX, ca.SX], P: SymbolicParameters, p_nominal: ca.SX,
@@ -290,10 +290,7 @@ def exact_pressure_regulator(
         The ADS gain K_a, Pa·s²/m.
     bounds : tuple of ca.SX
         ``(low, high)`` limits of p_d, Pa.
-    P : SymbolicParameters
-        The controller's rig parameters, by name.
-    p_nominal : ca.SX
-        The same parameters as the ``pc`` vector the nominal model takes.
+    {{P, p_nominal (by name)}}
     roles : MeteringRoles
         Which chamber meters out at this sample.
 

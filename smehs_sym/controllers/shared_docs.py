@@ -76,6 +76,11 @@ P : SymbolicParameters
     The controller's rig model.
 sample_time : float
     Ts, s.""",
+    "P, p_nominal (by name)": """\
+P : SymbolicParameters
+    The controller's rig parameters, by name.
+p_nominal : ca.SX
+    The same parameters as the ``pc`` vector the nominal model takes.""",
     "valve, P": """\
 valve : {1, 2}
     Meter-in or meter-out valve.

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from smehs_sym.atomic import write_text
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.plausible import PLAUSIBLE_RANGES as PLAUSIBLE_RANGES
 from smehs_sym.plant.plausible import Plausible as Plausible
 from smehs_sym.plant.plausible import UnusualParameterWarning as UnusualParameterWarning
@@ -46,6 +47,19 @@ LITRE_PER_MINUTE = 1e-3 / 60.0  # m³/s
 def _f(default: float, unit: str, source: str) -> float:
     """Declare a parameter field with its unit and source as metadata."""
     return field(default=default, metadata={"unit": unit, "source": source})
+
+
+_DOCS = {"name -> str": """\
+Parameters
+----------
+name : str
+    A field name.
+
+Returns
+-------
+str"""}
+"""The field accessors' shared docstring sections (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
 
 
 @dataclass(frozen=True)
@@ -305,49 +319,31 @@ class RigParameters:
         return tuple(f.name for f in dataclasses.fields(cls))
 
     @classmethod
+    @_shared_docs
     def unit(cls, name: str) -> str:
         """SI unit of parameter ``name``.
 
-        Parameters
-        ----------
-        name : str
-            A field name.
-
-        Returns
-        -------
-        str
+        {{name -> str}}
             The unit, e.g. ``"Pa"``.
         """
         return cls._field(name).metadata["unit"]
 
     @classmethod
+    @_shared_docs
     def source(cls, name: str) -> str:
         """Where the default value of ``name`` comes from.
 
-        Parameters
-        ----------
-        name : str
-            A field name.
-
-        Returns
-        -------
-        str
+        {{name -> str}}
             The source (paper table, documented default, numerical choice).
         """
         return cls._field(name).metadata["source"]
 
     @classmethod
+    @_shared_docs
     def meaning(cls, name: str) -> str:
         """What parameter ``name`` is: the first sentence of its attribute docstring.
 
-        Parameters
-        ----------
-        name : str
-            A field name.
-
-        Returns
-        -------
-        str
+        {{name -> str}}
             E.g. ``"Effective bulk modulus β_e, Pa"`` (the field name if the source is
             not available).
         """
