@@ -85,14 +85,21 @@ def check_ka(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value and unit, and the effective mass it would give.
     """
+    return _checked_ka(ka, rig, rig.annulus_area, "A2", "effective mass")
+
+
+def _checked_ka(ka: float, rig: RigParameters, area: float, area_name: str, what: str
+                ) -> float:
+    """``ka`` as a float, or ValueError unless finite and m + K_a·area > 0 (``area`` m²,
+    the area the ADS pressure acts on: A2 extending, A1 retracting)."""
     ka = _finite_ka(ka)
-    m_eff = rig.moving_mass + added_mass(ka, rig)
-    ka_min = -rig.moving_mass / rig.annulus_area
+    m_eff = rig.moving_mass + ka * area
+    ka_min = -rig.moving_mass / area
     if m_eff <= 0.0:
         raise ValueError(
-            f"ka = {ka!r} {KA_UNIT} makes the effective mass m + K_a*A2 = {m_eff:.6g} kg "
-            f"non-positive (moving_mass = {rig.moving_mass!r} kg, A2 = "
-            f"{rig.annulus_area:.6g} m^2); need ka > {ka_min:.6g} {KA_UNIT}"
+            f"ka = {ka!r} {KA_UNIT} makes the {what} m + K_a*{area_name} = {m_eff:.6g} kg "
+            f"non-positive (moving_mass = {rig.moving_mass!r} kg, {area_name} = "
+            f"{area:.6g} m^2); need ka > {ka_min:.6g} {KA_UNIT}"
         )
     return ka
 

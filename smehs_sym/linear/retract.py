@@ -35,7 +35,7 @@ import control
 import numpy as np
 
 from smehs_sym.docstrings import fill_from
-from smehs_sym.linear.ads_gain import _finite_ka
+from smehs_sym.linear.ads_gain import _checked_ka
 from smehs_sym.linear.linearize import (
     _IU,
     _IX,
@@ -121,14 +121,7 @@ def check_ka_retract(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value, unit and the effective mass it would give.
     """
-    ka = _finite_ka(ka)
-    m_eff = rig.moving_mass + added_mass_retract(ka, rig)
-    if m_eff <= 0.0:
-        raise ValueError(
-            f"ka = {ka!r} {KA_UNIT} makes the retracting effective mass m + K_a*A1 = "
-            f"{m_eff:.6g} kg non-positive; need ka > "
-            f"{-rig.moving_mass / rig.piston_area:.6g} {KA_UNIT}")
-    return ka
+    return _checked_ka(ka, rig, rig.piston_area, "A1", "retracting effective mass")
 
 
 def reduced_retract_model(op: OperatingPoint) -> LinearModel:
