@@ -81,6 +81,14 @@ def _check_finite(name: str, value: float, unit: str) -> float:
     return float(value)
 
 
+def _checked_motion(position: float, velocity: float, load_force: float
+                    ) -> tuple[float, float, float]:
+    """``(position m, velocity m/s, load_force N)`` as floats, each checked finite."""
+    return (_check_finite("position", position, "m"),
+            _check_finite("velocity", velocity, "m/s"),
+            _check_finite("load_force", load_force, "N"))
+
+
 def _residual_function() -> ca.Function:
     """Scaled steady-state residual r(w; position, velocity, load, p2, p) = 0.
 
@@ -177,9 +185,7 @@ def solve_operating_point(
         If the point cannot exist: position outside the stroke, p2 outside the pressure
         range, a load the supply cannot hold, or a velocity beyond valve capacity.
     """
-    position = _check_finite("position", position, "m")
-    velocity = _check_finite("velocity", velocity, "m/s")
-    load_force = _check_finite("load_force", load_force, "N")
+    position, velocity, load_force = _checked_motion(position, velocity, load_force)
     p2 = _check_finite("p2", p2, "Pa")
     if not 0.0 < position < rig.stroke:
         raise OperatingPointError(
@@ -462,9 +468,7 @@ def solve_retracting_operating_point(position: float, velocity: float, load_forc
         If velocity > 0, p1 is outside [p_0, p_s), or the load needs a rod-side pressure
         outside [p_0, p_s) at this p1 (naming the p1 range that would hold it).
     """
-    position = _check_finite("position", position, "m")
-    velocity = _check_finite("velocity", velocity, "m/s")
-    load_force = _check_finite("load_force", load_force, "N")
+    position, velocity, load_force = _checked_motion(position, velocity, load_force)
     p1 = _check_finite("p1", p1, "Pa")
     if velocity > 0.0:
         raise OperatingPointError(
