@@ -397,6 +397,17 @@ def _measured_model(op: OperatingPoint, a: np.ndarray, b: np.ndarray,
     )
 
 
+def _regulated_model(op: OperatingPoint, function: ca.Function, ka: float, bandwidth: float,
+                     states: tuple[str, ...], inputs: tuple[str, ...], description: str
+                     ) -> LinearModel:
+    """:func:`_measured_model` of a pressure-loop Jacobian ``function``, ``(x_op, u_op,
+    ka, bandwidth, p) -> (A, B)``, at ``op``; inputs in (1, Pa, N)."""
+    a, b = (np.array(m, dtype=float) for m in function(
+        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
+    return _measured_model(op, a, b, states, inputs, ("1", "Pa", "N"), description, ka=ka,
+                           pressure_bandwidth=float(bandwidth))
+
+
 def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
     """The paper's §2 model (eq. 8): states (x_L, v_L, p1), inputs (x_v1, p2, f_L).
 
@@ -603,12 +614,9 @@ def pressure_loop_model(op: OperatingPoint, *, bandwidth: float, ka: float | Non
     """
     ka = resolve_ka(op.rig, ka, added_mass)
     pressure_loop_gain(op, bandwidth)  # validates the bandwidth
-    a, b = (np.array(m, dtype=float) for m in pressure_loop_jacobian_function()(
-        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
-    return _measured_model(
-        op, a, b, ("x_L", "v_L", "p1", "p2"), ("x_v1", "p2_set", "f_L"), ("1", "Pa", "N"),
-        "ADS (b): p2 loop of finite bandwidth on valve 2, spool as input", ka=ka,
-        pressure_bandwidth=float(bandwidth))
+    return _regulated_model(op, pressure_loop_jacobian_function(), ka, bandwidth,
+                            ("x_L", "v_L", "p1", "p2"), ("x_v1", "p2_set", "f_L"),
+                            "ADS (b): p2 loop of finite bandwidth on valve 2, spool as input")
 
 
 def full_ads_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = None,
@@ -635,9 +643,6 @@ def full_ads_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = N
     """
     ka = resolve_ka(op.rig, ka, added_mass)
     pressure_loop_gain(op, bandwidth)
-    a, b = (np.array(m, dtype=float) for m in full_ads_jacobian_function()(
-        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
-    return _measured_model(
-        op, a, b, STATES.names, ("u1", "p2_set", "f_L"), ("1", "Pa", "N"),
-        "ADS (c): full plant with valve dynamics, u2 regulates p2", ka=ka,
-        pressure_bandwidth=float(bandwidth))
+    return _regulated_model(op, full_ads_jacobian_function(), ka, bandwidth, STATES.names,
+                            ("u1", "p2_set", "f_L"),
+                            "ADS (c): full plant with valve dynamics, u2 regulates p2")

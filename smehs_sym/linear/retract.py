@@ -45,6 +45,7 @@ from smehs_sym.linear.linearize import (
     _eliminated_dae_jacobians,
     _jacobians,
     _measured_model,
+    _regulated_model,
     _select,
     _symbols,
     check_bandwidth,
@@ -287,9 +288,6 @@ def full_ads_retract_model(op: OperatingPoint, *, ka: float,
     """
     ka = check_ka_retract(ka, op.rig)
     pressure_loop_gain_retract(op, bandwidth)
-    a, b = (np.array(m, dtype=float) for m in _full_ads_retract_function()(
-        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
-    return _measured_model(
-        op, a, b, STATES.names, ("u2", "p1_set", "f_L"), ("1", "Pa", "N"),
-        "full plant retracting: u1 regulates p1 (ADS on p1), u2 held", ka=ka,
-        pressure_bandwidth=float(bandwidth))
+    return _regulated_model(op, _full_ads_retract_function(), ka, bandwidth, STATES.names,
+                            ("u2", "p1_set", "f_L"),
+                            "full plant retracting: u1 regulates p1 (ADS on p1), u2 held")
