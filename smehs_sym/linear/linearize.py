@@ -109,6 +109,29 @@ def _symbols(**sizes: int) -> tuple[ca.SX, ...]:
 _AT_OP = {"x_op": len(STATES), "u_op": len(INPUTS), "ka": 1}
 """The symbols every ADS closure is built at: operating point state and inputs, K_a."""
 
+_DOCS = {
+    "Returns: regulated Jacobians": """\
+Returns
+-------
+ca.Function
+    Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+    ω_p (rad/s) and p, built once per process; in SI units:""",
+    "Parameters: op": """\
+Parameters
+----------
+op : OperatingPoint
+    The operating point to linearise at.""",
+    "ka, added_mass": """\
+ka : float, optional
+    ADS gain K_a, Pa·s²/m (see :data:`KA_UNIT`). Keyword only, and exactly one of
+    ``ka`` and ``added_mass``: ``100`` Pa·s²/m is only 0.2 kg of added mass.
+added_mass : float, optional
+    The ADS gain as the paper's K_a, the added mass m_a = K_a·A2, kg.""",
+}
+"""Docstring pieces the models and Jacobian builders share
+(:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
+
 
 @functools.cache
 def plant_jacobian_function() -> ca.Function:
@@ -239,14 +262,6 @@ def _eliminated_dae_jacobians(name: str, ode: ca.SX, alg: ca.SX, symbols: tuple[
                        ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"])
 
 
-_DOCS = {"Returns: regulated Jacobians": """\
-Returns
--------
-ca.Function
-    Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
-    ω_p (rad/s) and p, built once per process; in SI units:"""}
-"""Docstring pieces the Jacobian builders share (:func:`smehs_sym.docstrings.fill_from`)."""
-_shared_docs = fill_from(_DOCS)
 
 
 @functools.cache
@@ -408,6 +423,7 @@ def _regulated_model(op: OperatingPoint, function: ca.Function, ka: float, bandw
                            pressure_bandwidth=float(bandwidth))
 
 
+@_shared_docs
 def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
     """The paper's §2 model (eq. 8): states (x_L, v_L, p1), inputs (x_v1, p2, f_L).
 
@@ -416,10 +432,7 @@ def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
     spool dynamics are removed (x_v1 is an input) and p2 is held by valve 2.
     Outputs (x_L, p1, a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
 
     Returns
     -------
@@ -435,16 +448,14 @@ def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
         "reduced meter-in model (paper eq. 8): p2 held, spool as input")
 
 
+@_shared_docs
 def two_chamber_model(op: OperatingPoint) -> LinearModel:
     """States (x_L, v_L, p1, p2), inputs (x_v1, x_v2, f_L): both chambers compliant.
 
     Valve 2 at a fixed opening (no pressure regulation); its flow-pressure coefficient
     acts. Outputs (x_L, p1, p2, a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
 
     Returns
     -------
@@ -461,19 +472,13 @@ def two_chamber_model(op: OperatingPoint) -> LinearModel:
         "two-chamber model: spools as inputs, valve 2 at fixed opening")
 
 
+@_shared_docs
 def ideal_ads_model(op: OperatingPoint, *, ka: float | None = None,
                     added_mass: float | None = None) -> LinearModel:
     """ADS (a): p2 = p2_set + K_a·ẍ_L exactly (DAE, algebraic p2 eliminated).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (see :data:`KA_UNIT`). Keyword only, and exactly one of
-        ``ka`` and ``added_mass``: ``100`` Pa·s²/m is only 0.2 kg of added mass.
-    added_mass : float, optional
-        The ADS gain as the paper's K_a, the added mass m_a = K_a·A2, kg.
+    {{Parameters: op}}
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -499,6 +504,7 @@ def ideal_ads_model(op: OperatingPoint, *, ka: float | None = None,
         "ideal ADS (a): p2 = p2_set + K_a*a_L as an algebraic relation (DAE)", ka=ka)
 
 
+@_shared_docs
 def reduced_model_with_ads(op: OperatingPoint, *, ka: float | None = None,
                            added_mass: float | None = None) -> LinearModel:
     """ADS (a) by python-control: the reduced model with p2 = p2_set + K_a·a_L fed back.
@@ -508,14 +514,8 @@ def reduced_model_with_ads(op: OperatingPoint, *, ka: float | None = None,
     output a_L to its input p2 (python-control ``feedback`` solves the algebraic loop
     through the direct feed-through of p2 into a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (keyword only; exactly one of ``ka``, ``added_mass``).
-    added_mass : float, optional
-        The ADS gain as the added mass m_a = K_a·A2, kg.
+    {{Parameters: op}}
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -554,15 +554,13 @@ def chamber2_pole(op: OperatingPoint) -> float:
     return float(-_jacobians(op)[0][_IX["p2"], _IX["p2"]])
 
 
+@_shared_docs
 def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     """Spool gain K_p (1/Pa) of the p2 regulator with closed-loop bandwidth ω_p (rad/s).
 
     K_p = (ω_p + a_pp)/a_pv from the plant's Jacobian at ``op`` (see the module).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
     bandwidth : float
         Closed-loop bandwidth ω_p of the regulator (piston held, ideal valve), rad/s.
 
@@ -591,20 +589,15 @@ def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     return float(kp)
 
 
+@_shared_docs
 def pressure_loop_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = None,
                         added_mass: float | None = None) -> LinearModel:
     """ADS (b): valve 2 (no spool dynamics) regulates p2 to p2_set + K_a·ẍ_L.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
     bandwidth : float
         Closed-loop bandwidth ω_p of the p2 regulator (ADS off, piston held), rad/s.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (keyword only; exactly one of ``ka``, ``added_mass``).
-    added_mass : float, optional
-        The ADS gain as the added mass m_a = K_a·A2, kg.
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -619,21 +612,16 @@ def pressure_loop_model(op: OperatingPoint, *, bandwidth: float, ka: float | Non
                             "ADS (b): p2 loop of finite bandwidth on valve 2, spool as input")
 
 
+@_shared_docs
 def full_ads_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = None,
                    added_mass: float | None = None) -> LinearModel:
     """ADS (c): the full 8-state plant, u2 regulating p2 to p2_set + K_a·ẍ_L, u1 held.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
     bandwidth : float
         Closed-loop bandwidth ω_p of the p2 regulator (ADS off, piston held, ideal
         valve), rad/s.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (keyword only; exactly one of ``ka``, ``added_mass``).
-    added_mass : float, optional
-        The ADS gain as the added mass m_a = K_a·A2, kg.
+    {{ka, added_mass}}
 
     Returns
     -------
