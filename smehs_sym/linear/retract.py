@@ -62,11 +62,17 @@ HYDRAULIC_STATES = ("p2", "v_L")
 _AT_OP = {"x_op": len(STATES), "u_op": 6, "ka": 1}
 
 
-_DOCS = {"op, ka": """\
+_DOCS = {
+    "Parameters: op": """\
+Parameters
+----------
 op : OperatingPoint
-    A retracting operating point.
+    A retracting operating point.""",
+    "Parameters: op, ka": """\
+{{Parameters: op}}
 ka : float
-    ADS gain K_a, Pa·s²/m (added mass K_a·A1)."""}
+    ADS gain K_a, Pa·s²/m (added mass K_a·A1).""",
+}
 """Parameter entries the retracting models share (:func:`smehs_sym.docstrings.fill_from`)."""
 _shared_docs = fill_from(_DOCS)
 
@@ -125,16 +131,14 @@ def check_ka_retract(ka: float, rig: RigParameters) -> float:
     return _checked_ka(ka, rig, rig.piston_area, "A1", "retracting effective mass")
 
 
+@_shared_docs
 def reduced_retract_model(op: OperatingPoint) -> LinearModel:
     """The retracting reduced model: states (x_L, v_L, p2), inputs (x_v2, p1, f_L).
 
     Rows and columns of the plant's exact Jacobian; spool 2 an input, p1 held by
     valve 1. Outputs (x_L, p2, a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
+    {{Parameters: op}}
 
     Returns
     -------
@@ -152,9 +156,7 @@ def reduced_retract_model(op: OperatingPoint) -> LinearModel:
 def retract_model_with_ads(op: OperatingPoint, ka: float) -> LinearModel:
     """python-control: :func:`reduced_retract_model` with p1 = p1_set − K_a·a_L.
 
-    Parameters
-    ----------
-    {{op, ka}}
+    {{Parameters: op, ka}}
 
     Returns
     -------
@@ -196,9 +198,7 @@ def _ideal_ads_retract_function() -> ca.Function:
 def ideal_ads_retract_model(op: OperatingPoint, ka: float) -> LinearModel:
     """ADS on p1 as an exact algebraic relation p1 = p1_set − K_a·ẍ_L (CasADi DAE).
 
-    Parameters
-    ----------
-    {{op, ka}}
+    {{Parameters: op, ka}}
 
     Returns
     -------
@@ -275,9 +275,7 @@ def full_ads_retract_model(op: OperatingPoint, *, ka: float,
                            bandwidth: float) -> LinearModel:
     """The full 8-state plant, u1 regulating p1 to p1_set − K_a·ẍ_L, u2 held.
 
-    Parameters
-    ----------
-    {{op, ka}}
+    {{Parameters: op, ka}}
     bandwidth : float
         ω_p of the p1 regulator (:func:`pressure_loop_gain_retract`), rad/s.
 
