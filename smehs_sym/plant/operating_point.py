@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.model import INPUTS, STATES, SymbolicParameters, chamber_volumes, plant
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 from smehs_sym.plant.plausible import PRESSURE_SCALE_MARGIN, check_pressure_scale
@@ -71,6 +72,22 @@ class OperatingPoint:
     def x_v2(self) -> float:
         """Meter-out spool position (normalised)."""
         return float(self.state[STATES.index("x_v2")])
+
+
+_DOCS = {"rig -> OperatingPoint, raises": """\
+rig : RigParameters
+    Rig parameters.
+
+Returns
+-------
+OperatingPoint
+
+Raises
+------
+OperatingPointError"""}
+"""The solvers' shared docstring tail (:func:`smehs_sym.docstrings.fill_from`): the
+rig entry, Returns and the Raises heading; each adds when it raises."""
+_shared_docs = fill_from(_DOCS)
 
 
 def _check_finite(name: str, value: float, unit: str) -> float:
@@ -153,6 +170,7 @@ it) is taken for a unit mistake (2.5 for 2.5 MPa), Pa: refused unless ``allow_un
 (:func:`~smehs_sym.plant.plausible.check_pressure_scale`)."""
 
 
+@_shared_docs
 def solve_operating_point(
     position: float,
     velocity: float,
@@ -172,16 +190,7 @@ def solve_operating_point(
         Load force f_L opposing extension, N.
     p2 : float
         Meter-out (rod-side) pressure held by valve 2, Pa (gauge).
-    rig : RigParameters
-        Rig parameters.
-
-    Returns
-    -------
-    OperatingPoint
-
-    Raises
-    ------
-    OperatingPointError
+    {{rig -> OperatingPoint, raises}}
         If the point cannot exist: position outside the stroke, p2 outside the pressure
         range, a load the supply cannot hold, or a velocity beyond valve capacity.
     """
@@ -436,6 +445,7 @@ def meter_out_pressure_range(position: float, velocity: float, load_force: float
                                  meter_out_for(rig.supply_pressure), floor)
 
 
+@_shared_docs
 def solve_retracting_operating_point(position: float, velocity: float, load_force: float,
                                      p1: float, rig: RigParameters = PAPER_RIG
                                      ) -> OperatingPoint:
@@ -455,16 +465,7 @@ def solve_retracting_operating_point(position: float, velocity: float, load_forc
         Load force f_L opposing extension, N (negative resists the retraction).
     p1 : float
         Meter-out (cap-side) pressure held by valve 1, Pa (gauge).
-    rig : RigParameters
-        Rig parameters.
-
-    Returns
-    -------
-    OperatingPoint
-
-    Raises
-    ------
-    OperatingPointError
+    {{rig -> OperatingPoint, raises}}
         If velocity > 0, p1 is outside [p_0, p_s), or the load needs a rod-side pressure
         outside [p_0, p_s) at this p1 (naming the p1 range that would hold it).
     """
