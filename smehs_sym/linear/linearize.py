@@ -58,6 +58,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.linear.ads_gain import KA_UNIT as KA_UNIT  # re-exported
 from smehs_sym.linear.ads_gain import added_mass as added_mass
 from smehs_sym.linear.ads_gain import check_bandwidth as check_bandwidth
@@ -107,6 +108,29 @@ def _symbols(**sizes: int) -> tuple[ca.SX, ...]:
 
 _AT_OP = {"x_op": len(STATES), "u_op": len(INPUTS), "ka": 1}
 """The symbols every ADS closure is built at: operating point state and inputs, K_a."""
+
+_DOCS = {
+    "Returns: regulated Jacobians": """\
+Returns
+-------
+ca.Function
+    Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+    ω_p (rad/s) and p, built once per process; in SI units:""",
+    "Parameters: op": """\
+Parameters
+----------
+op : OperatingPoint
+    The operating point to linearise at.""",
+    "ka, added_mass": """\
+ka : float, optional
+    ADS gain K_a, Pa·s²/m (see :data:`KA_UNIT`). Keyword only, and exactly one of
+    ``ka`` and ``added_mass``: ``100`` Pa·s²/m is only 0.2 kg of added mass.
+added_mass : float, optional
+    The ADS gain as the paper's K_a, the added mass m_a = K_a·A2, kg.""",
+}
+"""Docstring pieces the models and Jacobian builders share
+(:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
 
 
 @functools.cache
@@ -185,7 +209,7 @@ def ideal_ads_dae() -> ca.Function:
 def ideal_ads_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, p) -> (A, B, G_z)`` of ADS (a), algebraic p2 eliminated.
 
-    A = F_x − F_z·G_z⁻¹·G_x, B = F_w − F_z·G_z⁻¹·G_w from the DAE's exact Jacobians;
+    The DAE's exact Jacobians with p2 eliminated (:func:`_eliminated_dae_jacobians`);
     G_z = ∂alg/∂p2 = (m + K_a·A2)/m is the index-1 condition (effective mass ratio).
 
     Returns
@@ -196,34 +220,57 @@ def ideal_ads_jacobian_function() -> ca.Function:
         (1×1, dimensionless), SI units. Built once per process.
     """
     dae = ideal_ads_dae()
-    xr, z, w, x_op, u_op, ka, p = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
-    ode, alg = dae(xr, z, w, x_op, u_op, ka, p)
-    fx, fz, fw = ca.jacobian(ode, xr), ca.jacobian(ode, z), ca.jacobian(ode, w)
-    gx, gz, gw = ca.jacobian(alg, xr), ca.jacobian(alg, z), ca.jacobian(alg, w)
-    a = fx - fz @ gx / gz
-    b = fw - fz @ gw / gz
-    at_op = {
-        "xr": x_op[0:3], "z": x_op[_IX["p2"]],
-        "w": ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]]),
-    }
-    inner = ca.Function("ads_a_inner", [xr, z, w, x_op, u_op, ka, p], [a, b, gz])
-    outs = inner(at_op["xr"], at_op["z"], at_op["w"], x_op, u_op, ka, p)
-    return ca.Function(
-        "ideal_ads_jacobians", [x_op, u_op, ka, p], list(outs),
-        ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"],
-    )
+    symbols = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
+    ode, alg = dae(*symbols)
+    x_op, u_op = symbols[3], symbols[4]
+    w_op = ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
+    return _eliminated_dae_jacobians("ideal_ads_jacobians", ode, alg, symbols, x_op[0:3],
+                                    x_op[_IX["p2"]], w_op)
 
 
-@functools.cache
-def pressure_loop_jacobian_function() -> ca.Function:
-    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2).
+def _eliminated_dae_jacobians(name: str, ode: ca.SX, alg: ca.SX, symbols: tuple[ca.SX, ...],
+                             xr_op: ca.SX, z_op: ca.SX, w_op: ca.SX) -> ca.Function:
+    """``(x_op, u_op, ka, p) -> (A, B, G_z)``: a DAE with one algebraic state linearised.
+
+    A = F_x − F_z·G_z⁻¹·G_x, B = F_w − F_z·G_z⁻¹·G_w from the exact Jacobians of
+    ``ode`` (F) and ``alg`` (G, scalar) in the states xr, the algebraic z and the
+    inputs w, evaluated at the operating point.
+
+    Parameters
+    ----------
+    name : str
+        Name of the Function.
+    ode, alg : ca.SX
+        ẋr and the algebraic residual, functions of ``symbols``.
+    symbols : tuple of ca.SX
+        ``(xr, z, w, x_op, u_op, ka, p)``.
+    xr_op, z_op, w_op : ca.SX
+        xr, z and w at the operating point, functions of x_op and u_op.
 
     Returns
     -------
     ca.Function
-        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
-        ω_p (rad/s) and p: A (4×4) and B (4×3, inputs x_v1, p2_set, f_L), SI units.
-        Built once per process.
+        ``(x_op, u_op, ka, p) -> (A, B, Gz)``, SI units.
+    """
+    xr, z, w, x_op, u_op, ka, p = symbols
+    fx, fz, fw = ca.jacobian(ode, xr), ca.jacobian(ode, z), ca.jacobian(ode, w)
+    gx, gz, gw = ca.jacobian(alg, xr), ca.jacobian(alg, z), ca.jacobian(alg, w)
+    inner = ca.Function(f"{name}_inner", list(symbols),
+                        [fx - fz @ gx / gz, fw - fz @ gw / gz, gz])
+    outs = inner(xr_op, z_op, w_op, x_op, u_op, ka, p)
+    return ca.Function(name, [x_op, u_op, ka, p], list(outs),
+                       ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"])
+
+
+
+
+@functools.cache
+@_shared_docs
+def pressure_loop_jacobian_function() -> ca.Function:
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2).
+
+    {{Returns: regulated Jacobians}}
+        A (4×4) and B (4×3, inputs x_v1, p2_set, f_L).
     """
     f = plant()
     # w = (x_v1, p2_set, f_L)
@@ -234,25 +281,18 @@ def pressure_loop_jacobian_function() -> ca.Function:
     xv2 = x_op[_IX["x_v2"]] + kp * (p2_ref - xr[3])
     x = ca.vertcat(xr, w[0], 0, xv2, 0)
     rhs = f.ode(x, u, p)[0:4]
-    inner = ca.Function(
-        "ads_b_inner", [xr, w, x_op, u_op, ka, kp, p],
-        [ca.jacobian(rhs, xr), ca.jacobian(rhs, w)],
-    )
     w_op = ca.vertcat(x_op[_IX["x_v1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
-    return _regulated_jacobians("pressure_loop_jacobians", inner, x_op[0:4], w_op, x_op,
-                                u_op, ka, p)
+    return _regulated_jacobians("pressure_loop_jacobians", rhs, (xr, w, x_op, u_op, ka, kp, p),
+                                x_op[0:4], w_op)
 
 
 @functools.cache
+@_shared_docs
 def full_ads_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (c), the full 8 states.
 
-    Returns
-    -------
-    ca.Function
-        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
-        ω_p (rad/s) and p: A (8×8) and B (8×3, inputs u1, p2_set, f_L), SI units.
-        Built once per process.
+    {{Returns: regulated Jacobians}}
+        A (8×8) and B (8×3, inputs u1, p2_set, f_L).
     """
     f = plant()
     # w = (u1, p2_set, f_L)
@@ -262,18 +302,20 @@ def full_ads_jacobian_function() -> ca.Function:
     p2_ref = w[1] + ka * _acceleration(x, u_held, p)  # eq. (11)
     u2 = u_op[1] + kp / P.meter_out_valve_gain * (p2_ref - x[_IX["p2"]])
     rhs = f.ode(x, ca.vertcat(w[0], u2, w[2], 0, 0, 0), p)
-    inner = ca.Function(
-        "ads_c_inner", [x, w, x_op, u_op, ka, kp, p],
-        [ca.jacobian(rhs, x), ca.jacobian(rhs, w)],
-    )
     w_op = ca.vertcat(u_op[_IU["u1"]], x_op[_IX["p2"]], u_op[_IU["f_L"]])
-    return _regulated_jacobians("full_ads_jacobians", inner, x_op, w_op, x_op, u_op, ka, p)
+    return _regulated_jacobians("full_ads_jacobians", rhs, (x, w, x_op, u_op, ka, kp, p),
+                                x_op, w_op)
 
 
-def _regulated_jacobians(name: str, inner: ca.Function, x_at: ca.SX, w_op: ca.SX,
-                         x_op: ca.SX, u_op: ca.SX, ka: ca.SX, p: ca.SX) -> ca.Function:
-    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)``: ``inner`` (the Jacobians of a p2
-    loop with gain K_p) at the operating point, K_p from the bandwidth ω_p."""
+def _regulated_jacobians(name: str, rhs: ca.SX, symbols: tuple[ca.SX, ...], x_at: ca.SX,
+                         w_op: ca.SX) -> ca.Function:
+    """``(x_op, u_op, ka, bandwidth, p) -> (A, B)``: the Jacobians of ``rhs`` (a p2 loop
+    with gain K_p) in its states and inputs w, at the operating point (states ``x_at``,
+    inputs ``w_op``), K_p from the bandwidth ω_p. ``symbols`` = (states, w, x_op, u_op,
+    ka, K_p, p)."""
+    states, w, x_op, u_op, ka, _kp, p = symbols
+    inner = ca.Function(f"{name}_inner", list(symbols),
+                        [ca.jacobian(rhs, states), ca.jacobian(rhs, w)])
     bandwidth = ca.SX.sym("bandwidth")
     a, b = inner(x_at, w_op, x_op, u_op, ka, _regulator_gain(x_op, u_op, bandwidth, p), p)
     return ca.Function(
@@ -370,6 +412,18 @@ def _measured_model(op: OperatingPoint, a: np.ndarray, b: np.ndarray,
     )
 
 
+def _regulated_model(op: OperatingPoint, function: ca.Function, ka: float, bandwidth: float,
+                     states: tuple[str, ...], inputs: tuple[str, ...], description: str
+                     ) -> LinearModel:
+    """:func:`_measured_model` of a pressure-loop Jacobian ``function``, ``(x_op, u_op,
+    ka, bandwidth, p) -> (A, B)``, at ``op``; inputs in (1, Pa, N)."""
+    a, b = (np.array(m, dtype=float) for m in function(
+        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
+    return _measured_model(op, a, b, states, inputs, ("1", "Pa", "N"), description, ka=ka,
+                           pressure_bandwidth=float(bandwidth))
+
+
+@_shared_docs
 def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
     """The paper's §2 model (eq. 8): states (x_L, v_L, p1), inputs (x_v1, p2, f_L).
 
@@ -378,10 +432,7 @@ def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
     spool dynamics are removed (x_v1 is an input) and p2 is held by valve 2.
     Outputs (x_L, p1, a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
 
     Returns
     -------
@@ -397,16 +448,14 @@ def reduced_meter_in_model(op: OperatingPoint) -> LinearModel:
         "reduced meter-in model (paper eq. 8): p2 held, spool as input")
 
 
+@_shared_docs
 def two_chamber_model(op: OperatingPoint) -> LinearModel:
     """States (x_L, v_L, p1, p2), inputs (x_v1, x_v2, f_L): both chambers compliant.
 
     Valve 2 at a fixed opening (no pressure regulation); its flow-pressure coefficient
     acts. Outputs (x_L, p1, p2, a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
 
     Returns
     -------
@@ -423,19 +472,13 @@ def two_chamber_model(op: OperatingPoint) -> LinearModel:
         "two-chamber model: spools as inputs, valve 2 at fixed opening")
 
 
+@_shared_docs
 def ideal_ads_model(op: OperatingPoint, *, ka: float | None = None,
                     added_mass: float | None = None) -> LinearModel:
     """ADS (a): p2 = p2_set + K_a·ẍ_L exactly (DAE, algebraic p2 eliminated).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (see :data:`KA_UNIT`). Keyword only, and exactly one of
-        ``ka`` and ``added_mass``: ``100`` Pa·s²/m is only 0.2 kg of added mass.
-    added_mass : float, optional
-        The ADS gain as the paper's K_a, the added mass m_a = K_a·A2, kg.
+    {{Parameters: op}}
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -461,6 +504,7 @@ def ideal_ads_model(op: OperatingPoint, *, ka: float | None = None,
         "ideal ADS (a): p2 = p2_set + K_a*a_L as an algebraic relation (DAE)", ka=ka)
 
 
+@_shared_docs
 def reduced_model_with_ads(op: OperatingPoint, *, ka: float | None = None,
                            added_mass: float | None = None) -> LinearModel:
     """ADS (a) by python-control: the reduced model with p2 = p2_set + K_a·a_L fed back.
@@ -470,14 +514,8 @@ def reduced_model_with_ads(op: OperatingPoint, *, ka: float | None = None,
     output a_L to its input p2 (python-control ``feedback`` solves the algebraic loop
     through the direct feed-through of p2 into a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (keyword only; exactly one of ``ka``, ``added_mass``).
-    added_mass : float, optional
-        The ADS gain as the added mass m_a = K_a·A2, kg.
+    {{Parameters: op}}
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -516,15 +554,13 @@ def chamber2_pole(op: OperatingPoint) -> float:
     return float(-_jacobians(op)[0][_IX["p2"], _IX["p2"]])
 
 
+@_shared_docs
 def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     """Spool gain K_p (1/Pa) of the p2 regulator with closed-loop bandwidth ω_p (rad/s).
 
     K_p = (ω_p + a_pp)/a_pv from the plant's Jacobian at ``op`` (see the module).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
     bandwidth : float
         Closed-loop bandwidth ω_p of the regulator (piston held, ideal valve), rad/s.
 
@@ -553,20 +589,15 @@ def pressure_loop_gain(op: OperatingPoint, bandwidth: float) -> float:
     return float(kp)
 
 
+@_shared_docs
 def pressure_loop_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = None,
                         added_mass: float | None = None) -> LinearModel:
     """ADS (b): valve 2 (no spool dynamics) regulates p2 to p2_set + K_a·ẍ_L.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
     bandwidth : float
         Closed-loop bandwidth ω_p of the p2 regulator (ADS off, piston held), rad/s.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (keyword only; exactly one of ``ka``, ``added_mass``).
-    added_mass : float, optional
-        The ADS gain as the added mass m_a = K_a·A2, kg.
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -576,29 +607,21 @@ def pressure_loop_model(op: OperatingPoint, *, bandwidth: float, ka: float | Non
     """
     ka = resolve_ka(op.rig, ka, added_mass)
     pressure_loop_gain(op, bandwidth)  # validates the bandwidth
-    a, b = (np.array(m, dtype=float) for m in pressure_loop_jacobian_function()(
-        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
-    return _measured_model(
-        op, a, b, ("x_L", "v_L", "p1", "p2"), ("x_v1", "p2_set", "f_L"), ("1", "Pa", "N"),
-        "ADS (b): p2 loop of finite bandwidth on valve 2, spool as input", ka=ka,
-        pressure_bandwidth=float(bandwidth))
+    return _regulated_model(op, pressure_loop_jacobian_function(), ka, bandwidth,
+                            ("x_L", "v_L", "p1", "p2"), ("x_v1", "p2_set", "f_L"),
+                            "ADS (b): p2 loop of finite bandwidth on valve 2, spool as input")
 
 
+@_shared_docs
 def full_ads_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = None,
                    added_mass: float | None = None) -> LinearModel:
     """ADS (c): the full 8-state plant, u2 regulating p2 to p2_set + K_a·ẍ_L, u1 held.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        The operating point to linearise at.
+    {{Parameters: op}}
     bandwidth : float
         Closed-loop bandwidth ω_p of the p2 regulator (ADS off, piston held, ideal
         valve), rad/s.
-    ka : float, optional
-        ADS gain K_a, Pa·s²/m (keyword only; exactly one of ``ka``, ``added_mass``).
-    added_mass : float, optional
-        The ADS gain as the added mass m_a = K_a·A2, kg.
+    {{ka, added_mass}}
 
     Returns
     -------
@@ -608,9 +631,6 @@ def full_ads_model(op: OperatingPoint, *, bandwidth: float, ka: float | None = N
     """
     ka = resolve_ka(op.rig, ka, added_mass)
     pressure_loop_gain(op, bandwidth)
-    a, b = (np.array(m, dtype=float) for m in full_ads_jacobian_function()(
-        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
-    return _measured_model(
-        op, a, b, STATES.names, ("u1", "p2_set", "f_L"), ("1", "Pa", "N"),
-        "ADS (c): full plant with valve dynamics, u2 regulates p2", ka=ka,
-        pressure_bandwidth=float(bandwidth))
+    return _regulated_model(op, full_ads_jacobian_function(), ka, bandwidth, STATES.names,
+                            ("u1", "p2_set", "f_L"),
+                            "ADS (c): full plant with valve dynamics, u2 regulates p2")

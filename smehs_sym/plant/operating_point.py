@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.model import INPUTS, STATES, SymbolicParameters, chamber_volumes, plant
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 from smehs_sym.plant.plausible import PRESSURE_SCALE_MARGIN, check_pressure_scale
@@ -73,12 +74,36 @@ class OperatingPoint:
         return float(self.state[STATES.index("x_v2")])
 
 
+_DOCS = {"rig -> OperatingPoint, raises": """\
+rig : RigParameters
+    Rig parameters.
+
+Returns
+-------
+OperatingPoint
+
+Raises
+------
+OperatingPointError"""}
+"""The solvers' shared docstring tail (:func:`smehs_sym.docstrings.fill_from`): the
+rig entry, Returns and the Raises heading; each adds when it raises."""
+_shared_docs = fill_from(_DOCS)
+
+
 def _check_finite(name: str, value: float, unit: str) -> float:
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(
         value
     ):
         raise OperatingPointError(f"{name} = {value!r} {unit} is not a finite number")
     return float(value)
+
+
+def _checked_motion(position: float, velocity: float, load_force: float
+                    ) -> tuple[float, float, float]:
+    """``(position m, velocity m/s, load_force N)`` as floats, each checked finite."""
+    return (_check_finite("position", position, "m"),
+            _check_finite("velocity", velocity, "m/s"),
+            _check_finite("load_force", load_force, "N"))
 
 
 def _residual_function() -> ca.Function:
@@ -145,6 +170,7 @@ it) is taken for a unit mistake (2.5 for 2.5 MPa), Pa: refused unless ``allow_un
 (:func:`~smehs_sym.plant.plausible.check_pressure_scale`)."""
 
 
+@_shared_docs
 def solve_operating_point(
     position: float,
     velocity: float,
@@ -164,22 +190,11 @@ def solve_operating_point(
         Load force f_L opposing extension, N.
     p2 : float
         Meter-out (rod-side) pressure held by valve 2, Pa (gauge).
-    rig : RigParameters
-        Rig parameters.
-
-    Returns
-    -------
-    OperatingPoint
-
-    Raises
-    ------
-    OperatingPointError
+    {{rig -> OperatingPoint, raises}}
         If the point cannot exist: position outside the stroke, p2 outside the pressure
         range, a load the supply cannot hold, or a velocity beyond valve capacity.
     """
-    position = _check_finite("position", position, "m")
-    velocity = _check_finite("velocity", velocity, "m/s")
-    load_force = _check_finite("load_force", load_force, "N")
+    position, velocity, load_force = _checked_motion(position, velocity, load_force)
     p2 = _check_finite("p2", p2, "Pa")
     if not 0.0 < position < rig.stroke:
         raise OperatingPointError(
@@ -430,6 +445,7 @@ def meter_out_pressure_range(position: float, velocity: float, load_force: float
                                  meter_out_for(rig.supply_pressure), floor)
 
 
+@_shared_docs
 def solve_retracting_operating_point(position: float, velocity: float, load_force: float,
                                      p1: float, rig: RigParameters = PAPER_RIG
                                      ) -> OperatingPoint:
@@ -449,22 +465,11 @@ def solve_retracting_operating_point(position: float, velocity: float, load_forc
         Load force f_L opposing extension, N (negative resists the retraction).
     p1 : float
         Meter-out (cap-side) pressure held by valve 1, Pa (gauge).
-    rig : RigParameters
-        Rig parameters.
-
-    Returns
-    -------
-    OperatingPoint
-
-    Raises
-    ------
-    OperatingPointError
+    {{rig -> OperatingPoint, raises}}
         If velocity > 0, p1 is outside [p_0, p_s), or the load needs a rod-side pressure
         outside [p_0, p_s) at this p1 (naming the p1 range that would hold it).
     """
-    position = _check_finite("position", position, "m")
-    velocity = _check_finite("velocity", velocity, "m/s")
-    load_force = _check_finite("load_force", load_force, "N")
+    position, velocity, load_force = _checked_motion(position, velocity, load_force)
     p1 = _check_finite("p1", p1, "Pa")
     if velocity > 0.0:
         raise OperatingPointError(
