@@ -14,6 +14,7 @@ import functools
 import casadi as ca
 import numpy as np
 
+from smehs_sym.loop.rk4_ladder import Rung, ladder
 from smehs_sym.plant.model import INPUTS, STATES, plant
 
 STATE_SCALE = np.array([0.1, 0.1, 1e7, 1e7, 1.0, 100.0, 1.0, 100.0])
@@ -188,6 +189,10 @@ ADAPTIVE_SPOOL_LIMIT = 0.99
 
 _AIR_RELEASE = "air_release_pressure"
 
+INLINED_SUBSTEPS = 4
+"""Rungs of at most this many substeps are expanded into one expression; finer ones call
+one substep Function in a loop (the generated C stays small)."""
+
 
 def _scale(n_x: int) -> np.ndarray:
     """STATE_SCALE, then 1e7 (Pa) for extra states (the pressure sensors' lags)."""
@@ -250,8 +255,8 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                           sample_time: float, tolerance: float, pressure_margin: float,
                           spool_limit: float,
                           richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
-                          local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
-                          ) -> ca.Function:
+                          local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
+                          levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
     rhs(t, x, a)`` (t from the sample's start, s), RK4 with 1, 2, 4 or 16 substeps
     chosen by the state (see :func:`rk4_adaptive_step_function`); the plant's states
@@ -271,6 +276,9 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
         As :func:`rk4_adaptive_step_function`.
     richardson_tolerance, local_tolerance : float
         As :func:`rk4_adaptive_step_function`.
+    levels : tuple of int
+        Substeps of the ladder's rungs, 1 first, the finest last
+        (:data:`ADAPTIVE_LEVELS`).
 
     Returns
     -------
@@ -314,54 +322,49 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                            ca.logic_or(trig(x), trig(xk)))
         return ca.Function(f"{name}_{k}", [x, a, x_coarse, k1s], [xk, flag])
 
-    two, four = level(ADAPTIVE_LEVELS[1]), level(ADAPTIVE_LEVELS[2])
-    n_fine = ADAPTIVE_LEVELS[3]
-    h = ts / n_fine
+    n_fine = levels[-1]
     t0 = ca.SX.sym("t0")
-    x_sub, _, _ = _rk4_with_indicator(r, t0, x, h)
-    sub = ca.Function(f"{name}_substep", [t0, x, a], [x_sub])
-    x_first, _, _ = _rk4_with_indicator(r, 0.0, x, h, k1s)
-    first = ca.Function(f"{name}_first_substep", [x, a, k1s], [x_first])
-    xm, am, xcm = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("xc", n_x)
-    km = ca.MX.sym("k1", n_x)
-    xf = first(xm, am, km)
-    for j in range(1, n_fine):
-        xf = sub(j * h, xf, am)
-    fine = ca.Function(f"{name}_fine", [xm, am, km], [xf])
-    # RHS evaluations of each level (its first stage is the single step's k1)
-    e2, e4, e16 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:])
+
+    def looped(k: int) -> ca.Function:
+        """k steps of Ts/k from x, one substep Function called in a loop (not inlined:
+        the generated C stays small), its first stage k1 (reused)."""
+        h = ts / k
+        x_sub, _, _ = _rk4_with_indicator(r, t0, x, h)
+        sub = ca.Function(f"{name}_substep{k}", [t0, x, a], [x_sub])
+        x_first, _, _ = _rk4_with_indicator(r, 0.0, x, h, k1s)
+        first = ca.Function(f"{name}_first_substep{k}", [x, a, k1s], [x_first])
+        xm, am, km = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("k1", n_x)
+        xf = first(xm, am, km)
+        for j in range(1, k):
+            xf = sub(j * h, xf, am)
+        return ca.Function(f"{name}_fine{k}" if k != n_fine else f"{name}_fine",
+                           [xm, am, km], [xf])
+
+    def looped_level(k: int) -> ca.Function:
+        """As :func:`level`, the k steps by :func:`looped`."""
+        xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
+        xcm, km = ca.MX.sym("xc", n_x), ca.MX.sym("k1", n_x)
+        xk = looped(k)(xm, am, km)
+        flags = ca.Function(f"{name}_{k}_flag", [x, a, x_coarse, x1s], [
+            ca.logic_or(ca.mmax(ca.fabs(x1s - x_coarse) / scale) / 15.0
+                        > richardson_tolerance, ca.logic_or(trig(x), trig(x1s)))])
+        return ca.Function(f"{name}_{k}", [xm, am, xcm, km], [xk, flags(xm, am, xcm, xk)])
+
+    rungs = [Rung(k, level(k) if k <= INLINED_SUBSTEPS else looped_level(k), 4 * k - 1)
+             for k in levels[1:-1]]
+    fine = looped(n_fine)
+    xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
 
     def result(xx, substeps, evaluations):
         return ca.vertcat(xx, float(substeps), float(evaluations))
 
-    x4, f4 = four(xm, am, xcm, km)
-    escalated4 = ca.Function(
-        f"{name}_escalated4", [xm, am, xcm, km],
-        [ca.if_else(f4, result(fine(xm, am, km), n_fine, e4 + e16),
-                    result(x4, ADAPTIVE_LEVELS[2], e4), True)])
-    x2, f2 = two(xm, am, xcm, km)
-    escalated2 = ca.Function(
-        f"{name}_escalated2", [xm, am, xcm, km],
-        [ca.if_else(f2, escalated4(xm, am, x2, km) + ca.vertcat(ca.DM.zeros(n_x + 1), e2),
-                    result(x2, ADAPTIVE_LEVELS[1], e2), True)])
-    # the single step flagged by its indicator alone: accepted if its defect is small
-    judged = ca.Function(
-        f"{name}_judged", [xm, am, xcm, km],
-        [ca.if_else(check(xm, am, xcm, km),
-                    escalated2(xm, am, xcm, km) + ca.vertcat(ca.DM.zeros(n_x + 1), 6.0),
-                    result(xcm, ADAPTIVE_LEVELS[0], 6), True)])
-    x1m, flag1, trig1, k1m = one(xm, am)
-    flagged = ca.if_else(
-        trig1, escalated2(xm, am, x1m, k1m) + ca.vertcat(ca.DM.zeros(n_x + 1), 4.0),
-        judged(xm, am, x1m, k1m), True)
-    stepped = ca.Function(
-        f"{name}_stepped", [xm, am],
-        [ca.if_else(flag1, flagged, result(x1m, ADAPTIVE_LEVELS[0], 4), True)])
+    stepped = ladder(name, [xm, am], one, check, rungs, fine, n_fine, 4 * n_fine - 1,
+                     result)
     # a trigger at the start flags every coarser level (their flags include it): go to
-    # the sixteen substeps at once (the same result, without the 4 + 7 + 15 evaluations)
+    # the finest at once (the same result, without the coarser levels' evaluations)
     fine_k1 = f(0.0, xm, am)
     from_start = ca.Function(f"{name}_from_start", [xm, am],
-                             [result(fine(xm, am, fine_k1), n_fine, e16 + 1)])
+                             [result(fine(xm, am, fine_k1), n_fine, 4 * n_fine)])
     start_trig = ca.Function(f"{name}_start_trigger", [x, a], [trig(x)])
     out = ca.if_else(start_trig(xm, am), from_start(xm, am), stepped(xm, am), True)
     return ca.Function(name, [xm, am], [out[:n_x], out[n_x], out[n_x + 1]], ["x", "a"],

@@ -42,6 +42,7 @@ from smehs_sym.loop.plant_step import (
     _scale,
     rk4_defect,
 )
+from smehs_sym.loop.rk4_ladder import Rung, ladder
 from smehs_sym.plant.model import INPUTS, STATES, plant
 
 SPOOL_ROWS = (4, 5, 6, 7)
@@ -143,8 +144,8 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
                             pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
                             spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
                             richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
-                            local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
-                            ) -> ca.Function:
+                            local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
+                            levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
     rhs(t, x, a)``: the spools exact, the rest by RK4 with 1, 2, 4 or 16 substeps chosen
     as :func:`~smehs_sym.loop.plant_step.adaptive_rk4_function` chooses them (see the
@@ -168,6 +169,9 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
         (fraction of the travel; beyond it the whole model is integrated).
     richardson_tolerance, local_tolerance : float
         Thresholds of the Richardson estimate and of the single step's defect (scaled).
+    levels : tuple of int
+        Substeps of the ladder's rungs, 1 first, the finest last (rungs up to
+        ``PATH_POINTS / 2`` read the sample's path, finer ones a path of their own).
 
     Returns
     -------
@@ -242,35 +246,49 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
         flag = ca.logic_or(richardson > richardson_tolerance, pressure_trigger(yk))
         return ca.Function(f"{name}_{k}", [x, a, zpath, y_coarse, k1s], [yk, flag])
 
-    two, four = (level(k) for k in ADAPTIVE_LEVELS[1:3])
-    n_fine = ADAPTIVE_LEVELS[3]
-    h = ts / n_fine
+    n_fine = levels[-1]
     t0 = ca.SX.sym("t0")
-    # sixteen split substeps: one substep Function called in a loop (not inlined: the
-    # generated C stays small), the spools read from a path of FINE_PATH_POINTS
     z3, y_in = ca.SX.sym("z3", 4, 3), ca.SX.sym("y", n_r)
 
     def r3(tq, yy, col):
         return f_rest(tq, assemble(yy, z3[:, col]), a)
 
-    s1 = r3(t0, y_in, 0)
-    s2 = r3(t0 + h / 2, y_in + h / 2 * s1, 1)
-    s3 = r3(t0 + h / 2, y_in + h / 2 * s2, 1)
-    s4 = r3(t0 + h, y_in + h * s3, 2)
-    split_sub = ca.Function(f"{name}_split_substep", [t0, y_in, z3, a],
-                            [y_in + h / 6 * (s1 + 2 * s2 + 2 * s3 + s4)])
-    fine_path = ca.Function(f"{name}_fine_path", [x, a],
-                            [spool_path(linear, x[rows], a, ts, FINE_PATH_POINTS)])
-    per = FINE_PATH_POINTS // n_fine
-
-    def fine_split(xx, aa):
+    @functools.cache
+    def split_steps(k: int) -> ca.Function:
+        """``(x, a) -> y``: k split substeps of Ts/k, one substep Function called in a
+        loop (not inlined: the generated C stays small), the spools read from a path
+        of their own, Ts/(2k) apart (``FINE_PATH_POINTS`` for sixteen)."""
+        h = ts / k
+        s1 = r3(t0, y_in, 0)
+        s2 = r3(t0 + h / 2, y_in + h / 2 * s1, 1)
+        s3 = r3(t0 + h / 2, y_in + h / 2 * s2, 1)
+        s4 = r3(t0 + h, y_in + h * s3, 2)
+        suffix = "" if k == FINE_PATH_POINTS // 2 else str(k)
+        split_sub = ca.Function(f"{name}_split_substep{suffix}", [t0, y_in, z3, a],
+                                [y_in + h / 6 * (s1 + 2 * s2 + 2 * s3 + s4)])
+        fine_path = ca.Function(f"{name}_fine_path{suffix}", [x, a],
+                                [spool_path(linear, x[rows], a, ts, 2 * k)])
+        xx, aa = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
         path = fine_path(xx, aa)
         yy = xx[rest]
-        for j in range(n_fine):
-            yy = split_sub(j * h, yy, path[:, j * per:j * per + per + 1], aa)
-        return yy
+        for j in range(k):
+            yy = split_sub(j * h, yy, path[:, 2 * j:2 * j + 3], aa)
+        return ca.Function(f"{name}_split{k}", [xx, aa], [yy])
 
-    # the whole model, stop included: RK4 with sixteen substeps
+    def split_level(k: int) -> ca.Function:
+        """As :func:`level`, the k steps by :func:`split_steps`."""
+        xx, aa = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
+        zz = ca.MX.sym("zpath", 4, PATH_POINTS + 1)
+        ycc, kk = ca.MX.sym("yc", n_r), ca.MX.sym("k1", n_r)
+        yk = split_steps(k)(xx, aa)
+        flags = ca.Function(f"{name}_{k}_flag", [x, a, y_coarse, y1s], [
+            ca.logic_or(ca.mmax(ca.fabs(y1s - y_coarse) / scale) / 15.0
+                        > richardson_tolerance, pressure_trigger(y1s))])
+        return ca.Function(f"{name}_{k}", [xx, aa, zz, ycc, kk],
+                           [yk, flags(xx, aa, ycc, yk)])
+
+    # the whole model, stop included: RK4 with the finest level's substeps
+    h = ts / n_fine
     c1 = full(t0, x, a)
     c2 = full(t0 + h / 2, x + h / 2 * c1, a)
     c3 = full(t0 + h / 2, x + h / 2 * c2, a)
@@ -280,7 +298,7 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
 
     xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
     zm = ca.MX.sym("zpath", 4, PATH_POINTS + 1)
-    ycm, km = ca.MX.sym("yc", n_r), ca.MX.sym("k1", n_r)
+    km = ca.MX.sym("k1", n_r)
     xf = xm
     for j in range(n_fine):
         xf = sub(j * h, xf, am)
@@ -290,37 +308,15 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
         return ca.vertcat(assemble(yy, zm[:, -1]), float(substeps),
                           float(evaluations))
 
-    def extra(n: float):
-        return ca.vertcat(ca.DM.zeros(n_x + 1), n)
-
-    e2, e4 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:3])
-    e16 = 4 * n_fine
-    args = [xm, am, zm, ycm, km]
-    y16 = fine_split(xm, am)
-    y4, f4 = four(*args)
-    escalated4 = ca.Function(
-        f"{name}_escalated4", args,
-        [ca.if_else(f4, result(y16, n_fine, e4 + e16), result(y4, ADAPTIVE_LEVELS[2], e4),
-                    True)])
-    y2, f2 = two(*args)
-    escalated2 = ca.Function(
-        f"{name}_escalated2", args,
-        [ca.if_else(f2, escalated4(xm, am, zm, y2, km) + extra(e2),
-                    result(y2, ADAPTIVE_LEVELS[1], e2), True)])
-    judged = ca.Function(
-        f"{name}_judged", args,
-        [ca.if_else(check(xm, am, zm, ycm, km), escalated2(*args) + extra(6.0),
-                    result(ycm, ADAPTIVE_LEVELS[0], 6), True)])
-    y1m, flag1, trig1m, k1m = one(xm, am, zm)
-    flagged = ca.if_else(trig1m, escalated2(xm, am, zm, y1m, k1m) + extra(4.0),
-                         judged(xm, am, zm, y1m, k1m), True)
-    stepped = ca.Function(
-        f"{name}_stepped", [xm, am, zm],
-        [ca.if_else(flag1, flagged, result(y1m, ADAPTIVE_LEVELS[0], 4), True)])
+    rungs = [Rung(k, level(k), 4 * k - 1) if 2 * k <= PATH_POINTS
+             else Rung(k, split_level(k), 4 * k) for k in levels[1:-1]]
+    finest = ca.Function(f"{name}_finest", [xm, am, zm, km], [split_steps(n_fine)(xm, am)])
+    stepped = ladder(name, [xm, am, zm], one, check, rungs, finest, n_fine, 4 * n_fine,
+                     result)
     # at the start: a spool near its stop -> the whole model; a chamber near air release
     # -> straight to the sixteen split substeps (every coarser level would be flagged)
     from_start = ca.Function(f"{name}_from_start", [xm, am, zm],
-                             [result(fine_split(xm, am), n_fine, e16)])
+                             [result(split_steps(n_fine)(xm, am), n_fine, 4 * n_fine)])
     model_fine = ca.Function(f"{name}_model_fine", [xm, am], [whole])
     zp, stop_now, start_trig = path_fn(xm, am)
     inner = ca.if_else(start_trig, from_start(xm, am, zp),
