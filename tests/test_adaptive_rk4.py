@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from ladder_runs import rung_counts
 
 from smehs_sym.loop import plant_step as ps
 from smehs_sym.loop.simulate import STATE_SCALE, simulate
@@ -43,11 +44,13 @@ def test_branches_are_the_fixed_step_rk4(standstill):
                                            local_tolerance=-1.0)
     x1, n1, e1 = never(x, u, p)
     x2, n2, e2 = halves(x, u, p)
-    x16, n16, e16 = always(x, u, p)
-    assert (float(n1), float(n2), float(n16)) == (1, 2, 16)
-    # RHS evaluations: 4 for the single step, 2 for its defect, then 8, 16, 64 for the
-    # levels less the first stage each reuses
-    assert (float(e1), float(e2), float(e16)) == (4, 4 + 2 + 7, 4 + 2 + 7 + 15 + 63)
+    x64, n64, e64 = always(x, u, p)
+    assert ps.ADAPTIVE_LEVELS == (1, 2, 4, 16, 64)
+    assert (float(n1), float(n2), float(n64)) == (1, 2, 64)
+    # RHS evaluations: 4 for the single step, 2 for its defect, then 8, 16, 64, 256 for
+    # the levels less the first stage each reuses
+    assert (float(e1), float(e2), float(e64)) == (4, 4 + 2 + 7,
+                                                  4 + 2 + 7 + 15 + 63 + 255)
     assert np.allclose(np.array(x1).ravel(), _rk4(x, u, 1), rtol=1e-13, atol=1e-13)
     assert np.allclose(np.array(x2).ravel(), _rk4(x, u, 2), rtol=1e-13, atol=1e-13)
     # four quarter steps: a Richardson tolerance between the levels' estimates
@@ -60,7 +63,17 @@ def test_branches_are_the_fixed_step_rk4(standstill):
     x4, n4, _ = quarters(x, u, p)
     assert float(n4) == 4
     assert np.allclose(np.array(x4).ravel(), x4_ref, rtol=1e-13, atol=1e-13)
-    assert np.allclose(np.array(x16).ravel(), _rk4(x, u, 16), rtol=1e-13, atol=1e-13)
+    # sixteen: a tolerance below the estimates of the two and four substeps, above that
+    # of the sixteen against the four
+    x16_ref = _rk4(x, u, 16)
+    est16 = np.max(np.abs(x16_ref - x4_ref) / STATE_SCALE) / 15
+    assert est16 < est4
+    sixteenths = ps.rk4_adaptive_step_function(TS, -1.0, -math.inf, math.inf,
+                                               math.sqrt(est16 * min(est2, est4)), -1.0)
+    x16, n16, e16 = sixteenths(x, u, p)
+    assert (float(n16), float(e16)) == (16, 4 + 2 + 7 + 15 + 63)
+    assert np.allclose(np.array(x16).ravel(), x16_ref, rtol=1e-13, atol=1e-13)
+    assert np.allclose(np.array(x64).ravel(), _rk4(x, u, 64), rtol=1e-13, atol=1e-13)
 
 
 def test_escalates_on_a_transient_and_not_at_rest(standstill):
@@ -72,19 +85,19 @@ def test_escalates_on_a_transient_and_not_at_rest(standstill):
     _, n_rest, e_rest = f(x, standstill.inputs, p)
     assert (float(n_rest), float(e_rest)) == (1, 4)
     _, n_drop, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
-    assert float(n_drop) in (2, 4, 16)
+    assert float(n_drop) in ps.ADAPTIVE_LEVELS[1:]
     x_next, _, _ = f(x, _inputs(1.0, -1.0, 0.0), p)
     err = np.abs(np.array(x_next).ravel() - _rk4(x, _inputs(1.0, -1.0, 0.0), 64)) / STATE_SCALE
     assert err.max() < 1e-3
 
 
 def test_trigger_near_air_release(standstill):
-    """A chamber within the pressure margin of air release forces sixteen substeps."""
+    """A chamber within the pressure margin of air release forces the finest level."""
     f = ps.rk4_adaptive_step_function(TS)
     x = standstill.state.copy()
     x[2] = PAPER_RIG.air_release_pressure + 0.5 * ps.ADAPTIVE_PRESSURE_MARGIN
     _, n, evals = f(x, standstill.inputs, PAPER_RIG.to_vector())
-    assert (float(n), float(evals)) == (16, 64)  # straight to the finest level
+    assert (float(n), float(evals)) == (64, 256)  # straight to the finest level
 
 
 def test_defect_estimates_the_single_step_error(standstill):
@@ -116,30 +129,38 @@ def test_defect_estimates_the_single_step_error(standstill):
         assert err / 3 < d < 3 * err
         assert indicator > 10 * err
         _, n, _ = f(standstill.state, uj, p)
-        assert float(n) == (1 if d <= ps.ADAPTIVE_LOCAL_TOLERANCE else 2)
+        assert (float(n) == 1) == (d <= ps.ADAPTIVE_LOCAL_TOLERANCE)
 
 
 @pytest.mark.slow  # a 3 s CVODES run and the compile of the horizon (~15 s together)
 def test_closed_loop_matches_cvodes_through_the_load_drop():
     """§5.3 (3 s, 50 kN → 0 at 1 s, BSTDNDO + ADS as the experiments build it), compiled
-    adaptive RK4 against CVODES (rtol = atol = 1e-10 on scaled states). Metrics: max
-    |x_L − x_L,ref| < 0.1 mm and max over samples and states of |x − x_ref| /
-    STATE_SCALE (not divided by the largest scaled state): < 1e-3 for the law without
-    the overshoot guard, as issue 13 asks; with the guard (the default) the cap side
-    cavitates and the meter-in spool rests on its stop for a few samples after the drop,
-    where the closed loop amplifies every sample's error: measured 3.9e-3 (the meter-out
-    spool rate at t = 1.016 s; fixed-step RK4-16 4.7e-3; back below 1e-9 by t = 1.5 s),
-    so the default is held to 5e-3 (x_L: 0.003 mm)."""
+    adaptive RK4 against CVODES (rtol = atol = 1e-10 on scaled states; at 1e-12 it moves
+    by 2e-5). Metrics: max |x_L − x_L,ref| < 0.1 mm and max over samples and states of
+    |x − x_ref| / STATE_SCALE (not divided by the largest scaled state) < 1e-3, with the
+    overshoot guard (the default) and without it. With the guard the cap side cavitates
+    and the spools reach their stops for a few samples after the drop, where RK4 with
+    sixteen substeps errs by up to 3.7e-4 in one sample and the loop multiplies it
+    about ten times (4.7e-3 with the ladder ending at sixteen); the sixty-four-substep
+    rung takes those samples (measured 1.4e-4). The deeper rung is taken only there:
+    a handful of samples within 30 ms of the drop."""
     scenario = damping_scenario()
-    for controller, tolerance in ((damping_controller(PAPER_RIG), 5e-3),
-                                  (damping_controller(PAPER_RIG, overshoot_guard=None), 1e-3)):
+    step = ps.rk4_adaptive_step_function(TS)
+    for controller, guarded in ((damping_controller(PAPER_RIG), True),
+                                (damping_controller(PAPER_RIG, overshoot_guard=None), False)):
         ref = simulate(controller, scenario, PAPER_RIG, solver="cvodes")
         fast = simulate(controller, scenario, PAPER_RIG, solver="rk4_adaptive",
                         compiled=True)
         assert np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))) < 1e-4
-        assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < tolerance
+        assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 1e-3
         # the drop really excited the loop (so the agreement is not trivial)
         assert np.ptp(ref.signal("p1")[990:1100]) > 1e6
+        counts, evals = rung_counts(fast, step)
+        n64, first, last = counts[64]
+        assert n64 >= guarded, counts  # the guarded drop needs the deeper rung
+        assert n64 == 0 or (1000 <= first and last < 1030 and n64 <= 20), counts
+        assert counts[1][0] > 0.95 * fast.commands.shape[0], counts
+        assert evals < 6.0, evals
 
 
 def test_rig_effects_plant_takes_the_adaptive_step_too():

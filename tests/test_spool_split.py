@@ -8,6 +8,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from ladder_runs import rung_counts
 
 from smehs_sym.loop import plant_step as ps
 from smehs_sym.loop import spool_split as ss
@@ -91,8 +92,8 @@ def standstill():
 def test_step_is_rk4_accurate_and_hands_over_to_the_model_at_the_stop(standstill):
     """A command step from standstill: one exact-spool step is within the adaptive
     step's tolerances of RK4 with 256 substeps, in one substep; a spool at 0.995 of its
-    travel sends the sample to the whole model (stop included) with 16 RK4 substeps,
-    bit for bit :func:`~smehs_sym.loop.plant_step.rk4_step`."""
+    travel sends the sample to the whole model (stop included) with the finest level's
+    RK4 substeps, bit for bit :func:`~smehs_sym.loop.plant_step.rk4_step`."""
     f = ss.rk4_split_step_function(TS)
     p = PAPER_RIG.to_vector()
     u = np.array([0.05, -0.06, 50e3, 0, 0, 0])
@@ -105,16 +106,17 @@ def test_step_is_rk4_accurate_and_hands_over_to_the_model_at_the_stop(standstill
     x = standstill.state.copy()
     x[4] = 0.995
     xs, ns, es = f(x, u, p)
-    assert (float(ns), float(es)) == (16, 64)
+    finest = ps.ADAPTIVE_LEVELS[-1]
+    assert (float(ns), float(es)) == (finest, 4 * finest)
     assert np.array_equal(np.array(xs).ravel(),
-                          np.array(ps.rk4_step(x, u, p, TS, 16)).ravel())
+                          np.array(ps.rk4_step(x, u, p, TS, finest)).ravel())
 
 
 def test_noisy_samples_match_cvodes_through_the_drop_with_fewer_evaluations():
     """Rig effects on (sensor noise makes the valve inputs jump every sample, sensor
     lags, the ramped release): every sample of a run through the §5.3 drop, replayed
     from the same augmented state and inputs through the exact-spool step and through
-    CVODES (rtol = atol = 1e-10), agrees to the bound of the adaptive step's own test
+    CVODES (rtol = atol = 1e-10), agrees to the bound of the adaptive RK4 step's own test
     (twice the larger of its error tolerances); and the plain plant's samples of that
     run's noisy hold before the drop cost the exact-spool step fewer than half the RHS
     evaluations of the adaptive RK4 step."""
@@ -141,7 +143,7 @@ def test_noisy_samples_match_cvodes_through_the_drop_with_fewer_evaluations():
     assert np.ptp(res.signal("p1")) > 1e6  # through the drop
     assert np.median(np.abs(np.diff(rec.valve_inputs, axis=0))) > 1e-3  # the inputs jump
     assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, ps.ADAPTIVE_RICHARDSON_TOLERANCE)
-    before = 50  # the noisy hold before the drop (the drop's samples take 16 in both)
+    before = 50  # the noisy hold before the drop (the drop's samples take the finest)
     evals = {}
     for name, f in (("split", ss.rk4_split_step_function(TS)),
                     ("adaptive", ps.rk4_adaptive_step_function(TS))):
@@ -152,16 +154,21 @@ def test_noisy_samples_match_cvodes_through_the_drop_with_fewer_evaluations():
 
 @pytest.mark.slow  # a 3 s CVODES run and the compile of the horizon (~20 s together)
 def test_closed_loop_matches_cvodes_through_the_load_drop():
-    """§5.3 (3 s, 50 kN → 0 at 1 s, the experiments' controller), compiled exact-spool
-    loop against CVODES (rtol = atol = 1e-10): max |x_L − x_L,ref| < 0.1 mm. The scaled
-    states: within 5e-3 (measured 3.7e-3 in ẋ_v2 at t = 1.016 s, rk4_adaptive 3.9e-3 on
-    the same run; RK4 with 64 substeps 7.4e-5): both are limited by the sixteen-substep
-    level of the whole model while a spool sits on its stiff stop after the drop (the
-    largest one-sample error, 3.7e-4, is there in both), not by the exact spool step."""
+    """§5.3 (3 s, 50 kN → 0 at 1 s, the experiments' controller, overshoot guard on),
+    compiled exact-spool loop against CVODES (rtol = atol = 1e-10): max |x_L − x_L,ref|
+    < 0.1 mm and max |x − x_ref| / STATE_SCALE < 1e-3 (measured 4.3e-4; 3.7e-3 with the
+    ladder ending at sixteen substeps, which erred by up to 3.7e-4 in one sample while a
+    spool reached its stiff stop or a chamber the air-release zone). The sixty-four-
+    substep rung is taken only at a handful of samples within 30 ms of the drop."""
     controller = damping_controller(PAPER_RIG)
     scenario = damping_scenario()
     ref = simulate(controller, scenario, PAPER_RIG, solver="cvodes")
     fast = simulate(controller, scenario, PAPER_RIG, solver="rk4_split", compiled=True)
     assert np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))) < 1e-4
-    assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 5e-3
+    assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 1e-3
     assert np.ptp(ref.signal("p1")[990:1100]) > 1e6
+    counts, evals = rung_counts(fast, ss.rk4_split_step_function(TS))
+    n64, first, last = counts[64]
+    assert 1 <= n64 <= 20 and 1000 <= first and last < 1030, counts
+    assert counts[1][0] > 0.95 * fast.commands.shape[0], counts
+    assert evals < 6.0, evals

@@ -159,11 +159,16 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
 
 # --- State-dependent substeps ------------------------------------------------------------
 
-ADAPTIVE_LEVELS: tuple[int, int, int, int] = (1, 2, 4, 16)
+ADAPTIVE_LEVELS: tuple[int, ...] = (1, 2, 4, 16, 64)
 """RK4 substeps per sample of the adaptive step: a single step where the plant is smooth
 or where the single step's estimated local error is within tolerance, two where it is
 not, four where the Richardson estimate of the two half steps is too large, sixteen
-where that of the four quarter steps still is or a physical trigger fires."""
+where that of the four quarter steps still is, sixty-four where that of the sixteen
+still is or a physical trigger fires (a chamber entering or leaving the air-release
+zone, a spool reaching or leaving its stop within the sample). There RK4-16 is not yet
+in its h⁴ regime: on the §5.3 drop (samples replayed from CVODES) its one-sample error
+is up to 3.7e-4 scaled, RK4-32 1.0e-4, RK4-64 1.1e-5, RK4-128 4.1e-7, and the guarded
+closed loop multiplies it about ten times (RK4-16 throughout: 4.7e-3; RK4-64: 7.4e-5)."""
 
 ADAPTIVE_TOLERANCE = 1e-3
 """Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`):
@@ -176,9 +181,15 @@ indicator exceeds :data:`ADAPTIVE_TOLERANCE` and no physical trigger fires. (1e-
 the 3 s §5.3 closed loop within 5.6e-4 of CVODES but let a 0.15 s run through the drop
 reach 2.2e-3 in a spool rate; 3e-5 keeps both at the 5.8e-4 of the indicator alone.)"""
 
-ADAPTIVE_RICHARDSON_TOLERANCE = 1e-4
-"""Threshold of the Richardson estimate of the two half steps' error, max_i |x(Ts) −
-x(Ts/2, Ts/2)|_i / STATE_SCALE_i / 15 (scaled)."""
+ADAPTIVE_RICHARDSON_TOLERANCE = 1e-5
+"""Threshold of the Richardson estimate of a rung's error against the next coarser one,
+e.g. max_i |x(Ts) − x(Ts/2, Ts/2)|_i / STATE_SCALE_i / 15 (scaled). (1e-4 let samples
+with one-sample errors of up to 1e-4 through at two and four substeps after the §5.3
+drop, and the guarded default controller's loop made 1.7e-3 of them; 1e-4 on the spool
+states alone still made 1.3e-3. The cost: under sensor noise, whose command jumps
+make the spools' half steps disagree, a noisy hold takes about twice the RHS
+evaluations per sample of 1e-4 with ``"rk4_adaptive"``, not with ``"rk4_split"``,
+whose indicators leave the exact spools out.)"""
 
 ADAPTIVE_PRESSURE_MARGIN = 1e6
 """Physical trigger: a chamber pressure below the air-release pressure plus this, Pa
@@ -258,7 +269,7 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                           local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
                           levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
-    rhs(t, x, a)`` (t from the sample's start, s), RK4 with 1, 2, 4 or 16 substeps
+    rhs(t, x, a)`` (t from the sample's start, s), RK4 with the substeps of ``levels``
     chosen by the state (see :func:`rk4_adaptive_step_function`); the plant's states
     come first in ``x``, extra states are scaled by 1e7 (pressures) in the indicators.
 
@@ -377,7 +388,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
                                spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
                                richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
                                local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
-                               form: str = "exact") -> ca.Function:
+                               form: str = "exact",
+                               levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: RK4 with substeps
     chosen by the state.
 
@@ -395,8 +407,10 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     bends sharply within the sample, but smoothly, and RK4 integrates it well.) If the
     half steps' Richardson estimate |x(Ts) − x(Ts/2, Ts/2)| / 15 (scaled, max over
     states) exceeds ``richardson_tolerance`` or a trigger fires, the sample is redone
-    with four steps of Ts/4 (the same test against the two half steps), and then with
-    sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`). The branches are CasADi conditionals
+    with four steps of Ts/4 (the same test against the two half steps), then with
+    sixteen of Ts/16 (the same test against the four), and then with sixty-four of
+    Ts/64 (:data:`ADAPTIVE_LEVELS`); a trigger at the start sends the sample to the
+    sixty-four at once (every coarser rung would be flagged). The branches are CasADi conditionals
     (``if_else(..., short_circuit=True)``), so generated C evaluates only the branch
     taken. ``substeps`` says which one ran, ``evaluations`` how many RHS evaluations
     the sample cost.
@@ -417,6 +431,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Threshold of the single step's defect (scaled states).
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    levels : tuple of int
+        Substeps of the ladder's rungs, 1 first, the finest last.
 
     Returns
     -------
@@ -429,7 +445,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     step = adaptive_rk4_function(
         "plant_rk4_adaptive", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
         nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
-        tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance)
+        tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance,
+        levels)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
     x_next, n, evals = step(x, ca.vertcat(u, p))
     return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],

@@ -14,7 +14,7 @@ loop over the samples, :mod:`smehs_sym.loop.native_loop`). Plant integrators:
 * ``"rk4"`` — fixed-step classical Runge–Kutta with ``substeps`` steps per sample on
   ``plant().ode`` (:mod:`smehs_sym.loop.plant_step`; fast mode for sweeps; optionally
   compiled to C with gcc).
-* ``"rk4_adaptive"`` — RK4 with 1, 2, 4 or 16 substeps per sample chosen by the state
+* ``"rk4_adaptive"`` — RK4 with 1, 2, 4, 16 or 64 substeps per sample chosen by the state
   (:func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`: an indicator from the
   RK4 stages and physical triggers at air release and the spool stops); the fastest
   compiled mode, checked against CVODES through the §5.3 load drop.

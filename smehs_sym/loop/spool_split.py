@@ -17,13 +17,14 @@ of the state on the non-autonomous system y' = f(t, y, z(t)) with z(t) exact, an
 (to rounding, about 1e-11 scaled) for the spools. The error indicators of
 :func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function` (stage indicator,
 Simpson–Hermite defect, Richardson) are taken over the rest of the state only, with the
-same levels (1, 2, 4, 16 substeps) and tolerances.
+same levels (:data:`~smehs_sym.loop.plant_step.ADAPTIVE_LEVELS`) and tolerances, by the
+same ladder (:func:`smehs_sym.loop.rk4_ladder.ladder`).
 
 The travel stop is handled as the model does: where the exact linear path reaches
 ``spool_limit`` of the travel at any of its 9 points of the sample (Ts/8 apart,
 :data:`PATH_POINTS`), the sample is
-integrated on the whole model, stop included, by RK4 with sixteen substeps (the finest
-level of the adaptive step).
+integrated on the whole model, stop included, by RK4 with the substeps of the finest
+level of the adaptive step.
 """
 
 from __future__ import annotations
@@ -34,7 +35,6 @@ import casadi as ca
 
 from smehs_sym.loop.plant_step import (
     ADAPTIVE_LEVELS,
-    ADAPTIVE_LOCAL_TOLERANCE,
     ADAPTIVE_PRESSURE_MARGIN,
     ADAPTIVE_RICHARDSON_TOLERANCE,
     ADAPTIVE_SPOOL_LIMIT,
@@ -45,6 +45,14 @@ from smehs_sym.loop.plant_step import (
 from smehs_sym.loop.rk4_ladder import Rung, ladder
 from smehs_sym.plant.model import INPUTS, STATES, plant
 
+SPLIT_LOCAL_TOLERANCE = 1e-5
+"""Threshold of the single step's Simpson–Hermite defect over the rest of the state
+(scaled), below :data:`~smehs_sym.loop.plant_step.ADAPTIVE_LOCAL_TOLERANCE`: there the
+defect fell short of the single step's error (against CVODES) more than three times (the
+§5.3 drop, t = 1.024 s: 1e-4 accepted at 3e-5; a noisy run through the drop: 6.5e-5).
+At 1e-5 both are taken by the half steps; the noisy hold costs 5.2 RHS evaluations
+per sample instead of 4.6."""
+
 SPOOL_ROWS = (4, 5, 6, 7)
 """Indices of x_v1, ẋ_v1, x_v2, ẋ_v2 in :data:`~smehs_sym.plant.model.STATES`."""
 SPOOL_POSITIONS = (4, 6)
@@ -53,8 +61,7 @@ PATH_POINTS = 8
 RK4 stage of the levels 1, 2 and 4 reads a point of it, and it is where the stop is
 watched (between two points a spool turning near its stop moves less than
 3ω²(Ts/8)²/8 ≈ 4e-3 of its travel at ω_v = 830 rad/s, within the trigger's margin).
-The sixteen-substep level reads a path of its own, Ts/32 apart."""
-FINE_PATH_POINTS = 32
+The finer levels read paths of their own, Ts/(2k) apart for k substeps."""
 
 
 def spool_linear_part(rhs, n_x: int, n_args: int) -> ca.Function:
@@ -144,10 +151,10 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
                             pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
                             spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
                             richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
-                            local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
+                            local_tolerance: float = SPLIT_LOCAL_TOLERANCE,
                             levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
-    rhs(t, x, a)``: the spools exact, the rest by RK4 with 1, 2, 4 or 16 substeps chosen
+    rhs(t, x, a)``: the spools exact, the rest by RK4 with the substeps of ``levels`` chosen
     as :func:`~smehs_sym.loop.plant_step.adaptive_rk4_function` chooses them (see the
     module docstring).
 
@@ -257,13 +264,13 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     def split_steps(k: int) -> ca.Function:
         """``(x, a) -> y``: k split substeps of Ts/k, one substep Function called in a
         loop (not inlined: the generated C stays small), the spools read from a path
-        of their own, Ts/(2k) apart (``FINE_PATH_POINTS`` for sixteen)."""
+        of their own, Ts/(2k) apart."""
         h = ts / k
         s1 = r3(t0, y_in, 0)
         s2 = r3(t0 + h / 2, y_in + h / 2 * s1, 1)
         s3 = r3(t0 + h / 2, y_in + h / 2 * s2, 1)
         s4 = r3(t0 + h, y_in + h * s3, 2)
-        suffix = "" if k == FINE_PATH_POINTS // 2 else str(k)
+        suffix = str(k)
         split_sub = ca.Function(f"{name}_split_substep{suffix}", [t0, y_in, z3, a],
                                 [y_in + h / 6 * (s1 + 2 * s2 + 2 * s3 + s4)])
         fine_path = ca.Function(f"{name}_fine_path{suffix}", [x, a],
@@ -314,7 +321,7 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
     stepped = ladder(name, [xm, am, zm], one, check, rungs, finest, n_fine, 4 * n_fine,
                      result)
     # at the start: a spool near its stop -> the whole model; a chamber near air release
-    # -> straight to the sixteen split substeps (every coarser level would be flagged)
+    # -> straight to the finest split substeps (every coarser level would be flagged)
     from_start = ca.Function(f"{name}_from_start", [xm, am, zm],
                              [result(split_steps(n_fine)(xm, am), n_fine, 4 * n_fine)])
     model_fine = ca.Function(f"{name}_model_fine", [xm, am], [whole])
@@ -327,7 +334,8 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
 
 
 @functools.cache
-def rk4_split_step_function(sample_time: float, form: str = "exact") -> ca.Function:
+def rk4_split_step_function(sample_time: float, form: str = "exact",
+                            levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: the spools advanced
     exactly, the rest by RK4 with substeps chosen by the state (module docstring).
 
@@ -337,6 +345,8 @@ def rk4_split_step_function(sample_time: float, form: str = "exact") -> ca.Funct
         Ts, s.
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    levels : tuple of int
+        Substeps of the ladder's rungs, 1 first, the finest last.
 
     Returns
     -------
@@ -349,7 +359,7 @@ def rk4_split_step_function(sample_time: float, form: str = "exact") -> ca.Funct
     npar = len(names)
     step = adaptive_split_function(
         "plant_rk4_split", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES), nu + npar,
-        nu + names.index("air_release_pressure"), sample_time)
+        nu + names.index("air_release_pressure"), sample_time, levels=levels)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
     x_next, n, evals = step(x, ca.vertcat(u, p))
     return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],
