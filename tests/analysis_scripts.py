@@ -20,6 +20,9 @@ STUDY_SCRIPTS = {
                            "the Monte-Carlo default solver (docs/simulation.md)",
     "spool_split.py": "prints what the exact-spool solver rk4_split saves on a noisy "
                       "Monte-Carlo run (docs/simulation.md; tests/test_spool_split.py)",
+    "drop_accuracy.py": "prints where the fast paths' error through the §5.3 drop comes "
+                        "from and what their ladder costs (smehs_sym/loop/plant_step.py; "
+                        "tests/test_adaptive_rk4.py, tests/test_spool_split.py)",
 }
 """analysis/*.py scripts that print or write a study (a generated part of the docs), not
 a command's output: Markdown by design, tested where their study is."""

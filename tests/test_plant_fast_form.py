@@ -73,18 +73,18 @@ def test_fast_plant_is_the_model_where_the_limits_rest():
 def test_fast_loop_matches_cvodes_on_the_model_through_the_load_drop():
     """§5.3 (3 s, 50 kN → 0 at 1 s, the experiments' controller): the compiled adaptive
     RK4 loop on the fast plant against CVODES on the model (rtol = atol = 1e-10): max
-    |x_L − x_L,ref| < 0.1 mm and max |x − x_ref| / STATE_SCALE < 5e-3 over the run (issue
-    13 asks 1e-3: the model form agrees to it, the guarded controller's drop does not,
-    see tests/test_adaptive_rk4.py; measured 3.5e-3); and the model change alone (CVODES
-    on both forms) below 1e-3: 4.4e-7 with the law without the overshoot guard, 4.6e-4
-    with it (the guarded drop amplifies any difference for a few samples)."""
+    |x_L − x_L,ref| < 0.1 mm and max |x − x_ref| / STATE_SCALE < 1e-3 over the run, as
+    issue 13 asks (measured 6.0e-4, of which the fast step against CVODES on the fast
+    form 1.4e-4); and the model change alone (CVODES on both forms) below 1e-3: 4.4e-7
+    with the law without the overshoot guard, 4.6e-4 with it (the guarded drop
+    amplifies any difference for a few samples)."""
     controller = damping_controller(PAPER_RIG)
     scenario = damping_scenario()
     ref = simulate(controller, scenario, PAPER_RIG, solver="cvodes")
     fast = simulate(controller, scenario, PAPER_RIG, solver="rk4_adaptive", compiled=True,
                     plant_form="polynomial")
     assert np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))) < 1e-4
-    assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 5e-3
+    assert np.max(np.abs(fast.states - ref.states) / STATE_SCALE) < 1e-3
     model = simulate(controller, scenario, PAPER_RIG, solver="cvodes",
                      plant_form="polynomial")
     assert np.max(np.abs(model.states - ref.states) / STATE_SCALE) < 1e-3

@@ -233,7 +233,8 @@ def adaptive_levels(ref, load: np.ndarray, ts: float) -> str:
     counts = {int(v): int(np.sum(levels == v)) for v in sim.ADAPTIVE_LEVELS}
     evals = float(np.mean(np.array(evaluations)))
     harness._PROFILE.update(adaptive_evaluations=float(evals))
-    return (f"adaptive RK4 on the CVODES run's samples: {counts} samples at 1/2/4/16 "
+    return (f"adaptive RK4 on the CVODES run's samples: {counts} samples at "
+            f"{'/'.join(map(str, sim.ADAPTIVE_LEVELS))} "
             f"substeps, {evals:.2f} RHS evaluations per sample on average (RK4-16: "
             f"{4 * sim.DEFAULT_SUBSTEPS})")
 
@@ -502,8 +503,10 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
                "VM, not compiled",
         "rk4_compiled": f"ADS experiment, fixed-step RK4 ({sim.DEFAULT_SUBSTEPS} substeps), "
                         "compiled with gcc (compiler_flags.SIMULATOR_FLAGS)",
-        "rk4_adaptive_compiled": "ADS experiment, RK4 with 1/2/4/16 substeps chosen by the "
-                                 "state (simulate(solver='rk4_adaptive', compiled=True))",
+        "rk4_adaptive_compiled": f"ADS experiment, RK4 with "
+                                 f"{'/'.join(map(str, sim.ADAPTIVE_LEVELS))} substeps "
+                                 "chosen by the state (simulate(solver='rk4_adaptive', "
+                                 "compiled=True))",
         FAST: "ADS experiment, the adaptive compiled loop on the plant's polynomial fast "
               "form (simulate(solver='rk4_adaptive', compiled=True, "
               "plant_form='polynomial'))",

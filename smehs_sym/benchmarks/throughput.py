@@ -176,7 +176,8 @@ def noisy_levels(spec: StudySpec) -> str:
                                                d.rig.to_vector())[2])))
     return (f"Where it goes: with sensor noise the commands jump every sample; replaying "
             f"run 0's samples through the adaptive plant step gives {counts} samples at "
-            f"1/2/4/16 substeps, {evals:.1f} RHS evaluations per sample (the noiseless "
+            f"{'/'.join(map(str, ADAPTIVE_LEVELS))} substeps, {evals:.1f} RHS evaluations "
+            "per sample (the noiseless "
             "§5.3 run: see the simulation profile; the exact-spool step, solver "
             f"rk4_split, takes {split_evals:.1f} on the same samples), plus the controller "
             "step (see step.instructions.double) and the rig effects per sample")

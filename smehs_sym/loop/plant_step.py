@@ -168,7 +168,8 @@ still is or a physical trigger fires (a chamber entering or leaving the air-rele
 zone, a spool reaching or leaving its stop within the sample). There RK4-16 is not yet
 in its h⁴ regime: on the §5.3 drop (samples replayed from CVODES) its one-sample error
 is up to 3.7e-4 scaled, RK4-32 1.0e-4, RK4-64 1.1e-5, RK4-128 4.1e-7, and the guarded
-closed loop multiplies it about ten times (RK4-16 throughout: 4.7e-3; RK4-64: 7.4e-5)."""
+closed loop multiplies it about ten times (RK4-16 throughout: 4.7e-3; RK4-64: 7.4e-5).
+``python analysis/drop_accuracy.py`` reproduces these figures."""
 
 ADAPTIVE_TOLERANCE = 1e-3
 """Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`):
@@ -186,10 +187,9 @@ ADAPTIVE_RICHARDSON_TOLERANCE = 1e-5
 e.g. max_i |x(Ts) − x(Ts/2, Ts/2)|_i / STATE_SCALE_i / 15 (scaled). (1e-4 let samples
 with one-sample errors of up to 1e-4 through at two and four substeps after the §5.3
 drop, and the guarded default controller's loop made 1.7e-3 of them; 1e-4 on the spool
-states alone still made 1.3e-3. The cost: under sensor noise, whose command jumps
-make the spools' half steps disagree, a noisy hold takes about twice the RHS
-evaluations per sample of 1e-4 with ``"rk4_adaptive"``, not with ``"rk4_split"``,
-whose indicators leave the exact spools out.)"""
+states alone still made 1.3e-3. The cost is under sensor noise, whose command jumps
+make the spools' half steps disagree: ``python analysis/spool_split.py`` prints the RHS
+evaluations per sample of a noisy Monte-Carlo run.)"""
 
 ADAPTIVE_PRESSURE_MARGIN = 1e6
 """Physical trigger: a chamber pressure below the air-release pressure plus this, Pa
