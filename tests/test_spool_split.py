@@ -116,11 +116,12 @@ def test_noisy_samples_match_cvodes_through_the_drop_with_fewer_evaluations():
     """Rig effects on (sensor noise makes the valve inputs jump every sample, sensor
     lags, the ramped release): every sample of a run through the §5.3 drop, replayed
     from the same augmented state and inputs through the exact-spool step and through
-    CVODES (rtol = atol = 1e-10), agrees to the bound of the adaptive RK4 step's own test
-    (twice the larger of its error tolerances); and the plain plant's samples of that
+    CVODES (rtol = atol = 1e-10), agrees to twice the larger of the rig path's ladder
+    tolerances (smehs_sym.loop.rig_step); and the plain plant's samples of that
     run's noisy hold before the drop cost the exact-spool step fewer than half the RHS
     evaluations of the adaptive RK4 step."""
     from smehs_sym.loop import rig_effects as rfx
+    from smehs_sym.loop import rig_step
 
     controller = damping_controller(PAPER_RIG)
     scenario = damping_scenario(duration=0.12, hold=0.01, step_time=0.06)
@@ -142,7 +143,10 @@ def test_noisy_samples_match_cvodes_through_the_drop_with_fewer_evaluations():
     err = np.abs(out["rk4_split"] - out["cvodes"]) / scale
     assert np.ptp(res.signal("p1")) > 1e6  # through the drop
     assert np.median(np.abs(np.diff(rec.valve_inputs, axis=0))) > 1e-3  # the inputs jump
-    assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, ps.ADAPTIVE_RICHARDSON_TOLERANCE)
+    # the rig path's own ladder settings (smehs_sym.loop.rig_step), looser than the
+    # noiseless simulator's
+    assert err.max() < 2 * max(rig_step.RIG_SPLIT_LOCAL_TOLERANCE,
+                               rig_step.RIG_RICHARDSON_TOLERANCE)
     before = 50  # the noisy hold before the drop (the drop's samples take the finest)
     evals = {}
     for name, f in (("split", ss.rk4_split_step_function(TS)),

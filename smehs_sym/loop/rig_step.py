@@ -14,6 +14,7 @@ import numpy as np
 
 from smehs_sym.compiler_flags import JIT_FLAGS
 from smehs_sym.loop.plant_step import (
+    ADAPTIVE_LOCAL_TOLERANCE,
     ADAPTIVE_PRESSURE_MARGIN,
     ADAPTIVE_SPOOL_LIMIT,
     ADAPTIVE_TOLERANCE,
@@ -22,6 +23,27 @@ from smehs_sym.loop.plant_step import (
 )
 from smehs_sym.loop.spool_split import adaptive_split_function
 from smehs_sym.plant.model import INPUTS, plant
+
+RIG_ADAPTIVE_LEVELS: tuple[int, ...] = (1, 2, 4, 16)
+"""The adaptive ladder's rungs on a realistic rig (the Monte-Carlo studies): without the
+64-substep rung of :data:`~smehs_sym.loop.plant_step.ADAPTIVE_LEVELS`, a physical trigger
+sends the sample to 16 substeps."""
+
+RIG_RICHARDSON_TOLERANCE = 1e-4
+"""The Richardson threshold of the adaptive ladder on a realistic rig (scaled; the
+noiseless simulator's is :data:`~smehs_sym.loop.plant_step.ADAPTIVE_RICHARDSON_TOLERANCE`,
+1e-5). Under sensor noise every sample's command jumps, the spools' half steps disagree
+and the simulator's tighter ladder costs 32.0 RHS evaluations per noisy sample instead of
+19.2 (``rk4_adaptive``; ``rk4_split`` 13.5 instead of 7; ``python analysis/spool_split.py``).
+With these settings every noisy sample through the §5.3 drop, replayed from the same
+state, is within 2e-4 scaled of CVODES (tests/test_spool_split.py); every Monte-Carlo
+study of the docs was made with them. The simulator's 1e-3 of CVODES over the whole
+guarded §5.3 run (issue 13) is a claim about the noiseless run only."""
+
+RIG_SPLIT_LOCAL_TOLERANCE = 3e-5
+"""The ``rk4_split`` defect threshold on a realistic rig (the simulator's
+:data:`~smehs_sym.loop.spool_split.SPLIT_LOCAL_TOLERANCE` is 1e-5), with
+:data:`RIG_RICHARDSON_TOLERANCE` for the same reason."""
 
 ELEMENT_NAMES = ("pressure_time_constant", "position_resolution", "p1_resolution",
                  "p2_resolution", "null_shift_1", "null_shift_2", "threshold",
@@ -218,7 +240,10 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
             lambda t_, x_, a_: rhs(t_, x_, a_[:nu], a_[nu], a_[nu + 1:nu + 1 + npar],
                                    a_[nu + 1 + npar]),
             n_aug, nu + 2 + npar, air, ts, ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN,
-            ADAPTIVE_SPOOL_LIMIT)
+            ADAPTIVE_SPOOL_LIMIT, richardson_tolerance=RIG_RICHARDSON_TOLERANCE,
+            local_tolerance=(ADAPTIVE_LOCAL_TOLERANCE if solver == "rk4_adaptive"
+                             else RIG_SPLIT_LOCAL_TOLERANCE),
+            levels=RIG_ADAPTIVE_LEVELS)
         return ca.Function("rig_plant_step", [x, u, slope, p, tau],
                            [adaptive(x, ca.vertcat(u, slope, p, tau))[0]])
     opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps,
