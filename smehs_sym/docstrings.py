@@ -1,96 +1,50 @@
-"""Numpydoc entries shared between docstrings, written once.
+"""Docstrings that share wording: a line ``{{key}}`` stands for a table's entry.
 
-Functions often take the same argument (the study they format, the parser they extend)
-and describe it in the same words. :func:`doc_entries` keeps that description in one
-place: a docstring line that is only ``{name}`` is replaced, at import, by the entry
-``name`` (a section heading and its first item, say), indented as the placeholder is.
-The docstring a user reads (``help()``, :func:`inspect.getdoc`) is the complete one.
-
-Example::
-
-    _doc = doc_entries(study='''Parameters
-    ----------
-    study : DirectionsStudy
-        The both-directions study.''')
-
-    @_doc
-    def format_text(study: DirectionsStudy) -> str:
-        '''The study as plain text.
-
-        {study}
-
-        Returns
-        -------
-        str
-            The text.
-        '''
-
-:mod:`smehs_sym.presentation.parameter_docs` holds the entries the presentation and
-CLI modules share.
+Functions of one package that take the same arguments (or raise for the same reason)
+describe them once, in a table of numpydoc pieces (parameter entries or whole sections,
+unindented); :func:`fill_from` makes the decorator that puts the entries in at each
+marker line's indent, so ``help()`` and the numpydoc test read the full text. An entry
+may itself hold marker lines. Layer-neutral (like :mod:`smehs_sym.atomic`): any package
+may keep its own table.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import TypeVar
 
-T = TypeVar("T")
+_T = TypeVar("_T", bound=Callable)
 
-_PLACEHOLDER = re.compile(r"^(\s*)\{(\w+)\}\s*$")
-
-
-def fill(doc: str, entries: dict[str, str]) -> str:
-    """``doc`` with each line that is only ``{name}`` replaced by ``entries[name]``.
-
-    Parameters
-    ----------
-    doc : str
-        A docstring as written (indented like its source).
-    entries : dict of str to str
-        Name -> entry text: its first line at the left margin, later lines indented
-        relative to it, as in a module-level string constant.
-
-    Returns
-    -------
-    str
-        The docstring with every entry in place, each line indented as its placeholder.
-
-    Raises
-    ------
-    KeyError
-        For a placeholder without an entry (a typo in the docstring).
-    """
-    out = []
-    for line in doc.splitlines():
-        m = _PLACEHOLDER.match(line)
-        if m is None:
-            out.append(line)
-            continue
-        indent, name = m.groups()
-        if name not in entries:
-            raise KeyError(f"docstring placeholder {{{name}}} has no entry "
-                           f"(known: {', '.join(sorted(entries))})")
-        out += [indent + ln if ln else ln
-                for ln in entries[name].strip("\n").splitlines()]
-    return "\n".join(out)
+_MARKER = re.compile(r"^( *)\{\{(.+?)\}\}$", re.MULTILINE)
+MARKER_LINE = re.compile(r"^\s*\{\{.+\}\}\s*$", re.MULTILINE)
+"""A marker line left in a docstring (a function whose decorator is missing)."""
 
 
-def doc_entries(**entries: str) -> Callable[[T], T]:
-    """A decorator filling the ``{name}`` lines of a docstring (:func:`fill`).
+def fill_from(table: Mapping[str, str]) -> Callable[[_T], _T]:
+    """The decorator that fills a function's or class's ``{{key}}`` lines from ``table``.
 
     Parameters
     ----------
-    **entries : str
-        Name -> numpydoc entry (``name : type`` and its indented description).
+    table : Mapping[str, str]
+        Docstring pieces by key, unindented (the marker line's indent is added).
 
     Returns
     -------
     callable
-        Decorator returning its function or class with ``__doc__`` filled in.
+        ``decorate(obj) -> obj``: ``obj.__doc__`` with every marker line replaced by its
+        entry; a :class:`KeyError` for a key not in ``table``.
     """
-    def decorate(obj: T) -> T:
-        if obj.__doc__:
-            obj.__doc__ = fill(obj.__doc__, entries)
+    def filled(text: str) -> str:
+        def entry(match: re.Match) -> str:
+            indent = match.group(1)
+            body = filled(table[match.group(2)])
+            return "\n".join(indent + line if line else line for line in body.splitlines())
+
+        return _MARKER.sub(entry, text)
+
+    def decorate(obj: _T) -> _T:
+        obj.__doc__ = filled(obj.__doc__ or "")
         return obj
+
     return decorate

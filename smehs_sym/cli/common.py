@@ -133,7 +133,7 @@ POINT_OPTIONS: tuple[tuple[str, str, str, str], ...] = (
 def add_point_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--position --velocity --load --p2`` (default: the paper's point).
 
-    {parser}
+    {{parser}}
     """
     for option, name, unit, meaning in POINT_OPTIONS:
         parser.add_argument(option, type=float, default=None, dest=name,
@@ -184,7 +184,7 @@ def solve_point(args: argparse.Namespace, rig: RigParameters) -> OperatingPoint:
 def add_params_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--params FILE.toml`` and ``--allow-unusual``.
 
-    {parser}
+    {{parser}}
     """
     parser.add_argument(
         "--params", metavar="FILE.toml", default=None,
@@ -197,7 +197,7 @@ def add_params_option(parser: argparse.ArgumentParser) -> None:
 def add_allow_unusual_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--allow-unusual`` (values outside the plausible ranges pass with a warning).
 
-    {parser}
+    {{parser}}
     """
     parser.add_argument(
         "--allow-unusual", action="store_true",
@@ -243,7 +243,7 @@ def output_folder(text: str) -> Path:
     removed in it (or in its nearest existing parent), so that ``/proc/nope`` or a
     read-only place fails at once.
 
-    {option_text}
+    {{option_text}}
 
     Returns
     -------
@@ -279,7 +279,7 @@ def output_file(text: str) -> Path:
     checked before anything is computed: not a folder, and its folder existing and
     writable (:func:`output_folder`).
 
-    {option_text}
+    {{option_text}}
 
     Returns
     -------

@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     int
         0 once the table and its sentences are printed.
 
-    {bad_options}
+    {{bad_options}}
     """
     ap = OneLineParser.command("directions", __doc__)
     ap.add_argument("--controllers", type=controller_names, default=tuple(CONTROLLERS),

@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     int
         0 after the balances and the Pareto front.
 
-    {bad_options}
+    {{bad_options}}
     """
     ap = OneLineParser.command("energy", __doc__)
     ap.add_argument("--supply", nargs="+", choices=("constant", "load-sensing"),

@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     int
         Zero: the summary is printed.
 
-    {bad_options}
+    {{bad_options}}
     """
     parser = OneLineParser.command("summary", __doc__)
     add_point_options(parser)

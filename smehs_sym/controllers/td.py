@@ -38,6 +38,8 @@ import math
 
 import casadi as ca
 
+from smehs_sym.controllers.shared_docs import shared_docs
+
 TD_SCALINGS = ("r2", "r")
 
 
@@ -92,6 +94,7 @@ def td_stiffness(speed: ca.SX | float, scaling: str) -> ca.SX | float:
     raise ValueError(f"'td_scaling' = {scaling!r} must be one of {TD_SCALINGS}")
 
 
+@shared_docs
 def td_step(
     position: ca.SX,
     rate: ca.SX,
@@ -107,18 +110,7 @@ def td_step(
 
     Parameters
     ----------
-    position : casadi.SX
-        x1 at this sample, in the unit of the signal (m or Pa).
-    rate : casadi.SX
-        x2 at this sample, the signal's unit per second.
-    signal : casadi.SX
-        The input v, held over the sample, in its own unit.
-    speed : casadi.SX
-        The TD speed r, 1/s.
-    exponent : casadi.SX
-        The power α of :func:`fal`, dimensionless.
-    linear_zone : casadi.SX
-        The half-width δ of fal's linear zone, in the unit of the signal.
+    {{td state}}
     sample_time : float
         The controller sample time Ts, s.
     substeps : int
@@ -141,6 +133,7 @@ def td_step(
     return x1, x2
 
 
+@shared_docs
 def td_acceleration(
     position: ca.SX, rate: ca.SX, signal: ca.SX, speed: ca.SX, exponent: ca.SX,
     linear_zone: ca.SX, scaling: str = "r2",
@@ -151,18 +144,7 @@ def td_acceleration(
 
     Parameters
     ----------
-    position : casadi.SX
-        x1, in the unit of the signal (m or Pa).
-    rate : casadi.SX
-        x2, the signal's unit per second.
-    signal : casadi.SX
-        The input v, in its own unit.
-    speed : casadi.SX
-        The TD speed r, 1/s.
-    exponent : casadi.SX
-        The power α of :func:`fal`, dimensionless.
-    linear_zone : casadi.SX
-        The half-width δ of fal's linear zone, in the unit of the signal.
+    {{td state}}
     scaling : str
         ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
 
@@ -175,6 +157,7 @@ def td_acceleration(
     return -stiffness * fal(position - signal, exponent, linear_zone) - speed * rate
 
 
+@shared_docs
 def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling: str) -> float:
     """``4 − (h²R + 2hr)`` with h = Ts/N; the discrete TD is stable iff this is > 0 and h·r < 2.
 
@@ -182,12 +165,7 @@ def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling
     ----------
     speed : float
         The TD speed r, 1/s.
-    sample_time : float
-        The sample time Ts, s.
-    substeps : int
-        The number N of substeps per sample.
-    scaling : str
-        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+    {{td grid}}
 
     Returns
     -------
@@ -199,17 +177,13 @@ def td_stability_margin(speed: float, sample_time: float, substeps: int, scaling
     return 4.0 - (h * h * stiffness + 2.0 * h * speed)
 
 
+@shared_docs
 def td_speed_limit(sample_time: float, substeps: int, scaling: str) -> float:
     """Largest stable r (1/s) of the discretised TD for Ts and N substeps.
 
     Parameters
     ----------
-    sample_time : float
-        The sample time Ts, s.
-    substeps : int
-        The number N of substeps per sample.
-    scaling : str
-        ``"r2"`` or ``"r"``, see :func:`td_stiffness`.
+    {{td grid}}
 
     Returns
     -------
@@ -228,6 +202,23 @@ def td_speed_limit(sample_time: float, substeps: int, scaling: str) -> float:
         # h²r + 2hr < 4 and hr < 2
         return min(4.0 / (h * h + 2.0 * h), 2.0 / h)
     raise ValueError(f"'td_scaling' = {scaling!r} must be one of {TD_SCALINGS}")
+
+
+def validate_td_exponent(exponent: float) -> None:
+    """Raise ValueError unless the TD power α of fal lies in (0, 1].
+
+    Parameters
+    ----------
+    exponent : float
+        α, 1 (the ``td_exponent`` of a gains dataclass).
+
+    Raises
+    ------
+    ValueError
+        Naming ``td_exponent`` and its value, if α is outside (0, 1].
+    """
+    if not 0.0 < exponent <= 1.0:
+        raise ValueError(f"'td_exponent' = {exponent!r} (1) must lie in (0, 1]")
 
 
 def validate_td(
@@ -263,8 +254,7 @@ def validate_td(
         raise ValueError(f"'td_substeps' = {substeps!r} must be a positive integer")
     if not speed > 0.0:
         raise ValueError(f"{name!r} = {speed!r} 1/s must be positive")
-    if not 0.0 < exponent <= 1.0:
-        raise ValueError(f"'td_exponent' = {exponent!r} (1) must lie in (0, 1]")
+    validate_td_exponent(exponent)
     limit = td_speed_limit(sample_time, substeps, scaling)
     if not speed < limit:
         raise ValueError(

@@ -14,6 +14,7 @@ import functools
 import casadi as ca
 import numpy as np
 
+from smehs_sym.loop.rk4_ladder import Rung, ladder
 from smehs_sym.plant.model import INPUTS, STATES, plant
 
 STATE_SCALE = np.array([0.1, 0.1, 1e7, 1e7, 1.0, 100.0, 1.0, 100.0])
@@ -158,11 +159,17 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
 
 # --- State-dependent substeps ------------------------------------------------------------
 
-ADAPTIVE_LEVELS: tuple[int, int, int, int] = (1, 2, 4, 16)
+ADAPTIVE_LEVELS: tuple[int, ...] = (1, 2, 4, 16, 64)
 """RK4 substeps per sample of the adaptive step: a single step where the plant is smooth
 or where the single step's estimated local error is within tolerance, two where it is
 not, four where the Richardson estimate of the two half steps is too large, sixteen
-where that of the four quarter steps still is or a physical trigger fires."""
+where that of the four quarter steps still is, sixty-four where that of the sixteen
+still is or a physical trigger fires (a chamber entering or leaving the air-release
+zone, a spool reaching or leaving its stop within the sample). There RK4-16 is not yet
+in its h⁴ regime: on the §5.3 drop (samples replayed from CVODES) its one-sample error
+is up to 3.7e-4 scaled, RK4-32 1.0e-4, RK4-64 1.1e-5, RK4-128 4.1e-7, and the guarded
+closed loop multiplies it about ten times (RK4-16 throughout: 4.7e-3; RK4-64: 7.4e-5).
+``python analysis/drop_accuracy.py`` reproduces these figures."""
 
 ADAPTIVE_TOLERANCE = 1e-3
 """Threshold of the stage indicator (scaled, see :func:`rk4_adaptive_step_function`):
@@ -175,9 +182,14 @@ indicator exceeds :data:`ADAPTIVE_TOLERANCE` and no physical trigger fires. (1e-
 the 3 s §5.3 closed loop within 5.6e-4 of CVODES but let a 0.15 s run through the drop
 reach 2.2e-3 in a spool rate; 3e-5 keeps both at the 5.8e-4 of the indicator alone.)"""
 
-ADAPTIVE_RICHARDSON_TOLERANCE = 1e-4
-"""Threshold of the Richardson estimate of the two half steps' error, max_i |x(Ts) −
-x(Ts/2, Ts/2)|_i / STATE_SCALE_i / 15 (scaled)."""
+ADAPTIVE_RICHARDSON_TOLERANCE = 1e-5
+"""Threshold of the Richardson estimate of a rung's error against the next coarser one,
+e.g. max_i |x(Ts) − x(Ts/2, Ts/2)|_i / STATE_SCALE_i / 15 (scaled). (1e-4 let samples
+with one-sample errors of up to 1e-4 through at two and four substeps after the §5.3
+drop, and the guarded default controller's loop made 1.7e-3 of them; 1e-4 on the spool
+states alone still made 1.3e-3. The cost is under sensor noise, whose command jumps
+make the spools' half steps disagree: ``python analysis/spool_split.py`` prints the RHS
+evaluations per sample of a noisy Monte-Carlo run.)"""
 
 ADAPTIVE_PRESSURE_MARGIN = 1e6
 """Physical trigger: a chamber pressure below the air-release pressure plus this, Pa
@@ -187,6 +199,10 @@ ADAPTIVE_SPOOL_LIMIT = 0.99
 """Physical trigger: a spool beyond this fraction of its travel (the soft travel stop)."""
 
 _AIR_RELEASE = "air_release_pressure"
+
+INLINED_SUBSTEPS = 4
+"""Rungs of at most this many substeps are expanded into one expression; finer ones call
+one substep Function in a loop (the generated C stays small)."""
 
 
 def _scale(n_x: int) -> np.ndarray:
@@ -250,10 +266,10 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                           sample_time: float, tolerance: float, pressure_margin: float,
                           spool_limit: float,
                           richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
-                          local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE
-                          ) -> ca.Function:
+                          local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
+                          levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``name(x, a) -> (x_next, substeps, evaluations)`` over one sample for ``x' =
-    rhs(t, x, a)`` (t from the sample's start, s), RK4 with 1, 2, 4 or 16 substeps
+    rhs(t, x, a)`` (t from the sample's start, s), RK4 with the substeps of ``levels``
     chosen by the state (see :func:`rk4_adaptive_step_function`); the plant's states
     come first in ``x``, extra states are scaled by 1e7 (pressures) in the indicators.
 
@@ -271,6 +287,9 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
         As :func:`rk4_adaptive_step_function`.
     richardson_tolerance, local_tolerance : float
         As :func:`rk4_adaptive_step_function`.
+    levels : tuple of int
+        Substeps of the ladder's rungs, 1 first, the finest last
+        (:data:`ADAPTIVE_LEVELS`).
 
     Returns
     -------
@@ -314,54 +333,49 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                            ca.logic_or(trig(x), trig(xk)))
         return ca.Function(f"{name}_{k}", [x, a, x_coarse, k1s], [xk, flag])
 
-    two, four = level(ADAPTIVE_LEVELS[1]), level(ADAPTIVE_LEVELS[2])
-    n_fine = ADAPTIVE_LEVELS[3]
-    h = ts / n_fine
+    n_fine = levels[-1]
     t0 = ca.SX.sym("t0")
-    x_sub, _, _ = _rk4_with_indicator(r, t0, x, h)
-    sub = ca.Function(f"{name}_substep", [t0, x, a], [x_sub])
-    x_first, _, _ = _rk4_with_indicator(r, 0.0, x, h, k1s)
-    first = ca.Function(f"{name}_first_substep", [x, a, k1s], [x_first])
-    xm, am, xcm = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("xc", n_x)
-    km = ca.MX.sym("k1", n_x)
-    xf = first(xm, am, km)
-    for j in range(1, n_fine):
-        xf = sub(j * h, xf, am)
-    fine = ca.Function(f"{name}_fine", [xm, am, km], [xf])
-    # RHS evaluations of each level (its first stage is the single step's k1)
-    e2, e4, e16 = (4 * k - 1 for k in ADAPTIVE_LEVELS[1:])
+
+    def looped(k: int) -> ca.Function:
+        """k steps of Ts/k from x, one substep Function called in a loop (not inlined:
+        the generated C stays small), its first stage k1 (reused)."""
+        h = ts / k
+        x_sub, _, _ = _rk4_with_indicator(r, t0, x, h)
+        sub = ca.Function(f"{name}_substep{k}", [t0, x, a], [x_sub])
+        x_first, _, _ = _rk4_with_indicator(r, 0.0, x, h, k1s)
+        first = ca.Function(f"{name}_first_substep{k}", [x, a, k1s], [x_first])
+        xm, am, km = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args), ca.MX.sym("k1", n_x)
+        xf = first(xm, am, km)
+        for j in range(1, k):
+            xf = sub(j * h, xf, am)
+        return ca.Function(f"{name}_fine{k}" if k != n_fine else f"{name}_fine",
+                           [xm, am, km], [xf])
+
+    def looped_level(k: int) -> ca.Function:
+        """As :func:`level`, the k steps by :func:`looped`."""
+        xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
+        xcm, km = ca.MX.sym("xc", n_x), ca.MX.sym("k1", n_x)
+        xk = looped(k)(xm, am, km)
+        flags = ca.Function(f"{name}_{k}_flag", [x, a, x_coarse, x1s], [
+            ca.logic_or(ca.mmax(ca.fabs(x1s - x_coarse) / scale) / 15.0
+                        > richardson_tolerance, ca.logic_or(trig(x), trig(x1s)))])
+        return ca.Function(f"{name}_{k}", [xm, am, xcm, km], [xk, flags(xm, am, xcm, xk)])
+
+    rungs = [Rung(k, level(k) if k <= INLINED_SUBSTEPS else looped_level(k), 4 * k - 1)
+             for k in levels[1:-1]]
+    fine = looped(n_fine)
+    xm, am = ca.MX.sym("x", n_x), ca.MX.sym("a", n_args)
 
     def result(xx, substeps, evaluations):
         return ca.vertcat(xx, float(substeps), float(evaluations))
 
-    x4, f4 = four(xm, am, xcm, km)
-    escalated4 = ca.Function(
-        f"{name}_escalated4", [xm, am, xcm, km],
-        [ca.if_else(f4, result(fine(xm, am, km), n_fine, e4 + e16),
-                    result(x4, ADAPTIVE_LEVELS[2], e4), True)])
-    x2, f2 = two(xm, am, xcm, km)
-    escalated2 = ca.Function(
-        f"{name}_escalated2", [xm, am, xcm, km],
-        [ca.if_else(f2, escalated4(xm, am, x2, km) + ca.vertcat(ca.DM.zeros(n_x + 1), e2),
-                    result(x2, ADAPTIVE_LEVELS[1], e2), True)])
-    # the single step flagged by its indicator alone: accepted if its defect is small
-    judged = ca.Function(
-        f"{name}_judged", [xm, am, xcm, km],
-        [ca.if_else(check(xm, am, xcm, km),
-                    escalated2(xm, am, xcm, km) + ca.vertcat(ca.DM.zeros(n_x + 1), 6.0),
-                    result(xcm, ADAPTIVE_LEVELS[0], 6), True)])
-    x1m, flag1, trig1, k1m = one(xm, am)
-    flagged = ca.if_else(
-        trig1, escalated2(xm, am, x1m, k1m) + ca.vertcat(ca.DM.zeros(n_x + 1), 4.0),
-        judged(xm, am, x1m, k1m), True)
-    stepped = ca.Function(
-        f"{name}_stepped", [xm, am],
-        [ca.if_else(flag1, flagged, result(x1m, ADAPTIVE_LEVELS[0], 4), True)])
+    stepped = ladder(name, [xm, am], one, check, rungs, fine, n_fine, 4 * n_fine - 1,
+                     result)
     # a trigger at the start flags every coarser level (their flags include it): go to
-    # the sixteen substeps at once (the same result, without the 4 + 7 + 15 evaluations)
+    # the finest at once (the same result, without the coarser levels' evaluations)
     fine_k1 = f(0.0, xm, am)
     from_start = ca.Function(f"{name}_from_start", [xm, am],
-                             [result(fine(xm, am, fine_k1), n_fine, e16 + 1)])
+                             [result(fine(xm, am, fine_k1), n_fine, 4 * n_fine)])
     start_trig = ca.Function(f"{name}_start_trigger", [x, a], [trig(x)])
     out = ca.if_else(start_trig(xm, am), from_start(xm, am), stepped(xm, am), True)
     return ca.Function(name, [xm, am], [out[:n_x], out[n_x], out[n_x + 1]], ["x", "a"],
@@ -374,7 +388,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
                                spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
                                richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
                                local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
-                               form: str = "exact") -> ca.Function:
+                               form: str = "exact",
+                               levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: RK4 with substeps
     chosen by the state.
 
@@ -392,8 +407,10 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     bends sharply within the sample, but smoothly, and RK4 integrates it well.) If the
     half steps' Richardson estimate |x(Ts) − x(Ts/2, Ts/2)| / 15 (scaled, max over
     states) exceeds ``richardson_tolerance`` or a trigger fires, the sample is redone
-    with four steps of Ts/4 (the same test against the two half steps), and then with
-    sixteen of Ts/16 (:data:`ADAPTIVE_LEVELS`). The branches are CasADi conditionals
+    with four steps of Ts/4 (the same test against the two half steps), then with
+    sixteen of Ts/16 (the same test against the four), and then with sixty-four of
+    Ts/64 (:data:`ADAPTIVE_LEVELS`); a trigger at the start sends the sample to the
+    sixty-four at once (every coarser rung would be flagged). The branches are CasADi conditionals
     (``if_else(..., short_circuit=True)``), so generated C evaluates only the branch
     taken. ``substeps`` says which one ran, ``evaluations`` how many RHS evaluations
     the sample cost.
@@ -414,6 +431,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Threshold of the single step's defect (scaled states).
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    levels : tuple of int
+        Substeps of the ladder's rungs, 1 first, the finest last.
 
     Returns
     -------
@@ -426,7 +445,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     step = adaptive_rk4_function(
         "plant_rk4_adaptive", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
         nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
-        tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance)
+        tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance,
+        levels)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
     x_next, n, evals = step(x, ca.vertcat(u, p))
     return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],

@@ -124,7 +124,7 @@ def _figure_blocks(figs: list[tuple[str, str, Figure]]) -> list[Block]:
 def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) -> list[Block]:
     """Bode diagrams, compliance resonance and loop margins (smehs_sym.paper.bode_study).
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------
@@ -166,7 +166,7 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
 
     It reads ``settings.rig`` and ``settings.fast`` only.
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------
@@ -201,7 +201,7 @@ def part_damping(settings: ReportSettings, op: OperatingPoint,
 
     The damping study is made at ``op``, its stages told to ``progress``.
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------
@@ -279,7 +279,7 @@ def part_codegen(settings: ReportSettings, op: OperatingPoint,
 
     ``op`` is not used; the builds are told to ``progress``.
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------

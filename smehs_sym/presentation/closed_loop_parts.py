@@ -53,7 +53,7 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
 
     ``settings.mc_runs`` adds the Monte-Carlo study.
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------
@@ -121,7 +121,7 @@ def part_directions(settings: ReportSettings, op: OperatingPoint,
 
     ``op`` and ``progress`` are not used (the study has its own operating points).
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------
@@ -160,7 +160,7 @@ def part_energy(settings: ReportSettings, op: OperatingPoint,
 
     The energy study starts from ``op``.
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------
@@ -257,7 +257,7 @@ def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
 
     Only the rig and ``fast`` matter here.
 
-    {report_part}
+    {{report_part}}
 
     Returns
     -------

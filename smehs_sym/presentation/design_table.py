@@ -25,7 +25,7 @@ def _mm(value: float) -> str:
 def design_rows(study: DesignStudy) -> list[list[str]]:
     """One row per drop and option: promise, rig, ratio, fast-valve rig, ratio.
 
-    {design_study}
+    {{design_study}}
 
     Returns
     -------
@@ -41,7 +41,7 @@ def design_rows(study: DesignStudy) -> list[list[str]]:
 def cost_rows(study: DesignStudy) -> list[list[str]]:
     """One row per option: chatter and the verdicts on the rig.
 
-    {design_study}
+    {{design_study}}
 
     Returns
     -------
@@ -81,7 +81,7 @@ def design_markdown(study: DesignStudy) -> str:
     """The two tables and the sentences drawn from them, between :data:`BEGIN` and
     :data:`END` markers (for ``docs/controllers.md``).
 
-    {design_study}
+    {{design_study}}
 
     Returns
     -------

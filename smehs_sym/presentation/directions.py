@@ -34,7 +34,7 @@ def _drop(o: LoadStepOutcome) -> list[object]:
 def rows(study: DirectionsStudy) -> list[list[object]]:
     """One row per controller, :data:`COLUMNS` order.
 
-    {directions_study}
+    {{directions_study}}
 
     Returns
     -------
@@ -60,7 +60,7 @@ def rows(study: DirectionsStudy) -> list[list[object]]:
 def sentences(study: DirectionsStudy) -> tuple[str, ...]:
     """What the numbers say.
 
-    {directions_study}
+    {{directions_study}}
 
     Returns
     -------
@@ -106,7 +106,7 @@ def _cell(v: object) -> str:
 def format_text(study: DirectionsStudy) -> str:
     """Table and sentences as plain text.
 
-    {directions_study}
+    {{directions_study}}
 
     Returns
     -------
@@ -120,7 +120,7 @@ def format_text(study: DirectionsStudy) -> str:
 def format_markdown(study: DirectionsStudy) -> str:
     """Table and sentences as Markdown.
 
-    {directions_study}
+    {{directions_study}}
 
     Returns
     -------
@@ -135,7 +135,7 @@ def format_markdown(study: DirectionsStudy) -> str:
 def table(study: DirectionsStudy) -> Table:
     """The table of :func:`rows` (labels ``header [unit]``; SI where no unit is given).
 
-    {directions_study}
+    {{directions_study}}
 
     Returns
     -------
@@ -150,7 +150,7 @@ def table(study: DirectionsStudy) -> Table:
 def document(study: DirectionsStudy, parameters: dict) -> Document:
     """The study as the output document of ``smehs-sym directions`` (JSON, CSV).
 
-    {directions_study}
+    {{directions_study}}
     parameters : dict
         The command's options.
 
@@ -174,7 +174,7 @@ FORMATTERS = {"text": format_text, "markdown": format_markdown}
 def cycle_figure(study: DirectionsStudy) -> Figure:
     """Position, error, pressures and the roles of every controller over the cycle.
 
-    {directions_study}
+    {{directions_study}}
 
     Returns
     -------

@@ -75,7 +75,7 @@ def row_sentence(r: ComparisonRow) -> str:
 def tracking_sentence(data: PaperExperiments) -> str:
     """Who tracks best in §5.2, by how much, and the loop speeds beside it.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -134,7 +134,7 @@ def _alone(c: ControllerOutcome) -> float:
 def load_drop_sentences(data: PaperExperiments) -> list[str]:
     """Each controller after the drop, next to what the plant alone does.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -310,7 +310,7 @@ def design_sentence(data: PaperExperiments) -> str:
 def failure_sentences(data: PaperExperiments) -> list[str]:
     """Runs that are not reported as numbers, and why.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -331,7 +331,7 @@ def failure_sentences(data: PaperExperiments) -> list[str]:
 def mismatch_sentence(data: PaperExperiments) -> str:
     """How the loops fare on rigs that differ from their model.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -369,7 +369,7 @@ def mismatch_sentence(data: PaperExperiments) -> str:
 def ads_sentence(data: PaperExperiments) -> str:
     """What ADS changes for BSTDNDO, with the reason where it changes little.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -395,7 +395,7 @@ def ads_sentence(data: PaperExperiments) -> str:
 def differ_sentence(data: PaperExperiments) -> str:
     """Why our numbers may differ from the paper's.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -455,7 +455,7 @@ def tuning_criterion_sentence(tuning: tuple[TuningResult, ...]) -> str:
 def tuning_sentences(data: PaperExperiments) -> list[str]:
     """The tuning criterion and the gains each controller ended with.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -480,7 +480,7 @@ def tuning_sentences(data: PaperExperiments) -> list[str]:
 def explain(data: PaperExperiments) -> tuple[str, ...]:
     """All sentences of the experiments, in reading order.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------

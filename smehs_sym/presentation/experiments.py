@@ -71,7 +71,7 @@ def controller_rows(data: PaperExperiments) -> list[list[object]]:
     """Every controller side by side, :data:`CONTROLLER_COLUMNS` order; a run that is not
     a number says why in place of its value.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -95,7 +95,7 @@ def controller_rows(data: PaperExperiments) -> list[list[object]]:
 def mismatch_rows(data: PaperExperiments) -> list[list[object]]:
     """The mismatch cases, :data:`MISMATCH_COLUMNS` order.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -174,7 +174,7 @@ def _tuning_lines(data: PaperExperiments) -> list[str]:
 def format_text(data: PaperExperiments) -> str:
     """The tables, settings and the generated explanation, as plain text.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -203,7 +203,7 @@ def format_text(data: PaperExperiments) -> str:
 def format_markdown(data: PaperExperiments) -> str:
     """The same content as :func:`format_text`, as Markdown.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -227,7 +227,7 @@ def tables(data: PaperExperiments) -> list[Table]:
     """The paper comparison, the controllers side by side and (if run) the mismatch
     cases, as tables (numbers unrounded; a run that is not a number says why).
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -249,7 +249,7 @@ def tables(data: PaperExperiments) -> list[Table]:
 def format_csv(data: PaperExperiments) -> str:
     """The controllers side by side as CSV (one row per controller, full precision).
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -263,7 +263,7 @@ def format_csv(data: PaperExperiments) -> str:
 def document(data: PaperExperiments, parameters: dict) -> Document:
     """The experiments as the output document of ``smehs-sym experiments``.
 
-    {paper_experiments}
+    {{paper_experiments}}
     parameters : dict
         The command's options.
 
@@ -321,7 +321,7 @@ def _tracking_dict(t: TrackingOutcome) -> dict:
 def to_dict(data: PaperExperiments) -> dict:
     """Everything but the trajectories, as JSON-ready data.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -480,7 +480,7 @@ def experiment_figures(data: PaperExperiments) -> dict[str, tuple]:
     histories: tracking of every controller, BSTDNDO's drop without and with ADS, and
     every controller's drop with ADS.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -522,7 +522,7 @@ def write_plots(data: PaperExperiments, directory: str | Path) -> list[Path]:
     """Time-history PNGs of the experiments (with the observers' estimates) into
     ``directory``; returns the paths.
 
-    {paper_experiments}
+    {{paper_experiments}}
     directory : str or Path
         Folder for the PNGs (created if missing; each file replaced atomically).
 

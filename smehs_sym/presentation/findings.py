@@ -78,7 +78,7 @@ def _overshoot_mm(c: ControllerOutcome | None, with_ads: bool) -> float:
 def load_drop_finding(data: PaperExperiments) -> str | None:
     """Overshoot after the load drop of section 5.3: BSTDNDO, cascade and the plant alone.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------
@@ -110,7 +110,7 @@ def load_drop_finding(data: PaperExperiments) -> str | None:
 def tracking_finding(data: PaperExperiments) -> str | None:
     """The max tracking error of the proposed controller against the baseline's.
 
-    {paper_experiments}
+    {{paper_experiments}}
 
     Returns
     -------

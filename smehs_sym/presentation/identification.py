@@ -30,7 +30,7 @@ FORMATS = ("text", "json", "markdown")
 def parameter_table(result: IdentificationResult) -> Table:
     """Fitted values, standard errors and intervals.
 
-    {identification_result}
+    {{identification_result}}
 
     Returns
     -------
@@ -59,7 +59,7 @@ def parameter_table(result: IdentificationResult) -> Table:
 def correlation_table(result: IdentificationResult) -> Table:
     """The correlation matrix of the estimates.
 
-    {identification_result}
+    {{identification_result}}
 
     Returns
     -------
@@ -78,7 +78,7 @@ def correlation_table(result: IdentificationResult) -> Table:
 def residual_table(result: IdentificationResult) -> Table:
     """Residual RMS per signal against its noise level.
 
-    {identification_result}
+    {{identification_result}}
 
     Returns
     -------
@@ -160,7 +160,7 @@ def format_result(result: IdentificationResult, fmt: str = "text") -> str:
     """The result as ``text``, ``json`` or ``markdown`` (the text and Markdown show the
     weak combinations; JSON has every direction).
 
-    {identification_result}
+    {{identification_result}}
     fmt : str
         One of :data:`FORMATS`.
 
@@ -200,7 +200,7 @@ def format_result(result: IdentificationResult, fmt: str = "text") -> str:
 def result_document(result: IdentificationResult, parameters: dict) -> Document:
     """The fit as the output document of ``smehs-sym identify`` (docs/outputs.md).
 
-    {identification_result}
+    {{identification_result}}
     parameters : dict
         The command's options.
 
@@ -223,7 +223,7 @@ def result_document(result: IdentificationResult, parameters: dict) -> Document:
 def to_dict(result: IdentificationResult, tables: Sequence[Table]) -> dict:
     """JSON-ready data of the result.
 
-    {identification_result}
+    {{identification_result}}
     tables : sequence of Table
         The tables to include (``as_json``) under ``"tables"``.
 
@@ -371,7 +371,7 @@ def fit_figure(result: IdentificationResult, max_logs: int = 4) -> Figure:
     """Measured and fitted x_L, p1, p2 and their residuals, one column per log (the
     first ``max_logs``).
 
-    {identification_result}
+    {{identification_result}}
     max_logs : int
         Most logs shown (one column each).
 
@@ -411,7 +411,7 @@ def fit_figure(result: IdentificationResult, max_logs: int = 4) -> Figure:
 def write_fit_plot(result: IdentificationResult, path: str | Path) -> Path:
     """:func:`fit_figure` as a PNG at ``path``, written atomically.
 
-    {identification_result}
+    {{identification_result}}
     path : str or Path
         The PNG file (replaced whole, or left as it was if writing fails).
 

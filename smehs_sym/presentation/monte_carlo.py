@@ -44,7 +44,7 @@ def _g(v: float, digits: int = 3) -> str:
 def summary_rows(study: MonteCarloStudy) -> list[list[object]]:
     """Every controller and metric, :data:`SUMMARY_COLUMNS` order (display units).
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
 
     Returns
     -------
@@ -76,7 +76,7 @@ def claim_rows(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] |
     display units, if known), the distributions of both sides, and on how many of the
     rigs (paired: the same rig and noise) the proposed side is the smaller.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
     nominal : dict or None
         ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
         units (mm, s); None leaves that column empty.
@@ -111,7 +111,7 @@ def claim_cells(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] 
     """The claims table's columns and rows; without ``nominal`` numbers no empty
     "ours nominal" column.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
     nominal : dict or None
         As for :func:`claim_rows`.
 
@@ -131,7 +131,7 @@ def claim_cells(study: MonteCarloStudy, nominal: dict[str, tuple[float, float]] 
 def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
     """Failures counted by controller, run and status, and the first few named.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
     limit : int
         How many failed runs to name one by one.
 
@@ -169,7 +169,7 @@ def failure_lines(study: MonteCarloStudy, limit: int = 12) -> list[str]:
 def setting_lines(study: MonteCarloStudy) -> list[str]:
     """How the study was run.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
 
     Returns
     -------
@@ -226,7 +226,7 @@ def _cell(value: object) -> str:
 def format_text(study: MonteCarloStudy) -> str:
     """Settings, the paper's claims over the rigs, every metric's summary, failures.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
 
     Returns
     -------
@@ -248,7 +248,7 @@ def format_text(study: MonteCarloStudy) -> str:
 def format_markdown(study: MonteCarloStudy) -> str:
     """The same as :func:`format_text`, as Markdown.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
 
     Returns
     -------
@@ -289,7 +289,7 @@ def _run_unit(key: str) -> str:
 def runs_table(study: MonteCarloStudy) -> Table:
     """The per-run rows (one per rig and controller, SI units, empty where no number).
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
 
     Returns
     -------
@@ -309,7 +309,7 @@ def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym
     """The study as an output document: claims, summary and per-run tables, the
     settings and failures as notes, :func:`summary_dict` as data.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
     parameters : dict
         The command's options.
     command : str
@@ -331,7 +331,7 @@ def document(study: MonteCarloStudy, parameters: dict, command: str = "smehs-sym
 def tables(study: MonteCarloStudy, nominal: dict | None = None) -> list[Table]:
     """The report's tables of a study.
 
-    {monte_carlo_study}
+    {{monte_carlo_study}}
     nominal : dict or None
         ``{metric: (proposed, baseline)}`` on the nominal rig, in the paper's display
         units (mm, s); None: no such column.

@@ -1,6 +1,6 @@
 """The numpydoc entries that many presentation and CLI functions share.
 
-A docstring line ``{key}`` in a function decorated with :func:`shared_doc` becomes the
+A docstring line ``{{key}}`` in a function decorated with :func:`shared_doc` becomes the
 section heading and the entry :data:`ENTRIES` ``[key]`` (further entries of the section
 follow it in the docstring as usual), so that the argument every formatter of a study
 takes, or the error every command raises, is described once
@@ -9,7 +9,7 @@ takes, or the error every command raises, is described once
 
 from __future__ import annotations
 
-from smehs_sym.docstrings import doc_entries
+from smehs_sym.docstrings import fill_from
 
 _ENTRIES = {
     "paper_experiments": """data : PaperExperiments
@@ -54,5 +54,5 @@ ENTRIES: dict[str, str] = {
 }
 """Placeholder -> a section heading (``Parameters`` or ``Raises``) and its first entry."""
 
-shared_doc = doc_entries(**ENTRIES)
-"""Decorator filling the ``{key}`` lines of a docstring from :data:`ENTRIES`."""
+shared_doc = fill_from(ENTRIES)
+"""Decorator filling the ``{{key}}`` lines of a docstring from :data:`ENTRIES`."""

@@ -31,7 +31,7 @@ def _row(p: SensitivityPoint) -> list[object]:
 def tables(s: RigSensitivity) -> list[Table]:
     """The grid and the release sweep.
 
-    {rig_sensitivity}
+    {{rig_sensitivity}}
 
     Returns
     -------
@@ -53,7 +53,7 @@ def figure(s: RigSensitivity) -> Figure:
     """Plant-alone first swing and closed-loop overshoot (without ADS) over the grid,
     with the paper's 15.2 mm as a contour.
 
-    {rig_sensitivity}
+    {{rig_sensitivity}}
 
     Returns
     -------
@@ -95,7 +95,7 @@ def figure(s: RigSensitivity) -> Figure:
 def sentences(s: RigSensitivity) -> list[str]:
     """What the grid says about the paper's 15.2 mm (every number computed).
 
-    {rig_sensitivity}
+    {{rig_sensitivity}}
 
     Returns
     -------

@@ -17,7 +17,7 @@ def parameter_source(rig: RigParameters, name: str) -> str:
     A value that differs from the paper's rig was set by the user (a rig file or
     ``replace``), so its default's source would be wrong next to it.
 
-    {rig}
+    {{rig}}
     name : str
         A field name.
 
@@ -38,7 +38,7 @@ def parameter_source(rig: RigParameters, name: str) -> str:
 def format_parameters(rig: RigParameters) -> str:
     """Parameter table: name, value, unit, source.
 
-    {rig}
+    {{rig}}
 
     Returns
     -------
@@ -123,7 +123,7 @@ def signals_table() -> Table:
 def parameters_table(rig: RigParameters) -> Table:
     """The rig's parameters with units and sources, and the derived areas, as a table.
 
-    {rig}
+    {{rig}}
 
     Returns
     -------

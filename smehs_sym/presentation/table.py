@@ -94,7 +94,7 @@ def _unique_keys(cols: tuple[Column, ...]) -> tuple[Column, ...]:
 def text_cell(value: object) -> str:
     """A cell as text: numbers to 6 significant digits, yes/no, n/a for nan or None.
 
-    {cell_value}
+    {{cell_value}}
 
     Returns
     -------
@@ -119,7 +119,7 @@ def csv_cell(value: object) -> str:
     """A cell of the CSV: floats exactly (``repr``, so ``nan``, ``inf``, ``-inf`` as
     numpy and pandas read them), a missing value empty, booleans ``True``/``False``.
 
-    {cell_value}
+    {{cell_value}}
 
     Returns
     -------
@@ -138,7 +138,7 @@ def json_cell(value: object) -> object:
     """A cell as JSON: a number, string, boolean or null; nan is null (a missing value),
     an infinite float the string ``"inf"`` or ``"-inf"`` (JSON has no infinity).
 
-    {cell_value}
+    {{cell_value}}
 
     Returns
     -------
@@ -240,7 +240,7 @@ class Table:
     def markdown_grid(self, cell: Callable[[object], str] = text_cell) -> str:
         """The header and rows as a Markdown table (no title, no notes).
 
-        {cell_formatter}
+        {{cell_formatter}}
 
         Returns
         -------
@@ -258,7 +258,7 @@ class Table:
         """The header, a rule of dashes and the rows, left-aligned in columns two spaces
         apart (no title, no notes): a table inside a longer text.
 
-        {cell_formatter}
+        {{cell_formatter}}
 
         Returns
         -------
