@@ -26,17 +26,20 @@ from smehs_sym.benchmarks.harness import (
 )
 from smehs_sym.benchmarks.memory import MEMORY_CASES
 from smehs_sym.benchmarks.results_doc import (
-    check_writable,
+    BEGIN,
+    END,
     git_commit,
     load_average,
     results_markdown,
-    write_block,
 )
 from smehs_sym.benchmarks.suite import CASES, run_cases
 from smehs_sym.cli.common import OneLineParser, add_allow_unusual_option
 from smehs_sym.cli.output import add_output_options, check_output, emit, parameters_of
+from smehs_sym.generated_block import check_block, replace_block
+from smehs_sym.presentation.parameter_docs import shared_doc
 
 
+@shared_doc
 def main(argv: list[str] | None = None) -> int:
     """``smehs-sym bench``: run the benchmark cases and print the figures.
 
@@ -54,13 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit status: 0, or 3 when the memory case's alternative is not installed.
 
-    Raises
-    ------
-    ArgumentsError
-        For bad options (exit 2).
+    {{bad_options}}
     """
-    parser = OneLineParser(prog="smehs-sym bench",
-                           description=__doc__.splitlines()[0])
+    parser = OneLineParser.command("bench", __doc__)
     parser.add_argument("--quick", action="store_true",
                         help="shorter horizons and fewer points, for a smoke test")
     add_output_options(parser)
@@ -77,9 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     check_output(args, 1)
     if args.write is not None:
         try:
-            check_writable(args.write)
+            check_block(args.write, BEGIN, END)
         except ValueError as exc:
-            parser.error(str(exc))
+            parser.error(f"--write {exc}")
     settings = Settings.quick_settings() if args.quick else Settings.full()
     if args.memory_case:
         try:
@@ -96,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write is not None:
         command = "smehs-sym bench" + (" --quick" if args.quick else "") + "".join(
             f" --only {c}" for c in args.only or ()) + f" --write {args.write}"
-        write_block(args.write, results_markdown(
+        replace_block(args.write, BEGIN, END, results_markdown(
             report.figures, machine, settings, commit, time.perf_counter() - t0,
             load_before, load_average(), command))
     doc = document(report.figures, machine, settings, report.notes,

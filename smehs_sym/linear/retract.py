@@ -34,15 +34,18 @@ import casadi as ca
 import control
 import numpy as np
 
-from smehs_sym.linear.ads_gain import _finite_ka
+from smehs_sym.docstrings import fill_from
+from smehs_sym.linear.ads_gain import _checked_ka
 from smehs_sym.linear.linearize import (
     _IU,
     _IX,
     _N_P,
     KA_UNIT,
     _acceleration,
+    _eliminated_dae_jacobians,
     _jacobians,
     _measured_model,
+    _regulated_model,
     _select,
     _symbols,
     check_bandwidth,
@@ -57,6 +60,21 @@ HYDRAULIC_STATES = ("p2", "v_L")
 """States whose participation identifies the retracting hydraulic mode (meter-in p2)."""
 
 _AT_OP = {"x_op": len(STATES), "u_op": 6, "ka": 1}
+
+
+_DOCS = {
+    "Parameters: op": """\
+Parameters
+----------
+op : OperatingPoint
+    A retracting operating point.""",
+    "Parameters: op, ka": """\
+{{Parameters: op}}
+ka : float
+    ADS gain K_a, Pa·s²/m (added mass K_a·A1).""",
+}
+"""Parameter entries the retracting models share (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
 
 
 def added_mass_retract(ka: float, rig: RigParameters) -> float:
@@ -110,26 +128,17 @@ def check_ka_retract(ka: float, rig: RigParameters) -> float:
     ValueError
         Naming ``ka``, its value, unit and the effective mass it would give.
     """
-    ka = _finite_ka(ka)
-    m_eff = rig.moving_mass + added_mass_retract(ka, rig)
-    if m_eff <= 0.0:
-        raise ValueError(
-            f"ka = {ka!r} {KA_UNIT} makes the retracting effective mass m + K_a*A1 = "
-            f"{m_eff:.6g} kg non-positive; need ka > "
-            f"{-rig.moving_mass / rig.piston_area:.6g} {KA_UNIT}")
-    return ka
+    return _checked_ka(ka, rig, rig.piston_area, "A1", "retracting effective mass")
 
 
+@_shared_docs
 def reduced_retract_model(op: OperatingPoint) -> LinearModel:
     """The retracting reduced model: states (x_L, v_L, p2), inputs (x_v2, p1, f_L).
 
     Rows and columns of the plant's exact Jacobian; spool 2 an input, p1 held by
     valve 1. Outputs (x_L, p2, a_L).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
+    {{Parameters: op}}
 
     Returns
     -------
@@ -143,15 +152,11 @@ def reduced_retract_model(op: OperatingPoint) -> LinearModel:
         "reduced retracting model: rod side meters in, p1 held, spool 2 as input")
 
 
+@_shared_docs
 def retract_model_with_ads(op: OperatingPoint, ka: float) -> LinearModel:
     """python-control: :func:`reduced_retract_model` with p1 = p1_set − K_a·a_L.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
-    ka : float
-        ADS gain K_a, Pa·s²/m (added mass K_a·A1).
+    {{Parameters: op, ka}}
 
     Returns
     -------
@@ -176,32 +181,24 @@ def _ideal_ads_retract_function() -> ca.Function:
     """``(x_op, u_op, ka, p) -> (A, B, G_z)``: the DAE p1 = p1_set − K_a·ẍ_L linearised,
     xr = (x_L, v_L, p2), z = p1, w = (x_v2, p1_set, f_L), p1 eliminated."""
     f = plant()
-    xr, z, w, x_op, u_op, ka, p = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
+    symbols = _symbols(xr=3, z=1, w=3, **_AT_OP, p=_N_P)
+    xr, z, w, x_op, u_op, ka, p = symbols
     x = ca.vertcat(xr[0], xr[1], z, xr[2], x_op[_IX["x_v1"]], 0, w[0], 0)
     u = ca.vertcat(u_op[0], u_op[1], w[2], 0, 0, 0)
     xdot = f.ode(x, u, p)
     ode = ca.vertcat(xdot[_IX["x_L"]], xdot[_IX["v_L"]], xdot[_IX["p2"]])
     alg = z - w[1] + ka * xdot[_IX["v_L"]]
-    fx, fz, fw = ca.jacobian(ode, xr), ca.jacobian(ode, z), ca.jacobian(ode, w)
-    gx, gz, gw = ca.jacobian(alg, xr), ca.jacobian(alg, z), ca.jacobian(alg, w)
-    inner = ca.Function("ads_retract_inner", [xr, z, w, x_op, u_op, ka, p],
-                        [fx - fz @ gx / gz, fw - fz @ gw / gz, gz])
-    outs = inner(ca.vertcat(x_op[0], x_op[1], x_op[3]), x_op[_IX["p1"]],
-                 ca.vertcat(x_op[_IX["x_v2"]], x_op[_IX["p1"]], u_op[_IU["f_L"]]),
-                 x_op, u_op, ka, p)
-    return ca.Function("ideal_ads_retract_jacobians", [x_op, u_op, ka, p], list(outs),
-                       ["x_op", "u_op", "ka", "p"], ["A", "B", "Gz"])
+    w_op = ca.vertcat(x_op[_IX["x_v2"]], x_op[_IX["p1"]], u_op[_IU["f_L"]])
+    return _eliminated_dae_jacobians("ideal_ads_retract_jacobians", ode, alg, symbols,
+                                    ca.vertcat(x_op[0], x_op[1], x_op[3]), x_op[_IX["p1"]],
+                                    w_op)
 
 
+@_shared_docs
 def ideal_ads_retract_model(op: OperatingPoint, ka: float) -> LinearModel:
     """ADS on p1 as an exact algebraic relation p1 = p1_set − K_a·ẍ_L (CasADi DAE).
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
-    ka : float
-        ADS gain K_a, Pa·s²/m.
+    {{Parameters: op, ka}}
 
     Returns
     -------
@@ -273,16 +270,12 @@ def _full_ads_retract_function() -> ca.Function:
                        ["x_op", "u_op", "ka", "bandwidth", "p"], ["A", "B"])
 
 
+@_shared_docs
 def full_ads_retract_model(op: OperatingPoint, *, ka: float,
                            bandwidth: float) -> LinearModel:
     """The full 8-state plant, u1 regulating p1 to p1_set − K_a·ẍ_L, u2 held.
 
-    Parameters
-    ----------
-    op : OperatingPoint
-        A retracting operating point.
-    ka : float
-        ADS gain K_a, Pa·s²/m.
+    {{Parameters: op, ka}}
     bandwidth : float
         ω_p of the p1 regulator (:func:`pressure_loop_gain_retract`), rad/s.
 
@@ -293,9 +286,6 @@ def full_ads_retract_model(op: OperatingPoint, *, ka: float,
     """
     ka = check_ka_retract(ka, op.rig)
     pressure_loop_gain_retract(op, bandwidth)
-    a, b = (np.array(m, dtype=float) for m in _full_ads_retract_function()(
-        op.state, op.inputs, ka, bandwidth, op.rig.to_vector()))
-    return _measured_model(
-        op, a, b, STATES.names, ("u2", "p1_set", "f_L"), ("1", "Pa", "N"),
-        "full plant retracting: u1 regulates p1 (ADS on p1), u2 held", ka=ka,
-        pressure_bandwidth=float(bandwidth))
+    return _regulated_model(op, _full_ads_retract_function(), ka, bandwidth, STATES.names,
+                            ("u2", "p1_set", "f_L"),
+                            "full plant retracting: u1 regulates p1 (ADS on p1), u2 held")

@@ -1,0 +1,36 @@
+"""The presentation and CLI table of shared numpydoc entries
+(:mod:`smehs_sym.presentation.parameter_docs`, filled by
+:func:`smehs_sym.docstrings.fill_from`; that no marker is left anywhere is checked by
+``test_docstrings.py``)."""
+
+from __future__ import annotations
+
+import inspect
+
+from smehs_sym.cli import common
+from smehs_sym.presentation import build, directions
+from smehs_sym.presentation.parameter_docs import ENTRIES
+
+
+def test_every_entry_is_a_section_heading_and_an_item() -> None:
+    for key, entry in ENTRIES.items():
+        heading, dashes, first, description, *_ = entry.splitlines()
+        assert heading in ("Parameters", "Raises") and dashes == "-" * len(heading), key
+        assert first.strip() == first and description.startswith("    "), key
+        assert heading != "Parameters" or " : " in first, key
+
+
+def test_a_filled_docstring_reads_as_written_out() -> None:
+    doc = inspect.getdoc(directions.format_text)
+    assert "Parameters\n----------\nstudy : DirectionsStudy\n    The both-directions" in doc
+    assert "\nReturns\n-------\nstr\n" in doc
+    doc = inspect.getdoc(directions.document)  # a further entry after the shared one
+    assert "run_directions_study`).\nparameters : dict\n    The command's options." in doc
+
+
+def test_methods_and_report_parts_are_filled_at_their_indent() -> None:
+    doc = inspect.getdoc(build.part_codegen)
+    assert "``op`` is not used" in doc
+    assert "\nsettings : ReportSettings\n" in doc and "\nprogress : callable\n" in doc
+    assert "parser : argparse.ArgumentParser\n    The parser to extend." in inspect.getdoc(
+        common.add_params_option)
