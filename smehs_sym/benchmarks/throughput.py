@@ -19,6 +19,7 @@ import math
 import os
 import time
 
+import casadi as ca
 import numpy as np
 
 from smehs_sym.benchmarks.harness import (
@@ -35,11 +36,23 @@ from smehs_sym.benchmarks.horizon_profile import (
 )
 from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rig, run_batches, summarise
-from smehs_sym.loop.plant_step import ADAPTIVE_LEVELS, rk4_adaptive_step_function
+from smehs_sym.loop.plant_step import (
+    ADAPTIVE_LOCAL_TOLERANCE,
+    ADAPTIVE_PRESSURE_MARGIN,
+    ADAPTIVE_SPOOL_LIMIT,
+    ADAPTIVE_TOLERANCE,
+    adaptive_rk4_function,
+)
 from smehs_sym.loop.rig_effects import RigEffects
-from smehs_sym.loop.spool_split import rk4_split_step_function
+from smehs_sym.loop.rig_step import (
+    RIG_ADAPTIVE_LEVELS,
+    RIG_RICHARDSON_TOLERANCE,
+    RIG_SPLIT_LOCAL_TOLERANCE,
+)
+from smehs_sym.loop.spool_split import adaptive_split_function
 from smehs_sym.paper.experiments import run_outcome
 from smehs_sym.paper.scenarios import damping_scenario
+from smehs_sym.plant.model import INPUTS, STATES, plant
 
 THROUGHPUT_TARGET_RUNS = 10_000
 THROUGHPUT_TARGET_WALL = 60.0
@@ -167,21 +180,54 @@ def noisy_levels(spec: StudySpec) -> str:
     n = res.commands.shape[0]
     rec = res.rig_record
     inputs = np.column_stack([rec.valve_inputs[:n], rec.load_start[:n], np.zeros((n, 3))])
-    step = rk4_adaptive_step_function(res.sample_time, form=spec.plant_form).map(n)
-    _, levels, evaluations = step(res.states[:-1].T, inputs.T, d.rig.to_vector())
+    args = np.vstack([inputs.T, np.tile(d.rig.to_vector()[:, None], (1, n))])
+    step = rig_ladder_step("rk4_adaptive", res.sample_time, spec.plant_form).map(n)
+    _, levels, evaluations = step(res.states[:-1].T, args)
     levels = np.array(levels).ravel()
-    counts = {v: int(np.sum(levels == v)) for v in ADAPTIVE_LEVELS}
+    counts = {v: int(np.sum(levels == v)) for v in RIG_ADAPTIVE_LEVELS}
     evals = float(np.mean(np.array(evaluations)))
-    split = rk4_split_step_function(res.sample_time, spec.plant_form).map(n)
-    split_evals = float(np.mean(np.array(split(res.states[:-1].T, inputs.T,
-                                               d.rig.to_vector())[2])))
+    split = rig_ladder_step("rk4_split", res.sample_time, spec.plant_form).map(n)
+    split_evals = float(np.mean(np.array(split(res.states[:-1].T, args)[2])))
     return (f"Where it goes: with sensor noise the commands jump every sample; replaying "
-            f"run 0's samples through the adaptive plant step gives {counts} samples at "
-            f"{'/'.join(map(str, ADAPTIVE_LEVELS))} substeps, {evals:.1f} RHS evaluations "
-            "per sample (the noiseless "
+            f"run 0's samples through the rig path's adaptive plant step gives {counts} "
+            f"samples at {'/'.join(map(str, RIG_ADAPTIVE_LEVELS))} substeps, {evals:.1f} "
+            "RHS evaluations per sample (the noiseless "
             "§5.3 run: see the simulation profile; the exact-spool step, solver "
             f"rk4_split, takes {split_evals:.1f} on the same samples), plus the controller "
             "step (see step.instructions.double) and the rig effects per sample")
+
+
+def rig_ladder_step(solver: str, sample_time: float, form: str) -> ca.Function:
+    """The plant step with the rig path's ladder (the Monte-Carlo runs': rungs
+    :data:`~smehs_sym.loop.rig_step.RIG_ADAPTIVE_LEVELS` and their tolerances, as
+    :func:`~smehs_sym.loop.rig_step.augmented_plant_step` builds it), on the plant alone
+    with the load held over the sample.
+
+    Parameters
+    ----------
+    solver : {"rk4_adaptive", "rk4_split"}
+        The ladder.
+    sample_time : float
+        Ts, s.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits.
+
+    Returns
+    -------
+    casadi.Function
+        ``(x, a) -> (x_next, substeps, evaluations)``, ``a`` the six plant inputs then the
+        rig vector.
+    """
+    ode = plant(form).ode
+    nu, names = len(INPUTS), plant().parameter_names
+    build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
+    return build(f"bench_rig_{solver}", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
+                 nu + len(names), nu + names.index("air_release_pressure"), sample_time,
+                 ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN, ADAPTIVE_SPOOL_LIMIT,
+                 richardson_tolerance=RIG_RICHARDSON_TOLERANCE,
+                 local_tolerance=(ADAPTIVE_LOCAL_TOLERANCE if solver == "rk4_adaptive"
+                                  else RIG_SPLIT_LOCAL_TOLERANCE),
+                 levels=RIG_ADAPTIVE_LEVELS)
 
 
 def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
