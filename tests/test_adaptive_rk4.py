@@ -187,6 +187,7 @@ def test_rig_effects_samples_match_cvodes_through_the_load_drop():
     loop cannot be compared state by state: the quantised measurements part any two
     integrations (fixed-step RK4 with 16 substeps too, by the end of the run)."""
     from smehs_sym.loop import rig_effects as rfx
+    from smehs_sym.loop import rig_step
 
     controller = damping_controller(PAPER_RIG)
     scenario = damping_scenario(duration=0.12, hold=0.01, step_time=0.06)
@@ -207,4 +208,6 @@ def test_rig_effects_samples_match_cvodes_through_the_load_drop():
     scale = np.concatenate([STATE_SCALE, [1e7, 1e7]])
     err = np.abs(out["rk4_adaptive"] - out["cvodes"]) / scale
     assert np.median(np.abs(np.diff(rec.valve_inputs, axis=0))) > 1e-3  # the inputs jump
-    assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, ps.ADAPTIVE_RICHARDSON_TOLERANCE)
+    # the rig path's own ladder tolerances (smehs_sym.loop.rig_step, looser than the
+    # noiseless simulator's Richardson threshold)
+    assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, rig_step.RIG_RICHARDSON_TOLERANCE)

@@ -98,6 +98,7 @@ def test_fast_rig_effects_samples_match_cvodes_on_the_model_through_the_load_dro
     CVODES on the model, agrees to the bound of the exact form's own test
     (test_adaptive_rk4.py): twice the larger of the step's error tolerances."""
     from smehs_sym.loop import rig_effects as rfx
+    from smehs_sym.loop import rig_step
 
     controller = damping_controller(PAPER_RIG)
     scenario = damping_scenario(duration=0.12, hold=0.01, step_time=0.06)
@@ -121,4 +122,6 @@ def test_fast_rig_effects_samples_match_cvodes_on_the_model_through_the_load_dro
     scale = np.concatenate([STATE_SCALE, [1e7, 1e7]])
     err = np.abs(out["fast"] - out["cvodes"]) / scale
     assert np.ptp(res.signal("p1")) > 1e6  # through the drop
-    assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, ps.ADAPTIVE_RICHARDSON_TOLERANCE)
+    # the rig path's own ladder tolerances (smehs_sym.loop.rig_step, looser than the
+    # noiseless simulator's Richardson threshold)
+    assert err.max() < 2 * max(ps.ADAPTIVE_LOCAL_TOLERANCE, rig_step.RIG_RICHARDSON_TOLERANCE)
