@@ -61,11 +61,23 @@ def _symbols() -> tuple[ca.SX, ca.SX, ca.SX]:
             ca.SX.sym("p", len(plant().parameter_names)))
 
 
+def _rig_values(p: ca.SX, rig: tuple[float, ...] | None) -> ca.SX | ca.DM:
+    """``p``, or the rig vector ``rig`` as constants (folded: ``p`` is then unused)."""
+    if rig is None:
+        return p
+    if len(rig) != p.numel():
+        raise ValueError(f"rig = {len(rig)} numbers, the plant has {p.numel()} parameters")
+    return ca.DM(list(rig))
+
+
 @functools.cache
-def _rk4_substep(h: float, form: str = "exact") -> ca.Function:
-    """``(x, u, p) -> x`` after one classical Runge–Kutta step of length ``h`` (s)."""
+def _rk4_substep(h: float, form: str = "exact",
+                 rig: tuple[float, ...] | None = None) -> ca.Function:
+    """``(x, u, p) -> x`` after one classical Runge–Kutta step of length ``h`` (s)
+    (``rig`` given: its numbers folded in for ``p``, which is ignored)."""
     x, u, p = _symbols()
-    return ca.Function("plant_rk4_substep", [x, u, p], [rk4_increment(x, u, p, h, form)])
+    return ca.Function("plant_rk4_substep", [x, u, p],
+                       [rk4_increment(x, u, _rig_values(p, rig), h, form)])
 
 
 @functools.cache
@@ -84,7 +96,8 @@ def rk4_substep_function() -> ca.Function:
                        ["x", "u", "p", "h"], ["x_next"])
 
 
-def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact"):
+def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact",
+             rig: tuple[float, ...] | None = None):
     """The plant state after one sample of ``substeps`` RK4 steps with ``u`` held.
 
     ``x``, ``u``, ``p`` may be numbers or CasADi symbols (SX: the steps are expanded
@@ -105,6 +118,9 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact"):
         RK4 steps per sample (≥ 1).
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    rig : tuple of float, optional
+        The rig vector (``p``'s order and units) folded into the RHS as constants; ``p``
+        is then ignored (:func:`rk4_adaptive_step_function`).
 
     Returns
     -------
@@ -118,7 +134,8 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact"):
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} must be a positive integer")
-    step = _rk4_substep(float(sample_time) / substeps, form)
+    step = _rk4_substep(float(sample_time) / substeps, form,
+                        None if rig is None else tuple(map(float, rig)))
     for _ in range(substeps):
         x = step(x, u, p)
     return x
@@ -126,7 +143,8 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact"):
 
 @functools.cache
 def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
-                      form: str = "exact") -> ca.Function:
+                      form: str = "exact", rig: tuple[float, ...] | None = None
+                      ) -> ca.Function:
     """``plant_step(x, u, p) -> x_next``: :func:`rk4_step` as a Function (built once).
 
     Parameters
@@ -137,6 +155,8 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
         RK4 steps per sample (≥ 1).
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    rig : tuple of float, optional
+        The rig vector folded in as constants (``p`` ignored; :func:`rk4_step`).
 
     Returns
     -------
@@ -152,7 +172,7 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
     u = ca.MX.sym("u", len(INPUTS))
     p = ca.MX.sym("p", len(plant().parameter_names))
     return ca.Function("plant_step", [x, u, p],
-                       [rk4_step(x, u, p, sample_time, substeps, form)],
+                       [rk4_step(x, u, p, sample_time, substeps, form, rig)],
                        ["x", "u", "p"], ["x_next"])
 
 
@@ -374,7 +394,8 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
                                spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
                                richardson_tolerance: float = ADAPTIVE_RICHARDSON_TOLERANCE,
                                local_tolerance: float = ADAPTIVE_LOCAL_TOLERANCE,
-                               form: str = "exact") -> ca.Function:
+                               form: str = "exact", rig: tuple[float, ...] | None = None
+                               ) -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: RK4 with substeps
     chosen by the state.
 
@@ -414,6 +435,11 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Threshold of the single step's defect (scaled states).
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    rig : tuple of float, optional
+        The rig vector (``p``'s order and units) folded into the RHS as constants, so
+        CasADi evaluates every operation on parameters alone once, when the Function is
+        built (for a compiled run on one rig); the RHS then ignores ``p`` (the physical
+        trigger still reads its air-release pressure, pass the same rig).
 
     Returns
     -------
@@ -423,8 +449,13 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
     ode = plant(form).ode
     nu = len(INPUTS)
     npar = len(plant().parameter_names)
+    folded = None if rig is None else _rig_values(ca.SX.sym("p", npar), rig)
+
+    def rhs(t, x, a):
+        return ode(x, a[:nu], a[nu:] if folded is None else folded)
+
     step = adaptive_rk4_function(
-        "plant_rk4_adaptive", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
+        "plant_rk4_adaptive", rhs, len(STATES),
         nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
         tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))

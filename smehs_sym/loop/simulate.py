@@ -52,6 +52,7 @@ import numpy as np
 from smehs_sym.compiler_flags import JIT_FLAGS
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.loop import rig_effects as rfx
+from smehs_sym.loop.folded import folded_step
 from smehs_sym.loop.native import (
     _c_compiler,
     _native_output_discarded,
@@ -120,7 +121,8 @@ DEFAULT_ATOL = 1e-10  # on the scaled states
 def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_RTOL,
                         atol: float = DEFAULT_ATOL, substeps: int = DEFAULT_SUBSTEPS,
                         max_num_steps: int = 20000, compiled: bool = False,
-                        form: str = "exact") -> ca.Function:
+                        form: str = "exact", rig: tuple[float, ...] | None = None
+                        ) -> ca.Function:
     """``plant_step(x, u, p) -> x_next``: the plant over one sample with u held.
 
     Built once per (solver, Ts, tolerances) and cached. ``rtol``/``atol`` apply to
@@ -147,6 +149,9 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     form : {"exact", "polynomial"}
         The plant's smooth limits (:func:`smehs_sym.plant.model.plant`): ``"exact"`` is
         the model, ``"polynomial"`` its transcendental-free fast form.
+    rig : tuple of float, optional
+        ``"rk4"``/``"rk4_adaptive"``: the rig vector folded into the RHS as constants
+        (``p`` then ignored; :func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`).
 
     Returns
     -------
@@ -162,11 +167,13 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
     """
     _check_solver(solver)
     ts = float(sample_time)
+    if rig is not None and solver not in ("rk4", "rk4_adaptive"):
+        raise ValueError(f"a folded rig needs solver 'rk4' or 'rk4_adaptive', not {solver!r}")
     if solver == "rk4":
-        return rk4_step_function(ts, substeps, form)
+        return rk4_step_function(ts, substeps, form, rig)
     if solver in ("rk4_adaptive", "rk4_split"):
-        adaptive = (rk4_adaptive_step_function(ts, form=form) if solver == "rk4_adaptive"
-                    else rk4_split_step_function(ts, form))
+        adaptive = (rk4_adaptive_step_function(ts, form=form, rig=rig)
+                    if solver == "rk4_adaptive" else rk4_split_step_function(ts, form))
         xa = ca.MX.sym("x", len(STATES))
         ua = ca.MX.sym("u", len(INPUTS))
         pa = ca.MX.sym("p", len(plant().parameter_names))
@@ -230,12 +237,13 @@ _HORIZON_CACHE_SIZE = 32
 def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: int,
                        rtol: float, atol: float, substeps: int, compiled: bool,
                        max_num_steps: int, structure: rfx.Structure | None = None,
-                       form: str = "exact"
+                       form: str = "exact", fold: tuple | None = None
                        ) -> tuple[ca.Function, ca.Function | NativeHorizon, float, float]:
     """(sample Function, horizon Function or C loop, build s, compile s), cached per controller
-    (and per rig-effects structure, None for the plain loop)."""
+    (and per rig-effects structure, None for the plain loop). ``fold``: ``(pc, rig)`` as
+    tuples of numbers folded in as constants (rig None: the controller's alone)."""
     key = (id(step), solver, float(sample_time), n, rtol, atol, substeps, compiled,
-           max_num_steps, structure, form)
+           max_num_steps, structure, fold, form)
     hit = _HORIZON_CACHE.get(key)
     if hit is not None and hit[0] is step:
         _HORIZON_CACHE.move_to_end(key)
@@ -255,7 +263,10 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
         compile_s += _time.perf_counter() - t1
     else:
         plant_step = plant_step_function(solver, sample_time, rtol, atol, substeps,
-                                         max_num_steps, form=form)
+                                         max_num_steps, form=form,
+                                         rig=None if fold is None else fold[1])
+    if fold is not None:
+        step = folded_step(step, np.array(fold[0]))
     if structure is None:
         sample = closed_loop_sample_function(step, plant_step)
     else:
@@ -404,6 +415,76 @@ def initial_condition(controller: DiscreteController, scenario: Scenario,
     return InitialCondition(state=op.state.copy(), controller_state=xc0)
 
 
+@dataclass(frozen=True)
+class _Prepared:
+    """What :func:`simulate` computes from (controller, scenario, rig) before the horizon:
+    the checks passed, the sampled scenario and the initial condition."""
+
+    time: np.ndarray
+    references: np.ndarray
+    load: np.ndarray
+    references_all: np.ndarray
+    initial: InitialCondition
+    rig_vector: np.ndarray
+
+
+_PREPARED: OrderedDict[tuple, tuple] = OrderedDict()
+_PREPARED_SIZE = 32
+
+
+def _prepared_run(controller: DiscreteController, scenario: Scenario,
+                  rig: RigParameters) -> _Prepared:
+    """The checks, the sampled scenario and the initial condition of a run, remembered per
+    (controller, scenario, rig) objects (frozen dataclasses; the controller's parameter
+    values and :func:`~smehs_sym.plant.plausible.allow_unusual` are part of the key): a
+    repeated run of one configuration (a benchmark, a study that reruns a case) skips the
+    operating-point search and the checks, about 1 ms of a 3 s compiled run. A failed
+    check is never remembered. The arrays are the cache's: callers copy what they hand
+    out."""
+    key = (id(controller), id(scenario), id(rig),
+           np.asarray(controller.parameters, float).tobytes(), unusual_allowed())
+    hit = _PREPARED.get(key)
+    if hit is not None and hit[0] is controller and hit[1] is scenario and hit[2] is rig:
+        _PREPARED.move_to_end(key)
+        return hit[3]
+    ts = controller.sample_time
+    scenario.validate(rig, ts, controller.reference_names)
+    if "p1_set" in controller.reference_names and "role_switch_velocity" in \
+            controller.parameter_names:  # roles that follow the motion: set-points that hold
+        switch = float(controller.parameters[
+            controller.parameter_names.index("role_switch_velocity")])
+        check_meter_out_set_points(scenario, rig, ts, switch)
+    time, refs_k, load = scenario.sample(ts, controller.reference_names)
+    refs_all = np.vstack([refs_k, np.column_stack(
+        [scenario.references[n].evaluate(time[-1:]) for n in controller.reference_names]
+    ) if controller.reference_names else np.zeros((1, 0))])
+    ic = initial_condition(controller, scenario, rig, refs_k[0], float(load[0]))
+    validator = getattr(controller, "validator", None)
+    if validator is not None:  # the controller's own, precise checks (TD, NDO vs Ts)
+        _validate_once(validator, controller.parameters)
+        radius, worst = 0.0, ""
+    else:
+        y0 = np.array(plant().measure(ic.state)).ravel()
+        radius, worst = controller_update_spectral_radius(controller, ic.controller_state,
+                                                          y0, refs_k[0])
+    if radius > 1.0 + INTERNAL_GROWTH_LIMIT:
+        raise ValueError(
+            f"{controller.name}: sample_time = {ts!r} s makes the controller's own update "
+            f"unstable (spectral radius {radius:.4g} of d xc_next / d xc with the "
+            f"measurement frozen, i.e. growth by more than {INTERNAL_GROWTH_LIMIT:.0%} per "
+            f"sample, dominated by state {worst!r}); shorten Ts or lower that "
+            "observer/differentiator gain"
+        )
+    prepared = _Prepared(time, refs_k, load, refs_all, ic, rig.to_vector())
+    for a in (time, refs_k, load, refs_all, ic.state, ic.controller_state,
+              prepared.rig_vector):
+        a.flags.writeable = False  # shared by every run of the configuration
+    _PREPARED[key] = (controller, scenario, rig, prepared)
+    while len(_PREPARED) > _PREPARED_SIZE:
+        _PREPARED.popitem(last=False)
+    return prepared
+
+
 # --- The simulation ------------------------------------------------------------------
 
 
@@ -412,8 +493,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
              substeps: int = DEFAULT_SUBSTEPS, compiled: bool = False,
              max_num_steps: int = 20000, step: ca.Function | None = None,
-             effects: rfx.RigEffects | None = None, plant_form: str = "exact"
-             ) -> SimulationResult:
+             effects: rfx.RigEffects | None = None, plant_form: str = "exact",
+             fold: bool = False) -> SimulationResult:
     """Simulate ``controller`` on the plant with ``rig`` through ``scenario``.
 
     Parameters
@@ -452,6 +533,13 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         ``"polynomial"``, its transcendental-free fast form for the compiled fixed-step
         loop (the initial operating point is the exact model's, where the limits are
         inactive).
+    fold : bool
+        ``compiled=True`` with ``"rk4"`` or ``"rk4_adaptive"``: fold the controller's
+        parameter values (:func:`~smehs_sym.loop.folded.folded_step`) and, without
+        ``effects``, the rig's into the generated C as constants, as the firmware export
+        does; the same trajectory to rounding, fewer instructions per sample, and one
+        compilation per parameter set (cached on disk): for repeated runs of one
+        configuration, not for sweeps over parameters.
 
     Returns
     -------
@@ -470,45 +558,30 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     if plant_form not in SMOOTH_FORMS:
         raise ValueError(f"plant_form = {plant_form!r} is not one of {SMOOTH_FORMS}")
     ts = controller.sample_time
-    scenario.validate(rig, ts, controller.reference_names)
-    if "p1_set" in controller.reference_names and "role_switch_velocity" in \
-            controller.parameter_names:  # roles that follow the motion: set-points that hold
-        switch = float(controller.parameters[
-            controller.parameter_names.index("role_switch_velocity")])
-        check_meter_out_set_points(scenario, rig, ts, switch)
+    prepared = _prepared_run(controller, scenario, rig)
+    time, refs_k, load, refs_all = (prepared.time, prepared.references, prepared.load,
+                                    prepared.references_all)
+    ic = prepared.initial
     step = controller.step if step is None else step
     _check_step_signature(step)
     if compiled and step.class_name() not in ("SXFunction", "MXFunction"):
         raise ValueError(
             f"compiled = True needs a symbolic step Function to generate C from; "
             f"{step.name()!r} is a {step.class_name()} (run it with compiled = False)")
-    time, refs_k, load = scenario.sample(ts, controller.reference_names)
-    refs_all = np.vstack([refs_k, np.column_stack(
-        [scenario.references[n].evaluate(time[-1:]) for n in controller.reference_names]
-    ) if controller.reference_names else np.zeros((1, 0))])
-    ic = initial_condition(controller, scenario, rig, refs_k[0], float(load[0]))
-    validator = getattr(controller, "validator", None)
-    if validator is not None:  # the controller's own, precise checks (TD, NDO vs Ts)
-        _validate_once(validator, controller.parameters)
-        radius, worst = 0.0, ""
-    else:
-        y0 = np.array(plant().measure(ic.state)).ravel()
-        radius, worst = controller_update_spectral_radius(controller, ic.controller_state,
-                                                          y0, refs_k[0])
-    if radius > 1.0 + INTERNAL_GROWTH_LIMIT:
-        raise ValueError(
-            f"{controller.name}: sample_time = {ts!r} s makes the controller's own update "
-            f"unstable (spectral radius {radius:.4g} of d xc_next / d xc with the "
-            f"measurement frozen, i.e. growth by more than {INTERNAL_GROWTH_LIMIT:.0%} per "
-            f"sample, dominated by state {worst!r}); shorten Ts or lower that "
-            "observer/differentiator gain"
-        )
     n = time.size - 1
     structure = None if effects is None else effects.structure()
+    folded = None
+    if fold:
+        if not compiled or solver not in ("rk4", "rk4_adaptive"):
+            raise ValueError(f"fold = True needs compiled = True and solver 'rk4' or "
+                             f"'rk4_adaptive' (got compiled = {compiled}, solver = "
+                             f"{solver!r})")
+        folded = (tuple(map(float, controller.parameters)),
+                  None if effects is not None else tuple(map(float, prepared.rig_vector)))
     sample, horizon, build, compile_s = _horizon_functions(
         step, solver, ts, n, rtol, atol, substeps, compiled, max_num_steps, structure,
-        plant_form)
-    pc, pv = controller.parameters, rig.to_vector()
+        plant_form, folded)
+    pc, pv = controller.parameters, prepared.rig_vector
     x0, xc0, exo_in, p_in = ic.state, ic.controller_state, load[None, :], pv
     rig_run = None
     if effects is not None:
@@ -525,10 +598,12 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     )
     t0 = _time.perf_counter()
     try:
-        with _native_output_discarded():
-            args = (x0, xc0, refs_k.T, exo_in, pc, p_in)
-            xs, xcs, us, ds = (horizon.evaluate(args) if isinstance(horizon, NativeHorizon)
-                               else evaluate_dense(horizon, args))
+        args = (x0, xc0, refs_k.T, exo_in, pc, p_in)
+        if isinstance(horizon, NativeHorizon):  # generated C: prints nothing
+            xs, xcs, us, ds = horizon.evaluate(args)
+        else:
+            with _native_output_discarded():
+                xs, xcs, us, ds = evaluate_dense(horizon, args)
         failed = None
     except RuntimeError as exc:
         failed = exc
@@ -544,8 +619,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
                       axis=1)
         if not bad.any():
             return SimulationResult(
-                time=time, states=states, commands=cmds, references=refs_all,
-                load_force=load, controller_states=xc_all, diagnostics=diags,
+                time=time.copy(), states=states, commands=cmds, references=refs_all.copy(),
+                load_force=load.copy(), controller_states=xc_all, diagnostics=diags,
                 timing=Timing(build, compile_s, run), **meta)
         k = int(np.argmax(bad)) - 1  # interval that produced the first bad state
         what = (f"plant state non-finite or beyond {DIVERGENCE_BOUND:g} x its typical size "
@@ -587,8 +662,8 @@ def _short(message: str) -> str:
 def _partial(time, states, xc_all, cmds, diags, refs_all, load, k, meta) -> SimulationResult:
     """Trajectory up to sample k (states 0..k, held signals 0..k-1)."""
     return SimulationResult(
-        time=time[: k + 1], states=states[: k + 1], commands=cmds[:k],
-        references=refs_all[: k + 1], load_force=load[:k],
+        time=time[: k + 1].copy(), states=states[: k + 1], commands=cmds[:k],
+        references=refs_all[: k + 1].copy(), load_force=load[:k].copy(),
         controller_states=xc_all[: k + 1], diagnostics=diags[:k], complete=False, **meta)
 
 
