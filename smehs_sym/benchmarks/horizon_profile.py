@@ -64,9 +64,11 @@ def horizon_instructions(horizon: NativeHorizon) -> float:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def native_horizon_of(solver: str, form: str = "exact") -> NativeHorizon:
+def native_horizon_of(solver: str, form: str = "exact", folded: bool = False
+                      ) -> NativeHorizon:
     """The most recently used compiled horizon of ``solver`` on the plant ``form`` that
-    has run in this process (the simulator's cache).
+    has run in this process (the simulator's cache), with the parameters folded in or
+    not (``simulate(..., fold=...)``).
 
     Parameters
     ----------
@@ -74,6 +76,8 @@ def native_horizon_of(solver: str, form: str = "exact") -> NativeHorizon:
         ``"rk4"`` or ``"rk4_adaptive"``.
     form : str
         The plant's smooth limits (:data:`smehs_sym.plant.blocks.SMOOTH_FORMS`).
+    folded : bool
+        A horizon of ``simulate(..., fold=True)`` (else one with parameter inputs).
 
     Returns
     -------
@@ -89,8 +93,8 @@ def native_horizon_of(solver: str, form: str = "exact") -> NativeHorizon:
 
     for key, entry in reversed(_HORIZON_CACHE.items()):
         horizon = entry[2]
-        if (key[1] == solver and key[-1] == form and isinstance(horizon, NativeHorizon)
-                and horizon.last_inputs is not None):
+        if (key[1] == solver and key[-1] == form and (key[-2] is not None) == folded
+                and isinstance(horizon, NativeHorizon) and horizon.last_inputs is not None):
             return horizon
     raise harness.NotAvailableError(f"no compiled {solver} horizon on the {form} plant "
                                     "has run")

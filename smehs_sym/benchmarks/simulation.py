@@ -48,6 +48,18 @@ the loop's own sensitivity (both correct), not as a different model."""
 
 FAST = "rk4_adaptive_fast_compiled"
 """Key of the adaptive compiled loop on the plant's polynomial fast form."""
+FOLDED = "rk4_adaptive_folded_compiled"
+"""Key of the adaptive compiled loop with the controller's and the rig's numbers folded
+in as constants (``simulate(..., fold=True)``)."""
+FAST_FOLDED = "rk4_adaptive_fast_folded_compiled"
+"""Key of the folded adaptive compiled loop on the polynomial fast form."""
+ADAPTIVE_RUNS: dict[str, tuple[str, bool]] = {
+    "rk4_adaptive_compiled": ("exact", False), FAST: ("polynomial", False),
+    FOLDED: ("exact", True), FAST_FOLDED: ("polynomial", True)}
+"""The adaptive compiled runs: key -> (plant form, fold)."""
+ADAPTIVE_REPEATS = 9
+"""Timed runs of each adaptive compiled case (each about 10 ms: the median of a few more
+steadies the figure on a shared machine)."""
 
 RK4_MATCH_RTOL = 1e-3
 """Largest allowed |RK4 − CVODES| / STATE_SCALE of x_(k+1) from the same x_k and u_k
@@ -294,9 +306,13 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
             + (" (QUICK: shortened run, load step at "
                f"{scenario.load_force.times[1]:g} s)" if settings.quick else ""))
 
-    def run(solver: str, compiled: bool = False, plant_form: str = "exact"):
+    # the folded runs compile once per parameter set (two libraries): full runs only
+    adaptive = {k: v for k, v in ADAPTIVE_RUNS.items() if settings.extras or not v[1]}
+
+    def run(solver: str, compiled: bool = False, plant_form: str = "exact",
+            fold: bool = False):
         return sim.simulate(controller, scenario, PAPER_RIG, solver=solver,
-                            compiled=compiled, plant_form=plant_form)
+                            compiled=compiled, plant_form=plant_form, fold=fold)
 
     first = {}
     t0 = time.perf_counter()
@@ -315,6 +331,9 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     first["rk4_adaptive_compiled"] = run("rk4_adaptive", compiled=True)
     first_adaptive_wall = time.perf_counter() - t0
     first[FAST] = run("rk4_adaptive", compiled=True, plant_form="polynomial")
+    for key in (k for k in (FOLDED, FAST_FOLDED) if k in adaptive):
+        form, fold = adaptive[key]
+        first[key] = run("rk4_adaptive", compiled=True, plant_form=form, fold=fold)
 
     # --- the baseline, checked against CVODES before timing ---------------------
     time_grid, refs_k, load = scenario.sample(ts, controller.reference_names)
@@ -406,7 +425,12 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         f"tolerance {RK4_MATCH_RTOL:g})")
     for key, what in (("rk4_adaptive_compiled", "compiled adaptive RK4 closed loop"),
                       (FAST, "compiled adaptive RK4 closed loop on the plant's polynomial "
-                             "fast form")):
+                             "fast form"),
+                      (FOLDED, "compiled adaptive RK4 closed loop, parameters folded in"),
+                      (FAST_FOLDED, "compiled adaptive RK4 closed loop on the polynomial "
+                                    "fast form, parameters folded in")):
+        if key not in adaptive:
+            continue
         fast = first[key]
         e_xl = float(np.max(np.abs(fast.signal("x_L") - ref.signal("x_L"))))
         e_sc = float(np.max(np.abs(fast.states - ref.states) / sim.STATE_SCALE))
@@ -421,10 +445,16 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     levels = adaptive_levels(ref, load, ts)
     report.notes.append("simulation: " + levels)
     for name in ("cvodes_compiled", "idas_compiled", "idas", "rk4", "rk4_compiled",
-                 "rk4_adaptive_compiled", FAST):
+                 *adaptive):
         e = float(np.max(np.abs(first[name].states - ref.states) / sim.STATE_SCALE))
         report.notes.append(f"simulation: closed-loop {name} run differs from CVODES by "
                             f"{e:.2g} (scaled) over the run")
+
+    for key in (k for k in (FOLDED, FAST_FOLDED) if k in adaptive):
+        plain = "rk4_adaptive_compiled" if key == FOLDED else FAST
+        e = float(np.max(np.abs(first[key].states - first[plain].states) / sim.STATE_SCALE))
+        report.notes.append(f"simulation: folding the parameters in ({key} against {plain}) "
+                            f"changes the run by {e:.2g} (scaled, max over the run)")
 
     # --- timing -----------------------------------------------------------------
     timings = {
@@ -438,22 +468,30 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         "rk4_compiled": harness.time_repeated(lambda: run("rk4", compiled=True),
                                       max(settings.sim_repeats, 3), warmup=0),
         "rk4_adaptive_compiled": harness.time_repeated(
-            lambda: run("rk4_adaptive", compiled=True), max(settings.sim_repeats, 3),
-            warmup=0),
-        FAST: harness.time_repeated(
-            lambda: run("rk4_adaptive", compiled=True, plant_form="polynomial"),
-            max(settings.sim_repeats, 3), warmup=0),
+            lambda: run("rk4_adaptive", compiled=True),
+            max(settings.sim_repeats, ADAPTIVE_REPEATS), warmup=0),
+        **{key: harness.time_repeated(
+            lambda form=form, fold=fold: run("rk4_adaptive", compiled=True,
+                                             plant_form=form, fold=fold),
+            max(settings.sim_repeats, ADAPTIVE_REPEATS), warmup=0)
+           for key, (form, fold) in adaptive.items() if key != "rk4_adaptive_compiled"},
     }
+    kernels = {key: float(np.median([
+        run("rk4_adaptive", compiled=True, plant_form=form, fold=fold).timing.run
+        for _ in range(max(settings.sim_repeats, ADAPTIVE_REPEATS))]))
+        for key, (form, fold) in adaptive.items() if fold}
     runs_f = [run("rk4_adaptive", compiled=True, plant_form="polynomial").timing.run
               for _ in range(max(settings.sim_repeats, 3))]
     kernel_f = float(np.median(runs_f))
     instructions = {}
-    for form in ("polynomial", "exact") if settings.extras else ():
+    for form, fold in ((("polynomial", False), ("exact", False), ("polynomial", True),
+                        ("exact", True)) if settings.extras else ()):
+        label = form + (", folded" if fold else "")
         try:
-            instructions[form] = horizon_instructions(native_horizon_of("rk4_adaptive",
-                                                                        form))
+            instructions[label] = horizon_instructions(native_horizon_of(
+                "rk4_adaptive", form, folded=fold))
         except harness.NotAvailableError as exc:
-            report.notes.append(f"simulation: instructions per sample ({form}) not "
+            report.notes.append(f"simulation: instructions per sample ({label}) not "
                                 f"available: {exc}")
     runs_a = [run("rk4_adaptive", compiled=True).timing.run
               for _ in range(max(settings.sim_repeats, 3))]
@@ -507,13 +545,19 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         FAST: "ADS experiment, the adaptive compiled loop on the plant's polynomial fast "
               "form (simulate(solver='rk4_adaptive', compiled=True, "
               "plant_form='polynomial'))",
+        FOLDED: "ADS experiment, the adaptive compiled loop with the controller's and the "
+                "rig's numbers folded in (simulate(solver='rk4_adaptive', compiled=True, "
+                "fold=True))",
+        FAST_FOLDED: "ADS experiment, the folded adaptive compiled loop on the polynomial "
+                     "fast form (simulate(solver='rk4_adaptive', compiled=True, "
+                     "plant_form='polynomial', fold=True))",
     }
     # Target (a) is the CVODES sampled-data mode's, shown for both of its forms.
     targets = {"cvodes": 50.0, "cvodes_compiled": 50.0, "idas": None, "idas_compiled": None,
                "rk4": None, "rk4_compiled": 1000.0, "rk4_adaptive_compiled": None,
-               FAST: None}
+               FAST: None, FOLDED: None, FAST_FOLDED: None}
     keys = ("cvodes", "cvodes_compiled", "idas", "idas_compiled", "rk4", "rk4_compiled",
-            "rk4_adaptive_compiled", FAST)
+            *adaptive)
     for key in keys:
         report.figures.append(harness.speedup_figure(
             f"sim.{key}", f"{titles[key]}; {work}", timings[key], base, bname,
@@ -521,7 +565,7 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     for key in keys:
         rt = horizon / timings[key].median
         # issue 13: the compiled fixed-step closed loop >= 500x real time on one core
-        target = 500.0 if key in ("rk4_adaptive_compiled", FAST) else None
+        target = 500.0 if key in adaptive else None
         report.figures.append(harness.Figure(
             key=f"sim.{key}.realtime", title=f"simulated seconds per wall second, {key}",
             unit="x real time", value=rt,
@@ -540,7 +584,12 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         title="simulated seconds per wall second of the compiled adaptive horizon call "
               "alone on the plant's polynomial fast form", unit="x real time",
         value=horizon / kernel_f))
-    rt_a = horizon / timings["rk4_adaptive_compiled"].median
+    for key, kernel_k in kernels.items():
+        report.figures.append(harness.Figure(
+            key=f"sim.{key}.kernel_realtime",
+            title=f"simulated seconds per wall second of the horizon call alone, {key}",
+            unit="x real time", value=horizon / kernel_k))
+    rt_a = max(horizon / timings[key].median for key in adaptive)
     if rt_a < 500.0:
         report.notes.append("simulation: why the adaptive RK4 loop misses 500x real time: "
                             + adaptive_profile(kernel_a / n, levels)
