@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 
 from smehs_sym.loop.folded import folded_step
-from smehs_sym.loop.plant_step import STATE_SCALE, rk4_adaptive_step_function
+from smehs_sym.loop.plant_step import (
+    STATE_SCALE,
+    rk4_adaptive_step_function,
+    rk4_step_function,
+)
 from smehs_sym.loop.simulate import simulate
 from smehs_sym.paper.experiments import damping_controller
 from smehs_sym.paper.scenarios import damping_scenario
@@ -56,6 +60,18 @@ def test_folded_adaptive_plant_step_equals_the_plant_step(form):
         assert np.max(np.abs(a[0] - b[0]) / STATE_SCALE) < 1e-12
         for x, y in zip(a[1:], b[1:]):
             assert np.array_equal(x, y)
+
+
+def test_folded_fixed_step_rk4_equals_the_plant_step():
+    pv = PAPER_RIG.to_vector()
+    plain = rk4_step_function(1e-3, 4)
+    folded = rk4_step_function(1e-3, 4, rig=tuple(map(float, pv)))
+    op = solve_operating_point(0.1, 0.0, 5e4, 1.0e6, PAPER_RIG)
+    u = [0.3, -0.2, 5e4, 0, 0, 0]
+    a, b = (np.array(f(op.state, u, pv)).ravel() for f in (plain, folded))
+    assert np.max(np.abs(a - b) / STATE_SCALE) < 1e-12
+    with pytest.raises(ValueError, match="rig = 3 numbers"):
+        rk4_step_function(1e-3, 4, rig=(1.0, 2.0, 3.0))
 
 
 def test_fold_is_refused_off_the_compiled_fixed_step_loop(controller):

@@ -37,3 +37,10 @@ def test_c_loop_equals_the_mapaccum_horizon_with_rig_effects():
     with pytest.raises(ValueError, match="input 2 has"):
         horizons[-1].evaluate((np.zeros(12), np.zeros(23), np.zeros(3), np.zeros(8),
                                np.zeros(72), np.zeros(44)))
+    h = horizons[-1]  # the outputs written into given trajectory arrays: the same numbers
+    ins = tuple(a.reshape((h.sizes_in[i], -1), order="F") if i in (2, 3) else a
+                for i, a in enumerate(h.last_inputs))
+    rows = [np.empty((h.n, r)) for r in h.sizes_out]
+    assert all(np.array_equal(u, v) for u, v in zip(h.evaluate(ins), h.evaluate(ins, rows)))
+    with pytest.raises(ValueError, match="C-contiguous"):
+        h.evaluate(ins, [np.empty((r, h.n)) for r in h.sizes_out])

@@ -103,7 +103,8 @@ class NativeHorizon:
         """
         return "smehs_horizon"
 
-    def evaluate(self, args: tuple) -> list[np.ndarray]:
+    def evaluate(self, args: tuple, out: list[np.ndarray] | None = None
+                 ) -> list[np.ndarray]:
         """Run the horizon.
 
         Parameters
@@ -111,11 +112,16 @@ class NativeHorizon:
         args : tuple
             ``(x0, xc0, R, W, pc, p)``: the initial states (columns), the references and
             per-sample inputs (rows × n, column k for sample k) and the parameters.
+        out : list of np.ndarray, optional
+            Four C-contiguous float arrays of shape (n, rows) to write the outputs into
+            (row k is sample k's output, the layout of a trajectory), e.g. rows 1..n of
+            the states array, so nothing is copied afterwards.
 
         Returns
         -------
         list of np.ndarray
-            ``[X, XC, U, D]``, each (rows, n): column k is sample k's output.
+            ``[X, XC, U, D]``, each (rows, n): column k is sample k's output (views of
+            ``out`` transposed, if given).
 
         Raises
         ------
@@ -134,7 +140,16 @@ class NativeHorizon:
                                  f"expected {rows} x {cols}")
             ins.append(flat)
         self.last_inputs = ins
-        outs = [np.empty(rows * self.n) for rows in self.sizes_out]
+        if out is None:
+            outs = [np.empty(rows * self.n) for rows in self.sizes_out]
+        else:
+            outs = list(out)
+            for i, (o, rows) in enumerate(zip(outs, self.sizes_out)):
+                if (o.dtype != np.float64 or not o.flags.c_contiguous
+                        or o.shape != (self.n, rows)):
+                    raise ValueError(f"smehs_horizon: output {i} must be a C-contiguous "
+                                     f"float array of shape ({self.n}, {rows}), got "
+                                     f"{o.dtype} {o.shape}")
         dp = ctypes.POINTER(ctypes.c_double)
         code = self._fun(*(a.ctypes.data_as(dp) for a in ins),
                          *(o.ctypes.data_as(dp) for o in outs), self.n)
@@ -143,6 +158,8 @@ class NativeHorizon:
         if code != 0:
             raise RuntimeError(f"smehs_horizon: the sample Function failed at sample "
                                f"{code - 1}")
+        if out is not None:
+            return [o.T for o in outs]
         return [o.reshape((rows, self.n), order="F")
                 for o, rows in zip(outs, self.sizes_out)]
 

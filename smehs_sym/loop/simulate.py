@@ -600,19 +600,23 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     try:
         args = (x0, xc0, refs_k.T, exo_in, pc, p_in)
         if isinstance(horizon, NativeHorizon):  # generated C: prints nothing
-            xs, xcs, us, ds = horizon.evaluate(args)
+            # the C loop writes straight into the trajectory arrays (rows 1..n)
+            states, xc_all = np.empty((n + 1, np.size(x0))), np.empty((n + 1, np.size(xc0)))
+            states[0], xc_all[0] = x0, xc0
+            cmds, diags = (np.empty((n, rows)) for rows in horizon.sizes_out[2:])
+            horizon.evaluate(args, [states[1:], xc_all[1:], cmds, diags])
         else:
             with _native_output_discarded():
                 xs, xcs, us, ds = evaluate_dense(horizon, args)
+            states = np.vstack([x0, np.array(xs).T])
+            xc_all = np.vstack([xc0, np.array(xcs).T])
+            cmds = np.array(us).T
+            diags = np.array(ds).T.reshape(n, -1)
         failed = None
     except RuntimeError as exc:
         failed = exc
     run = _time.perf_counter() - t0
     if failed is None:
-        states = np.vstack([x0, np.array(xs).T])
-        xc_all = np.vstack([xc0, np.array(xcs).T])
-        cmds = np.array(us).T
-        diags = np.array(ds).T.reshape(n, -1)
         if rig_run is not None:
             states, diags, meta["rig_record"] = rig_run.split(states, diags, n)
         bad = ~np.all(np.isfinite(states) & (np.abs(states) < DIVERGENCE_BOUND * STATE_SCALE),
