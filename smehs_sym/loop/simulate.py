@@ -619,14 +619,13 @@ def simulate(controller: DiscreteController, scenario: Scenario,
     if failed is None:
         if rig_run is not None:
             states, diags, meta["rig_record"] = rig_run.split(states, diags, n)
-        bad = ~np.all(np.isfinite(states) & (np.abs(states) < DIVERGENCE_BOUND * STATE_SCALE),
-                      axis=1)
-        if not bad.any():
+        good = np.isfinite(states) & (np.abs(states) < DIVERGENCE_BOUND * STATE_SCALE)
+        if good.all():  # (a per-row reduction of 3000 x 8 costs 0.6 ms: only on failure)
             return SimulationResult(
                 time=time.copy(), states=states, commands=cmds, references=refs_all.copy(),
                 load_force=load.copy(), controller_states=xc_all, diagnostics=diags,
                 timing=Timing(build, compile_s, run), **meta)
-        k = int(np.argmax(bad)) - 1  # interval that produced the first bad state
+        k = int(np.argmax(~good.all(axis=1))) - 1  # the interval of the first bad state
         what = (f"plant state non-finite or beyond {DIVERGENCE_BOUND:g} x its typical size "
                 "after the step")
         message = (f"{what} (the fixed-step integrator diverged; try more substeps than "
