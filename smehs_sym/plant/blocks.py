@@ -139,6 +139,30 @@ def tanh_polynomial(z: ca.SX) -> ca.SX:
     return ca.fmin(ca.fmax(t * horner, -1), 1)  # S(1) = 1 up to rounding: exactly ±1
 
 
+EXP_CUTOFF = 700.0
+"""Beyond this argument e^(−a) is taken as exactly 0 (:func:`exp_of_negative`):
+e^(−700) ≈ 1e-304, below the rounding of any term it is added to; from 745.2 libm's
+exp returns 0 anyway, through its underflow path (about 150 instructions a call)."""
+
+
+def exp_of_negative(a: ca.SX) -> ca.SX:
+    """e^(−a) for a ≥ 0, exactly 0 for a ≥ :data:`EXP_CUTOFF`, so the generated C never
+    takes libm's underflow path (the spools' travel stops sit at a ≈ 4 500 in normal
+    travel, several times per RHS evaluation).
+
+    Parameters
+    ----------
+    a : ca.SX
+        The argument, dimensionless, ≥ 0.
+
+    Returns
+    -------
+    ca.SX
+        e^(−a), or 0 beyond the cut-off.
+    """
+    return ca.if_else(a < EXP_CUTOFF, ca.exp(-ca.fmin(a, EXP_CUTOFF)), 0)
+
+
 def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
     """log(1 + e^z), evaluated without overflow (or its polynomial form).
 
@@ -157,7 +181,7 @@ def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
     _check_form(form)
     if form == "polynomial":
         return softplus_polynomial(z)
-    return ca.fmax(z, 0) + ca.log1p(ca.exp(-ca.fabs(z)))
+    return ca.fmax(z, 0) + ca.log1p(exp_of_negative(ca.fabs(z)))
 
 
 def smooth_sign(z: ca.SX, form: str = "exact") -> ca.SX:
@@ -425,7 +449,7 @@ def friction_force(velocity: ca.SX, P: SymbolicParameters, form: str = "exact") 
         Friction force, N, with the sign of the velocity (it enters eq. 21 with a minus).
     """
     direction = smooth_sign(velocity / P.friction_smoothing_velocity, form)
-    stribeck = P.stribeck_excess * ca.exp(-((velocity / P.stribeck_velocity) ** 2))
+    stribeck = P.stribeck_excess * exp_of_negative((velocity / P.stribeck_velocity) ** 2)
     return P.viscous_friction * velocity + (P.coulomb_friction + stribeck) * direction
 
 
