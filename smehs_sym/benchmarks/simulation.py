@@ -594,6 +594,8 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         report.notes.append("simulation: why the adaptive RK4 loop misses 500x real time: "
                             + adaptive_profile(kernel_a / n, levels)
                             + horizon_sentence(instructions))
+    elif instructions:  # the deterministic counts behind the wall times, met or not
+        report.notes.append("simulation: " + horizon_sentence(instructions).removeprefix("; "))
     tim = first["rk4_adaptive_compiled"].timing
     report.figures.append(harness.Figure(
         key="sim.rk4_adaptive_compiled.compile",
