@@ -4,6 +4,7 @@ instructions per step (``valgrind --tool=callgrind``)."""
 
 from __future__ import annotations
 
+import inspect
 import re
 import shutil
 import struct
@@ -16,6 +17,7 @@ import numpy as np
 
 from smehs_sym.codegen.spec import GeneratedCode, WorkSizes, render_template, validate_precision
 from smehs_sym.compiler_flags import EXPORT_FLAGS
+from smehs_sym.docstrings import fill_from
 
 HOST_WARNING_FLAGS: tuple[str, ...] = (
     "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-Wconversion",
@@ -168,6 +170,23 @@ def run_tool(cmd: Sequence[str], *, timeout: float = 120.0, cwd: Path | None = N
     return done.stdout
 
 
+def _created(folder: str | Path) -> Path:
+    """``folder`` as a Path, created (with its parents) if missing."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+_GEN_DOC = {"gen": """\
+Parameters
+----------
+gen : GeneratedCode
+    The generated folder."""}
+"""The first parameter of the functions that build a generated folder
+(:mod:`smehs_sym.docstrings`)."""
+
+
+@fill_from(_GEN_DOC)
 def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolchain = HOST,
                     *, sources: Sequence[str] | None = None,
                     extra_flags: Sequence[str] = (OPTIMISATION,)) -> tuple[Path, ...]:
@@ -176,10 +195,7 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
     Always with :data:`HOST_WARNING_FLAGS` (warnings are errors) and
     ``-fstack-usage``; objects and ``.su`` files go to ``build_dir``.
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the objects go (created if missing).
     toolchain : Toolchain
@@ -200,8 +216,7 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
     BuildError
         If a compile fails.
     """
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = _created(build_dir)
     objects = []
     for src in sources if sources is not None else gen.controller_sources:
         obj = build_dir / (Path(src).stem + ".o")
@@ -212,15 +227,13 @@ def compile_objects(gen: GeneratedCode, build_dir: str | Path, toolchain: Toolch
     return tuple(objects)
 
 
+@fill_from(_GEN_DOC)
 def build_shared_library(gen: GeneratedCode, path: str | Path, *,
                          sources: Sequence[str] | None = None,
                          extra_flags: Sequence[str] = (OPTIMISATION,)) -> Path:
     """Host shared library of generated sources (default: controller and plant).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     path : str or pathlib.Path
         The library to write (its folder is created if missing).
     sources : sequence of str, optional
@@ -268,15 +281,23 @@ class SectionSizes:
     bss: int
 
 
-def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> SectionSizes:
-    """Sum of the ``.text``, ``.data`` and ``.bss`` of ``objects`` (``size -t``).
-
+def _objects_doc(tool: str) -> str:
+    """The ``Parameters`` of a function that runs ``tool`` on object files."""
+    return inspect.cleandoc(f"""
     Parameters
     ----------
     objects : sequence of pathlib.Path
         Object files.
     toolchain : Toolchain
-        Whose ``size`` to run (default :data:`HOST`).
+        Whose ``{tool}`` to run (default :data:`HOST`).
+    """)
+
+
+@fill_from({"objects": _objects_doc("size")})
+def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> SectionSizes:
+    """Sum of the ``.text``, ``.data`` and ``.bss`` of ``objects`` (``size -t``).
+
+    {{objects}}
 
     Returns
     -------
@@ -293,15 +314,11 @@ def section_sizes(objects: Sequence[Path], toolchain: Toolchain = HOST) -> Secti
     return SectionSizes(int(total[0]), int(total[1]), int(total[2]))
 
 
+@fill_from({"objects": _objects_doc("nm")})
 def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> tuple[str, ...]:
     """Symbols the objects reference but do not define (``nm -u``).
 
-    Parameters
-    ----------
-    objects : sequence of pathlib.Path
-        Object files.
-    toolchain : Toolchain
-        Whose ``nm`` to run (default :data:`HOST`).
+    {{objects}}
 
     Returns
     -------
@@ -322,16 +339,12 @@ def undefined_symbols(objects: Sequence[Path], toolchain: Toolchain = HOST) -> t
     return tuple(sorted(names))
 
 
+@fill_from({"objects": _objects_doc("nm")})
 def forbidden_references(objects: Sequence[Path], toolchain: Toolchain = HOST
                          ) -> tuple[str, ...]:
     """Which of :data:`FORBIDDEN_SYMBOLS` the objects reference (should be none).
 
-    Parameters
-    ----------
-    objects : sequence of pathlib.Path
-        Object files.
-    toolchain : Toolchain
-        Whose ``nm`` to run (default :data:`HOST`).
+    {{objects}}
 
     Returns
     -------
@@ -419,6 +432,7 @@ class SizeReport:
     targets: tuple[TargetReport, ...] = field(default_factory=tuple)
 
 
+@fill_from(_GEN_DOC)
 def measure_target(gen: GeneratedCode, build_dir: str | Path,
                    toolchain: Toolchain) -> TargetReport:
     """Compile the controller library with ``toolchain`` (-O2) and measure it.
@@ -426,10 +440,7 @@ def measure_target(gen: GeneratedCode, build_dir: str | Path,
     ``stack_bound`` is the sum of the static frames of every function in the library:
     an upper bound of any call chain (no recursion, no function pointers).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the objects go.
     toolchain : Toolchain
@@ -451,13 +462,11 @@ def measure_target(gen: GeneratedCode, build_dir: str | Path,
                         sum(frames.values()), forbidden_references(objects, toolchain))
 
 
+@fill_from(_GEN_DOC)
 def host_struct_sizes(gen: GeneratedCode, build_dir: str | Path) -> dict[str, int]:
     """``P_work_sizes()`` of the generated code, compiled and run on the host.
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the driver is written and built (created if missing).
 
@@ -472,8 +481,7 @@ def host_struct_sizes(gen: GeneratedCode, build_dir: str | Path) -> dict[str, in
     BuildError
         If the build or the run fails.
     """
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = _created(build_dir)
     P = gen.prefix
     src = build_dir / "sizes_main.c"
     src.write_text(render_template("sizes_main.c.in", P=P), encoding="utf-8")
@@ -556,6 +564,7 @@ def instructions_per_call(command: Callable[[int], Sequence[str]], n: int,
     return (totals[1] - totals[0]) / n
 
 
+@fill_from(_GEN_DOC)
 def count_instructions_per_step(gen: GeneratedCode, build_dir: str | Path, *,
                                 n_steps: int = 2000, optimisation: str = OPTIMISATION
                                 ) -> float:
@@ -563,10 +572,7 @@ def count_instructions_per_step(gen: GeneratedCode, build_dir: str | Path, *,
 
     On a fixed input (:func:`instructions_per_call`).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the driver is built and callgrind's files go.
     n_steps : int
@@ -593,14 +599,12 @@ CODEGEN_DIR = Path(__file__).resolve().parents[2] / "codegen"
 harnesses stay in the checkout, next to the package."""
 
 
+@fill_from(_GEN_DOC)
 def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
                        optimisation: str = OPTIMISATION) -> Path:
     """Compile ``codegen/host/bench.c`` against the generated controller (host).
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the executable goes (created if missing).
     optimisation : str
@@ -616,8 +620,7 @@ def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
     BuildError
         If the build fails.
     """
-    build_dir = Path(build_dir)
-    build_dir.mkdir(parents=True, exist_ok=True)
+    build_dir = _created(build_dir)
     exe = build_dir / f"{gen.prefix}_bench"
     run_tool([HOST.cc, *HOST_WARNING_FLAGS, optimisation, "-I", str(gen.directory),
               str(CODEGEN_DIR / "host" / "bench.c"),
@@ -625,6 +628,7 @@ def build_bench_driver(gen: GeneratedCode, build_dir: str | Path, *,
     return exe
 
 
+@fill_from(_GEN_DOC)
 def size_report(gen: GeneratedCode, build_dir: str | Path,
                 float_gen: GeneratedCode | None = None) -> SizeReport:
     """Measure ``gen`` on the host, and its float version on the Cortex-M4F if available.
@@ -632,10 +636,7 @@ def size_report(gen: GeneratedCode, build_dir: str | Path,
     ``float_gen`` is the float build of the same controller (``gen`` itself when it is
     float). Toolchains that are not installed are left out of ``targets``.
 
-    Parameters
-    ----------
-    gen : GeneratedCode
-        The generated folder.
+    {{gen}}
     build_dir : str or pathlib.Path
         Where the builds go (one subfolder per measurement).
     float_gen : GeneratedCode, optional

@@ -27,6 +27,7 @@ import math
 
 import casadi as ca
 
+from smehs_sym.controllers.shared_docs import shared_docs
 from smehs_sym.plant.model import INPUTS, STATES, SymbolicParameters, plant, spool_acceleration
 from smehs_sym.plant.params import RigParameters
 
@@ -199,18 +200,14 @@ def _rate_functions() -> tuple[ca.Function, ca.Function]:
     return ode, jac
 
 
+@shared_docs
 def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     """ẋ of the nominal plant at the estimate x̂, with no load and no uncertainty.
 
     The valve commands are set to zero: they only enter the spool accelerations, which
     the controllers take from :func:`spool_model_step` instead.
 
-    Parameters
-    ----------
-    x_hat : ca.SX
-        The controller's state estimate x̂ (8-vector, plant state order and units).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    {{Parameters: x_hat, p_nominal}}
 
     Returns
     -------
@@ -221,15 +218,11 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     return ode(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
 
 
+@shared_docs
 def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m.
 
-    Parameters
-    ----------
-    x_hat : ca.SX
-        The controller's state estimate x̂ (8-vector, plant state order and units).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    {{Parameters: x_hat, p_nominal}}
 
     Returns
     -------
@@ -240,6 +233,7 @@ def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     return jac(x_hat, ca.SX.zeros(len(INPUTS)), p_nominal)
 
 
+@shared_docs
 def spool_flow_split(
     x_hat: ca.SX, p_nominal: ca.SX, pressure_index: int, spool_index: int
 ) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -250,12 +244,7 @@ def spool_flow_split(
     gain_supply = β/V·K_v·√(p_s − p) and gain_tank = β/V·K_v·√(p − p_0) per unit
     opening, i.e. the paper's c3 (chamber 1) or d1 (chamber 2) for each spool sign.
 
-    Parameters
-    ----------
-    x_hat : ca.SX
-        The controller's state estimate x̂ (8-vector, plant state order and units).
-    p_nominal : ca.SX
-        The controller's nominal plant parameter vector (``plant().ode`` parameters).
+    {{Parameters: x_hat, p_nominal}}
     pressure_index : int
         Index in x̂ of the chamber pressure (2: p1, 3: p2).
     spool_index : int
@@ -307,6 +296,7 @@ def invert_flow_split(
     return excess / gain, gain
 
 
+@shared_docs
 def spool_model_step(
     spool: ca.SX, spool_rate: ca.SX, command: ca.SX, valve: int, P: SymbolicParameters,
     sample_time: float, substeps: int,
@@ -317,16 +307,10 @@ def spool_model_step(
 
     Parameters
     ----------
-    spool, spool_rate : ca.SX
-        x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.
+    {{spool, spool_rate}}
     command : ca.SX
         u held over the sample, 1.
-    valve : {1, 2}
-        Meter-in (eq. 17) or meter-out (eq. 18) valve.
-    P : SymbolicParameters
-        The controller's rig model.
-    sample_time : float
-        Ts, s.
+    {{valve (eqs), P, sample_time}}
     substeps : int
         RK4 substeps per sample.
 
@@ -335,10 +319,7 @@ def spool_model_step(
     tuple[ca.SX, ca.SX]
         x_v and ẋ_v at the next sample.
 
-    Raises
-    ------
-    ValueError
-        If ``valve`` is neither 1 nor 2.
+    {{Raises: valve}}
     """
     gain, omega, zeta = valve_constants(valve, P)
 
@@ -383,6 +364,7 @@ def _expm_taylor(m: ca.SX) -> ca.SX:
     return total
 
 
+@shared_docs
 def spool_model_exact_step(
     spool: ca.SX, spool_rate: ca.SX, command: ca.SX, valve: int, P: SymbolicParameters,
     sample_time: float,
@@ -404,16 +386,10 @@ def spool_model_exact_step(
 
     Parameters
     ----------
-    spool, spool_rate : ca.SX
-        x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.
+    {{spool, spool_rate}}
     command : ca.SX
         u held over the sample, in [−1, 1].
-    valve : {1, 2}
-        Meter-in (eq. 17) or meter-out (eq. 18) valve.
-    P : SymbolicParameters
-        The controller's rig model.
-    sample_time : float
-        Ts, s.
+    {{valve (eqs), P, sample_time}}
 
     Returns
     -------
@@ -439,25 +415,20 @@ def spool_model_exact_step(
             ca.if_else(ca.logic_and(beyond, outward), 0, v))
 
 
+@shared_docs
 def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(K_s, ω_v, ξ_v) of valve 1 or 2.
 
     Parameters
     ----------
-    valve : {1, 2}
-        Meter-in or meter-out valve.
-    P : SymbolicParameters
-        The controller's rig model.
+    {{valve, P}}
 
     Returns
     -------
     tuple[ca.SX, ca.SX, ca.SX]
         Valve gain K_s (1), natural frequency ω_v (rad/s) and damping ξ_v (1).
 
-    Raises
-    ------
-    ValueError
-        If ``valve`` is neither 1 nor 2.
+    {{Raises: valve}}
     """
     if valve == 1:
         return (P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
@@ -468,6 +439,7 @@ def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca
     raise ValueError(f"valve must be 1 or 2, got {valve!r}")
 
 
+@shared_docs
 def spool_command_split(
     spool: ca.SX, spool_rate: ca.SX, valve: int, P: SymbolicParameters
 ) -> tuple[ca.SX, ca.SX]:
@@ -480,20 +452,14 @@ def spool_command_split(
     ----------
     spool, spool_rate : ca.SX
         x_v (units of rated travel) and ẋ_v (1/s).
-    valve : {1, 2}
-        Meter-in or meter-out valve.
-    P : SymbolicParameters
-        The controller's rig model.
+    {{valve, P}}
 
     Returns
     -------
     tuple[ca.SX, ca.SX]
         ``free`` (1/s²) and ``gain`` (1/s² per unit command).
 
-    Raises
-    ------
-    ValueError
-        If ``valve`` is neither 1 nor 2.
+    {{Raises: valve}}
     """
     gain, omega, zeta = valve_constants(valve, P)
     u = ca.SX.sym("u_probe")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.signals import PARAMETER_NAMES
 
 
@@ -72,11 +73,28 @@ TANH_POLYNOMIAL = (3.38108113, 5.9628527)
 tanh, 3.1e-3."""
 
 
+_DOCS = {
+    "Parameters: z": """\
+Parameters
+----------
+z : ca.SX
+    Argument, dimensionless.""",
+    "spool, pressure": """\
+spool : ca.SX
+    Spool position x_v, units of rated travel (clipped to [−1, 1] here).
+pressure : ca.SX
+    Chamber pressure p, Pa gauge.""",
+}
+"""Docstring pieces the blocks share (:func:`smehs_sym.docstrings.fill_from`)."""
+_shared_docs = fill_from(_DOCS)
+
+
 def _check_form(form: str) -> None:
     if form not in SMOOTH_FORMS:
         raise ValueError(f"form = {form!r} is not one of {SMOOTH_FORMS}")
 
 
+@_shared_docs
 def softplus_polynomial(z: ca.SX) -> ca.SX:
     """A transcendental-free softplus: max(z, 0) + a·(1 − r)³(α + β r + γ r²), r = min(|z|/a, 1).
 
@@ -85,10 +103,7 @@ def softplus_polynomial(z: ca.SX) -> ca.SX:
     |z| ≥ a = 6.1 (where log(1 + e^z) differs from it by less than 2.2e-3). Largest
     deviation from log(1 + e^z): 5.9e-3 (:data:`SOFTPLUS_POLYNOMIAL`).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
 
     Returns
     -------
@@ -109,6 +124,7 @@ def _tanh_polynomial_coefficients() -> tuple[float, ...]:
             c2 - 3 * delta, delta)
 
 
+@_shared_docs
 def tanh_polynomial(z: ca.SX) -> ca.SX:
     """A transcendental-free tanh: sign(z)·(1 − (1 − r)³(1 + c₁r + c₂r² + δr³)), r =
     min(|z|/b, 1), written as t·S(|t|) with t = z/b clipped to [−1, 1] so that its
@@ -119,10 +135,7 @@ def tanh_polynomial(z: ca.SX) -> ca.SX:
     from ±1 by less than 2.3e-3). Largest deviation from tanh: 3.1e-3
     (:data:`TANH_POLYNOMIAL`).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
 
     Returns
     -------
@@ -163,13 +176,11 @@ def exp_of_negative(a: ca.SX) -> ca.SX:
     return ca.if_else(a < EXP_CUTOFF, ca.exp(-ca.fmin(a, EXP_CUTOFF)), 0)
 
 
+@_shared_docs
 def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
     """log(1 + e^z), evaluated without overflow (or its polynomial form).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
     form : {"exact", "polynomial"}
         :data:`SMOOTH_FORMS`: ``"polynomial"`` is :func:`softplus_polynomial`.
 
@@ -184,13 +195,11 @@ def softplus(z: ca.SX, form: str = "exact") -> ca.SX:
     return ca.fmax(z, 0) + ca.log1p(exp_of_negative(ca.fabs(z)))
 
 
+@_shared_docs
 def smooth_sign(z: ca.SX, form: str = "exact") -> ca.SX:
     """tanh(z) (or its polynomial form, :func:`tanh_polynomial`).
 
-    Parameters
-    ----------
-    z : ca.SX
-        Argument, dimensionless.
+    {{Parameters: z}}
     form : {"exact", "polynomial"}
         :data:`SMOOTH_FORMS`.
 
@@ -247,6 +256,7 @@ def _orifice_terms(
             regularised_sqrt(dp_tank, dpt), dp_supply, dp_tank)
 
 
+@_shared_docs
 def orifice_flow(
     spool: ca.SX, pressure: ca.SX, coefficient: ca.SX, P: SymbolicParameters
 ) -> ca.SX:
@@ -260,10 +270,7 @@ def orifice_flow(
 
     Parameters
     ----------
-    spool : ca.SX
-        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
-    pressure : ca.SX
-        Chamber pressure p, Pa gauge.
+    {{spool, pressure}}
     coefficient : ca.SX
         Valve flow coefficient K_v, m³/(s·√Pa) per unit opening
         (:attr:`SymbolicParameters.meter_in_valve_coefficient` or the meter-out one).
@@ -282,6 +289,7 @@ def orifice_flow(
     return turbulent + null_leakage
 
 
+@_shared_docs
 def orifice_paths(
     spool: ca.SX, pressure: ca.SX, coefficient: ca.SX, P: SymbolicParameters
 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
@@ -296,10 +304,7 @@ def orifice_paths(
 
     Parameters
     ----------
-    spool : ca.SX
-        Spool position x_v, units of rated travel (clipped to [−1, 1] here).
-    pressure : ca.SX
-        Chamber pressure p, Pa gauge.
+    {{spool, pressure}}
     coefficient : ca.SX
         Valve flow coefficient K_v, m³/(s·√Pa) per unit opening.
     P : SymbolicParameters
