@@ -482,8 +482,12 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         for _ in range(max(settings.sim_repeats, ADAPTIVE_REPEATS))]))
         for key, (form, fold) in adaptive.items() if fold}
     runs_f = [run("rk4_adaptive", compiled=True, plant_form="polynomial").timing.run
-              for _ in range(max(settings.sim_repeats, 3))]
+              for _ in range(max(settings.sim_repeats, ADAPTIVE_REPEATS))]
     kernel_f = float(np.median(runs_f))
+    runs_a = [run("rk4_adaptive", compiled=True).timing.run
+              for _ in range(max(settings.sim_repeats, ADAPTIVE_REPEATS))]
+    kernel_a = float(np.median(runs_a))
+    # (the horizon-call times above are taken before the callgrind runs below)
     instructions = {}
     for form, fold in ((("polynomial", False), ("exact", False), ("polynomial", True),
                         ("exact", True)) if settings.extras else ()):
@@ -494,9 +498,6 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
         except harness.NotAvailableError as exc:
             report.notes.append(f"simulation: instructions per sample ({label}) not "
                                 f"available: {exc}")
-    runs_a = [run("rk4_adaptive", compiled=True).timing.run
-              for _ in range(max(settings.sim_repeats, 3))]
-    kernel_a = float(np.median(runs_a))
     report.notes.append(
         f"simulation: of the compiled adaptive RK4 simulate() call "
         f"({timings['rk4_adaptive_compiled'].median * 1e3:.3g} ms median), the compiled "
