@@ -319,7 +319,7 @@ class RigParameters:
         tuple of str
             The field names.
         """
-        return tuple(f.name for f in dataclasses.fields(cls))
+        return tuple(cls._fields())
 
     @classmethod
     @_shared_docs
@@ -358,13 +358,18 @@ class RigParameters:
         # a table per class, built once: the plausibility check asks for every field's
         # unit on each rig (a scan of dataclasses.fields each time was 0.5 ms of the
         # 0.7 ms a drawn rig took)
+        try:
+            return cls._fields()[name]
+        except KeyError:
+            raise ValueError(f"unknown parameter {name!r}") from None
+
+    @classmethod
+    def _fields(cls) -> dict[str, dataclasses.Field]:
+        """The fields by name, in declaration order (built once per class)."""
         table = _FIELD_TABLES.get(cls)
         if table is None:
             table = _FIELD_TABLES[cls] = {f.name: f for f in dataclasses.fields(cls)}
-        try:
-            return table[name]
-        except KeyError:
-            raise ValueError(f"unknown parameter {name!r}") from None
+        return table
 
     # --- Vector form -----------------------------------------------------------------
     def to_vector(self) -> np.ndarray:
