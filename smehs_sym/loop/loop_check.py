@@ -115,11 +115,67 @@ class LoopEigenvalues:
             return np.log(self.eigenvalues.astype(complex)) / self.sample_time
 
 
+_LOOP_FUNCTIONS: dict[tuple[int, float, int], tuple[ca.Function, ca.Function, ca.Function]] = {}
+"""Built loop Functions by (id of the controller's ``step``, Ts, substeps); each entry
+holds that ``step`` too, so an id is not reused while its entry lives."""
+LOOP_CACHE_SIZE = 16  # controllers whose loop Functions are kept (oldest dropped first)
+
+
+def _loop_functions(controller: DiscreteController, substeps: int
+                    ) -> tuple[ca.Function, ca.Function]:
+    """``(z, p, r, f_L, pc) -> z_next`` and ``-> (z_next, dz_next/dz)`` of the sampled
+    loop, built (and differentiated) once per controller structure and substeps: the
+    rig vector p, the reference r, the load f_L (N) and the controller's parameters pc
+    are inputs, so a new operating point, rig or gain costs no new graph."""
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ValueError(f"substeps = {substeps!r} must be a positive integer")
+    key = (id(controller.step), float(controller.sample_time), substeps)
+    entry = _LOOP_FUNCTIONS.get(key)
+    if entry is not None and entry[0] is controller.step:
+        return entry[1], entry[2]
+    measure = plant().measure
+    x = ca.SX.sym("x", len(STATES))
+    step = controller.step
+    xc = ca.SX.sym("xc", step.size1_in(0))
+    r = ca.SX.sym("r", step.size1_in(2))
+    pc = ca.SX.sym("pc", step.size1_in(3))
+    p = ca.SX.sym("p", len(plant().parameter_names))
+    load = ca.SX.sym("f_L")
+    u, xc_next, _diag = step(xc, measure(x), r, pc)
+    xk = rk4_step(x, ca.vertcat(u, load, 0, 0, 0), p, controller.sample_time, substeps)
+    z = ca.vertcat(x, xc)
+    z_next = ca.vertcat(xk, xc_next)
+    names = ["z", "p", "r", "f_L", "pc"]
+    value = ca.Function("sampled_loop_value", [z, p, r, load, pc], [z_next], names,
+                        ["z_next"])
+    full = ca.Function("sampled_loop_general", [z, p, r, load, pc],
+                       [z_next, ca.jacobian(z_next, z)], names, ["z_next", "jacobian"])
+    while len(_LOOP_FUNCTIONS) >= LOOP_CACHE_SIZE:
+        _LOOP_FUNCTIONS.pop(next(iter(_LOOP_FUNCTIONS)))
+    _LOOP_FUNCTIONS[key] = (controller.step, value, full)
+    return value, full
+
+
+def _bound(general: ca.Function, controller: DiscreteController, rig: RigParameters,
+           reference: tuple[float, float], load_force: float, name: str) -> ca.Function:
+    """``z -> outputs of general(z, p, r, f_L, pc)`` at this rig, reference, load and
+    the controller's parameters."""
+    z = ca.MX.sym("z", general.size1_in(0))
+    out = general(z, ca.DM(rig.to_vector()), ca.DM(reference), float(load_force),
+                  ca.DM(controller.parameters))
+    out = list(out) if isinstance(out, (list, tuple)) else [out]
+    return ca.Function(name, [z], out, ["z"], general.name_out())
+
+
 def sampled_loop_map(
     controller: DiscreteController, rig: RigParameters, reference: tuple[float, float],
     load_force: float, substeps: int = 10,
 ) -> ca.Function:
     """``F(z) -> (z_next, dz_next/dz)`` of the sampled loop, z = (x, xc).
+
+    The symbolic loop and its Jacobian are built once per controller and ``substeps``
+    (rig, reference, load and gains are inputs of that Function) and kept; this binds
+    them to the given values.
 
     Parameters
     ----------
@@ -139,19 +195,14 @@ def sampled_loop_map(
     casadi.Function
         ``z -> (z_next, jacobian)``: z the plant state (``model.STATES`` order, SI units)
         then the controller state, and the exact Jacobian ∂z_next/∂z.
+
+    Raises
+    ------
+    ValueError
+        If ``substeps`` is not a positive integer.
     """
-    measure = plant().measure
-    x = ca.SX.sym("x", len(STATES))
-    xc = ca.SX.sym("xc", len(controller.state_names))
-    pc = ca.DM(controller.parameters)
-    p = ca.DM(rig.to_vector())
-    u, xc_next, _diag = controller.step(xc, measure(x), ca.DM(reference), pc)
-    inputs = ca.vertcat(u, load_force, 0, 0, 0)
-    xk = rk4_step(x, inputs, p, controller.sample_time, substeps)
-    z = ca.vertcat(x, xc)
-    z_next = ca.vertcat(xk, xc_next)
-    return ca.Function("sampled_loop", [z], [z_next, ca.jacobian(z_next, z)],
-                       ["z"], ["z_next", "jacobian"])
+    _value, full = _loop_functions(controller, substeps)
+    return _bound(full, controller, rig, reference, load_force, "sampled_loop")
 
 
 def closed_loop_fixed_point(
@@ -271,6 +322,9 @@ def sampled_loop_eigenvalues(
     if equilibrium not in EQUILIBRIA:
         raise ValueError(f"'equilibrium' = {equilibrium!r} must be one of {EQUILIBRIA}")
     loop = sampled_loop_map(controller, rig, reference, load_force, substeps)
+    # The settling run needs no Jacobian: the value-only map (same z_next, bit for bit).
+    advance = _bound(_loop_functions(controller, substeps)[0], controller, rig,
+                     reference, load_force, "sampled_loop_value")
     measure = plant().measure
     x0 = np.asarray(point.state, dtype=float)
     xc0 = np.array(controller.init(measure(x0), ca.DM(reference),
@@ -287,10 +341,10 @@ def sampled_loop_eigenvalues(
             # fixed point: the mean over MEAN_SAMPLES more samples is a start near it.
             settled = start
             for _ in range(SETTLE_SAMPLES):
-                settled = np.array(loop(settled)[0]).ravel()
+                settled = np.array(advance(settled)).ravel()
             total, running = np.zeros_like(settled), settled
             for _ in range(MEAN_SAMPLES):
-                running = np.array(loop(running)[0]).ravel()
+                running = np.array(advance(running)).ravel()
                 total += running
             for guess in (settled, total / MEAN_SAMPLES):
                 if residual <= FIXED_POINT_TOLERANCE or not np.all(np.isfinite(guess)):
