@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from smehs_sym import codegen as cg
+from smehs_sym.cli import run as run_cli
 from smehs_sym.codegen import generate as cg_generate
 from smehs_sym.codegen.exported import CONTROLLER_CHOICES, exported_controller
 from smehs_sym.codegen.generate import _post_process
@@ -329,26 +330,34 @@ def run_generate(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300, check=False)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--precision", "quad"], "precision 'quad' is not supported"),
-    (["--prefix", "9lives"], "prefix '9lives' is not a C identifier"),
-    (["--params", "BAD"], "parameter 'stroke' = -1.0 m must be positive"),
-    (["--ads-gain", "nan"], "--ads-gain"),
-    (["--td-substeps", "0"], "--td-substeps = 0 must be a positive integer"),
-    (["--spool-model-substeps", "-2"], "--spool-model-substeps = -2 must be a positive"),
-    (["--set", "k9=1"], "--set 'k9=1': expected NAME=VALUE with NAME one of"),
-    (["--set", "k4=fast"], "--set 'k4=fast': 'fast' is not a number"),
-    (["--set", "k4=-3"], "'k4' = -3.0"),
-    (["--controller", "pid"], "--controller 'pid' is not one of bstdndo, smc, cascade"),
-    (["--controller", "cascade", "--set", "k4=1"], "--set 'k4=1': expected NAME=VALUE"),
+@pytest.mark.parametrize("args, message, in_process", [
+    (["--precision", "quad"], "precision 'quad' is not supported", False),
+    (["--prefix", "9lives"], "prefix '9lives' is not a C identifier", True),
+    (["--params", "BAD"], "parameter 'stroke' = -1.0 m must be positive", True),
+    (["--ads-gain", "nan"], "--ads-gain", True),
+    (["--td-substeps", "0"], "--td-substeps = 0 must be a positive integer", True),
+    (["--spool-model-substeps", "-2"], "--spool-model-substeps = -2 must be a positive", True),
+    (["--set", "k9=1"], "--set 'k9=1': expected NAME=VALUE with NAME one of", True),
+    (["--set", "k4=fast"], "--set 'k4=fast': 'fast' is not a number", True),
+    (["--set", "k4=-3"], "'k4' = -3.0", True),
+    (["--controller", "pid"], "--controller 'pid' is not one of bstdndo, smc, cascade", True),
+    (["--controller", "cascade", "--set", "k4=1"], "--set 'k4=1': expected NAME=VALUE", True),
 ])
-def test_generate_cli_errors_name_the_problem(tmp_path, args, message):
+def test_generate_cli_errors_name_the_problem(tmp_path, capsys, args, message, in_process):
+    # One case through generate.py in a fresh interpreter (the script's exit status and
+    # stderr); the others through the same CLI in this process (cli.run: the same
+    # parsing, checks and exit code, without ~0.6 s of interpreter start-up each).
     bad_params = tmp_path / "bad.toml"
     bad_params.write_text("[rig]\nstroke = -1.0\n", encoding="utf-8")
-    args = [str(bad_params) if a == "BAD" else a for a in args]
-    done = run_generate("--out", str(tmp_path / "out"), "--no-report", *args)
-    assert done.returncode == 2
-    assert message in done.stderr and done.stderr.startswith("error: ")
+    args = ["--out", str(tmp_path / "out"), "--no-report",
+            *(str(bad_params) if a == "BAD" else a for a in args)]
+    if in_process:
+        returncode, stderr = run_cli("codegen", args), capsys.readouterr().err
+    else:
+        done = run_generate(*args)
+        returncode, stderr = done.returncode, done.stderr
+    assert returncode == 2
+    assert message in stderr and stderr.startswith("error: ")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
 
 
