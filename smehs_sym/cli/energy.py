@@ -35,7 +35,7 @@ from smehs_sym.energy.supply import (
     ConstantPressureSupply,
     LoadSensingSupply,
 )
-from smehs_sym.linear.linearize import KA_UNIT
+from smehs_sym.linear.ads_gain import KA_UNIT
 from smehs_sym.loop.simulate import SOLVERS
 from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.plant.plausible import (
@@ -44,7 +44,6 @@ from smehs_sym.plant.plausible import (
     plausibility_message,
     report_implausible,
 )
-from smehs_sym.presentation.damping_tables import readable
 from smehs_sym.presentation.energy import balance_table, pareto_table, supply_table
 from smehs_sym.presentation.energy_narrative import energy_conclusions
 from smehs_sym.presentation.output import Document
@@ -131,6 +130,10 @@ def main(argv: list[str] | None = None) -> int:
                          ka, args.p2, list(dict.fromkeys(args.scenario)), rig=rig,
                          supplies=supplies, solver=args.solver,
                          error_estimate=not args.no_error_estimate)
+    # Imported here: damping_tables pulls in sympy, python-control and the damping
+    # studies, ~1 s of start-up an option error or --help does not need.
+    from smehs_sym.presentation.damping_tables import readable
+
     tables = [pareto_table(study), balance_table(study), supply_table(supplies, rig)]
     sentences = energy_conclusions(study)
     return emit(args, Document(ap.prog, parameters_of(args), tables, sentences),

@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from smehs_sym.energy.pareto import ParetoStudy
 from smehs_sym.energy.supply import Supply, parameter_table
-from smehs_sym.linear.linearize import KA_UNIT
+from smehs_sym.linear.ads_gain import KA_UNIT
 from smehs_sym.plant.params import RigParameters
 from smehs_sym.presentation.table import Column, Table
 

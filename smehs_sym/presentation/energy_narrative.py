@@ -5,7 +5,7 @@ each supply, and the Pareto fronts."""
 from __future__ import annotations
 
 from smehs_sym.energy.pareto import ParetoStudy
-from smehs_sym.linear.linearize import KA_UNIT
+from smehs_sym.linear.ads_gain import KA_UNIT
 
 
 def _rel(value: float, base: float) -> str:
