@@ -9,7 +9,7 @@ STUDY_SCRIPTS = {
     "dwell.py": "regenerates the u1-dwell block of docs/controllers.md "
                 "(tests/test_dwell_study.py)",
     "identify_coverage.py": "regenerates the coverage block of docs/identification.md "
-                            "(tests/test_identify_coverage.py, tests/test_identify.py)",
+                            "(tests/test_identify_coverage.py, tests/test_identify_calibration.py)",
     "identify_example.py": "regenerates the standstill example of docs/identification.md "
                            "by running its two commands (tests/test_identify.py)",
     "lean_step.py": "prints the lean-export study as Markdown, cited by docs/codegen.md "
