@@ -68,13 +68,15 @@ def test_the_shared_map_equals_a_map_built_for_the_point(position, load, rig_edi
 
 
 def test_the_map_is_built_once_per_controller_and_substeps() -> None:
+    # (1 and 2 substeps: the graphs are cheap to build; the count is what is checked)
     c = bstdndo_controller(meter_out="full_open")
     loop_check._LOOP_FUNCTIONS.clear()
     for load in (0.0, 25e3, 50e3):
-        sampled_loop_map(c, PAPER_RIG, (0.14, 2.5e6), load)
-    sampled_loop_map(c.with_parameters(c.parameters), PAPER_RIG, (0.1, 3e6), 1e3)
+        sampled_loop_map(c, PAPER_RIG, (0.14, 2.5e6), load, substeps=1)
+    sampled_loop_map(c.with_parameters(c.parameters), PAPER_RIG, (0.1, 3e6), 1e3,
+                     substeps=1)
     assert len(loop_check._LOOP_FUNCTIONS) == 1
-    sampled_loop_map(c, PAPER_RIG, (0.14, 2.5e6), 0.0, substeps=5)
+    sampled_loop_map(c, PAPER_RIG, (0.14, 2.5e6), 0.0, substeps=2)
     assert len(loop_check._LOOP_FUNCTIONS) == 2
     for bad in (0, 2.5, True):
         with pytest.raises(ValueError, match="substeps"):
