@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 HEAVY = ("control", "matplotlib.pyplot", "scipy.signal", "scipy.stats", "sympy")
-LEAN_COMMANDS = ("codegen", "energy")
+LEAN_COMMANDS = ("codegen", "energy", "report")
 
 
 def test_lean_commands_import_no_heavy_module() -> None:

@@ -17,8 +17,7 @@ import traceback
 from pathlib import Path
 
 from smehs_sym.cli.common import OneLineParser, add_params_option, load_rig, output_folder
-from smehs_sym.presentation.build import ReportSettings, build_report
-from smehs_sym.presentation.report_settings import DEFAULT_MC_RUNS
+from smehs_sym.presentation.report_settings import DEFAULT_MC_RUNS, ReportSettings
 
 
 class Progress:
@@ -78,6 +77,11 @@ def main(argv: list[str] | None = None) -> int:
               "the paper's rig (Table 1 with the documented defaults)")
     settings = ReportSettings(rig=rig, rig_source=source, fast=args.fast,
                               mc_runs=args.mc_runs, workers=args.workers)
+    # Imported once the options and the rig are checked: the report's studies pull in
+    # python-control, SciPy's signal/stats and pyplot (~1.5 s of start-up a bad option
+    # does not need).
+    from smehs_sym.presentation.build import build_report
+
     progress = Progress()
     out = Path(args.out)
     try:
