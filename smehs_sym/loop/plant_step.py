@@ -14,6 +14,7 @@ import functools
 import casadi as ca
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.rk4_ladder import Rung, ladder
 from smehs_sym.plant.model import INPUTS, STATES, plant
 
@@ -25,6 +26,35 @@ DEFAULT_SUBSTEPS = 16
 # 16 RK4 steps per 1 ms sample (h = 62.5 us): the air-release zone has modes near
 # 1.2e4 1/s during fast transients, beyond RK4's stability at 8 substeps (2.2e4 1/s is
 # the limit at h = 125 us, with little margin); 16 agree with CVODES to ~5e-4 (scaled).
+
+STEP_DOCS: dict[str, str] = {
+    "form": """form : {"exact", "polynomial"}
+    The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).""",
+    "fixed_step": """sample_time : float
+    Ts, s.
+substeps : int
+    RK4 steps per sample (≥ 1).
+{{form}}""",
+    "form_levels": """{{form}}
+levels : tuple of int
+    Substeps of the ladder's rungs, 1 first, the finest last.""",
+    "ladder_returns": """Returns
+-------
+ca.Function
+    ``plant_step(x, u, p) -> (x_next, substeps, evaluations)``.""",
+    "plant_step_returns": """Returns
+-------
+casadi.Function
+    ``plant_step`` with inputs x, u, p and output x_next.""",
+    "substeps_raises": """Raises
+------
+ValueError
+    If ``substeps`` is not a positive integer.""",
+}
+"""Numpydoc pieces the plant steps share (:func:`smehs_sym.docstrings.fill_from`): the
+fixed-step and ladder arguments, the ``plant_step`` Functions returned, the ``substeps``
+check."""
+_step_docs = fill_from(STEP_DOCS)
 
 
 def rk4_increment(x, u, p, h, form: str = "exact"):
@@ -97,6 +127,7 @@ def rk4_substep_function() -> ca.Function:
                        ["x", "u", "p", "h"], ["x_next"])
 
 
+@_step_docs
 def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact",
              rig: tuple[float, ...] | None = None):
     """The plant state after one sample of ``substeps`` RK4 steps with ``u`` held.
@@ -113,12 +144,7 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact",
         Valve commands held over the sample (normalised).
     p : array_like or casadi.SX or casadi.MX
         Plant parameter vector (``plant().parameter_names`` order).
-    sample_time : float
-        Ts, s.
-    substeps : int
-        RK4 steps per sample (≥ 1).
-    form : {"exact", "polynomial"}
-        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    {{fixed_step}}
     rig : tuple of float, optional
         The rig vector (``p``'s order and units) folded into the RHS as constants; ``p``
         is then ignored (:func:`rk4_adaptive_step_function`).
@@ -128,10 +154,7 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact",
     casadi.DM or casadi.SX or casadi.MX
         The state at the end of the sample.
 
-    Raises
-    ------
-    ValueError
-        If ``substeps`` is not a positive integer.
+    {{substeps_raises}}
     """
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ValueError(f"substeps = {substeps!r} must be a positive integer")
@@ -143,6 +166,7 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact",
 
 
 @functools.cache
+@_step_docs
 def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
                       form: str = "exact", rig: tuple[float, ...] | None = None
                       ) -> ca.Function:
@@ -150,24 +174,13 @@ def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
 
     Parameters
     ----------
-    sample_time : float
-        Ts, s.
-    substeps : int
-        RK4 steps per sample (≥ 1).
-    form : {"exact", "polynomial"}
-        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    {{fixed_step}}
     rig : tuple of float, optional
         The rig vector folded in as constants (``p`` ignored; :func:`rk4_step`).
 
-    Returns
-    -------
-    casadi.Function
-        ``plant_step`` with inputs x, u, p and output x_next.
+    {{plant_step_returns}}
 
-    Raises
-    ------
-    ValueError
-        If ``substeps`` is not a positive integer.
+    {{substeps_raises}}
     """
     x = ca.MX.sym("x", len(STATES))
     u = ca.MX.sym("u", len(INPUTS))
@@ -403,6 +416,7 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
 
 
 @functools.cache
+@_step_docs
 def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_TOLERANCE,
                                pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,
                                spool_limit: float = ADAPTIVE_SPOOL_LIMIT,
@@ -450,20 +464,14 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         Threshold of the two half steps' error estimate (scaled states).
     local_tolerance : float
         Threshold of the single step's defect (scaled states).
-    form : {"exact", "polynomial"}
-        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
-    levels : tuple of int
-        Substeps of the ladder's rungs, 1 first, the finest last.
+    {{form_levels}}
     rig : tuple of float, optional
         The rig vector (``p``'s order and units) folded into the RHS as constants, so
         CasADi evaluates every operation on parameters alone once, when the Function is
         built (for a compiled run on one rig); the RHS then ignores ``p`` (the physical
         trigger still reads its air-release pressure, pass the same rig).
 
-    Returns
-    -------
-    ca.Function
-        ``plant_step(x, u, p) -> (x_next, substeps, evaluations)``.
+    {{ladder_returns}}
     """
     ode = plant(form).ode
     nu = len(INPUTS)
@@ -478,6 +486,24 @@ def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_T
         nu + npar, nu + plant().parameter_names.index(_AIR_RELEASE), sample_time,
         tolerance, pressure_margin, spool_limit, richardson_tolerance, local_tolerance,
         levels)
+    return ladder_plant_step(step)
+
+
+@_step_docs
+def ladder_plant_step(step: ca.Function) -> ca.Function:
+    """A ladder step ``(x, a) -> (x_next, substeps, evaluations)`` on ``a = (u, p)`` as
+    the loop's ``plant_step(x, u, p)``.
+
+    Parameters
+    ----------
+    step : casadi.Function
+        The sample step over the plant state ``x`` and ``a``, the valve commands
+        (``INPUTS``) stacked on the parameter vector (as :func:`adaptive_rk4_function`
+        builds it).
+
+    {{ladder_returns}}
+    """
+    nu, npar = len(INPUTS), len(plant().parameter_names)
     x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
     x_next, n, evals = step(x, ca.vertcat(u, p))
     return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],

@@ -51,6 +51,7 @@ import numpy as np
 
 from smehs_sym.compiler_flags import JIT_FLAGS
 from smehs_sym.controllers.base import DiscreteController
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop import rig_effects as rfx
 from smehs_sym.loop.folded import folded_step
 from smehs_sym.loop.native import (
@@ -69,6 +70,7 @@ from smehs_sym.loop.plant_step import (
 from smehs_sym.loop.plant_step import (
     DEFAULT_SUBSTEPS,
     STATE_SCALE,
+    STEP_DOCS,
     rk4_adaptive_step_function,
     rk4_step_function,
 )
@@ -118,6 +120,7 @@ DEFAULT_ATOL = 1e-10  # on the scaled states
 
 
 @functools.cache
+@fill_from(STEP_DOCS)
 def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_RTOL,
                         atol: float = DEFAULT_ATOL, substeps: int = DEFAULT_SUBSTEPS,
                         max_num_steps: int = 20000, compiled: bool = False,
@@ -153,10 +156,7 @@ def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_R
         ``"rk4"``/``"rk4_adaptive"``: the rig vector folded into the RHS as constants
         (``p`` then ignored; :func:`~smehs_sym.loop.plant_step.rk4_adaptive_step_function`).
 
-    Returns
-    -------
-    casadi.Function
-        ``plant_step`` with inputs x, u, p and output x_next.
+    {{plant_step_returns}}
 
     Raises
     ------

@@ -33,13 +33,16 @@ import functools
 
 import casadi as ca
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.plant_step import (
     ADAPTIVE_LEVELS,
     ADAPTIVE_PRESSURE_MARGIN,
     ADAPTIVE_RICHARDSON_TOLERANCE,
     ADAPTIVE_SPOOL_LIMIT,
     ADAPTIVE_TOLERANCE,
+    STEP_DOCS,
     _scale,
+    ladder_plant_step,
     rk4_defect,
 )
 from smehs_sym.loop.rk4_ladder import Rung, ladder
@@ -334,6 +337,7 @@ def adaptive_split_function(name: str, rhs, n_x: int, n_args: int, air_release_i
 
 
 @functools.cache
+@fill_from(STEP_DOCS)
 def rk4_split_step_function(sample_time: float, form: str = "exact",
                             levels: tuple[int, ...] = ADAPTIVE_LEVELS) -> ca.Function:
     """``plant_step(x, u, p) -> (x_next, substeps, evaluations)``: the spools advanced
@@ -343,15 +347,9 @@ def rk4_split_step_function(sample_time: float, form: str = "exact",
     ----------
     sample_time : float
         Ts, s.
-    form : {"exact", "polynomial"}
-        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
-    levels : tuple of int
-        Substeps of the ladder's rungs, 1 first, the finest last.
+    {{form_levels}}
 
-    Returns
-    -------
-    ca.Function
-        ``plant_step(x, u, p) -> (x_next, substeps, evaluations)``.
+    {{ladder_returns}}
     """
     ode = plant(form).ode
     nu = len(INPUTS)
@@ -360,7 +358,4 @@ def rk4_split_step_function(sample_time: float, form: str = "exact",
     step = adaptive_split_function(
         "plant_rk4_split", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES), nu + npar,
         nu + names.index("air_release_pressure"), sample_time, levels=levels)
-    x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", npar))
-    x_next, n, evals = step(x, ca.vertcat(u, p))
-    return ca.Function("plant_step", [x, u, p], [x_next, n, evals], ["x", "u", "p"],
-                       ["x_next", "substeps", "evaluations"])
+    return ladder_plant_step(step)
