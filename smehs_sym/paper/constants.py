@@ -5,10 +5,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from smehs_sym.plant.operating_point import OperatingPoint, solve_operating_point
+from smehs_sym.docstrings import fill_from
+from smehs_sym.plant.operating_point import (
+    POINT_DOCS,
+    OperatingPoint,
+    solve_operating_point,
+)
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
 
+@fill_from(POINT_DOCS)
 @dataclass(frozen=True)
 class OperatingConditions:
     """What defines a steady operating point: rod position (m), rod velocity (m/s), load
@@ -16,12 +22,7 @@ class OperatingConditions:
 
     Attributes
     ----------
-    position : float
-        Rod position x_L, m.
-    velocity : float
-        Rod velocity v_L, m/s (positive extends).
-    load_force : float
-        Load force f_L opposing extension, N.
+    {{motion}}
     p2 : float
         Meter-out (rod-side) pressure, Pa gauge.
     """

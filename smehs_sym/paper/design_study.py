@@ -26,6 +26,7 @@ from smehs_sym.loop.oscillation import loop_verdict
 from smehs_sym.loop.rig_effects import PositionSensor, RigEffects
 from smehs_sym.loop.scenarios import Constant, PiecewiseConstant, Scenario
 from smehs_sym.loop.simulate import SimulationError, simulate
+from smehs_sym.paper.constants import PAPER_POINT
 from smehs_sym.paper.scenarios import (
     DAMPING_LOAD_STEP_TIME,
     TRACKING_LOAD,
@@ -34,13 +35,13 @@ from smehs_sym.paper.scenarios import (
 )
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
-DROPS = (2e3, 50e3)
+DROPS = (2e3, PAPER_POINT.load_force)
 """Load drops of the study, N: 2 kN (linear regime) and the paper's 50 kN."""
 FAST_VALVE_FACTOR = 10.0
 """How much faster both valves are on the 'fast valve' rig."""
 FAST_SAMPLE_TIME = 1e-4
 """Ts of the 'fast valve' runs, s."""
-HOLD_P2 = 2.5e6
+HOLD_P2 = PAPER_POINT.p2
 """p2 set-point of the drop and noise runs, Pa (the paper's 25 bar)."""
 
 

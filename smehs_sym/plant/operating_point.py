@@ -74,7 +74,7 @@ class OperatingPoint:
         return float(self.state[STATES.index("x_v2")])
 
 
-_DOCS = {"rig -> OperatingPoint, raises": """\
+POINT_DOCS = {"rig -> OperatingPoint, raises": """\
 rig : RigParameters
     Rig parameters.
 
@@ -84,10 +84,18 @@ OperatingPoint
 
 Raises
 ------
-OperatingPointError"""}
-"""The solvers' shared docstring tail (:func:`smehs_sym.docstrings.fill_from`): the
-rig entry, Returns and the Raises heading; each adds when it raises."""
-_shared_docs = fill_from(_DOCS)
+OperatingPointError""",
+              "motion": """\
+position : float
+    Rod position x_L, m.
+velocity : float
+    Rod velocity v_L, m/s (positive extends).
+load_force : float
+    Load force f_L opposing extension, N."""}
+"""Docstring pieces of the operating point (:func:`smehs_sym.docstrings.fill_from`): the
+solvers' shared tail (the rig entry, Returns and the Raises heading; each adds when it
+raises) and the (position, velocity, load_force) entries of a steady motion."""
+_shared_docs = fill_from(POINT_DOCS)
 
 
 def _check_finite(name: str, value: float, unit: str) -> float:
@@ -390,6 +398,7 @@ class MeterOutPressureRange:
     floor: float
 
 
+@_shared_docs
 def meter_out_pressure_range(position: float, velocity: float, load_force: float,
                              extending: bool, rig: RigParameters,
                              floor: float | None = None) -> MeterOutPressureRange:
@@ -403,12 +412,7 @@ def meter_out_pressure_range(position: float, velocity: float, load_force: float
 
     Parameters
     ----------
-    position : float
-        Rod position x_L, m.
-    velocity : float
-        Rod velocity v_L, m/s (positive extends).
-    load_force : float
-        Load force f_L opposing extension, N.
+    {{motion}}
     extending : bool
         The roles: True makes p2 (rod side) the meter-out pressure, False makes p1
         (cap side) the meter-out pressure.
