@@ -73,28 +73,63 @@ def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
     RuntimeError
         If no C compiler is found or the compilation fails.
     """
+    lib, elapsed = compiled_library(fun, flags)
+    return ca.external(fun.name(), str(lib)), elapsed
+
+
+def compiled_library(fun: ca.Function, flags: tuple[str, ...], suffix: str = "",
+                     appended: str = "", what: str | None = None) -> tuple[Path, float]:
+    """Generate C for ``fun`` (and ``appended`` after it), compile it with gcc into a
+    shared library cached by a hash of the code and the flags; not loaded.
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        The Function to generate.
+    flags : tuple[str, ...]
+        Compiler flags (part of the cache key).
+    suffix : str
+        Added to the Function's name in the C file's and the library's names.
+    appended : str
+        C code written after CasADi's (e.g. a loop calling ``fun``); part of the key.
+    what : str, optional
+        What failed to compile, for the error message (default: the Function's name).
+
+    Returns
+    -------
+    tuple[pathlib.Path, float]
+        The library's path and the compile time, s (0 on a cache hit).
+
+    Raises
+    ------
+    RuntimeError
+        If no C compiler is found or the compilation fails.
+    """
     compiler = _c_compiler()
+    stem = fun.name() + suffix
     with tempfile.TemporaryDirectory() as tmp:
-        cname = f"{fun.name()}.c"
-        cg = ca.CodeGenerator(cname, {"with_header": False})
+        path = Path(tmp, f"{stem}.c")
+        cg = ca.CodeGenerator(path.name, {"with_header": False})
         cg.add(fun)
         cg.generate(tmp + os.sep)
-        code = Path(tmp, cname).read_text(encoding="utf-8")
+        code = path.read_text(encoding="utf-8")
+        if appended:
+            code += appended
+            path.write_text(code, encoding="utf-8")
         digest = hashlib.sha256((code + " ".join(flags)).encode()).hexdigest()[:20]
-        lib = cache_directory() / f"{fun.name()}_{digest}.so"
+        lib = cache_directory() / f"{stem}_{digest}.so"
         elapsed = 0.0
         if not lib.exists():
             t0 = _time.perf_counter()
             with replacing_file(lib) as out:  # a concurrent reader never sees half a file
                 proc = subprocess.run(
-                    [compiler, *flags, "-shared", "-fPIC", "-o", str(out),
-                     str(Path(tmp, cname)), "-lm"], capture_output=True, text=True,
-                    check=False)
+                    [compiler, *flags, "-shared", "-fPIC", "-o", str(out), str(path), "-lm"],
+                    capture_output=True, text=True, check=False)
                 if proc.returncode != 0:
-                    raise RuntimeError(
-                        f"compiling {fun.name()} failed:\n{proc.stderr[-2000:]}")
+                    raise RuntimeError(f"compiling {what or fun.name()} failed:\n"
+                                       f"{proc.stderr[-2000:]}")
             elapsed = _time.perf_counter() - t0
-    return ca.external(fun.name(), str(lib)), elapsed
+    return lib, elapsed
 
 
 @contextlib.contextmanager

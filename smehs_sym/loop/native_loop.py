@@ -12,18 +12,12 @@ same code the ``mapaccum`` horizon calls, so the trajectory is the same.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import subprocess
-import tempfile
-import time as _time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from smehs_sym.atomic import replacing_file
-from smehs_sym.loop.native import COMPILE_FLAGS, _c_compiler, cache_directory
+from smehs_sym.loop.native import COMPILE_FLAGS, compiled_library
 
 _LOOP = """
 /* smehs-sym: the horizon as a loop over the samples (no copies) */
@@ -187,30 +181,11 @@ def native_horizon(sample: ca.Function, n: int,
     if sample.n_in() != 6 or sample.n_out() != 4:
         raise ValueError(f"native_horizon: {sample.name()!r} must have 6 inputs and 4 "
                          f"outputs, it has {sample.n_in()} and {sample.n_out()}")
-    compiler = _c_compiler()
-    with tempfile.TemporaryDirectory() as tmp:
-        cname = f"{sample.name()}_loop.c"
-        cg = ca.CodeGenerator(cname, {"with_header": False})
-        cg.add(sample)
-        cg.generate(tmp + os.sep)
-        path = Path(tmp, cname)
-        code = path.read_text(encoding="utf-8") + _LOOP.format(
-            name=sample.name(), sz_arg=sample.sz_arg(), sz_res=sample.sz_res(),
-            sz_iw=max(sample.sz_iw(), 1), sz_w=max(sample.sz_w(), 1),
-            nx=sample.size1_in(0), nxc=sample.size1_in(1), nr=sample.size1_in(2),
-            nw=sample.size1_in(3), nu=sample.size1_out(2), nd=sample.size1_out(3))
-        path.write_text(code, encoding="utf-8")
-        digest = hashlib.sha256((code + " ".join(flags)).encode()).hexdigest()[:20]
-        lib = cache_directory() / f"{sample.name()}_loop_{digest}.so"
-        elapsed = 0.0
-        if not lib.exists():
-            t0 = _time.perf_counter()
-            with replacing_file(lib) as out:
-                proc = subprocess.run(
-                    [compiler, *flags, "-shared", "-fPIC", "-o", str(out), str(path), "-lm"],
-                    capture_output=True, text=True, check=False)
-                if proc.returncode != 0:
-                    raise RuntimeError(f"compiling the horizon loop of {sample.name()} "
-                                       f"failed:\n{proc.stderr[-2000:]}")
-            elapsed = _time.perf_counter() - t0
+    loop = _LOOP.format(
+        name=sample.name(), sz_arg=sample.sz_arg(), sz_res=sample.sz_res(),
+        sz_iw=max(sample.sz_iw(), 1), sz_w=max(sample.sz_w(), 1),
+        nx=sample.size1_in(0), nxc=sample.size1_in(1), nr=sample.size1_in(2),
+        nw=sample.size1_in(3), nu=sample.size1_out(2), nd=sample.size1_out(3))
+    lib, elapsed = compiled_library(sample, flags, "_loop", loop,
+                                    f"the horizon loop of {sample.name()}")
     return NativeHorizon(sample, n, lib), elapsed
