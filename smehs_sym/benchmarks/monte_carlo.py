@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import time
 
-from smehs_sym.benchmarks.harness import Figure, Report, Settings
+from smehs_sym.benchmarks.harness import CASE_PARAMETERS_DOC, Figure, Report, Settings
+from smehs_sym.docstrings import fill_from
 from smehs_sym.paper import monte_carlo as mc
 from smehs_sym.paper.scenarios import damping_scenario, tracking_scenario
 
@@ -25,16 +26,13 @@ def _settings(settings: Settings, runs: int) -> mc.MonteCarloSettings:
     return mc.MonteCarloSettings(runs=runs)
 
 
+@fill_from({"case_parameters": CASE_PARAMETERS_DOC})
 def case_monte_carlo(settings: Settings, report: Report) -> None:
     """The study on 1 worker (``SERIAL_RUNS`` rigs) and on 2 (``FULL_RUNS``), after one
     warm-up rig that compiles the horizons (their compile time is reported apart).
 
-    Parameters
-    ----------
-    settings : Settings
-        How much work the case does (full or quick).
-    report : Report
-        Receives the figures and notes.
+
+    {{case_parameters}}
     """
     serial_runs, full_runs = (2, 2) if settings.quick else (SERIAL_RUNS, FULL_RUNS)
     t0 = time.perf_counter()

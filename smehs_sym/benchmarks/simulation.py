@@ -21,6 +21,7 @@ from smehs_sym.benchmarks.horizon_profile import (
 )
 from smehs_sym.codegen.generate import casadi_source, real_header_text
 from smehs_sym.codegen.spec import render_template
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop import simulate as sim
 from smehs_sym.paper.scenarios import damping_scenario
 from smehs_sym.plant.model import plant
@@ -65,7 +66,15 @@ RK4_MATCH_RTOL = 1e-3
 """Largest allowed |RK4 − CVODES| / STATE_SCALE of x_(k+1) from the same x_k and u_k
 (a fixed-step method, the simulator's default substeps per sample)."""
 
+_DOC_REF_LOAD = """\
+ref : SimulationResult
+    The CVODES run of the ADS experiment (its states, commands).
+load : numpy.ndarray
+    Load force per sample, N."""
+"""The run the profiles replay, for their docstrings (:mod:`smehs_sym.docstrings`)."""
 
+
+@fill_from({"ref_load": _DOC_REF_LOAD})
 def profile_cvodes_samples(ref, load: np.ndarray, ts: float, baseline_per_step: float
                            ) -> str:
     """Where the CVODES mode's time goes: the simulator's own CVODES integrator (the
@@ -73,10 +82,7 @@ def profile_cvodes_samples(ref, load: np.ndarray, ts: float, baseline_per_step: 
 
     Parameters
     ----------
-    ref : SimulationResult
-        The CVODES run of the ADS experiment (its states, commands).
-    load : numpy.ndarray
-        Load force per sample, N.
+    {{ref_load}}
     ts : float
         Sample time, s.
     baseline_per_step : float
@@ -181,6 +187,7 @@ def rhs_instructions(states: np.ndarray, inputs: np.ndarray, work: Path,
     return codegen.instructions_per_call(lambda m: [str(exe), str(m)], n, work)
 
 
+@fill_from({"ref_load": _DOC_REF_LOAD})
 def profile_compiled_rk4(ref, load: np.ndarray, kernel_per_sample: float) -> str:
     """Where the compiled RK4 mode's time goes, in deterministic instruction counts: the
     plant RHS (callgrind of its CasADi C over the run's states) times the RK4
@@ -188,10 +195,7 @@ def profile_compiled_rk4(ref, load: np.ndarray, kernel_per_sample: float) -> str
 
     Parameters
     ----------
-    ref : SimulationResult
-        The CVODES run of the ADS experiment (its states, commands).
-    load : numpy.ndarray
-        Load force per sample, N.
+    {{ref_load}}
     kernel_per_sample : float
         Wall time of the compiled horizon call per sample, s.
 
@@ -288,15 +292,12 @@ def _rms(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(v))))
 
 
+@fill_from({"case_parameters": harness.CASE_PARAMETERS_DOC})
 def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     """Closed-loop ADS experiment: CVODES, IDAS, compiled RK4 against scipy BDF.
 
-    Parameters
-    ----------
-    settings : Settings
-        How much work the case does (full or quick).
-    report : Report
-        Receives the figures and notes.
+
+    {{case_parameters}}
     """
     controller = harness.ads_controller()
     scenario = harness.ads_scenario(settings)
