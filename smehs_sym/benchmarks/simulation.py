@@ -601,22 +601,15 @@ def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
                             + horizon_sentence(instructions))
     elif instructions:  # the deterministic counts behind the wall times, met or not
         report.notes.append("simulation: " + horizon_sentence(instructions).removeprefix("; "))
-    tim = first["rk4_adaptive_compiled"].timing
-    report.figures.append(harness.Figure(
-        key="sim.rk4_adaptive_compiled.compile",
-        title="one-off cost of the adaptive compiled mode: gcc (SIMULATOR_FLAGS) of the "
-              "generated "
-              f"horizon C (build of the CasADi graph {tim.build:.2f} s, first call in all "
-              f"{first_adaptive_wall:.2f} s; cached afterwards)", unit="s",
-        value=tim.compile))
-    tim = first["rk4_compiled"].timing
-    report.figures.append(harness.Figure(
-        key="sim.rk4_compiled.compile",
-        title="one-off cost of the compiled mode: gcc (SIMULATOR_FLAGS) of the generated "
-              "horizon C "
-              f"(build of the CasADi graph {tim.build:.2f} s, first call in all "
-              f"{first_rk4_wall:.2f} s; cached afterwards)",
-        unit="s", value=tim.compile))
+    for mode, label, wall in (("rk4_adaptive_compiled", "adaptive compiled",
+                               first_adaptive_wall),
+                              ("rk4_compiled", "compiled", first_rk4_wall)):
+        tim = first[mode].timing
+        report.figures.append(harness.Figure(
+            key=f"sim.{mode}.compile",
+            title=f"one-off cost of the {label} mode: gcc (SIMULATOR_FLAGS) of the generated "
+                  f"horizon C (build of the CasADi graph {tim.build:.2f} s, first call in all "
+                  f"{wall:.2f} s; cached afterwards)", unit="s", value=tim.compile))
     report.figures.append(harness.Figure(
         key="sim.cvodes.build", title="one-off cost of the CVODES mode: building the "
         f"Functions (first call in all {first_cvodes_wall:.2f} s)", unit="s",

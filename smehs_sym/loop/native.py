@@ -19,6 +19,7 @@ import numpy as np
 
 from smehs_sym.atomic import replacing_file
 from smehs_sym.compiler_flags import SIMULATOR_FLAGS
+from smehs_sym.docstrings import fill_from
 
 
 def cache_directory() -> Path:
@@ -47,7 +48,21 @@ COMPILE_FLAGS: tuple[str, ...] = SIMULATOR_FLAGS
 """Flags of the simulator's compiled Functions: :data:`smehs_sym.compiler_flags.SIMULATOR_FLAGS`
 (why each flag, and why not for the exported C, is said there)."""
 
+_DOCS = {"fun_flags": """\
+fun : casadi.Function
+    The Function to compile.
+flags : tuple[str, ...]
+    Compiler flags (part of the cache key).""",
+         "compile_raises": """\
+Raises
+------
+RuntimeError
+    If no C compiler is found or the compilation fails."""}
+"""The compilers' shared docstring pieces (:func:`smehs_sym.docstrings.fill_from`)."""
+_compile_docs = fill_from(_DOCS)
 
+
+@_compile_docs
 def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
                      ) -> tuple[ca.Function, float]:
     """Generate C for ``fun``, compile it with gcc into a shared library and load it.
@@ -58,25 +73,20 @@ def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
 
     Parameters
     ----------
-    fun : casadi.Function
-        The Function to compile.
-    flags : tuple[str, ...]
-        Compiler flags (part of the cache key).
+    {{fun_flags}}
 
     Returns
     -------
     tuple[casadi.Function, float]
         The loaded Function and the compile time, s.
 
-    Raises
-    ------
-    RuntimeError
-        If no C compiler is found or the compilation fails.
+    {{compile_raises}}
     """
     lib, elapsed = compiled_library(fun, flags)
     return ca.external(fun.name(), str(lib)), elapsed
 
 
+@_compile_docs
 def compiled_library(fun: ca.Function, flags: tuple[str, ...], suffix: str = "",
                      appended: str = "", what: str | None = None) -> tuple[Path, float]:
     """Generate C for ``fun`` (and ``appended`` after it), compile it with gcc into a
@@ -84,10 +94,7 @@ def compiled_library(fun: ca.Function, flags: tuple[str, ...], suffix: str = "",
 
     Parameters
     ----------
-    fun : casadi.Function
-        The Function to generate.
-    flags : tuple[str, ...]
-        Compiler flags (part of the cache key).
+    {{fun_flags}}
     suffix : str
         Added to the Function's name in the C file's and the library's names.
     appended : str
@@ -100,10 +107,7 @@ def compiled_library(fun: ca.Function, flags: tuple[str, ...], suffix: str = "",
     tuple[pathlib.Path, float]
         The library's path and the compile time, s (0 on a cache hit).
 
-    Raises
-    ------
-    RuntimeError
-        If no C compiler is found or the compilation fails.
+    {{compile_raises}}
     """
     compiler = _c_compiler()
     stem = fun.name() + suffix
