@@ -31,7 +31,6 @@ def case_monte_carlo(settings: Settings, report: Report) -> None:
     """The study on 1 worker (``SERIAL_RUNS`` rigs) and on 2 (``FULL_RUNS``), after one
     warm-up rig that compiles the horizons (their compile time is reported apart).
 
-
     {{case_parameters}}
     """
     serial_runs, full_runs = (2, 2) if settings.quick else (SERIAL_RUNS, FULL_RUNS)

@@ -296,7 +296,6 @@ def _rms(v: np.ndarray) -> float:
 def case_simulation(settings: harness.Settings, report: harness.Report) -> None:
     """Closed-loop ADS experiment: CVODES, IDAS, compiled RK4 against scipy BDF.
 
-
     {{case_parameters}}
     """
     controller = harness.ads_controller()

@@ -13,10 +13,57 @@ import math
 
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.params import RigParameters
 
 KA_UNIT = "Pa*s^2/m"
 """SI unit of the ADS gain K_a (pressure per acceleration; equal to kg/m²)."""
+
+
+def conversion_docs(area: str, check: str) -> dict[str, str]:
+    """The numpydoc bodies of the K_a ↔ added-mass conversions for one direction.
+
+    Parameters
+    ----------
+    area : str
+        The area ADS acts on, as the docstrings name it (e.g. ``"annulus area A2"``).
+    check : str
+        The name of the direction's K_a check, for a cross-reference.
+
+    Returns
+    -------
+    dict of str to str
+        ``{"added_mass": ..., "ka_from_added_mass": ...}``: Parameters and Returns of
+        each conversion (:func:`smehs_sym.docstrings.fill_from`).
+    """
+    symbol = area.split()[-1]
+    return {"added_mass": f"""\
+Parameters
+----------
+ka : float
+    ADS gain K_a, Pa·s²/m.
+rig : RigParameters
+    Gives the {area}, m².
+
+Returns
+-------
+float
+    The added mass m_a = K_a·{symbol}, kg.""",
+            "ka_from_added_mass": f"""\
+Parameters
+----------
+mass : float
+    The added mass m_a, kg.
+rig : RigParameters
+    Gives the {area}, m².
+
+Returns
+-------
+float
+    K_a = m_a / {symbol}, Pa·s²/m (not validated: see :func:`{check}`).""", }
+
+
+_conversion_docs = fill_from(conversion_docs("annulus area A2", "check_ka"))
 
 
 def _finite_ka(ka: float) -> float:
@@ -29,38 +76,20 @@ def _finite_ka(ka: float) -> float:
     return ka
 
 
+@_conversion_docs
 def added_mass(ka: float, rig: RigParameters) -> float:
     """Paper's K_a (a mass added to m, eqs. 13–16) for an SI gain ``ka``: m_a = K_a·A2, kg.
 
-    Parameters
-    ----------
-    ka : float
-        ADS gain K_a, Pa·s²/m.
-    rig : RigParameters
-        Gives the annulus area A2, m².
-
-    Returns
-    -------
-    float
-        The added mass m_a = K_a·A2, kg.
+    {{added_mass}}
     """
     return float(ka) * rig.annulus_area
 
 
+@_conversion_docs
 def ka_from_added_mass(mass: float, rig: RigParameters) -> float:
     """SI gain K_a = m_a / A2 (Pa·s²/m) for the paper's K_a given as a mass ``mass`` (kg).
 
-    Parameters
-    ----------
-    mass : float
-        The added mass m_a, kg.
-    rig : RigParameters
-        Gives the annulus area A2, m².
-
-    Returns
-    -------
-    float
-        K_a = m_a / A2, Pa·s²/m (not validated: see :func:`check_ka`).
+    {{ka_from_added_mass}}
     """
     return float(mass) / rig.annulus_area
 

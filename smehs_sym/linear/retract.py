@@ -35,7 +35,7 @@ import control
 import numpy as np
 
 from smehs_sym.docstrings import fill_from
-from smehs_sym.linear.ads_gain import _checked_ka
+from smehs_sym.linear.ads_gain import _checked_ka, conversion_docs
 from smehs_sym.linear.linearize import (
     _IU,
     _IX,
@@ -77,34 +77,20 @@ ka : float
 _shared_docs = fill_from(_DOCS)
 
 
+@fill_from(conversion_docs("piston area A1", "check_ka_retract"))
 def added_mass_retract(ka: float, rig: RigParameters) -> float:
     """Mass ADS on p1 adds while retracting: m_a = K_a·A1, kg.
 
-    Parameters
-    ----------
-    ka : float
-        ADS gain K_a, Pa·s²/m.
-    rig : RigParameters
-
-    Returns
-    -------
-    float
+    {{added_mass}}
     """
     return float(ka) * rig.piston_area
 
 
+@fill_from(conversion_docs("piston area A1", "check_ka_retract"))
 def ka_from_added_mass_retract(mass: float, rig: RigParameters) -> float:
     """K_a = m_a/A1 (Pa·s²/m) for an added mass m_a (kg) while retracting.
 
-    Parameters
-    ----------
-    mass : float
-        Added mass m_a, kg.
-    rig : RigParameters
-
-    Returns
-    -------
-    float
+    {{ka_from_added_mass}}
     """
     return float(mass) / rig.piston_area
 
