@@ -145,19 +145,13 @@ def gain_entries(gains: object) -> list[tuple[str, float, str]]:
             for f in fields(gains)]
 
 
+@shared_docs
 def check_finite_fields(gains: object) -> None:
     """Raise ValueError for a gain that is not a finite real number.
 
     Then checks every gain against its plausible range (:func:`check_plausible_gains`).
 
-    Parameters
-    ----------
-    gains : object
-        A gains dataclass declared with :func:`gain_field`.
-
-    Raises
-    ------
-    ValueError
+    {{Parameters: gains -> raises}}
         For the first gain that is not a real number (a bool counts as none) or not
         finite, naming field, value and unit; or one outside its plausible range.
     """
@@ -170,17 +164,11 @@ def check_finite_fields(gains: object) -> None:
     check_plausible_gains(gains)
 
 
+@shared_docs
 def check_plausible_gains(gains: object) -> None:
     """Check every gain against its plausible range (``gain_field`` metadata).
 
-    Parameters
-    ----------
-    gains : object
-        A gains dataclass declared with :func:`gain_field`.
-
-    Raises
-    ------
-    ValueError
+    {{Parameters: gains -> raises}}
         For the first gain outside its range, naming field, value, unit and the likely
         mistake (a warning instead under ``allow_unusual``).
     """
@@ -200,11 +188,7 @@ def check_plausible_gains(gains: object) -> None:
 def require_positive(name: str, value: float, unit: str) -> None:
     """Raise ValueError naming field, value and unit unless ``value > 0``.
 
-    {{Parameters: name, value, unit}}
-
-    Raises
-    ------
-    ValueError
+    {{Parameters: name, value, unit -> raises}}
         If ``value`` is not greater than zero (nan included).
     """
     if not value > 0.0:
@@ -215,11 +199,7 @@ def require_positive(name: str, value: float, unit: str) -> None:
 def require_non_negative(name: str, value: float, unit: str) -> None:
     """Raise ValueError naming field, value and unit unless ``value >= 0``.
 
-    {{Parameters: name, value, unit}}
-
-    Raises
-    ------
-    ValueError
+    {{Parameters: name, value, unit -> raises}}
         If ``value`` is negative (or nan).
     """
     if not value >= 0.0:

@@ -147,6 +147,21 @@ value : float
     Its value, in ``unit``.
 unit : str
     Its unit, for the message.""",
+    "Parameters: gains -> raises": """\
+Parameters
+----------
+gains : object
+    A gains dataclass declared with :func:`gain_field`.
+
+Raises
+------
+ValueError""",
+    "Parameters: name, value, unit -> raises": """\
+{{Parameters: name, value, unit}}
+
+Raises
+------
+ValueError""",
     "validator": """\
 front_end : FrontEndGains
     The measurement-side settings (NDO gains, 1/s; TD speeds, 1/s).

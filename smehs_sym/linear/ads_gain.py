@@ -21,7 +21,8 @@ KA_UNIT = "Pa*s^2/m"
 
 
 def conversion_docs(area: str, check: str) -> dict[str, str]:
-    """The numpydoc bodies of the K_a ↔ added-mass conversions for one direction.
+    """The numpydoc bodies of the K_a ↔ added-mass conversions and the K_a check for one
+    direction.
 
     Parameters
     ----------
@@ -33,8 +34,8 @@ def conversion_docs(area: str, check: str) -> dict[str, str]:
     Returns
     -------
     dict of str to str
-        ``{"added_mass": ..., "ka_from_added_mass": ...}``: Parameters and Returns of
-        each conversion (:func:`smehs_sym.docstrings.fill_from`).
+        ``{"added_mass": ..., "ka_from_added_mass": ..., "check_ka": ...}``: Parameters,
+        Returns (and Raises) of each (:func:`smehs_sym.docstrings.fill_from`).
     """
     symbol = area.split()[-1]
     return {"added_mass": f"""\
@@ -60,7 +61,24 @@ rig : RigParameters
 Returns
 -------
 float
-    K_a = m_a / {symbol}, Pa·s²/m (not validated: see :func:`{check}`).""", }
+    K_a = m_a / {symbol}, Pa·s²/m (not validated: see :func:`{check}`).""",
+            "check_ka": f"""\
+Parameters
+----------
+ka : float
+    ADS gain K_a, Pa·s²/m (negative values are allowed while m + K_a·{symbol} > 0).
+rig : RigParameters
+    Gives the moving mass m (kg) and the {area} (m²).
+
+Returns
+-------
+float
+    ``ka`` as a float.
+
+Raises
+------
+ValueError
+    Naming ``ka``, its value and unit, and the effective mass it would give."""}
 
 
 _conversion_docs = fill_from(conversion_docs("annulus area A2", "check_ka"))
@@ -94,25 +112,11 @@ def ka_from_added_mass(mass: float, rig: RigParameters) -> float:
     return float(mass) / rig.annulus_area
 
 
+@_conversion_docs
 def check_ka(ka: float, rig: RigParameters) -> float:
     """Validate an ADS gain: finite, and the effective mass m + K_a·A2 positive.
 
-    Parameters
-    ----------
-    ka : float
-        ADS gain K_a, Pa·s²/m (negative values are allowed while m + K_a·A2 > 0).
-    rig : RigParameters
-        Gives the moving mass m (kg) and the annulus area A2 (m²).
-
-    Returns
-    -------
-    float
-        ``ka`` as a float.
-
-    Raises
-    ------
-    ValueError
-        Naming ``ka``, its value and unit, and the effective mass it would give.
+    {{check_ka}}
     """
     return _checked_ka(ka, rig, rig.annulus_area, "A2", "effective mass")
 

@@ -75,9 +75,10 @@ ka : float
 }
 """Parameter entries the retracting models share (:func:`smehs_sym.docstrings.fill_from`)."""
 _shared_docs = fill_from(_DOCS)
+_conversion_docs = fill_from(conversion_docs("piston area A1", "check_ka_retract"))
 
 
-@fill_from(conversion_docs("piston area A1", "check_ka_retract"))
+@_conversion_docs
 def added_mass_retract(ka: float, rig: RigParameters) -> float:
     """Mass ADS on p1 adds while retracting: m_a = K_a·A1, kg.
 
@@ -86,7 +87,7 @@ def added_mass_retract(ka: float, rig: RigParameters) -> float:
     return float(ka) * rig.piston_area
 
 
-@fill_from(conversion_docs("piston area A1", "check_ka_retract"))
+@_conversion_docs
 def ka_from_added_mass_retract(mass: float, rig: RigParameters) -> float:
     """K_a = m_a/A1 (Pa·s²/m) for an added mass m_a (kg) while retracting.
 
@@ -95,24 +96,11 @@ def ka_from_added_mass_retract(mass: float, rig: RigParameters) -> float:
     return float(mass) / rig.piston_area
 
 
+@_conversion_docs
 def check_ka_retract(ka: float, rig: RigParameters) -> float:
     """Validate an ADS gain for retraction: finite, and m + K_a·A1 positive.
 
-    Parameters
-    ----------
-    ka : float
-        K_a, Pa·s²/m.
-    rig : RigParameters
-
-    Returns
-    -------
-    float
-        ``ka`` as a float.
-
-    Raises
-    ------
-    ValueError
-        Naming ``ka``, its value, unit and the effective mass it would give.
+    {{check_ka}}
     """
     return _checked_ka(ka, rig, rig.piston_area, "A1", "retracting effective mass")
 
