@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.params import PAPER_RIG, RigParameters
 
 RANGE_KINDS = ("factor", "log", "absolute")
@@ -226,7 +227,16 @@ class RigDraw:
     values: dict[str, float]
     effects_seed: int
 
+_DOCS = {"ranges, nominal": """\
+ranges : sequence of ParameterRange
+    The varied fields, each at most once (default :data:`DEFAULT_RANGES`).
+nominal : RigParameters
+    The rig the ranges vary around (default the paper's rig)."""}
+"""The draws' shared parameter entries (:func:`smehs_sym.docstrings.fill_from`)."""
+_draw_docs = fill_from(_DOCS)
 
+
+@_draw_docs
 def draw_rigs(n: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANGES,
               nominal: RigParameters = PAPER_RIG) -> tuple[RigDraw, ...]:
     """N rigs around ``nominal``; run i depends only on (seed, i, ranges).
@@ -237,10 +247,7 @@ def draw_rigs(n: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANG
         The number of runs (positive).
     seed : int
         The study's seed (non-negative), for ``numpy.random.SeedSequence``.
-    ranges : sequence of ParameterRange
-        The varied fields, each at most once (default :data:`DEFAULT_RANGES`).
-    nominal : RigParameters
-        The rig the ranges vary around (default the paper's rig).
+    {{ranges, nominal}}
 
     Returns
     -------
@@ -259,6 +266,7 @@ def draw_rigs(n: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANG
     return tuple(draw_rig(i, seed, ranges, nominal) for i in range(n))
 
 
+@_draw_docs
 def draw_rig(index: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_RANGES,
              nominal: RigParameters = PAPER_RIG) -> RigDraw:
     """Run ``index`` of :func:`draw_rigs` alone (a worker draws only its own runs).
@@ -272,10 +280,7 @@ def draw_rig(index: int, seed: int, ranges: Sequence[ParameterRange] = DEFAULT_R
         The run's index i (non-negative).
     seed : int
         The study's seed (non-negative).
-    ranges : sequence of ParameterRange
-        The varied fields, each at most once (default :data:`DEFAULT_RANGES`).
-    nominal : RigParameters
-        The rig the ranges vary around (default the paper's rig).
+    {{ranges, nominal}}
 
     Returns
     -------
