@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, fields
 
 import casadi as ca
 
+from smehs_sym.docstrings import fill_from
 from smehs_sym.plant.model import STATES, SymbolicParameters
 from smehs_sym.plant.params import RigParameters
 
@@ -43,6 +44,25 @@ DEFAULT_EFFICIENCY = 0.9
 """Overall pump efficiency η (hydraulic output / drive input), 1."""
 DEFAULT_MARGIN = 2.0e6
 """Load-sensing margin Δp_LS, Pa (20 bar)."""
+
+
+_DOCS = {"efficiency": """\
+efficiency : float
+    Overall pump efficiency η, 1.""",
+         "Parameters: rig": """\
+Parameters
+----------
+rig : RigParameters""",
+         "P": """\
+P : SymbolicParameters
+    The rig's parameters (p_s and p_0, Pa).""",
+         "returns power": """\
+Returns
+-------
+power : ca.SX
+    Hydraulic output of the pump, W."""}
+"""Docstring pieces both supply models share (:func:`smehs_sym.docstrings.fill_from`)."""
+_supply_docs = fill_from(_DOCS)
 
 
 def _field(default: float | None, unit: str, source: str):
@@ -71,6 +91,7 @@ def _check(owner: str, name: str, value: float, unit: str, *, low: float = 0.0,
                          f"> {low:g}{' and ' + upper if upper else ''}")
 
 
+@_supply_docs
 @dataclass(frozen=True)
 class ConstantPressureSupply:
     """Fixed-displacement pump at p_s with a relief valve (constant input power).
@@ -80,8 +101,7 @@ class ConstantPressureSupply:
     pump_flow : float or None
         Pump delivery Q_pump, m³/s; None: the rig's meter-in rated flow (63 L/min on the
         paper rig), i.e. a pump sized to the meter-in valve.
-    efficiency : float
-        Overall pump efficiency η, 1.
+    {{efficiency}}
     """
 
     pump_flow: float | None = _field(
@@ -91,12 +111,11 @@ class ConstantPressureSupply:
     name = "constant"
     theta_names = ("pump_flow",)
 
+    @_supply_docs
     def validate(self, rig: RigParameters) -> None:
         """Raise ValueError naming the field, value and unit of a bad parameter.
 
-        Parameters
-        ----------
-        rig : RigParameters
+        {{Parameters: rig}}
             The rig the supply feeds (unused: the pump flow and efficiency are checked
             on their own).
 
@@ -125,12 +144,11 @@ class ConstantPressureSupply:
         """
         return rig.meter_in_rated_flow if self.pump_flow is None else float(self.pump_flow)
 
+    @_supply_docs
     def theta(self, rig: RigParameters) -> tuple[float, ...]:
         """The numeric parameters of :meth:`pump_power`.
 
-        Parameters
-        ----------
-        rig : RigParameters
+        {{Parameters: rig}}
             The rig (resolves a default pump flow).
 
         Returns
@@ -141,6 +159,7 @@ class ConstantPressureSupply:
         return (self.resolved_flow(rig),)
 
     @staticmethod
+    @_supply_docs
     def pump_power(x: ca.SX, q_supply: ca.SX, P: SymbolicParameters, theta: ca.SX
                    ) -> tuple[ca.SX, ca.SX]:
         """``(pump hydraulic output (p_s − p_0)·Q_pump in W, pump pressure in Pa)``.
@@ -152,26 +171,21 @@ class ConstantPressureSupply:
         q_supply : ca.SX
             Flow the valves draw from supply, m³/s (unused: the pump delivers Q_pump
             whatever they draw, the excess over relief).
-        P : SymbolicParameters
-            The rig's parameters (p_s and p_0, Pa).
+        {{P}}
         theta : ca.SX
             ``(Q_pump,)``, m³/s (:meth:`theta`).
 
-        Returns
-        -------
-        power : ca.SX
-            Hydraulic output of the pump, W.
+        {{returns power}}
         pressure : ca.SX
             Pump pressure p_s, Pa (gauge).
         """
         return (P.supply_pressure - P.tank_pressure) * theta[0], P.supply_pressure
 
+    @_supply_docs
     def describe(self, rig: RigParameters) -> str:
         """One line: the model and its parameters.
 
-        Parameters
-        ----------
-        rig : RigParameters
+        {{Parameters: rig}}
             The rig (its p_s and the default pump flow).
 
         Returns
@@ -185,6 +199,7 @@ class ConstantPressureSupply:
                 f"{self.efficiency:g}")
 
 
+@_supply_docs
 @dataclass(frozen=True)
 class LoadSensingSupply:
     """Load-sensing pump: highest fed chamber pressure + margin, flow on demand.
@@ -193,8 +208,7 @@ class LoadSensingSupply:
     ----------
     margin : float
         Load-sensing margin Δp_LS, Pa; also the stand-by pressure above p_0.
-    efficiency : float
-        Overall pump efficiency η, 1.
+    {{efficiency}}
     """
 
     margin: float = _field(
@@ -204,12 +218,11 @@ class LoadSensingSupply:
     name = "load-sensing"
     theta_names = ("margin",)
 
+    @_supply_docs
     def validate(self, rig: RigParameters) -> None:
         """Raise ValueError naming the field, value and unit of a bad parameter.
 
-        Parameters
-        ----------
-        rig : RigParameters
+        {{Parameters: rig}}
             The rig the supply feeds: the margin must lie below its p_s − p_0.
 
         Raises
@@ -221,12 +234,11 @@ class LoadSensingSupply:
         _check("load-sensing supply", "margin", self.margin, "Pa", high=span)
         _check_efficiency("load-sensing supply", self.efficiency)
 
+    @_supply_docs
     def theta(self, rig: RigParameters) -> tuple[float, ...]:
         """The numeric parameters of :meth:`pump_power`.
 
-        Parameters
-        ----------
-        rig : RigParameters
+        {{Parameters: rig}}
             The rig (unused: the margin does not depend on it).
 
         Returns
@@ -237,6 +249,7 @@ class LoadSensingSupply:
         return (float(self.margin),)
 
     @staticmethod
+    @_supply_docs
     def pump_power(x: ca.SX, q_supply: ca.SX, P: SymbolicParameters, theta: ca.SX
                    ) -> tuple[ca.SX, ca.SX]:
         """``(pump hydraulic output (p_pump − p_0)·q_supply in W, p_pump in Pa)``.
@@ -248,15 +261,11 @@ class LoadSensingSupply:
             pressures p1, p2 (Pa) what the pump senses.
         q_supply : ca.SX
             Flow the valves draw from supply, m³/s (the pump delivers exactly this).
-        P : SymbolicParameters
-            The rig's parameters (p_s and p_0, Pa).
+        {{P}}
         theta : ca.SX
             ``(Δp_LS,)``, Pa (:meth:`theta`).
 
-        Returns
-        -------
-        power : ca.SX
-            Hydraulic output of the pump, W.
+        {{returns power}}
         pressure : ca.SX
             Pump pressure min(p_s, highest fed chamber pressure + Δp_LS), Pa (gauge).
         """
@@ -267,12 +276,11 @@ class LoadSensingSupply:
         p_pump = ca.fmin(P.supply_pressure, sensed + theta[0])
         return (p_pump - p0) * q_supply, p_pump
 
+    @_supply_docs
     def describe(self, rig: RigParameters) -> str:
         """One line: the model and its parameters.
 
-        Parameters
-        ----------
-        rig : RigParameters
+        {{Parameters: rig}}
             The rig (unused: the description holds only the model's own parameters).
 
         Returns
