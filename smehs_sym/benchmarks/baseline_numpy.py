@@ -51,6 +51,7 @@ u : numpy.ndarray
     Input, 6 entries (u1, u2 normalised, f_L N, Delta1, Delta2 Pa/s, Delta3 N).
 """
 """Numpydoc entries shared by rhs_and_jacobian, rhs and jacobian (:mod:`smehs_sym.docstrings`)."""
+_state_input_docs = fill_from({"state_input": _DOC_STATE_INPUT})
 
 
 class NumpyPlant:
@@ -153,7 +154,7 @@ class NumpyPlant:
         return a, -w2 - k * (_logistic(hi) + _logistic(lo)), -2 * zeta * wn
 
     # --- the model ----------------------------------------------------------------
-    @fill_from({"state_input": _DOC_STATE_INPUT})
+    @_state_input_docs
     def rhs_and_jacobian(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """State derivative and its Jacobian d xdot / d x (8 x 8).
 
@@ -214,7 +215,7 @@ class NumpyPlant:
         J[7, 6], J[7, 7] = dav2_dx, dav2_dv
         return f, J
 
-    @fill_from({"state_input": _DOC_STATE_INPUT})
+    @_state_input_docs
     def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative xdot = f(x, u).
 
@@ -227,7 +228,7 @@ class NumpyPlant:
         """
         return self.rhs_and_jacobian(x, u)[0]
 
-    @fill_from({"state_input": _DOC_STATE_INPUT})
+    @_state_input_docs
     def jacobian(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Jacobian d xdot / d x.
 
