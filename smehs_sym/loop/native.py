@@ -19,6 +19,7 @@ import numpy as np
 
 from smehs_sym.atomic import replacing_file
 from smehs_sym.compiler_flags import SIMULATOR_FLAGS
+from smehs_sym.docstrings import fill_from
 
 
 def cache_directory() -> Path:
@@ -47,7 +48,21 @@ COMPILE_FLAGS: tuple[str, ...] = SIMULATOR_FLAGS
 """Flags of the simulator's compiled Functions: :data:`smehs_sym.compiler_flags.SIMULATOR_FLAGS`
 (why each flag, and why not for the exported C, is said there)."""
 
+_DOCS = {"fun_flags": """\
+fun : casadi.Function
+    The Function to compile.
+flags : tuple[str, ...]
+    Compiler flags (part of the cache key).""",
+         "compile_raises": """\
+Raises
+------
+RuntimeError
+    If no C compiler is found or the compilation fails."""}
+"""The compilers' shared docstring pieces (:func:`smehs_sym.docstrings.fill_from`)."""
+_compile_docs = fill_from(_DOCS)
 
+
+@_compile_docs
 def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
                      ) -> tuple[ca.Function, float]:
     """Generate C for ``fun``, compile it with gcc into a shared library and load it.
@@ -58,43 +73,67 @@ def compile_function(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS
 
     Parameters
     ----------
-    fun : casadi.Function
-        The Function to compile.
-    flags : tuple[str, ...]
-        Compiler flags (part of the cache key).
+    {{fun_flags}}
 
     Returns
     -------
     tuple[casadi.Function, float]
         The loaded Function and the compile time, s.
 
-    Raises
-    ------
-    RuntimeError
-        If no C compiler is found or the compilation fails.
+    {{compile_raises}}
+    """
+    lib, elapsed = compiled_library(fun, flags)
+    return ca.external(fun.name(), str(lib)), elapsed
+
+
+@_compile_docs
+def compiled_library(fun: ca.Function, flags: tuple[str, ...], suffix: str = "",
+                     appended: str = "", what: str | None = None) -> tuple[Path, float]:
+    """Generate C for ``fun`` (and ``appended`` after it), compile it with gcc into a
+    shared library cached by a hash of the code and the flags; not loaded.
+
+    Parameters
+    ----------
+    {{fun_flags}}
+    suffix : str
+        Added to the Function's name in the C file's and the library's names.
+    appended : str
+        C code written after CasADi's (e.g. a loop calling ``fun``); part of the key.
+    what : str, optional
+        What failed to compile, for the error message (default: the Function's name).
+
+    Returns
+    -------
+    tuple[pathlib.Path, float]
+        The library's path and the compile time, s (0 on a cache hit).
+
+    {{compile_raises}}
     """
     compiler = _c_compiler()
+    stem = fun.name() + suffix
     with tempfile.TemporaryDirectory() as tmp:
-        cname = f"{fun.name()}.c"
-        cg = ca.CodeGenerator(cname, {"with_header": False})
+        path = Path(tmp, f"{stem}.c")
+        cg = ca.CodeGenerator(path.name, {"with_header": False})
         cg.add(fun)
         cg.generate(tmp + os.sep)
-        code = Path(tmp, cname).read_text(encoding="utf-8")
+        code = path.read_text(encoding="utf-8")
+        if appended:
+            code += appended
+            path.write_text(code, encoding="utf-8")
         digest = hashlib.sha256((code + " ".join(flags)).encode()).hexdigest()[:20]
-        lib = cache_directory() / f"{fun.name()}_{digest}.so"
+        lib = cache_directory() / f"{stem}_{digest}.so"
         elapsed = 0.0
         if not lib.exists():
             t0 = _time.perf_counter()
             with replacing_file(lib) as out:  # a concurrent reader never sees half a file
                 proc = subprocess.run(
-                    [compiler, *flags, "-shared", "-fPIC", "-o", str(out),
-                     str(Path(tmp, cname)), "-lm"], capture_output=True, text=True,
-                    check=False)
+                    [compiler, *flags, "-shared", "-fPIC", "-o", str(out), str(path), "-lm"],
+                    capture_output=True, text=True, check=False)
                 if proc.returncode != 0:
-                    raise RuntimeError(
-                        f"compiling {fun.name()} failed:\n{proc.stderr[-2000:]}")
+                    raise RuntimeError(f"compiling {what or fun.name()} failed:\n"
+                                       f"{proc.stderr[-2000:]}")
             elapsed = _time.perf_counter() - t0
-    return ca.external(fun.name(), str(lib)), elapsed
+    return lib, elapsed
 
 
 @contextlib.contextmanager
