@@ -20,9 +20,10 @@ from smehs_sym.loop.plant_step import (
     ADAPTIVE_TOLERANCE,
     STATE_SCALE,
     adaptive_rk4_function,
+    ladder_plant_step,
 )
 from smehs_sym.loop.spool_split import adaptive_split_function
-from smehs_sym.plant.model import INPUTS, plant
+from smehs_sym.plant.model import INPUTS, STATES, plant
 
 RIG_ADAPTIVE_LEVELS: tuple[int, ...] = (1, 2, 4, 16)
 """The adaptive ladder's rungs on a realistic rig (the Monte-Carlo studies): without the
@@ -166,6 +167,66 @@ def _augmented_ode(s: Structure, form: str = "exact") -> ca.Function:
     return ca.Function("rig_ode", [t, x, u, slope, p, tau], [xdot])
 
 
+def rig_ladder_options(solver: str) -> dict:
+    """The adaptive ladder's settings on a realistic rig, as keyword arguments of
+    :func:`~smehs_sym.loop.plant_step.adaptive_rk4_function` and
+    :func:`~smehs_sym.loop.spool_split.adaptive_split_function`.
+
+    Parameters
+    ----------
+    solver : {"rk4_adaptive", "rk4_split"}
+        The ladder's solver (their defect thresholds differ).
+
+    Returns
+    -------
+    dict
+        ``richardson_tolerance`` (:data:`RIG_RICHARDSON_TOLERANCE`), ``local_tolerance``
+        (the adaptive step's own, or :data:`RIG_SPLIT_LOCAL_TOLERANCE`) and ``levels``
+        (:data:`RIG_ADAPTIVE_LEVELS`).
+    """
+    return {"richardson_tolerance": RIG_RICHARDSON_TOLERANCE,
+            "local_tolerance": (ADAPTIVE_LOCAL_TOLERANCE if solver == "rk4_adaptive"
+                                else RIG_SPLIT_LOCAL_TOLERANCE),
+            "levels": RIG_ADAPTIVE_LEVELS}
+
+
+@functools.cache
+def plain_rig_plant_step(solver: str, sample_time: float, form: str = "exact"
+                         ) -> ca.Function:
+    """``plant_step(x, u, p) -> x_next``: the plant alone over one sample on the rig
+    path's ladder, for rig effects without a sensor lag or an interpolated load (which
+    need :func:`augmented_plant_step`), so that every run with rig effects takes the same
+    ladder.
+
+    Parameters
+    ----------
+    solver : {"rk4_adaptive", "rk4_split"}
+        The integrator over the sample.
+    sample_time : float
+        The sample time Ts, s.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+
+    Returns
+    -------
+    casadi.Function
+        ``(x, u, p) -> x_next``: the plant states (SI units), its inputs (``INPUTS``) and
+        the rig parameters.
+    """
+    ode = plant(form).ode
+    nu = len(INPUTS)
+    names = plant().parameter_names
+    build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
+    step = ladder_plant_step(build(
+        f"rig_plain_{solver}", lambda t_, x_, a_: ode(x_, a_[:nu], a_[nu:]), len(STATES),
+        nu + len(names), nu + names.index("air_release_pressure"), float(sample_time),
+        ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN, ADAPTIVE_SPOOL_LIMIT,
+        **rig_ladder_options(solver)))
+    x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", len(names)))
+    return ca.Function("plant_step", [x, u, p], [step(x, u, p)[0]], ["x", "u", "p"],
+                       ["x_next"])
+
+
 @functools.cache
 def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: float,
                          atol: float, substeps: int, max_num_steps: int,
@@ -240,10 +301,7 @@ def augmented_plant_step(s: Structure, solver: str, sample_time: float, rtol: fl
             lambda t_, x_, a_: rhs(t_, x_, a_[:nu], a_[nu], a_[nu + 1:nu + 1 + npar],
                                    a_[nu + 1 + npar]),
             n_aug, nu + 2 + npar, air, ts, ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN,
-            ADAPTIVE_SPOOL_LIMIT, richardson_tolerance=RIG_RICHARDSON_TOLERANCE,
-            local_tolerance=(ADAPTIVE_LOCAL_TOLERANCE if solver == "rk4_adaptive"
-                             else RIG_SPLIT_LOCAL_TOLERANCE),
-            levels=RIG_ADAPTIVE_LEVELS)
+            ADAPTIVE_SPOOL_LIMIT, **rig_ladder_options(solver))
         return ca.Function("rig_plant_step", [x, u, slope, p, tau],
                            [adaptive(x, ca.vertcat(u, slope, p, tau))[0]])
     opts = {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps,

@@ -78,6 +78,7 @@ from smehs_sym.loop.result import COMMAND_NAMES as COMMAND_NAMES  # re-exported
 from smehs_sym.loop.result import SimulationError as SimulationError
 from smehs_sym.loop.result import SimulationResult as SimulationResult
 from smehs_sym.loop.result import Timing as Timing
+from smehs_sym.loop.rig_step import plain_rig_plant_step
 from smehs_sym.loop.sample import (
     _check_step_signature,
     closed_loop_sample_function,
@@ -275,6 +276,9 @@ def _horizon_functions(step: ca.Function, solver: str, sample_time: float, n: in
             aug = rfx.augmented_plant_step(structure, solver, float(sample_time), rtol, atol,
                                            substeps, max_num_steps,
                                            compiled and not fixed_step, form)
+        elif solver in ("rk4_adaptive", "rk4_split"):
+            # rig effects without a lag or a ramped load: the rig path's ladder too
+            plant_step = plain_rig_plant_step(solver, float(sample_time), form)
         sample = rfx.effects_sample_function(step, plant_step, structure, aug,
                                              float(sample_time))
     build = _time.perf_counter() - t0 - compile_s
@@ -436,17 +440,23 @@ def _prepared_run(controller: DiscreteController, scenario: Scenario,
                   rig: RigParameters) -> _Prepared:
     """The checks, the sampled scenario and the initial condition of a run, remembered per
     (controller, scenario, rig) objects (frozen dataclasses; the controller's parameter
-    values and :func:`~smehs_sym.plant.plausible.allow_unusual` are part of the key): a
+    values, the scenario's reference signals and
+    :func:`~smehs_sym.plant.plausible.allow_unusual` are part of the key): a
     repeated run of one configuration (a benchmark, a study that reruns a case) skips the
     operating-point search and the checks, about 1 ms of a 3 s compiled run. A failed
     check is never remembered. The arrays are the cache's: callers copy what they hand
     out."""
     key = (id(controller), id(scenario), id(rig),
            np.asarray(controller.parameters, float).tobytes(), unusual_allowed())
+    # The scenario is frozen but its ``references`` is a dict a caller can change in
+    # place: the entry remembers which signal objects (frozen) it was made with.
+    signals = tuple(scenario.references.items())
     hit = _PREPARED.get(key)
-    if hit is not None and hit[0] is controller and hit[1] is scenario and hit[2] is rig:
+    if (hit is not None and hit[0] is controller and hit[1] is scenario and hit[2] is rig
+            and len(hit[3]) == len(signals)
+            and all(k == k0 and v is v0 for (k, v), (k0, v0) in zip(signals, hit[3]))):
         _PREPARED.move_to_end(key)
-        return hit[3]
+        return hit[4]
     ts = controller.sample_time
     scenario.validate(rig, ts, controller.reference_names)
     if "p1_set" in controller.reference_names and "role_switch_velocity" in \
@@ -479,7 +489,7 @@ def _prepared_run(controller: DiscreteController, scenario: Scenario,
     for a in (time, refs_k, load, refs_all, ic.state, ic.controller_state,
               prepared.rig_vector):
         a.flags.writeable = False  # shared by every run of the configuration
-    _PREPARED[key] = (controller, scenario, rig, prepared)
+    _PREPARED[key] = (controller, scenario, rig, signals, prepared)
     while len(_PREPARED) > _PREPARED_SIZE:
         _PREPARED.popitem(last=False)
     return prepared
