@@ -35,3 +35,14 @@ def test_exp_of_negative():
     v = np.array(f(x.reshape(1, -1))).ravel()
     assert np.array_equal(v[:5], np.exp(-x[:5]))
     assert np.array_equal(v[5:], np.zeros(4))
+
+
+def test_nan_stays_nan_and_infinity_gives_zero():
+    a = ca.SX.sym("a")
+    f = ca.Function("f", [a], [blocks.exp_of_negative(a)])
+    v = np.array(f(np.array([[np.nan, np.inf, 3.0]]))).ravel()
+    assert np.isnan(v[0]) and v[1] == 0.0 and v[2] == np.exp(-3.0)
+    z = ca.SX.sym("z")
+    sp = ca.Function("sp", [z], [blocks.softplus(z)])
+    w = np.array(sp(np.array([[np.nan, np.inf, -np.inf]]))).ravel()
+    assert np.isnan(w[0]) and w[1] == np.inf and w[2] == 0.0

@@ -171,9 +171,11 @@ def exp_of_negative(a: ca.SX) -> ca.SX:
     Returns
     -------
     ca.SX
-        e^(−a), or 0 beyond the cut-off.
+        e^(−a), or 0 beyond the cut-off (NaN for a NaN).
     """
-    return ca.if_else(a < EXP_CUTOFF, ca.exp(-ca.fmin(a, EXP_CUTOFF)), 0)
+    # NaN compares false both ways: it stays NaN (a simulator's divergence check needs it)
+    return ca.if_else(a < EXP_CUTOFF, ca.exp(-ca.fmin(a, EXP_CUTOFF)),
+                      ca.if_else(a >= EXP_CUTOFF, 0, float("nan")))
 
 
 @_shared_docs
