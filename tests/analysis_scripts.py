@@ -19,7 +19,9 @@ STUDY_SCRIPTS = {
     "solver_agreement.py": "prints the study under two plant integrators, the evidence for "
                            "the Monte-Carlo default solver (docs/simulation.md)",
     "spool_split.py": "prints what the exact-spool solver rk4_split saves on a noisy "
-                      "Monte-Carlo run (docs/simulation.md; tests/test_spool_split.py)",
+                      "Monte-Carlo run, on the simulator's ladder and the rig path's "
+                      "(docs/simulation.md, loop/rig_step.py; its --quick run in "
+                      "tests/test_spool_split.py)",
     "drop_accuracy.py": "prints where the fast paths' error through the §5.3 drop comes "
                         "from and what their ladder costs (smehs_sym/loop/plant_step.py; "
                         "tests/test_adaptive_rk4.py, tests/test_spool_split.py)",

@@ -176,3 +176,29 @@ def test_closed_loop_matches_cvodes_through_the_load_drop():
     assert 1 <= n64 <= 20 and 1000 <= first and last < 1030, counts
     assert counts[1][0] > 0.95 * fast.commands.shape[0], counts
     assert evals < 6.0, evals
+
+
+def test_the_study_script_replays_both_ladders(monkeypatch, capsys):
+    """analysis/spool_split.py --quick (a 0.25 s run, ~2 s): a line per solver on the
+    simulator's ladder and on the rig path's (``rig:``, its rungs only), every sample
+    counted once."""
+    import runpy
+    import sys
+    from pathlib import Path
+
+    from smehs_sym.loop.rig_step import RIG_ADAPTIVE_LEVELS
+
+    script = Path(__file__).resolve().parents[1] / "analysis" / "spool_split.py"
+    main = runpy.run_path(str(script), run_name="spool_split_script")["main"]
+    monkeypatch.setattr(sys, "argv", [str(script), "--quick"])
+    assert main() == 0
+    head, *lines = capsys.readouterr().out.splitlines()
+    n = int(head.split("), ")[1].split()[0])
+    assert [ln.split()[0] for ln in lines] == ["rk4_adaptive", "rk4_split", "rig:rk4_adaptive",
+                                               "rig:rk4_split"]
+    for line in lines:
+        counts = line.split("substeps: ")[1].split(";")[0].split(", ")
+        rungs = tuple(int(c.split(" at ")[1]) for c in counts)
+        rig = line.lstrip().startswith("rig:")
+        assert rungs == (RIG_ADAPTIVE_LEVELS if rig else ps.ADAPTIVE_LEVELS)
+        assert sum(int(c.split(" at ")[0]) for c in counts) == n
