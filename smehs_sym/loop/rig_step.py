@@ -34,12 +34,15 @@ RIG_RICHARDSON_TOLERANCE = 1e-4
 """The Richardson threshold of the adaptive ladder on a realistic rig (scaled; the
 noiseless simulator's is :data:`~smehs_sym.loop.plant_step.ADAPTIVE_RICHARDSON_TOLERANCE`,
 1e-5). Under sensor noise every sample's command jumps, the spools' half steps disagree
-and the simulator's tighter ladder costs 32.0 RHS evaluations per noisy sample instead of
-19.2 (``rk4_adaptive``; ``rk4_split`` 13.5 instead of 7; ``python analysis/spool_split.py``).
-With these settings every noisy sample through the §5.3 drop, replayed from the same
-state, is within 2e-4 scaled of CVODES (tests/test_spool_split.py); every Monte-Carlo
-study of the docs was made with them. The simulator's 1e-3 of CVODES over the whole
-guarded §5.3 run (issue 13) is a claim about the noiseless run only."""
+and the simulator's tighter ladder costs 31.8 RHS evaluations per noisy sample instead of
+19.2 (``rk4_adaptive``; ``rk4_split`` 13.0 instead of 6.9), on run 0 of the Monte-Carlo
+throughput study (3 s, its drawn rig, polynomial plant form; ``python
+analysis/spool_split.py``). With these settings every noisy sample of the 0.12 s run
+through the §5.3 drop on the paper rig of tests/test_spool_split.py, replayed from the
+same state, is within 2e-4 scaled of CVODES; on the 3 s run 0 the largest one-sample
+error against RK4 with 128 substeps is 3.9e-4 (both solvers; the same script). Every
+Monte-Carlo study of the docs was made with them. The simulator's 1e-3 of CVODES over
+the whole guarded §5.3 run (issue 13) is a claim about the noiseless run only."""
 
 RIG_SPLIT_LOCAL_TOLERANCE = 3e-5
 """The ``rk4_split`` defect threshold on a realistic rig (the simulator's
