@@ -22,7 +22,8 @@ loop over the samples, :mod:`smehs_sym.loop.native_loop`). Plant integrators:
   (the zero-order-hold solution of their linear part) and the error indicators on the
   rest of the state (:mod:`smehs_sym.loop.spool_split`): under sensor noise, whose
   command jumps every sample made the spools' RK4 error escalate most samples, about
-  a third of the RHS evaluations.
+  a third of the RHS evaluations on the rig path's ladder (``python
+  analysis/spool_split.py``).
 
 Both adaptive integrators work on scaled states (positions/0.1 m, pressures/1e7 Pa,
 spools/1, spool rates/100 s⁻¹; flows/1e-3 m³/s) so their absolute tolerance means the
@@ -547,7 +548,8 @@ def simulate(controller: DiscreteController, scenario: Scenario,
         ``compiled=True`` with ``"rk4"`` or ``"rk4_adaptive"``: fold the controller's
         parameter values (:func:`~smehs_sym.loop.folded.folded_step`) and, without
         ``effects``, the rig's into the generated C as constants, as the firmware export
-        does; the same trajectory to rounding, fewer instructions per sample, and one
+        does; the same trajectory to the bit on the §5.3 run (tested to 1e-12 scaled,
+        tests/test_fold_run.py), fewer instructions per sample, and one
         compilation per parameter set (cached on disk): for repeated runs of one
         configuration, not for sweeps over parameters.
 
