@@ -124,7 +124,13 @@ def _figure_blocks(figs: list[tuple[str, str, Figure]]) -> list[Block]:
 def part_bode(settings: ReportSettings, op: OperatingPoint, progress: Progress) -> list[Block]:
     """Bode diagrams, compliance resonance and loop margins (smehs_sym.paper.bode_study).
 
-    {{report_part}}
+    Parameters
+    ----------
+    {{report_settings}}
+    op : OperatingPoint
+        Not used: the Bode study solves the paper's operating point on ``settings.rig``.
+    progress : callable
+        Not used.
 
     Returns
     -------
@@ -164,9 +170,13 @@ def part_root_locus(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
     """Pole loci along K_a, position, load and the gains (smehs_sym.paper.locus_study).
 
-    It reads ``settings.rig`` and ``settings.fast`` only.
-
-    {{report_part}}
+    Parameters
+    ----------
+    {{report_settings}}
+    op : OperatingPoint
+        Not used: this part reads ``settings.rig`` and ``settings.fast`` only.
+    progress : callable
+        Not used.
 
     Returns
     -------
@@ -277,9 +287,13 @@ def part_codegen(settings: ReportSettings, op: OperatingPoint,
 
     The C code is written into a temporary folder, removed afterwards.
 
-    ``op`` is not used; the builds are told to ``progress``.
-
-    {{report_part}}
+    Parameters
+    ----------
+    {{report_settings}}
+    op : OperatingPoint
+        Not used.
+    progress : callable
+        Told each build (one line each).
 
     Returns
     -------

@@ -53,7 +53,13 @@ def part_experiments(settings: ReportSettings, op: OperatingPoint,
 
     ``settings.mc_runs`` adds the Monte-Carlo study.
 
-    {{report_part}}
+    Parameters
+    ----------
+    {{report_settings}}
+    op : OperatingPoint
+        Not used (the experiments are run from ``settings.rig``).
+    progress : callable
+        Told the tuning, the experiments and the Monte-Carlo study (one line each).
 
     Returns
     -------
@@ -119,9 +125,13 @@ def part_directions(settings: ReportSettings, op: OperatingPoint,
                     progress: Progress) -> list[Block]:
     """Both directions of motion (smehs_sym.paper.directions_study).
 
-    ``op`` and ``progress`` are not used (the study has its own operating points).
-
-    {{report_part}}
+    Parameters
+    ----------
+    {{report_settings}}
+    op : OperatingPoint
+        Not used (the study has its own operating points).
+    progress : callable
+        Not used.
 
     Returns
     -------
@@ -255,9 +265,13 @@ def part_sensitivity(settings: ReportSettings, op: OperatingPoint,
                      progress: Progress) -> list[Block]:
     """Which rig gives the paper's numbers: the drop versus beta_e and dead volume.
 
-    Only the rig and ``fast`` matter here.
-
-    {{report_part}}
+    Parameters
+    ----------
+    {{report_settings}}
+    op : OperatingPoint
+        Not used: only the rig and ``fast`` matter here.
+    progress : callable
+        Not used.
 
     Returns
     -------

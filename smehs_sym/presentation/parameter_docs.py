@@ -2,9 +2,9 @@
 
 A docstring line ``{{key}}`` in a function decorated with :func:`shared_doc` becomes the
 section heading and the entry :data:`ENTRIES` ``[key]`` (further entries of the section
-follow it in the docstring as usual), so that the argument every formatter of a study
-takes, or the error every command raises, is described once
-(:mod:`smehs_sym.docstrings`).
+follow it in the docstring as usual; a bare entry's heading is in the docstring), so
+that the argument every formatter of a study takes, or the error every command raises,
+is described once (:mod:`smehs_sym.docstrings`).
 """
 
 from __future__ import annotations
@@ -31,8 +31,7 @@ _ENTRIES = {
     The cell (float, int, str, bool or None).""",
     "cell_formatter": """cell : callable
     As for :meth:`text_rows`.""",
-    "report_part": """settings : ReportSettings
-    The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).
+    "report_part": """{{report_settings}}
 op : OperatingPoint
     The paper's operating point solved on ``settings.rig``.
 progress : callable
@@ -48,11 +47,20 @@ _RAISES = {
     For bad options (exit 2).""",
 }
 
+_BARE = {
+    "report_settings": """settings : ReportSettings
+    The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).""",
+}
+"""Entries without a heading: the docstring holds its section heading and the entries
+around it (a report part that does not use ``op`` or ``progress`` says so in its own)."""
+
 ENTRIES: dict[str, str] = {
+    **_BARE,
     **{key: "Parameters\n----------\n" + entry for key, entry in _ENTRIES.items()},
     **{key: "Raises\n------\n" + entry for key, entry in _RAISES.items()},
 }
-"""Placeholder -> a section heading (``Parameters`` or ``Raises``) and its first entry."""
+"""Placeholder -> a section heading (``Parameters`` or ``Raises``) and its first entry, or
+(:data:`_BARE`) an entry alone."""
 
 shared_doc = fill_from(ENTRIES)
 """Decorator filling the ``{{key}}`` lines of a docstring from :data:`ENTRIES`."""
