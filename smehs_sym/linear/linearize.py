@@ -110,12 +110,6 @@ _AT_OP = {"x_op": len(STATES), "u_op": len(INPUTS), "ka": 1}
 """The symbols every ADS closure is built at: operating point state and inputs, K_a."""
 
 _DOCS = {
-    "Returns: regulated Jacobians": """\
-Returns
--------
-ca.Function
-    Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
-    ω_p (rad/s) and p, built once per process; in SI units:""",
     "Parameters: op": """\
 Parameters
 ----------
@@ -269,7 +263,11 @@ def _eliminated_dae_jacobians(name: str, ode: ca.SX, alg: ca.SX, symbols: tuple[
 def pressure_loop_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (b), states (x_L, v_L, p1, p2).
 
-    {{Returns: regulated Jacobians}}
+    Returns
+    -------
+    ca.Function
+        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+        ω_p (rad/s) and p, built once per process; in SI units:
         A (4×4) and B (4×3, inputs x_v1, p2_set, f_L).
     """
     f = plant()
@@ -291,7 +289,11 @@ def pressure_loop_jacobian_function() -> ca.Function:
 def full_ads_jacobian_function() -> ca.Function:
     """``(x_op, u_op, ka, bandwidth, p) -> (A, B)`` of ADS (c), the full 8 states.
 
-    {{Returns: regulated Jacobians}}
+    Returns
+    -------
+    ca.Function
+        Of the operating point's state (8) and inputs (6), ka (Pa·s²/m), bandwidth
+        ω_p (rad/s) and p, built once per process; in SI units:
         A (8×8) and B (8×3, inputs u1, p2_set, f_L).
     """
     f = plant()

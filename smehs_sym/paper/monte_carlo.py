@@ -572,23 +572,22 @@ def parameters_from_experiments(data: PaperExperiments) -> dict:
 
 
 _DOC_STUDY_ONLY = """\
-Parameters
-----------
 study : MonteCarloStudy
-    A run of :func:`run_monte_carlo`.
-
-Returns
--------
-"""
-"""The ``Parameters`` and ``Returns`` heads of the functions of a study alone
-(:mod:`smehs_sym.docstrings`)."""
+    A run of :func:`run_monte_carlo`."""
+"""The ``study`` entry of the functions of a study alone (:mod:`smehs_sym.docstrings`;
+their section headings are in their docstrings)."""
 
 
 @fill_from({"study_only": _DOC_STUDY_ONLY})
 def row_columns(study: MonteCarloStudy) -> list[str]:
     """Column order of the per-run table.
 
+    Parameters
+    ----------
     {{study_only}}
+
+    Returns
+    -------
     list of str
         Every key of the rows, in first-seen order.
     """
@@ -604,7 +603,12 @@ def row_columns(study: MonteCarloStudy) -> list[str]:
 def rows_csv(study: MonteCarloStudy) -> str:
     """The per-run table as CSV (SI units, full precision, empty where no number).
 
+    Parameters
+    ----------
     {{study_only}}
+
+    Returns
+    -------
     str
         A header of :func:`row_columns` and one line per row; floats as ``repr``.
     """
@@ -622,7 +626,12 @@ def rows_csv(study: MonteCarloStudy) -> str:
 def summary_dict(study: MonteCarloStudy) -> dict:
     """The summary (SI units) as JSON-ready data.
 
+    Parameters
+    ----------
     {{study_only}}
+
+    Returns
+    -------
     dict
         Settings (units in the keys), ranges, effects, every metric's summary per
         controller (SI; non-finite as None) and the failures.

@@ -25,8 +25,6 @@ _ENTRIES = {
     A run of :func:`smehs_sym.paper.monte_carlo.run_monte_carlo`.""",
     "rig_sensitivity": """s : RigSensitivity
     The study of :func:`smehs_sym.paper.sensitivity.rig_sensitivity`.""",
-    "rig": """rig : RigParameters
-    The rig.""",
     "cell_value": """value : object
     The cell (float, int, str, bool or None).""",
     "cell_formatter": """cell : callable
@@ -48,6 +46,8 @@ _RAISES = {
 }
 
 _BARE = {
+    "rig": """rig : RigParameters
+    The rig.""",
     "report_settings": """settings : ReportSettings
     The rig and how thoroughly (``fast``, Monte-Carlo runs, workers).""",
 }

@@ -17,6 +17,8 @@ def parameter_source(rig: RigParameters, name: str) -> str:
     A value that differs from the paper's rig was set by the user (a rig file or
     ``replace``), so its default's source would be wrong next to it.
 
+    Parameters
+    ----------
     {{rig}}
     name : str
         A field name.
@@ -38,6 +40,8 @@ def parameter_source(rig: RigParameters, name: str) -> str:
 def format_parameters(rig: RigParameters) -> str:
     """Parameter table: name, value, unit, source.
 
+    Parameters
+    ----------
     {{rig}}
 
     Returns
@@ -123,6 +127,8 @@ def signals_table() -> Table:
 def parameters_table(rig: RigParameters) -> Table:
     """The rig's parameters with units and sources, and the derived areas, as a table.
 
+    Parameters
+    ----------
     {{rig}}
 
     Returns
