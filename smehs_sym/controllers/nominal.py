@@ -207,7 +207,9 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     The valve commands are set to zero: they only enter the spool accelerations, which
     the controllers take from :func:`spool_model_step` instead.
 
-    {{Parameters: x_hat, p_nominal}}
+    Parameters
+    ----------
+    {{x_hat, p_nominal}}
 
     Returns
     -------
@@ -222,7 +224,9 @@ def nominal_rates(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
 def nominal_rate_jacobian(x_hat: ca.SX, p_nominal: ca.SX) -> ca.SX:
     """∂ẋ/∂x of the nominal plant at x̂ (8×8), e.g. c1 = ∂v̇/∂p1 = A1/m.
 
-    {{Parameters: x_hat, p_nominal}}
+    Parameters
+    ----------
+    {{x_hat, p_nominal}}
 
     Returns
     -------
@@ -244,7 +248,9 @@ def spool_flow_split(
     gain_supply = β/V·K_v·√(p_s − p) and gain_tank = β/V·K_v·√(p − p_0) per unit
     opening, i.e. the paper's c3 (chamber 1) or d1 (chamber 2) for each spool sign.
 
-    {{Parameters: x_hat, p_nominal}}
+    Parameters
+    ----------
+    {{x_hat, p_nominal}}
     pressure_index : int
         Index in x̂ of the chamber pressure (2: p1, 3: p2).
     spool_index : int
@@ -310,7 +316,10 @@ def spool_model_step(
     {{spool, spool_rate}}
     command : ca.SX
         u held over the sample, 1.
-    {{valve (eqs), P, sample_time}}
+    {{valve (eqs)}}
+    {{P}}
+    sample_time : float
+        Ts, s.
     substeps : int
         RK4 substeps per sample.
 
@@ -319,7 +328,9 @@ def spool_model_step(
     tuple[ca.SX, ca.SX]
         x_v and ẋ_v at the next sample.
 
-    {{Raises: valve}}
+    Raises
+    ------
+    {{valve error}}
     """
     gain, omega, zeta = valve_constants(valve, P)
 
@@ -389,7 +400,10 @@ def spool_model_exact_step(
     {{spool, spool_rate}}
     command : ca.SX
         u held over the sample, in [−1, 1].
-    {{valve (eqs), P, sample_time}}
+    {{valve (eqs)}}
+    {{P}}
+    sample_time : float
+        Ts, s.
 
     Returns
     -------
@@ -421,14 +435,17 @@ def valve_constants(valve: int, P: SymbolicParameters) -> tuple[ca.SX, ca.SX, ca
 
     Parameters
     ----------
-    {{valve, P}}
+    {{valve}}
+    {{P}}
 
     Returns
     -------
     tuple[ca.SX, ca.SX, ca.SX]
         Valve gain K_s (1), natural frequency ω_v (rad/s) and damping ξ_v (1).
 
-    {{Raises: valve}}
+    Raises
+    ------
+    {{valve error}}
     """
     if valve == 1:
         return (P.meter_in_valve_gain, P.meter_in_valve_natural_frequency,
@@ -452,14 +469,17 @@ def spool_command_split(
     ----------
     spool, spool_rate : ca.SX
         x_v (units of rated travel) and ẋ_v (1/s).
-    {{valve, P}}
+    {{valve}}
+    {{P}}
 
     Returns
     -------
     tuple[ca.SX, ca.SX]
         ``free`` (1/s²) and ``gain`` (1/s² per unit command).
 
-    {{Raises: valve}}
+    Raises
+    ------
+    {{valve error}}
     """
     gain, omega, zeta = valve_constants(valve, P)
     u = ca.SX.sym("u_probe")

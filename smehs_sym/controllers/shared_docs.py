@@ -69,31 +69,24 @@ fe : dict[str, ca.SX]
     "spool, spool_rate": """\
 spool, spool_rate : ca.SX
     x_v (units of rated travel) and ẋ_v (1/s) at the start of the sample.""",
-    "valve (eqs), P, sample_time": """\
+    "valve (eqs)": """\
 valve : {1, 2}
-    Meter-in (eq. 17) or meter-out (eq. 18) valve.
-P : SymbolicParameters
-    The controller's rig model.
-sample_time : float
-    Ts, s.""",
+    Meter-in (eq. 17) or meter-out (eq. 18) valve.""",
     "P, p_nominal (by name)": """\
 P : SymbolicParameters
     The controller's rig parameters, by name.
 p_nominal : ca.SX
     The same parameters as the ``pc`` vector the nominal model takes.""",
-    "valve, P": """\
+    "valve": """\
 valve : {1, 2}
-    Meter-in or meter-out valve.
+    Meter-in or meter-out valve.""",
+    "P": """\
 P : SymbolicParameters
     The controller's rig model.""",
-    "Raises: valve": """\
-Raises
-------
+    "valve error": """\
 ValueError
     If ``valve`` is neither 1 nor 2.""",
-    "Parameters: x_hat, p_nominal": """\
-Parameters
-----------
+    "x_hat, p_nominal": """\
 x_hat : ca.SX
     The controller's state estimate x̂ (8-vector, plant state order and units).
 p_nominal : ca.SX
