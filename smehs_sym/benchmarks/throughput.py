@@ -36,11 +36,18 @@ from smehs_sym.benchmarks.horizon_profile import (
 )
 from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rig, run_batches, summarise
+from smehs_sym.loop.plant_step import (
+    ADAPTIVE_PRESSURE_MARGIN,
+    ADAPTIVE_SPOOL_LIMIT,
+    ADAPTIVE_TOLERANCE,
+    adaptive_rk4_function,
+)
 from smehs_sym.loop.rig_effects import RigEffects
-from smehs_sym.loop.rig_step import RIG_ADAPTIVE_LEVELS, Structure, augmented_plant_step
+from smehs_sym.loop.rig_step import RIG_ADAPTIVE_LEVELS, rig_ladder_options
+from smehs_sym.loop.spool_split import adaptive_split_function
 from smehs_sym.paper.experiments import run_outcome
 from smehs_sym.paper.scenarios import damping_scenario
-from smehs_sym.plant.model import INPUTS, STATES
+from smehs_sym.plant.model import INPUTS, STATES, plant
 
 THROUGHPUT_TARGET_RUNS = 10_000
 THROUGHPUT_TARGET_WALL = 60.0
@@ -187,7 +194,8 @@ def noisy_levels(spec: StudySpec) -> str:
 
 def rig_ladder_step(solver: str, sample_time: float, form: str) -> ca.Function:
     """The plant step with the rig path's ladder (the Monte-Carlo runs': rungs
-    :data:`~smehs_sym.loop.rig_step.RIG_ADAPTIVE_LEVELS` and their tolerances, as
+    :data:`~smehs_sym.loop.rig_step.RIG_ADAPTIVE_LEVELS` and their tolerances,
+    :func:`~smehs_sym.loop.rig_step.rig_ladder_options`, as
     :func:`~smehs_sym.loop.rig_step.augmented_plant_step` builds it), on the plant alone
     with the load held over the sample.
 
@@ -206,15 +214,13 @@ def rig_ladder_step(solver: str, sample_time: float, form: str) -> ca.Function:
         ``(x, a) -> (x_next, substeps, evaluations)``, ``a`` the six plant inputs then the
         rig vector.
     """
-    # augmented_plant_step's own ladder (no rig element built in: the load held, no
-    # sensor states), found by name in its graph, so its settings are not re-typed here
-    ladder = augmented_plant_step(Structure(*[False] * len(dataclasses.fields(Structure))), solver,
-                                  sample_time, 0.0, 0.0, 0, 0, False, form
-                                  ).find_function(f"rig_{solver}")
-    x, a = ca.MX.sym("x", len(STATES)), ca.MX.sym("a", ladder.size1_in(1) - 2)
-    nu = len(INPUTS)  # the ladder's arguments: u, the load's slope, p, the sensors' tau
-    return ca.Function(f"bench_rig_{solver}", [x, a],
-                       list(ladder(x, ca.vertcat(a[:nu], 0.0, a[nu:], 0.0))))
+    ode = plant(form).ode
+    nu, names = len(INPUTS), plant().parameter_names
+    build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
+    return build(f"bench_rig_{solver}", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
+                 nu + len(names), nu + names.index("air_release_pressure"), sample_time,
+                 ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN, ADAPTIVE_SPOOL_LIMIT,
+                 **rig_ladder_options(solver))
 
 
 def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:
