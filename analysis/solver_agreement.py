@@ -10,9 +10,13 @@ A solver may carry the simulated plant's smooth-limit form after a colon, e.g.
 Runs the study (``smehs_sym.paper.monte_carlo.run_monte_carlo``, default settings: every
 controller, rig effects on, compiled) once per solver on the same draws and noise, and
 prints per controller and metric the medians, the 95th percentiles and the runs without
-a number under each solver, the relative difference of the medians and the median and
-largest per-run relative difference, then the runs whose verdict differs. The first
-solver is the reference.
+a number under each solver, the relative difference of the medians, the median and
+largest per-run relative difference and how many runs differ by more than 10 % (or have
+a number under one solver only), then the runs whose verdict differs and how many of the
+summary's printed cells (median, p5, p95 and worst to the 3 significant digits the study
+prints, and the count of runs without a number) differ. The first solver is the
+reference: ``--solvers cvodes,rk4_adaptive,rk4_split`` measures each fast solver's
+distance to CVODES (rtol 1e-10; about 4 minutes for 20 rigs).
 """
 
 from __future__ import annotations
@@ -30,6 +34,15 @@ def _rel(a: float, b: float) -> float:
     if not (math.isfinite(a) and math.isfinite(b)):
         return math.nan
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
+
+
+def _printed(value: float) -> str:
+    # as the study's tables print a number (smehs_sym.presentation.monte_carlo)
+    return "nan" if not math.isfinite(value) else f"{value:.3g}"
+
+
+def _has(v: float | None) -> bool:
+    return v is not None and math.isfinite(v)
 
 
 def main() -> int:
@@ -57,25 +70,34 @@ def main() -> int:
     for other in solvers[1:]:
         st = studies[other]
         print(f"\n{other} against {ref_name} (relative differences)")
+        cells = total_cells = 0
         for name in ref.settings.controllers:
-            for key, label, _unit, _scale in mc.METRICS:
+            for key, label, _unit, scale in mc.METRICS:
                 a, b = ref.summary(name, key), st.summary(name, key)
                 ra = [r[key] for r in ref.rows if r["controller"] == name]
                 rb = [r[key] for r in st.rows if r["controller"] == name]
                 per_run = [_rel(x, y) for x, y in zip(ra, rb)
                            if x is not None and y is not None]
                 per_run = [d for d in per_run if math.isfinite(d)]
+                apart = (sum(d > 0.1 for d in per_run)
+                         + sum(_has(x) != _has(y) for x, y in zip(ra, rb)))
+                cells += sum(_printed(getattr(a, q) * scale) != _printed(getattr(b, q) * scale)
+                             for q in ("median", "p5", "p95", "worst"))
+                cells += a.failures != b.failures
+                total_cells += 5
                 print(f"  {name:8s} {label:34s} median {a.median:.4g} / {b.median:.4g} "
                       f"({_rel(a.median, b.median):.1%}); p95 {a.p95:.4g} / {b.p95:.4g}; "
                       f"no number {a.failures} / {b.failures}; per run: median "
                       f"{np.median(per_run) if per_run else math.nan:.1%}, largest "
-                      f"{max(per_run) if per_run else math.nan:.1%}")
+                      f"{max(per_run) if per_run else math.nan:.1%}; runs > 10 % apart or with "
+                      f"a number under one only: {apart}")
         flips = [(ra["rig"], ra["controller"], v, ra[f"{v}.status"], rb[f"{v}.status"])
                  for ra, rb in zip(ref.rows, st.rows) for v in mc.VARIANTS
                  if ra[f"{v}.status"] != rb[f"{v}.status"]]
         total = len(ref.rows) * len(mc.VARIANTS)
         print(f"  verdicts that differ: {len(flips)} of {total} runs: " + "; ".join(
             f"rig {i} {c} {v}: {x} / {y}" for i, c, v, x, y in flips))
+        print(f"  printed summary cells that differ: {cells} of {total_cells}")
     return 0
 
 
