@@ -145,7 +145,18 @@ class MonteCarloSettings:
     verdict the metrics' medians agree within 1 % (the jitter of the commands within
     8 %), and 4 of the 180 verdicts differ, borderline noise-driven runs on which CVODES
     sided with ``rk4_adaptive`` three times and with ``rk4`` once: such a verdict flips
-    with any change of the integration, not a bias of either solver."""
+    with any change of the integration, not a bias of either solver. Against CVODES
+    (rtol 1e-10) on the same rigs (``--solvers cvodes,rk4_adaptive,rk4_split,rk4``):
+    82, 83 and 75 of the summary's 195 printed cells differ from CVODES's under
+    ``rk4_adaptive``, ``rk4_split`` and ``rk4``, and 4, 2 and 4 of the 180 verdicts. The
+    BSTDNDO with-ADS oscillation duration, whose median moves 60 % under ``rk4_split``
+    (0.274 s; CVODES and ``rk4_adaptive`` 0.111 s), is a band crossing that any change of
+    the integration flips: 10, 12 and 11 of its 20 runs are more than 10 % from CVODES
+    (or have a number under one solver only), so its median over 20 rigs measures no
+    solver's accuracy. ``rk4_split`` (a third of the RHS evaluations per noisy sample)
+    is still not the default: it is not as close to CVODES on every printed cell (farther
+    on the cascade's with-ADS overshoot and ratio, per-run median 0.1 % and 0.2 % against
+    0.0 %)."""
     compiled: bool = True
     plant_form: str = "exact"
     sample_time: float = 1e-3
