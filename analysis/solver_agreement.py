@@ -1,7 +1,7 @@
 """Does the issue-12 Monte-Carlo study say the same with another plant integrator?
 
 Usage: python analysis/solver_agreement.py [--runs 20] [--solvers rk4,rk4_adaptive]
-       [--workers 1]
+       [--workers 1] [--trajectories CONTROLLER]
 
 A solver may carry the simulated plant's smooth-limit form after a colon, e.g.
 ``--solvers rk4_adaptive,rk4_adaptive:polynomial`` (the model against its fast form,
@@ -17,6 +17,12 @@ summary's printed cells (median, p5, p95 and worst to the 3 significant digits t
 prints, and the count of runs without a number) differ. The first solver is the
 reference: ``--solvers cvodes,rk4_adaptive,rk4_split`` measures each fast solver's
 distance to CVODES (rtol 1e-10; about 4 minutes for 20 rigs).
+
+``--trajectories CONTROLLER`` instead compares the with-ADS §5.3 runs of that controller
+(the study's rigs, rig effects and controllers) as trajectories: per rig and solver the
+largest |x_L − x_L,ref| (mm) and max over samples and states of |x − x_ref|/STATE_SCALE
+against the first solver, then their medians and maxima over the rigs: how far the
+closed loop itself moves when only the integrator changes.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ import sys
 
 import numpy as np
 
+from smehs_sym.loop.plant_step import STATE_SCALE
+from smehs_sym.loop.simulate import simulate
 from smehs_sym.paper import monte_carlo as mc
 
 
@@ -45,18 +53,56 @@ def _has(v: float | None) -> bool:
     return v is not None and math.isfinite(v)
 
 
+def _trajectories(controller: str, runs: int, solvers: list[str]) -> None:
+    settings = mc.MonteCarloSettings(runs=runs, controllers=(controller,))
+    draws = mc.draw_rigs(runs, settings.seed, settings.ranges, settings.nominal)
+    built = mc._controllers(controller, settings.nominal, settings.sample_time,
+                            settings.gain(), None, settings.sensor_lag())["with_ads"]
+    _, damping = settings.scenarios()
+    dist: dict[str, list[tuple[float, float]]] = {s: [] for s in solvers[1:]}
+    for d in draws:
+        effects = settings.effects.with_seed(d.effects_seed)
+        runs_ = {s: simulate(built, damping, d.rig, solver=s, compiled=True, effects=effects)
+                 for s in solvers}
+        ref = runs_[solvers[0]]
+        line = f"rig {d.index:3d}"
+        for s in solvers[1:]:
+            x = runs_[s].states[:, :8]
+            x_l = float(np.max(np.abs(x[:, 0] - ref.states[:, 0]))) * 1e3
+            scaled = float(np.max(np.abs(x - ref.states[:, :8]) / STATE_SCALE))
+            dist[s].append((x_l, scaled))
+            line += f"; {s} {x_l:.4f} mm, {scaled:.3g} scaled"
+        print(line)
+    print(f"{controller} with ADS, {runs} rigs, against {solvers[0]}:")
+    for s, v in dist.items():
+        a = np.array(v)
+        print(f"  {s}: max |x_L - x_L,ref| median {np.median(a[:, 0]):.4f} mm, largest "
+              f"{a[:, 0].max():.4f} mm; max |x - x_ref|/STATE_SCALE median "
+              f"{np.median(a[:, 1]):.3g}, largest {a[:, 1].max():.3g}")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=20, help="rigs (default 20)")
     parser.add_argument("--solvers", default="rk4,rk4_adaptive",
                         help="comma-separated; the first is the reference")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--trajectories", metavar="CONTROLLER",
+                        help="compare the with-ADS runs of CONTROLLER as trajectories")
     args = parser.parse_args()
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
     if len(solvers) < 2 or args.runs < 1:
         print("error: --solvers needs two solvers and --runs a positive number",
               file=sys.stderr)
         return 2
+    if args.trajectories is not None:
+        if args.trajectories not in mc.DEFAULT_CONTROLLERS:
+            print(f"error: --trajectories {args.trajectories!r} is not one of "
+                  f"{', '.join(mc.DEFAULT_CONTROLLERS)}", file=sys.stderr)
+            return 2
+        _trajectories(args.trajectories, args.runs, solvers)
+        return 0
+
     def settings(entry: str) -> mc.MonteCarloSettings:
         solver, _, form = entry.partition(":")
         return mc.MonteCarloSettings(runs=args.runs, solver=solver,
