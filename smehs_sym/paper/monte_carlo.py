@@ -153,10 +153,12 @@ class MonteCarloSettings:
     (0.274 s; CVODES and ``rk4_adaptive`` 0.111 s), is a band crossing that any change of
     the integration flips: 10, 12 and 11 of its 20 runs are more than 10 % from CVODES
     (or have a number under one solver only), so its median over 20 rigs measures no
-    solver's accuracy. ``rk4_split`` (a third of the RHS evaluations per noisy sample)
-    is still not the default: it is not as close to CVODES on every printed cell (farther
-    on the cascade's with-ADS overshoot and ratio, per-run median 0.1 % and 0.2 % against
-    0.0 %)."""
+    solver's accuracy: as trajectories (``--trajectories bstdndo``) that closed loop
+    moves about 1 mm in x_L from CVODES's under every fast solver (median over the rigs
+    1.006, 1.017 and 1.025 mm; the cascade's 0.040, 0.037 and 0.022 mm). ``rk4_split``
+    (a third of the RHS evaluations per noisy sample) is as close as trajectories but
+    not on every printed cell (farther on the cascade's with-ADS overshoot and ratio,
+    per-run median 0.1 % and 0.2 % against 0.0 %), so it is not the default."""
     compiled: bool = True
     plant_form: str = "exact"
     sample_time: float = 1e-3
