@@ -36,18 +36,10 @@ from smehs_sym.benchmarks.horizon_profile import (
 )
 from smehs_sym.loop.metrics import load_step_metrics
 from smehs_sym.loop.monte_carlo import batches, draw_rig, run_batches, summarise
-from smehs_sym.loop.plant_step import (
-    ADAPTIVE_PRESSURE_MARGIN,
-    ADAPTIVE_SPOOL_LIMIT,
-    ADAPTIVE_TOLERANCE,
-    adaptive_rk4_function,
-)
 from smehs_sym.loop.rig_effects import RigEffects
-from smehs_sym.loop.rig_step import RIG_ADAPTIVE_LEVELS, rig_ladder_options
-from smehs_sym.loop.spool_split import adaptive_split_function
+from smehs_sym.loop.rig_step import RIG_ADAPTIVE_LEVELS, plain_rig_ladder
 from smehs_sym.paper.experiments import run_outcome
 from smehs_sym.paper.scenarios import damping_scenario
-from smehs_sym.plant.model import INPUTS, STATES, plant
 
 THROUGHPUT_TARGET_RUNS = 10_000
 THROUGHPUT_TARGET_WALL = 60.0
@@ -214,13 +206,7 @@ def rig_ladder_step(solver: str, sample_time: float, form: str) -> ca.Function:
         ``(x, a) -> (x_next, substeps, evaluations)``, ``a`` the six plant inputs then the
         rig vector.
     """
-    ode = plant(form).ode
-    nu, names = len(INPUTS), plant().parameter_names
-    build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
-    return build(f"bench_rig_{solver}", lambda t, x, a: ode(x, a[:nu], a[nu:]), len(STATES),
-                 nu + len(names), nu + names.index("air_release_pressure"), sample_time,
-                 ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN, ADAPTIVE_SPOOL_LIMIT,
-                 **rig_ladder_options(solver))
+    return plain_rig_ladder(solver, sample_time, form)
 
 
 def run_costs(spec: StudySpec, runs: int) -> tuple[float, float]:

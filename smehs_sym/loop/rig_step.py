@@ -193,12 +193,41 @@ def rig_ladder_options(solver: str) -> dict:
             "levels": RIG_ADAPTIVE_LEVELS}
 
 
+def plain_rig_ladder(solver: str, sample_time: float, form: str = "exact") -> ca.Function:
+    """The rig path's ladder step on the plant alone, load held over the sample (the
+    rungs :data:`RIG_ADAPTIVE_LEVELS` and the tolerances of :func:`rig_ladder_options`,
+    as :func:`augmented_plant_step` builds them).
+
+    Parameters
+    ----------
+    solver : {"rk4_adaptive", "rk4_split"}
+        The integrator over the sample.
+    sample_time : float
+        The sample time Ts, s.
+    form : {"exact", "polynomial"}
+        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+
+    Returns
+    -------
+    casadi.Function
+        ``(x, a) -> (x_next, substeps, evaluations)``, ``a`` the six plant inputs
+        (``INPUTS``) then the rig vector.
+    """
+    ode = plant(form).ode
+    nu, names = len(INPUTS), plant().parameter_names
+    build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
+    return build(f"rig_plain_{solver}", lambda t_, x_, a_: ode(x_, a_[:nu], a_[nu:]),
+                 len(STATES), nu + len(names), nu + names.index("air_release_pressure"),
+                 float(sample_time), ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN,
+                 ADAPTIVE_SPOOL_LIMIT, **rig_ladder_options(solver))
+
+
 @functools.cache
 def plain_rig_plant_step(solver: str, sample_time: float, form: str = "exact"
                          ) -> ca.Function:
-    """``plant_step(x, u, p) -> x_next``: the plant alone over one sample on the rig
-    path's ladder, for rig effects without a sensor lag or an interpolated load (which
-    need :func:`augmented_plant_step`), so that every run with rig effects takes the same
+    """``plant_step(x, u, p) -> x_next``: :func:`plain_rig_ladder` as the loop's plant
+    step, for rig effects without a sensor lag or an interpolated load (which need
+    :func:`augmented_plant_step`), so that every run with rig effects takes the same
     ladder.
 
     Parameters
@@ -216,16 +245,10 @@ def plain_rig_plant_step(solver: str, sample_time: float, form: str = "exact"
         ``(x, u, p) -> x_next``: the plant states (SI units), its inputs (``INPUTS``) and
         the rig parameters.
     """
-    ode = plant(form).ode
-    nu = len(INPUTS)
-    names = plant().parameter_names
-    build = adaptive_rk4_function if solver == "rk4_adaptive" else adaptive_split_function
-    step = ladder_plant_step(build(
-        f"rig_plain_{solver}", lambda t_, x_, a_: ode(x_, a_[:nu], a_[nu:]), len(STATES),
-        nu + len(names), nu + names.index("air_release_pressure"), float(sample_time),
-        ADAPTIVE_TOLERANCE, ADAPTIVE_PRESSURE_MARGIN, ADAPTIVE_SPOOL_LIMIT,
-        **rig_ladder_options(solver)))
-    x, u, p = (ca.MX.sym("x", len(STATES)), ca.MX.sym("u", nu), ca.MX.sym("p", len(names)))
+    step = ladder_plant_step(plain_rig_ladder(solver, sample_time, form))
+    x = ca.MX.sym("x", len(STATES))
+    u = ca.MX.sym("u", len(INPUTS))
+    p = ca.MX.sym("p", len(plant().parameter_names))
     return ca.Function("plant_step", [x, u, p], [step(x, u, p)[0]], ["x", "u", "p"],
                        ["x_next"])
 
