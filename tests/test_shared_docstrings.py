@@ -8,14 +8,30 @@ from __future__ import annotations
 import inspect
 
 from smehs_sym.cli import common
+from smehs_sym.docstrings import fill_from
 from smehs_sym.presentation import build, directions
 from smehs_sym.presentation.parameter_docs import ENTRIES
 
 
-def test_every_entry_is_a_section_heading_and_an_item() -> None:
+def _filled(entry: str) -> str:
+    """The entry with its own markers filled (an entry may hold other entries)."""
+    def holder() -> None:
+        pass
+
+    holder.__doc__ = entry
+    return fill_from(ENTRIES)(holder).__doc__
+
+
+def test_every_entry_is_a_section_or_a_whole_item() -> None:
+    # An entry is either a section heading with its first item, or one whole item
+    # (the heading then stays in the source): never a fragment of a sentence.
     for key, entry in ENTRIES.items():
-        heading, dashes, first, description, *_ = entry.splitlines()
-        assert heading in ("Parameters", "Raises") and dashes == "-" * len(heading), key
+        lines = _filled(entry).splitlines()
+        if lines[0] in ("Parameters", "Raises"):
+            heading, dashes, first, description, *_ = lines
+            assert dashes == "-" * len(heading), key
+        else:
+            heading, (first, description, *_) = "Parameters", lines
         assert first.strip() == first and description.startswith("    "), key
         assert heading != "Parameters" or " : " in first, key
 
@@ -30,7 +46,7 @@ def test_a_filled_docstring_reads_as_written_out() -> None:
 
 def test_methods_and_report_parts_are_filled_at_their_indent() -> None:
     doc = inspect.getdoc(build.part_codegen)
-    assert "``op`` is not used" in doc
+    assert "\nop : OperatingPoint\n    Not used.\n" in doc  # its own entry, not the shared one
     assert "\nsettings : ReportSettings\n" in doc and "\nprogress : callable\n" in doc
     assert "parser : argparse.ArgumentParser\n    The parser to extend." in inspect.getdoc(
         common.add_params_option)
