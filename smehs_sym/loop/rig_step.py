@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from smehs_sym.compiler_flags import JIT_FLAGS
+from smehs_sym.docstrings import fill_from
 from smehs_sym.loop.plant_step import (
     ADAPTIVE_LOCAL_TOLERANCE,
     ADAPTIVE_PRESSURE_MARGIN,
@@ -170,6 +171,16 @@ def _augmented_ode(s: Structure, form: str = "exact") -> ca.Function:
     return ca.Function("rig_ode", [t, x, u, slope, p, tau], [xdot])
 
 
+_plain_docs = fill_from({"plain_step_parameters": """Parameters
+----------
+solver : {"rk4_adaptive", "rk4_split"}
+    The integrator over the sample.
+sample_time : float
+    The sample time Ts, s.
+form : {"exact", "polynomial"}
+    The plant's smooth limits (:func:`smehs_sym.plant.model.plant`)."""})
+
+
 def rig_ladder_options(solver: str) -> dict:
     """The adaptive ladder's settings on a realistic rig, as keyword arguments of
     :func:`~smehs_sym.loop.plant_step.adaptive_rk4_function` and
@@ -193,19 +204,13 @@ def rig_ladder_options(solver: str) -> dict:
             "levels": RIG_ADAPTIVE_LEVELS}
 
 
+@_plain_docs
 def plain_rig_ladder(solver: str, sample_time: float, form: str = "exact") -> ca.Function:
     """The rig path's ladder step on the plant alone, load held over the sample (the
     rungs :data:`RIG_ADAPTIVE_LEVELS` and the tolerances of :func:`rig_ladder_options`,
     as :func:`augmented_plant_step` builds them).
 
-    Parameters
-    ----------
-    solver : {"rk4_adaptive", "rk4_split"}
-        The integrator over the sample.
-    sample_time : float
-        The sample time Ts, s.
-    form : {"exact", "polynomial"}
-        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    {{plain_step_parameters}}
 
     Returns
     -------
@@ -223,6 +228,7 @@ def plain_rig_ladder(solver: str, sample_time: float, form: str = "exact") -> ca
 
 
 @functools.cache
+@_plain_docs
 def plain_rig_plant_step(solver: str, sample_time: float, form: str = "exact"
                          ) -> ca.Function:
     """``plant_step(x, u, p) -> x_next``: :func:`plain_rig_ladder` as the loop's plant
@@ -230,14 +236,7 @@ def plain_rig_plant_step(solver: str, sample_time: float, form: str = "exact"
     :func:`augmented_plant_step`), so that every run with rig effects takes the same
     ladder.
 
-    Parameters
-    ----------
-    solver : {"rk4_adaptive", "rk4_split"}
-        The integrator over the sample.
-    sample_time : float
-        The sample time Ts, s.
-    form : {"exact", "polynomial"}
-        The plant's smooth limits (:func:`smehs_sym.plant.model.plant`).
+    {{plain_step_parameters}}
 
     Returns
     -------
