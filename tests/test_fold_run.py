@@ -92,3 +92,17 @@ def test_folded_run_is_the_unfolded_run_through_the_drop(controller):
                      fold=f) for f in (False, True)]
     assert np.max(np.abs(runs[0].states - runs[1].states) / STATE_SCALE) < 1e-12
     assert np.max(np.abs(runs[0].commands - runs[1].commands)) < 1e-12
+
+
+@pytest.mark.slow  # two more compiles (~5-15 s)
+def test_a_folded_run_on_another_rig_folds_that_rig(controller):
+    """The folded horizon is built per rig: on a rig with 1.5x the moving mass the folded
+    run equals that rig's unfolded run (not the paper rig's folded one, remembered)."""
+    short = damping_scenario(duration=0.05, hold=0.01, step_time=0.025)
+    heavy = PAPER_RIG.replace(moving_mass=1.5 * PAPER_RIG.moving_mass)
+    paper = simulate(controller, short, PAPER_RIG, solver="rk4_adaptive", compiled=True,
+                     fold=True)
+    runs = [simulate(controller, short, heavy, solver="rk4_adaptive", compiled=True,
+                     fold=f) for f in (False, True)]
+    assert np.max(np.abs(runs[0].states - runs[1].states) / STATE_SCALE) < 1e-12
+    assert np.max(np.abs(paper.states - runs[1].states) / STATE_SCALE) > 1e-6

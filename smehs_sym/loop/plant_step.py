@@ -101,7 +101,7 @@ def _rig_values(p: ca.SX, rig: tuple[float, ...] | None) -> ca.SX | ca.DM:
     return ca.DM(list(rig))
 
 
-@functools.cache
+@functools.lru_cache(maxsize=64)  # a folded rig is part of the key: bounded
 def _rk4_substep(h: float, form: str = "exact",
                  rig: tuple[float, ...] | None = None) -> ca.Function:
     """``(x, u, p) -> x`` after one classical Runge–Kutta step of length ``h`` (s)
@@ -165,7 +165,7 @@ def rk4_step(x, u, p, sample_time: float, substeps: int, form: str = "exact",
     return x
 
 
-@functools.cache
+@functools.lru_cache(maxsize=64)  # a folded rig is part of the key: bounded
 @_step_docs
 def rk4_step_function(sample_time: float, substeps: int = DEFAULT_SUBSTEPS,
                       form: str = "exact", rig: tuple[float, ...] | None = None
@@ -415,7 +415,7 @@ def adaptive_rk4_function(name: str, rhs, n_x: int, n_args: int, air_release_ind
                        ["x_next", "substeps", "evaluations"])
 
 
-@functools.cache
+@functools.lru_cache(maxsize=64)  # a folded rig is part of the key: bounded
 @_step_docs
 def rk4_adaptive_step_function(sample_time: float, tolerance: float = ADAPTIVE_TOLERANCE,
                                pressure_margin: float = ADAPTIVE_PRESSURE_MARGIN,

@@ -121,7 +121,7 @@ DEFAULT_ATOL = 1e-10  # on the scaled states
 # --- Plant integrators over one sample -------------------------------------------------
 
 
-@functools.cache
+@functools.lru_cache(maxsize=64)  # a folded rig is part of the key: bounded
 @fill_from(STEP_DOCS)
 def plant_step_function(solver: str, sample_time: float, rtol: float = DEFAULT_RTOL,
                         atol: float = DEFAULT_ATOL, substeps: int = DEFAULT_SUBSTEPS,
