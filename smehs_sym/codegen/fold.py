@@ -24,6 +24,7 @@ import numpy as np
 from smehs_sym.codegen.spec import CONTROLLER_ONLY_DOC, CodegenError
 from smehs_sym.controllers.base import DiscreteController
 from smehs_sym.docstrings import fill_from
+from smehs_sym.loop.folded import with_pc
 from smehs_sym.plant.params import RigParameters
 
 
@@ -153,24 +154,10 @@ def fold_rig(controller: DiscreteController, keep: Iterable[str] = (),
     pc_full = ca.vertcat(*[symbols[k] if k in symbols else ca.SX(float(v))
                            for k, v in enumerate(numeric)])
     pc = ca.vertcat(*[symbols[k] for k in kept]) if kept else ca.SX(0, 1)
-    sym_in = [ca.SX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
-    i_pc = step.index_in("pc")
-    step_args = [pc if i == i_pc else s for i, s in enumerate(sym_in)]
-
-    def folded_step(function: ca.Function) -> ca.Function:
-        out = ca.cse(function.call([pc_full if i == i_pc else s
-                                    for i, s in enumerate(sym_in)]))
-        return ca.Function(function.name(), step_args, out, list(function.name_in()),
-                           list(function.name_out()))
-
-    new_step = folded_step(step)
+    new_step = with_pc(step, pc_full, pc)
     unguarded = controller.unguarded_step
-    new_unguarded = None if unguarded is None else folded_step(unguarded)
-    y0 = sym_in[step.index_in("y")]
-    r0 = sym_in[step.index_in("r")]
-    start = ca.cse(init.call([y0, r0, pc_full]))
-    new_init = ca.Function(init.name(), [y0, r0, pc], start, list(init.name_in()),
-                           list(init.name_out()))
+    new_unguarded = None if unguarded is None else with_pc(unguarded, pc_full, pc)
+    new_init = with_pc(init, pc_full, pc)
     full = np.array(controller.parameters, dtype=float)
     validator = controller.validator
 
